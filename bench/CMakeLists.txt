@@ -1,0 +1,1 @@
+# benchmarks: Google Benchmark micro benchmarks and the scenario benchmark

@@ -1,0 +1,86 @@
+// The one interface every elastic object model implements (DESIGN.md §3, paper §2 and §5).
+// A state x holds every coordinate of the discretisation; an actuator constraint m fixes some of
+// them (the same indices for every m), and an equilibrium minimises the energy over the rest.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include "deformd/planner/geometry.h"
+
+namespace deformd::planner {
+
+// One coordinate of the actuator constraint m, with the range the object file allows.
+struct ConstraintParameter {
+  std::string name;  // e.g. "d", "xi1", "theta".
+  std::string unit;  // "m" or "rad".
+  double min = 0.0;
+  double max = 0.0;
+};
+
+// Largest local strains of a state against the material's elastic limits (Definition 4).
+struct StrainReport {
+  double max_stretch = 0.0;    // largest |e| (dimensionless) over all samples / springs / segments.
+  double max_curvature = 0.0;  // largest |χ| (1/m); for lattices the largest angular strain.
+  double stretch_limit = 0.0;  // e_max.
+  double curvature_limit = 0.0;  // χ_max.
+  bool admissible() const { return max_stretch < stretch_limit && max_curvature < curvature_limit; }
+};
+
+// Actuator grasp frames in the object frame O: X_OA1 is fixed, X_OA2 follows the constraint m.
+struct GraspFrames {
+  Pose X_OA1 = Pose::Identity();
+  Pose X_OA2 = Pose::Identity();
+};
+
+// An elastic object discretised into a finite state vector. Implementations are immutable after
+// construction and safe to share between threads; per-call scratch lives in the caller.
+class ElasticModel {
+ public:
+  virtual ~ElasticModel() = default;
+
+  // "bezier_plate", "spline_plate", "spring_pipe" or "elastic_rod".
+  virtual std::string_view type() const = 0;
+
+  // The coordinates of m, in order.
+  virtual const std::vector<ConstraintParameter>& constraint_parameters() const = 0;
+  int num_constraints() const { return static_cast<int>(constraint_parameters().size()); }
+
+  // Size of a state x.
+  virtual int num_coordinates() const = 0;
+
+  // Indices of x that the constraint fixes (sorted, the same for every m). The others are free.
+  virtual const std::vector<int>& fixed_indices() const = 0;
+
+  // Writes the values that m imposes into the fixed entries of *x; leaves the free entries as they
+  // are. @pre m.size() == num_constraints(), x->size() == num_coordinates().
+  virtual void ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const = 0;
+
+  // A state that satisfies m, from which a minimisation converges to the natural branch.
+  virtual Eigen::VectorXd InitialGuess(const Eigen::VectorXd& m) const = 0;
+
+  // Elastic energy (J) and its analytic derivatives with respect to all of x.
+  virtual double Energy(const Eigen::VectorXd& x) const = 0;
+  virtual double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const = 0;
+  // Full symmetric Hessian (both triangles stored), num_coordinates() square.
+  virtual void Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const = 0;
+
+  // Largest local strains of x against the elastic limits (Definition 4).
+  virtual StrainReport Strains(const Eigen::VectorXd& x) const = 0;
+
+  // Surface samples, triangle mesh and bounds of state x in frame O.
+  virtual Shape ComputeShape(const Eigen::VectorXd& x) const = 0;
+
+  // Grasp frames for constraint m.
+  virtual GraspFrames ComputeGraspFrames(const Eigen::VectorXd& m) const = 0;
+
+  // A canonical text of every parameter that changes any result of this model (geometry,
+  // material, discretisation, limits, ranges). Libraries store it and its hash.
+  virtual std::string ParameterText() const = 0;
+};
+
+}  // namespace deformd::planner

@@ -1,0 +1,81 @@
+// Stable equilibria of an ElasticModel under an actuator constraint (Definition 3), and
+// continuation along a path of constraints with the paper's Fig. 4 extrapolation.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "deformd/planner/mechanics/elastic_model.h"
+
+namespace deformd::planner {
+
+struct SolverOptions {
+  enum class Method { kNewton, kConjugateGradient };
+  Method method = Method::kNewton;
+  double gradient_tolerance = 1e-9;  // on the free-coordinate gradient norm, relative to model scale.
+  int max_iterations = 200;
+};
+
+struct EquilibriumResult {
+  enum class Status { kConverged, kMaxIterations, kFailed };
+  Status status = Status::kFailed;
+  Eigen::VectorXd x;          // the state reached (fixed coordinates as m imposes).
+  double energy = 0.0;        // J.
+  double gradient_norm = 0.0; // free coordinates.
+  int iterations = 0;
+  bool stable = false;        // Hessian positive definite on the free coordinates (Definition 3).
+  StrainReport strains;       // Definition 4.
+  bool converged() const { return status == Status::kConverged; }
+  bool admissible() const { return strains.admissible(); }
+};
+
+// Solves equilibria of one model. Owns a preallocated workspace, so one instance serves one thread;
+// create one per thread. The model must outlive the solver.
+class EquilibriumSolver {
+ public:
+  EquilibriumSolver(const ElasticModel& model, SolverOptions options = {});
+
+  // Minimises the energy over the free coordinates from the warm start x0 (its fixed entries are
+  // replaced by those m imposes). @pre m.size() == model.num_constraints().
+  EquilibriumResult Solve(const Eigen::VectorXd& m, const Eigen::VectorXd& x0);
+
+  // Solve from the model's InitialGuess(m).
+  EquilibriumResult SolveCold(const Eigen::VectorXd& m);
+
+  const ElasticModel& model() const { return model_; }
+  const SolverOptions& options() const { return options_; }
+
+ private:
+  const ElasticModel& model_;
+  SolverOptions options_;
+  struct Workspace;
+  std::shared_ptr<Workspace> workspace_;
+};
+
+// Outcome of following the straight line from m0 to m1 in constraint space.
+struct ContinuationResult {
+  enum class Status { kOk, kNotConverged, kBranchJump, kUnstable, kInadmissible };
+  Status status = Status::kNotConverged;
+  int failed_step = -1;                 // first step that failed, or -1.
+  std::vector<Eigen::VectorXd> states;  // states[0] = start, states[steps] = end (on success).
+  double max_step_displacement = 0.0;   // largest surface-sample move between two steps (m).
+};
+
+struct ContinuationOptions {
+  int steps = 10;
+  // A step whose converged state lies farther than this factor times the extrapolation's predicted
+  // displacement (or than `max_jump` absolutely) from the prediction is a jump to another branch.
+  double jump_factor = 4.0;
+  double max_jump = 0.0;  // m, 0 = derived from the model's size.
+};
+
+// Walks m0 -> m1 in `steps` equal steps, each minimised from the Fig. 4 extrapolation (linear from
+// two states, quadratic from three), refusing a step that jumps branch, loses stability or leaves
+// the elastic limits. x0 must be a converged equilibrium at m0.
+ContinuationResult FollowConstraintPath(EquilibriumSolver& solver, const Eigen::VectorXd& m0,
+                                        const Eigen::VectorXd& x0, const Eigen::VectorXd& m1,
+                                        const ContinuationOptions& options = {});
+
+}  // namespace deformd::planner

@@ -1,0 +1,37 @@
+// What the planner needs to know about the world, as interfaces that perception/ implements.
+// A unit test of the planner can implement them with a handful of boxes.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "deformd/planner/geometry.h"
+
+namespace deformd::planner {
+
+// Answers "is this shape, placed at X_WO, in collision with the world?" for one immutable world
+// snapshot. Implementations are safe to call from several planner threads at once.
+class CollisionChecker {
+ public:
+  virtual ~CollisionChecker() = default;
+
+  // `shape_key` identifies `shape` for the implementation's per-shape cache (a BVH built on first
+  // use): equal keys must mean equal shapes for the lifetime of the process. `shape` is in frame O.
+  // @returns true when any part of the shape at X_WO overlaps an occupied voxel or a static obstacle.
+  virtual bool InCollision(std::uint64_t shape_key, const Shape& shape, const Pose& X_WO) const = 0;
+
+  // The size (m) of the smallest feature the world resolves: the map's leaf size.
+  virtual double resolution() const = 0;
+
+  // Monotonically increasing version of the world this checker answers for.
+  virtual std::uint64_t version() const = 0;
+};
+
+// The part of the world whose occupancy changed between two snapshots, as axis-aligned boxes in W.
+struct ChangedRegion {
+  std::uint64_t from_version = 0;
+  std::uint64_t to_version = 0;
+  std::vector<Box3> boxes;  // in W; empty when nothing changed.
+};
+
+}  // namespace deformd::planner

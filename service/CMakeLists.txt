@@ -1,0 +1,16 @@
+# deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
+add_library(deformd_service
+  src/cli_version.cc
+)
+add_library(deformd::service ALIAS deformd_service)
+target_include_directories(deformd_service PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_definitions(deformd_service PUBLIC DEFORMD_VERSION="${PROJECT_VERSION}")
+target_link_libraries(deformd_service
+  PUBLIC deformd::idl deformd::perception deformd::planner fastrtps fastcdr
+  PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
+deformd_library(deformd_service)
+
+add_executable(deformctl tools/deformctl_main.cc)
+target_link_libraries(deformctl PRIVATE deformd::service CLI11::CLI11)
+deformd_target_defaults(deformctl)

@@ -1,0 +1,15 @@
+// The verbs of deformctl. Each verb lives in its own service/src/cli_*.cc and registers itself on the
+// application here; the callback stores the process exit code in `exit_code`.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace deformd::service {
+
+// A user-facing failure: main prints "deformctl: <what>" and exits with `code`.
+
+void AddVersionCommand(CLI::App& app, int& exit_code);
+
+}  // namespace deformd::service

@@ -1,0 +1,6 @@
+add_subdirectory(planner)
+add_subdirectory(perception)
+if(NOT DEFORMD_UNIT_ONLY)
+  add_subdirectory(service)
+  add_subdirectory(integration)
+endif()

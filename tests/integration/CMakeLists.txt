@@ -1,0 +1,1 @@
+# integration tests: separate processes over DDS, each on its own domain id
