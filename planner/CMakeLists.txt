@@ -2,6 +2,11 @@
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
   src/geometry.cc
+  src/roadmap/cell_index.cc
+  src/roadmap/deformation_set.cc
+  src/roadmap/placement.cc
+  src/roadmap/planned_path.cc
+  src/roadmap/roadmap_planner.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC

@@ -1,0 +1,221 @@
+// The roadmap planner of §4.3 over a deformation library, made lazy (Bohlin & Kavraki, Lazy PRM)
+// and incremental (DESIGN.md §5): nodes (deformation, X_WO), edges checked only when a search
+// proposes them, results cached against the map version, and each checked node and edge indexed
+// by the workspace cells it sweeps so a changed region re-opens exactly what it touches.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "deformd/planner/geometry.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/mechanics/equilibrium_solver.h"
+#include "deformd/planner/roadmap/cell_index.h"
+#include "deformd/planner/roadmap/deformation_set.h"
+#include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/world.h"
+
+namespace deformd::planner {
+
+// Where placements may be: every surface point stays inside `workspace`; node generation draws
+// O's origin uniformly in `origin` and roll-pitch-yaw uniformly in [rpy_min, rpy_max] (rad).
+struct PlacementBounds {
+  Box3 workspace;
+  Box3 origin;
+  Eigen::Vector3d rpy_min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rpy_max = Eigen::Vector3d::Zero();
+};
+
+struct RoadmapOptions {
+  int placements_per_deformation = 200;  // N (§4.3 node generation).
+  int neighbors = 40;                    // K nearest by d = d_d + d_r.
+  int enhancement_nodes = 100;           // M random-walk nodes per round.
+  int walk_reflections = 10;             // at most this many reflections per walk.
+  int walk_steps = 100;                  // at most this many steps per leg of a walk.
+  double check_step = 0.0;   // m, largest surface move between two collision checks; 0 = res / 2.
+  double cell_size = 0.0;    // m, spatial hash cell; 0 = max(4 · resolution, 0.02).
+  int query_connections = 4;  // library deformations a start/goal deformation is joined to.
+  int shortcut_attempts = 60;  // local-planner checks spent on shortening a found path.
+  bool rigid = false;  // hold the object to the start deformation: no deformation at all.
+};
+
+// How much work one query may spend before it answers kNoPath. Work, not time, so results repeat.
+struct WorkBudget {
+  std::size_t max_collision_checks = 200000;  // this query's checks.
+  std::size_t max_nodes = 100000;             // roadmap size beyond which it does not grow.
+  std::optional<std::chrono::steady_clock::time_point> deadline;  // optional wall-clock bound too.
+};
+
+struct PlanQuery {
+  Eigen::VectorXd start_m;  // constraint values.
+  Pose start_X_WO = Pose::Identity();
+  Eigen::VectorXd goal_m;
+  Pose goal_X_WO = Pose::Identity();
+  WorkBudget budget;
+};
+
+enum class PlanStatus {
+  kSolved,
+  kNoPath,        // the budget ran out; the growth so far is kept.
+  kInvalidStart,  // message says why: in collision, unstable, beyond the elastic limit, ...
+  kInvalidGoal,
+};
+const char* ToString(PlanStatus status);
+
+struct PlanStats {
+  std::size_t nodes = 0, edges = 0, components = 0;
+  std::size_t collision_checks = 0;   // this query's.
+  std::size_t edges_checked = 0;      // this query's local-planner runs on roadmap edges.
+  std::size_t growth_rounds = 0;      // this query's node generation + enhancement rounds.
+  int distinct_deformations = 0;
+  double path_length = 0.0;
+  double seconds = 0.0;
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kNoPath;
+  std::string message;
+  PlannedPath path;
+  PlanStats stats;
+  bool solved() const { return status == PlanStatus::kSolved; }
+};
+
+// What a changed region re-opened.
+struct ChangeReport {
+  std::size_t nodes_marked = 0;
+  std::size_t edges_marked = 0;
+  bool full_reset = false;  // the region did not start at the roadmap's map version.
+};
+
+class RoadmapPlanner {
+ public:
+  enum class CheckState : std::uint8_t { kUnchecked, kFree, kBlocked };
+
+  struct Node {
+    std::uint32_t deformation = 0;  // index in deformations().
+    Pose X_WO = Pose::Identity();
+    CheckState state = CheckState::kUnchecked;
+    std::vector<std::uint32_t> edges;
+  };
+
+  // The local path from node a to node b: the rigid motion at a's deformation from a's placement
+  // through `via` to b's, then deformation path `path` (-1: same deformation) at b's placement.
+  struct Edge {
+    std::uint32_t a = 0, b = 0;
+    std::vector<Pose> via;
+    std::int64_t path = -1;
+    double length = 0.0;  // d_d + d_r, m.
+    CheckState state = CheckState::kUnchecked;
+    bool broken = false;  // its deformation path cannot be walked: blocked whatever the map.
+  };
+
+  // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
+  // @throws std::invalid_argument on bad options, bounds or resolution, with the reason.
+  RoadmapPlanner(const DeformationLibrary& library, const PlacementBounds& bounds,
+                 const RoadmapOptions& options, double map_resolution, std::uint64_t seed);
+  ~RoadmapPlanner();
+  RoadmapPlanner(const RoadmapPlanner&) = delete;
+  RoadmapPlanner& operator=(const RoadmapPlanner&) = delete;
+
+  // Answers one query in the world of `checker`. When the checker's map version differs from the
+  // roadmap's and no ApplyChange bridged it, every cached check is dropped first.
+  // @throws std::invalid_argument when the checker's resolution is not the roadmap's.
+  PlanResult Plan(const PlanQuery& query, const CollisionChecker& checker);
+
+  // Re-opens exactly the nodes and edges whose recorded cells overlap the region's boxes.
+  ChangeReport ApplyChange(const ChangedRegion& region);
+
+  std::size_t num_nodes() const { return nodes_.size(); }
+  std::size_t num_edges() const { return edges_.size(); }
+  std::size_t NumComponents() const;  // over edges not known to be blocked.
+  std::uint64_t map_version() const { return map_version_; }
+  std::size_t total_collision_checks() const { return total_checks_; }
+  const std::vector<Node>& nodes() const { return nodes_; }
+  const std::vector<Edge>& edges() const { return edges_; }
+  const DeformationSet& deformations() const { return deformations_; }
+  const PlacementBounds& bounds() const { return bounds_; }
+  const RoadmapOptions& options() const { return options_; }
+  double check_step() const { return check_step_; }
+  const CellIndex& cells() const { return *cells_; }
+
+  // Writes nodes, edges, their check states and cells, the query deformations and the map version
+  // to `path` safely (temporary file, checksum, rename). @throws std::runtime_error naming the cause.
+  void Save(const std::string& path) const;
+  // Loads a roadmap saved for the same library and bounds. @throws std::runtime_error when the file
+  // is truncated, corrupt, of another format version, or for another library.
+  static std::unique_ptr<RoadmapPlanner> Load(const std::string& path,
+                                              const DeformationLibrary& library,
+                                              const PlacementBounds& bounds,
+                                              const RoadmapOptions& options);
+
+  double map_resolution() const { return resolution_; }
+  std::uint64_t seed() const { return seed_; }
+
+ private:
+  class PlacementIndex;
+
+  void ResetAll();
+  std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                            const CollisionChecker& checker, std::uint32_t* deformation);
+  enum class Placed { kFree, kCollides, kOutside };
+  // One collision check (counted); kOutside when a surface point leaves the workspace.
+  Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
+                            const CollisionChecker& checker);
+  void AppendCells(const Shape& shape, const Pose& X_WO, std::vector<CellKey>* cells) const;
+  bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
+  bool CheckEdge(std::uint32_t e, const CollisionChecker& checker);
+  // Checks the local motion; on success fills *cells with the swept cells, on failure with the
+  // cells of the colliding configuration (empty when the deformation path itself is broken).
+  bool CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
+                   const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
+                   std::vector<CellKey>* cells, bool* broken);
+  void AppendMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
+                    const Pose& X_to, std::int64_t path, bool reverse, PlannedPath* out) const;
+  std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
+                        std::vector<CellKey> cells);
+  std::uint32_t AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via, std::int64_t path);
+  void Connect(std::uint32_t n);
+  bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
+  void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
+  bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
+  std::optional<std::vector<std::uint32_t>> ShortestPath(std::uint32_t start,
+                                                         std::uint32_t goal) const;
+  PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
+                        const CollisionChecker& checker);
+  Pose SamplePlacement();
+  double EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
+                    std::int64_t path) const;
+  std::int64_t PathBetween(std::uint32_t da, std::uint32_t db) const;
+  std::vector<std::uint32_t> AllowedDeformations() const;
+  std::uint32_t CellItemOfNode(std::uint32_t n) const { return 2 * n; }
+  std::uint32_t CellItemOfEdge(std::uint32_t e) const { return 2 * e + 1; }
+
+  const DeformationLibrary& library_;
+  PlacementBounds bounds_;
+  RoadmapOptions options_;
+  std::uint64_t seed_;
+  std::mt19937_64 rng_;
+  DeformationSet deformations_;
+  EquilibriumSolver solver_;
+  double radius_ = 0.0;      // m, the largest ShapeRadius of the library: scales rotations.
+  double check_step_ = 0.0;  // m.
+  std::unique_ptr<CellIndex> cells_;
+  std::vector<Node> nodes_;
+  std::vector<Edge> edges_;
+  std::vector<std::unique_ptr<PlacementIndex>> placement_index_;  // per deformation.
+  std::uint64_t map_version_ = 0;
+  double resolution_ = 0.0;
+  std::size_t total_checks_ = 0;
+  std::size_t query_edge_checks_ = 0;
+  std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
+  bool have_rigid_deformation_ = false;
+};
+
+}  // namespace deformd::planner

@@ -1,0 +1,792 @@
+#include "deformd/planner/roadmap/roadmap_planner.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+// nanoflann's dynamic index copies a partly initialised bounding box (harmless; GCC 12 warns).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <nanoflann.hpp>
+#pragma GCC diagnostic pop
+
+#include "deformd/planner/roadmap/placement.h"
+
+namespace deformd::planner {
+
+const char* ToString(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kSolved: return "solved";
+    case PlanStatus::kNoPath: return "no_path";
+    case PlanStatus::kInvalidStart: return "invalid_start";
+    case PlanStatus::kInvalidGoal: return "invalid_goal";
+  }
+  return "unknown";
+}
+
+// A KD tree (nanoflann) over the R^6 placement coordinates of the nodes of one deformation.
+class RoadmapPlanner::PlacementIndex {
+ public:
+  PlacementIndex() : tree_(6, *this, nanoflann::KDTreeSingleIndexAdaptorParams(12), 1u << 24) {}
+
+  void Add(std::uint32_t node, const Vector6d& p) {
+    std::array<double, 6> a;
+    for (int i = 0; i < 6; ++i) a[i] = p[i];
+    points_.push_back(a);
+    nodes_.push_back(node);
+    const auto i = static_cast<std::uint32_t>(points_.size() - 1);
+    tree_.addPoints(i, i);
+  }
+
+  // Appends up to k (node, squared embedding distance) pairs nearest p.
+  void Nearest(const Vector6d& p, std::size_t k,
+               std::vector<std::pair<std::uint32_t, double>>* out) const {
+    k = std::min(k, points_.size());
+    if (k == 0) return;
+    std::vector<std::uint32_t> idx(k);
+    std::vector<double> dist(k);
+    nanoflann::KNNResultSet<double, std::uint32_t> result(k);
+    result.init(idx.data(), dist.data());
+    const std::array<double, 6> q{p[0], p[1], p[2], p[3], p[4], p[5]};
+    tree_.findNeighbors(result, q.data(), nanoflann::SearchParams());
+    for (std::size_t i = 0; i < result.size(); ++i) out->emplace_back(nodes_[idx[i]], dist[i]);
+  }
+
+  std::size_t kdtree_get_point_count() const { return points_.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return points_[i][d]; }
+  template <class Bbox>
+  bool kdtree_get_bbox(Bbox&) const {
+    return false;
+  }
+
+ private:
+  std::vector<std::array<double, 6>> points_;
+  std::vector<std::uint32_t> nodes_;
+  nanoflann::KDTreeSingleIndexDynamicAdaptor<
+      nanoflann::L2_Simple_Adaptor<double, PlacementIndex, double, std::uint32_t>, PlacementIndex,
+      6, std::uint32_t>
+      tree_;
+};
+
+RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const PlacementBounds& bounds,
+                               const RoadmapOptions& options, double map_resolution,
+                               std::uint64_t seed)
+    : library_(library),
+      bounds_(bounds),
+      options_(options),
+      seed_(seed),
+      rng_(seed),
+      deformations_(library,
+                    options.check_step > 0.0 ? options.check_step : 0.5 * std::max(map_resolution, 1e-6)),
+      solver_(library.model()),
+      resolution_(map_resolution) {
+  if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
+  if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");
+  if (bounds.origin.isEmpty()) throw std::invalid_argument("placement origin bounds are empty");
+  if ((bounds.rpy_max.array() < bounds.rpy_min.array()).any()) {
+    throw std::invalid_argument("orientation bounds: a maximum is below its minimum");
+  }
+  if (options.placements_per_deformation < 1 || options.neighbors < 1 ||
+      options.enhancement_nodes < 0 || options.walk_reflections < 0 || options.walk_steps < 1 ||
+      options.check_step < 0.0 || options.cell_size < 0.0 || options.query_connections < 1 ||
+      options.shortcut_attempts < 0) {
+    throw std::invalid_argument(
+        "roadmap options: N, K, walk steps and query connections must be >= 1; M, reflections, "
+        "shortcut attempts, check step and cell size must be >= 0");
+  }
+  if (library.num_deformations() == 0) throw std::invalid_argument("the library holds no deformation");
+  check_step_ = deformations_.max_step();
+  cells_ = std::make_unique<CellIndex>(options.cell_size > 0.0 ? options.cell_size
+                                                               : std::max(4.0 * map_resolution, 0.02));
+  for (std::size_t i = 0; i < deformations_.size(); ++i) {
+    radius_ = std::max(radius_, deformations_.at(static_cast<std::uint32_t>(i)).radius);
+    placement_index_.push_back(std::make_unique<PlacementIndex>());
+  }
+}
+
+RoadmapPlanner::~RoadmapPlanner() = default;
+
+// ---------------------------------------------------------------------------------------------
+// Collision checks and cells.
+
+RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, const Shape& shape,
+                                                          const Pose& X_WO,
+                                                          const CollisionChecker& checker) {
+  ++total_checks_;
+  for (const auto& p : shape.vertices) {
+    if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+  }
+  for (const auto& p : shape.samples) {
+    if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+  }
+  return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
+}
+
+// The cells every triangle (or, without a mesh, every sample) touches, each grown by one check step
+// so that the cells also cover the motion between two checks.
+void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO,
+                                 std::vector<CellKey>* cells) const {
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
+  if (!shape.triangles.empty()) {
+    std::vector<Eigen::Vector3d> p(shape.vertices.size());
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = X_WO * shape.vertices[i];
+    for (const auto& t : shape.triangles) {
+      Box3 box(p[t[0]]);
+      box.extend(p[t[1]]);
+      box.extend(p[t[2]]);
+      cells_->CellsOfBox(Box3(box.min() - margin, box.max() + margin), cells);
+    }
+  }
+  for (const auto& s : shape.samples) {
+    const Eigen::Vector3d w = X_WO * s;
+    cells_->CellsOfBox(Box3(w - margin, w + margin), cells);
+  }
+}
+
+bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
+  Node& node = nodes_[n];
+  if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
+  const RoadmapDeformation& d = deformations_.at(node.deformation);
+  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
+  node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
+  std::vector<CellKey> cells;
+  if (placed != Placed::kOutside) AppendCells(d.shape, node.X_WO, &cells);
+  cells_->Set(CellItemOfNode(n), std::move(cells));
+  return node.state == CheckState::kFree;
+}
+
+bool RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
+                                 const std::vector<Pose>& via, const Pose& X_to, std::int64_t path,
+                                 const CollisionChecker& checker, std::vector<CellKey>* cells,
+                                 bool* broken) {
+  *broken = false;
+  cells->clear();
+  std::vector<CellKey> swept;
+  const RoadmapDeformation& d = deformations_.at(from_def);
+  auto fails = [&](std::uint64_t key, const Shape& shape, const Pose& X) {
+    const Placed placed = CheckConfiguration(key, shape, X, checker);
+    if (placed == Placed::kFree) {
+      AppendCells(shape, X, &swept);
+      return false;
+    }
+    if (placed == Placed::kOutside) {
+      *broken = true;  // the workspace does not change: this motion never becomes free.
+    } else {
+      AppendCells(shape, X, cells);
+    }
+    return true;
+  };
+  // §4.3 local planner: first the rigid motion at the start deformation.
+  Pose X0 = X_from;
+  for (std::size_t leg = 0; leg <= via.size(); ++leg) {
+    const Pose& X1 = leg < via.size() ? via[leg] : X_to;
+    const double bound = RigidMotionBound(X0, X1, d.radius);
+    const int steps = std::max(1, static_cast<int>(std::ceil(bound / check_step_)));
+    for (int i = 1; i <= steps; ++i) {
+      const Pose X = InterpolatePlacement(X0, X1, static_cast<double>(i) / steps);
+      if (fails(d.shape_key, d.shape, X)) return false;
+    }
+    X0 = X1;
+  }
+  // ... then the deformation path at the goal placement.
+  if (path >= 0) {
+    const auto p = static_cast<std::uint32_t>(path);
+    if (!deformations_.Prepare(p, solver_)) {
+      *broken = true;
+      cells->clear();
+      return false;
+    }
+    const DeformationPath& dp = deformations_.path(p);
+    const bool forward = dp.a == from_def;
+    const std::size_t n = dp.shapes.size();
+    for (std::size_t k = 1; k < n; ++k) {
+      const std::size_t i = forward ? k : n - 1 - k;
+      if (fails(dp.keys[i], dp.shapes[i], X_to)) return false;
+    }
+  }
+  *cells = std::move(swept);
+  return true;
+}
+
+bool RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker) {
+  if (edges_[e].state != CheckState::kUnchecked) return edges_[e].state == CheckState::kFree;
+  ++query_edge_checks_;
+  const Edge& edge = edges_[e];
+  std::vector<CellKey> cells;
+  bool broken = false;
+  const bool free = CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via,
+                                nodes_[edge.b].X_WO, edge.path, checker, &cells, &broken);
+  edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
+  edges_[e].broken = broken;
+  cells_->Set(CellItemOfEdge(e), std::move(cells));
+  return free;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Building the graph.
+
+std::int64_t RoadmapPlanner::PathBetween(std::uint32_t da, std::uint32_t db) const {
+  for (std::uint32_t p : deformations_.at(da).paths) {
+    if (deformations_.Other(p, da) == db) return p;
+  }
+  return -1;
+}
+
+double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
+                                  std::int64_t path) const {
+  double length = 0.0;
+  Pose X0 = nodes_[a].X_WO;
+  for (std::size_t leg = 0; leg <= via.size(); ++leg) {
+    const Pose& X1 = leg < via.size() ? via[leg] : nodes_[b].X_WO;
+    length += PlacementDistance(X0, X1, radius_);
+    X0 = X1;
+  }
+  if (path >= 0) length += deformations_.path(static_cast<std::uint32_t>(path)).distance;
+  return length;
+}
+
+std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
+                                      std::vector<CellKey> cells) {
+  const auto n = static_cast<std::uint32_t>(nodes_.size());
+  Node node;
+  node.deformation = deformation;
+  node.X_WO = X_WO;
+  node.state = state;
+  nodes_.push_back(std::move(node));
+  cells_->Set(CellItemOfNode(n), std::move(cells));
+  while (placement_index_.size() <= deformation) {
+    placement_index_.push_back(std::make_unique<PlacementIndex>());
+  }
+  placement_index_[deformation]->Add(n, PlacementCoordinates(X_WO, radius_));
+  return n;
+}
+
+std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via,
+                                      std::int64_t path) {
+  const auto e = static_cast<std::uint32_t>(edges_.size());
+  Edge edge;
+  edge.a = a;
+  edge.b = b;
+  edge.length = EdgeLength(a, b, via, path);
+  edge.via = std::move(via);
+  edge.path = path;
+  edges_.push_back(std::move(edge));
+  nodes_[a].edges.push_back(e);
+  nodes_[b].edges.push_back(e);
+  cells_->Clear(CellItemOfEdge(e));
+  return e;
+}
+
+// §4.3 node connection: the K nearest by d = d_d + d_r among the nodes of the same deformation and
+// of the deformations one deformation path away; edges stay unchecked until a search wants them.
+void RoadmapPlanner::Connect(std::uint32_t n) {
+  const std::uint32_t d = nodes_[n].deformation;
+  const Vector6d p = PlacementCoordinates(nodes_[n].X_WO, radius_);
+  const auto k = static_cast<std::size_t>(options_.neighbors);
+  std::vector<std::tuple<double, std::uint32_t, std::int64_t>> candidates;
+  std::vector<std::pair<std::uint32_t, double>> found;
+  auto gather = [&](std::uint32_t c, std::int64_t path, double dd) {
+    if (c >= placement_index_.size()) return;
+    found.clear();
+    placement_index_[c]->Nearest(p, k + 1, &found);
+    for (const auto& [m, dist2] : found) {
+      (void)dist2;
+      if (m == n || nodes_[m].state == CheckState::kBlocked) continue;
+      candidates.emplace_back(dd + PlacementDistance(nodes_[n].X_WO, nodes_[m].X_WO, radius_), m,
+                              path);
+    }
+  };
+  gather(d, -1, 0.0);
+  if (!options_.rigid) {
+    for (std::uint32_t path : deformations_.at(d).paths) {
+      const DeformationPath& dp = deformations_.path(path);
+      if (dp.prepared && !dp.valid) continue;
+      gather(deformations_.Other(path, d), path, dp.distance);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end());
+  std::size_t made = 0;
+  for (const auto& [dist, m, path] : candidates) {
+    (void)dist;
+    if (made >= k) break;
+    const bool exists = std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(), [&](auto e) {
+      return edges_[e].a == m || edges_[e].b == m;
+    });
+    if (exists) continue;
+    AddEdge(n, m, {}, path);
+    ++made;
+  }
+}
+
+Pose RoadmapPlanner::SamplePlacement() {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::Vector3d xyz, rpy;
+  for (int i = 0; i < 3; ++i) {
+    xyz[i] = bounds_.origin.min()[i] + unit(rng_) * (bounds_.origin.max()[i] - bounds_.origin.min()[i]);
+    rpy[i] = bounds_.rpy_min[i] + unit(rng_) * (bounds_.rpy_max[i] - bounds_.rpy_min[i]);
+  }
+  return PoseFromXyzRpy(xyz, rpy);
+}
+
+std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
+  if (options_.rigid) return {rigid_deformation_};
+  std::vector<std::uint32_t> all(deformations_.num_library());
+  std::iota(all.begin(), all.end(), 0u);
+  return all;
+}
+
+bool RoadmapPlanner::OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const {
+  if (total_checks_ - checks_at_start >= budget.max_collision_checks) return true;
+  if (nodes_.size() >= budget.max_nodes) return true;
+  return budget.deadline && std::chrono::steady_clock::now() >= *budget.deadline;
+}
+
+// §4.3 enhancement: a random walk at the node's deformation, in straight legs of at most
+// walk_steps steps (each moving no surface point more than a check step), reflected in a new
+// random direction when a step collides, up to walk_reflections times.
+void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& checker) {
+  const std::uint32_t d = nodes_[from].deformation;
+  const RoadmapDeformation& def = deformations_.at(d);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Pose X = nodes_[from].X_WO;
+  std::vector<Pose> legs;
+  std::vector<CellKey> swept;
+  for (int r = 0; r <= options_.walk_reflections; ++r) {
+    Vector6d u;
+    for (int i = 0; i < 6; ++i) u[i] = gauss(rng_);
+    u.normalize();
+    const double per_unit = u.head<3>().norm() + u.tail<3>().norm() * def.radius / radius_;
+    const double h = check_step_ / std::max(per_unit, 1e-12);
+    const Eigen::Vector3d dt = h * u.head<3>();
+    const Eigen::Vector3d dw = h * u.tail<3>() / radius_;
+    // Keep each leg's turn below π so the leg is the geodesic InterpolatePlacement reproduces.
+    const int max_steps = std::min(options_.walk_steps,
+                                   static_cast<int>(3.0 / std::max(dw.norm(), 1e-12)));
+    int taken = 0;
+    const Pose leg_start = X;
+    for (int s = 1; s <= max_steps; ++s) {
+      Pose next = Pose::Identity();
+      next.linear() = Eigen::AngleAxisd(s * dw.norm(), dw.normalized()).toRotationMatrix() *
+                      leg_start.linear();
+      if (dw.norm() <= 0.0) next.linear() = leg_start.linear();
+      next.translation() = leg_start.translation() + s * dt;
+      const Placed placed = CheckConfiguration(def.shape_key, def.shape, next, checker);
+      if (placed != Placed::kFree) break;
+      AppendCells(def.shape, next, &swept);
+      X = next;
+      taken = s;
+    }
+    if (taken > 0) legs.push_back(X);
+  }
+  if (legs.empty()) return;
+  legs.pop_back();  // the last leg ends at the new node.
+  std::vector<CellKey> node_cells;
+  AppendCells(def.shape, X, &node_cells);
+  const std::uint32_t n = AddNode(d, X, CheckState::kFree, std::move(node_cells));
+  const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
+  edges_[e].state = CheckState::kFree;
+  cells_->Set(CellItemOfEdge(e), std::move(swept));
+  Connect(n);
+}
+
+bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& budget,
+                          std::size_t checks_at_start) {
+  const std::vector<std::uint32_t> allowed = AllowedDeformations();
+  std::uniform_int_distribution<std::size_t> pick(0, allowed.size() - 1);
+  // §4.3 node generation: N collision-free placements of one deformation.
+  const std::uint32_t d = allowed[pick(rng_)];
+  const RoadmapDeformation& def = deformations_.at(d);
+  for (int i = 0; i < options_.placements_per_deformation; ++i) {
+    if (OutOfWork(budget, checks_at_start)) return false;
+    const Pose X = SamplePlacement();
+    if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
+    std::vector<CellKey> cells;
+    AppendCells(def.shape, X, &cells);
+    Connect(AddNode(d, X, CheckState::kFree, std::move(cells)));
+  }
+  // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
+  std::vector<char> allowed_mask(deformations_.size(), 0);
+  for (std::uint32_t a : allowed) allowed_mask[a] = 1;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int j = 0; j < options_.enhancement_nodes; ++j) {
+    if (OutOfWork(budget, checks_at_start)) return false;
+    std::vector<double> weight(nodes_.size(), 0.0);
+    double total = 0.0;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      if (nodes_[i].state != CheckState::kFree || !allowed_mask[nodes_[i].deformation]) continue;
+      std::size_t degree = 0;
+      for (auto e : nodes_[i].edges) degree += edges_[e].state != CheckState::kBlocked;
+      weight[i] = 1.0 / (static_cast<double>(degree) + 1.0);
+      total += weight[i];
+    }
+    if (total <= 0.0) break;
+    double r = unit(rng_) * total;
+    std::size_t chosen = 0;
+    for (; chosen + 1 < nodes_.size(); ++chosen) {
+      if (weight[chosen] > 0.0 && r < weight[chosen]) break;
+      r -= weight[chosen];
+    }
+    if (weight[chosen] <= 0.0) continue;
+    RandomWalk(static_cast<std::uint32_t>(chosen), checker);
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Search: fewest deformation changes first, then the shortest length (§4.3), over nodes and edges
+// not known to be blocked.
+
+std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint32_t start,
+                                                                       std::uint32_t goal) const {
+  using Cost = std::pair<int, double>;
+  const Cost kInf{std::numeric_limits<int>::max(), 0.0};
+  std::vector<Cost> best(nodes_.size(), kInf);
+  std::vector<std::uint32_t> via_edge(nodes_.size(), std::numeric_limits<std::uint32_t>::max());
+  using Entry = std::tuple<int, double, std::uint32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  best[start] = {0, 0.0};
+  open.emplace(0, 0.0, start);
+  while (!open.empty()) {
+    const auto [changes, length, n] = open.top();
+    open.pop();
+    if (Cost{changes, length} > best[n]) continue;
+    if (n == goal) break;
+    for (std::uint32_t e : nodes_[n].edges) {
+      const Edge& edge = edges_[e];
+      if (edge.state == CheckState::kBlocked) continue;
+      const std::uint32_t m = edge.a == n ? edge.b : edge.a;
+      if (nodes_[m].state == CheckState::kBlocked) continue;
+      const Cost c{changes + (nodes_[m].deformation != nodes_[n].deformation ? 1 : 0),
+                   length + edge.length};
+      if (c < best[m]) {
+        best[m] = c;
+        via_edge[m] = e;
+        open.emplace(c.first, c.second, m);
+      }
+    }
+  }
+  if (best[goal] == kInf) return std::nullopt;
+  std::vector<std::uint32_t> path_edges;
+  for (std::uint32_t n = goal; n != start;) {
+    const std::uint32_t e = via_edge[n];
+    path_edges.push_back(e);
+    n = edges_[e].a == n ? edges_[e].b : edges_[e].a;
+  }
+  std::reverse(path_edges.begin(), path_edges.end());
+  return path_edges;
+}
+
+std::size_t RoadmapPlanner::NumComponents() const {
+  std::vector<std::uint32_t> parent(nodes_.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (const Edge& e : edges_) {
+    if (e.state == CheckState::kBlocked) continue;
+    parent[find(e.a)] = find(e.b);
+  }
+  std::size_t count = 0;
+  for (std::uint32_t i = 0; i < nodes_.size(); ++i) count += find(i) == i;
+  return count;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Paths.
+
+void RoadmapPlanner::AppendMotion(std::uint32_t from_def, const Pose& X_from,
+                                  const std::vector<Pose>& via, const Pose& X_to, std::int64_t path,
+                                  bool reverse, PlannedPath* out) const {
+  std::vector<PathSegment> segments;
+  const RoadmapDeformation& d = deformations_.at(from_def);
+  Pose X0 = X_from;
+  for (std::size_t leg = 0; leg <= via.size(); ++leg) {
+    const Pose& X1 = leg < via.size() ? via[leg] : X_to;
+    if (RigidMotionBound(X0, X1, d.radius) > 0.0) {
+      PathSegment seg;
+      seg.kind = PathSegment::Kind::kRigid;
+      seg.states = {PathState{d.m, d.x, X0}, PathState{d.m, d.x, X1}};
+      segments.push_back(std::move(seg));
+    }
+    X0 = X1;
+  }
+  if (path >= 0) {
+    const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(path));
+    PathSegment seg;
+    seg.kind = PathSegment::Kind::kDeformation;
+    const std::size_t n = dp.x.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = dp.a == from_def ? k : n - 1 - k;
+      seg.states.push_back(PathState{dp.m[i], dp.x[i], X_to});
+    }
+    segments.push_back(std::move(seg));
+  }
+  if (reverse) {
+    std::reverse(segments.begin(), segments.end());
+    for (auto& s : segments) std::reverse(s.states.begin(), s.states.end());
+  }
+  for (auto& s : segments) out->segments.push_back(std::move(s));
+}
+
+// Shortens the node path greedily (from each node, the farthest later node that one valid local
+// motion reaches, if that is shorter), then concatenates the local paths.
+PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
+                                      const CollisionChecker& checker) {
+  std::vector<std::uint32_t> seq{start};
+  for (std::uint32_t e : edge_path) {
+    seq.push_back(edges_[e].a == seq.back() ? edges_[e].b : edges_[e].a);
+  }
+  std::vector<double> prefix{0.0};
+  for (std::uint32_t e : edge_path) prefix.push_back(prefix.back() + edges_[e].length);
+
+  PlannedPath out;
+  std::vector<std::uint32_t> kept{start};
+  int attempts = 0;
+  std::size_t i = 0;
+  const std::size_t k = seq.size() - 1;
+  while (i < k) {
+    std::size_t next = i + 1;
+    std::int64_t shortcut_path = -2;  // -2: follow the roadmap edge.
+    for (std::size_t j = k; j >= i + 2 && attempts < options_.shortcut_attempts; --j) {
+      const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
+      const std::int64_t path = da == db ? -1 : PathBetween(da, db);
+      if (da != db && (path < 0 || options_.rigid)) continue;
+      if (EdgeLength(seq[i], seq[j], {}, path) >= prefix[j] - prefix[i]) continue;
+      ++attempts;
+      std::vector<CellKey> cells;
+      bool broken = false;
+      if (CheckMotion(da, nodes_[seq[i]].X_WO, {}, nodes_[seq[j]].X_WO, path, checker, &cells,
+                      &broken)) {
+        next = j;
+        shortcut_path = path;
+        break;
+      }
+    }
+    if (shortcut_path != -2) {
+      AppendMotion(nodes_[seq[i]].deformation, nodes_[seq[i]].X_WO, {}, nodes_[seq[next]].X_WO,
+                   shortcut_path, false, &out);
+      out.length += EdgeLength(seq[i], seq[next], {}, shortcut_path);
+    } else {
+      const Edge& edge = edges_[edge_path[i]];
+      AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
+                   edge.path, edge.a != seq[i], &out);
+      out.length += edge.length;
+    }
+    kept.push_back(seq[next]);
+    i = next;
+  }
+  std::vector<std::uint32_t> defs;
+  for (std::uint32_t n : kept) defs.push_back(nodes_[n].deformation);
+  std::sort(defs.begin(), defs.end());
+  out.distinct_deformations =
+      static_cast<int>(std::unique(defs.begin(), defs.end()) - defs.begin());
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Queries and map changes.
+
+void RoadmapPlanner::ResetAll() {
+  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
+    nodes_[n].state = CheckState::kUnchecked;
+    cells_->Clear(CellItemOfNode(n));
+  }
+  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
+    if (edges_[e].broken) continue;
+    edges_[e].state = CheckState::kUnchecked;
+    cells_->Clear(CellItemOfEdge(e));
+  }
+}
+
+ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
+  ChangeReport report;
+  if (region.from_version != map_version_) {
+    ResetAll();
+    report.full_reset = true;
+    report.nodes_marked = nodes_.size();
+    report.edges_marked = edges_.size();
+    map_version_ = region.to_version;
+    return report;
+  }
+  for (std::uint32_t item : cells_->ItemsTouching(region.boxes)) {
+    if (item % 2 == 0) {
+      nodes_[item / 2].state = CheckState::kUnchecked;
+      ++report.nodes_marked;
+    } else {
+      edges_[item / 2].state = CheckState::kUnchecked;
+      ++report.edges_marked;
+    }
+    cells_->Clear(item);
+  }
+  map_version_ = region.to_version;
+  return report;
+}
+
+std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                                          const CollisionChecker& checker,
+                                          std::uint32_t* deformation) {
+  const ElasticModel& model = library_.model();
+  const auto& params = model.constraint_parameters();
+  std::ostringstream why;
+  if (m.size() != model.num_constraints()) {
+    why << "has " << m.size() << " constraint values; the " << model.type() << " takes "
+        << model.num_constraints();
+    return why.str();
+  }
+  for (int i = 0; i < m.size(); ++i) {
+    if (!std::isfinite(m[i]) || m[i] < params[i].min || m[i] > params[i].max) {
+      why << "constraint '" << params[i].name << "' = " << m[i] << " " << params[i].unit
+          << " is beyond its range [" << params[i].min << ", " << params[i].max << "]";
+      return why.str();
+    }
+  }
+  if (!X_WO.matrix().allFinite()) return "the object pose is not finite";
+  const std::uint32_t nearest = deformations_.NearestLibraryByConstraint(m, 1).front();
+  EquilibriumResult r = solver_.Solve(m, deformations_.at(nearest).x);
+  if (!r.converged()) r = solver_.SolveCold(m);
+  if (!r.converged()) return "no equilibrium found for these constraint values";
+  if (!r.stable) return "its equilibrium is unstable (the Hessian is not positive definite)";
+  if (!r.admissible()) {
+    why << "its equilibrium is beyond the elastic limit (largest |e| " << r.strains.max_stretch
+        << " against " << r.strains.stretch_limit << ", largest curvature "
+        << r.strains.max_curvature << " 1/m against " << r.strains.curvature_limit << ")";
+    return why.str();
+  }
+  // Reuse an earlier query's deformation when it is the same.
+  std::uint32_t d = static_cast<std::uint32_t>(deformations_.size());
+  const Shape shape = model.ComputeShape(r.x);
+  for (std::uint32_t i = static_cast<std::uint32_t>(deformations_.num_library());
+       i < deformations_.size(); ++i) {
+    if (deformations_.at(i).m == m && DeformationDistance(deformations_.at(i).shape, shape) < 1e-9) {
+      d = i;
+    }
+  }
+  if (d == deformations_.size()) d = deformations_.AddQueryDeformation(m, r.x);
+  const RoadmapDeformation& def = deformations_.at(d);
+  switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
+    case Placed::kOutside: return "the object leaves the workspace bounds there";
+    case Placed::kCollides: return "the object is in collision with the world there";
+    case Placed::kFree: break;
+  }
+  *deformation = d;
+  return {};
+}
+
+PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
+    throw std::invalid_argument("the map's resolution differs from the roadmap's");
+  }
+  if (checker.version() != map_version_) {
+    ResetAll();
+    map_version_ = checker.version();
+  }
+  const std::size_t checks0 = total_checks_;
+  query_edge_checks_ = 0;
+  PlanResult result;
+  auto finish = [&](PlanStatus status, std::string message) {
+    result.status = status;
+    result.message = std::move(message);
+    result.stats.nodes = nodes_.size();
+    result.stats.edges = edges_.size();
+    result.stats.components = NumComponents();
+    result.stats.collision_checks = total_checks_ - checks0;
+    result.stats.edges_checked = query_edge_checks_;
+    result.stats.distinct_deformations = result.path.distinct_deformations;
+    result.stats.path_length = result.path.length;
+    result.stats.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+  };
+
+  std::uint32_t ds = 0, dg = 0;
+  std::string why = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
+  if (!why.empty()) return finish(PlanStatus::kInvalidStart, "start " + why);
+  why = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
+  if (!why.empty()) return finish(PlanStatus::kInvalidGoal, "goal " + why);
+
+  if (options_.rigid) {
+    rigid_deformation_ = ds;
+    if (dg != ds) {
+      if (DeformationDistance(deformations_.at(ds).shape, deformations_.at(dg).shape) > check_step_) {
+        return finish(PlanStatus::kNoPath,
+                      "the goal's deformation differs from the start's and the object is held rigid");
+      }
+      dg = ds;
+    }
+  } else {
+    for (std::uint32_t q : {ds, dg}) {
+      for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
+               deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
+        deformations_.ConnectQueryDeformation(q, e, solver_);
+      }
+    }
+  }
+
+  // The query's nodes, and nodes of the library deformations they are joined to at the same
+  // placements (a pure deformation step away).
+  auto add_end = [&](std::uint32_t d, const Pose& X) {
+    std::vector<CellKey> cells;
+    AppendCells(deformations_.at(d).shape, X, &cells);
+    const std::uint32_t n = AddNode(d, X, CheckState::kFree, std::move(cells));
+    Connect(n);
+    if (!options_.rigid) {
+      const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
+      for (std::uint32_t p : paths) {
+        const std::uint32_t e = deformations_.Other(p, d);
+        const RoadmapDeformation& def = deformations_.at(e);
+        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
+        std::vector<CellKey> anchor_cells;
+        AppendCells(def.shape, X, &anchor_cells);
+        Connect(AddNode(e, X, CheckState::kFree, std::move(anchor_cells)));
+      }
+    }
+    return n;
+  };
+  const std::uint32_t start = add_end(ds, query.start_X_WO);
+  const std::uint32_t goal = add_end(dg, query.goal_X_WO);
+  if (std::none_of(nodes_[start].edges.begin(), nodes_[start].edges.end(),
+                   [&](auto e) { return edges_[e].a == goal || edges_[e].b == goal; }) &&
+      (dg == ds || PathBetween(ds, dg) >= 0)) {
+    AddEdge(start, goal, {}, ds == dg ? -1 : PathBetween(ds, dg));
+  }
+
+  // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
+  // the roadmap holds no candidate path.
+  while (true) {
+    const auto edge_path = ShortestPath(start, goal);
+    if (!edge_path) {
+      if (OutOfWork(query.budget, checks0)) break;
+      ++result.stats.growth_rounds;
+      Grow(checker, query.budget, checks0);
+      continue;
+    }
+    bool ok = true;
+    std::uint32_t at = start;
+    for (std::uint32_t e : *edge_path) {
+      at = edges_[e].a == at ? edges_[e].b : edges_[e].a;
+      if (!CheckNode(at, checker)) ok = false;
+    }
+    for (std::size_t i = 0; ok && i < edge_path->size(); ++i) {
+      // Check from both ends inwards: collisions near the query's ends show first.
+      const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
+      if (!CheckEdge((*edge_path)[j], checker)) ok = false;
+    }
+    if (ok) {
+      result.path = BuildPath(start, *edge_path, checker);
+      return finish(PlanStatus::kSolved, "solved");
+    }
+    if (OutOfWork(query.budget, checks0)) break;
+  }
+  return finish(PlanStatus::kNoPath, "no path within the work budget (roadmap kept for the next query)");
+}
+
+}  // namespace deformd::planner
