@@ -2,6 +2,13 @@
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
   src/geometry.cc
+  src/library/branch_guess.cc
+  src/library/checksum.cc
+  src/library/constraint_sequence.cc
+  src/library/deformation_index.cc
+  src/library/deformation_library.cc
+  src/library/library_file.cc
+  src/library/parallel_for.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC
