@@ -7,6 +7,13 @@ add_library(deformd_planner
   src/roadmap/placement.cc
   src/roadmap/planned_path.cc
   src/roadmap/roadmap_planner.cc
+  src/library/branch_guess.cc
+  src/library/checksum.cc
+  src/library/constraint_sequence.cc
+  src/library/deformation_index.cc
+  src/library/deformation_library.cc
+  src/library/library_file.cc
+  src/library/parallel_for.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC
