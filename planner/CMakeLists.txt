@@ -7,6 +7,7 @@ add_library(deformd_planner
   src/roadmap/placement.cc
   src/roadmap/planned_path.cc
   src/roadmap/roadmap_planner.cc
+  src/validation/path_validator.cc
   src/library/branch_guess.cc
   src/library/checksum.cc
   src/library/constraint_sequence.cc

@@ -1,6 +1,9 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_plan_offline.cc
   src/cli_version.cc
+  src/scenario_file.cc
+  src/scenario_run.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC

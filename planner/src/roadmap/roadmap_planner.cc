@@ -85,7 +85,7 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       rng_(seed),
       deformations_(library,
                     options.check_step > 0.0 ? options.check_step : 0.5 * std::max(map_resolution, 1e-6)),
-      solver_(library.model()),
+      solver_(library.model(), library.build_options().solver),
       resolution_(map_resolution) {
   if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
   if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");

@@ -11,5 +11,7 @@ namespace deformd::service {
 // A user-facing failure: main prints "deformctl: <what>" and exits with `code`.
 
 void AddVersionCommand(CLI::App& app, int& exit_code);
+// plan-offline: solve a scenario file end to end; exit 2 when no path, 3 when validation fails.
+void AddPlanOfflineCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service

@@ -1,0 +1,240 @@
+#include "deformd/planner/validation/path_validator.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <sstream>
+
+#include "deformd/planner/mechanics/equilibrium_solver.h"
+
+namespace deformd::planner {
+namespace {
+
+// Shape keys of the validator's own, never reused (its shapes are new at every step).
+std::uint64_t FreshKey() {
+  static std::atomic<std::uint64_t> next{0};
+  return (std::uint64_t{0xFFFF} << 48) | next.fetch_add(1);
+}
+
+double LargestMove(const Shape& a, const Shape& b) {
+  double d2 = 0.0;
+  for (std::size_t i = 0; i < a.samples.size() && i < b.samples.size(); ++i) {
+    d2 = std::max(d2, (a.samples[i] - b.samples[i]).squaredNorm());
+  }
+  for (std::size_t i = 0; i < a.vertices.size() && i < b.vertices.size(); ++i) {
+    d2 = std::max(d2, (a.vertices[i] - b.vertices[i]).squaredNorm());
+  }
+  return std::sqrt(d2);
+}
+
+double Reach(const Shape& s) {
+  double r2 = 0.0;
+  for (const auto& p : s.samples) r2 = std::max(r2, p.squaredNorm());
+  for (const auto& p : s.vertices) r2 = std::max(r2, p.squaredNorm());
+  return std::sqrt(r2);
+}
+
+class Walker {
+ public:
+  Walker(const ElasticModel& model, const CollisionChecker& checker, const Box3& workspace,
+         const ValidationOptions& options, ValidationReport* report)
+      : model_(model),
+        checker_(checker),
+        workspace_(workspace),
+        solver_(model),
+        report_(report),
+        max_move_(options.max_move > 0.0 ? options.max_move : 0.5 * checker.resolution()),
+        tolerance_(options.shape_tolerance > 0.0 ? options.shape_tolerance : max_move_),
+        max_halvings_(options.max_halvings) {}
+
+  bool Fail(std::size_t segment, const std::string& why) {
+    std::ostringstream out;
+    out << "segment " << segment << ": " << why;
+    report_->valid = false;
+    report_->reason = out.str();
+    return false;
+  }
+
+  // Is the equilibrium x at m acceptable (Definitions 3 and 4)? Fills *why when not.
+  bool Acceptable(const EquilibriumResult& r, std::string* why) {
+    ++report_->equilibria_solved;
+    if (!r.converged()) *why = "the equilibrium does not converge";
+    else if (!r.stable) *why = "the equilibrium is unstable";
+    else if (!r.admissible()) *why = "the equilibrium is beyond the elastic limit";
+    else return true;
+    return false;
+  }
+
+  bool Placed(const Shape& shape, const Pose& X_WO, std::string* why) {
+    ++report_->collision_checks;
+    for (const auto& p : shape.vertices) {
+      if (!workspace_.contains(X_WO * p)) {
+        *why = "the object leaves the workspace";
+        return false;
+      }
+    }
+    for (const auto& p : shape.samples) {
+      if (!workspace_.contains(X_WO * p)) {
+        *why = "the object leaves the workspace";
+        return false;
+      }
+    }
+    if (checker_.InCollision(FreshKey(), shape, X_WO)) {
+      *why = "the object collides with the world";
+      return false;
+    }
+    return true;
+  }
+
+  bool Start(const PathState& s) {
+    std::string why;
+    const EquilibriumResult r = solver_.Solve(s.m, s.x);
+    if (!Acceptable(r, &why)) return Fail(0, "start: " + why);
+    x_ = r.x;
+    m_ = s.m;
+    shape_ = model_.ComputeShape(x_);
+    const double gap = LargestMove(shape_, model_.ComputeShape(s.x));
+    report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
+    if (gap > tolerance_) return Fail(0, "start: the path's state is not an equilibrium at its m");
+    if (!Placed(shape_, s.X_WO, &why)) return Fail(0, "start: " + why);
+    X_ = s.X_WO;
+    return true;
+  }
+
+  // Rigid motion: translation linear, rotation about the fixed relative axis, at steps bounded by
+  // the motion of the farthest point.
+  bool Rigid(std::size_t index, const PathSegment& seg) {
+    const PathState& a = seg.states.front();
+    const PathState& b = seg.states.back();
+    if ((a.m - m_).norm() > 1e-9 || (b.m - a.m).norm() > 1e-9) {
+      return Fail(index, "a rigid segment changes the constraint values");
+    }
+    if (!Continues(index, a)) return false;
+    const Eigen::Matrix3d R = a.X_WO.rotation().transpose() * b.X_WO.rotation();
+    const Eigen::AngleAxisd turn(R);
+    const Eigen::Vector3d dp = b.X_WO.translation() - a.X_WO.translation();
+    const double bound = dp.norm() + std::abs(turn.angle()) * Reach(shape_);
+    const int n = std::max(1, static_cast<int>(std::ceil(bound / max_move_)));
+    report_->largest_move = std::max(report_->largest_move, bound / n);
+    std::string why;
+    for (int i = 1; i <= n; ++i) {
+      const double s = static_cast<double>(i) / n;
+      Pose X = Pose::Identity();
+      X.linear() = a.X_WO.rotation() * Eigen::AngleAxisd(s * turn.angle(), turn.axis()).matrix();
+      X.translation() = a.X_WO.translation() + s * dp;
+      if (!Placed(shape_, X, &why)) return Fail(index, why);
+    }
+    X_ = b.X_WO;
+    return true;
+  }
+
+  // Deformation at a fixed placement: continuation along the straight line of m, from the
+  // linear extrapolation of the last two states, halving the step until no point moves more
+  // than max_move.
+  bool Deform(std::size_t index, const PathSegment& seg) {
+    const PathState& a = seg.states.front();
+    const PathState& b = seg.states.back();
+    if (!Continues(index, a)) return false;
+    if (!(b.X_WO.matrix() - a.X_WO.matrix()).isZero(1e-9)) {
+      return Fail(index, "a deformation segment moves the object");
+    }
+    const Eigen::VectorXd m0 = a.m, m1 = b.m;
+    double s = 0.0;
+    double ds = 1.0 / std::max<std::size_t>(1, seg.states.size() - 1);
+    Eigen::VectorXd x_prev = x_, x_prev2;
+    double s_prev2 = -1.0;
+    std::string why;
+    while (s < 1.0) {
+      ds = std::min(ds, 1.0 - s);
+      int halvings = 0;
+      while (true) {
+        const double s_next = s + ds;
+        Eigen::VectorXd guess = x_prev;
+        if (s_prev2 >= 0.0) guess = x_prev + (x_prev - x_prev2) * (ds / (s - s_prev2));
+        const Eigen::VectorXd m = (1.0 - s_next) * m0 + s_next * m1;
+        const EquilibriumResult r = solver_.Solve(m, guess);
+        bool ok = Acceptable(r, &why);
+        Shape next;
+        double move = 0.0;
+        if (ok) {
+          next = model_.ComputeShape(r.x);
+          move = LargestMove(shape_, next);
+          ok = move <= max_move_;
+          if (!ok) why = "the shape jumps (another equilibrium branch)";
+        }
+        if (ok) {
+          report_->largest_move = std::max(report_->largest_move, move);
+          if (!Placed(next, a.X_WO, &why)) return Fail(index, why);
+          x_prev2 = x_prev;
+          s_prev2 = s;
+          x_prev = r.x;
+          s = s_next;
+          shape_ = std::move(next);
+          if (move < 0.25 * max_move_) ds *= 1.5;
+          break;
+        }
+        if (++halvings > max_halvings_) return Fail(index, why);
+        ds *= 0.5;
+      }
+    }
+    x_ = x_prev;
+    m_ = m1;
+    const double gap = LargestMove(shape_, model_.ComputeShape(b.x));
+    report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
+    if (gap > tolerance_) {
+      return Fail(index, "the re-solved shape at the segment's end is not the planner's");
+    }
+    return true;
+  }
+
+ private:
+  bool Continues(std::size_t index, const PathState& a) {
+    if ((a.m - m_).norm() > 1e-9 || !(a.X_WO.matrix() - X_.matrix()).isZero(1e-9)) {
+      return Fail(index, "the segment does not start where the previous one ended");
+    }
+    const double gap = LargestMove(shape_, model_.ComputeShape(a.x));
+    report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
+    if (gap > tolerance_) return Fail(index, "the segment starts on another equilibrium branch");
+    return true;
+  }
+
+  const ElasticModel& model_;
+  const CollisionChecker& checker_;
+  Box3 workspace_;
+  EquilibriumSolver solver_;
+  ValidationReport* report_;
+  double max_move_, tolerance_;
+  int max_halvings_;
+  Eigen::VectorXd x_, m_;
+  Shape shape_;
+  Pose X_ = Pose::Identity();
+};
+
+}  // namespace
+
+ValidationReport ValidatePath(const PlannedPath& path, const ElasticModel& model,
+                              const CollisionChecker& checker, const Box3& workspace,
+                              const ValidationOptions& options) {
+  ValidationReport report;
+  if (path.empty()) {
+    report.reason = "the path is empty";
+    return report;
+  }
+  for (std::size_t i = 0; i < path.segments.size(); ++i) {
+    if (path.segments[i].states.size() < 2) {
+      report.reason = "segment " + std::to_string(i) + " has fewer than two states";
+      return report;
+    }
+  }
+  Walker walker(model, checker, workspace, options, &report);
+  if (!walker.Start(path.front())) return report;
+  for (std::size_t i = 0; i < path.segments.size(); ++i) {
+    const PathSegment& seg = path.segments[i];
+    const bool ok = seg.kind == PathSegment::Kind::kRigid ? walker.Rigid(i, seg) : walker.Deform(i, seg);
+    if (!ok) return report;
+  }
+  report.valid = true;
+  return report;
+}
+
+}  // namespace deformd::planner

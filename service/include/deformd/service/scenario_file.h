@@ -1,0 +1,48 @@
+// Planning scenarios on disk (deploy/scenarios/*.yaml): the object, the obstacles (boxes and
+// meshes, rasterised to an OctoMap at a stated resolution), the workspace, the start and the goal,
+// and the planner's settings, as the paper's experiments (§5) describe them.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "deformd/perception/scene.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+
+namespace deformd::service {
+
+struct ScenarioEnd {
+  Eigen::VectorXd m;  // constraint values, in the object's units.
+  planner::Pose X_WO = planner::Pose::Identity();
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string file;         // the scenario file it came from.
+  std::string object_file;  // the object file, resolved against the scenario's folder.
+  planner::ObjectSpec object;
+  double resolution = 0.0;  // m, leaf size of the OctoMap the obstacles are rasterised into.
+  perception::Scene obstacles;
+  planner::PlacementBounds bounds;
+  ScenarioEnd start, goal;
+  planner::RoadmapOptions roadmap;
+  planner::LibraryBuildOptions library;
+  planner::WorkBudget budget;  // max_collision_checks and max_nodes; no deadline.
+  planner::MotionLimits limits;
+  double sample_rate_hz = 50.0;
+  std::uint64_t seed = 1;
+};
+
+// Reads and checks a scenario file. Unknown fields are refused, every field is checked.
+// @throws std::runtime_error naming the file and the field, e.g.
+//   "scenario plate.yaml: field 'start.m': expected 1 value(s) for the bezier_plate, got 2".
+Scenario LoadScenario(const std::string& path);
+
+}  // namespace deformd::service

@@ -1,0 +1,43 @@
+// What `deformctl plan-offline`, the scenario tests and the roadmap benchmark share: a scenario's
+// model, its library (given, cached or built), its rasterised world, and one planning run.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "deformd/perception/collision_checker.h"
+#include "deformd/perception/world_snapshot.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/planner/validation/path_validator.h"
+#include "deformd/service/scenario_file.h"
+
+namespace deformd::service {
+
+struct ScenarioLibrary {
+  std::shared_ptr<const planner::ElasticModel> model;
+  std::unique_ptr<planner::DeformationLibrary> library;
+  std::string source;  // "loaded", "cached" or "built".
+  std::string path;    // the file it came from or was saved to.
+  double seconds = 0.0;
+};
+
+// The folder cached libraries live in: $DEFORMD_CACHE_DIR, else $XDG_CACHE_HOME/deformd, else
+// $HOME/.cache/deformd, else ./.deformd-cache.
+std::string LibraryCacheFolder();
+
+// The library for the scenario's object: loaded from `library_path` when given (@throws
+// std::runtime_error when it does not load), else the cached file for this object and these build
+// options when it loads, else built now and saved to the cache.
+ScenarioLibrary ObtainLibrary(const Scenario& scenario, const std::optional<std::string>& library_path);
+
+// The scenario's obstacles rasterised into an OctoMap at its resolution, as a world snapshot
+// (version 1), optionally with `extra` boxes added to the scene.
+std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
+    const Scenario& scenario, const perception::Scene& extra = {},
+    const perception::WorldSnapshot* previous = nullptr);
+
+planner::PlanQuery ScenarioQuery(const Scenario& scenario);
+
+}  // namespace deformd::service

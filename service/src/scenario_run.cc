@@ -1,0 +1,98 @@
+#include "deformd/service/scenario_run.h"
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include "deformd/planner/library/checksum.h"
+#include "deformd/planner/mechanics/object_spec.h"
+
+namespace deformd::service {
+
+std::string LibraryCacheFolder() {
+  if (const char* dir = std::getenv("DEFORMD_CACHE_DIR"); dir && *dir) return dir;
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
+    return (std::filesystem::path(xdg) / "deformd").string();
+  }
+  if (const char* home = std::getenv("HOME"); home && *home) {
+    return (std::filesystem::path(home) / ".cache" / "deformd").string();
+  }
+  return ".deformd-cache";
+}
+
+ScenarioLibrary ObtainLibrary(const Scenario& scenario,
+                              const std::optional<std::string>& library_path) {
+  ScenarioLibrary out;
+  out.model = planner::MakeModel(scenario.object);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  if (library_path) {
+    out.library = std::make_unique<planner::DeformationLibrary>(
+        planner::DeformationLibrary::Load(*library_path, out.model));
+    out.source = "loaded";
+    out.path = *library_path;
+    out.seconds = seconds();
+    return out;
+  }
+  // The cache key covers the object's parameters and every build option that changes the result.
+  const planner::LibraryBuildOptions& o = scenario.library;
+  std::ostringstream key;
+  key << out.model->ParameterText() << "|samples=" << o.samples << "|neighbors=" << o.neighbors
+      << "|seed=" << o.seed << "|step=" << std::setprecision(17) << o.max_step_displacement;
+  std::ostringstream name;
+  name << out.model->type() << "-" << std::hex << std::setw(16) << std::setfill('0')
+       << planner::HashBytes(key.str()) << ".dlib";
+  const std::filesystem::path file = std::filesystem::path(LibraryCacheFolder()) / name.str();
+  out.path = file.string();
+  std::error_code ec;
+  if (std::filesystem::exists(file, ec)) {
+    try {
+      out.library = std::make_unique<planner::DeformationLibrary>(
+          planner::DeformationLibrary::Load(out.path, out.model));
+      out.source = "cached";
+      out.seconds = seconds();
+      return out;
+    } catch (const std::exception&) {
+      // A stale or damaged cache entry: rebuild it below.
+    }
+  }
+  planner::LibraryBuildOptions build = o;
+  build.jobs = 2;
+  out.library = std::make_unique<planner::DeformationLibrary>(planner::BuildLibrary(out.model, build));
+  out.source = "built";
+  out.seconds = seconds();
+  std::filesystem::create_directories(file.parent_path(), ec);
+  try {
+    out.library->Save(out.path);
+  } catch (const std::exception&) {
+    out.path.clear();  // an unwritable cache only costs the next run a rebuild.
+  }
+  return out;
+}
+
+std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
+    const Scenario& scenario, const perception::Scene& extra,
+    const perception::WorldSnapshot* previous) {
+  perception::Scene scene = scenario.obstacles;
+  scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
+  scene.meshes.insert(scene.meshes.end(), extra.meshes.begin(), extra.meshes.end());
+  perception::OccupancyMap map = perception::RasteriseScene(scene, scenario.resolution);
+  return perception::WorldSnapshot::Build(std::move(map), perception::Scene{},
+                                          perception::SnapshotOptions{}, previous);
+}
+
+planner::PlanQuery ScenarioQuery(const Scenario& scenario) {
+  planner::PlanQuery q;
+  q.start_m = scenario.start.m;
+  q.start_X_WO = scenario.start.X_WO;
+  q.goal_m = scenario.goal.m;
+  q.goal_X_WO = scenario.goal.X_WO;
+  q.budget = scenario.budget;
+  return q;
+}
+
+}  // namespace deformd::service
