@@ -2,6 +2,10 @@
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
   src/geometry.cc
+  src/mechanics/bezier_plate.cc
+  src/mechanics/equilibrium_solver.cc
+  src/mechanics/object_spec.cc
+  src/mechanics/plate_profile.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC

@@ -78,6 +78,14 @@ class ElasticModel {
   // Grasp frames for constraint m.
   virtual GraspFrames ComputeGraspFrames(const Eigen::VectorXd& m) const = 0;
 
+  // A characteristic generalised force (N, or N·m for angular coordinates) of this object, e.g. its
+  // bending stiffness over its length squared. The solver's gradient tolerance is relative to it.
+  virtual double force_scale() const { return 1.0; }
+
+  // A characteristic length (m) of the object, e.g. its rest length. Continuation derives its
+  // branch-jump threshold from it.
+  virtual double length_scale() const { return 1.0; }
+
   // A canonical text of every parameter that changes any result of this model (geometry,
   // material, discretisation, limits, ranges). Libraries store it and its hash.
   virtual std::string ParameterText() const = 0;

@@ -12,10 +12,16 @@
 namespace deformd::planner {
 
 struct SolverOptions {
+  // kNewton: Newton's method with Armijo backtracking on the sparse Hessian of the free coordinates,
+  // shifted by μI until its Cholesky factorisation succeeds where it is indefinite.
+  // kConjugateGradient: the paper's baseline (§4.2), Polak-Ribière+ with a Wolfe line search.
   enum class Method { kNewton, kConjugateGradient };
   Method method = Method::kNewton;
-  double gradient_tolerance = 1e-9;  // on the free-coordinate gradient norm, relative to model scale.
-  int max_iterations = 200;
+  // Converged when the largest free-coordinate gradient entry is at most this times
+  // (force_scale() + |energy| / length_scale()) of the model, or (Newton) when the predicted
+  // decrease is below the energy's rounding error.
+  double gradient_tolerance = 1e-9;
+  int max_iterations = 200;  // Newton iterations; the conjugate gradient gets 200 times as many.
 };
 
 struct EquilibriumResult {
@@ -36,6 +42,11 @@ struct EquilibriumResult {
 class EquilibriumSolver {
  public:
   EquilibriumSolver(const ElasticModel& model, SolverOptions options = {});
+  ~EquilibriumSolver();
+  EquilibriumSolver(EquilibriumSolver&&) noexcept;
+  EquilibriumSolver& operator=(EquilibriumSolver&&) noexcept;
+  EquilibriumSolver(const EquilibriumSolver&) = delete;
+  EquilibriumSolver& operator=(const EquilibriumSolver&) = delete;
 
   // Minimises the energy over the free coordinates from the warm start x0 (its fixed entries are
   // replaced by those m imposes). @pre m.size() == model.num_constraints().
@@ -44,14 +55,22 @@ class EquilibriumSolver {
   // Solve from the model's InitialGuess(m).
   EquilibriumResult SolveCold(const Eigen::VectorXd& m);
 
-  const ElasticModel& model() const { return model_; }
+  // Whether the Hessian of x on the free coordinates is positive definite (Definition 3).
+  bool IsStable(const Eigen::VectorXd& x);
+
+  const ElasticModel& model() const { return *model_; }
   const SolverOptions& options() const { return options_; }
 
  private:
-  const ElasticModel& model_;
+  EquilibriumResult SolveNewton(const Eigen::VectorXd& m, Eigen::VectorXd x);
+  EquilibriumResult SolveConjugateGradient(const Eigen::VectorXd& m, Eigen::VectorXd x);
+  void Finish(EquilibriumResult* result);
+  double GradientLimit(double energy) const;
+
+  const ElasticModel* model_;
   SolverOptions options_;
   struct Workspace;
-  std::shared_ptr<Workspace> workspace_;
+  std::unique_ptr<Workspace> workspace_;
 };
 
 // Outcome of following the straight line from m0 to m1 in constraint space.

@@ -1,0 +1,55 @@
+// The thin plate of paper §5.1: a profile S(u) in the x1-x3 plane as a Bézier curve, extruded along
+// its width W (x2), energy Eq. 3 by Simpson's rule, bent by pushing its held edges to a distance d.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "deformd/planner/mechanics/elastic_model.h"
+#include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/planner/mechanics/plate_profile.h"
+
+namespace deformd::planner {
+
+// State x = (P_0, ..., P_n), P_p = (x1, x3) of control point p (m), 2(n+1) entries. The constraint
+// m = (d) fixes P_0 = (0, 0) and P_n = (d, 0) (§5.1); the held edges are pinned (free tangents).
+// Immutable; copy/move as a value.
+class BezierPlate final : public ElasticModel {
+ public:
+  // @throws std::invalid_argument naming the field when `spec` is not a valid bezier_plate.
+  explicit BezierPlate(const ObjectSpec& spec);
+
+  std::string_view type() const override { return "bezier_plate"; }
+  const std::vector<ConstraintParameter>& constraint_parameters() const override {
+    return spec_.constraints;
+  }
+  int num_coordinates() const override { return 2 * (spec_.control_points); }
+  const std::vector<int>& fixed_indices() const override { return fixed_; }
+  void ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const override;
+  Eigen::VectorXd InitialGuess(const Eigen::VectorXd& m) const override;
+  double Energy(const Eigen::VectorXd& x) const override;
+  double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const override;
+  void Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const override;
+  StrainReport Strains(const Eigen::VectorXd& x) const override;
+  Shape ComputeShape(const Eigen::VectorXd& x) const override;
+  GraspFrames ComputeGraspFrames(const Eigen::VectorXd& m) const override;
+  std::string ParameterText() const override { return ObjectSpecText(spec_); }
+  double force_scale() const override;
+  double length_scale() const override { return spec_.length; }
+
+  // The rest state: control points evenly spaced on [0, L].
+  Eigen::VectorXd RestState() const;
+  // S(u) (m) in the x1-x3 plane. @pre 0 <= u <= 1.
+  Eigen::Vector2d ProfilePoint(const Eigen::VectorXd& x, double u) const;
+  const ObjectSpec& spec() const { return spec_; }
+
+ private:
+  ObjectSpec spec_;
+  internal::PlateSection plate_;
+  ElasticLimits limits_;
+  internal::ProfileQuadrature quad_;
+  std::vector<int> fixed_;
+  Eigen::Matrix<bool, -1, -1> pattern_;
+};
+
+}  // namespace deformd::planner

@@ -1,0 +1,78 @@
+// Eq. 3 of the paper for a profile curve that is linear in its 2-D control entries: the energy of a
+// thin plate bent along its length, its analytic gradient and Hessian, and the strains of
+// Definition 4. Shared by bezier_plate (§5.1) and spline_plate (§5.2).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include "deformd/planner/geometry.h"
+
+namespace deformd::planner::internal {
+
+// Plate constants of Eq. 3 (SI units).
+struct PlateSection {
+  double length = 0.0;     // L (m), rest length of the profile.
+  double width = 0.0;      // W (m).
+  double thickness = 0.0;  // h (m).
+  double youngs_modulus = 0.0;  // E (Pa).
+  double poisson_ratio = 0.0;   // ν.
+  // E·W·L / (2(1-ν²)), the factor in front of the integral of Eq. 3 (J).
+  double EnergyFactor() const {
+    return youngs_modulus * width * length / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
+  }
+  // Bending stiffness B = E·W·h³ / (12(1-ν²)) (N·m²).
+  double BendingStiffness() const {
+    return youngs_modulus * width * thickness * thickness * thickness /
+           (12.0 * (1.0 - poisson_ratio * poisson_ratio));
+  }
+};
+
+// Quadrature of Eq. 3 over u ∈ [0,1] for a curve S(u) = Σ_p φ_p(u) Q_p with 2-D control entries Q_p
+// stored at y[2p], y[2p+1]. Point s uses `entries_per_point` entries: entry[s*K+k] with basis
+// derivative values d1 = φ'_p(u_s), d2 = φ''_p(u_s).
+struct ProfileQuadrature {
+  int num_entries = 0;  // number of 2-D control entries Q_p.
+  int entries_per_point = 0;
+  std::vector<double> weight;  // du weight of each point.
+  std::vector<int> entry;
+  std::vector<double> d1;
+  std::vector<double> d2;
+  int num_points() const { return static_cast<int>(weight.size()); }
+};
+
+// Stretching e and curvature χ of Eq. 3 at one point, from S' = a and S'' = b (u-derivatives).
+struct ProfileStrain {
+  double stretch = 0.0;    // e = (‖S'‖² - L²) / (2L²).
+  double curvature = 0.0;  // χ = det(S', S'') / ‖S'‖³ (1/m).
+};
+ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double length);
+
+// Energy of Eq. 3; adds its gradient (size 2·num_entries) to *gradient when non-null.
+double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
+                     const Eigen::VectorXd& y, Eigen::VectorXd* gradient);
+
+// Adds the Hessian of Eq. 3 with respect to y to the dense symmetric *hessian.
+void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
+                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian);
+
+// Largest |e| and |χ| over the quadrature points.
+ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
+                             const Eigen::VectorXd& y);
+
+}  // namespace deformd::planner::internal
+
+namespace deformd::planner::internal {
+
+// The plate surface of a profile: `profile` (points in the x1-x3 plane, along u) extruded along x2
+// over [-W/2, W/2] with `across` rows. Samples and mesh vertices are the same grid, row-major in u.
+Shape BuildPlateShape(const std::vector<Eigen::Vector2d>& profile, double width, int across);
+
+// Copies the entries of the dense symmetric `dense` that `mask` marks into *sparse. Reuses the
+// sparse pattern (no allocation) when *sparse already has it.
+void AssignMasked(const Eigen::MatrixXd& dense, const Eigen::Matrix<bool, -1, -1>& mask,
+                  Eigen::SparseMatrix<double>* sparse);
+
+}  // namespace deformd::planner::internal

@@ -1,0 +1,138 @@
+#include "deformd/planner/mechanics/bezier_plate.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace deformd::planner {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double Binomial(int n, int k) {
+  double b = 1.0;
+  for (int i = 1; i <= k; ++i) b = b * (n - k + i) / i;
+  return b;
+}
+
+// Bernstein polynomial B_n^p(u); zero outside 0 <= p <= n.
+double Bernstein(int n, int p, double u) {
+  if (p < 0 || p > n) return 0.0;
+  return Binomial(n, p) * std::pow(u, p) * std::pow(1.0 - u, n - p);
+}
+
+}  // namespace
+
+BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
+  if (spec.type != ModelType::kBezierPlate) {
+    throw std::invalid_argument("type must be bezier_plate for a BezierPlate, got " +
+                                std::string(ModelTypeName(spec.type)));
+  }
+  ValidateObjectSpec(spec_);
+  plate_ = {spec_.length, spec_.width, spec_.thickness, spec_.youngs_modulus, spec_.poisson_ratio};
+  limits_ = DeriveElasticLimits(spec_);
+  const int n = spec_.control_points - 1;  // degree.
+  const int samples = spec_.simpson_points;
+  // Simpson's rule on [0,1] (§4.2): weights (1, 4, 2, ..., 4, 1)·Δu/3.
+  quad_.num_entries = n + 1;
+  quad_.entries_per_point = n + 1;
+  const double du = 1.0 / (samples - 1);
+  for (int s = 0; s < samples; ++s) {
+    const double u = s * du;
+    const double w = (s == 0 || s == samples - 1) ? 1.0 : (s % 2 == 1 ? 4.0 : 2.0);
+    quad_.weight.push_back(w * du / 3.0);
+    for (int p = 0; p <= n; ++p) {
+      quad_.entry.push_back(p);
+      quad_.d1.push_back(n * (Bernstein(n - 1, p - 1, u) - Bernstein(n - 1, p, u)));
+      quad_.d2.push_back(n * (n - 1) *
+                         (Bernstein(n - 2, p - 2, u) - 2.0 * Bernstein(n - 2, p - 1, u) +
+                          Bernstein(n - 2, p, u)));
+    }
+  }
+  fixed_ = {0, 1, 2 * n, 2 * n + 1};
+  pattern_ = Eigen::Matrix<bool, -1, -1>::Constant(2 * (n + 1), 2 * (n + 1), true);
+}
+
+void BezierPlate::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const {
+  const int n = spec_.control_points - 1;
+  (*x)[0] = 0.0;
+  (*x)[1] = 0.0;
+  (*x)[2 * n] = m[0];
+  (*x)[2 * n + 1] = 0.0;
+}
+
+Eigen::VectorXd BezierPlate::RestState() const {
+  const int n = spec_.control_points - 1;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * (n + 1));
+  for (int p = 0; p <= n; ++p) x[2 * p] = spec_.length * p / n;
+  return x;
+}
+
+Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
+  // Control points on a half sine arch over [0, d] whose length is about L, bulging towards +x3:
+  // the natural first buckling mode, so Newton lands on the upper branch.
+  const int n = spec_.control_points - 1;
+  const double d = m[0];
+  const double L = spec_.length;
+  const double amplitude = d < L ? (2.0 * d / kPi) * std::sqrt(L / d - 1.0) : 0.0;
+  Eigen::VectorXd x(2 * (n + 1));
+  for (int p = 0; p <= n; ++p) {
+    x[2 * p] = d * p / n;
+    x[2 * p + 1] = amplitude * std::sin(kPi * p / n);
+  }
+  ApplyConstraint(m, &x);
+  return x;
+}
+
+double BezierPlate::Energy(const Eigen::VectorXd& x) const {
+  return internal::ProfileEnergy(quad_, plate_, x, nullptr);
+}
+
+double BezierPlate::EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const {
+  gradient->setZero(x.size());
+  return internal::ProfileEnergy(quad_, plate_, x, gradient);
+}
+
+void BezierPlate::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const {
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(x.size(), x.size());
+  internal::AddProfileHessian(quad_, plate_, x, &dense);
+  internal::AssignMasked(dense, pattern_, hessian);
+}
+
+StrainReport BezierPlate::Strains(const Eigen::VectorXd& x) const {
+  const internal::ProfileStrain largest = internal::LargestStrains(quad_, plate_, x);
+  StrainReport report;
+  report.max_stretch = largest.stretch;
+  report.max_curvature = largest.curvature;
+  report.stretch_limit = limits_.max_stretch;
+  report.curvature_limit = limits_.max_curvature;
+  return report;
+}
+
+Eigen::Vector2d BezierPlate::ProfilePoint(const Eigen::VectorXd& x, double u) const {
+  const int n = spec_.control_points - 1;
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();
+  for (int p = 0; p <= n; ++p) point += Bernstein(n, p, u) * x.segment<2>(2 * p);
+  return point;
+}
+
+Shape BezierPlate::ComputeShape(const Eigen::VectorXd& x) const {
+  std::vector<Eigen::Vector2d> profile;
+  profile.reserve(static_cast<std::size_t>(spec_.samples_along));
+  for (int i = 0; i < spec_.samples_along; ++i) {
+    profile.push_back(ProfilePoint(x, static_cast<double>(i) / (spec_.samples_along - 1)));
+  }
+  return internal::BuildPlateShape(profile, spec_.width, spec_.samples_across);
+}
+
+GraspFrames BezierPlate::ComputeGraspFrames(const Eigen::VectorXd& m) const {
+  // Both actuators hold an edge parallel to x2; A2 sits at (d, 0, 0), orientation as A1.
+  GraspFrames frames;
+  frames.X_OA2.translation() = Eigen::Vector3d(m[0], 0.0, 0.0);
+  return frames;
+}
+
+double BezierPlate::force_scale() const {
+  return plate_.BendingStiffness() / (spec_.length * spec_.length);
+}
+
+}  // namespace deformd::planner

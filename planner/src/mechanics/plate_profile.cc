@@ -1,0 +1,190 @@
+#include "deformd/planner/mechanics/plate_profile.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace deformd::planner::internal {
+namespace {
+
+using Vector4 = Eigen::Matrix<double, 4, 1>;
+using Matrix4 = Eigen::Matrix<double, 4, 4>;
+
+// S'(u_s), S''(u_s) of point s.
+void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s, Eigen::Vector2d* a,
+                 Eigen::Vector2d* b) {
+  a->setZero();
+  b->setZero();
+  const int k0 = s * quad.entries_per_point;
+  for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
+    const Eigen::Vector2d q(y[2 * quad.entry[k]], y[2 * quad.entry[k] + 1]);
+    *a += quad.d1[k] * q;
+    *b += quad.d2[k] * q;
+  }
+}
+
+// Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its derivatives with respect to
+// z = (S'_1, S'_3, S''_1, S''_3). `hessian` may be null.
+double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
+                 Vector4* gradient, Matrix4* hessian) {
+  const double L2 = plate.length * plate.length;
+  const double h = plate.thickness;
+  const double c = h * h * h / 12.0;
+  const double s = a.squaredNorm();
+  const double e = (s - L2) / (2.0 * L2);
+  const double det = a.x() * b.y() - a.y() * b.x();
+  const double g = std::pow(s, -1.5);  // ‖S'‖⁻³: the exponent 3/2 applies to ‖S'‖² (DESIGN.md §3).
+  const double chi = det * g;
+
+  Vector4 de = Vector4::Zero();
+  de.head<2>() = a / L2;
+  Vector4 ddet(b.y(), -b.x(), -a.y(), a.x());
+  Vector4 dg = Vector4::Zero();
+  dg.head<2>() = -3.0 * std::pow(s, -2.5) * a;
+  const Vector4 dchi = g * ddet + det * dg;
+  *gradient = 2.0 * h * e * de + 2.0 * c * chi * dchi;
+  if (hessian != nullptr) {
+    Matrix4 d2e = Matrix4::Zero();
+    d2e.topLeftCorner<2, 2>().diagonal().setConstant(1.0 / L2);
+    Matrix4 d2det = Matrix4::Zero();  // ∂²det/∂a∂b.
+    d2det(0, 3) = d2det(3, 0) = 1.0;
+    d2det(1, 2) = d2det(2, 1) = -1.0;
+    Matrix4 d2g = Matrix4::Zero();
+    d2g.topLeftCorner<2, 2>() = -3.0 * std::pow(s, -2.5) * Eigen::Matrix2d::Identity() +
+                                15.0 * std::pow(s, -3.5) * a * a.transpose();
+    const Matrix4 d2chi =
+        g * d2det + ddet * dg.transpose() + dg * ddet.transpose() + det * d2g;
+    *hessian = 2.0 * h * (de * de.transpose() + e * d2e) +
+               2.0 * c * (dchi * dchi.transpose() + chi * d2chi);
+  }
+  return h * e * e + c * chi * chi;
+}
+
+}  // namespace
+
+ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double length) {
+  const double s = a.squaredNorm();
+  ProfileStrain strain;
+  strain.stretch = (s - length * length) / (2.0 * length * length);
+  strain.curvature = (a.x() * b.y() - a.y() * b.x()) * std::pow(s, -1.5);
+  return strain;
+}
+
+double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
+                     const Eigen::VectorXd& y, Eigen::VectorXd* gradient) {
+  const double factor = plate.EnergyFactor();
+  double energy = 0.0;
+  Eigen::Vector2d a, b;
+  Vector4 dz;
+  for (int s = 0; s < quad.num_points(); ++s) {
+    Derivatives(quad, y, s, &a, &b);
+    const double w = factor * quad.weight[s];
+    energy += w * Integrand(a, b, plate, &dz, nullptr);
+    if (gradient == nullptr) continue;
+    const int k0 = s * quad.entries_per_point;
+    for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
+      const int p = quad.entry[k];
+      (*gradient)[2 * p] += w * (quad.d1[k] * dz[0] + quad.d2[k] * dz[2]);
+      (*gradient)[2 * p + 1] += w * (quad.d1[k] * dz[1] + quad.d2[k] * dz[3]);
+    }
+  }
+  return energy;
+}
+
+void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
+                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian) {
+  const double factor = plate.EnergyFactor();
+  const int K = quad.entries_per_point;
+  Eigen::Vector2d a, b;
+  Vector4 dz;
+  Matrix4 hz;
+  // Rows of the chain rule: for entry k, ∂z/∂Q_p = [d1 I; d2 I]; J_k (4×2) = [d1 I; d2 I].
+  Eigen::Matrix<double, 2, 4> JtH;
+  for (int s = 0; s < quad.num_points(); ++s) {
+    Derivatives(quad, y, s, &a, &b);
+    Integrand(a, b, plate, &dz, &hz);
+    hz *= factor * quad.weight[s];
+    const int k0 = s * K;
+    for (int i = k0; i < k0 + K; ++i) {
+      // J_iᵀ H, 2×4.
+      JtH = quad.d1[i] * hz.topRows<2>() + quad.d2[i] * hz.bottomRows<2>();
+      const int p = quad.entry[i];
+      for (int j = k0; j < k0 + K; ++j) {
+        const int q = quad.entry[j];
+        hessian->block<2, 2>(2 * p, 2 * q) +=
+            quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
+      }
+    }
+  }
+}
+
+ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
+                             const Eigen::VectorXd& y) {
+  ProfileStrain largest;
+  Eigen::Vector2d a, b;
+  for (int s = 0; s < quad.num_points(); ++s) {
+    Derivatives(quad, y, s, &a, &b);
+    const ProfileStrain here = StrainAt(a, b, plate.length);
+    largest.stretch = std::max(largest.stretch, std::abs(here.stretch));
+    largest.curvature = std::max(largest.curvature, std::abs(here.curvature));
+  }
+  return largest;
+}
+
+}  // namespace deformd::planner::internal
+
+namespace deformd::planner::internal {
+
+Shape BuildPlateShape(const std::vector<Eigen::Vector2d>& profile, double width, int across) {
+  Shape shape;
+  const int along = static_cast<int>(profile.size());
+  shape.vertices.reserve(static_cast<std::size_t>(along * across));
+  for (int i = 0; i < along; ++i) {
+    for (int j = 0; j < across; ++j) {
+      const double x2 = width * (static_cast<double>(j) / (across - 1) - 0.5);
+      shape.vertices.emplace_back(profile[i].x(), x2, profile[i].y());
+    }
+  }
+  shape.samples = shape.vertices;
+  shape.triangles.reserve(static_cast<std::size_t>(2 * (along - 1) * (across - 1)));
+  for (int i = 0; i + 1 < along; ++i) {
+    for (int j = 0; j + 1 < across; ++j) {
+      const int v00 = i * across + j, v01 = v00 + 1, v10 = v00 + across, v11 = v10 + 1;
+      // Normal +x3 for the flat plate: (x1 step) × (x2 step).
+      shape.triangles.emplace_back(v00, v10, v11);
+      shape.triangles.emplace_back(v00, v11, v01);
+    }
+  }
+  shape.UpdateBounds();
+  return shape;
+}
+
+void AssignMasked(const Eigen::MatrixXd& dense, const Eigen::Matrix<bool, -1, -1>& mask,
+                  Eigen::SparseMatrix<double>* sparse) {
+  const Eigen::Index n = dense.rows();
+  const Eigen::Index nnz = mask.count();
+  bool same_pattern = sparse->rows() == n && sparse->cols() == n &&
+                      sparse->nonZeros() == nnz && sparse->isCompressed();
+  for (Eigen::Index c = 0; same_pattern && c < n; ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(*sparse, c); it; ++it) {
+      if (!mask(it.row(), c)) {
+        same_pattern = false;
+        break;
+      }
+      it.valueRef() = dense(it.row(), c);
+    }
+  }
+  if (!same_pattern) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(static_cast<std::size_t>(nnz));
+    for (Eigen::Index c = 0; c < n; ++c) {
+      for (Eigen::Index r = 0; r < n; ++r) {
+        if (mask(r, c)) triplets.emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
+      }
+    }
+    sparse->resize(n, n);
+    sparse->setFromTriplets(triplets.begin(), triplets.end());
+    sparse->makeCompressed();
+  }
+}
+
+}  // namespace deformd::planner::internal

@@ -1,0 +1,7 @@
+# planner/mechanics: models against finite differences and closed forms, the equilibrium solver.
+deformd_add_test(NAME planner_mechanics_object_spec_test SOURCES object_spec_test.cc
+                 LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_mechanics_bezier_plate_test SOURCES bezier_plate_test.cc
+                 LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_mechanics_equilibrium_solver_test SOURCES equilibrium_solver_test.cc
+                 LIBS deformd::planner LABELS unit)
