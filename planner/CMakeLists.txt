@@ -15,6 +15,10 @@ add_library(deformd_planner
   src/library/deformation_library.cc
   src/library/library_file.cc
   src/library/parallel_for.cc
+  src/mechanics/bezier_plate.cc
+  src/mechanics/equilibrium_solver.cc
+  src/mechanics/object_spec.cc
+  src/mechanics/plate_profile.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC

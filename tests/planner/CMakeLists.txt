@@ -1,2 +1,4 @@
 deformd_add_test(NAME planner_geometry_test SOURCES geometry_test.cc LIBS deformd::planner LABELS unit)
 add_subdirectory(library)
+add_subdirectory(mechanics)
+add_subdirectory(roadmap)
