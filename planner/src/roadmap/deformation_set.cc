@@ -174,12 +174,24 @@ bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
     path.x = {from.x, to.x};
     path.shapes = {from.shape, to.shape};
   } else {
+    // Walk from the query's state to e's; when that fails (a straight, symmetric state pushed past
+    // buckling stays on the unstable straight branch), walk from e's state back to the query's m
+    // and accept it when it ends on the query's shape.
     ContinuationOptions options;
     options.steps = std::max(2, static_cast<int>(std::ceil(distance / max_step_)));
     ContinuationResult walk = FollowConstraintPath(solver, from.m, from.x, to.m, options);
-    if (walk.status != ContinuationResult::Status::kOk || walk.states.size() < 2) return false;
-    const Shape end = model().ComputeShape(walk.states.back());
-    if (DeformationDistance(end, to.shape) > max_step_) return false;  // another branch.
+    bool reversed = false;
+    if (walk.status != ContinuationResult::Status::kOk || walk.states.size() < 2 ||
+        DeformationDistance(model().ComputeShape(walk.states.back()), to.shape) > max_step_) {
+      walk = FollowConstraintPath(solver, to.m, to.x, from.m, options);
+      if (walk.status != ContinuationResult::Status::kOk || walk.states.size() < 2) return false;
+      if (DeformationDistance(model().ComputeShape(walk.states.back()), from.shape) > max_step_) {
+        return false;  // another branch.
+      }
+      std::reverse(walk.states.begin(), walk.states.end());
+      reversed = true;
+    }
+    (void)reversed;
     const double n = static_cast<double>(walk.states.size() - 1);
     for (std::size_t i = 0; i < walk.states.size(); ++i) {
       const double s = static_cast<double>(i) / n;

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
@@ -139,20 +140,29 @@ class Walker {
       return Fail(index, "a deformation segment moves the object");
     }
     const Eigen::VectorXd m0 = a.m, m1 = b.m;
+    // Warm starts blend the planner's two states that bracket s (the re-solved shapes must still
+    // be converged, stable, admissible and continuous on their own: the blend only picks the branch).
+    const Eigen::VectorXd dm = m1 - m0;
+    const double dm2 = std::max(dm.squaredNorm(), 1e-300);
+    std::vector<double> at;
+    for (const PathState& st : seg.states) at.push_back((st.m - m0).dot(dm) / dm2);
+    auto guess_at = [&](double s) {
+      std::size_t k = 0;
+      while (k + 2 < at.size() && at[k + 1] < s) ++k;
+      const double w = at[k + 1] > at[k] ? std::clamp((s - at[k]) / (at[k + 1] - at[k]), 0.0, 1.0) : 1.0;
+      return Eigen::VectorXd((1.0 - w) * seg.states[k].x + w * seg.states[k + 1].x);
+    };
     double s = 0.0;
-    double ds = 1.0 / std::max<std::size_t>(1, seg.states.size() - 1);
-    Eigen::VectorXd x_prev = x_, x_prev2;
-    double s_prev2 = -1.0;
+    double ds = 1.0 / static_cast<double>(std::max<std::size_t>(1, seg.states.size() - 1));
+    Eigen::VectorXd x_prev = x_;
     std::string why;
     while (s < 1.0) {
       ds = std::min(ds, 1.0 - s);
       int halvings = 0;
       while (true) {
-        const double s_next = s + ds;
-        Eigen::VectorXd guess = x_prev;
-        if (s_prev2 >= 0.0) guess = x_prev + (x_prev - x_prev2) * (ds / (s - s_prev2));
+        const double s_next = std::min(1.0, s + ds);
         const Eigen::VectorXd m = (1.0 - s_next) * m0 + s_next * m1;
-        const EquilibriumResult r = solver_.Solve(m, guess);
+        const EquilibriumResult r = solver_.Solve(m, guess_at(s_next));
         bool ok = Acceptable(r, &why);
         Shape next;
         double move = 0.0;
@@ -165,15 +175,13 @@ class Walker {
         if (ok) {
           report_->largest_move = std::max(report_->largest_move, move);
           if (!Placed(next, a.X_WO, &why)) return Fail(index, why);
-          x_prev2 = x_prev;
-          s_prev2 = s;
           x_prev = r.x;
           s = s_next;
           shape_ = std::move(next);
           if (move < 0.25 * max_move_) ds *= 1.5;
           break;
         }
-        if (++halvings > max_halvings_) return Fail(index, why);
+        if (++halvings > max_halvings_ || ds < 1e-9) return Fail(index, why);
         ds *= 0.5;
       }
     }
