@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "deformd/planner/mechanics/bezier_plate.h"
+#include "deformd/planner/mechanics/spline_plate.h"
 
 namespace deformd::planner {
 namespace {
@@ -215,6 +216,7 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kBezierPlate:
       return std::make_shared<const BezierPlate>(spec);
     case ModelType::kSplinePlate:
+      return std::make_shared<const SplinePlate>(spec);
     case ModelType::kSpringPipe:
     case ModelType::kElasticRod:
       break;
@@ -242,7 +244,7 @@ ObjectSpec PaperSplinePlate() {
   ObjectSpec spec = PaperSteelPlate();
   spec.name = "paper-spline-plate";
   spec.type = ModelType::kSplinePlate;
-  spec.segments = 3;
+  spec.segments = 4;
   spec.gauss_points = 5;
   spec.constraints = {{"xi1", "m", 0.3, 0.5}, {"xi3", "m", -0.15, 0.15}, {"theta", "rad", -1.0, 1.0}};
   return spec;

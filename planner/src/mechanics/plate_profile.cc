@@ -24,11 +24,12 @@ void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s,
 
 // Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its derivatives with respect to
 // z = (S'_1, S'_3, S''_1, S''_3). `hessian` may be null.
+// `stretch_scale` and `bend_scale` weight the two terms.
 double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
-                 Vector4* gradient, Matrix4* hessian) {
+                 double stretch_scale, double bend_scale, Vector4* gradient, Matrix4* hessian) {
   const double L2 = plate.length * plate.length;
-  const double h = plate.thickness;
-  const double c = h * h * h / 12.0;
+  const double h = plate.thickness * stretch_scale;
+  const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
   const double s = a.squaredNorm();
   const double e = (s - L2) / (2.0 * L2);
   const double det = a.x() * b.y() - a.y() * b.x();
@@ -59,6 +60,10 @@ double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Plate
   return h * e * e + c * chi * chi;
 }
 
+double StretchWeight(const ProfileQuadrature& quad, int s) {
+  return quad.stretch_weight.empty() ? quad.weight[s] : quad.stretch_weight[s];
+}
+
 }  // namespace
 
 ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double length) {
@@ -77,8 +82,8 @@ double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
   Vector4 dz;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
-    const double w = factor * quad.weight[s];
-    energy += w * Integrand(a, b, plate, &dz, nullptr);
+    const double w = factor;
+    energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, nullptr);
     if (gradient == nullptr) continue;
     const int k0 = s * quad.entries_per_point;
     for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
@@ -101,8 +106,8 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
   Eigen::Matrix<double, 2, 4> JtH;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
-    Integrand(a, b, plate, &dz, &hz);
-    hz *= factor * quad.weight[s];
+    Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, &hz);
+    hz *= factor;
     const int k0 = s * K;
     for (int i = k0; i < k0 + K; ++i) {
       // J_iᵀ H, 2×4.

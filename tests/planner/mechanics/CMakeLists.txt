@@ -5,3 +5,5 @@ deformd_add_test(NAME planner_mechanics_bezier_plate_test SOURCES bezier_plate_t
                  LIBS deformd::planner LABELS unit)
 deformd_add_test(NAME planner_mechanics_equilibrium_solver_test SOURCES equilibrium_solver_test.cc
                  LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_mechanics_spline_plate_test SOURCES spline_plate_test.cc
+                 LIBS deformd::planner LABELS unit)

@@ -77,7 +77,7 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec);
 
 // The objects shipped in deploy/objects/, as specs (the YAML files hold the same values).
 ObjectSpec PaperSteelPlate();   // §5.1: 0.5 m × 0.2 m × 0.5 mm steel, 10-point Bézier, d.
-ObjectSpec PaperSplinePlate();  // §5.2: the same sheet as a 3-segment (4-point) Hermite spline.
+ObjectSpec PaperSplinePlate();  // §5.2: the same sheet as a 4-segment Hermite spline.
 ObjectSpec PaperPipe();         // §5.3: 32×3×3 lattice.
 ObjectSpec Cable();             // a 1 m cable as a 50-edge discrete elastic rod.
 

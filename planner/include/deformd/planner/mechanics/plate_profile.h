@@ -36,7 +36,10 @@ struct PlateSection {
 struct ProfileQuadrature {
   int num_entries = 0;  // number of 2-D control entries Q_p.
   int entries_per_point = 0;
-  std::vector<double> weight;  // du weight of each point.
+  std::vector<double> weight;  // du weight of each point for the bending term h³/12 χ².
+  // du weight of each point for the stretching term h e²; empty = `weight`. A lower-order rule
+  // here is selective reduced integration, which keeps a low-order curve from membrane locking.
+  std::vector<double> stretch_weight;
   std::vector<int> entry;
   std::vector<double> d1;
   std::vector<double> d2;
