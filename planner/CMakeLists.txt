@@ -7,6 +7,7 @@ add_library(deformd_planner
   src/mechanics/object_spec.cc
   src/mechanics/plate_profile.cc
   src/mechanics/spline_plate.cc
+  src/mechanics/spring_pipe.cc
 )
 add_library(deformd::planner ALIAS deformd_planner)
 target_include_directories(deformd_planner PUBLIC

@@ -7,6 +7,7 @@
 
 #include "deformd/planner/mechanics/bezier_plate.h"
 #include "deformd/planner/mechanics/spline_plate.h"
+#include "deformd/planner/mechanics/spring_pipe.h"
 
 namespace deformd::planner {
 namespace {
@@ -218,6 +219,7 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kSplinePlate:
       return std::make_shared<const SplinePlate>(spec);
     case ModelType::kSpringPipe:
+      return std::make_shared<const SpringPipe>(spec);
     case ModelType::kElasticRod:
       break;
   }

@@ -7,3 +7,5 @@ deformd_add_test(NAME planner_mechanics_equilibrium_solver_test SOURCES equilibr
                  LIBS deformd::planner LABELS unit)
 deformd_add_test(NAME planner_mechanics_spline_plate_test SOURCES spline_plate_test.cc
                  LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_mechanics_spring_pipe_test SOURCES spring_pipe_test.cc
+                 LIBS deformd::planner LABELS unit)

@@ -20,7 +20,7 @@ std::string Refusal(ObjectSpec spec) {
 }
 
 TEST(ObjectSpec, ShippedDefaultsBuildTheirModels) {
-  for (const ObjectSpec& spec : {PaperSteelPlate(), PaperSplinePlate()}) {
+  for (const ObjectSpec& spec : {PaperSteelPlate(), PaperSplinePlate(), PaperPipe()}) {
     const auto model = MakeModel(spec);
     ASSERT_NE(model, nullptr);
     EXPECT_EQ(model->type(), ModelTypeName(spec.type));
