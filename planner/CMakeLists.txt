@@ -3,6 +3,7 @@
 add_library(deformd_planner
   src/geometry.cc
   src/mechanics/bezier_plate.cc
+  src/mechanics/elastic_rod.cc
   src/mechanics/equilibrium_solver.cc
   src/mechanics/object_spec.cc
   src/mechanics/plate_profile.cc

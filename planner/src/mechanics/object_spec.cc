@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "deformd/planner/mechanics/bezier_plate.h"
+#include "deformd/planner/mechanics/elastic_rod.h"
 #include "deformd/planner/mechanics/spline_plate.h"
 #include "deformd/planner/mechanics/spring_pipe.h"
 
@@ -221,9 +222,9 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kSpringPipe:
       return std::make_shared<const SpringPipe>(spec);
     case ModelType::kElasticRod:
-      break;
+      return std::make_shared<const ElasticRod>(spec);
   }
-  Refuse("model " + std::string(ModelTypeName(spec.type)) + " is not built in this version");
+  Refuse("model type is not one of the four models");
 }
 
 ObjectSpec PaperSteelPlate() {

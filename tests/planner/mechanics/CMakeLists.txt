@@ -9,3 +9,5 @@ deformd_add_test(NAME planner_mechanics_spline_plate_test SOURCES spline_plate_t
                  LIBS deformd::planner LABELS unit)
 deformd_add_test(NAME planner_mechanics_spring_pipe_test SOURCES spring_pipe_test.cc
                  LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_mechanics_elastic_rod_test SOURCES elastic_rod_test.cc
+                 LIBS deformd::planner LABELS unit)

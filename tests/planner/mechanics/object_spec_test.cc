@@ -20,7 +20,7 @@ std::string Refusal(ObjectSpec spec) {
 }
 
 TEST(ObjectSpec, ShippedDefaultsBuildTheirModels) {
-  for (const ObjectSpec& spec : {PaperSteelPlate(), PaperSplinePlate(), PaperPipe()}) {
+  for (const ObjectSpec& spec : {PaperSteelPlate(), PaperSplinePlate(), PaperPipe(), Cable()}) {
     const auto model = MakeModel(spec);
     ASSERT_NE(model, nullptr);
     EXPECT_EQ(model->type(), ModelTypeName(spec.type));
