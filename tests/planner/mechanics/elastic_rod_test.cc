@@ -36,7 +36,8 @@ TEST(ElasticRod, RestStateHasZeroEnergyAndGradient) {
   // Up to rounding of the node spacing: an ulp of strain times the axial rigidity E·πr².
   const ObjectSpec spec = Cable();
   const double axial = spec.youngs_modulus * 3.14159265358979323846 * spec.radius * spec.radius;
-  EXPECT_LE(rod.EnergyAndGradient(rod.RestState(), &gradient), 1e-30 * axial * spec.length);
+  const double ulps = 16.0 * 2.2e-16;  // strain of a few ulps
+  EXPECT_LE(rod.EnergyAndGradient(rod.RestState(), &gradient), 0.5 * axial * ulps * ulps * spec.length);
   EXPECT_LE(gradient.lpNorm<Eigen::Infinity>(), 1e-14 * axial);
 }
 
