@@ -1,6 +1,8 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_solve.cc
   src/cli_version.cc
+  src/object_file.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC

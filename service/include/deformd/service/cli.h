@@ -11,5 +11,7 @@ namespace deformd::service {
 // A user-facing failure: main prints "deformctl: <what>" and exits with `code`.
 
 void AddVersionCommand(CLI::App& app, int& exit_code);
+// deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
+void AddSolveCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service
