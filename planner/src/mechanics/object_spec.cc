@@ -6,6 +6,9 @@
 #include <stdexcept>
 
 #include "deformd/planner/mechanics/bezier_plate.h"
+#include "deformd/planner/mechanics/elastic_rod.h"
+#include "deformd/planner/mechanics/spline_plate.h"
+#include "deformd/planner/mechanics/spring_pipe.h"
 
 namespace deformd::planner {
 namespace {
@@ -215,11 +218,13 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kBezierPlate:
       return std::make_shared<const BezierPlate>(spec);
     case ModelType::kSplinePlate:
+      return std::make_shared<const SplinePlate>(spec);
     case ModelType::kSpringPipe:
+      return std::make_shared<const SpringPipe>(spec);
     case ModelType::kElasticRod:
-      break;
+      return std::make_shared<const ElasticRod>(spec);
   }
-  Refuse("model " + std::string(ModelTypeName(spec.type)) + " is not built in this version");
+  Refuse("model type is not one of the four models");
 }
 
 ObjectSpec PaperSteelPlate() {
@@ -242,7 +247,7 @@ ObjectSpec PaperSplinePlate() {
   ObjectSpec spec = PaperSteelPlate();
   spec.name = "paper-spline-plate";
   spec.type = ModelType::kSplinePlate;
-  spec.segments = 3;
+  spec.segments = 4;
   spec.gauss_points = 5;
   spec.constraints = {{"xi1", "m", 0.3, 0.5}, {"xi3", "m", -0.15, 0.15}, {"theta", "rad", -1.0, 1.0}};
   return spec;

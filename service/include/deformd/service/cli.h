@@ -13,5 +13,7 @@ namespace deformd::service {
 void AddVersionCommand(CLI::App& app, int& exit_code);
 // plan-offline: solve a scenario file end to end; exit 2 when no path, 3 when validation fails.
 void AddPlanOfflineCommand(CLI::App& app, int& exit_code);
+// deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
+void AddSolveCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service
