@@ -1,6 +1,15 @@
 # deformd::perception: OctoMap decoding, world snapshots, FCL collision, change detection.
-add_library(deformd_perception INTERFACE)
+find_package(assimp REQUIRED)
+add_library(deformd_perception
+  src/octomap_decoder.cc
+  src/scene.cc
+  src/world_snapshot.cc
+  src/collision_checker.cc
+)
 add_library(deformd::perception ALIAS deformd_perception)
-target_include_directories(deformd_perception INTERFACE
+target_include_directories(deformd_perception PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(deformd_perception INTERFACE deformd::planner)
+target_link_libraries(deformd_perception
+  PUBLIC deformd::planner
+  PRIVATE fcl octomap assimp::assimp)
+deformd_library(deformd_perception)

@@ -1,0 +1,78 @@
+// The planner's collision checker over one world snapshot: a shape of a deformation, placed at
+// X_WO, against the snapshot's voxels and static obstacles, through FCL. Shape BVHs are built on
+// first use and shared by every checker through a cache bounded in bytes.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "deformd/perception/world_snapshot.h"
+#include "deformd/planner/world.h"
+
+namespace deformd::perception {
+
+// BVHs (OBBRSS trees over the shape's triangles) keyed by shape_key, least recently used evicted
+// first once their bytes exceed `max_bytes`. Lookups take a shared lock on one of several shards,
+// so planner threads do not serialise on hits. Thread-safe.
+class ShapeBvhCache {
+ public:
+  struct Entry;  // defined in perception/src
+
+  // @throws std::invalid_argument when max_bytes is 0.
+  explicit ShapeBvhCache(std::size_t max_bytes = std::size_t{256} << 20);
+  ~ShapeBvhCache();
+  ShapeBvhCache(const ShapeBvhCache&) = delete;
+  ShapeBvhCache& operator=(const ShapeBvhCache&) = delete;
+
+  // The BVH of `shape`, built now if `shape_key` is not cached. Never null.
+  // @throws std::invalid_argument when the shape has no triangles or a triangle index is out of
+  // range.
+  std::shared_ptr<const Entry> Get(std::uint64_t shape_key, const planner::Shape& shape);
+
+  std::size_t bytes() const;    // memory held by cached BVHs, as FCL counts it plus our records.
+  std::size_t size() const;     // cached shapes.
+  std::size_t max_bytes() const { return max_bytes_; }
+  std::uint64_t hits() const { return hits_.load(std::memory_order_relaxed); }
+  std::uint64_t misses() const { return misses_.load(std::memory_order_relaxed); }
+
+ private:
+  struct Shard;
+  void EvictIfOver();
+
+  const std::size_t max_bytes_;
+  std::unique_ptr<Shard[]> shards_;
+  std::atomic<std::size_t> bytes_{0};
+  std::atomic<std::uint64_t> clock_{0};
+  std::atomic<std::uint64_t> hits_{0};
+  std::atomic<std::uint64_t> misses_{0};
+};
+
+// Answers CollisionChecker queries for one snapshot. The checker is immutable; InCollision is safe
+// from several threads and allocates nothing once a shape's BVH is cached (each thread reuses one
+// FCL result object).
+class WorldCollisionChecker final : public planner::CollisionChecker {
+ public:
+  // @pre world != nullptr, cache != nullptr.
+  WorldCollisionChecker(std::shared_ptr<const WorldSnapshot> world,
+                        std::shared_ptr<ShapeBvhCache> cache);
+
+  // True when a triangle of `shape` at X_WO touches an occupied voxel (after dilation) or a
+  // static obstacle. A shape's bounding box that misses everything returns at once. Triangles are
+  // surfaces: a shape wholly inside one voxel or obstacle without touching its boundary is found
+  // only because its triangles overlap the solid voxel box (voxels and boxes are solid).
+  // @throws std::invalid_argument from ShapeBvhCache::Get for a shape without triangles.
+  bool InCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                   const planner::Pose& X_WO) const override;
+
+  double resolution() const override { return world_->resolution(); }
+  std::uint64_t version() const override { return world_->version(); }
+  const WorldSnapshot& world() const { return *world_; }
+
+ private:
+  std::shared_ptr<const WorldSnapshot> world_;
+  std::shared_ptr<ShapeBvhCache> cache_;
+};
+
+}  // namespace deformd::perception

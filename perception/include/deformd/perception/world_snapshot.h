@@ -1,0 +1,139 @@
+// Immutable world snapshots: the map and the static obstacles the planner checks against, with a
+// version and the region whose occupancy changed since the previous snapshot (DESIGN.md §6).
+// Planner threads read one snapshot while the next one is built.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "deformd/perception/octomap_decoder.h"
+#include "deformd/perception/scene.h"
+#include "deformd/planner/geometry.h"
+#include "deformd/planner/world.h"
+
+namespace deformd::perception {
+
+struct SnapshotOptions {
+  double occupancy_threshold = 0.5;  // a voxel is occupied at this probability or above, (0, 1).
+  // m, >= 0: occupied voxels are dilated by this distance (every voxel that comes within the
+  // margin of an occupied voxel becomes occupied) and boxes grow by it on every side, so a check
+  // against the snapshot is a check with clearance. Mesh obstacles are rasterised into the voxel
+  // map before dilation when the margin is positive.
+  double clearance_margin = 0.0;
+};
+
+// Occupied leaf voxels as half-open intervals of Morton codes at leaf depth 16 (the order in which
+// OctoMap numbers children), sorted and disjoint; a pruned leaf is one interval, so pruned and
+// unpruned trees of the same occupancy have the same intervals.
+using VoxelIntervals = std::vector<std::pair<std::uint64_t, std::uint64_t>>;
+
+class WorldSnapshot {
+ public:
+  struct Geometry;  // the FCL objects, in perception/src (kept out of this header).
+
+  std::uint64_t version() const { return version_; }
+  double resolution() const { return resolution_; }  // leaf size of the map, m (0 without map).
+  double occupancy_threshold() const { return options_.occupancy_threshold; }
+  double clearance_margin() const { return options_.clearance_margin; }
+  const SnapshotOptions& options() const { return options_; }
+  // The map as decoded, before dilation; empty when the snapshot has no map.
+  const std::optional<OccupancyMap>& map() const { return map_; }
+  const Scene& obstacles() const { return obstacles_; }
+  // The boxes (in W) whose occupancy differs from the previous snapshot's.
+  const planner::ChangedRegion& changed_region() const { return changed_; }
+  // Bounds in W of everything that can collide (dilated voxels and obstacles); empty if none.
+  const planner::Box3& occupied_bounds() const { return occupied_bounds_; }
+  const planner::Box3& map_occupied_bounds() const { return map_bounds_; }
+  // Occupied leaf voxels of the map the checker uses (after threshold and dilation).
+  const VoxelIntervals& occupied_voxels() const { return voxels_; }
+  std::uint64_t num_occupied_voxels() const;
+  const Geometry& geometry() const { return *geometry_; }
+
+  // Builds a snapshot of `map` (may be empty) and `obstacles`; its version is previous's + 1 (1
+  // without previous) and its changed region is the difference to `previous` (everything occupied
+  // when there is none). O(map nodes); the map is shared, not copied, when the margin is 0.
+  // @throws std::invalid_argument when the options are out of range.
+  static std::shared_ptr<const WorldSnapshot> Build(std::optional<OccupancyMap> map, Scene obstacles,
+                                                    const SnapshotOptions& options,
+                                                    const WorldSnapshot* previous);
+
+  // The empty world, version 0: what WorldState holds before its first update.
+  // @throws std::invalid_argument when the options are out of range.
+  static std::shared_ptr<const WorldSnapshot> Empty(const SnapshotOptions& options);
+
+  WorldSnapshot(const WorldSnapshot&) = delete;
+  WorldSnapshot& operator=(const WorldSnapshot&) = delete;
+  ~WorldSnapshot();
+
+ private:
+  WorldSnapshot() = default;
+
+  std::uint64_t version_ = 0;
+  double resolution_ = 0.0;
+  SnapshotOptions options_;
+  std::optional<OccupancyMap> map_;
+  Scene obstacles_;
+  planner::ChangedRegion changed_;
+  planner::Box3 occupied_bounds_;
+  planner::Box3 map_bounds_;
+  VoxelIntervals voxels_;
+  std::unique_ptr<const Geometry> geometry_;
+};
+
+// The occupied voxel intervals of `map` at `occupancy_threshold`. O(nodes).
+VoxelIntervals OccupiedVoxelIntervals(const OccupancyMap& map, double occupancy_threshold);
+
+// The leaf voxels occupied in exactly one of `a` and `b`, as intervals. O(|a| + |b|).
+VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals& b);
+
+// Converts voxel intervals to the fewest aligned cubes that cover exactly them, in W.
+// @pre resolution > 0.
+std::vector<planner::Box3> IntervalsToBoxes(const VoxelIntervals& intervals, double resolution);
+
+// Holds the snapshot in force and builds the next one; the previous snapshot stays in force when a
+// decode fails. Safe to call from several threads: readers take `current()` while an update runs.
+class WorldState {
+ public:
+  // @throws std::invalid_argument when the options are out of range.
+  explicit WorldState(SnapshotOptions options = {}, DecodeLimits limits = {});
+
+  // The snapshot in force: version 0, empty, until the first map or obstacle set is accepted.
+  std::shared_ptr<const WorldSnapshot> current() const;
+
+  // Outcome of an update: the version in force afterwards, and why an update was refused.
+  struct UpdateResult {
+    bool accepted = false;
+    std::string error;
+    std::uint64_t version = 0;
+    double decode_seconds = 0.0;
+    double build_seconds = 0.0;
+  };
+
+  // Decodes an octomap_msgs/Octomap payload (see DecodeOctomapMessage) and publishes it.
+  UpdateResult UpdateFromMessage(std::string_view id, double resolution, bool binary,
+                                 std::string_view data);
+  // Decodes a `.bt` / `.ot` file and publishes it.
+  UpdateResult UpdateFromFile(const std::string& path);
+  // Publishes an already decoded map.
+  UpdateResult UpdateMap(OccupancyMap map);
+  // Replaces the static obstacles (the map stays) and publishes the result.
+  UpdateResult SetObstacles(Scene obstacles);
+
+ private:
+  // Builds from the new map and/or obstacles (the current ones where not given) and swaps.
+  UpdateResult Publish(std::optional<OccupancyMap> map, std::optional<Scene> obstacles,
+                       double decode_seconds);
+
+  const SnapshotOptions options_;
+  const DecodeLimits limits_;
+  std::mutex update_mutex_;           // one build at a time
+  mutable std::mutex current_mutex_;  // guards current_ only for the pointer swap
+  std::shared_ptr<const WorldSnapshot> current_;
+};
+
+}  // namespace deformd::perception

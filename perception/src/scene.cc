@@ -1,0 +1,186 @@
+#include "deformd/perception/scene.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <fcl/math/bv/OBB.h>
+#include <fcl/narrowphase/detail/gjk_solver_indep.h>
+#include <stdexcept>
+
+#include "raster.h"
+
+namespace deformd::perception {
+namespace internal {
+namespace {
+
+constexpr int kKeyOrigin = 32768;  // OctoMap's tree_max_val: key of the voxel at coordinate 0.
+
+// The key range [lo, hi] of leaf voxels that `box_W` touches.
+void KeyRange(const octomap::OcTree& tree, const planner::Box3& box_W, std::size_t max_voxels,
+              Eigen::Array3i& lo, Eigen::Array3i& hi) {
+  const double res = tree.getResolution();
+  double count = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = static_cast<int>(std::floor(box_W.min()[a] / res)) + kKeyOrigin;
+    hi[a] = static_cast<int>(std::floor(box_W.max()[a] / res)) + kKeyOrigin;
+    if (!std::isfinite(box_W.min()[a]) || !std::isfinite(box_W.max()[a]) || lo[a] < 0 ||
+        hi[a] > 65535) {
+      throw std::runtime_error("an obstacle extends beyond the map's range of 65536 voxels of " +
+                               std::to_string(res) + " m per axis");
+    }
+    count *= hi[a] - lo[a] + 1;
+  }
+  if (count > static_cast<double>(max_voxels)) {
+    throw std::runtime_error("an obstacle spans " + std::to_string(count) +
+                             " voxels, more than the limit of " + std::to_string(max_voxels));
+  }
+}
+
+fcl::OBBd VoxelObb(const octomap::OcTree& tree, int x, int y, int z) {
+  const double res = tree.getResolution();
+  fcl::OBBd obb;
+  obb.axis.setIdentity();
+  obb.To = Eigen::Vector3d((x - kKeyOrigin + 0.5) * res, (y - kKeyOrigin + 0.5) * res,
+                           (z - kKeyOrigin + 0.5) * res);
+  obb.extent = Eigen::Vector3d::Constant(res / 2);
+  return obb;
+}
+
+void Occupy(octomap::OcTree& tree, int x, int y, int z) {
+  tree.setNodeValue(octomap::OcTreeKey(static_cast<octomap::key_type>(x),
+                                       static_cast<octomap::key_type>(y),
+                                       static_cast<octomap::key_type>(z)),
+                    tree.getClampingThresMaxLog(), /*lazy_eval=*/true);
+}
+
+}  // namespace
+
+planner::Box3 TransformedBounds(const planner::Box3& box_O, const planner::Pose& X_WO) {
+  if (box_O.isEmpty()) return box_O;
+  const Eigen::Vector3d center = X_WO * box_O.center();
+  const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (box_O.sizes() / 2);
+  return planner::Box3(center - half, center + half);
+}
+
+void RasteriseBox(const BoxObstacle& box, double inflate, std::size_t max_voxels,
+                  octomap::OcTree& tree) {
+  const Eigen::Vector3d half = box.size / 2 + Eigen::Vector3d::Constant(inflate);
+  fcl::OBBd obb;
+  obb.axis = box.X_WB.linear();
+  obb.To = box.X_WB.translation();
+  obb.extent = half;
+  Eigen::Array3i lo, hi;
+  KeyRange(tree, TransformedBounds(planner::Box3(-half, half), box.X_WB), max_voxels, lo, hi);
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        if (obb.overlap(VoxelObb(tree, x, y, z))) Occupy(tree, x, y, z);
+      }
+    }
+  }
+}
+
+void RasteriseMesh(const MeshObstacle& mesh, std::size_t max_voxels, octomap::OcTree& tree) {
+  const fcl::detail::GJKSolver_indep<double> solver;
+  const double res = tree.getResolution();
+  const fcl::Boxd voxel(res, res, res);
+  for (const Eigen::Vector3i& t : mesh.mesh->triangles) {
+    const Eigen::Vector3d p1 = mesh.X_WM * mesh.mesh->vertices[t[0]];
+    const Eigen::Vector3d p2 = mesh.X_WM * mesh.mesh->vertices[t[1]];
+    const Eigen::Vector3d p3 = mesh.X_WM * mesh.mesh->vertices[t[2]];
+    planner::Box3 bounds;
+    bounds.extend(p1).extend(p2).extend(p3);
+    Eigen::Array3i lo, hi;
+    KeyRange(tree, bounds, max_voxels, lo, hi);
+    for (int z = lo[2]; z <= hi[2]; ++z) {
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const fcl::Transform3d X_WV(Eigen::Translation3d(VoxelObb(tree, x, y, z).To));
+          if (solver.shapeTriangleIntersect(voxel, X_WV, p1, p2, p3, nullptr, nullptr, nullptr)) {
+            Occupy(tree, x, y, z);
+          }
+        }
+      }
+    }
+  }
+}
+
+void CheckTriangles(const planner::Shape& shape, const std::string& what) {
+  if (shape.triangles.empty()) throw std::invalid_argument(what + " has no triangles");
+  const int n = static_cast<int>(shape.vertices.size());
+  for (const Eigen::Vector3i& t : shape.triangles) {
+    if ((t.array() < 0).any() || (t.array() >= n).any()) {
+      throw std::invalid_argument(what + " has a triangle index out of range [0, " +
+                                  std::to_string(n) + ")");
+    }
+  }
+  for (const Eigen::Vector3d& v : shape.vertices) {
+    if (!v.allFinite()) throw std::invalid_argument(what + " has a non-finite vertex");
+  }
+}
+
+}  // namespace internal
+
+planner::Shape LoadMesh(const std::string& path, double scale) {
+  if (!(scale > 0.0) || !std::isfinite(scale)) {
+    throw std::invalid_argument("mesh scale " + std::to_string(scale) + " must be positive");
+  }
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  if (!scene) {
+    throw std::runtime_error("cannot read the mesh '" + path + "': " + importer.GetErrorString());
+  }
+  planner::Shape shape;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    const int offset = static_cast<int>(shape.vertices.size());
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+      const aiVector3D& p = mesh->mVertices[v];
+      shape.vertices.emplace_back(scale * p.x, scale * p.y, scale * p.z);
+    }
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
+      shape.triangles.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                                   offset + static_cast<int>(face.mIndices[1]),
+                                   offset + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  if (shape.triangles.empty()) {
+    throw std::runtime_error("the mesh '" + path + "' holds no triangles");
+  }
+  for (const Eigen::Vector3d& v : shape.vertices) {
+    if (!v.allFinite()) throw std::runtime_error("the mesh '" + path + "' has a non-finite vertex");
+  }
+  shape.samples = shape.vertices;
+  shape.UpdateBounds();
+  return shape;
+}
+
+OccupancyMap RasteriseScene(const Scene& scene, double resolution, std::size_t max_voxels) {
+  if (!(resolution >= 1e-4 && resolution <= 100.0)) {
+    throw std::invalid_argument("rasteriser resolution " + std::to_string(resolution) +
+                                " m out of range [0.0001, 100]");
+  }
+  for (const BoxObstacle& box : scene.boxes) {
+    if (!box.size.allFinite() || (box.size.array() < 0).any()) {
+      throw std::invalid_argument("a box obstacle has a negative or non-finite size");
+    }
+  }
+  for (const MeshObstacle& mesh : scene.meshes) {
+    if (!mesh.mesh) throw std::invalid_argument("a mesh obstacle has no mesh");
+    internal::CheckTriangles(*mesh.mesh, "a mesh obstacle");
+  }
+  auto tree = std::make_shared<octomap::OcTree>(resolution);
+  for (const BoxObstacle& box : scene.boxes) internal::RasteriseBox(box, 0.0, max_voxels, *tree);
+  for (const MeshObstacle& mesh : scene.meshes) internal::RasteriseMesh(mesh, max_voxels, *tree);
+  tree->updateInnerOccupancy();
+  tree->prune();
+  return OccupancyMap(std::move(tree), "OcTree");
+}
+
+}  // namespace deformd::perception

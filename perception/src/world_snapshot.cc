@@ -1,0 +1,395 @@
+#include "deformd/perception/world_snapshot.h"
+
+#include <octomap/OcTree.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "raster.h"
+#include "world_geometry.h"
+
+namespace deformd::perception {
+namespace {
+
+constexpr int kDepth = 16;
+constexpr int kKeyOrigin = 32768;
+
+std::uint64_t BlockLength(int level) { return std::uint64_t{1} << (3 * level); }
+
+// Leaf key of a Morton code: bit 3b is x's bit b, 3b+1 y's, 3b+2 z's (OctoMap's child index has x
+// in bit 0, y in bit 1, z in bit 2).
+Eigen::Array3i DecodeMorton(std::uint64_t m) {
+  Eigen::Array3i key(0, 0, 0);
+  for (int b = 0; b < kDepth; ++b) {
+    for (int a = 0; a < 3; ++a) key[a] |= static_cast<int>((m >> (3 * b + a)) & 1u) << b;
+  }
+  return key;
+}
+
+// Calls f(corner key, level) for the aligned blocks (cubes of 2^level voxels) that tile each
+// interval, largest first.
+template <typename F>
+void ForEachBlock(const VoxelIntervals& intervals, F&& f) {
+  for (auto [lo, hi] : intervals) {
+    while (lo < hi) {
+      int level = 0;
+      while (level < kDepth && (lo & (BlockLength(level + 1) - 1)) == 0 &&
+             hi - lo >= BlockLength(level + 1)) {
+        ++level;
+      }
+      f(DecodeMorton(lo), level);
+      lo += BlockLength(level);
+    }
+  }
+}
+
+planner::Box3 BlockBox(const Eigen::Array3i& key, int level, double resolution) {
+  const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
+  return planner::Box3(min, min + Eigen::Vector3d::Constant((1 << level) * resolution));
+}
+
+void CollectOccupied(const octomap::OcTree& tree, const octomap::OcTreeNode* node, int depth,
+                     std::uint64_t code, float threshold, VoxelIntervals& out) {
+  if (!tree.nodeHasChildren(node)) {
+    if (node->getLogOdds() < threshold) return;
+    const std::uint64_t length = BlockLength(kDepth - depth);
+    if (!out.empty() && out.back().second == code) {
+      out.back().second += length;
+    } else {
+      out.emplace_back(code, code + length);
+    }
+    return;
+  }
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    CollectOccupied(tree, tree.getNodeChild(node, i), depth + 1,
+                    code | (std::uint64_t{i} << (3 * (kDepth - 1 - depth))), threshold, out);
+  }
+}
+
+VoxelIntervals TreeIntervals(const octomap::OcTree& tree, double occupancy_threshold) {
+  VoxelIntervals out;
+  if (tree.getRoot()) {
+    CollectOccupied(tree, tree.getRoot(), 0, 0, octomap::logodds(occupancy_threshold), out);
+  }
+  return out;
+}
+
+// Occupies in `tree` every leaf voxel that comes within `margin` (m) of an occupied voxel of
+// `intervals`: the voxels that meet the Minkowski sum of the occupied cubes and a ball.
+void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octomap::OcTree& tree) {
+  const double res = tree.getResolution();
+  const double r_vox = margin / res;
+  const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
+  const double r2 = r_vox * r_vox * (1 + 1e-12);
+  auto gap = [](int i, int a0, int n) { return i < a0 ? a0 - i - 1 : (i >= a0 + n ? i - a0 - n : 0); };
+  ForEachBlock(intervals, [&](const Eigen::Array3i& k, int level) {
+    const int n = 1 << level;
+    for (int z = std::max(0, k[2] - r); z <= std::min(65535, k[2] + n - 1 + r); ++z) {
+      const double gz = gap(z, k[2], n);
+      for (int y = std::max(0, k[1] - r); y <= std::min(65535, k[1] + n - 1 + r); ++y) {
+        const double gy = gap(y, k[1], n);
+        for (int x = std::max(0, k[0] - r); x <= std::min(65535, k[0] + n - 1 + r); ++x) {
+          const double gx = gap(x, k[0], n);
+          if (gx * gx + gy * gy + gz * gz > r2) continue;
+          tree.setNodeValue(octomap::OcTreeKey(static_cast<octomap::key_type>(x),
+                                               static_cast<octomap::key_type>(y),
+                                               static_cast<octomap::key_type>(z)),
+                            log_odds, /*lazy_eval=*/true);
+        }
+      }
+    }
+  });
+}
+
+void CheckOptions(const SnapshotOptions& options) {
+  if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
+    throw std::invalid_argument("occupancy threshold " + std::to_string(options.occupancy_threshold) +
+                                " out of range (0, 1)");
+  }
+  if (!(options.clearance_margin >= 0.0) || !std::isfinite(options.clearance_margin)) {
+    throw std::invalid_argument("clearance margin " + std::to_string(options.clearance_margin) +
+                                " m must be a finite distance >= 0");
+  }
+}
+
+struct ObstacleKey {
+  const void* mesh = nullptr;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+  planner::Box3 bounds_W;
+  bool operator==(const ObstacleKey& o) const {
+    return mesh == o.mesh && size == o.size && pose == o.pose;
+  }
+};
+
+// What the checker sees of the obstacles, for comparing two snapshots.
+std::vector<ObstacleKey> ObstacleKeys(const Scene& scene, double margin) {
+  std::vector<ObstacleKey> keys;
+  for (const BoxObstacle& box : scene.boxes) {
+    const Eigen::Vector3d size = box.size + Eigen::Vector3d::Constant(2 * margin);
+    keys.push_back({nullptr, size, box.X_WB.matrix(),
+                    internal::TransformedBounds(planner::Box3(-size / 2, size / 2), box.X_WB)});
+  }
+  for (const MeshObstacle& mesh : scene.meshes) {
+    keys.push_back({mesh.mesh.get(), Eigen::Vector3d::Constant(margin), mesh.X_WM.matrix(),
+                    internal::TransformedBounds(mesh.mesh->bounds, mesh.X_WM)});
+  }
+  return keys;
+}
+
+}  // namespace
+
+WorldSnapshot::~WorldSnapshot() = default;
+
+std::uint64_t WorldSnapshot::num_occupied_voxels() const {
+  std::uint64_t n = 0;
+  for (const auto& [lo, hi] : voxels_) n += hi - lo;
+  return n;
+}
+
+VoxelIntervals OccupiedVoxelIntervals(const OccupancyMap& map, double occupancy_threshold) {
+  return TreeIntervals(map.octree(), occupancy_threshold);
+}
+
+VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals& b) {
+  constexpr std::uint64_t kEnd = std::numeric_limits<std::uint64_t>::max();
+  auto endpoint = [](const VoxelIntervals& v, std::size_t k) {
+    return k % 2 == 0 ? v[k / 2].first : v[k / 2].second;
+  };
+  const std::size_t na = 2 * a.size(), nb = 2 * b.size();
+  std::size_t ia = 0, ib = 0;
+  bool in_a = false, in_b = false, in_x = false;
+  std::uint64_t start = 0;
+  VoxelIntervals out;
+  while (ia < na || ib < nb) {
+    const std::uint64_t p = std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
+    if (ia < na && endpoint(a, ia) == p) in_a = !in_a, ++ia;
+    if (ib < nb && endpoint(b, ib) == p) in_b = !in_b, ++ib;
+    const bool x = in_a != in_b;
+    if (x && !in_x) {
+      start = p;
+    } else if (!x && in_x) {
+      if (!out.empty() && out.back().second == start) {
+        out.back().second = p;
+      } else {
+        out.emplace_back(start, p);
+      }
+    }
+    in_x = x;
+  }
+  return out;
+}
+
+std::vector<planner::Box3> IntervalsToBoxes(const VoxelIntervals& intervals, double resolution) {
+  std::vector<planner::Box3> boxes;
+  ForEachBlock(intervals, [&](const Eigen::Array3i& key, int level) {
+    boxes.push_back(BlockBox(key, level, resolution));
+  });
+  return boxes;
+}
+
+std::shared_ptr<const WorldSnapshot> WorldSnapshot::Empty(const SnapshotOptions& options) {
+  CheckOptions(options);
+  std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
+  snapshot->options_ = options;
+  snapshot->geometry_ = std::make_unique<Geometry>();
+  return snapshot;
+}
+
+std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<OccupancyMap> map,
+                                                          Scene obstacles,
+                                                          const SnapshotOptions& options,
+                                                          const WorldSnapshot* previous) {
+  CheckOptions(options);
+  for (const BoxObstacle& box : obstacles.boxes) {
+    if (!box.size.allFinite() || (box.size.array() < 0).any() || !box.X_WB.matrix().allFinite()) {
+      throw std::invalid_argument("a box obstacle has a negative or non-finite size or pose");
+    }
+  }
+  for (const MeshObstacle& mesh : obstacles.meshes) {
+    if (!mesh.mesh) throw std::invalid_argument("a mesh obstacle has no mesh");
+    internal::CheckTriangles(*mesh.mesh, "a mesh obstacle");
+  }
+  std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
+  snapshot->version_ = previous ? previous->version_ + 1 : 1;
+  snapshot->options_ = options;
+  auto geometry = std::make_unique<Geometry>();
+  const double margin = options.clearance_margin;
+  const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
+
+  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin.
+  if (map || meshes_as_voxels) {
+    snapshot->resolution_ = map ? map->resolution() : margin;
+    if (margin == 0) {
+      geometry->octree = map->shared_octree();
+      snapshot->voxels_ = TreeIntervals(*geometry->octree, options.occupancy_threshold);
+    } else {
+      auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
+      const float occupied = std::max(dilated->getClampingThresMaxLog(),
+                                      octomap::logodds(options.occupancy_threshold));
+      if (map) {
+        Dilate(TreeIntervals(map->octree(), options.occupancy_threshold), margin, occupied,
+               *dilated);
+      }
+      if (meshes_as_voxels) {
+        octomap::OcTree surface(snapshot->resolution_);
+        for (const MeshObstacle& mesh : obstacles.meshes) {
+          internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
+        }
+        surface.updateInnerOccupancy();
+        Dilate(TreeIntervals(surface, 0.5), margin, occupied, *dilated);
+      }
+      dilated->updateInnerOccupancy();
+      dilated->prune();
+      snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
+      geometry->octree = std::move(dilated);
+    }
+    if (!snapshot->voxels_.empty()) {
+      auto fcl_octree = std::make_shared<fcl::OcTreed>(geometry->octree);
+      fcl_octree->setOccupancyThres(options.occupancy_threshold);
+      geometry->fcl_octree = std::move(fcl_octree);
+    }
+    ForEachBlock(snapshot->voxels_, [&](const Eigen::Array3i& key, int level) {
+      snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
+    });
+  }
+
+  // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they
+  // are voxels above).
+  for (const BoxObstacle& box : obstacles.boxes) {
+    const Eigen::Vector3d size = box.size + Eigen::Vector3d::Constant(2 * margin);
+    Geometry::Obstacle o;
+    o.geometry = std::make_shared<fcl::Boxd>(size);
+    o.X_WG = box.X_WB;
+    o.bounds_W = internal::TransformedBounds(planner::Box3(-size / 2, size / 2), box.X_WB);
+    geometry->obstacles.push_back(std::move(o));
+  }
+  if (!meshes_as_voxels) {
+    for (const MeshObstacle& mesh : obstacles.meshes) {
+      auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+      std::vector<fcl::Triangle> triangles;
+      triangles.reserve(mesh.mesh->triangles.size());
+      for (const Eigen::Vector3i& t : mesh.mesh->triangles) triangles.emplace_back(t[0], t[1], t[2]);
+      bvh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(mesh.mesh->vertices.size()));
+      bvh->addSubModel(mesh.mesh->vertices, triangles);
+      bvh->endModel();
+      Geometry::Obstacle o;
+      o.geometry = std::move(bvh);
+      o.X_WG = mesh.X_WM;
+      o.bounds_W = internal::TransformedBounds(mesh.mesh->bounds, mesh.X_WM);
+      geometry->obstacles.push_back(std::move(o));
+    }
+  }
+  snapshot->occupied_bounds_ = snapshot->map_bounds_;
+  for (const Geometry::Obstacle& o : geometry->obstacles) snapshot->occupied_bounds_.extend(o.bounds_W);
+
+  // Changed region: leaf voxels whose occupancy flipped, plus the bounds of obstacles that came
+  // or went.
+  planner::ChangedRegion& changed = snapshot->changed_;
+  changed.from_version = previous ? previous->version_ : 0;
+  changed.to_version = snapshot->version_;
+  static const VoxelIntervals kNone;
+  const VoxelIntervals& before = previous ? previous->voxels_ : kNone;
+  const double before_res = previous ? previous->resolution_ : 0.0;
+  if (before.empty() || snapshot->voxels_.empty() || before_res == snapshot->resolution_) {
+    changed.boxes = IntervalsToBoxes(SymmetricDifference(before, snapshot->voxels_),
+                                     before.empty() ? snapshot->resolution_ : before_res);
+  } else {  // a new grid: every voxel of either map may have changed
+    changed.boxes = IntervalsToBoxes(before, before_res);
+    for (const planner::Box3& b : IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_)) {
+      changed.boxes.push_back(b);
+    }
+  }
+  const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
+  const std::vector<ObstacleKey> then =
+      previous ? ObstacleKeys(previous->obstacles_, previous->options_.clearance_margin)
+               : std::vector<ObstacleKey>();
+  auto contains = [](const std::vector<ObstacleKey>& v, const ObstacleKey& k) {
+    for (const ObstacleKey& o : v) {
+      if (o == k) return true;
+    }
+    return false;
+  };
+  for (const ObstacleKey& k : now) {
+    if (!contains(then, k)) changed.boxes.push_back(k.bounds_W);
+  }
+  for (const ObstacleKey& k : then) {
+    if (!contains(now, k)) changed.boxes.push_back(k.bounds_W);
+  }
+
+  snapshot->map_ = std::move(map);
+  snapshot->obstacles_ = std::move(obstacles);
+  snapshot->geometry_ = std::move(geometry);
+  return snapshot;
+}
+
+WorldState::WorldState(SnapshotOptions options, DecodeLimits limits)
+    : options_(options), limits_(limits), current_(WorldSnapshot::Empty(options)) {}
+
+std::shared_ptr<const WorldSnapshot> WorldState::current() const {
+  std::lock_guard<std::mutex> lock(current_mutex_);
+  return current_;
+}
+
+WorldState::UpdateResult WorldState::Publish(std::optional<OccupancyMap> map,
+                                             std::optional<Scene> obstacles,
+                                             double decode_seconds) {
+  std::lock_guard<std::mutex> lock(update_mutex_);
+  const std::shared_ptr<const WorldSnapshot> previous = current();
+  UpdateResult result;
+  result.decode_seconds = decode_seconds;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    std::shared_ptr<const WorldSnapshot> next = WorldSnapshot::Build(
+        map ? std::move(map) : previous->map(),
+        obstacles ? std::move(*obstacles) : previous->obstacles(), options_, previous.get());
+    result.accepted = true;
+    result.version = next->version();
+    std::lock_guard<std::mutex> swap(current_mutex_);
+    current_ = std::move(next);
+  } catch (const std::exception& e) {
+    result.error = e.what();
+    result.version = previous->version();
+  }
+  result.build_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, double resolution,
+                                                       bool binary, std::string_view data) {
+  DecodeResult decoded = DecodeOctomapMessage(id, resolution, binary, data, limits_);
+  if (!decoded.ok()) {
+    UpdateResult result;
+    result.error = std::move(decoded.error);
+    result.version = current()->version();
+    result.decode_seconds = decoded.decode_seconds;
+    return result;
+  }
+  return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
+}
+
+WorldState::UpdateResult WorldState::UpdateFromFile(const std::string& path) {
+  DecodeResult decoded = ReadOctomapFile(path, limits_);
+  if (!decoded.ok()) {
+    UpdateResult result;
+    result.error = std::move(decoded.error);
+    result.version = current()->version();
+    result.decode_seconds = decoded.decode_seconds;
+    return result;
+  }
+  return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
+}
+
+WorldState::UpdateResult WorldState::UpdateMap(OccupancyMap map) {
+  return Publish(std::move(map), std::nullopt, 0.0);
+}
+
+WorldState::UpdateResult WorldState::SetObstacles(Scene obstacles) {
+  return Publish(std::nullopt, std::move(obstacles), 0.0);
+}
+
+}  // namespace deformd::perception
