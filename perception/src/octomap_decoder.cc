@@ -1,6 +1,5 @@
 #include "deformd/perception/octomap_decoder.h"
 
-#include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
 
 #include <array>
@@ -68,15 +67,9 @@ std::size_t FullValueBytes(std::string_view id) {
   return 0;
 }
 
+// The occupancy trees AbstractOcTree::createTree knows in OctoMap 1.9 (CountingOcTree is not
+// registered there, and holds counts, not occupancy).
 std::string UnknownIdMessage(std::string_view id) {
-  // Ask the OctoMap registry whether the type exists at all, to say which of two things is wrong.
-  std::unique_ptr<octomap::AbstractOcTree> probe(
-      octomap::AbstractOcTree::createTree(std::string(id), 0.1));
-  if (probe) {
-    return "id '" + std::string(id) +
-           "' is an OctoMap tree type but not an occupancy map deformd reads (OcTree, "
-           "ColorOcTree, OcTreeStamped)";
-  }
   return "unknown id '" + std::string(id) + "' (expected OcTree, ColorOcTree or OcTreeStamped)";
 }
 
@@ -85,6 +78,23 @@ struct Walk {
   std::string error;
   std::size_t num_nodes = 0;
 };
+
+// Per byte of the binary encoding (4 children of 2 bits): how many children exist, and which have
+// children of their own (bit i for child i).
+struct BinaryByteTable {
+  std::array<unsigned char, 256> known{};
+  std::array<unsigned char, 256> inner{};
+  BinaryByteTable() {
+    for (unsigned b = 0; b < 256; ++b) {
+      for (unsigned i = 0; i < 4; ++i) {
+        const unsigned code = (b >> (2 * i)) & 3u;
+        if (code != 0) ++known[b];
+        if (code == 3) inner[b] = static_cast<unsigned char>(inner[b] | (1u << i));
+      }
+    }
+  }
+};
+const BinaryByteTable kBinaryTable;
 
 // Walks the writeBinaryData encoding (pre-order; per node 2 bytes, 2 bits per child:
 // 00 unknown, 01 free, 10 occupied, 11 has children, with bit 2i the low bit of child i) without
@@ -111,14 +121,11 @@ Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
                    ") needs 2 bytes";
       return false;
     }
-    const unsigned bits = static_cast<unsigned char>(data[pos]) |
-                          (static_cast<unsigned>(static_cast<unsigned char>(data[pos + 1])) << 8);
-    unsigned inner = 0;
-    for (unsigned i = 0; i < 8; ++i) {
-      const unsigned code = (bits >> (2 * i)) & 3u;
-      if (code != 0) ++walk.num_nodes;
-      if (code == 3) inner |= 1u << i;
-    }
+    const unsigned char b0 = static_cast<unsigned char>(data[pos]);
+    const unsigned char b1 = static_cast<unsigned char>(data[pos + 1]);
+    walk.num_nodes += kBinaryTable.known[b0] + kBinaryTable.known[b1];
+    const unsigned inner = kBinaryTable.inner[b0] | (kBinaryTable.inner[b1] << 4);
+    const unsigned bits = b0 | b1;
     if (bits == 0 && depth > 0) {
       walk.error = "the node at byte " + std::to_string(base + pos) + " (depth " +
                    std::to_string(depth) + ") is marked as having children but has none";
