@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "raster.h"
+#include "voxel_triangle_solver.h"
 #include "world_geometry.h"
 
 namespace deformd::perception {
@@ -21,8 +22,8 @@ std::size_t ShardOf(std::uint64_t key) {
   return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 60) % kShards;
 }
 
-// One contact is enough to answer; the solver that needs no heap (GJKSolver_indep; libccd's
-// allocates its support objects per call).
+// One contact is enough to answer. The solver is ours (GJKSolver_indep with an allocation-free
+// box-triangle test; libccd's solver allocates its support objects per test).
 const fcl::CollisionRequestd& Request() {
   static const fcl::CollisionRequestd request = [] {
     fcl::CollisionRequestd r(/*num_max_contacts=*/1, /*enable_contact=*/false);
@@ -30,6 +31,11 @@ const fcl::CollisionRequestd& Request() {
     return r;
   }();
   return request;
+}
+
+const internal::VoxelTriangleSolver& Solver() {
+  static const internal::VoxelTriangleSolver solver;
+  return solver;
 }
 
 }  // namespace
@@ -78,7 +84,11 @@ std::shared_ptr<const ShapeBvhCache::Entry> ShapeBvhCache::Get(std::uint64_t sha
   entry->bvh.beginModel(static_cast<int>(triangles.size()), static_cast<int>(shape.vertices.size()));
   entry->bvh.addSubModel(shape.vertices, triangles);
   entry->bvh.endModel();
-  entry->bytes = sizeof(Entry) + static_cast<std::size_t>(entry->bvh.memUsage(0));
+  // BVHModel::memUsage returns a status in FCL 0.7, not bytes: count what the model holds.
+  entry->bytes = sizeof(Entry) +
+                 static_cast<std::size_t>(entry->bvh.getNumBVs()) * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
+                 triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
+                 shape.vertices.size() * sizeof(Eigen::Vector3d);
   entry->last_used.store(clock_.fetch_add(1, std::memory_order_relaxed));
   {
     std::unique_lock<std::shared_mutex> lock(shard.mutex);
@@ -144,13 +154,14 @@ bool WorldCollisionChecker::InCollision(std::uint64_t shape_key, const planner::
   if (geometry.fcl_octree && bounds_W.intersects(world_->map_occupied_bounds())) {
     static const fcl::Transform3d kIdentity = fcl::Transform3d::Identity();
     result.clear();
-    fcl::collide(geometry.fcl_octree.get(), kIdentity, &entry->bvh, X_WO, Request(), result);
+    fcl::collide(geometry.fcl_octree.get(), kIdentity, &entry->bvh, X_WO, &Solver(), Request(),
+                 result);
     if (result.isCollision()) return true;
   }
   for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) {
     if (!bounds_W.intersects(o.bounds_W)) continue;
     result.clear();
-    fcl::collide(o.geometry.get(), o.X_WG, &entry->bvh, X_WO, Request(), result);
+    fcl::collide(o.geometry.get(), o.X_WG, &entry->bvh, X_WO, &Solver(), Request(), result);
     if (result.isCollision()) return true;
   }
   return false;

@@ -4,12 +4,13 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <algorithm>
 #include <cmath>
 #include <fcl/math/bv/OBB.h>
-#include <fcl/narrowphase/detail/gjk_solver_indep.h>
 #include <stdexcept>
 
 #include "raster.h"
+#include "voxel_triangle_solver.h"
 
 namespace deformd::perception {
 namespace internal {
@@ -83,9 +84,7 @@ void RasteriseBox(const BoxObstacle& box, double inflate, std::size_t max_voxels
 }
 
 void RasteriseMesh(const MeshObstacle& mesh, std::size_t max_voxels, octomap::OcTree& tree) {
-  const fcl::detail::GJKSolver_indep<double> solver;
-  const double res = tree.getResolution();
-  const fcl::Boxd voxel(res, res, res);
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(tree.getResolution() / 2);
   for (const Eigen::Vector3i& t : mesh.mesh->triangles) {
     const Eigen::Vector3d p1 = mesh.X_WM * mesh.mesh->vertices[t[0]];
     const Eigen::Vector3d p2 = mesh.X_WM * mesh.mesh->vertices[t[1]];
@@ -97,14 +96,38 @@ void RasteriseMesh(const MeshObstacle& mesh, std::size_t max_voxels, octomap::Oc
     for (int z = lo[2]; z <= hi[2]; ++z) {
       for (int y = lo[1]; y <= hi[1]; ++y) {
         for (int x = lo[0]; x <= hi[0]; ++x) {
-          const fcl::Transform3d X_WV(Eigen::Translation3d(VoxelObb(tree, x, y, z).To));
-          if (solver.shapeTriangleIntersect(voxel, X_WV, p1, p2, p3, nullptr, nullptr, nullptr)) {
+          const Eigen::Vector3d c = VoxelObb(tree, x, y, z).To;
+          if (TriangleMeetsCentredBox(p1 - c, p2 - c, p3 - c, half)) {
             Occupy(tree, x, y, z);
           }
         }
       }
     }
   }
+}
+
+bool TriangleMeetsCentredBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c, const Eigen::Vector3d& half) {
+  const Eigen::Vector3d e0 = b - a, e1 = c - b, e2 = a - c;
+  auto separated = [&](const Eigen::Vector3d& axis) {
+    const double p0 = axis.dot(a), p1 = axis.dot(b), p2 = axis.dot(c);
+    const double r = half.dot(axis.cwiseAbs());
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  for (int j = 0; j < 3; ++j) {  // box normals
+    if (std::max({a[j], b[j], c[j]}) < -half[j] || std::min({a[j], b[j], c[j]}) > half[j]) {
+      return false;
+    }
+  }
+  if (separated(e0.cross(e1))) return false;  // triangle normal
+  for (const Eigen::Vector3d* e : {&e0, &e1, &e2}) {
+    if (separated(Eigen::Vector3d(0, -(*e)[2], (*e)[1])) ||
+        separated(Eigen::Vector3d((*e)[2], 0, -(*e)[0])) ||
+        separated(Eigen::Vector3d(-(*e)[1], (*e)[0], 0))) {
+      return false;
+    }
+  }
+  return true;
 }
 
 void CheckTriangles(const planner::Shape& shape, const std::string& what) {

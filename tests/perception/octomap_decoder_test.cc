@@ -296,11 +296,11 @@ void MutateAndDecode(Mutation kind, int count, std::uint64_t seed) {
         m.resize(at(rng));
         break;
       case Mutation::kFlipBits:
-        for (int k = 0; k < 1 + i % 4; ++k) {
-          const std::size_t b = at(rng);
-          m[b] = static_cast<char>(m[b] ^ (1 << (rng() % 8)));
-        }
+      {  // one bit; two flips that cancel in the node count make a valid map, decoded in full
+        const std::size_t b = at(rng);
+        m[b] = static_cast<char>(m[b] ^ (1 << (rng() % 8)));
         break;
+      }
       case Mutation::kInsertByte:
         m.insert(m.begin() + static_cast<std::ptrdiff_t>(at(rng)), static_cast<char>(rng() % 256));
         break;

@@ -1,0 +1,268 @@
+#include "deformd/perception/collision_checker.h"
+
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <atomic>
+#include <random>
+#include <thread>
+
+#include "deformd/perception/octomap_decoder.h"
+#include "deformd/perception/scene.h"
+#include "allocation_counter.h"
+#include "plate_shape.h"
+
+namespace deformd::perception {
+namespace {
+
+using testing::CurvedPlate;
+
+const std::string kGeb079 = DEFORMD_SHARED_DIR "/data/octomap/geb079.bt";
+
+std::shared_ptr<const WorldSnapshot> Geb079World() {
+  static const std::shared_ptr<const WorldSnapshot> world = [] {
+    DecodeResult r = ReadOctomapFile(kGeb079);
+    if (!r.ok()) throw std::runtime_error(r.error);
+    return WorldSnapshot::Build(*r.map, {}, {}, nullptr);
+  }();
+  return world;
+}
+
+planner::Pose RandomPose(std::mt19937_64& rng, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  std::normal_distribution<double> n;
+  std::uniform_real_distribution<double> u(0, 1);
+  const Eigen::Quaterniond q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+  planner::Pose X = planner::Pose::Identity();
+  X.linear() = q.toRotationMatrix();
+  for (int a = 0; a < 3; ++a) X.translation()[a] = lo[a] + u(rng) * (hi[a] - lo[a]);
+  return X;
+}
+
+// Akenine-Moeller's separating-axis test of a triangle and an axis-aligned box: the analytic
+// reference, independent of FCL and of voxels.
+bool TriangleMeetsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                      const planner::Box3& box) {
+  const Eigen::Vector3d h = box.sizes() / 2;
+  const Eigen::Vector3d v[3] = {a - box.center(), b - box.center(), c - box.center()};
+  const Eigen::Vector3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  auto separated = [&](const Eigen::Vector3d& axis) {
+    const double p0 = axis.dot(v[0]), p1 = axis.dot(v[1]), p2 = axis.dot(v[2]);
+    const double r = h.dot(axis.cwiseAbs());
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  for (const Eigen::Vector3d& edge : e) {
+    for (int j = 0; j < 3; ++j) {
+      if (separated(Eigen::Vector3d::Unit(j).cross(edge))) return false;
+    }
+  }
+  for (int j = 0; j < 3; ++j) {
+    if (separated(Eigen::Vector3d::Unit(j))) return false;
+  }
+  return !separated(e[0].cross(e[1]));
+}
+
+bool ShapeMeetsBox(const planner::Shape& shape, const planner::Pose& X_WO, const planner::Box3& box) {
+  for (const Eigen::Vector3i& t : shape.triangles) {
+    if (TriangleMeetsBox(X_WO * shape.vertices[t[0]], X_WO * shape.vertices[t[1]],
+                         X_WO * shape.vertices[t[2]], box)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(CollisionChecker, PlateHasAThousandTriangles) {
+  EXPECT_EQ(CurvedPlate().triangles.size(), 1000u);
+}
+
+TEST(CollisionChecker, Geb079FreeSpaceIsFreeAndOccupiedVoxelsCollide) {
+  const auto world = Geb079World();
+  const octomap::OcTree& tree = world->map()->octree();
+  const double res = world->resolution();
+  WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+  const planner::Shape plate = CurvedPlate();
+  std::mt19937_64 rng(11);
+  const planner::Box3& bounds = world->map_occupied_bounds();
+
+  // Free: poses whose whole (voxel-grown) bounding box holds no occupied leaf, by OctoMap itself.
+  int free_found = 0;
+  for (int attempt = 0; attempt < 20000 && free_found < 50; ++attempt) {
+    const planner::Pose X = RandomPose(rng, bounds.min(), bounds.max());
+    planner::Box3 b(X * plate.bounds.min());
+    for (int k = 0; k < 8; ++k) b.extend(X * plate.bounds.corner(static_cast<planner::Box3::CornerType>(k)));
+    const Eigen::Vector3d lo = b.min().array() - res, hi = b.max().array() + res;
+    bool occupied = false;
+    for (auto it = tree.begin_leafs_bbx(octomap::point3d(lo.x(), lo.y(), lo.z()),
+                                        octomap::point3d(hi.x(), hi.y(), hi.z()));
+         it != tree.end_leafs_bbx() && !occupied; ++it) {
+      occupied = tree.isNodeOccupied(*it);
+    }
+    if (occupied) continue;
+    ++free_found;
+    EXPECT_FALSE(checker.InCollision(1, plate, X)) << X.matrix();
+  }
+  EXPECT_EQ(free_found, 50);
+
+  // Collision: the plate passes within 0.1 mm of O's origin; put the origin at an occupied voxel's
+  // centre, at any rotation.
+  std::vector<octomap::point3d> centres;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
+  }
+  for (int i = 0; i < 50; ++i) {
+    const octomap::point3d c = centres[rng() % centres.size()];
+    planner::Pose X = RandomPose(rng, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    X.translation() = Eigen::Vector3d(c.x(), c.y(), c.z());
+    EXPECT_TRUE(checker.InCollision(1, plate, X)) << X.matrix();
+  }
+  // Far outside the map: the bounding-box quick reject.
+  planner::Pose far = planner::Pose::Identity();
+  far.translation() = Eigen::Vector3d(500, 0, 0);
+  EXPECT_FALSE(checker.InCollision(1, plate, far));
+  EXPECT_EQ(checker.version(), 1u);
+  EXPECT_DOUBLE_EQ(checker.resolution(), 0.08);
+}
+
+// The rasterised box against the analytic box at 1,000 random poses: never a false "free", and a
+// false "collision" only where the shape comes within one voxel of the box.
+TEST(CollisionChecker, RasterisedBoxAgreesWithAnalyticBox) {
+  const double res = 0.02;
+  const planner::Box3 box(Eigen::Vector3d(-0.193, -0.147, -0.089),
+                          Eigen::Vector3d(0.207, 0.153, 0.111));
+  Scene scene;
+  BoxObstacle obstacle;
+  obstacle.size = box.sizes();
+  obstacle.X_WB.translation() = box.center();
+  scene.boxes.push_back(obstacle);
+  const auto world = WorldSnapshot::Build(RasteriseScene(scene, res), {}, {}, nullptr);
+  WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+  const planner::Shape plate = CurvedPlate(0.3, 0.15, 0.5, 14, 11);
+  const planner::Box3 grown(box.min().array() - res, box.max().array() + res);
+  std::mt19937_64 rng(5);
+  int collisions = 0, frees = 0, near_surface = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const planner::Pose X = RandomPose(rng, box.min().array() - 0.2, box.max().array() + 0.2);
+    const bool analytic = ShapeMeetsBox(plate, X, box);
+    const bool checked = checker.InCollision(7, plate, X);
+    if (analytic) {
+      EXPECT_TRUE(checked) << "false free at pose " << i << "\n" << X.matrix();
+    }
+    if (checked && !analytic) {
+      ++near_surface;
+      EXPECT_TRUE(ShapeMeetsBox(plate, X, grown)) << "false collision beyond one voxel, pose " << i;
+    }
+    (checked ? collisions : frees) += 1;
+  }
+  std::cout << collisions << " in collision, " << frees << " free, " << near_surface
+            << " reported in collision within one voxel of the box\n";
+  EXPECT_GT(collisions, 200);
+  EXPECT_GT(frees, 200);
+}
+
+TEST(CollisionChecker, ChecksStaticBoxesAndMeshes) {
+  Scene scene;
+  BoxObstacle box;
+  box.size = Eigen::Vector3d(0.2, 0.2, 2.0);
+  box.X_WB = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ());
+  box.X_WB.translation() = Eigen::Vector3d(2, 0, 0);
+  scene.boxes.push_back(box);
+  auto cube = std::make_shared<planner::Shape>();
+  for (int i = 0; i < 8; ++i) cube->vertices.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+  cube->triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                     {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  cube->UpdateBounds();
+  planner::Pose X_WM = planner::Pose::Identity();
+  X_WM.translation() = Eigen::Vector3d(-3, 0, 0);
+  scene.meshes.push_back({cube, X_WM});
+  const auto world = WorldSnapshot::Build(std::nullopt, scene, {}, nullptr);
+  WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+  const planner::Shape plate = CurvedPlate();
+  planner::Pose X = planner::Pose::Identity();
+  X.translation() = Eigen::Vector3d(2, 0, 0.5);
+  EXPECT_TRUE(checker.InCollision(1, plate, X));  // through the box
+  X.translation() = Eigen::Vector3d(0, 0, 0.5);
+  EXPECT_FALSE(checker.InCollision(1, plate, X));  // between them
+  X.translation() = Eigen::Vector3d(-2.5, 0.5, 0.5);
+  EXPECT_FALSE(checker.InCollision(1, plate, X));  // inside the cube mesh, touching no face
+  X.translation() = Eigen::Vector3d(-2.0, 0.5, 0.5);
+  EXPECT_TRUE(checker.InCollision(1, plate, X));  // across the cube's x = 1 face
+}
+
+TEST(CollisionChecker, ThreadsAgreeWithOneThread) {
+  const auto world = Geb079World();
+  auto cache = std::make_shared<ShapeBvhCache>();
+  const WorldCollisionChecker checker(world, cache);
+  const planner::Shape plate = CurvedPlate();
+  std::mt19937_64 rng(3);
+  std::vector<planner::Pose, Eigen::aligned_allocator<planner::Pose>> poses;
+  for (int i = 0; i < 300; ++i) {
+    poses.push_back(RandomPose(rng, world->map_occupied_bounds().min(),
+                               world->map_occupied_bounds().max()));
+  }
+  std::vector<char> expected;
+  for (const planner::Pose& X : poses) expected.push_back(checker.InCollision(1, plate, X));
+  std::vector<std::thread> threads;
+  std::atomic<int> mismatches{0};
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      // Two keys per thread: threads build and share BVHs at the same time.
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        const std::uint64_t key = 100 + (i + t) % 2;
+        if (checker.InCollision(key, plate, poses[i]) != static_cast<bool>(expected[i])) {
+          ++mismatches;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(cache->size(), 3u);
+}
+
+TEST(CollisionChecker, CacheStaysWithinItsByteBudget) {
+  const planner::Shape plate = CurvedPlate();
+  ShapeBvhCache probe;
+  probe.Get(1, plate);
+  const std::size_t one = probe.bytes();
+  ASSERT_GT(one, 1000 * sizeof(Eigen::Vector3i));
+  auto cache = std::make_shared<ShapeBvhCache>(one * 5 / 2);
+  for (std::uint64_t key = 1; key <= 6; ++key) {
+    cache->Get(key, plate);
+    EXPECT_LE(cache->bytes(), cache->max_bytes());
+  }
+  EXPECT_EQ(cache->size(), 2u);  // the two used last
+  EXPECT_EQ(cache->misses(), 6u);
+  cache->Get(6, plate);
+  EXPECT_EQ(cache->hits(), 1u);
+  cache->Get(1, plate);  // evicted: built again
+  EXPECT_EQ(cache->misses(), 7u);
+  const WorldCollisionChecker checker(Geb079World(), cache);
+  planner::Shape empty;
+  try {
+    checker.InCollision(9, empty, planner::Pose::Identity());
+    FAIL() << "a shape without triangles must be refused";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "shape 9 has no triangles");
+  }
+}
+
+TEST(CollisionChecker, ChecksAllocateNothingOnceTheShapeIsCached) {
+  const WorldCollisionChecker checker(Geb079World(), std::make_shared<ShapeBvhCache>());
+  const planner::Shape plate = CurvedPlate();
+  std::mt19937_64 rng(9);
+  std::vector<planner::Pose, Eigen::aligned_allocator<planner::Pose>> poses;
+  for (int i = 0; i < 500; ++i) {
+    poses.push_back(RandomPose(rng, Geb079World()->map_occupied_bounds().min(),
+                               Geb079World()->map_occupied_bounds().max()));
+  }
+  int collisions = 0;
+  for (const planner::Pose& X : poses) collisions += checker.InCollision(1, plate, X);
+  ASSERT_GT(collisions, 0);
+  ASSERT_LT(collisions, 500);
+  const long before = testing::AllocationCount();
+  for (const planner::Pose& X : poses) checker.InCollision(1, plate, X);
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
+}
+
+}  // namespace
+}  // namespace deformd::perception
