@@ -1,5 +1,6 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_map_info.cc
   src/cli_version.cc
 )
 add_library(deformd::service ALIAS deformd_service)
