@@ -1,5 +1,6 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_map_info.cc
   src/cli_plan_offline.cc
   src/cli_solve.cc
   src/cli_version.cc

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   deformd::service::AddVersionCommand(app, exit_code);
   deformd::service::AddPlanOfflineCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
+  deformd::service::AddMapInfoCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,5 +15,6 @@ void AddVersionCommand(CLI::App& app, int& exit_code);
 void AddPlanOfflineCommand(CLI::App& app, int& exit_code);
 // deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
 void AddSolveCommand(CLI::App& app, int& exit_code);
+void AddMapInfoCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service
