@@ -3,3 +3,18 @@ find_package(benchmark REQUIRED)
 add_executable(mechanics_bench mechanics_bench.cc)
 target_link_libraries(mechanics_bench PRIVATE deformd::planner benchmark::benchmark)
 deformd_target_defaults(mechanics_bench)
+
+# scenario_bench: deploy/scenarios/ side by side with the paper, an OMPL baseline and map changes.
+find_package(ompl REQUIRED)
+find_package(Boost REQUIRED COMPONENTS filesystem system)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_executable(scenario_bench scenario_bench.cc ompl_baseline.cc map_change.cc bench_plot.cc)
+target_include_directories(scenario_bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(scenario_bench PRIVATE deformd::service deformd::perception deformd::planner
+  octomap ${OMPL_LIBRARIES} Boost::filesystem Boost::system PkgConfig::CAIRO CLI11::CLI11
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(scenario_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+deformd_target_defaults(scenario_bench)
+add_test(NAME scenario_bench_help COMMAND scenario_bench --help)
+set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT 30)

@@ -1,0 +1,826 @@
+// scenario_bench: every scenario of deploy/scenarios/ for N seeds, side by side with the paper's
+// published figures (§5), with an OMPL PRM / LazyPRM baseline and with what a map change costs
+// (DESIGN.md §1, §5). Prints Markdown tables, writes JSON and a PNG plot; progress on stderr.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "bench_plot.h"
+#include "deformd/perception/collision_checker.h"
+#include "deformd/perception/world_snapshot.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/planner/validation/path_validator.h"
+#include "deformd/service/scenario_file.h"
+#include "deformd/service/scenario_run.h"
+#include "map_change.h"
+#include "ompl_baseline.h"
+
+namespace deformd::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Args {
+  std::string scenarios = DEFORMD_SOURCE_DIR "/deploy/scenarios";
+  std::vector<std::string> only;
+  int seeds = 10;
+  int ompl_seeds = 3;
+  double ompl_seconds = 30.0;
+  double deadline_seconds = 30.0;
+  std::vector<double> changes = {0.1, 1.0, 10.0};
+  std::uint64_t seed = 1;
+  int jobs = 2;
+  bool quick = false;
+  bool no_ompl = false;
+  bool no_validate = false;
+  std::string out_md, out_json, plot;
+};
+
+// The paper's figures (§5), SGI R10000.
+struct PaperFigures {
+  double seconds = 0.0;
+  double nodes = 0.0;
+  double components = 0.0;
+  double minimisation_seconds = 0.0;  // §5.3 only.
+  const char* where = "";
+};
+std::optional<PaperFigures> PaperFor(const std::string& name) {
+  if (name == "plate-u-hole") return PaperFigures{22.7 * 60, 12500, 14, 0.0, "§5.1, Fig. 6"};
+  if (name == "ship-box") return PaperFigures{4 * 3600 + 12 * 60, 33600, 12, 0.0, "§5.2, Fig. 8"};
+  if (name == "pipe-base") return PaperFigures{14.2 * 60, 200, 3, 1.12, "§5.3, Fig. 11"};
+  return std::nullopt;
+}
+
+// Median and 90th percentile (nearest rank) of values where a failure counts as +inf.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+  return v[std::min(i, v.size() - 1)];
+}
+double Median(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  std::vector<double> s = v;
+  std::sort(s.begin(), s.end());
+  const std::size_t n = s.size();
+  if (n % 2 == 1) return s[n / 2];
+  if (!std::isfinite(s[n / 2])) return s[n / 2];
+  return 0.5 * (s[n / 2 - 1] + s[n / 2]);
+}
+
+std::string Fixed(double v, int digits) {
+  if (std::isnan(v)) return "—";
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+// A time in the unit that reads best; inf (a failure) as "> budget".
+std::string Time(double seconds, double budget) {
+  if (std::isnan(seconds)) return "—";
+  if (!std::isfinite(seconds)) return "> " + Fixed(budget, 0) + " s";
+  if (seconds < 1.0) return Fixed(seconds * 1e3, seconds < 0.01 ? 2 : 1) + " ms";
+  if (seconds < 120.0) return Fixed(seconds, 2) + " s";
+  if (seconds < 7200.0) return Fixed(seconds / 60.0, 1) + " min";
+  return Fixed(seconds / 3600.0, 2) + " h";
+}
+std::string Ratio(double num, double den) {
+  if (std::isnan(num) || std::isnan(den) || den <= 0.0) return "—";
+  if (!std::isfinite(num)) return "> " + Fixed(num, 0);
+  const double r = num / den;
+  return Fixed(r, r < 10 ? 2 : (r < 1000 ? 1 : 0)) + "×";
+}
+
+struct SeedRun {
+  std::uint64_t seed = 0;
+  std::string status;
+  bool solved = false;
+  std::optional<bool> valid;  // validator verdict on the found path.
+  std::string invalid_reason;
+  double plan_seconds = 0.0;
+  std::size_t nodes = 0, edges = 0, components = 0, collision_checks = 0;
+  int distinct_deformations = 0;
+};
+
+struct ChangeRun {
+  double percent = 0.0;
+  std::uint64_t seed = 0;
+  std::size_t occupied = 0, freed = 0, filled = 0;
+  double snapshot_seconds = 0.0;  // perception's cost of the new snapshot and its changed region.
+  std::size_t region_boxes = 0;
+  std::size_t nodes_marked = 0, edges_marked = 0, roadmap_nodes = 0, roadmap_edges = 0;
+  double repair_seconds = kInf, rebuild_seconds = kInf;  // inf when no path was found.
+  double apply_seconds = 0.0;
+  bool repair_solved = false, rebuild_solved = false;
+  std::optional<bool> repair_valid;
+  std::size_t repair_checks = 0, rebuild_checks = 0;
+};
+
+struct OmplRun {
+  std::string planner;
+  std::uint64_t seed = 0;
+  OmplRunResult r;
+};
+
+struct ScenarioReport {
+  std::string name, file, model;
+  std::string error;  // set when the scenario could not be run at all.
+  std::size_t library_deformations = 0, library_edges = 0;
+  double library_build_seconds = 0.0, library_load_seconds = 0.0, world_seconds = 0.0;
+  std::size_t occupied_voxels = 0;
+  double resolution = 0.0, check_step = 0.0;
+  std::vector<double> minimisation_seconds;  // cold solves at random constraints.
+  std::size_t minimisations_converged = 0;
+  std::vector<SeedRun> runs;
+  std::vector<ChangeRun> changes;
+  std::vector<OmplRun> ompl;
+  std::size_t max_collision_checks = 0;
+
+  std::vector<double> Warm() const {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(r.solved ? r.plan_seconds : kInf);
+    return v;
+  }
+  std::vector<double> Cold() const {
+    std::vector<double> v;
+    for (const auto& r : runs) {
+      v.push_back(r.solved ? library_build_seconds + world_seconds + r.plan_seconds : kInf);
+    }
+    return v;
+  }
+  std::vector<const ChangeRun*> ChangesAt(double percent) const {
+    std::vector<const ChangeRun*> v;
+    for (const auto& c : changes) {
+      if (std::abs(c.percent - percent) < 1e-9) v.push_back(&c);
+    }
+    return v;
+  }
+};
+
+void Progress(const std::string& scenario, const std::string& text) {
+  std::cerr << "[" << scenario << "] " << text << "\n" << std::flush;
+}
+
+std::string TempFolder() {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("deformd-scenario-bench-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+double CheckerBudgetSeconds(const Args& a) { return a.deadline_seconds; }
+
+planner::PlanQuery QueryWithDeadline(const service::Scenario& s, double seconds) {
+  planner::PlanQuery q = service::ScenarioQuery(s);
+  q.budget.deadline = Clock::now() + std::chrono::microseconds(static_cast<std::int64_t>(seconds * 1e6));
+  return q;
+}
+
+void RunScenario(const std::string& file, const Args& args, const std::string& tmp,
+                 ScenarioReport* rep) {
+  service::Scenario scenario = service::LoadScenario(file);
+  rep->name = scenario.name;
+  rep->file = fs::path(file).filename().string();
+  rep->resolution = scenario.resolution;
+  rep->max_collision_checks = scenario.budget.max_collision_checks;
+  const std::string& name = scenario.name;
+
+  // Cold: the library built from nothing, with the scenario's options.
+  auto model = planner::MakeModel(scenario.object);
+  rep->model = std::string(model->type());
+  planner::LibraryBuildOptions build = scenario.library;
+  build.jobs = args.jobs;
+  Progress(name, "building the library from nothing (" + std::to_string(build.samples) +
+                     " samples, " + std::to_string(build.jobs) + " jobs)");
+  auto t0 = Clock::now();
+  const char* last_phase = "";
+  planner::DeformationLibrary built = planner::BuildLibrary(
+      model, build, [&](const planner::LibraryBuildProgress& p) {
+        if (std::string(p.phase) != last_phase || p.done == p.total || p.done % 16 == 0) {
+          std::cerr << "\r[" << name << "] library " << p.phase << " " << p.done << "/" << p.total
+                    << "   " << (p.done == p.total ? "\n" : "") << std::flush;
+          last_phase = p.phase;
+        }
+      });
+  rep->library_build_seconds = Since(t0);
+  const std::string lib_path = tmp + "/" + name + ".dlib";
+  built.Save(lib_path);
+  t0 = Clock::now();
+  const planner::DeformationLibrary library = planner::DeformationLibrary::Load(lib_path, model);
+  rep->library_load_seconds = Since(t0);
+  rep->library_deformations = library.num_deformations();
+  rep->library_edges = library.num_edges();
+  Progress(name, "library: " + std::to_string(library.num_deformations()) + " deformations, " +
+                     std::to_string(library.num_edges()) + " edges, built in " +
+                     Time(rep->library_build_seconds, 0) + ", loaded in " +
+                     Time(rep->library_load_seconds, 0));
+
+  // The cost of one minimisation from nothing (the paper's §5.3 figure): random constraints.
+  {
+    planner::EquilibriumSolver solver(*model, library.build_options().solver);
+    std::mt19937_64 rng(args.seed);
+    const int n = args.quick ? 10 : 30;
+    for (int i = 0; i < n; ++i) {
+      Eigen::VectorXd m(model->num_constraints());
+      for (int j = 0; j < m.size(); ++j) {
+        const auto& p = model->constraint_parameters()[j];
+        m[j] = std::uniform_real_distribution<double>(p.min, p.max)(rng);
+      }
+      const auto ts = Clock::now();
+      const planner::EquilibriumResult r = solver.SolveCold(m);
+      rep->minimisation_seconds.push_back(Since(ts));
+      if (r.converged()) ++rep->minimisations_converged;
+    }
+  }
+
+  t0 = Clock::now();
+  const auto world = service::BuildScenarioWorld(scenario);
+  rep->world_seconds = Since(t0);
+  rep->occupied_voxels = world->num_occupied_voxels();
+
+  for (int i = 0; i < args.seeds; ++i) {
+    SeedRun run;
+    run.seed = args.seed + static_cast<std::uint64_t>(i);
+    // Warm: the library in memory, a fresh map checker and BVH cache, a fresh roadmap.
+    auto cache = std::make_shared<perception::ShapeBvhCache>();
+    const perception::WorldCollisionChecker checker(world, cache);
+    planner::RoadmapPlanner roadmap(library, scenario.bounds, scenario.roadmap, scenario.resolution,
+                                    run.seed);
+    rep->check_step = roadmap.check_step();
+    const planner::PlanQuery query = QueryWithDeadline(scenario, CheckerBudgetSeconds(args));
+    const planner::PlanResult res = roadmap.Plan(query, checker);
+    run.status = planner::ToString(res.status);
+    run.solved = res.solved();
+    run.plan_seconds = res.stats.seconds;
+    run.nodes = res.stats.nodes;
+    run.edges = res.stats.edges;
+    run.components = res.stats.components;
+    run.collision_checks = res.stats.collision_checks;
+    run.distinct_deformations = res.stats.distinct_deformations;
+    if (run.solved && !args.no_validate) {
+      const planner::ValidationReport v =
+          planner::ValidatePath(res.path, library.model(), checker, scenario.bounds.workspace);
+      run.valid = v.valid;
+      run.invalid_reason = v.reason;
+    }
+    Progress(name, "seed " + std::to_string(run.seed) + " (" + std::to_string(i + 1) + "/" +
+                       std::to_string(args.seeds) + "): " + run.status + " in " +
+                       Time(run.plan_seconds, 0) + ", " + std::to_string(run.nodes) + " nodes, " +
+                       std::to_string(run.collision_checks) + " checks" +
+                       (run.valid ? (*run.valid ? ", valid" : ", INVALID: " + run.invalid_reason)
+                                  : ""));
+    rep->runs.push_back(run);
+    if (!run.solved) continue;
+
+    // The cost of change: the roadmap as it stood after this query (rebuilt with the same seed,
+    // which reproduces it: same seed, same answer), the map changed near its path; repaired
+    // (ApplyChange, then the query) against the same roadmap with all validity dropped (every
+    // check redone on the new map).
+    auto replay = [&]() {
+      auto p = std::make_unique<planner::RoadmapPlanner>(library, scenario.bounds, scenario.roadmap,
+                                                         scenario.resolution, run.seed);
+      const planner::PlanResult again =
+          p->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker);
+      if (again.stats.nodes != res.stats.nodes || again.solved() != res.solved()) {
+        throw std::runtime_error("the roadmap of seed " + std::to_string(run.seed) +
+                                 " did not repeat (" + std::to_string(again.stats.nodes) + " nodes, " +
+                                 std::to_string(res.stats.nodes) + " before)");
+      }
+      return p;
+    };
+    const std::vector<Eigen::Vector3d> near =
+        PathSurfacePoints(res.path, library.model(), scenario.resolution);
+    for (double percent : args.changes) {
+      ChangeRun c;
+      c.percent = percent;
+      c.seed = run.seed;
+      const ChangedMap changed = ChangeMapNear(*world->map(), percent / 100.0, near,
+                                               2.0 * scenario.resolution, 4.0 * scenario.resolution,
+                                               scenario.bounds.workspace, run.seed * 7919 + 13);
+      c.occupied = changed.occupied_before;
+      c.freed = changed.freed;
+      c.filled = changed.filled;
+      auto ts = Clock::now();
+      const auto world2 = perception::WorldSnapshot::Build(changed.map, perception::Scene{},
+                                                           world->options(), world.get());
+      c.snapshot_seconds = Since(ts);
+      c.region_boxes = world2->changed_region().boxes.size();
+      const perception::WorldCollisionChecker checker2(world2, cache);
+
+      auto repaired = replay();
+      c.roadmap_nodes = repaired->num_nodes();
+      c.roadmap_edges = repaired->num_edges();
+      ts = Clock::now();
+      const planner::ChangeReport marked = repaired->ApplyChange(world2->changed_region());
+      c.apply_seconds = Since(ts);
+      c.nodes_marked = marked.nodes_marked;
+      c.edges_marked = marked.edges_marked;
+      const planner::PlanResult r1 =
+          repaired->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker2);
+      c.repair_solved = r1.solved();
+      c.repair_checks = r1.stats.collision_checks;
+      if (r1.solved()) c.repair_seconds = c.apply_seconds + r1.stats.seconds;
+      if (r1.solved() && !args.no_validate) {
+        c.repair_valid = planner::ValidatePath(r1.path, library.model(), checker2,
+                                               scenario.bounds.workspace)
+                             .valid;
+      }
+      repaired.reset();
+      auto rebuilt = replay();
+      const planner::PlanResult r2 =
+          rebuilt->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker2);
+      c.rebuild_solved = r2.solved();
+      c.rebuild_checks = r2.stats.collision_checks;
+      if (r2.solved()) c.rebuild_seconds = r2.stats.seconds;
+      Progress(name, "  change " + Fixed(percent, 1) + " % (" + std::to_string(c.freed) + " freed, " +
+                         std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
+                         " nodes and " + std::to_string(c.edges_marked) +
+                         " edges re-opened; repair " + Time(c.repair_seconds, args.deadline_seconds) +
+                         ", rebuild " + Time(c.rebuild_seconds, args.deadline_seconds));
+      rep->changes.push_back(c);
+    }
+  }
+
+  if (!args.no_ompl) {
+    perception::WorldCollisionChecker ompl_checker(world, std::make_shared<perception::ShapeBvhCache>(
+                                                              std::size_t{64} << 20));
+    OmplProblem problem;
+    problem.model = model.get();
+    problem.solver = library.build_options().solver;
+    problem.checker = &ompl_checker;
+    problem.bounds = scenario.bounds;
+    problem.check_step = rep->check_step > 0.0 ? rep->check_step : 0.5 * scenario.resolution;
+    problem.start_m = scenario.start.m;
+    problem.goal_m = scenario.goal.m;
+    problem.start_X_WO = scenario.start.X_WO;
+    problem.goal_X_WO = scenario.goal.X_WO;
+    for (int i = 0; i < args.ompl_seeds; ++i) {
+      for (OmplPlannerKind kind : {OmplPlannerKind::kLazyPrm, OmplPlannerKind::kPrm}) {
+        OmplRun o;
+        o.planner = ToString(kind);
+        o.seed = args.seed + static_cast<std::uint64_t>(i);
+        Progress(name, std::string(o.planner) + " run " + std::to_string(i + 1) + "/" +
+                           std::to_string(args.ompl_seeds) + " (budget " +
+                           Fixed(args.ompl_seconds, 0) + " s)");
+        o.r = RunOmplBaseline(kind, problem, args.ompl_seconds);
+        Progress(name, "  " + o.r.status + " in " + Time(o.r.seconds, 0) + ", " +
+                           std::to_string(o.r.validity_checks) + " validity checks, " +
+                           std::to_string(o.r.equilibria) + " equilibria, " +
+                           std::to_string(o.r.roadmap_vertices) + " vertices; evaluated " +
+                           std::to_string(o.r.valid_states) + " valid, " +
+                           std::to_string(o.r.refused_equilibrium) + " unsolved/unstable/inadmissible, " +
+                           std::to_string(o.r.refused_workspace) + " outside, " +
+                           std::to_string(o.r.refused_collision) + " colliding");
+        rep->ompl.push_back(o);
+      }
+    }
+  }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Output.
+
+std::string MachineText() {
+  std::ifstream cpu("/proc/cpuinfo");
+  std::string line, model_name;
+  while (std::getline(cpu, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      model_name = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  return std::to_string(std::thread::hardware_concurrency()) + " cores, " +
+         (model_name.empty() ? "unknown CPU" : model_name);
+}
+
+std::string UtcNow() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
+  return buf;
+}
+
+std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& a) {
+  std::ostringstream md;
+  md << "### deformd against the paper (§5)\n\n"
+     << "| scenario | model | runs solved | validator | cold median / p90 | warm median / p90 | "
+        "re-plan 1 % median / p90 | nodes (median) | components (median) | collision checks "
+        "(median) | paper time | paper nodes | paper time / deformd cold | paper nodes / deformd "
+        "nodes |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : reps) {
+    if (!r.error.empty()) {
+      md << "| " << r.name << " | — | not run: " << r.error << " |||||||||||\n";
+      continue;
+    }
+    std::size_t solved = 0, valid = 0, validated = 0;
+    std::vector<double> nodes, comps, checks, replan;
+    for (const auto& s : r.runs) {
+      solved += s.solved;
+      if (s.valid) {
+        ++validated;
+        valid += *s.valid;
+      }
+      nodes.push_back(static_cast<double>(s.nodes));
+      comps.push_back(static_cast<double>(s.components));
+      checks.push_back(static_cast<double>(s.collision_checks));
+    }
+    for (const ChangeRun* c : r.ChangesAt(1.0)) replan.push_back(c->repair_seconds);
+    const auto cold = r.Cold(), warm = r.Warm();
+    const auto paper = PaperFor(r.name);
+    md << "| " << r.name << " | " << r.model << " | " << solved << "/" << r.runs.size() << " | "
+       << (validated ? std::to_string(valid) + "/" + std::to_string(validated) + " valid" : "—")
+       << " | " << Time(Median(cold), a.deadline_seconds) << " / "
+       << Time(Quantile(cold, 0.9), a.deadline_seconds) << " | "
+       << Time(Median(warm), a.deadline_seconds) << " / " << Time(Quantile(warm, 0.9), a.deadline_seconds)
+       << " | " << (replan.empty() ? "—" : Time(Median(replan), a.deadline_seconds) + " / " +
+                                              Time(Quantile(replan, 0.9), a.deadline_seconds))
+       << " | " << Fixed(Median(nodes), 0) << " | " << Fixed(Median(comps), 0) << " | "
+       << Fixed(Median(checks), 0) << " | "
+       << (paper ? Time(paper->seconds, 0) + " (" + paper->where + ")" : "—") << " | "
+       << (paper ? Fixed(paper->nodes, 0) + " (" + Fixed(paper->components, 0) + " components)" : "—")
+       << " | " << (paper ? Ratio(paper->seconds, Median(cold)) : "—") << " | "
+       << (paper ? Ratio(paper->nodes, Median(nodes)) : "—") << " |\n";
+  }
+  md << "\n### Library and minimisation\n\n"
+     << "| scenario | library deformations | library edges | build from nothing | load | map "
+        "(rasterise + snapshot) | occupied voxels | cold minimisation median (converged) | paper "
+        "minimisation | ratio |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    const auto paper = PaperFor(r.name);
+    const double mmed = Median(r.minimisation_seconds);
+    const bool has = paper && paper->minimisation_seconds > 0.0;
+    md << "| " << r.name << " | " << r.library_deformations << " | " << r.library_edges << " | "
+       << Time(r.library_build_seconds, 0) << " | " << Time(r.library_load_seconds, 0) << " | "
+       << Time(r.world_seconds, 0) << " | " << r.occupied_voxels << " | " << Time(mmed, 0) << " ("
+       << r.minimisations_converged << "/" << r.minimisation_seconds.size() << ") | "
+       << (has ? Time(paper->minimisation_seconds, 0) + " (mean, §5.3)" : "—") << " | "
+       << (has ? Ratio(paper->minimisation_seconds, mmed) : "—") << " |\n";
+  }
+  if (!a.no_ompl) {
+    md << "\n### OMPL baseline (same space, same checker and map, " << Fixed(a.ompl_seconds, 0)
+       << " s wall time per query)\n\n"
+       << "| scenario | planner | runs solved | median / p90 time | validity checks (median) | "
+          "equilibria (median) | roadmap vertices (median) | deformd warm median | OMPL median / "
+          "deformd warm median | goal ≥ 100× |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : reps) {
+      if (!r.error.empty()) continue;
+      const double warm = Median(r.Warm());
+      for (const char* kind : {"OMPL LazyPRM", "OMPL PRM"}) {
+        std::vector<double> t, vc, eq, vx;
+        std::size_t solved = 0;
+        for (const auto& o : r.ompl) {
+          if (o.planner != kind) continue;
+          t.push_back(o.r.solved ? o.r.seconds : kInf);
+          solved += o.r.solved;
+          vc.push_back(static_cast<double>(o.r.validity_checks));
+          eq.push_back(static_cast<double>(o.r.equilibria));
+          vx.push_back(static_cast<double>(o.r.roadmap_vertices));
+        }
+        if (t.empty()) continue;
+        const double med = Median(t);
+        std::string ratio, goal;
+        if (!std::isfinite(warm)) {
+          ratio = "— (deformd unsolved)";
+          goal = "no";
+        } else if (!std::isfinite(med)) {
+          ratio = "> " + Ratio(a.ompl_seconds, warm) + " (OMPL unsolved)";
+          goal = a.ompl_seconds / warm >= 100.0 ? "yes (lower bound)" : "unknown (budget too short)";
+        } else {
+          ratio = Ratio(med, warm);
+          goal = med / warm >= 100.0 ? "yes" : "no";
+        }
+        md << "| " << r.name << " | " << kind << " | " << solved << "/" << t.size() << " | "
+           << Time(med, a.ompl_seconds) << " / " << Time(Quantile(t, 0.9), a.ompl_seconds) << " | "
+           << Fixed(Median(vc), 0) << " | " << Fixed(Median(eq), 0) << " | " << Fixed(Median(vx), 0)
+           << " | " << Time(warm, a.deadline_seconds) << " | " << ratio << " | " << goal << " |\n";
+      }
+    }
+  }
+  md << "\n### Cost of change (voxels flipped near the found path; repair against all validity "
+        "dropped)\n\n"
+     << "| scenario | change | voxels freed + filled (median) | nodes + edges re-opened (median) "
+        "| of roadmap nodes + edges | repair median (solved) | rebuild median (solved) | rebuild / "
+        "repair | goal at 1 %: ≥ 20× | repaired paths valid | snapshot build (median) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    for (double pct : a.changes) {
+      const auto cs = r.ChangesAt(pct);
+      if (cs.empty()) continue;
+      std::vector<double> flipped, opened, size, rep_t, reb_t, snap;
+      std::size_t rep_ok = 0, reb_ok = 0, valid = 0, validated = 0;
+      for (const ChangeRun* c : cs) {
+        flipped.push_back(static_cast<double>(c->freed + c->filled));
+        opened.push_back(static_cast<double>(c->nodes_marked + c->edges_marked));
+        size.push_back(static_cast<double>(c->roadmap_nodes + c->roadmap_edges));
+        rep_t.push_back(c->repair_seconds);
+        reb_t.push_back(c->rebuild_seconds);
+        snap.push_back(c->snapshot_seconds);
+        rep_ok += c->repair_solved;
+        reb_ok += c->rebuild_solved;
+        if (c->repair_valid) {
+          ++validated;
+          valid += *c->repair_valid;
+        }
+      }
+      const double rm = Median(rep_t), bm = Median(reb_t);
+      const std::string ratio = std::isfinite(rm) && std::isfinite(bm) ? Ratio(bm, rm) : "—";
+      std::string goal = "—";
+      if (std::abs(pct - 1.0) < 1e-9) {
+        goal = std::isfinite(rm) && std::isfinite(bm) ? (bm / rm >= 20.0 ? "yes" : "no") : "no";
+      }
+      md << "| " << r.name << " | " << Fixed(pct, 1) << " % | " << Fixed(Median(flipped), 0) << " | "
+         << Fixed(Median(opened), 0) << " | " << Fixed(Median(size), 0) << " | "
+         << Time(rm, a.deadline_seconds) << " (" << rep_ok << "/" << cs.size() << ") | "
+         << Time(bm, a.deadline_seconds) << " (" << reb_ok << "/" << cs.size() << ") | " << ratio
+         << " | " << goal << " | "
+         << (validated ? std::to_string(valid) + "/" + std::to_string(validated) : "—") << " | "
+         << Time(Median(snap), 0) << " |\n";
+    }
+  }
+  return md.str();
+}
+
+nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a,
+                          const std::string& command) {
+  nlohmann::json j;
+  j["date"] = UtcNow();
+  j["machine"] = MachineText();
+  j["command"] = command;
+  j["settings"] = {{"seeds", a.seeds},           {"ompl_seeds", a.ompl_seeds},
+                   {"ompl_seconds", a.ompl_seconds}, {"deadline_seconds", a.deadline_seconds},
+                   {"changes_percent", a.changes}, {"seed", a.seed},
+                   {"jobs", a.jobs},             {"quick", a.quick}};
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  for (const auto& r : reps) {
+    nlohmann::json s = {{"name", r.name}, {"file", r.file}, {"model", r.model}};
+    if (!r.error.empty()) {
+      s["error"] = r.error;
+      j["scenarios"].push_back(s);
+      continue;
+    }
+    s["library"] = {{"deformations", r.library_deformations},
+                    {"edges", r.library_edges},
+                    {"build_seconds", r.library_build_seconds},
+                    {"load_seconds", r.library_load_seconds}};
+    s["world"] = {{"seconds", r.world_seconds},
+                  {"occupied_voxels", r.occupied_voxels},
+                  {"resolution", r.resolution},
+                  {"check_step", r.check_step}};
+    s["minimisation_seconds"] = r.minimisation_seconds;
+    s["minimisations_converged"] = r.minimisations_converged;
+    const auto cold = r.Cold(), warm = r.Warm();
+    s["summary"] = {{"cold_median", num(Median(cold))}, {"cold_p90", num(Quantile(cold, 0.9))},
+                    {"warm_median", num(Median(warm))}, {"warm_p90", num(Quantile(warm, 0.9))}};
+    if (const auto p = PaperFor(r.name)) {
+      s["paper"] = {{"seconds", p->seconds},
+                    {"nodes", p->nodes},
+                    {"components", p->components},
+                    {"minimisation_seconds", p->minimisation_seconds},
+                    {"where", p->where}};
+    }
+    for (const auto& run : r.runs) {
+      nlohmann::json x = {{"seed", run.seed},
+                          {"status", run.status},
+                          {"plan_seconds", run.plan_seconds},
+                          {"nodes", run.nodes},
+                          {"edges", run.edges},
+                          {"components", run.components},
+                          {"collision_checks", run.collision_checks},
+                          {"distinct_deformations", run.distinct_deformations}};
+      if (run.valid) x["valid"] = *run.valid;
+      if (!run.invalid_reason.empty()) x["invalid_reason"] = run.invalid_reason;
+      s["runs"].push_back(x);
+    }
+    for (const auto& c : r.changes) {
+      nlohmann::json x = {{"percent", c.percent},
+                          {"seed", c.seed},
+                          {"occupied_before", c.occupied},
+                          {"freed", c.freed},
+                          {"filled", c.filled},
+                          {"snapshot_seconds", c.snapshot_seconds},
+                          {"region_boxes", c.region_boxes},
+                          {"nodes_marked", c.nodes_marked},
+                          {"edges_marked", c.edges_marked},
+                          {"roadmap_nodes", c.roadmap_nodes},
+                          {"roadmap_edges", c.roadmap_edges},
+                          {"apply_seconds", c.apply_seconds},
+                          {"repair_seconds", num(c.repair_seconds)},
+                          {"rebuild_seconds", num(c.rebuild_seconds)},
+                          {"repair_solved", c.repair_solved},
+                          {"rebuild_solved", c.rebuild_solved},
+                          {"repair_collision_checks", c.repair_checks},
+                          {"rebuild_collision_checks", c.rebuild_checks}};
+      if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
+      s["changes"].push_back(x);
+    }
+    for (const auto& o : r.ompl) {
+      s["ompl"].push_back({{"planner", o.planner},
+                           {"seed", o.seed},
+                           {"status", o.r.status},
+                           {"solved", o.r.solved},
+                           {"seconds", o.r.seconds},
+                           {"validity_checks", o.r.validity_checks},
+                           {"equilibria", o.r.equilibria},
+                           {"collision_checks", o.r.collision_checks},
+                           {"motions_checked", o.r.motions_checked},
+                           {"valid_states", o.r.valid_states},
+                           {"refused_equilibrium", o.r.refused_equilibrium},
+                           {"refused_workspace", o.r.refused_workspace},
+                           {"refused_collision", o.r.refused_collision},
+                           {"roadmap_vertices", o.r.roadmap_vertices},
+                           {"roadmap_edges", o.r.roadmap_edges}});
+    }
+    j["scenarios"].push_back(s);
+  }
+  return j;
+}
+
+void Plot(const std::vector<ScenarioReport>& reps, const Args& a, const std::string& path) {
+  PlotPanel change{"Cost of a map change (median)", "voxels changed (% of occupied)", "time (ms)",
+                   true, true, {}};
+  PlotPanel size{"Time against roadmap size (each seed)", "roadmap nodes", "time (ms)", false, true,
+                 {}};
+  int color = 0;
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    PlotSeries rep{r.name + " repair", {}, true, 0, color};
+    PlotSeries reb{r.name + " rebuild", {}, true, 1, color};
+    for (double pct : a.changes) {
+      std::vector<double> rt, bt;
+      for (const ChangeRun* c : r.ChangesAt(pct)) {
+        rt.push_back(c->repair_seconds);
+        bt.push_back(c->rebuild_seconds);
+      }
+      if (rt.empty()) continue;
+      if (std::isfinite(Median(rt))) rep.points.emplace_back(pct, 1e3 * Median(rt));
+      if (std::isfinite(Median(bt))) reb.points.emplace_back(pct, 1e3 * Median(bt));
+    }
+    change.series.push_back(rep);
+    change.series.push_back(reb);
+    PlotSeries warm{r.name + " warm plan", {}, false, 0, color};
+    PlotSeries replan{r.name + " repair at 1 %", {}, false, 0, color + 4};
+    for (const auto& s : r.runs) {
+      if (s.solved) warm.points.emplace_back(static_cast<double>(s.nodes), 1e3 * s.plan_seconds);
+    }
+    for (const ChangeRun* c : r.ChangesAt(1.0)) {
+      if (c->repair_solved) {
+        replan.points.emplace_back(static_cast<double>(c->roadmap_nodes), 1e3 * c->repair_seconds);
+      }
+    }
+    size.series.push_back(warm);
+    size.series.push_back(replan);
+    ++color;
+  }
+  WritePlot(path, {change, size});
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f || !(f << text) || !f.flush()) throw std::runtime_error("cannot write " + path);
+}
+
+int Run(const Args& args_in, const std::string& command) {
+  Args args = args_in;
+  if (args.seeds < 1 || args.ompl_seeds < 0) throw std::runtime_error("--seeds must be >= 1 and --ompl-seeds >= 0");
+  if (!(args.ompl_seconds > 0.0) || !(args.deadline_seconds > 0.0)) {
+    throw std::runtime_error("--ompl-seconds and --deadline-s must be positive");
+  }
+  for (double c : args.changes) {
+    if (!(c > 0.0 && c <= 100.0)) throw std::runtime_error("--changes: each value must be in (0, 100] %");
+  }
+  if (!fs::is_directory(args.scenarios)) {
+    throw std::runtime_error("--scenarios: " + args.scenarios + " is not a folder");
+  }
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(args.scenarios)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml")) files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  if (!args.only.empty()) {
+    std::vector<std::string> kept;
+    for (const auto& f : files) {
+      const std::string stem = fs::path(f).stem().string();
+      if (std::find(args.only.begin(), args.only.end(), stem) != args.only.end()) kept.push_back(f);
+    }
+    files = kept;
+  }
+  if (files.empty()) throw std::runtime_error("no scenario files (*.yaml) in " + args.scenarios);
+  SeedOmpl(args.seed);
+  const std::string tmp = TempFolder();
+  std::vector<ScenarioReport> reports;
+  const auto t0 = Clock::now();
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    ScenarioReport rep;
+    rep.name = fs::path(files[i]).stem().string();
+    std::cerr << "== scenario " << (i + 1) << "/" << files.size() << ": " << files[i] << " ("
+              << Time(Since(t0), 0) << " elapsed)\n";
+    try {
+      RunScenario(files[i], args, tmp, &rep);
+    } catch (const std::exception& e) {
+      rep.error = e.what();
+      std::cerr << "[" << rep.name << "] not run: " << e.what() << "\n";
+    }
+    reports.push_back(std::move(rep));
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  std::cerr << "== done in " << Time(Since(t0), 0) << "\n";
+
+  std::ostringstream md;
+  md << "Run " << UtcNow() << " on " << MachineText() << ", " << Time(Since(t0), 0) << " in all.\n"
+     << "Command: `" << command << "`\n\n"
+     << MarkdownTables(reports, args);
+  std::cout << md.str();
+  if (!args.out_md.empty()) WriteText(args.out_md, md.str());
+  if (!args.out_json.empty()) WriteText(args.out_json, ReportJson(reports, args, command).dump(2) + "\n");
+  if (!args.plot.empty()) Plot(reports, args, args.plot);
+  return 0;
+}
+
+}  // namespace
+}  // namespace deformd::bench
+
+int main(int argc, char** argv) {
+  using deformd::bench::Args;
+  Args args;
+  CLI::App app{
+      "scenario_bench: every scenario of deploy/scenarios/ for N seeds: deformd cold, warm and "
+      "re-plan times beside the paper's figures (§5), an OMPL PRM/LazyPRM baseline, and the cost "
+      "of map changes. Tables on stdout, progress on stderr."};
+  app.add_option("--scenarios", args.scenarios, "Folder of scenario files (*.yaml)")
+      ->capture_default_str();
+  app.add_option("--only", args.only, "Run only these scenarios (file names without .yaml)");
+  app.add_option("--seeds", args.seeds, "Roadmap seeds per scenario (default 10, --quick 3)");
+  app.add_option("--ompl-seeds", args.ompl_seeds,
+                 "OMPL runs per planner and scenario (default 3, --quick 1; 0 = none)");
+  app.add_option("--ompl-seconds", args.ompl_seconds,
+                 "Wall-time budget of one OMPL query, s (default 30, --quick 10)");
+  app.add_option("--deadline-s", args.deadline_seconds,
+                 "Wall-time bound on one deformd query, s, besides the scenario's work budget "
+                 "(default: the OMPL budget)");
+  app.add_option("--changes", args.changes,
+                 "Map changes to measure, % of occupied voxels (default 0.1 1 10; --quick 1)");
+  app.add_option("--seed", args.seed, "First seed (seeds are seed, seed+1, ...)")->capture_default_str();
+  app.add_option("--jobs", args.jobs, "Threads for building libraries")->capture_default_str();
+  app.add_flag("--quick", args.quick, "A few minutes: 3 seeds, 1 OMPL run of 10 s, 1 % change only");
+  app.add_flag("--no-ompl", args.no_ompl, "Skip the OMPL baseline");
+  app.add_flag("--no-validate", args.no_validate,
+               "Do not check found paths with the independent validator (untimed either way)");
+  app.add_option("--out-md", args.out_md, "Also write the Markdown tables to this file");
+  app.add_option("--out-json", args.out_json, "Write every run and summary as JSON to this file");
+  app.add_option("--plot", args.plot, "Write a PNG plot (time against map change and roadmap size)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  // --quick changes only what was not given explicitly.
+  if (args.quick) {
+    if (app.count("--seeds") == 0) args.seeds = 3;
+    if (app.count("--ompl-seeds") == 0) args.ompl_seeds = 1;
+    if (app.count("--ompl-seconds") == 0) args.ompl_seconds = 10.0;
+    if (app.count("--changes") == 0) args.changes = {1.0};
+  }
+  if (app.count("--deadline-s") == 0) args.deadline_seconds = args.ompl_seconds;
+  std::ostringstream command;
+  command << "build/bench/scenario_bench";
+  for (int i = 1; i < argc; ++i) command << " " << argv[i];
+  try {
+    return deformd::bench::Run(args, command.str());
+  } catch (const std::exception& e) {
+    std::cerr << "scenario_bench: error: " << e.what() << "\n";
+    return 1;
+  }
+}
