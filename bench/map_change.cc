@@ -28,7 +28,7 @@ octomap::OcTreeKey UnpackKey(std::uint64_t v) {
 
 ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
                          const std::vector<Eigen::Vector3d>& near, double inner, double band,
-                         const planner::Box3& limits, std::uint64_t seed) {
+                         const planner::Box3& limits, bool cluster, std::uint64_t seed) {
   if (!(fraction > 0.0 && fraction <= 1.0)) {
     throw std::invalid_argument("map change: the fraction must be in (0, 1]");
   }
@@ -51,41 +51,51 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
     throw std::invalid_argument("map change: the workspace spans too many voxels for the change grid");
   }
   constexpr std::uint16_t kFar = 0xffff;
-  std::vector<std::uint16_t> dist(static_cast<std::size_t>(nx) * ny * nz, kFar);
   auto index = [&](int x, int y, int z) {
     return (static_cast<std::size_t>(z) * ny + y) * nx + x;
   };
-  std::vector<std::array<int, 3>> frontier;
-  for (const auto& q : near) {
-    const octomap::OcTreeKey k = tree->coordToKey(q.x(), q.y(), q.z());
-    const int x = k[0] - k0[0], y = k[1] - k0[1], z = k[2] - k0[2];
-    if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
-    if (dist[index(x, y, z)] == 0) continue;
-    dist[index(x, y, z)] = 0;
-    frontier.push_back({x, y, z});
-  }
-  for (std::uint16_t d = 1; !frontier.empty() && d < kFar; ++d) {
-    std::vector<std::array<int, 3>> next;
-    for (const auto& [x, y, z] : frontier) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dz = -1; dz <= 1; ++dz) {
-            const int a = x + dx, b = y + dy, c = z + dz;
-            if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
-            std::uint16_t& v = dist[index(a, b, c)];
-            if (v != kFar) continue;
-            v = d;
-            next.push_back({a, b, c});
+  // Breadth-first voxel distances from the voxels holding `sources`.
+  auto field = [&](const std::vector<Eigen::Vector3d>& sources) {
+    std::vector<std::uint16_t> dist(static_cast<std::size_t>(nx) * ny * nz, kFar);
+    std::vector<std::array<int, 3>> frontier;
+    for (const auto& q : sources) {
+      const octomap::OcTreeKey k = tree->coordToKey(q.x(), q.y(), q.z());
+      const int x = k[0] - k0[0], y = k[1] - k0[1], z = k[2] - k0[2];
+      if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
+      if (dist[index(x, y, z)] == 0) continue;
+      dist[index(x, y, z)] = 0;
+      frontier.push_back({x, y, z});
+    }
+    for (std::uint16_t d = 1; !frontier.empty() && d < kFar; ++d) {
+      std::vector<std::array<int, 3>> next;
+      for (const auto& [x, y, z] : frontier) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          for (int dy = -1; dy <= 1; ++dy) {
+            for (int dz = -1; dz <= 1; ++dz) {
+              const int a = x + dx, b = y + dy, c = z + dz;
+              if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
+              std::uint16_t& v = dist[index(a, b, c)];
+              if (v != kFar) continue;
+              v = d;
+              next.push_back({a, b, c});
+            }
           }
         }
       }
+      frontier.swap(next);
     }
-    frontier.swap(next);
-  }
-  auto distance_of = [&](const octomap::OcTreeKey& k) -> std::uint16_t {
+    return dist;
+  };
+  std::mt19937_64 rng(seed);
+  const std::vector<std::uint16_t> dist = field(near);
+  // Clustered: ranked by the distance from one point of the path drawn by the seed.
+  const std::vector<std::uint16_t> rank =
+      cluster ? field({near[std::uniform_int_distribution<std::size_t>(0, near.size() - 1)(rng)]})
+              : dist;
+  auto rank_of = [&](const octomap::OcTreeKey& k) -> std::uint16_t {
     const int x = k[0] - k0[0], y = k[1] - k0[1], z = k[2] - k0[2];
     if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) return kFar;
-    return dist[index(x, y, z)];
+    return rank[index(x, y, z)];
   };
 
   struct Voxel {
@@ -95,19 +105,18 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   std::vector<Voxel> occupied;
   for (auto it = tree->begin_leafs(), end = tree->end_leafs(); it != end; ++it) {
     if (!tree->isNodeOccupied(*it)) continue;
-    occupied.push_back({PackKey(it.getKey()), distance_of(it.getKey())});
+    occupied.push_back({PackKey(it.getKey()), rank_of(it.getKey())});
   }
   ChangedMap out{map, occupied.size(), 0, 0};
   const auto n = static_cast<std::size_t>(
       std::max(1.0, std::round(fraction * static_cast<double>(occupied.size()))));
   const std::size_t n_free = n / 2, n_fill = n - n_free;
-  std::mt19937_64 rng(seed);
 
-  // Occupied -> free: drawn among the 3n/2 occupied voxels nearest the path.
+  // Occupied -> free: drawn among the 3n/2 occupied voxels nearest the path (or the point).
   std::sort(occupied.begin(), occupied.end(), [](const Voxel& a, const Voxel& b) {
     return a.distance != b.distance ? a.distance < b.distance : a.key < b.key;
   });
-  occupied.resize(std::min(occupied.size(), 3 * n_free));
+  occupied.resize(std::min(occupied.size(), 3 * n_free - n_free / 2));
   std::shuffle(occupied.begin(), occupied.end(), rng);
   for (std::size_t i = 0; i < std::min(n_free, occupied.size()); ++i) {
     tree->setNodeValue(UnpackKey(occupied[i].key), tree->getClampingThresMinLog(), true);
@@ -118,7 +127,7 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   // path is in [inner, band].
   const auto d_in = static_cast<std::uint16_t>(std::ceil(inner / res - 1e-9));
   const auto d_out = static_cast<std::uint16_t>(std::max<double>(d_in, std::floor(band / res + 1e-9)));
-  std::vector<std::uint64_t> candidates;
+  std::vector<Voxel> candidates;
   for (int z = 0; z < nz; ++z) {
     for (int y = 0; y < ny; ++y) {
       for (int x = 0; x < nx; ++x) {
@@ -131,13 +140,17 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
         if (!limits.contains(Eigen::Vector3d(c.x(), c.y(), c.z()))) continue;
         const octomap::OcTreeNode* node = tree->search(k);
         if (node != nullptr && tree->isNodeOccupied(node)) continue;
-        candidates.push_back(PackKey(k));
+        candidates.push_back({PackKey(k), rank[index(x, y, z)]});
       }
     }
   }
+  std::sort(candidates.begin(), candidates.end(), [](const Voxel& a, const Voxel& b) {
+    return a.distance != b.distance ? a.distance < b.distance : a.key < b.key;
+  });
+  if (cluster) candidates.resize(std::min(candidates.size(), 3 * n_fill - n_fill / 2));
   std::shuffle(candidates.begin(), candidates.end(), rng);
   for (std::size_t i = 0; i < std::min(n_fill, candidates.size()); ++i) {
-    tree->setNodeValue(UnpackKey(candidates[i]), tree->getClampingThresMaxLog(), true);
+    tree->setNodeValue(UnpackKey(candidates[i].key), tree->getClampingThresMaxLog(), true);
     ++out.filled;
   }
   tree->updateInnerOccupancy();

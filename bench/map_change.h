@@ -28,11 +28,14 @@ struct ChangedMap {
 // free or unknown -> occupied, drawn by `seed` among the voxels inside `limits` whose distance from
 // the nearest point of `near` is in [inner, band] (m, in whole voxels): near the path, but leaving
 // it `inner` of clearance, so the change re-opens the path's checks without walling it in.
+// With `cluster`, both halves are instead the voxels nearest one point of `near` drawn by `seed`
+// (still at least `inner` from the path): one local change, as when an object moves, rather than
+// changes strewn along the whole path.
 // @throws std::invalid_argument when fraction is not in (0, 1], `near` is empty, the distances are
 // out of order or the workspace spans more than 5e7 voxels.
 ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
                          const std::vector<Eigen::Vector3d>& near, double inner, double band,
-                         const planner::Box3& limits, std::uint64_t seed);
+                         const planner::Box3& limits, bool cluster, std::uint64_t seed);
 
 // Points in W on the surface swept along `path`: samples, mesh vertices and triangle centroids of
 // every state of a deformation segment, and of poses along each rigid segment at most `spacing`

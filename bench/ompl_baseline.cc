@@ -110,14 +110,18 @@ class EquilibriumOracle {
     Workspace& w = ThisThread();
     counters_.equilibria.fetch_add(1, std::memory_order_relaxed);
     planner::EquilibriumResult r;
-    if (warm != nullptr) {
-      r = w.solver.Solve(m, *warm);
-    } else if (const Eigen::VectorXd* near = w.Nearest(m, scale_)) {
-      r = w.solver.Solve(m, *near);
-    } else {
+    const Eigen::VectorXd* from = warm != nullptr ? warm : w.Nearest(m, scale_);
+    if (from != nullptr) r = w.solver.Solve(m, *from);
+    auto fine = [](const planner::EquilibriumResult& e) {
+      return e.converged() && e.stable && e.admissible();
+    };
+    if (from == nullptr || !fine(r)) {
+      // A warm start can converge to an unstable branch (a compressed flat plate): retry from the
+      // model's own initial guess, as a practitioner would.
+      if (from != nullptr) counters_.equilibria.fetch_add(1, std::memory_order_relaxed);
       r = w.solver.SolveCold(m);
     }
-    if (!r.converged() || !r.stable || !r.admissible()) {
+    if (!fine(r)) {
       counters_.unsolved.fetch_add(1, std::memory_order_relaxed);
       return false;
     }
@@ -267,7 +271,11 @@ class EquilibriumMotionValidator : public ob::MotionValidator {
       }
       double moved = 0.0;
       for (std::size_t i = 0; i < p.size(); ++i) moved = std::max(moved, (p_next[i] - p[i]).norm());
-      if (moved > step && dt > 1e-4) {
+      if (moved > step) {
+        if (dt <= 1e-4) {  // the shape jumps: another equilibrium branch, not a continuous motion.
+          ok = false;
+          break;
+        }
         dt *= 0.5;  // the shape moved too far in one step: check finer here.
         continue;
       }

@@ -60,6 +60,7 @@ struct Args {
   bool quick = false;
   bool no_ompl = false;
   bool no_validate = false;
+  bool spread = false;
   std::string out_md, out_json, plot;
 };
 
@@ -322,7 +323,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       c.seed = run.seed;
       const ChangedMap changed = ChangeMapNear(*world->map(), percent / 100.0, near,
                                                2.0 * scenario.resolution, 4.0 * scenario.resolution,
-                                               scenario.bounds.workspace, run.seed * 7919 + 13);
+                                               scenario.bounds.workspace, !args.spread, run.seed * 7919 + 13);
       c.occupied = changed.occupied_before;
       c.freed = changed.freed;
       c.filled = changed.filled;
@@ -526,8 +527,9 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
       }
     }
   }
-  md << "\n### Cost of change (voxels flipped near the found path; repair against all validity "
-        "dropped)\n\n"
+  md << "\n### Cost of change (voxels flipped "
+     << (a.spread ? "along the whole found path" : "in one cluster at a point of the found path")
+     << ", filled ones kept 2 voxels clear of it; repair against all validity dropped)\n\n"
      << "| scenario | change | voxels freed + filled (median) | nodes + edges re-opened (median) "
         "| of roadmap nodes + edges | repair median (solved) | rebuild median (solved) | rebuild / "
         "repair | goal at 1 %: ≥ 20× | repaired paths valid | snapshot build (median) |\n"
@@ -580,7 +582,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
   j["settings"] = {{"seeds", a.seeds},           {"ompl_seeds", a.ompl_seeds},
                    {"ompl_seconds", a.ompl_seconds}, {"deadline_seconds", a.deadline_seconds},
                    {"changes_percent", a.changes}, {"seed", a.seed},
-                   {"jobs", a.jobs},             {"quick", a.quick}};
+                   {"jobs", a.jobs},             {"quick", a.quick},
+                   {"change_shape", a.spread ? "spread along the path" : "one cluster on the path"}};
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   for (const auto& r : reps) {
     nlohmann::json s = {{"name", r.name}, {"file", r.file}, {"model", r.model}};
@@ -795,6 +798,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", args.seed, "First seed (seeds are seed, seed+1, ...)")->capture_default_str();
   app.add_option("--jobs", args.jobs, "Threads for building libraries")->capture_default_str();
   app.add_flag("--quick", args.quick, "A few minutes: 3 seeds, 1 OMPL run of 10 s, 1 % change only");
+  app.add_flag("--spread", args.spread,
+               "Strew the changed voxels along the whole path instead of one cluster at a point "
+               "of the path drawn by the seed");
   app.add_flag("--no-ompl", args.no_ompl, "Skip the OMPL baseline");
   app.add_flag("--no-validate", args.no_validate,
                "Do not check found paths with the independent validator (untimed either way)");
