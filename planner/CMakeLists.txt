@@ -6,6 +6,7 @@ add_library(deformd_planner
   src/roadmap/deformation_set.cc
   src/roadmap/placement.cc
   src/roadmap/planned_path.cc
+  src/roadmap/roadmap_file.cc
   src/roadmap/roadmap_planner.cc
   src/validation/path_validator.cc
   src/library/branch_guess.cc

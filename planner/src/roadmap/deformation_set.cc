@@ -217,6 +217,29 @@ bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
   return true;
 }
 
+void DeformationSet::RestoreQueryPath(std::uint32_t a, std::uint32_t b,
+                                      std::vector<Eigen::VectorXd> m,
+                                      std::vector<Eigen::VectorXd> x) {
+  DeformationPath path;
+  path.a = a;
+  path.b = b;
+  path.distance = DeformationDistance(deformations_[a].shape, deformations_[b].shape);
+  path.prepared = true;
+  path.valid = true;
+  path.m = std::move(m);
+  path.x = std::move(x);
+  for (std::size_t i = 0; i < path.x.size(); ++i) {
+    path.shapes.push_back(i == 0                    ? deformations_[a].shape
+                          : i + 1 == path.x.size() ? deformations_[b].shape
+                                                   : model().ComputeShape(path.x[i]));
+    path.keys.push_back(i == 0                    ? deformations_[a].shape_key
+                        : i + 1 == path.x.size() ? deformations_[b].shape_key
+                                                 : (key_block_ | next_key_++));
+    if (i > 0) path.length += LargestPointMove(path.shapes[i - 1], path.shapes[i]);
+  }
+  AddPath(std::move(path));
+}
+
 std::vector<std::uint32_t> DeformationSet::NearestLibraryByConstraint(const Eigen::VectorXd& m,
                                                                       std::size_t count) const {
   const auto& params = model().constraint_parameters();

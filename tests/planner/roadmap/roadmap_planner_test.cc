@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "box_world.h"
+#include "deformd/planner/library/library_file.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/validation/path_validator.h"
@@ -56,11 +57,11 @@ PlacementBounds UHoleBounds() {
 
 RoadmapOptions UHoleOptions() {
   RoadmapOptions o;
-  o.placements_per_deformation = std::getenv("RM_N") ? std::atoi(std::getenv("RM_N")) : 40;
-  o.neighbors = std::getenv("RM_K") ? std::atoi(std::getenv("RM_K")) : 15;
-  o.enhancement_nodes = std::getenv("RM_M") ? std::atoi(std::getenv("RM_M")) : 4;
+  o.placements_per_deformation = 60;
+  o.neighbors = 20;
+  o.enhancement_nodes = 2;
   o.walk_reflections = 3;
-  o.walk_steps = std::getenv("RM_W") ? std::atoi(std::getenv("RM_W")) : 30;
+  o.walk_steps = 20;
   return o;
 }
 
@@ -74,64 +75,218 @@ PlanQuery UHoleQuery() {
   return q;
 }
 
-TEST(RoadmapPlannerTest, BendsThePlateThroughTheUHoleAndThePathValidates) {
-  const BoxWorld world = UHoleWorld();
-  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 1);
-  const PlanResult result = planner.Plan(UHoleQuery(), world);
-  std::cout << ToString(result.status) << " " << result.message << " nodes " << result.stats.nodes
-            << " edges " << result.stats.edges << " checks " << result.stats.collision_checks
-            << " rounds " << result.stats.growth_rounds << " s " << result.stats.seconds
-            << " defs " << result.stats.distinct_deformations << "\n";
-  ASSERT_TRUE(result.solved()) << result.message;
-  const ValidationReport report =
-      ValidatePath(result.path, PlateLibrary().model(), world, UHoleBounds().workspace);
-  EXPECT_TRUE(report.valid) << report.reason;
-  EXPECT_GT(result.stats.distinct_deformations, 1);
+ValidationReport Validate(const PlanResult& r, const CollisionChecker& world) {
+  return ValidatePath(r.path, PlateLibrary().model(), world, UHoleBounds().workspace);
 }
 
-}  // namespace
-}  // namespace deformd::planner
-namespace deformd::planner {
-namespace {
-TEST(RoadmapPlannerTest, DebugPassage) {
-  const BoxWorld world = UHoleWorld();
-  const auto& lib = PlateLibrary();
-  for (const auto& d : lib.deformations()) {
-    if (d.branch != 0 || std::abs(d.m[0] - 0.38) > 0.02) continue;
-    int free = 0, total = 0;
-    for (double y = -0.12; y <= 0.12; y += 0.01) {
-      ++total;
-      free += !world.InCollision(0, d.shape, PoseFromXyzRpy(Eigen::Vector3d(-0.19, y, 0.03), Eigen::Vector3d::Zero()));
-    }
-    std::cout << "d " << d.m[0] << " free " << free << "/" << total << "\n";
-  }
+// One solved U-hole roadmap shared by the tests that start from it.
+struct Solved {
+  BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner{PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7};
+  PlanResult result = planner.Plan(UHoleQuery(), world);
+};
+Solved& SolvedUHole() {
+  static Solved* solved = new Solved;
+  return *solved;
 }
-}  // namespace
-}  // namespace deformd::planner
-namespace deformd::planner {
-namespace {
-void Try(const char* name, double m0, Eigen::Vector3d p0, double m1, Eigen::Vector3d p1) {
+
+TEST(RoadmapPlannerTest, BendsThePlateThroughTheUHoleAndThePathValidates) {
+  const Solved& s = SolvedUHole();
+  ASSERT_TRUE(s.result.solved()) << s.result.message;
+  const ValidationReport report = Validate(s.result, s.world);
+  EXPECT_TRUE(report.valid) << report.reason;
+  EXPECT_GT(report.equilibria_solved, 0u);
+  // It had to bend: more than the flat start deformation on the path, and below d = 0.42 m
+  // somewhere (the hole's band fits the profile of d = 0.38 m).
+  EXPECT_GT(s.result.stats.distinct_deformations, 1);
+  double smallest_d = 1.0;
+  for (const auto& seg : s.result.path.segments) {
+    for (const auto& st : seg.states) smallest_d = std::min(smallest_d, st.m[0]);
+  }
+  EXPECT_LT(smallest_d, 0.42);
+  EXPECT_TRUE(s.result.path.front().X_WO.isApprox(UHoleQuery().start_X_WO));
+  EXPECT_TRUE(s.result.path.back().X_WO.isApprox(UHoleQuery().goal_X_WO));
+}
+
+TEST(RoadmapPlannerTest, HeldRigidAtTheStartDeformationFindsNoPathWithTheSameBudget) {
   const BoxWorld world = UHoleWorld();
-  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 1);
+  RoadmapOptions rigid = UHoleOptions();
+  rigid.rigid = true;
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), rigid, kResolution, 7);
   PlanQuery q = UHoleQuery();
-  q.start_m[0] = m0; q.goal_m[0] = m1;
-  q.start_X_WO = PoseFromXyzRpy(p0, Eigen::Vector3d::Zero());
-  q.goal_X_WO = PoseFromXyzRpy(p1, Eigen::Vector3d::Zero());
-  q.budget.max_collision_checks = 20000;
-  const PlanResult r = planner.Plan(q, world);
-  std::cout << name << ": " << ToString(r.status) << " " << r.message << " nodes " << r.stats.nodes
-            << " edges " << r.stats.edges << " checks " << r.stats.collision_checks << " rounds "
-            << r.stats.growth_rounds << " defs " << r.stats.distinct_deformations << " segs " << r.path.segments.size() << "\n";
-  if (r.solved()) {
-    auto v = ValidatePath(r.path, PlateLibrary().model(), world, UHoleBounds().workspace);
-    std::cout << "  valid " << v.valid << " " << v.reason << "\n";
+  q.budget.max_collision_checks = SolvedUHole().result.stats.collision_checks * 2;
+  const PlanResult result = planner.Plan(q, world);
+  EXPECT_EQ(result.status, PlanStatus::kNoPath) << result.message;
+  EXPECT_GE(result.stats.collision_checks, q.budget.max_collision_checks);
+  for (const auto& n : planner.nodes()) EXPECT_EQ(n.deformation, planner.nodes().front().deformation);
+}
+
+TEST(RoadmapPlannerTest, SameSeedSameAnswer) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner again(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  const PlanResult r = again.Plan(UHoleQuery(), world);
+  const PlanResult& first = SolvedUHole().result;
+  ASSERT_TRUE(r.solved());
+  EXPECT_EQ(r.stats.nodes, first.stats.nodes);
+  EXPECT_EQ(r.stats.edges, first.stats.edges);
+  EXPECT_EQ(r.stats.collision_checks, first.stats.collision_checks);
+  ASSERT_EQ(r.path.segments.size(), first.path.segments.size());
+  EXPECT_DOUBLE_EQ(r.path.length, first.path.length);
+}
+
+// The midpoint (W) of the plate's middle sample along the path's longest rigid segment in room A.
+Eigen::Vector3d PointOnPathInRoomA(const PlannedPath& path) {
+  double best = -1.0;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  const ElasticModel& model = PlateLibrary().model();
+  for (const auto& seg : path.segments) {
+    if (seg.kind != PathSegment::Kind::kRigid) continue;
+    const Pose X = InterpolatePlacement(seg.states.front().X_WO, seg.states.back().X_WO, 0.5);
+    const Shape shape = model.ComputeShape(seg.states.front().x);
+    const Eigen::Vector3d p = X * shape.samples[shape.samples.size() / 2];
+    const double length = (seg.states.back().X_WO.translation() - seg.states.front().X_WO.translation()).norm();
+    if (p.y() < -0.15 && length > best) {
+      best = length;
+      point = p;
+    }
+  }
+  return point;
+}
+
+TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepairs) {
+  Solved& s = SolvedUHole();
+  ASSERT_TRUE(s.result.solved());
+  const Eigen::Vector3d p = PointOnPathInRoomA(s.result.path);
+  ASSERT_LT(p.y(), -0.15);
+  const Box3 obstacle(p - Eigen::Vector3d::Constant(0.015), p + Eigen::Vector3d::Constant(0.015));
+  ChangedRegion added;
+  const BoxWorld blocked = s.world.With(obstacle, &added);
+  EXPECT_FALSE(Validate(s.result, blocked).valid) << "the obstacle must lie across the old path";
+
+  const std::size_t nodes = s.planner.num_nodes(), edges = s.planner.num_edges();
+  const ChangeReport report = s.planner.ApplyChange(added);
+  EXPECT_FALSE(report.full_reset);
+  EXPECT_GE(report.nodes_marked + report.edges_marked, 1u);
+  // A 3 cm cube touches a small part of the roadmap: far under 5 % of its nodes and edges.
+  EXPECT_LT(report.nodes_marked, nodes / 20);
+  EXPECT_LT(report.edges_marked, edges / 20);
+  // Exactly the items whose cells overlap the box were re-opened: nothing else changed state.
+  std::size_t unchecked_nodes = 0;
+  for (const auto& n : s.planner.nodes()) unchecked_nodes += n.state == RoadmapPlanner::CheckState::kUnchecked;
+  EXPECT_GE(unchecked_nodes, report.nodes_marked);
+
+  const PlanResult repaired = s.planner.Plan(UHoleQuery(), blocked);
+  ASSERT_TRUE(repaired.solved()) << repaired.message;
+  const ValidationReport v = Validate(repaired, blocked);
+  EXPECT_TRUE(v.valid) << v.reason;
+
+  ChangedRegion removed;
+  const BoxWorld clear = blocked.Without(blocked.boxes().size() - 1, &removed);
+  const ChangeReport back = s.planner.ApplyChange(removed);
+  EXPECT_FALSE(back.full_reset);
+  const PlanResult again = s.planner.Plan(UHoleQuery(), clear);
+  ASSERT_TRUE(again.solved()) << again.message;
+  EXPECT_TRUE(Validate(again, clear).valid);
+}
+
+TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 3);
+  PlanQuery q = UHoleQuery();
+  q.start_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.25, -0.1, 0.1), Eigen::Vector3d::Zero());
+  PlanResult r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.message, "start the object is in collision with the world there");
+
+  q = UHoleQuery();
+  q.goal_m[0] = 0.351;
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_NE(r.message.find("goal its equilibrium is beyond the elastic limit"), std::string::npos)
+      << r.message;
+
+  q = UHoleQuery();
+  q.start_m[0] = 0.6;
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.message, "start constraint 'd' = 0.6 m is beyond its range [0.35, 0.5]");
+
+  q = UHoleQuery();
+  q.goal_X_WO.translation().z() = 0.15;  // the flat plate is fine there, but 0.5 m long...
+  q.goal_X_WO.translation().x() = 0.0;   // ...its far edge leaves the 0.35 m workspace.
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.message, "goal the object leaves the workspace bounds there");
+
+  q = UHoleQuery();
+  q.start_m.resize(2);
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.message, "start has 2 constraint values; the bezier_plate takes 1");
+}
+
+TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
+  Solved& s = SolvedUHole();
+  const std::string path = ::testing::TempDir() + "/u_hole.roadmap";
+  s.planner.Save(path);
+  auto loaded = RoadmapPlanner::Load(path, PlateLibrary(), UHoleBounds(), UHoleOptions());
+  EXPECT_EQ(loaded->num_nodes(), s.planner.num_nodes());
+  EXPECT_EQ(loaded->num_edges(), s.planner.num_edges());
+  EXPECT_EQ(loaded->map_version(), s.planner.map_version());
+  const BoxWorld& world = s.world;
+  const BoxWorld same(world.boxes(), kResolution, s.planner.map_version());
+  const PlanResult a = loaded->Plan(UHoleQuery(), same);
+  const PlanResult b = s.planner.Plan(UHoleQuery(), same);
+  ASSERT_TRUE(a.solved());
+  ASSERT_TRUE(b.solved());
+  EXPECT_EQ(a.stats.collision_checks, b.stats.collision_checks);
+  EXPECT_DOUBLE_EQ(a.path.length, b.path.length);
+
+  // A flipped byte is refused by the checksum, a cut file as truncated.
+  std::string bytes = ReadWholeFile(path);
+  bytes[bytes.size() / 2] ^= 0x40;
+  WriteFileAtomically(path + ".bad", bytes);
+  try {
+    RoadmapPlanner::Load(path + ".bad", PlateLibrary(), UHoleBounds(), UHoleOptions());
+    FAIL() << "a corrupt roadmap loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt (checksum mismatch)"), std::string::npos) << e.what();
+  }
+  WriteFileAtomically(path + ".cut", ReadWholeFile(path).substr(0, 100));
+  try {
+    RoadmapPlanner::Load(path + ".cut", PlateLibrary(), UHoleBounds(), UHoleOptions());
+    FAIL() << "a truncated roadmap loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
   }
 }
-TEST(RoadmapPlannerTest, DebugQueries) {
-  Try("flat A->A", 0.5, {-0.25, -0.2, 0.1}, 0.5, {-0.25, -0.25, 0.05});
-  Try("flat->bent A", 0.5, {-0.25, -0.2, 0.1}, 0.38, {-0.19, -0.15, 0.03});
-  Try("bent through", 0.38, {-0.19, -0.15, 0.03}, 0.38, {-0.19, 0.15, 0.03});
-  Try("bent A->B moved", 0.38, {-0.22, -0.2, 0.02}, 0.38, {-0.19, 0.15, 0.03});
+
+TEST(RoadmapPlannerTest, TrajectoryKeepsTheLimitsAndTheGraspFrames) {
+  const Solved& s = SolvedUHole();
+  ASSERT_TRUE(s.result.solved());
+  MotionLimits limits;
+  limits.m_velocity = Eigen::VectorXd::Constant(1, 0.05);
+  limits.m_acceleration = Eigen::VectorXd::Constant(1, 0.1);
+  const ElasticModel& model = PlateLibrary().model();
+  const auto samples = TimeParameterize(s.result.path, model, limits, 100.0, true);
+  ASSERT_GT(samples.size(), 2u);
+  EXPECT_NEAR(samples.back().t, PathDuration(s.result.path, limits), 1e-9);
+  EXPECT_TRUE(samples.front().X_WO.isApprox(s.result.path.front().X_WO));
+  EXPECT_TRUE(samples.back().X_WO.isApprox(s.result.path.back().X_WO));
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    const double dt = samples[i].t - samples[i - 1].t;
+    ASSERT_GT(dt, 0.0);
+    EXPECT_LE(std::abs(samples[i].m[0] - samples[i - 1].m[0]) / dt, 0.05 * 1.0001);
+    const Eigen::Vector3d v = (samples[i].X_WO.translation() - samples[i - 1].X_WO.translation()) / dt;
+    for (int k = 0; k < 3; ++k) EXPECT_LE(std::abs(v[k]), limits.placement_velocity[k] * 1.0001);
+    const GraspFrames g = model.ComputeGraspFrames(samples[i].m);
+    EXPECT_TRUE(samples[i].X_WA2.isApprox(samples[i].X_WO * g.X_OA2));
+    EXPECT_TRUE(samples[i].X_WA1.isApprox(samples[i].X_WO * g.X_OA1));
+    EXPECT_EQ(samples[i].p_WS.size(), s.result.path.front().x.size() > 0 ? model.ComputeShape(s.result.path.front().x).samples.size() : 0u);
+  }
+  MotionLimits bad = limits;
+  bad.m_velocity[0] = 0.0;
+  EXPECT_THROW(TimeParameterize(s.result.path, model, bad, 100.0, false), std::invalid_argument);
 }
+
 }  // namespace
 }  // namespace deformd::planner

@@ -78,6 +78,10 @@ class DeformationSet {
   // e's). @returns true when a path was added.
   bool ConnectQueryDeformation(std::uint32_t q, std::uint32_t e, EquilibriumSolver& solver);
 
+  // Re-adds a query path saved earlier (states from a to b, verified when it was made).
+  void RestoreQueryPath(std::uint32_t a, std::uint32_t b, std::vector<Eigen::VectorXd> m,
+                        std::vector<Eigen::VectorXd> x);
+
   // Library deformations ordered by constraint distance to m (each parameter scaled by its range).
   std::vector<std::uint32_t> NearestLibraryByConstraint(const Eigen::VectorXd& m,
                                                         std::size_t count) const;

@@ -1,0 +1,213 @@
+// Save and Load of RoadmapPlanner: a versioned, checksummed file written atomically, with the
+// library's byte codec, checksum and atomic write (planner/library).
+#include <sstream>
+#include <stdexcept>
+
+#include "../library/byte_codec.h"
+#include "deformd/planner/library/checksum.h"
+#include "deformd/planner/library/library_file.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+
+namespace deformd::planner {
+namespace {
+
+using library_detail::ByteReader;
+using library_detail::ByteWriter;
+
+constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
+constexpr std::uint32_t kVersion = 1;
+
+// Which library a roadmap belongs to: the object's parameters and every deformation's m.
+std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
+  ByteWriter w;
+  w.Text(library.model().ParameterText());
+  w.U64(library.num_deformations());
+  w.U64(library.num_edges());
+  for (const Deformation& d : library.deformations()) w.Vector(d.m);
+  for (const DeformationEdge& e : library.edges()) {
+    w.U32(e.a);
+    w.U32(e.b);
+  }
+  return HashBytes(w.bytes());
+}
+
+void WriteBox(ByteWriter& w, const Box3& b) {
+  w.Point(b.min());
+  w.Point(b.max());
+}
+Box3 ReadBox(ByteReader& r) {
+  const Eigen::Vector3d lo = r.Point();
+  const Eigen::Vector3d hi = r.Point();
+  return Box3(lo, hi);
+}
+
+}  // namespace
+
+void RoadmapPlanner::Save(const std::string& path) const {
+  ByteWriter body;
+  body.U64(LibraryFingerprint(library_));
+  WriteBox(body, bounds_.workspace);
+  WriteBox(body, bounds_.origin);
+  body.Point(bounds_.rpy_min);
+  body.Point(bounds_.rpy_max);
+  body.F64(resolution_);
+  body.F64(check_step_);
+  body.F64(cells_->cell_size());
+  body.U64(map_version_);
+  body.U64(seed_);
+  std::ostringstream rng;
+  rng << rng_;
+  body.Text(rng.str());
+  // Query deformations and their continuations (library paths are recomputed on demand).
+  const std::size_t nl = deformations_.num_library();
+  body.U64(deformations_.size() - nl);
+  for (std::size_t i = nl; i < deformations_.size(); ++i) {
+    body.Vector(deformations_.at(static_cast<std::uint32_t>(i)).m);
+    body.Vector(deformations_.at(static_cast<std::uint32_t>(i)).x);
+  }
+  const std::size_t np = library_.num_edges();
+  body.U64(deformations_.num_paths() - np);
+  for (std::size_t i = np; i < deformations_.num_paths(); ++i) {
+    const DeformationPath& p = deformations_.path(static_cast<std::uint32_t>(i));
+    body.U32(p.a);
+    body.U32(p.b);
+    body.U64(p.x.size());
+    for (std::size_t k = 0; k < p.x.size(); ++k) {
+      body.Vector(p.m[k]);
+      body.Vector(p.x[k]);
+    }
+  }
+  body.U64(nodes_.size());
+  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
+    body.U32(nodes_[n].deformation);
+    body.Isometry(nodes_[n].X_WO);
+    body.U8(static_cast<std::uint8_t>(nodes_[n].state));
+    const auto& cells = cells_->cells_of(CellItemOfNode(n));
+    body.U64(cells.size());
+    for (CellKey c : cells) body.U64(c);
+  }
+  body.U64(edges_.size());
+  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
+    const Edge& edge = edges_[e];
+    body.U32(edge.a);
+    body.U32(edge.b);
+    body.U64(static_cast<std::uint64_t>(edge.path + 1));
+    body.U64(edge.via.size());
+    for (const Pose& X : edge.via) body.Isometry(X);
+    body.U8(static_cast<std::uint8_t>(edge.state));
+    body.U8(edge.broken ? 1 : 0);
+    const auto& cells = cells_->cells_of(CellItemOfEdge(e));
+    body.U64(cells.size());
+    for (CellKey c : cells) body.U64(c);
+  }
+  ByteWriter file;
+  file.bytes().append(kMagic, sizeof kMagic);
+  file.U32(kVersion);
+  file.U64(body.bytes().size());
+  file.U64(HashBytes(body.bytes()));
+  file.bytes().append(body.bytes());
+  WriteFileAtomically(path, file.bytes());
+}
+
+std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
+                                                     const DeformationLibrary& library,
+                                                     const PlacementBounds& bounds,
+                                                     const RoadmapOptions& options) {
+  const std::string bytes = ReadWholeFile(path);
+  auto fail = [&](const std::string& why) {
+    return std::runtime_error("roadmap " + path + ": " + why);
+  };
+  if (bytes.size() < sizeof kMagic || bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
+    throw fail("not a deformd roadmap file");
+  }
+  try {
+    ByteReader head(std::string_view(bytes).substr(sizeof kMagic));
+    const std::uint32_t version = head.U32();
+    if (version != kVersion) {
+      throw fail("format version " + std::to_string(version) + ", this deformd reads " +
+                 std::to_string(kVersion));
+    }
+    const std::uint64_t length = head.U64();
+    const std::uint64_t checksum = head.U64();
+    const std::string_view body = std::string_view(bytes).substr(sizeof kMagic + head.position());
+    if (body.size() != length) throw fail("truncated (" + std::to_string(body.size()) + " of " +
+                                          std::to_string(length) + " body bytes)");
+    if (HashBytes(body) != checksum) throw fail("corrupt (checksum mismatch)");
+    ByteReader r(body);
+    if (r.U64() != LibraryFingerprint(library)) {
+      throw fail("made for another deformation library");
+    }
+    PlacementBounds saved;
+    saved.workspace = ReadBox(r);
+    saved.origin = ReadBox(r);
+    saved.rpy_min = r.Point();
+    saved.rpy_max = r.Point();
+    if (!saved.workspace.isApprox(bounds.workspace) || !saved.origin.isApprox(bounds.origin) ||
+        !saved.rpy_min.isApprox(bounds.rpy_min) || !saved.rpy_max.isApprox(bounds.rpy_max)) {
+      throw fail("made for other placement bounds");
+    }
+    const double resolution = r.F64();
+    const double check_step = r.F64();
+    const double cell_size = r.F64();
+    RoadmapOptions o = options;
+    o.check_step = check_step;
+    o.cell_size = cell_size;
+    const std::uint64_t map_version = r.U64();
+    const std::uint64_t seed = r.U64();
+    auto planner = std::make_unique<RoadmapPlanner>(library, bounds, o, resolution, seed);
+    std::istringstream rng(r.Text());
+    rng >> planner->rng_;
+    planner->map_version_ = map_version;
+    const std::uint64_t nq = r.Count(8);
+    for (std::uint64_t i = 0; i < nq; ++i) {
+      const Eigen::VectorXd m = r.Vector();
+      const Eigen::VectorXd x = r.Vector();
+      planner->deformations_.AddQueryDeformation(m, x);
+    }
+    const std::size_t nd = planner->deformations_.size();
+    const std::uint64_t npaths = r.Count(8);
+    for (std::uint64_t i = 0; i < npaths; ++i) {
+      const std::uint32_t a = r.U32(), b = r.U32();
+      if (a >= nd || b >= nd) throw fail("a deformation path names a missing deformation");
+      const std::uint64_t n = r.Count(16);
+      std::vector<Eigen::VectorXd> ms, xs;
+      for (std::uint64_t k = 0; k < n; ++k) {
+        ms.push_back(r.Vector());
+        xs.push_back(r.Vector());
+      }
+      planner->deformations_.RestoreQueryPath(a, b, std::move(ms), std::move(xs));
+    }
+    const std::uint64_t nn = r.Count(8);
+    for (std::uint64_t i = 0; i < nn; ++i) {
+      const std::uint32_t d = r.U32();
+      if (d >= nd) throw fail("a node names a missing deformation");
+      const Pose X = r.Isometry();
+      const auto state = static_cast<CheckState>(r.U8());
+      std::vector<CellKey> cells(r.Count(8));
+      for (CellKey& c : cells) c = r.U64();
+      planner->AddNode(d, X, state, std::move(cells));
+    }
+    const std::uint64_t ne = r.Count(8);
+    for (std::uint64_t i = 0; i < ne; ++i) {
+      const std::uint32_t a = r.U32(), b = r.U32();
+      const std::int64_t p = static_cast<std::int64_t>(r.U64()) - 1;
+      if (a >= nn || b >= nn || p >= static_cast<std::int64_t>(planner->deformations_.num_paths())) {
+        throw fail("an edge names a missing node or deformation path");
+      }
+      std::vector<Pose> via(r.Count(96));
+      for (Pose& X : via) X = r.Isometry();
+      const std::uint32_t e = planner->AddEdge(a, b, std::move(via), p);
+      planner->edges_[e].state = static_cast<CheckState>(r.U8());
+      planner->edges_[e].broken = r.U8() != 0;
+      std::vector<CellKey> cells(r.Count(8));
+      for (CellKey& c : cells) c = r.U64();
+      planner->cells_->Set(planner->CellItemOfEdge(e), std::move(cells));
+    }
+    if (r.remaining() != 0) throw fail("trailing bytes after the roadmap");
+    return planner;
+  } catch (const library_detail::OutOfBytes& e) {
+    throw fail(std::string("truncated: ") + e.what());
+  }
+}
+
+}  // namespace deformd::planner
