@@ -53,7 +53,12 @@ Axis MakeAxis(std::vector<double> v, bool log) {
 std::vector<double> Ticks(const Axis& a) {
   std::vector<double> t;
   if (a.log) {
-    for (double v = a.lo; v <= a.hi * 1.0001; v *= 10) t.push_back(v);
+    const bool few = a.hi / a.lo <= 100.0;  // two decades or less: label 2 and 5 as well.
+    for (double v = a.lo; v <= a.hi * 1.0001; v *= 10) {
+      t.push_back(v);
+      if (few && v * 2 <= a.hi) t.push_back(v * 2);
+      if (few && v * 5 <= a.hi) t.push_back(v * 5);
+    }
   } else {
     const double span = a.hi - a.lo;
     const double step = std::pow(10.0, std::floor(std::log10(span / 5)));
@@ -144,9 +149,14 @@ void DrawPanel(cairo_t* cr, const PlotPanel& p, double x0) {
       cairo_arc(cr, ax.Map(x, l, r), ay.Map(y, b, t), 3.0, 0, 2 * M_PI);
       cairo_fill(cr);
     }
+    if (s.dashed) {
+      const double dash[] = {6.0, 4.0};
+      cairo_set_dash(cr, dash, 2, 0);
+    }
     cairo_move_to(cr, l + 10, legend_y - 4);
     cairo_line_to(cr, l + 30, legend_y - 4);
     cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0);
     cairo_set_source_rgb(cr, 0, 0, 0);
     cairo_set_font_size(cr, 11);
     Text(cr, l + 36, legend_y, s.name, 0.0);

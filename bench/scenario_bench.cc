@@ -125,6 +125,8 @@ struct SeedRun {
   std::optional<bool> valid;  // validator verdict on the found path.
   std::string invalid_reason;
   double plan_seconds = 0.0;
+  double requery_seconds = kInf;  // the same query again, same map: the fixed cost of a query.
+  std::size_t requery_checks = 0;
   std::size_t nodes = 0, edges = 0, components = 0, collision_checks = 0;
   int distinct_deformations = 0;
 };
@@ -290,12 +292,23 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       run.valid = v.valid;
       run.invalid_reason = v.reason;
     }
+    if (run.solved) {
+      const planner::PlanResult again =
+          roadmap.Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker);
+      if (again.solved()) run.requery_seconds = again.stats.seconds;
+      run.requery_checks = again.stats.collision_checks;
+    }
     Progress(name, "seed " + std::to_string(run.seed) + " (" + std::to_string(i + 1) + "/" +
                        std::to_string(args.seeds) + "): " + run.status + " in " +
                        Time(run.plan_seconds, 0) + ", " + std::to_string(run.nodes) + " nodes, " +
                        std::to_string(run.collision_checks) + " checks" +
                        (run.valid ? (*run.valid ? ", valid" : ", INVALID: " + run.invalid_reason)
                                   : ""));
+    if (run.solved) {
+      Progress(name, "  the same query again, same map: " +
+                         Time(run.requery_seconds, args.deadline_seconds) + ", " +
+                         std::to_string(run.requery_checks) + " checks");
+    }
     rep->runs.push_back(run);
     if (!run.solved) continue;
 
@@ -431,17 +444,17 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
   std::ostringstream md;
   md << "### deformd against the paper (§5)\n\n"
      << "| scenario | model | runs solved | validator | cold median / p90 | warm median / p90 | "
-        "re-plan 1 % median / p90 | nodes (median) | components (median) | collision checks "
+        "re-plan 1 % median / p90 | same query again, no change (median) | nodes (median) | components (median) | collision checks "
         "(median) | paper time | paper nodes | paper time / deformd cold | paper nodes / deformd "
         "nodes |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reps) {
     if (!r.error.empty()) {
       md << "| " << r.name << " | — | not run: " << r.error << " |||||||||||\n";
       continue;
     }
     std::size_t solved = 0, valid = 0, validated = 0;
-    std::vector<double> nodes, comps, checks, replan;
+    std::vector<double> nodes, comps, checks, replan, requery;
     for (const auto& s : r.runs) {
       solved += s.solved;
       if (s.valid) {
@@ -451,6 +464,7 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
       nodes.push_back(static_cast<double>(s.nodes));
       comps.push_back(static_cast<double>(s.components));
       checks.push_back(static_cast<double>(s.collision_checks));
+      if (s.solved) requery.push_back(s.requery_seconds);
     }
     for (const ChangeRun* c : r.ChangesAt(1.0)) replan.push_back(c->repair_seconds);
     const auto cold = r.Cold(), warm = r.Warm();
@@ -462,7 +476,7 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
        << Time(Median(warm), a.deadline_seconds) << " / " << Time(Quantile(warm, 0.9), a.deadline_seconds)
        << " | " << (replan.empty() ? "—" : Time(Median(replan), a.deadline_seconds) + " / " +
                                               Time(Quantile(replan, 0.9), a.deadline_seconds))
-       << " | " << Fixed(Median(nodes), 0) << " | " << Fixed(Median(comps), 0) << " | "
+       << " | " << Time(Median(requery), a.deadline_seconds) << " | " << Fixed(Median(nodes), 0) << " | " << Fixed(Median(comps), 0) << " | "
        << Fixed(Median(checks), 0) << " | "
        << (paper ? Time(paper->seconds, 0) + " (" + paper->where + ")" : "—") << " | "
        << (paper ? Fixed(paper->nodes, 0) + " (" + Fixed(paper->components, 0) + " components)" : "—")
@@ -616,6 +630,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
       nlohmann::json x = {{"seed", run.seed},
                           {"status", run.status},
                           {"plan_seconds", run.plan_seconds},
+                          {"requery_seconds", num(run.requery_seconds)},
+                          {"requery_collision_checks", run.requery_checks},
                           {"nodes", run.nodes},
                           {"edges", run.edges},
                           {"components", run.components},
