@@ -292,6 +292,9 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       run.valid = v.valid;
       run.invalid_reason = v.reason;
     }
+    // The roadmap as it stood after this query, for the cost-of-change copies below.
+    const std::string rm_path = tmp + "/" + name + "-" + std::to_string(run.seed) + ".roadmap";
+    if (run.solved) roadmap.Save(rm_path);
     if (run.solved) {
       const planner::PlanResult again =
           roadmap.Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker);
@@ -312,21 +315,11 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     rep->runs.push_back(run);
     if (!run.solved) continue;
 
-    // The cost of change: the roadmap as it stood after this query (rebuilt with the same seed,
-    // which reproduces it: same seed, same answer), the map changed near its path; repaired
-    // (ApplyChange, then the query) against the same roadmap with all validity dropped (every
-    // check redone on the new map).
+    // The cost of change: the roadmap as it stood after this query (saved and loaded back), the
+    // map changed near its path; repaired (ApplyChange, then the query) against the same roadmap
+    // with all validity dropped (every check redone on the new map).
     auto replay = [&]() {
-      auto p = std::make_unique<planner::RoadmapPlanner>(library, scenario.bounds, scenario.roadmap,
-                                                         scenario.resolution, run.seed);
-      const planner::PlanResult again =
-          p->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker);
-      if (again.stats.nodes != res.stats.nodes || again.solved() != res.solved()) {
-        throw std::runtime_error("the roadmap of seed " + std::to_string(run.seed) +
-                                 " did not repeat (" + std::to_string(again.stats.nodes) + " nodes, " +
-                                 std::to_string(res.stats.nodes) + " before)");
-      }
-      return p;
+      return planner::RoadmapPlanner::Load(rm_path, library, scenario.bounds, scenario.roadmap);
     };
     const std::vector<Eigen::Vector3d> near =
         PathSurfacePoints(res.path, library.model(), scenario.resolution);
@@ -379,6 +372,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                          ", rebuild " + Time(c.rebuild_seconds, args.deadline_seconds));
       rep->changes.push_back(c);
     }
+    fs::remove(rm_path);
   }
 
   if (!args.no_ompl) {
