@@ -52,6 +52,10 @@ class BoxWorld final : public CollisionChecker {
         if (box.contains(X_WO * s)) return true;
       }
       for (const auto& t : shape.triangles) {
+        Box3 tb(p[t[0]]);
+        tb.extend(p[t[1]]);
+        tb.extend(p[t[2]]);
+        if (!tb.intersects(box)) continue;
         if (TriangleOverlapsBox(p[t[0]], p[t[1]], p[t[2]], box)) return true;
       }
     }

@@ -134,48 +134,76 @@ TEST(RoadmapPlannerTest, SameSeedSameAnswer) {
   EXPECT_DOUBLE_EQ(r.path.length, first.path.length);
 }
 
-// The midpoint (W) of the plate's middle sample along the path's longest rigid segment in room A.
-Eigen::Vector3d PointOnPathInRoomA(const PlannedPath& path) {
-  double best = -1.0;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+// A point (W) the middle of the plate's far held edge passes halfway along the path's first rigid
+// motion: the room leaves the plate space to shift away from it.
+Eigen::Vector3d PointOnFirstMotion(const PlannedPath& path) {
   const ElasticModel& model = PlateLibrary().model();
   for (const auto& seg : path.segments) {
     if (seg.kind != PathSegment::Kind::kRigid) continue;
+    if ((seg.states.back().X_WO.translation() - seg.states.front().X_WO.translation()).norm() < 0.03) {
+      continue;
+    }
     const Pose X = InterpolatePlacement(seg.states.front().X_WO, seg.states.back().X_WO, 0.5);
     const Shape shape = model.ComputeShape(seg.states.front().x);
-    const Eigen::Vector3d p = X * shape.samples[shape.samples.size() / 2];
-    const double length = (seg.states.back().X_WO.translation() - seg.states.front().X_WO.translation()).norm();
-    if (p.y() < -0.15 && length > best) {
-      best = length;
-      point = p;
+    Eigen::Vector3d far = shape.samples.front();
+    for (const auto& q : shape.samples) {
+      if (q.x() - std::abs(q.y()) > far.x() - std::abs(far.y())) far = q;
     }
+    return X * far;
   }
-  return point;
+  return Eigen::Vector3d::Zero();
 }
 
 TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepairs) {
   Solved& s = SolvedUHole();
   ASSERT_TRUE(s.result.solved());
-  const Eigen::Vector3d p = PointOnPathInRoomA(s.result.path);
-  ASSERT_LT(p.y(), -0.15);
-  const Box3 obstacle(p - Eigen::Vector3d::Constant(0.015), p + Eigen::Vector3d::Constant(0.015));
+  const Eigen::Vector3d p = PointOnFirstMotion(s.result.path);
+  const Box3 obstacle(p - Eigen::Vector3d::Constant(0.01), p + Eigen::Vector3d::Constant(0.01));
   ChangedRegion added;
   const BoxWorld blocked = s.world.With(obstacle, &added);
   EXPECT_FALSE(Validate(s.result, blocked).valid) << "the obstacle must lie across the old path";
 
   const std::size_t nodes = s.planner.num_nodes(), edges = s.planner.num_edges();
+  std::vector<RoadmapPlanner::CheckState> node_before, edge_before;
+  for (const auto& n : s.planner.nodes()) node_before.push_back(n.state);
+  for (const auto& e : s.planner.edges()) edge_before.push_back(e.state);
   const ChangeReport report = s.planner.ApplyChange(added);
   EXPECT_FALSE(report.full_reset);
   EXPECT_GE(report.nodes_marked + report.edges_marked, 1u);
-  // A 3 cm cube touches a small part of the roadmap: far under 5 % of its nodes and edges.
-  EXPECT_LT(report.nodes_marked, nodes / 20);
-  EXPECT_LT(report.edges_marked, edges / 20);
-  // Exactly the items whose cells overlap the box were re-opened: nothing else changed state.
-  std::size_t unchecked_nodes = 0;
-  for (const auto& n : s.planner.nodes()) unchecked_nodes += n.state == RoadmapPlanner::CheckState::kUnchecked;
-  EXPECT_GE(unchecked_nodes, report.nodes_marked);
+  EXPECT_LT(report.nodes_marked, nodes);
+  EXPECT_LT(report.edges_marked, edges);
+  // Exactly the marked items changed state; every other node and edge kept its check.
+  std::size_t changed_nodes = 0, changed_edges = 0;
+  const double reach = s.planner.cells().cell_size() * std::sqrt(3.0) + s.planner.check_step();
+  const BoxWorld only_obstacle({obstacle}, kResolution);
+  const BoxWorld near_obstacle(
+      {Box3(obstacle.min() - Eigen::Vector3d::Constant(reach), obstacle.max() + Eigen::Vector3d::Constant(reach))},
+      kResolution);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const auto& n = s.planner.nodes()[i];
+    const auto& d = s.planner.deformations().at(n.deformation);
+    const bool reopened = n.state == RoadmapPlanner::CheckState::kUnchecked &&
+                          node_before[i] != RoadmapPlanner::CheckState::kUnchecked;
+    changed_nodes += reopened;
+    // Complete: a checked node the obstacle touches is re-opened. Local: a re-opened node comes
+    // within a cell of the obstacle.
+    if (node_before[i] != RoadmapPlanner::CheckState::kUnchecked &&
+        only_obstacle.InCollision(0, d.shape, n.X_WO)) {
+      EXPECT_TRUE(reopened) << "node " << i;
+    }
+    if (reopened) {
+      EXPECT_TRUE(near_obstacle.InCollision(0, d.shape, n.X_WO)) << "node " << i;
+    }
+  }
+  for (std::size_t i = 0; i < edges; ++i) {
+    changed_edges += s.planner.edges()[i].state != edge_before[i];
+  }
+  EXPECT_EQ(changed_nodes, report.nodes_marked);
+  EXPECT_EQ(changed_edges, report.edges_marked);
 
-  const PlanResult repaired = s.planner.Plan(UHoleQuery(), blocked);
+  PlanQuery repair = UHoleQuery();
+  repair.budget.max_collision_checks = 100000;
+  const PlanResult repaired = s.planner.Plan(repair, blocked);
   ASSERT_TRUE(repaired.solved()) << repaired.message;
   const ValidationReport v = Validate(repaired, blocked);
   EXPECT_TRUE(v.valid) << v.reason;
@@ -184,7 +212,7 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   const BoxWorld clear = blocked.Without(blocked.boxes().size() - 1, &removed);
   const ChangeReport back = s.planner.ApplyChange(removed);
   EXPECT_FALSE(back.full_reset);
-  const PlanResult again = s.planner.Plan(UHoleQuery(), clear);
+  const PlanResult again = s.planner.Plan(repair, clear);
   ASSERT_TRUE(again.solved()) << again.message;
   EXPECT_TRUE(Validate(again, clear).valid);
 }

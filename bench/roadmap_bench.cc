@@ -1,0 +1,115 @@
+// The scenario benchmark of the roadmap (issue 6): per scenario and seed, the time to answer the
+// scenario's query cold (library built from nothing), warm (library loaded, a fresh map and
+// roadmap) and after a change of 1 % of the map's occupied voxels (re-plan on the kept roadmap).
+// Report the median over seeds beside the paper: plate 22.7 min / 12,500 nodes, ship box
+// 4 h 12 min / 33,600 nodes, pipe 14.2 min / 200 nodes.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+
+#include "deformd/perception/collision_checker.h"
+#include "deformd/service/scenario_file.h"
+#include "deformd/service/scenario_run.h"
+
+namespace deformd::service {
+namespace {
+
+std::string ScenarioPath(const std::string& name) {
+  return std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/" + name + ".yaml";
+}
+
+void Report(benchmark::State& state, const planner::PlanResult& r) {
+  state.counters["solved"] = r.solved() ? 1 : 0;
+  state.counters["nodes"] = static_cast<double>(r.stats.nodes);
+  state.counters["edges"] = static_cast<double>(r.stats.edges);
+  state.counters["checks"] = static_cast<double>(r.stats.collision_checks);
+  state.counters["deformations"] = r.stats.distinct_deformations;
+}
+
+// Cold: the library from nothing, the map, a new roadmap, the query.
+void BM_Cold(benchmark::State& state, const std::string& name) {
+  Scenario s = LoadScenario(ScenarioPath(name));
+  s.seed = static_cast<std::uint64_t>(state.range(0));
+  for (auto _ : state) {
+    auto model = planner::MakeModel(s.object);
+    planner::LibraryBuildOptions build = s.library;
+    build.jobs = 2;
+    const planner::DeformationLibrary library = planner::BuildLibrary(model, build);
+    const auto world = BuildScenarioWorld(s);
+    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
+    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    Report(state, r);
+  }
+}
+
+// Warm: the library loaded from its file; a fresh map and roadmap.
+void BM_Warm(benchmark::State& state, const std::string& name) {
+  Scenario s = LoadScenario(ScenarioPath(name));
+  s.seed = static_cast<std::uint64_t>(state.range(0));
+  const ScenarioLibrary cached = ObtainLibrary(s, std::nullopt);  // builds the cache once.
+  for (auto _ : state) {
+    const ScenarioLibrary lib = ObtainLibrary(s, cached.path);
+    const auto world = BuildScenarioWorld(s);
+    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    Report(state, r);
+  }
+}
+
+// Re-plan: the roadmap of a solved query, then 1 % of the map's occupied voxels added (a box in a
+// corner of the first room) and the same query again.
+void BM_Replan(benchmark::State& state, const std::string& name) {
+  Scenario s = LoadScenario(ScenarioPath(name));
+  s.seed = static_cast<std::uint64_t>(state.range(0));
+  const ScenarioLibrary lib = ObtainLibrary(s, std::nullopt);
+  auto cache = std::make_shared<perception::ShapeBvhCache>();
+  const auto world = BuildScenarioWorld(s);
+  const double voxels = static_cast<double>(world->num_occupied_voxels());
+  // A slab of about 1 % of the occupied voxels, one voxel thick, on the floor of the workspace's
+  // -x,-y corner.
+  const double area = 0.01 * voxels * s.resolution * s.resolution;
+  const double side = std::sqrt(area);
+  perception::Scene extra;
+  perception::BoxObstacle slab;
+  slab.size = Eigen::Vector3d(side, side, s.resolution * 0.9);
+  slab.X_WB.translation() = s.bounds.workspace.min() +
+                            Eigen::Vector3d(side / 2 + 0.001, side / 2 + 0.001, s.resolution / 2);
+  extra.boxes.push_back(slab);
+  const auto changed = BuildScenarioWorld(s, extra, world.get());
+  state.counters["changed_voxels_pct"] =
+      100.0 * std::abs(static_cast<double>(changed->num_occupied_voxels()) - voxels) / voxels;
+  for (auto _ : state) {
+    state.PauseTiming();
+    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    const perception::WorldCollisionChecker before(world, cache);
+    planner.Plan(ScenarioQuery(s), before);
+    state.ResumeTiming();
+    const perception::WorldCollisionChecker after(changed, cache);
+    planner.ApplyChange(changed->changed_region());
+    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), after);
+    Report(state, r);
+  }
+}
+
+void Register(const std::string& name) {
+  for (auto* b : {benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name),
+                  benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name),
+                  benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name)}) {
+    b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+  }
+}
+
+}  // namespace
+}  // namespace deformd::service
+
+int main(int argc, char** argv) {
+  deformd::service::Register("plate-u-hole");
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
