@@ -28,6 +28,7 @@ struct PlanOfflineArgs {
   std::optional<std::uint64_t> seed;
   std::optional<double> deadline_ms;
   bool validate = false;
+  bool rigid = false;
   bool json = false;
   std::string out;
 };
@@ -84,6 +85,7 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
   const auto world = BuildScenarioWorld(scenario);
   const perception::WorldCollisionChecker checker(world,
                                                   std::make_shared<perception::ShapeBvhCache>());
+  if (args.rigid) scenario.roadmap.rigid = true;
   planner::RoadmapPlanner planner(*lib.library, scenario.bounds, scenario.roadmap,
                                   scenario.resolution, scenario.seed);
   planner::PlanQuery query = ScenarioQuery(scenario);
@@ -180,6 +182,9 @@ void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
                   "Wall-clock bound on planning, in ms, besides the scenario's work budget");
   cmd->add_flag("--validate", args->validate,
                 "Check the path with the independent validator (exit 3 when it fails)");
+  cmd->add_flag("--rigid", args->rigid,
+                "Hold the object to its start deformation (a rigid object): shows a scenario needs "
+                "deformation");
   cmd->add_flag("--json", args->json, "Print the report as JSON");
   cmd->add_option("--out", args->out, "Write the path's samples here (.csv for CSV, else JSON)");
   cmd->callback([args, &exit_code] { exit_code = RunPlanOffline(*args); });

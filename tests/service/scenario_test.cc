@@ -26,8 +26,11 @@ const ScenarioLibrary& Library(const Scenario& s) {
   return *lib;
 }
 
-TEST(ScenarioTest, PlateUHoleIsSolvedForTenSeedsAndEveryPathValidates) {
-  const Scenario s = LoadScenario(Scenarios() + "plate-u-hole.yaml");
+// Every shipped scenario of the steel plate (one cached library serves them all).
+class ShippedScenario : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedScenario, IsSolvedForTenSeedsAndEveryPathValidates) {
+  const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
   const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
@@ -42,8 +45,8 @@ TEST(ScenarioTest, PlateUHoleIsSolvedForTenSeedsAndEveryPathValidates) {
   }
 }
 
-TEST(ScenarioTest, PlateUHoleNeedsDeformation) {
-  const Scenario s = LoadScenario(Scenarios() + "plate-u-hole.yaml");
+TEST_P(ShippedScenario, NeedsDeformation) {
+  const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
   const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
@@ -54,6 +57,8 @@ TEST(ScenarioTest, PlateUHoleNeedsDeformation) {
   EXPECT_EQ(r.status, planner::PlanStatus::kNoPath) << r.message;
   EXPECT_GE(r.stats.collision_checks, s.budget.max_collision_checks);
 }
+
+INSTANTIATE_TEST_SUITE_P(Plate, ShippedScenario, ::testing::Values("plate-u-hole", "plate-hinges"));
 
 std::string WriteVariant(const std::string& name, const std::string& from, const std::string& to) {
   std::ifstream in(Scenarios() + "plate-u-hole.yaml");
