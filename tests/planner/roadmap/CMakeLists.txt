@@ -1,2 +1,6 @@
-deformd_add_test(NAME planner_roadmap_test SOURCES roadmap_planner_test.cc
+# placement_test: fast checks of the rigid-motion bound and the cell index (also under ASan).
+deformd_add_test(NAME planner_roadmap_placement_test SOURCES placement_test.cc
                  LIBS deformd::planner LABELS unit)
+# roadmap_planner_test plans the U-hole of Fig. 6 many times (about 2 min in Release): integration.
+deformd_add_test(NAME planner_roadmap_test SOURCES roadmap_planner_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 900)

@@ -1,0 +1,50 @@
+#include "deformd/planner/roadmap/placement.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "deformd/planner/roadmap/cell_index.h"
+
+namespace deformd::planner {
+namespace {
+
+TEST(PlacementTest, RigidMotionBoundHoldsForEveryPointAndStep) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Pose a = PoseFromXyzRpy({u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)});
+    const Pose b = PoseFromXyzRpy({u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)});
+    const double radius = 0.5;
+    const Eigen::Vector3d p = radius * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const int n = 50;
+    const double bound = RigidMotionBound(a, b, radius) / n;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d p0 = InterpolatePlacement(a, b, double(i) / n) * p;
+      const Eigen::Vector3d p1 = InterpolatePlacement(a, b, double(i + 1) / n) * p;
+      ASSERT_LE((p1 - p0).norm(), bound + 1e-12);
+    }
+    EXPECT_TRUE(InterpolatePlacement(a, b, 0.0).isApprox(a));
+    EXPECT_TRUE(InterpolatePlacement(a, b, 1.0).isApprox(b));
+  }
+}
+
+TEST(CellIndexTest, ItemsTouchingReturnsExactlyTheItemsWithAnOverlappingCell) {
+  CellIndex index(0.1);
+  std::vector<CellKey> a, b;
+  index.CellsOfBox(Box3(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.05, 0.05, 0.05)), &a);
+  index.CellsOfBox(Box3(Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.75, 0.55, 0.55)), &b);
+  index.Set(0, a);
+  index.Set(3, b);
+  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d(0.02, 0.02, 0.02), Eigen::Vector3d(0.03, 0.03, 0.03))}),
+            std::vector<std::uint32_t>{0});
+  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}),
+            std::vector<std::uint32_t>{3});
+  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.35, 0.35))}).empty());
+  index.Clear(3);
+  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}).empty());
+  EXPECT_THROW(CellIndex(0.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace deformd::planner
