@@ -33,7 +33,7 @@ library:
   neighbors: 8
   max_step_displacement: 0.005
 budget:
-  max_collision_checks: 300000
+  max_collision_checks: 100000
 limits:
   m_velocity: [0.05]            # m/s
   m_acceleration: [0.1]         # m/s²
