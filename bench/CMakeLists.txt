@@ -18,3 +18,7 @@ target_compile_definitions(scenario_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_
 deformd_target_defaults(scenario_bench)
 add_test(NAME scenario_bench_help COMMAND scenario_bench --help)
 set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT 30)
+add_executable(roadmap_bench roadmap_bench.cc)
+target_link_libraries(roadmap_bench PRIVATE deformd::service benchmark::benchmark)
+target_compile_definitions(roadmap_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+deformd_target_defaults(roadmap_bench)
