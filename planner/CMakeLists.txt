@@ -2,6 +2,7 @@
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
   src/geometry.cc
+  src/mechanics/bent_curve.cc
   src/mechanics/bezier_plate.cc
   src/mechanics/elastic_rod.cc
   src/mechanics/equilibrium_solver.cc

@@ -3,10 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/QR>
+
+#include "deformd/planner/mechanics/bent_curve.h"
+
 namespace deformd::planner {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 double Binomial(int n, int k) {
   double b = 1.0;
@@ -49,6 +52,16 @@ BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
     }
   }
   fixed_ = {0, 1, 2 * n, 2 * n + 1};
+  // Least squares of the interior control points against 4n+1 curve samples at u_j = j/(4n).
+  const int fit_samples = 4 * n + 1;
+  Eigen::MatrixXd basis(fit_samples, std::max(n - 1, 0));
+  fit_last_.resize(fit_samples);
+  for (int j = 0; j < fit_samples; ++j) {
+    const double u = static_cast<double>(j) / (fit_samples - 1);
+    for (int p = 1; p < n; ++p) basis(j, p - 1) = Bernstein(n, p, u);
+    fit_last_[j] = Bernstein(n, n, u);
+  }
+  fit_ = basis.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(fit_samples, fit_samples));
   pattern_ = Eigen::Matrix<bool, -1, -1>::Constant(2 * (n + 1), 2 * (n + 1), true);
 }
 
@@ -68,17 +81,25 @@ Eigen::VectorXd BezierPlate::RestState() const {
 }
 
 Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
-  // Control points on a half sine arch over [0, d] whose length is about L, bulging towards +x3:
-  // the natural first buckling mode, so Newton lands on the upper branch.
+  // The least-squares Bézier fit, at u = s/L, of the pinned Euler elastica over [0, d] bulging to
+  // +x3 (the inextensible limit of the equilibrium): Newton lands on the upper branch in a few
+  // steps.
   const int n = spec_.control_points - 1;
-  const double d = m[0];
-  const double L = spec_.length;
-  const double amplitude = d < L ? (2.0 * d / kPi) * std::sqrt(L / d - 1.0) : 0.0;
-  Eigen::VectorXd x(2 * (n + 1));
-  for (int p = 0; p <= n; ++p) {
-    x[2 * p] = d * p / n;
-    x[2 * p + 1] = amplitude * std::sin(kPi * p / n);
+  const int samples = static_cast<int>(fit_.cols());
+  const internal::BentCurve curve =
+      m[0] > 0.0 && m[0] < spec_.length
+          ? internal::MakeElastica(m[0], spec_.length, /*clamped=*/false, samples)
+          : internal::MakeBentCurve(Eigen::Vector3d(m[0], 0.0, 0.0), Eigen::Vector3d::Zero(),
+                                    Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(),
+                                    spec_.length, samples);
+  Eigen::MatrixXd target(fit_.cols(), 2);
+  for (Eigen::Index j = 0; j < fit_.cols(); ++j) {
+    target(j, 0) = curve.points[static_cast<std::size_t>(j)].x() - fit_last_[j] * m[0];
+    target(j, 1) = curve.points[static_cast<std::size_t>(j)].z();
   }
+  const Eigen::MatrixXd interior = fit_ * target;
+  Eigen::VectorXd x(2 * (n + 1));
+  for (int p = 1; p < n; ++p) x.segment<2>(2 * p) = interior.row(p - 1).transpose();
   ApplyConstraint(m, &x);
   return x;
 }

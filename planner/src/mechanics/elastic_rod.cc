@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/mechanics/bent_curve.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -124,21 +126,22 @@ void ElasticRod::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) c
 }
 
 Eigen::VectorXd ElasticRod::InitialGuess(const Eigen::VectorXd& m) const {
-  // Nodes on the cubic Hermite curve from the origin along x1 to ξ along R·x1 (tangents of length
-  // L), frames slerped from the identity to R.
+  // Nodes at equal arc length on a curve of length L from the origin along x1 to ξ along R·x1,
+  // bulged like a first buckling mode when the ends are pushed together; edge frames slerped
+  // from the identity to R and turned onto their edges.
   const Vector4 qe = AxisAngleQuaternion(m.tail<3>());
   const Eigen::Quaterniond end(qe[0], qe[1], qe[2], qe[3]);
-  const double L = spec_.length;
-  const Vector3 xi = m.head<3>(), t0 = L * Vector3::UnitX(), t1 = L * (end * Vector3::UnitX());
+  const internal::BentCurve curve = internal::MakeBentCurve(
+      m.head<3>(), Vector3::UnitX(), end * Vector3::UnitX(), Vector3::UnitZ(), spec_.length,
+      edges_ + 1);
   Eigen::VectorXd x(num_coordinates());
-  for (int i = 0; i <= edges_; ++i) {
-    const double s = static_cast<double>(i) / edges_;
-    x.segment<3>(node_offset(i)) = (s * s * s - 2 * s * s + s) * t0 +
-                                   (-2 * s * s * s + 3 * s * s) * xi + (s * s * s - s * s) * t1;
-  }
+  for (int i = 0; i <= edges_; ++i) x.segment<3>(node_offset(i)) = curve.points[static_cast<std::size_t>(i)];
   for (int e = 0; e < edges_; ++e) {
-    const Eigen::Quaterniond q =
+    const Eigen::Quaterniond turned =
         Eigen::Quaterniond::Identity().slerp((e + 0.5) / edges_, end);
+    const Vector3 edge = x.segment<3>(node_offset(e + 1)) - x.segment<3>(node_offset(e));
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(), edge) * turned;
     x.segment<4>(frame_offset(e + 1)) = Vector4(q.w(), q.x(), q.y(), q.z());
   }
   ApplyConstraint(m, &x);

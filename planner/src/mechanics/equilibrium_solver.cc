@@ -231,6 +231,8 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     if (unshifted) {
       w.direction_free = -w.cholesky.solve(w.gradient_free);
     } else if (factorised) {
+      // Indefinite: negative pivots flipped (negative curvature is followed downhill), tiny ones
+      // raised to 1e-8 of the largest.
       const double largest = w.cholesky.vectorD().lpNorm<Eigen::Infinity>();
       w.ModifiedNewtonDirection(1e-8 * largest);
     } else {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/mechanics/bent_curve.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -119,33 +121,25 @@ Eigen::VectorXd SplinePlate::RestState() const {
 }
 
 Eigen::VectorXd SplinePlate::InitialGuess(const Eigen::VectorXd& m) const {
-  // One cubic Hermite arc from (0,0) along x1 to (ξ1, ξ3) along θ, tangents of length L, plus a
-  // clamped bump (1 - cos 2πu)/2 normal to the chord whose size restores the length L when the
-  // edges are pushed together: the first clamped buckling mode, bulging towards +x3.
+  // Knots at equal arc length on a curve of length L from (0,0) along x1 to (ξ1, ξ3) along θ,
+  // bulged like the first clamped mode; V_i = L·(unit tangent), i.e. dS/du of a unit-speed curve.
   const int n = spec_.segments;
   const double L = spec_.length;
-  const Eigen::Vector2d end(m[0], m[1]);
-  const Eigen::Vector2d t0(L, 0.0), t1(L * std::cos(m[2]), L * std::sin(m[2]));
-  const double chord = std::max(end.norm(), 1e-9 * L);
-  Eigen::Vector2d normal(-end.y() / chord, end.x() / chord);
-  if (end.norm() < 1e-9 * L) normal = Eigen::Vector2d(0.0, 1.0);
-  const double amplitude = chord < L ? (2.0 * chord / kPi) * std::sqrt(L / chord - 1.0) : 0.0;
+  const Eigen::Vector3d end_tangent(std::cos(m[2]), 0.0, std::sin(m[2]));
+  // With both edges level and parallel (ξ3 = θ = 0) that curve is the clamped elastica itself.
+  const bool level = m[1] == 0.0 && m[2] == 0.0 && m[0] > 0.0 && m[0] < L;
+  const internal::BentCurve curve =
+      level ? internal::MakeElastica(m[0], L, /*clamped=*/true, n + 1)
+            : internal::MakeBentCurve(Eigen::Vector3d(m[0], 0.0, m[1]), Eigen::Vector3d::UnitX(),
+                                      end_tangent, Eigen::Vector3d::UnitZ(), L, n + 1);
   Eigen::VectorXd x(num_coordinates());
-  double h[4], d1[4], d2[4];
   for (int i = 0; i <= n; ++i) {
-    const double u = static_cast<double>(i) / n;
-    Hermite(u, h, d1, d2);
-    const Eigen::Vector2d p = h[1] * t0 + h[2] * end + h[3] * t1 +
-                              amplitude * 0.5 * (1.0 - std::cos(2.0 * kPi * u)) * normal;
-    const Eigen::Vector2d v = d1[1] * t0 + d1[2] * end + d1[3] * t1 +
-                              amplitude * kPi * std::sin(2.0 * kPi * u) * normal;
-    x.segment<2>(4 * i) = p;
-    if (i < n) {
-      x.segment<2>(4 * i + 2) = v;
-    } else {
-      x[4 * n + 2] = v.dot(Eigen::Vector2d(std::cos(m[2]), std::sin(m[2])));
-    }
+    const Eigen::Vector3d& p = curve.points[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d& t = curve.tangents[static_cast<std::size_t>(i)];
+    x.segment<2>(4 * i) = Eigen::Vector2d(p.x(), p.z());
+    if (i < n) x.segment<2>(4 * i + 2) = L * Eigen::Vector2d(t.x(), t.z());
   }
+  x[4 * n + 2] = L;
   ApplyConstraint(m, &x);
   return x;
 }

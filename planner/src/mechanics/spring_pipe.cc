@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/mechanics/bent_curve.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -149,26 +151,28 @@ void SpringPipe::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) c
 }
 
 Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
-  // Sections along a cubic Hermite centreline from the origin (tangent x1) to ξ (tangent R·x1),
-  // each turned by the slerp of the identity to R: a smooth bend close to the equilibrium.
+  // Sections at equal arc length on a centreline of length L1 from the origin (tangent x1) to ξ
+  // (tangent R·x1), each turned by the slerp of the identity to R, then aligned with the tangent.
   const int n1 = spec_.lattice_n1;
-  const double L1 = spec_.length;
-  const Eigen::Quaterniond end(EndRotation(m[3], m[4]));
-  const Vector3 xi(m[0], m[1], m[2]);
-  const Vector3 t0 = L1 * Vector3::UnitX(), t1 = L1 * (end * Vector3::UnitX());
+  const Matrix3 end_rotation = EndRotation(m[3], m[4]);
+  const Eigen::Quaterniond end(end_rotation);
+  const internal::BentCurve curve = internal::MakeBentCurve(
+      Vector3(m[0], m[1], m[2]), Vector3::UnitX(), end_rotation * Vector3::UnitX(),
+      Vector3::UnitZ(), spec_.length, n1);
   Eigen::VectorXd x(3 * num_points_);
   for (int i = 0; i < n1; ++i) {
     const double s = static_cast<double>(i) / (n1 - 1);
-    const double h10 = s * s * s - 2 * s * s + s, h01 = -2 * s * s * s + 3 * s * s,
-                 h11 = s * s * s - s * s;
-    const Vector3 center = h10 * t0 + h01 * xi + h11 * t1;
-    const Matrix3 R = Eigen::Quaterniond::Identity().slerp(s, end).toRotationMatrix();
+    const Eigen::Quaterniond turned = Eigen::Quaterniond::Identity().slerp(s, end);
+    const Matrix3 R = (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(),
+                                                          curve.tangents[static_cast<std::size_t>(i)]) *
+                       turned)
+                          .toRotationMatrix();
     for (int j = 0; j < spec_.lattice_n2; ++j) {
       for (int k = 0; k < spec_.lattice_n3; ++k) {
         const int p = PointIndex(i, j, k);
         Vector3 offset = rest_.segment<3>(3 * p);
         offset.x() = 0.0;
-        x.segment<3>(3 * p) = center + R * offset;
+        x.segment<3>(3 * p) = curve.points[static_cast<std::size_t>(i)] + R * offset;
       }
     }
   }

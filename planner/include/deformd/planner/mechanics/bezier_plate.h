@@ -50,6 +50,8 @@ class BezierPlate final : public ElasticModel {
   internal::ProfileQuadrature quad_;
   std::vector<int> fixed_;
   Eigen::Matrix<bool, -1, -1> pattern_;
+  Eigen::MatrixXd fit_;       // interior control points = fit_ · (samples - P_n part).
+  Eigen::VectorXd fit_last_;  // B_n^n at the fit samples (the P_n part).
 };
 
 }  // namespace deformd::planner
