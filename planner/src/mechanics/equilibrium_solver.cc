@@ -198,8 +198,12 @@ double EquilibriumSolver::GradientLimit(double energy) const {
          (model_->force_scale() + std::abs(energy) / model_->length_scale());
 }
 
-void EquilibriumSolver::Finish(EquilibriumResult* result) {
-  result->stable = result->status != EquilibriumResult::Status::kFailed && IsStable(result->x);
+void EquilibriumSolver::Finish(EquilibriumResult* result, int known_stability) {
+  if (result->status == EquilibriumResult::Status::kFailed) {
+    result->stable = false;
+  } else {
+    result->stable = known_stability >= 0 ? known_stability == 1 : IsStable(result->x);
+  }
   result->strains = model_->Strains(result->x);
 }
 
@@ -208,12 +212,22 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
   EquilibriumResult result;
   double energy = model_->EnergyAndGradient(x, &w.gradient);
   double mu = 0.0;  // last shift that worked; the next indefinite Hessian starts from it.
+  // The unshifted factorisation of the last iterate says whether the minimum is stable when the
+  // last step moved nothing by more than 1e-6 of the object's size and no pivot was within 1e-6
+  // of zero relative to the largest: then it saves one Hessian and factorisation per solve.
+  int last_stability = -1;  // -1 unknown, 0 indefinite, 1 positive definite.
+  bool last_clear = false;
+  double last_move = std::numeric_limits<double>::infinity();
+  int known_stability = -1;
   for (int iteration = 0;; ++iteration) {
     w.Gather(w.gradient, &w.gradient_free);
     result.gradient_norm = w.free.empty() ? 0.0 : w.gradient_free.lpNorm<Eigen::Infinity>();
     result.iterations = iteration;
     if (result.gradient_norm <= GradientLimit(energy)) {
       result.status = EquilibriumResult::Status::kConverged;
+      if (last_stability >= 0 && last_clear && last_move <= 1e-6 * model_->length_scale()) {
+        known_stability = last_stability;
+      }
       break;
     }
     if (!std::isfinite(energy) || !std::isfinite(result.gradient_norm)) {
@@ -228,6 +242,11 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     w.ExtractFreeBlock();
     bool factorised = w.Factorise(0.0);
     const bool unshifted = factorised && w.PositiveDefinite();
+    last_stability = factorised ? (unshifted ? 1 : 0) : -1;
+    if (factorised) {
+      const Eigen::VectorXd& pivots = w.cholesky.vectorD();
+      last_clear = pivots.cwiseAbs().minCoeff() >= 1e-6 * pivots.cwiseAbs().maxCoeff();
+    }
     if (unshifted) {
       w.direction_free = -w.cholesky.solve(w.gradient_free);
     } else if (factorised) {
@@ -256,6 +275,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     // Newton decrement: the predicted decrease is below the energy's rounding error.
     if (unshifted && -slope <= 64.0 * kEpsilon * std::abs(energy)) {
       result.status = EquilibriumResult::Status::kConverged;
+      known_stability = 1;  // factorised at this very state.
       break;
     }
     w.Scatter(w.direction_free, &w.direction);
@@ -277,12 +297,13 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
       result.status = EquilibriumResult::Status::kFailed;
       break;
     }
+    last_move = step * w.direction_free.lpNorm<Eigen::Infinity>();
     x.swap(w.trial);
     energy = model_->EnergyAndGradient(x, &w.gradient);
   }
   result.x = std::move(x);
   result.energy = energy;
-  Finish(&result);
+  Finish(&result, known_stability);
   return result;
 }
 
@@ -423,7 +444,7 @@ EquilibriumResult EquilibriumSolver::SolveConjugateGradient(const Eigen::VectorX
   }
   result.x = std::move(x);
   result.energy = energy;
-  Finish(&result);
+  Finish(&result, -1);
   return result;
 }
 

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "deformd/planner/mechanics/bezier_plate.h"
+#include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/planner/mechanics/spline_plate.h"
 
 namespace deformd::planner {
 namespace {
@@ -45,8 +47,15 @@ TEST(EquilibriumSolver, ReportsABendBeyondTheElasticLimitAsInadmissible) {
   EXPECT_NEAR(sharp.strains.curvature_limit, 2.0 * (350e6 / 210e9) / 0.0005, 1e-9);
 }
 
+// A 5 mm plate: on the 0.5 mm one the baseline needs some 10^4 iterations (the membrane-to-
+// bending stiffness ratio is (L/h)²), too slow for a unit test under the sanitizers.
 TEST(EquilibriumSolver, ConjugateGradientBaselineReachesTheNewtonEquilibrium) {
-  const BezierPlate plate(PaperSteelPlate());
+  ObjectSpec spec = PaperSteelPlate();
+  spec.thickness = 0.005;
+  spec.yield_strain = 0.0;
+  spec.max_stretch = 0.01;
+  spec.max_curvature = 100.0;
+  const BezierPlate plate(spec);
   EquilibriumSolver newton(plate);
   SolverOptions options;
   options.method = SolverOptions::Method::kConjugateGradient;
@@ -122,6 +131,58 @@ TEST(FollowConstraintPath, RefusesAStepThatMovesFartherThanTheJumpLimit) {
   EXPECT_EQ(path.status, ContinuationResult::Status::kBranchJump);
   EXPECT_EQ(path.failed_step, 1);
   EXPECT_EQ(path.states.size(), 1u);
+}
+
+// Tilting one held edge of an arch bulging up makes it snap through to bulging down (the cold
+// solves flip near θ = 0.2). Followed from the upper branch, the arch holds until the fold near
+// θ = 0.6 and then jumps: the continuation must refuse that step, at the same place however fine
+// the steps. Limits are lifted so that only the branch decides.
+TEST(FollowConstraintPath, RefusesTheSnapThroughOfAClampedArch) {
+  ObjectSpec spec = PaperSplinePlate();
+  spec.yield_strain = 0.0;
+  spec.max_stretch = 0.5;
+  spec.max_curvature = 1000.0;
+  const SplinePlate plate(spec);
+  EquilibriumSolver solver(plate);
+  const Eigen::Vector3d m0(0.45, 0.0, 0.0), m1(0.45, 0.0, 1.5);
+  const EquilibriumResult start = solver.SolveCold(m0);
+  ASSERT_TRUE(start.converged());
+  ASSERT_GT(plate.ProfilePoint(start.x, 0.5).y(), 0.05);
+  double fold[2] = {0.0, 0.0};
+  const int steps[2] = {10, 30};
+  for (int i = 0; i < 2; ++i) {
+    ContinuationOptions options;
+    options.steps = steps[i];
+    const ContinuationResult path = FollowConstraintPath(solver, m0, start.x, m1, options);
+    ASSERT_EQ(path.status, ContinuationResult::Status::kBranchJump) << steps[i] << " steps";
+    ASSERT_GT(path.failed_step, 1);
+    fold[i] = 1.5 * path.failed_step / steps[i];
+    // Every accepted state is on the upper branch and stable.
+    for (const Eigen::VectorXd& x : path.states) {
+      EXPECT_GT(plate.ProfilePoint(x, 0.5).y(), 0.0);
+      EXPECT_TRUE(solver.IsStable(x));
+    }
+  }
+  EXPECT_NEAR(fold[0], fold[1], 1.5 / steps[0]);
+  EXPECT_GT(fold[1], 0.3);
+  // Turning the other way stiffens the arch: no jump.
+  const ContinuationResult back = FollowConstraintPath(solver, m0, start.x, Eigen::Vector3d(0.45, 0.0, -1.5));
+  EXPECT_EQ(back.status, ContinuationResult::Status::kOk);
+}
+
+TEST(EquilibriumSolver, ReportedStabilityAgreesWithAFreshFactorisation) {
+  for (const ObjectSpec& spec : {PaperSteelPlate(), PaperSplinePlate(), PaperPipe(), Cable()}) {
+    const auto model = MakeModel(spec);
+    EquilibriumSolver solver(*model);
+    Eigen::VectorXd m(model->num_constraints());
+    for (Eigen::Index i = 0; i < m.size(); ++i) {
+      m[i] = 0.3 * spec.constraints[static_cast<std::size_t>(i)].min +
+             0.7 * spec.constraints[static_cast<std::size_t>(i)].max;
+    }
+    const EquilibriumResult result = solver.SolveCold(m);
+    ASSERT_TRUE(result.converged()) << spec.name;
+    EXPECT_EQ(result.stable, solver.IsStable(result.x)) << spec.name;
+  }
 }
 
 }  // namespace

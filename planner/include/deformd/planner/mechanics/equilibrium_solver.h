@@ -64,7 +64,8 @@ class EquilibriumSolver {
  private:
   EquilibriumResult SolveNewton(const Eigen::VectorXd& m, Eigen::VectorXd x);
   EquilibriumResult SolveConjugateGradient(const Eigen::VectorXd& m, Eigen::VectorXd x);
-  void Finish(EquilibriumResult* result);
+  // known_stability: -1 to factorise the final Hessian, else 0/1 from a factorisation in hand.
+  void Finish(EquilibriumResult* result, int known_stability);
   double GradientLimit(double energy) const;
 
   const ElasticModel* model_;
