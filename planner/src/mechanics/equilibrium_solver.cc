@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 
 namespace deformd::planner {
@@ -28,7 +29,10 @@ struct EquilibriumSolver::Workspace {
   std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
   Eigen::VectorXd unshifted;       // diagonal values before a shift.
   Eigen::Index pattern_nonzeros = -1;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> cholesky;
+  // The free coordinates are put in the elimination order once (their own order when the
+  // Hessian is banded, as a lattice's is, else AMD's), so no further permutation is needed.
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>
+      cholesky;
   Eigen::VectorXd solve_buffer;
   bool analysed = false;
 
@@ -41,9 +45,16 @@ struct EquilibriumSolver::Workspace {
   }
 
   // Copies the free block of `hessian` into hessian_free, building its pattern on first use (or
-  // when the model's pattern changed) and analysing it once.
-  void ExtractFreeBlock() {
-    if (hessian.nonZeros() != pattern_nonzeros || !hessian.isCompressed()) BuildPattern();
+  // when the model's pattern changed) and analysing it once. Returns whether the free
+  // coordinates were renumbered (then vectors gathered before are stale).
+  bool ExtractFreeBlock() {
+    bool renumbered = false;
+    if (hessian.nonZeros() != pattern_nonzeros || !hessian.isCompressed()) {
+      BuildPattern();
+      renumbered = ChooseOrdering();
+      if (renumbered) BuildPattern();
+      cholesky.analyzePattern(hessian_free);
+    }
     double* values = hessian_free.valuePtr();
     std::fill(values, values + hessian_free.nonZeros(), 0.0);
     const double* source = hessian.valuePtr();
@@ -52,6 +63,43 @@ struct EquilibriumSolver::Workspace {
         values[free_position[static_cast<std::size_t>(k)]] += source[k];
       }
     }
+    return renumbered;
+  }
+
+  // Profile Σ (row - first column)² of the pattern under the numbering `index` (old -> new): the
+  // work of an envelope factorisation, to compare orderings.
+  double ProfileCost(const Eigen::VectorXi& index) const {
+    const int nf = static_cast<int>(hessian_free.rows());
+    Eigen::VectorXi first = Eigen::VectorXi::LinSpaced(nf, 0, nf - 1);
+    for (int c = 0; c < nf; ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
+        const int a = index[static_cast<int>(it.row())], b = index[c];
+        const int hi = std::max(a, b), lo = std::min(a, b);
+        first[hi] = std::min(first[hi], lo);
+      }
+    }
+    double cost = 0.0;
+    for (int i = 0; i < nf; ++i) cost += double(i - first[i]) * double(i - first[i]);
+    return cost;
+  }
+
+  // Renumbers the free coordinates in AMD order when that beats their own order's profile.
+  bool ChooseOrdering() {
+    const int nf = static_cast<int>(free.size());
+    if (nf < 2) return false;
+    Eigen::AMDOrdering<int> amd;
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;  // new -> old.
+    amd(hessian_free, order);
+    Eigen::VectorXi amd_index(nf);
+    for (int k = 0; k < nf; ++k) amd_index[order.indices()[k]] = k;
+    if (ProfileCost(amd_index) >= ProfileCost(Eigen::VectorXi::LinSpaced(nf, 0, nf - 1))) {
+      return false;
+    }
+    std::vector<int> renumbered(free.size());
+    for (int k = 0; k < nf; ++k) renumbered[static_cast<std::size_t>(k)] = free[static_cast<std::size_t>(order.indices()[k])];
+    free = renumbered;
+    for (int k = 0; k < nf; ++k) to_free[free[static_cast<std::size_t>(k)]] = k;
+    return true;
   }
 
   void BuildPattern() {
@@ -87,7 +135,6 @@ struct EquilibriumSolver::Workspace {
     for (int i = 0; i < nf; ++i) diagonal[static_cast<std::size_t>(i)] = slot(i, i);
     unshifted.resize(nf);
     pattern_nonzeros = hessian.nonZeros();
-    cholesky.analyzePattern(hessian_free);
     analysed = true;
   }
 
@@ -115,14 +162,15 @@ struct EquilibriumSolver::Workspace {
   // direction_free = -(L·|D|·Lᵀ)⁻¹ gradient_free, negative pivots flipped and tiny ones raised to
   // `floor`: a descent direction that is Newton's step wherever the Hessian is convex.
   void ModifiedNewtonDirection(double floor) {
-    solve_buffer = cholesky.permutationP() * gradient_free;
+    // Natural ordering: no permutation (the free coordinates are already in elimination order).
+    solve_buffer = gradient_free;
     cholesky.matrixL().solveInPlace(solve_buffer);
     const Eigen::VectorXd& d = cholesky.vectorD();
     for (Eigen::Index i = 0; i < solve_buffer.size(); ++i) {
       solve_buffer[i] /= std::max(std::abs(d[i]), floor);
     }
     cholesky.matrixU().solveInPlace(solve_buffer);
-    direction_free = -(cholesky.permutationPinv() * solve_buffer);
+    direction_free = -solve_buffer;
   }
 };
 
@@ -239,7 +287,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
       break;
     }
     model_->Hessian(x, &w.hessian);
-    w.ExtractFreeBlock();
+    if (w.ExtractFreeBlock()) w.Gather(w.gradient, &w.gradient_free);
     bool factorised = w.Factorise(0.0);
     const bool unshifted = factorised && w.PositiveDefinite();
     last_stability = factorised ? (unshifted ? 1 : 0) : -1;

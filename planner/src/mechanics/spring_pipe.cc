@@ -239,23 +239,29 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
   }
   Eigen::Matrix<double, 6, 1> g;
   Eigen::Matrix<double, 6, 6> h;
-  Eigen::Matrix<double, 9, 9> local;
-  Eigen::Matrix<double, 6, 9> T = Eigen::Matrix<double, 6, 9>::Zero();
-  T.block<3, 3>(0, 0) = -I;
-  T.block<3, 3>(0, 3) = I;
-  T.block<3, 3>(3, 0) = -I;
-  T.block<3, 3>(3, 6) = I;
+  Matrix3 blocks[3][3];
   slot = angular_slots_.data();
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
     const Vector3 v = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.center);
     const double c = CosineDerivatives(u, v, &g, &h);
     const Eigen::Matrix<double, 6, 6> huv = k_ang_ * (g * g.transpose() + c * h);
-    local.noalias() = T.transpose() * huv * T;  // local order (center, a, b).
+    // u = x_a - x_c, v = x_b - x_c: local order (center, a, b).
+    const Matrix3 Huu = huv.topLeftCorner<3, 3>(), Huv = huv.topRightCorner<3, 3>(),
+                  Hvv = huv.bottomRightCorner<3, 3>();
+    blocks[1][1] = Huu;
+    blocks[1][2] = Huv;
+    blocks[2][1] = Huv.transpose();
+    blocks[2][2] = Hvv;
+    blocks[0][1] = -(Huu + Huv.transpose());
+    blocks[0][2] = -(Huv + Hvv);
+    blocks[1][0] = blocks[0][1].transpose();
+    blocks[2][0] = blocks[0][2].transpose();
+    blocks[0][0] = Huu + Huv + Huv.transpose() + Hvv;
     for (int p = 0; p < 3; ++p)
       for (int q = 0; q < 3; ++q)
         for (int r = 0; r < 3; ++r)
-          for (int cc = 0; cc < 3; ++cc) values[*slot++] += local(3 * p + r, 3 * q + cc);
+          for (int cc = 0; cc < 3; ++cc) values[*slot++] += blocks[p][q](r, cc);
   }
 }
 
