@@ -36,7 +36,8 @@ constexpr double kDuplicateFraction = 1e-2;
 // A walk whose last state is farther than this fraction of max_step_displacement from the target
 // deformation ended on another equilibrium at the target's constraint.
 constexpr double kEndGapFraction = 0.1;
-// Step-count refinements when a walk moves a sample more than allowed per step, and the cap.
+// Step-count refinements when a walk fails or moves a sample more than allowed per step, and the
+// cap on steps.
 constexpr int kRefinements = 3;
 constexpr int kMaxSteps = 2000;
 
@@ -417,13 +418,18 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
   const double delta = options_.max_step_displacement;
   const double distance = DeformationDistance(A.shape, B.shape);
   double steps = std::max(1.0, std::ceil(distance / delta));
+  check.reason = EdgeRefusal::kBranchJump;
   for (int attempt = 0; attempt <= kRefinements && steps <= kMaxSteps; ++attempt) {
     ContinuationOptions co = options_.continuation;
     co.steps = static_cast<int>(steps);
     ContinuationResult walk = FollowConstraintPath(solver, A.m, A.x, B.m, co);
     if (walk.status != ContinuationResult::Status::kOk) {
+      // A coarse first step starts from a's own state (no extrapolation yet) and can fall into
+      // another minimum; only a walk that also fails when refined is refused.
       check.reason = RefusalOf(walk.status);
-      return check;
+      if (attempt == kRefinements) return check;
+      steps = 2 * steps + 1;
+      continue;
     }
     // The end must be b itself: the same constraint can hold another equilibrium (a plate bent
     // the other way), which a walk from a never reaches without a jump.
@@ -432,7 +438,11 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
       check.reason = EdgeRefusal::kBranchJump;
       return check;
     }
-    const double moved = std::max(walk.max_step_displacement, 0.0);
+    // EdgeStates hands out b's own state as the last one: count the last step to it.
+    const std::size_t n = walk.states.size();
+    const double last_step = DeformationDistance(
+        n > 2 ? model_->ComputeShape(walk.states[n - 2]) : A.shape, B.shape);
+    const double moved = std::max(walk.max_step_displacement, last_step);
     if (moved <= delta) {
       check.made = true;
       check.edge = DeformationEdge{a, b, co.steps, moved, distance};
@@ -441,8 +451,8 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     // The shape moved faster than the straight line predicts: refine so each step stays within
     // delta. A shape that keeps outrunning any step count is jumping.
     steps = std::ceil(steps * moved / delta * 1.25);
+    check.reason = EdgeRefusal::kBranchJump;
   }
-  check.reason = EdgeRefusal::kBranchJump;
   return check;
 }
 

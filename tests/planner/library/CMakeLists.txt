@@ -6,3 +6,5 @@ deformd_add_test(NAME planner_library_library_file_test SOURCES library_file_tes
                  LIBS deformd::planner LABELS unit)
 deformd_add_test(NAME planner_library_deformation_index_test SOURCES deformation_index_test.cc
                  LIBS deformd::planner LABELS unit)
+deformd_add_test(NAME planner_library_deformation_library_test SOURCES deformation_library_test.cc
+                 LIBS deformd::planner LABELS unit)
