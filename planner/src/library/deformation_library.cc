@@ -288,8 +288,12 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
       d.grasp.X_OA2 = r.Isometry();
       d.shape.samples.resize(r.Count(24));
       for (auto& p : d.shape.samples) p = r.Point();
-      d.shape.vertices.resize(r.Count(24));
-      for (auto& p : d.shape.vertices) p = r.Point();
+      if (r.U8() == 1) {
+        d.shape.vertices = d.shape.samples;
+      } else {
+        d.shape.vertices.resize(r.Count(24));
+        for (auto& p : d.shape.vertices) p = r.Point();
+      }
       if (r.U8() == 1) {
         if (i == 0) CorruptBody(path, "the first deformation has no triangles of its own");
         d.shape.triangles = body.deformations.back().shape.triangles;
@@ -737,8 +741,13 @@ std::string DeformationLibrary::Serialize() const {
     body.Isometry(d.grasp.X_OA2);
     body.U64(d.shape.samples.size());
     for (const auto& p : d.shape.samples) body.Point(p);
-    body.U64(d.shape.vertices.size());
-    for (const auto& p : d.shape.vertices) body.Point(p);
+    // Plates mesh their surface samples: then the vertices are not stored twice.
+    const bool vertices_are_samples = d.shape.vertices == d.shape.samples;
+    body.U8(vertices_are_samples ? 1 : 0);
+    if (!vertices_are_samples) {
+      body.U64(d.shape.vertices.size());
+      for (const auto& p : d.shape.vertices) body.Point(p);
+    }
     // Meshes of one model usually share their triangles: store them once in a run.
     const bool same = previous_triangles != nullptr && *previous_triangles == d.shape.triangles;
     body.U8(same ? 1 : 0);
