@@ -6,7 +6,9 @@
 #include <stdexcept>
 
 #include "deformd/planner/mechanics/bezier_plate.h"
+#include "deformd/planner/mechanics/elastic_rod.h"
 #include "deformd/planner/mechanics/spline_plate.h"
+#include "deformd/planner/mechanics/spring_pipe.h"
 
 namespace deformd::planner {
 namespace {
@@ -218,10 +220,11 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kSplinePlate:
       return std::make_shared<const SplinePlate>(spec);
     case ModelType::kSpringPipe:
+      return std::make_shared<const SpringPipe>(spec);
     case ModelType::kElasticRod:
-      break;
+      return std::make_shared<const ElasticRod>(spec);
   }
-  Refuse("model " + std::string(ModelTypeName(spec.type)) + " is not built in this version");
+  Refuse("model type is not one of the four models");
 }
 
 ObjectSpec PaperSteelPlate() {
