@@ -1,7 +1,10 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_library_info.cc
+  src/cli_precompute.cc
   src/cli_solve.cc
   src/cli_version.cc
+  src/library_report.cc
   src/object_file.cc
 )
 add_library(deformd::service ALIAS deformd_service)

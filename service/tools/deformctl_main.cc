@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   deformd::service::AddVersionCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
+  deformd::service::AddPrecomputeCommand(app, exit_code);
+  deformd::service::AddLibraryInfoCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -13,5 +13,9 @@ namespace deformd::service {
 void AddVersionCommand(CLI::App& app, int& exit_code);
 // deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
 void AddSolveCommand(CLI::App& app, int& exit_code);
+// deformctl precompute --object FILE --out FILE.dlib [--samples N] [--neighbors K] [--jobs J] ...
+void AddPrecomputeCommand(CLI::App& app, int& exit_code);
+// deformctl library-info FILE.dlib [--object FILE] [--json]
+void AddLibraryInfoCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service
