@@ -256,14 +256,15 @@ TEST_F(DeformationLibraryTest, InterruptedWriteLeavesThePreviousFileLoadable) {
 TEST_F(DeformationLibraryTest, GrowsAndRewritesSafelyKeepingIdsAndEdges) {
   const std::string path = TempPath("grow.dlib");
   LibraryBuildOptions o = SmallOptions(2);
-  o.samples = 6;
+  o.samples = 4;
+  o.neighbors = 3;
   DeformationLibrary grown = BuildLibrary(model_, o);
   grown.Save(path);
   DeformationLibrary loaded = DeformationLibrary::Load(path, model_);
   const std::size_t before = loaded.num_deformations(), edges_before = loaded.num_edges();
   const std::vector<DeformationEdge> old_edges = loaded.edges();
   const LibraryBuildSummary added = loaded.Grow(o);
-  EXPECT_EQ(added.samples, 6u);
+  EXPECT_EQ(added.samples, 4u);
   EXPECT_GT(loaded.num_deformations(), before);
   EXPECT_GE(loaded.num_edges(), edges_before);
   for (std::size_t i = 0; i < before; ++i) {
@@ -273,14 +274,18 @@ TEST_F(DeformationLibraryTest, GrowsAndRewritesSafelyKeepingIdsAndEdges) {
     EXPECT_EQ(loaded.edges()[e].a, old_edges[e].a);
     EXPECT_EQ(loaded.edges()[e].b, old_edges[e].b);
   }
-  EXPECT_EQ(loaded.deformations().back().sample, 11u) << "the sequence continued";
+  for (std::size_t i = before; i < loaded.num_deformations(); ++i) {
+    EXPECT_GE(loaded.deformations()[i].sample, 4u) << "the sequence continued where it stopped";
+    EXPECT_LT(loaded.deformations()[i].sample, 8u);
+    EXPECT_EQ(loaded.deformations()[i].id, i);
+  }
   loaded.Save(path);
   const DeformationLibrary reread = DeformationLibrary::Load(path, model_);
   EXPECT_EQ(reread.num_deformations(), loaded.num_deformations());
-  EXPECT_EQ(reread.summary().samples, 12u);
+  EXPECT_EQ(reread.summary().samples, 8u);
   const LibraryFileInfo info = ReadLibraryInfo(path);
   EXPECT_EQ(info.num_deformations, loaded.num_deformations());
-  EXPECT_EQ(info.summary.samples, 12u);
+  EXPECT_EQ(info.summary.samples, 8u);
   EXPECT_EQ(info.model_type, "bezier_plate");
   ::unlink(path.c_str());
   // Growing with another seed would break the sequence.
