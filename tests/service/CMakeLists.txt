@@ -1,3 +1,5 @@
 # service unit tests
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
+                 LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)

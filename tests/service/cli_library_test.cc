@@ -1,0 +1,151 @@
+// deformctl precompute and library-info, run in-process as a user would type them.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/service/cli.h"
+
+namespace deformd::service {
+namespace {
+
+const std::string kPlate = std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-steel-plate.yaml";
+const std::string kSpline =
+    std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-spline-plate.yaml";
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string out, err, error;  // stdout, stderr, and the message main would print.
+};
+
+// Parses and runs one deformctl command line, capturing what it prints.
+CommandRun Deformctl(std::vector<std::string> words) {
+  CLI::App app{"deformctl"};
+  app.require_subcommand(1);
+  CommandRun run;
+  AddPrecomputeCommand(app, run.exit_code);
+  AddLibraryInfoCommand(app, run.exit_code);
+  words.insert(words.begin(), "deformctl");
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  std::ostringstream out, err;
+  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
+  std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    run.error = e.what();
+    run.exit_code = e.get_exit_code();
+  } catch (const std::exception& e) {
+    run.error = e.what();
+    run.exit_code = 1;
+  }
+  std::cout.rdbuf(old_out);
+  std::cerr.rdbuf(old_err);
+  run.out = out.str();
+  run.err = err.str();
+  return run;
+}
+
+std::string TempPath(const std::string& name) {
+  const char* dir = std::getenv("TMPDIR");
+  return std::string(dir ? dir : "/tmp") + "/deformd-cli-library-test-" +
+         std::to_string(::getpid()) + "-" + name;
+}
+
+TEST(CliLibraryTest, PrecomputeWritesTheLibraryAndPrintsItsSummary) {
+  const std::string path = TempPath("plate.dlib");
+  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "5",
+                             "--neighbors", "3", "--jobs", "2", "--seed", "7"});
+  ASSERT_EQ(run.exit_code, 0) << run.error;
+  EXPECT_NE(run.out.find("object       paper-steel-plate, bezier_plate"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("samples      5 constraint samples, seed 7"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find(" kept; rejected: "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find(" made; refused: "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("time         "), std::string::npos) << run.out;
+  EXPECT_NE(run.err.find("deformations "), std::string::npos) << "progress on stderr";
+  EXPECT_NE(run.err.find("/s"), std::string::npos) << "progress shows a rate: " << run.err;
+
+  const CommandRun info = Deformctl({"library-info", path, "--object", kPlate, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.error;
+  const nlohmann::json j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["model_type"], "bezier_plate");
+  EXPECT_EQ(j["object"], "paper-steel-plate");
+  EXPECT_EQ(j["samples"], 5);
+  EXPECT_EQ(j["object_checked"], true);
+  EXPECT_GT(j["deformations"]["kept"].get<int>(), 0);
+  EXPECT_GT(j["file_bytes"].get<long>(), 0);
+
+  const CommandRun grow = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "3",
+                              "--neighbors", "3", "--grow", "--json"});
+  ASSERT_EQ(grow.exit_code, 0) << grow.error;
+  EXPECT_EQ(nlohmann::json::parse(grow.out)["samples"], 8);
+  ::unlink(path.c_str());
+}
+
+TEST(CliLibraryTest, LibraryInfoRefusesALibraryOfAnotherObject) {
+  const std::string path = TempPath("other.dlib");
+  ASSERT_EQ(Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "1",
+                       "--neighbors", "0"})
+                .exit_code,
+            0);
+  const CommandRun run = Deformctl({"library-info", path, "--object", kSpline});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.error.find("was built for another object's parameters: the library is for a "
+                           "bezier_plate, the object is a spline_plate"),
+            std::string::npos)
+      << run.error;
+  ::unlink(path.c_str());
+}
+
+TEST(CliLibraryTest, PrecomputeRefusesAFolderThatDoesNotExistBeforeBuilding) {
+  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out",
+                             "/nonexistent-deformd-folder/x.dlib", "--samples", "1"});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.error.find("folder '/nonexistent-deformd-folder' does not exist"),
+            std::string::npos)
+      << run.error;
+  EXPECT_EQ(run.err.find("deformations "), std::string::npos) << "nothing was built";
+}
+
+TEST(CliLibraryTest, PrecomputeRefusesZeroSamples) {
+  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", TempPath("zero.dlib"),
+                             "--samples", "0"});
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.error.find("--samples: Value 0 not in range 1 to"), std::string::npos)
+      << run.error;
+}
+
+TEST(CliLibraryTest, GrowNeedsAnExistingLibrary) {
+  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", TempPath("none.dlib"),
+                             "--grow"});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.error.find("--grow needs an existing library at"), std::string::npos) << run.error;
+}
+
+TEST(CliLibraryTest, LibraryInfoNamesATruncatedFile) {
+  const std::string path = TempPath("cut.dlib");
+  ASSERT_EQ(Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "1",
+                       "--neighbors", "0"})
+                .exit_code,
+            0);
+  const std::string bytes = planner::ReadWholeFile(path);
+  planner::WriteFileAtomically(path, bytes.substr(0, bytes.size() - 10));
+  const CommandRun run = Deformctl({"library-info", path});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.error.find("is truncated: its body has"), std::string::npos) << run.error;
+  ::unlink(path.c_str());
+}
+
+}  // namespace
+}  // namespace deformd::service
