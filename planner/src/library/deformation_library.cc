@@ -27,9 +27,13 @@ using library_detail::ParallelFor;
 
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'L'};
 // Samples are minimised in waves of this many constraint samples; a sample whose cold start fails
-// is retried warm from the nearest deformation kept in an earlier wave, so what a sample yields
-// depends on its index alone, never on the number of threads.
+// is retried from the nearest deformation kept in an earlier wave, so what a sample yields depends
+// on its index (and the library it grows) alone, never on the number of threads.
 constexpr std::uint64_t kWaveSamples = 64;
+// A retry walks from the nearest kept deformation in steps of this much scaled constraint
+// distance (each parameter's range counts 1), at most kRetryMaxSteps of them.
+constexpr double kRetryStep = 0.05;
+constexpr int kRetryMaxSteps = 16;
 // Two results of one constraint sample closer than this fraction of max_step_displacement are one
 // equilibrium reached from two branch guesses.
 constexpr double kDuplicateFraction = 1e-2;
@@ -559,8 +563,10 @@ LibraryBuildSummary DeformationLibrary::Grow(
           const int branch = static_cast<int>(t % branches);
           trial.m = sequence.Sample(wave_begin + t / branches);
           trial.result = solver.Solve(trial.m, BranchGuess(model, trial.m, branch));
-          if (!trial.result.converged()) {
-            // Warm retry from the nearest deformation of this branch from an earlier wave.
+          if (!trial.result.converged() || !trial.result.stable) {
+            // The cold start failed or fell on a saddle: follow the straight constraint line from
+            // the nearest deformation of this branch kept in an earlier wave (Fig. 4
+            // continuation), which tracks a stable equilibrium as long as one exists on the way.
             const Deformation* nearest = nullptr;
             double best = std::numeric_limits<double>::infinity();
             for (const Deformation& d : deformations_) {
@@ -572,8 +578,15 @@ LibraryBuildSummary DeformationLibrary::Grow(
               }
             }
             if (nearest != nullptr) {
-              EquilibriumResult warm = solver.Solve(trial.m, nearest->x);
-              if (warm.converged()) trial.result = std::move(warm);
+              ContinuationOptions co = options_.continuation;
+              co.steps = std::clamp(static_cast<int>(std::ceil(std::sqrt(best) / kRetryStep)), 1,
+                                    kRetryMaxSteps);
+              const ContinuationResult walk =
+                  FollowConstraintPath(solver, nearest->m, nearest->x, trial.m, co);
+              if (walk.status == ContinuationResult::Status::kOk) {
+                EquilibriumResult warm = solver.Solve(trial.m, walk.states.back());
+                if (warm.converged() && warm.stable) trial.result = std::move(warm);
+              }
             }
           }
           const EquilibriumResult& r = trial.result;
