@@ -2,6 +2,7 @@
 // at its default sample count, with 1 and 2 jobs, and the time to load each library.
 // Run: build/bench/library_bench [--benchmark_filter=...]; DEFORMD_LIBRARY_BENCH_SAMPLES=N
 // overrides every object's sample count (for a quick look); DEFORMD_OBJECTS_DIR the objects folder.
+#include <benchmark/benchmark.h>
 #include <dirent.h>
 #include <unistd.h>
 
@@ -13,22 +14,15 @@
 #include <string>
 #include <vector>
 
-#include <benchmark/benchmark.h>
-
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/service/library_report.h"
 #include "deformd/service/object_file.h"
 
 namespace {
 
 using deformd::planner::DeformationLibrary;
 using deformd::planner::LibraryBuildOptions;
-using deformd::planner::ModelType;
-
-// The same defaults as `deformctl precompute`.
-int DefaultSamples(ModelType type) {
-  return type == ModelType::kBezierPlate || type == ModelType::kSplinePlate ? 1000 : 500;
-}
 
 struct Object {
   std::string name;
@@ -61,8 +55,8 @@ void BM_BuildLibrary(benchmark::State& state, Object* o) {
     edges = library.num_edges();
     bytes = file.size();
     if (o->library_path.empty()) {
-      o->library_path = "/tmp/deformd-library-bench-" + std::to_string(::getpid()) + "-" + o->name +
-                        ".dlib";
+      o->library_path =
+          "/tmp/deformd-library-bench-" + std::to_string(::getpid()) + "-" + o->name + ".dlib";
       library.Save(o->library_path);
     }
     state.ResumeTiming();
@@ -108,7 +102,7 @@ int main(int argc, char** argv) {
     o->name = f.substr(0, f.size() - 5);
     o->spec = deformd::service::LoadObjectFile(dir + "/" + f);
     o->model = deformd::planner::MakeModel(o->spec);
-    o->samples = samples_env ? std::atoi(samples_env) : DefaultSamples(o->spec.type);
+    o->samples = samples_env ? std::atoi(samples_env) : deformd::service::DefaultLibrarySamples(o->spec.type);
     Object* raw = o.get();
     Objects().push_back(std::move(o));
     benchmark::RegisterBenchmark(("BM_BuildLibrary/" + raw->name).c_str(), BM_BuildLibrary, raw)

@@ -1,13 +1,12 @@
 // deformctl precompute: builds (or grows) the deformation library of one object (DESIGN.md §4).
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
 
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
@@ -17,23 +16,6 @@
 
 namespace deformd::service {
 namespace {
-
-// Constraint samples when --samples is not given: enough for the goals of the library issue
-// (§5.1 plate: over 2,000 deformations from 1,100 samples on two branches, of which about 6 %
-// bend past the elastic limit; §5.3 pipe: 500).
-int DefaultSamples(planner::ModelType type) {
-  switch (type) {
-    case planner::ModelType::kBezierPlate:
-      return 1100;
-    case planner::ModelType::kSplinePlate:
-      return 1000;
-    case planner::ModelType::kSpringPipe:
-      return 500;
-    case planner::ModelType::kElasticRod:
-      return 500;
-  }
-  return 500;
-}
 
 struct PrecomputeArgs {
   std::string object;
@@ -50,11 +32,12 @@ struct PrecomputeArgs {
 // Refuses an output folder that cannot take the file before spending minutes on the build.
 void CheckWritableFolder(const std::string& out) {
   const std::size_t slash = out.find_last_of('/');
-  const std::string folder = slash == std::string::npos ? "." : (slash == 0 ? "/" : out.substr(0, slash));
+  const std::string folder =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : out.substr(0, slash));
   if (::access(folder.c_str(), W_OK) != 0) {
-    throw std::runtime_error("cannot write the library to '" + out + "': folder '" + folder +
-                             "' " + (::access(folder.c_str(), F_OK) != 0 ? "does not exist"
-                                                                         : "is not writable"));
+    throw std::runtime_error(
+        "cannot write the library to '" + out + "': folder '" + folder + "' " +
+        (::access(folder.c_str(), F_OK) != 0 ? "does not exist" : "is not writable"));
   }
 }
 
@@ -66,10 +49,11 @@ void RunPrecompute(const PrecomputeArgs& args) {
   const planner::ObjectSpec spec = LoadObjectFile(args.object);
   const std::shared_ptr<const planner::ElasticModel> model = planner::MakeModel(spec);
   planner::LibraryBuildOptions options;
-  options.samples = args.samples > 0 ? args.samples : DefaultSamples(spec.type);
+  options.samples = args.samples > 0 ? args.samples : DefaultLibrarySamples(spec.type);
   options.neighbors = args.neighbors;
-  options.jobs = args.jobs > 0 ? args.jobs
-                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.jobs = args.jobs > 0
+                     ? args.jobs
+                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.seed = args.seed;
   options.max_step_displacement = args.max_step_mm * 1e-3;
 
@@ -90,8 +74,7 @@ void RunPrecompute(const PrecomputeArgs& args) {
     printer.Finish();
     library.Save(args.out);
   } else {
-    planner::DeformationLibrary library =
-        planner::BuildLibrary(model, options, progress, &built);
+    planner::DeformationLibrary library = planner::BuildLibrary(model, options, progress, &built);
     printer.Finish();
     library.Save(args.out);
   }
@@ -124,9 +107,10 @@ void AddPrecomputeCommand(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out, "Library file to write (replaced atomically)")->required();
-  cmd->add_option("--samples", args->samples,
-                  "Constraint samples to minimise, each on every branch (default: per model, "
-                  "1100 for the bezier_plate, 1000 for the spline_plate, 500 for the pipe and the rod)")
+  cmd->add_option(
+         "--samples", args->samples,
+         "Constraint samples to minimise, each on every branch (default: per model, "
+         "1100 for the bezier_plate, 1000 for the spline_plate, 500 for the pipe and the rod)")
       ->check(CLI::Range(1, 100000000));
   cmd->add_option("--neighbors", args->neighbors,
                   "K: nearest deformations by d_d tried for an edge (default 10)")

@@ -3,9 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 namespace deformd::service {
 namespace {
@@ -52,6 +51,19 @@ std::string ObjectName(const std::string& parameter_text) {
 }
 
 }  // namespace
+
+int DefaultLibrarySamples(planner::ModelType type) {
+  switch (type) {
+    case planner::ModelType::kBezierPlate:
+      return 1100;
+    case planner::ModelType::kSplinePlate:
+      return 1000;
+    case planner::ModelType::kSpringPipe:
+    case planner::ModelType::kElasticRod:
+      return 500;
+  }
+  return 500;
+}
 
 void PrintLibraryReport(const LibraryReport& report, std::ostream& out) {
   const planner::LibraryFileInfo& i = report.info;

@@ -1,16 +1,15 @@
 // deformctl precompute and library-info, run in-process as a user would type them.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/service/cli.h"
@@ -18,7 +17,8 @@
 namespace deformd::service {
 namespace {
 
-const std::string kPlate = std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-steel-plate.yaml";
+const std::string kPlate =
+    std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-steel-plate.yaml";
 const std::string kSpline =
     std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-spline-plate.yaml";
 
@@ -64,12 +64,13 @@ std::string TempPath(const std::string& name) {
 
 TEST(CliLibraryTest, PrecomputeWritesTheLibraryAndPrintsItsSummary) {
   const std::string path = TempPath("plate.dlib");
-  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "5",
-                             "--neighbors", "3", "--jobs", "2", "--seed", "7"});
+  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples",
+                                    "5", "--neighbors", "3", "--jobs", "2", "--seed", "7"});
   ASSERT_EQ(run.exit_code, 0) << run.error;
   EXPECT_NE(run.out.find("object       paper-steel-plate, bezier_plate"), std::string::npos)
       << run.out;
-  EXPECT_NE(run.out.find("samples      5 constraint samples, seed 7"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("samples      5 constraint samples, seed 7"), std::string::npos)
+      << run.out;
   EXPECT_NE(run.out.find(" kept; rejected: "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find(" made; refused: "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("time         "), std::string::npos) << run.out;
@@ -86,8 +87,8 @@ TEST(CliLibraryTest, PrecomputeWritesTheLibraryAndPrintsItsSummary) {
   EXPECT_GT(j["deformations"]["kept"].get<int>(), 0);
   EXPECT_GT(j["file_bytes"].get<long>(), 0);
 
-  const CommandRun grow = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples", "3",
-                              "--neighbors", "3", "--grow", "--json"});
+  const CommandRun grow = Deformctl({"precompute", "--object", kPlate, "--out", path, "--samples",
+                                     "3", "--neighbors", "3", "--grow", "--json"});
   ASSERT_EQ(grow.exit_code, 0) << grow.error;
   EXPECT_EQ(nlohmann::json::parse(grow.out)["samples"], 8);
   ::unlink(path.c_str());
@@ -110,7 +111,7 @@ TEST(CliLibraryTest, LibraryInfoRefusesALibraryOfAnotherObject) {
 
 TEST(CliLibraryTest, PrecomputeRefusesAFolderThatDoesNotExistBeforeBuilding) {
   const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out",
-                             "/nonexistent-deformd-folder/x.dlib", "--samples", "1"});
+                                    "/nonexistent-deformd-folder/x.dlib", "--samples", "1"});
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_NE(run.error.find("folder '/nonexistent-deformd-folder' does not exist"),
             std::string::npos)
@@ -119,16 +120,15 @@ TEST(CliLibraryTest, PrecomputeRefusesAFolderThatDoesNotExistBeforeBuilding) {
 }
 
 TEST(CliLibraryTest, PrecomputeRefusesZeroSamples) {
-  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", TempPath("zero.dlib"),
-                             "--samples", "0"});
+  const CommandRun run = Deformctl(
+      {"precompute", "--object", kPlate, "--out", TempPath("zero.dlib"), "--samples", "0"});
   EXPECT_NE(run.exit_code, 0);
-  EXPECT_NE(run.error.find("--samples: Value 0 not in range 1 to"), std::string::npos)
-      << run.error;
+  EXPECT_NE(run.error.find("--samples: Value 0 not in range 1 to"), std::string::npos) << run.error;
 }
 
 TEST(CliLibraryTest, GrowNeedsAnExistingLibrary) {
-  const CommandRun run = Deformctl({"precompute", "--object", kPlate, "--out", TempPath("none.dlib"),
-                             "--grow"});
+  const CommandRun run =
+      Deformctl({"precompute", "--object", kPlate, "--out", TempPath("none.dlib"), "--grow"});
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_NE(run.error.find("--grow needs an existing library at"), std::string::npos) << run.error;
 }

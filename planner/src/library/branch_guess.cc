@@ -3,12 +3,9 @@
 #include <stdexcept>
 #include <string>
 
-
 namespace deformd::planner {
 
-int NumBranches(const ElasticModel& model) {
-  return model.type() == "bezier_plate" ? 2 : 1;
-}
+int NumBranches(const ElasticModel& model) { return model.type() == "bezier_plate" ? 2 : 1; }
 
 Eigen::VectorXd BranchGuess(const ElasticModel& model, const Eigen::VectorXd& m, int branch) {
   if (branch < 0 || branch >= NumBranches(model)) {

@@ -2,13 +2,12 @@
 // order, with a reader that refuses to run past the end of its bytes. Private to planner/library.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/geometry.h"
 
@@ -68,13 +67,15 @@ class ByteReader {
   std::uint32_t U32() {
     Need(4);
     std::uint32_t v = 0;
-    for (int i = 0; i < 4; ++i) v |= std::uint32_t{static_cast<std::uint8_t>(bytes_[pos_++])} << (8 * i);
+    for (int i = 0; i < 4; ++i)
+      v |= std::uint32_t{static_cast<std::uint8_t>(bytes_[pos_++])} << (8 * i);
     return v;
   }
   std::uint64_t U64() {
     Need(8);
     std::uint64_t v = 0;
-    for (int i = 0; i < 8; ++i) v |= std::uint64_t{static_cast<std::uint8_t>(bytes_[pos_++])} << (8 * i);
+    for (int i = 0; i < 8; ++i)
+      v |= std::uint64_t{static_cast<std::uint8_t>(bytes_[pos_++])} << (8 * i);
     return v;
   }
   double F64() {

@@ -25,6 +25,15 @@ using library_detail::ByteWriter;
 using library_detail::OutOfBytes;
 using library_detail::ParallelFor;
 
+// File format, version 1, every number little-endian, doubles as their IEEE 754 bits:
+//   "DEFORMDL" | u32 version | text model type | text ParameterText() | u64 FNV-1a of that text |
+//   u32 constraints | u32 coordinates | u64 body length | u64 body FNV-1a | u64 header FNV-1a
+//   (over every byte before it) | body.
+// Body: build options (seed, samples drawn, K, max step, solver and continuation settings),
+// rejection counts, deformations (sample, branch, m, x, energy, strains, grasp frames, surface
+// samples, vertices unless they are the samples, triangles unless the previous deformation's,
+// bounds), edges (a, b, steps, largest step move, d_d) and refused pairs (a, b, reason).
+// A text is a u64 length and its bytes; a vector a u64 count and its items.
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'L'};
 // Samples are minimised in waves of this many constraint samples; a sample whose cold start fails
 // is retried from the nearest deformation kept in an earlier wave, so what a sample yields depends
@@ -109,6 +118,23 @@ std::string FirstDifference(const std::string& ours, const std::string& theirs) 
   return "the texts are equal";
 }
 
+void CountRefusal(EdgeRefusal reason, LibraryBuildSummary* s) {
+  switch (reason) {
+    case EdgeRefusal::kBranchJump:
+      ++s->edges_refused_jump;
+      break;
+    case EdgeRefusal::kUnstable:
+      ++s->edges_refused_unstable;
+      break;
+    case EdgeRefusal::kInadmissible:
+      ++s->edges_refused_inadmissible;
+      break;
+    case EdgeRefusal::kNotConverged:
+      ++s->edges_refused_not_converged;
+      break;
+  }
+}
+
 // ---- The file: header (magic, version, object, lengths, checksums) then body. ----
 
 struct Header {
@@ -141,8 +167,8 @@ LibraryBuildOptions ReadOptions(ByteReader* r, std::uint64_t* samples_drawn) {
   o.samples = static_cast<int>(std::min<std::uint64_t>(*samples_drawn, 1u << 30));
   o.neighbors = static_cast<int>(r->U32());
   o.max_step_displacement = r->F64();
-  o.solver.method = r->U8() == 0 ? SolverOptions::Method::kNewton
-                                 : SolverOptions::Method::kConjugateGradient;
+  o.solver.method =
+      r->U8() == 0 ? SolverOptions::Method::kNewton : SolverOptions::Method::kConjugateGradient;
   o.solver.gradient_tolerance = r->F64();
   o.solver.max_iterations = static_cast<int>(r->U32());
   o.continuation.jump_factor = r->F64();
@@ -173,19 +199,21 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
       throw std::runtime_error("library file '" + path + "' is truncated: it has only " +
                                std::to_string(bytes.size()) + " bytes, not even a header");
     }
-    throw std::runtime_error("'" + path + "' is not a deformd deformation library (no DEFORMDL mark)");
+    throw std::runtime_error("'" + path +
+                             "' is not a deformd deformation library (no DEFORMDL mark)");
   }
   if (bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
-    throw std::runtime_error("'" + path + "' is not a deformd deformation library (no DEFORMDL mark)");
+    throw std::runtime_error("'" + path +
+                             "' is not a deformd deformation library (no DEFORMDL mark)");
   }
   ByteReader r(std::string_view(bytes).substr(sizeof kMagic));
   try {
     h->format_version = r.U32();
     if (h->format_version != DeformationLibrary::kFormatVersion) {
-      throw std::runtime_error(
-          "library file '" + path + "' has format version " + std::to_string(h->format_version) +
-          "; this deformd reads version " + std::to_string(DeformationLibrary::kFormatVersion) +
-          ": rebuild it with 'deformctl precompute'");
+      throw std::runtime_error("library file '" + path + "' has format version " +
+                               std::to_string(h->format_version) + "; this deformd reads version " +
+                               std::to_string(DeformationLibrary::kFormatVersion) +
+                               ": rebuild it with 'deformctl precompute'");
     }
     h->model_type = r.Text();
     h->parameter_text = r.Text();
@@ -202,7 +230,8 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
                                "' has a corrupt header (its checksum does not match)");
     }
   } catch (const OutOfBytes&) {
-    throw std::runtime_error("library file '" + path + "' is truncated: it ends inside its header (" +
+    throw std::runtime_error("library file '" + path +
+                             "' is truncated: it ends inside its header (" +
                              std::to_string(bytes.size()) + " bytes)");
   }
   const std::size_t body_start = sizeof kMagic + r.position();
@@ -213,15 +242,14 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
                              " bytes");
   }
   if (have > h->body_length) {
-    throw std::runtime_error("library file '" + path + "' is corrupt: " +
-                             std::to_string(have - h->body_length) +
+    throw std::runtime_error("library file '" + path +
+                             "' is corrupt: " + std::to_string(have - h->body_length) +
                              " unexpected bytes after its body");
   }
   const std::uint64_t checksum = HashBytes(std::string_view(bytes).substr(body_start));
   if (checksum != h->body_checksum) {
-    throw std::runtime_error("library file '" + path +
-                             "' has a corrupt body: checksum " + Hex(checksum) + " instead of " +
-                             Hex(h->body_checksum));
+    throw std::runtime_error("library file '" + path + "' has a corrupt body: checksum " +
+                             Hex(checksum) + " instead of " + Hex(h->body_checksum));
   }
   return body_start;
 }
@@ -251,7 +279,6 @@ void CheckObject(const Header& h, const ElasticModel& model, const std::string& 
 [[noreturn]] void CorruptBody(const std::string& path, const std::string& what) {
   throw std::runtime_error("library file '" + path + "' has a corrupt body: " + what);
 }
-
 
 struct Body {
   LibraryBuildOptions options;
@@ -346,22 +373,7 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
   LibraryBuildSummary& s = body.summary;
   s.kept = body.deformations.size();
   s.edges_made = body.edges.size();
-  for (const RefusedEdge& e : body.refused) {
-    switch (e.reason) {
-      case EdgeRefusal::kBranchJump:
-        ++s.edges_refused_jump;
-        break;
-      case EdgeRefusal::kUnstable:
-        ++s.edges_refused_unstable;
-        break;
-      case EdgeRefusal::kInadmissible:
-        ++s.edges_refused_inadmissible;
-        break;
-      case EdgeRefusal::kNotConverged:
-        ++s.edges_refused_not_converged;
-        break;
-    }
-  }
+  for (const RefusedEdge& e : body.refused) CountRefusal(e.reason, &s);
   return body;
 }
 
@@ -448,8 +460,8 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     }
     // EdgeStates hands out b's own state as the last one: count the last step to it.
     const std::size_t n = walk.states.size();
-    const double last_step = DeformationDistance(
-        n > 2 ? model_->ComputeShape(walk.states[n - 2]) : A.shape, B.shape);
+    const double last_step =
+        DeformationDistance(n > 2 ? model_->ComputeShape(walk.states[n - 2]) : A.shape, B.shape);
     const double moved = std::max(walk.max_step_displacement, last_step);
     if (moved <= delta) {
       check.made = true;
@@ -477,7 +489,8 @@ bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from
     throw std::invalid_argument("deformation " + std::to_string(from) + " is not an end of edge " +
                                 std::to_string(edge_index));
   }
-  if (&solver.model() != model_.get() && solver.model().ParameterText() != model_->ParameterText()) {
+  if (&solver.model() != model_.get() &&
+      solver.model().ParameterText() != model_->ParameterText()) {
     throw std::invalid_argument("EdgeStates needs a solver for the library's model");
   }
   // The walk is reproduced with the library's own solver options, so bit for bit the same.
@@ -516,7 +529,8 @@ LibraryBuildSummary DeformationLibrary::Grow(
   if (!fresh && !SameFixedOptions(options, options_)) {
     throw std::invalid_argument(
         "growing a library needs the seed, step displacement and solver options it was built "
-        "with (seed " + std::to_string(options_.seed) + ", max step " +
+        "with (seed " +
+        std::to_string(options_.seed) + ", max step " +
         std::to_string(options_.max_step_displacement) + " m)");
   }
   const int keep_samples = fresh ? 0 : options_.samples;
@@ -590,10 +604,10 @@ LibraryBuildSummary DeformationLibrary::Grow(
             }
           }
           const EquilibriumResult& r = trial.result;
-          trial.outcome = !r.converged()   ? Outcome::kNotConverged
-                          : !r.stable      ? Outcome::kUnstable
+          trial.outcome = !r.converged()    ? Outcome::kNotConverged
+                          : !r.stable       ? Outcome::kUnstable
                           : !r.admissible() ? Outcome::kInadmissible
-                                           : Outcome::kKept;
+                                            : Outcome::kKept;
         },
         [&](std::size_t done) {
           report("deformations", trials_done + done, total_trials, phase_start);
@@ -699,20 +713,7 @@ LibraryBuildSummary DeformationLibrary::Grow(
       continue;
     }
     refused_.push_back(RefusedEdge{candidates[c].first, candidates[c].second, checks[c].reason});
-    switch (checks[c].reason) {
-      case EdgeRefusal::kBranchJump:
-        ++added.edges_refused_jump;
-        break;
-      case EdgeRefusal::kUnstable:
-        ++added.edges_refused_unstable;
-        break;
-      case EdgeRefusal::kInadmissible:
-        ++added.edges_refused_inadmissible;
-        break;
-      case EdgeRefusal::kNotConverged:
-        ++added.edges_refused_not_converged;
-        break;
-    }
+    CountRefusal(checks[c].reason, &added);
   }
   RebuildAdjacency();
   added.seconds = SecondsSince(start);

@@ -55,7 +55,8 @@ void WriteFileAtomically(const std::string& path, std::string_view bytes, WriteF
   std::vector<char> temp_name(temp_template.begin(), temp_template.end());
   temp_name.push_back('\0');
   FileDescriptor fd(::mkstemp(temp_name.data()));
-  if (fd.get() < 0) throw std::runtime_error(SystemError("cannot create a temporary file in", folder));
+  if (fd.get() < 0)
+    throw std::runtime_error(SystemError("cannot create a temporary file in", folder));
   const std::string temp(temp_name.data());
   auto fail = [&temp](const std::string& message) {
     ::unlink(temp.c_str());

@@ -1,8 +1,8 @@
 #include "deformd/planner/library/checksum.h"
 
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 namespace deformd::planner {
 namespace {

@@ -1,10 +1,10 @@
 #include "deformd/planner/library/constraint_sequence.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace deformd::planner {
 namespace {

@@ -1,10 +1,10 @@
 #include "deformd/planner/library/deformation_index.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <random>
 #include <utility>
-
-#include <gtest/gtest.h>
 
 namespace deformd::planner {
 namespace {

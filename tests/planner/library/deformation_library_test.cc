@@ -1,5 +1,6 @@
 #include "deformd/planner/library/deformation_library.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -7,8 +8,6 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "deformd/planner/library/branch_guess.h"
 #include "deformd/planner/library/library_file.h"
@@ -175,9 +174,9 @@ TEST_F(DeformationLibraryTest, EdgeStatesReproduceTheWalkInBothDirections) {
     EXPECT_EQ(forward[i], backward[backward.size() - 1 - i]);
   }
   for (std::size_t i = 0; i + 1 < forward.size(); ++i) {
-    EXPECT_LE(DeformationDistance(model_->ComputeShape(forward[i]),
-                                  model_->ComputeShape(forward[i + 1])),
-              e.max_step_displacement + 1e-12);
+    EXPECT_LE(
+        DeformationDistance(model_->ComputeShape(forward[i]), model_->ComputeShape(forward[i + 1])),
+        e.max_step_displacement + 1e-12);
   }
   EXPECT_THROW(library_->EdgeStates(0, 9999, solver, &forward), std::invalid_argument);
 }
@@ -218,7 +217,8 @@ TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
   thicker.thickness *= 2;
   const std::vector<Case> cases = {
       {"cut short", good.substr(0, good.size() / 2), model_, "is truncated: its body has"},
-      {"cut inside the header", good.substr(0, 20), model_, "is truncated: it ends inside its header"},
+      {"cut inside the header", good.substr(0, 20), model_,
+       "is truncated: it ends inside its header"},
       {"flipped byte in the body", flipped, model_, "has a corrupt body: checksum"},
       {"another object", good, MakeModel(thicker),
        "was built for another object's parameters: parameter hash"},
@@ -234,8 +234,9 @@ TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
   }
   // The other object's message says which parameter differs.
   WriteFileAtomically(path, good);
-  EXPECT_NE(ErrorOf([&] { DeformationLibrary::Load(path, MakeModel(thicker)); })
-                .find("first difference: library has 'thickness="),
+  EXPECT_NE(ErrorOf([&] {
+              DeformationLibrary::Load(path, MakeModel(thicker));
+            }).find("first difference: library has 'thickness="),
             std::string::npos);
   ::unlink(path.c_str());
 }

@@ -1,13 +1,12 @@
 #include "deformd/planner/library/library_file.h"
 
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace deformd::planner {
 namespace {

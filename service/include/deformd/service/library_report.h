@@ -6,8 +6,14 @@
 #include <string>
 
 #include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/mechanics/object_spec.h"
 
 namespace deformd::service {
+
+// Constraint samples `deformctl precompute` draws when --samples is not given: enough for the goals
+// of the library issue (§5.1 plate: over 2,000 deformations from 1,100 samples on two branches, of
+// which about 6 % bend past the elastic limit; §5.3 pipe: 500 samples).
+int DefaultLibrarySamples(planner::ModelType type);
 
 struct LibraryReport {
   std::string path;

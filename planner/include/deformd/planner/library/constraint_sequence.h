@@ -2,10 +2,9 @@
 // the library's coverage of constraint space grows evenly as samples are added (DESIGN.md §4).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/mechanics/elastic_model.h"
 

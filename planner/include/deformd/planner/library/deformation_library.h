@@ -3,13 +3,12 @@
 // everything the roadmap needs later, computed once per object and kept in a file.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/library/library_file.h"
@@ -24,11 +23,11 @@ struct Deformation {
   DeformationId id = 0;
   std::uint64_t sample = 0;  // index in the constraint sequence that produced m.
   int branch = 0;            // which initial guess (equilibrium branch) it was minimised from.
-  Eigen::VectorXd m;     // constraint values.
-  Eigen::VectorXd x;     // equilibrium state.
-  double energy = 0.0;   // J.
+  Eigen::VectorXd m;         // constraint values.
+  Eigen::VectorXd x;         // equilibrium state.
+  double energy = 0.0;       // J.
   StrainReport strains;
-  Shape shape;           // in O.
+  Shape shape;  // in O.
   GraspFrames grasp;
 };
 
@@ -68,10 +67,10 @@ struct EdgeCheck {
 };
 
 struct LibraryBuildOptions {
-  int samples = 500;        // constraint samples to minimise (each tried on every branch).
-  int neighbors = 10;       // K nearest by d_d tried for deformation edges.
-  int jobs = 1;             // worker threads; results do not depend on it.
-  std::uint64_t seed = 1;   // scrambles the low-discrepancy sequence.
+  int samples = 500;       // constraint samples to minimise (each tried on every branch).
+  int neighbors = 10;      // K nearest by d_d tried for deformation edges.
+  int jobs = 1;            // worker threads; results do not depend on it.
+  std::uint64_t seed = 1;  // scrambles the low-discrepancy sequence.
   double max_step_displacement = 0.005;  // m, largest surface move allowed per continuation step.
   SolverOptions solver;                  // used for every minimisation, and kept in the file.
   // jump_factor and max_jump of the walks along edges; `steps` is chosen per edge.
@@ -82,16 +81,17 @@ struct LibraryBuildProgress {
   const char* phase = "";  // "deformations", "neighbors" or "edges".
   std::size_t done = 0;
   std::size_t total = 0;
-  double seconds = 0.0;    // since this phase started.
+  double seconds = 0.0;  // since this phase started.
 };
 
 struct LibraryBuildSummary {
   std::size_t samples = 0;  // constraint samples drawn (each tried on every branch).
-  std::size_t kept = 0, rejected_unstable = 0, rejected_inadmissible = 0, rejected_not_converged = 0;
+  std::size_t kept = 0, rejected_unstable = 0, rejected_inadmissible = 0,
+              rejected_not_converged = 0;
   std::size_t rejected_duplicate = 0;  // a branch guess that fell onto an already kept equilibrium.
   std::size_t edges_made = 0, edges_refused_jump = 0, edges_refused_unstable = 0,
               edges_refused_inadmissible = 0, edges_refused_not_converged = 0;
-  double seconds = 0.0;     // wall time of the build (never stored: files stay reproducible).
+  double seconds = 0.0;  // wall time of the build (never stored: files stay reproducible).
 };
 
 // What a library file says about itself, read without the object's model.
@@ -102,8 +102,8 @@ struct LibraryFileInfo {
   std::uint64_t parameter_hash = 0;
   std::uint64_t file_bytes = 0;
   int num_constraints = 0, num_coordinates = 0;
-  LibraryBuildOptions options;      // as built (jobs is always 1 here: it is not stored).
-  LibraryBuildSummary summary;      // totals over the build and every growth; seconds = 0.
+  LibraryBuildOptions options;  // as built (jobs is always 1 here: it is not stored).
+  LibraryBuildSummary summary;  // totals over the build and every growth; seconds = 0.
   std::size_t num_deformations = 0, num_edges = 0;
 };
 
@@ -166,7 +166,8 @@ class DeformationLibrary {
 
   // Loads a library for `model`. @throws std::runtime_error naming what is wrong: another format
   // version, another object's parameters, a truncated file, a corrupt body.
-  static DeformationLibrary Load(const std::string& path, std::shared_ptr<const ElasticModel> model);
+  static DeformationLibrary Load(const std::string& path,
+                                 std::shared_ptr<const ElasticModel> model);
   // The same from bytes already in memory; `path` only names the source in messages.
   static DeformationLibrary Parse(const std::string& bytes, const std::string& path,
                                   std::shared_ptr<const ElasticModel> model);
@@ -185,10 +186,10 @@ class DeformationLibrary {
 };
 
 // Builds a library from nothing.
-DeformationLibrary BuildLibrary(std::shared_ptr<const ElasticModel> model,
-                                const LibraryBuildOptions& options,
-                                const std::function<void(const LibraryBuildProgress&)>& progress = {},
-                                LibraryBuildSummary* summary = nullptr);
+DeformationLibrary BuildLibrary(
+    std::shared_ptr<const ElasticModel> model, const LibraryBuildOptions& options,
+    const std::function<void(const LibraryBuildProgress&)>& progress = {},
+    LibraryBuildSummary* summary = nullptr);
 
 // Reads what a library file says about itself (header, options, totals) and checks it whole
 // (version, length, checksum) without the object's model. @throws std::runtime_error as Load does,
