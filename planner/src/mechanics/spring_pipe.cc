@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/mechanics/bent_curve.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -149,26 +151,28 @@ void SpringPipe::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) c
 }
 
 Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
-  // Sections along a cubic Hermite centreline from the origin (tangent x1) to ξ (tangent R·x1),
-  // each turned by the slerp of the identity to R: a smooth bend close to the equilibrium.
+  // Sections at equal arc length on a centreline of length L1 from the origin (tangent x1) to ξ
+  // (tangent R·x1), each turned by the slerp of the identity to R, then aligned with the tangent.
   const int n1 = spec_.lattice_n1;
-  const double L1 = spec_.length;
-  const Eigen::Quaterniond end(EndRotation(m[3], m[4]));
-  const Vector3 xi(m[0], m[1], m[2]);
-  const Vector3 t0 = L1 * Vector3::UnitX(), t1 = L1 * (end * Vector3::UnitX());
+  const Matrix3 end_rotation = EndRotation(m[3], m[4]);
+  const Eigen::Quaterniond end(end_rotation);
+  const internal::BentCurve curve = internal::MakeBentCurve(
+      Vector3(m[0], m[1], m[2]), Vector3::UnitX(), end_rotation * Vector3::UnitX(),
+      Vector3::UnitZ(), spec_.length, n1);
   Eigen::VectorXd x(3 * num_points_);
   for (int i = 0; i < n1; ++i) {
     const double s = static_cast<double>(i) / (n1 - 1);
-    const double h10 = s * s * s - 2 * s * s + s, h01 = -2 * s * s * s + 3 * s * s,
-                 h11 = s * s * s - s * s;
-    const Vector3 center = h10 * t0 + h01 * xi + h11 * t1;
-    const Matrix3 R = Eigen::Quaterniond::Identity().slerp(s, end).toRotationMatrix();
+    const Eigen::Quaterniond turned = Eigen::Quaterniond::Identity().slerp(s, end);
+    const Matrix3 R = (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(),
+                                                          curve.tangents[static_cast<std::size_t>(i)]) *
+                       turned)
+                          .toRotationMatrix();
     for (int j = 0; j < spec_.lattice_n2; ++j) {
       for (int k = 0; k < spec_.lattice_n3; ++k) {
         const int p = PointIndex(i, j, k);
         Vector3 offset = rest_.segment<3>(3 * p);
         offset.x() = 0.0;
-        x.segment<3>(3 * p) = center + R * offset;
+        x.segment<3>(3 * p) = curve.points[static_cast<std::size_t>(i)] + R * offset;
       }
     }
   }
@@ -235,23 +239,29 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
   }
   Eigen::Matrix<double, 6, 1> g;
   Eigen::Matrix<double, 6, 6> h;
-  Eigen::Matrix<double, 9, 9> local;
-  Eigen::Matrix<double, 6, 9> T = Eigen::Matrix<double, 6, 9>::Zero();
-  T.block<3, 3>(0, 0) = -I;
-  T.block<3, 3>(0, 3) = I;
-  T.block<3, 3>(3, 0) = -I;
-  T.block<3, 3>(3, 6) = I;
+  Matrix3 blocks[3][3];
   slot = angular_slots_.data();
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
     const Vector3 v = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.center);
     const double c = CosineDerivatives(u, v, &g, &h);
     const Eigen::Matrix<double, 6, 6> huv = k_ang_ * (g * g.transpose() + c * h);
-    local.noalias() = T.transpose() * huv * T;  // local order (center, a, b).
+    // u = x_a - x_c, v = x_b - x_c: local order (center, a, b).
+    const Matrix3 Huu = huv.topLeftCorner<3, 3>(), Huv = huv.topRightCorner<3, 3>(),
+                  Hvv = huv.bottomRightCorner<3, 3>();
+    blocks[1][1] = Huu;
+    blocks[1][2] = Huv;
+    blocks[2][1] = Huv.transpose();
+    blocks[2][2] = Hvv;
+    blocks[0][1] = -(Huu + Huv.transpose());
+    blocks[0][2] = -(Huv + Hvv);
+    blocks[1][0] = blocks[0][1].transpose();
+    blocks[2][0] = blocks[0][2].transpose();
+    blocks[0][0] = Huu + Huv + Huv.transpose() + Hvv;
     for (int p = 0; p < 3; ++p)
       for (int q = 0; q < 3; ++q)
         for (int r = 0; r < 3; ++r)
-          for (int cc = 0; cc < 3; ++cc) values[*slot++] += local(3 * p + r, 3 * q + cc);
+          for (int cc = 0; cc < 3; ++cc) values[*slot++] += blocks[p][q](r, cc);
   }
 }
 
