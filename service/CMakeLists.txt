@@ -2,8 +2,11 @@
 add_library(deformd_service
   src/cli_map_info.cc
   src/cli_plan_offline.cc
+  src/cli_library_info.cc
+  src/cli_precompute.cc
   src/cli_solve.cc
   src/cli_version.cc
+  src/library_report.cc
   src/object_file.cc
   src/scenario_file.cc
   src/scenario_run.cc

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   deformd::service::AddPlanOfflineCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
   deformd::service::AddMapInfoCommand(app, exit_code);
+  deformd::service::AddPrecomputeCommand(app, exit_code);
+  deformd::service::AddLibraryInfoCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

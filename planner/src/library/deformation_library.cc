@@ -25,18 +25,32 @@ using library_detail::ByteWriter;
 using library_detail::OutOfBytes;
 using library_detail::ParallelFor;
 
+// File format, version 1, every number little-endian, doubles as their IEEE 754 bits:
+//   "DEFORMDL" | u32 version | text model type | text ParameterText() | u64 FNV-1a of that text |
+//   u32 constraints | u32 coordinates | u64 body length | u64 body FNV-1a | u64 header FNV-1a
+//   (over every byte before it) | body.
+// Body: build options (seed, samples drawn, K, max step, solver and continuation settings),
+// rejection counts, deformations (sample, branch, m, x, energy, strains, grasp frames, surface
+// samples, vertices unless they are the samples, triangles unless the previous deformation's,
+// bounds), edges (a, b, steps, largest step move, d_d) and refused pairs (a, b, reason).
+// A text is a u64 length and its bytes; a vector a u64 count and its items.
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'L'};
 // Samples are minimised in waves of this many constraint samples; a sample whose cold start fails
-// is retried warm from the nearest deformation kept in an earlier wave, so what a sample yields
-// depends on its index alone, never on the number of threads.
+// is retried from the nearest deformation kept in an earlier wave, so what a sample yields depends
+// on its index (and the library it grows) alone, never on the number of threads.
 constexpr std::uint64_t kWaveSamples = 64;
+// A retry walks from the nearest kept deformation in steps of this much scaled constraint
+// distance (each parameter's range counts 1), at most kRetryMaxSteps of them.
+constexpr double kRetryStep = 0.05;
+constexpr int kRetryMaxSteps = 16;
 // Two results of one constraint sample closer than this fraction of max_step_displacement are one
 // equilibrium reached from two branch guesses.
 constexpr double kDuplicateFraction = 1e-2;
 // A walk whose last state is farther than this fraction of max_step_displacement from the target
 // deformation ended on another equilibrium at the target's constraint.
 constexpr double kEndGapFraction = 0.1;
-// Step-count refinements when a walk moves a sample more than allowed per step, and the cap.
+// Step-count refinements when a walk fails or moves a sample more than allowed per step, and the
+// cap on steps.
 constexpr int kRefinements = 3;
 constexpr int kMaxSteps = 2000;
 
@@ -104,6 +118,23 @@ std::string FirstDifference(const std::string& ours, const std::string& theirs) 
   return "the texts are equal";
 }
 
+void CountRefusal(EdgeRefusal reason, LibraryBuildSummary* s) {
+  switch (reason) {
+    case EdgeRefusal::kBranchJump:
+      ++s->edges_refused_jump;
+      break;
+    case EdgeRefusal::kUnstable:
+      ++s->edges_refused_unstable;
+      break;
+    case EdgeRefusal::kInadmissible:
+      ++s->edges_refused_inadmissible;
+      break;
+    case EdgeRefusal::kNotConverged:
+      ++s->edges_refused_not_converged;
+      break;
+  }
+}
+
 // ---- The file: header (magic, version, object, lengths, checksums) then body. ----
 
 struct Header {
@@ -136,8 +167,8 @@ LibraryBuildOptions ReadOptions(ByteReader* r, std::uint64_t* samples_drawn) {
   o.samples = static_cast<int>(std::min<std::uint64_t>(*samples_drawn, 1u << 30));
   o.neighbors = static_cast<int>(r->U32());
   o.max_step_displacement = r->F64();
-  o.solver.method = r->U8() == 0 ? SolverOptions::Method::kNewton
-                                 : SolverOptions::Method::kConjugateGradient;
+  o.solver.method =
+      r->U8() == 0 ? SolverOptions::Method::kNewton : SolverOptions::Method::kConjugateGradient;
   o.solver.gradient_tolerance = r->F64();
   o.solver.max_iterations = static_cast<int>(r->U32());
   o.continuation.jump_factor = r->F64();
@@ -168,19 +199,21 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
       throw std::runtime_error("library file '" + path + "' is truncated: it has only " +
                                std::to_string(bytes.size()) + " bytes, not even a header");
     }
-    throw std::runtime_error("'" + path + "' is not a deformd deformation library (no DEFORMDL mark)");
+    throw std::runtime_error("'" + path +
+                             "' is not a deformd deformation library (no DEFORMDL mark)");
   }
   if (bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
-    throw std::runtime_error("'" + path + "' is not a deformd deformation library (no DEFORMDL mark)");
+    throw std::runtime_error("'" + path +
+                             "' is not a deformd deformation library (no DEFORMDL mark)");
   }
   ByteReader r(std::string_view(bytes).substr(sizeof kMagic));
   try {
     h->format_version = r.U32();
     if (h->format_version != DeformationLibrary::kFormatVersion) {
-      throw std::runtime_error(
-          "library file '" + path + "' has format version " + std::to_string(h->format_version) +
-          "; this deformd reads version " + std::to_string(DeformationLibrary::kFormatVersion) +
-          ": rebuild it with 'deformctl precompute'");
+      throw std::runtime_error("library file '" + path + "' has format version " +
+                               std::to_string(h->format_version) + "; this deformd reads version " +
+                               std::to_string(DeformationLibrary::kFormatVersion) +
+                               ": rebuild it with 'deformctl precompute'");
     }
     h->model_type = r.Text();
     h->parameter_text = r.Text();
@@ -197,7 +230,8 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
                                "' has a corrupt header (its checksum does not match)");
     }
   } catch (const OutOfBytes&) {
-    throw std::runtime_error("library file '" + path + "' is truncated: it ends inside its header (" +
+    throw std::runtime_error("library file '" + path +
+                             "' is truncated: it ends inside its header (" +
                              std::to_string(bytes.size()) + " bytes)");
   }
   const std::size_t body_start = sizeof kMagic + r.position();
@@ -208,15 +242,14 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
                              " bytes");
   }
   if (have > h->body_length) {
-    throw std::runtime_error("library file '" + path + "' is corrupt: " +
-                             std::to_string(have - h->body_length) +
+    throw std::runtime_error("library file '" + path +
+                             "' is corrupt: " + std::to_string(have - h->body_length) +
                              " unexpected bytes after its body");
   }
   const std::uint64_t checksum = HashBytes(std::string_view(bytes).substr(body_start));
   if (checksum != h->body_checksum) {
-    throw std::runtime_error("library file '" + path +
-                             "' has a corrupt body: checksum " + Hex(checksum) + " instead of " +
-                             Hex(h->body_checksum));
+    throw std::runtime_error("library file '" + path + "' has a corrupt body: checksum " +
+                             Hex(checksum) + " instead of " + Hex(h->body_checksum));
   }
   return body_start;
 }
@@ -246,7 +279,6 @@ void CheckObject(const Header& h, const ElasticModel& model, const std::string& 
 [[noreturn]] void CorruptBody(const std::string& path, const std::string& what) {
   throw std::runtime_error("library file '" + path + "' has a corrupt body: " + what);
 }
-
 
 struct Body {
   LibraryBuildOptions options;
@@ -287,8 +319,12 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
       d.grasp.X_OA2 = r.Isometry();
       d.shape.samples.resize(r.Count(24));
       for (auto& p : d.shape.samples) p = r.Point();
-      d.shape.vertices.resize(r.Count(24));
-      for (auto& p : d.shape.vertices) p = r.Point();
+      if (r.U8() == 1) {
+        d.shape.vertices = d.shape.samples;
+      } else {
+        d.shape.vertices.resize(r.Count(24));
+        for (auto& p : d.shape.vertices) p = r.Point();
+      }
       if (r.U8() == 1) {
         if (i == 0) CorruptBody(path, "the first deformation has no triangles of its own");
         d.shape.triangles = body.deformations.back().shape.triangles;
@@ -337,22 +373,7 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
   LibraryBuildSummary& s = body.summary;
   s.kept = body.deformations.size();
   s.edges_made = body.edges.size();
-  for (const RefusedEdge& e : body.refused) {
-    switch (e.reason) {
-      case EdgeRefusal::kBranchJump:
-        ++s.edges_refused_jump;
-        break;
-      case EdgeRefusal::kUnstable:
-        ++s.edges_refused_unstable;
-        break;
-      case EdgeRefusal::kInadmissible:
-        ++s.edges_refused_inadmissible;
-        break;
-      case EdgeRefusal::kNotConverged:
-        ++s.edges_refused_not_converged;
-        break;
-    }
-  }
+  for (const RefusedEdge& e : body.refused) CountRefusal(e.reason, &s);
   return body;
 }
 
@@ -417,13 +438,18 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
   const double delta = options_.max_step_displacement;
   const double distance = DeformationDistance(A.shape, B.shape);
   double steps = std::max(1.0, std::ceil(distance / delta));
+  check.reason = EdgeRefusal::kBranchJump;
   for (int attempt = 0; attempt <= kRefinements && steps <= kMaxSteps; ++attempt) {
     ContinuationOptions co = options_.continuation;
     co.steps = static_cast<int>(steps);
     ContinuationResult walk = FollowConstraintPath(solver, A.m, A.x, B.m, co);
     if (walk.status != ContinuationResult::Status::kOk) {
+      // A coarse first step starts from a's own state (no extrapolation yet) and can fall into
+      // another minimum; only a walk that also fails when refined is refused.
       check.reason = RefusalOf(walk.status);
-      return check;
+      if (attempt == kRefinements) return check;
+      steps = 2 * steps + 1;
+      continue;
     }
     // The end must be b itself: the same constraint can hold another equilibrium (a plate bent
     // the other way), which a walk from a never reaches without a jump.
@@ -432,7 +458,11 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
       check.reason = EdgeRefusal::kBranchJump;
       return check;
     }
-    const double moved = std::max(walk.max_step_displacement, 0.0);
+    // EdgeStates hands out b's own state as the last one: count the last step to it.
+    const std::size_t n = walk.states.size();
+    const double last_step =
+        DeformationDistance(n > 2 ? model_->ComputeShape(walk.states[n - 2]) : A.shape, B.shape);
+    const double moved = std::max(walk.max_step_displacement, last_step);
     if (moved <= delta) {
       check.made = true;
       check.edge = DeformationEdge{a, b, co.steps, moved, distance};
@@ -441,8 +471,8 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     // The shape moved faster than the straight line predicts: refine so each step stays within
     // delta. A shape that keeps outrunning any step count is jumping.
     steps = std::ceil(steps * moved / delta * 1.25);
+    check.reason = EdgeRefusal::kBranchJump;
   }
-  check.reason = EdgeRefusal::kBranchJump;
   return check;
 }
 
@@ -459,7 +489,8 @@ bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from
     throw std::invalid_argument("deformation " + std::to_string(from) + " is not an end of edge " +
                                 std::to_string(edge_index));
   }
-  if (&solver.model() != model_.get() && solver.model().ParameterText() != model_->ParameterText()) {
+  if (&solver.model() != model_.get() &&
+      solver.model().ParameterText() != model_->ParameterText()) {
     throw std::invalid_argument("EdgeStates needs a solver for the library's model");
   }
   // The walk is reproduced with the library's own solver options, so bit for bit the same.
@@ -498,7 +529,8 @@ LibraryBuildSummary DeformationLibrary::Grow(
   if (!fresh && !SameFixedOptions(options, options_)) {
     throw std::invalid_argument(
         "growing a library needs the seed, step displacement and solver options it was built "
-        "with (seed " + std::to_string(options_.seed) + ", max step " +
+        "with (seed " +
+        std::to_string(options_.seed) + ", max step " +
         std::to_string(options_.max_step_displacement) + " m)");
   }
   const int keep_samples = fresh ? 0 : options_.samples;
@@ -545,8 +577,10 @@ LibraryBuildSummary DeformationLibrary::Grow(
           const int branch = static_cast<int>(t % branches);
           trial.m = sequence.Sample(wave_begin + t / branches);
           trial.result = solver.Solve(trial.m, BranchGuess(model, trial.m, branch));
-          if (!trial.result.converged()) {
-            // Warm retry from the nearest deformation of this branch from an earlier wave.
+          if (!trial.result.converged() || !trial.result.stable) {
+            // The cold start failed or fell on a saddle: follow the straight constraint line from
+            // the nearest deformation of this branch kept in an earlier wave (Fig. 4
+            // continuation), which tracks a stable equilibrium as long as one exists on the way.
             const Deformation* nearest = nullptr;
             double best = std::numeric_limits<double>::infinity();
             for (const Deformation& d : deformations_) {
@@ -558,15 +592,22 @@ LibraryBuildSummary DeformationLibrary::Grow(
               }
             }
             if (nearest != nullptr) {
-              EquilibriumResult warm = solver.Solve(trial.m, nearest->x);
-              if (warm.converged()) trial.result = std::move(warm);
+              ContinuationOptions co = options_.continuation;
+              co.steps = std::clamp(static_cast<int>(std::ceil(std::sqrt(best) / kRetryStep)), 1,
+                                    kRetryMaxSteps);
+              const ContinuationResult walk =
+                  FollowConstraintPath(solver, nearest->m, nearest->x, trial.m, co);
+              if (walk.status == ContinuationResult::Status::kOk) {
+                EquilibriumResult warm = solver.Solve(trial.m, walk.states.back());
+                if (warm.converged() && warm.stable) trial.result = std::move(warm);
+              }
             }
           }
           const EquilibriumResult& r = trial.result;
-          trial.outcome = !r.converged()   ? Outcome::kNotConverged
-                          : !r.stable      ? Outcome::kUnstable
+          trial.outcome = !r.converged()    ? Outcome::kNotConverged
+                          : !r.stable       ? Outcome::kUnstable
                           : !r.admissible() ? Outcome::kInadmissible
-                                           : Outcome::kKept;
+                                            : Outcome::kKept;
         },
         [&](std::size_t done) {
           report("deformations", trials_done + done, total_trials, phase_start);
@@ -672,20 +713,7 @@ LibraryBuildSummary DeformationLibrary::Grow(
       continue;
     }
     refused_.push_back(RefusedEdge{candidates[c].first, candidates[c].second, checks[c].reason});
-    switch (checks[c].reason) {
-      case EdgeRefusal::kBranchJump:
-        ++added.edges_refused_jump;
-        break;
-      case EdgeRefusal::kUnstable:
-        ++added.edges_refused_unstable;
-        break;
-      case EdgeRefusal::kInadmissible:
-        ++added.edges_refused_inadmissible;
-        break;
-      case EdgeRefusal::kNotConverged:
-        ++added.edges_refused_not_converged;
-        break;
-    }
+    CountRefusal(checks[c].reason, &added);
   }
   RebuildAdjacency();
   added.seconds = SecondsSince(start);
@@ -727,8 +755,13 @@ std::string DeformationLibrary::Serialize() const {
     body.Isometry(d.grasp.X_OA2);
     body.U64(d.shape.samples.size());
     for (const auto& p : d.shape.samples) body.Point(p);
-    body.U64(d.shape.vertices.size());
-    for (const auto& p : d.shape.vertices) body.Point(p);
+    // Plates mesh their surface samples: then the vertices are not stored twice.
+    const bool vertices_are_samples = d.shape.vertices == d.shape.samples;
+    body.U8(vertices_are_samples ? 1 : 0);
+    if (!vertices_are_samples) {
+      body.U64(d.shape.vertices.size());
+      for (const auto& p : d.shape.vertices) body.Point(p);
+    }
     // Meshes of one model usually share their triangles: store them once in a run.
     const bool same = previous_triangles != nullptr && *previous_triangles == d.shape.triangles;
     body.U8(same ? 1 : 0);
