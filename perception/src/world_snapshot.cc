@@ -165,6 +165,15 @@ VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals
   std::uint64_t start = 0;
   VoxelIntervals out;
   while (ia < na || ib < nb) {
+    // Outside both sets, equal intervals cancel: skip runs of them without the sweep (maps that
+    // changed a little are mostly such runs).
+    if (!in_a && !in_b) {
+      std::size_t i = ia / 2, j = ib / 2;
+      while (i < a.size() && j < b.size() && a[i] == b[j]) ++i, ++j;
+      ia = 2 * i;
+      ib = 2 * j;
+      if (ia >= na && ib >= nb) break;
+    }
     const std::uint64_t p = std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
     if (ia < na && endpoint(a, ia) == p) in_a = !in_a, ++ia;
     if (ib < nb && endpoint(b, ib) == p) in_b = !in_b, ++ib;
