@@ -96,60 +96,35 @@ struct BinaryByteTable {
 };
 const BinaryByteTable kBinaryTable;
 
-// Walks the writeBinaryData encoding (pre-order; per node 2 bytes, 2 bits per child:
-// 00 unknown, 01 free, 10 occupied, 11 has children, with bit 2i the low bit of child i) without
-// allocating, checking every read against the end and the depth bound. `base` is the offset of
-// `data` in the caller's byte stream, for messages.
-Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
+// Walks a pre-order encoding with an explicit stack bounded by the tree depth (OctoMap recurses
+// once per level, so an unchecked stream of nested nodes would exhaust the call stack).
+// `read_node(depth, pos, walk)` checks the node record at `pos`, advances `pos`, and returns the
+// bit mask of children whose records follow (-1 on error, with walk.error set).
+template <typename ReadNode>
+Walk WalkPreorder(std::string_view data, std::size_t base, ReadNode&& read_node) {
   Walk walk;
-  if (data.empty()) {
-    walk.error = "empty data: a binary OctoMap holds at least its root node (2 bytes)";
-    return walk;
-  }
   struct Frame {
-    unsigned inner;  // children still to read, one bit each
+    unsigned pending;  // children whose records are still to be read, one bit each
     int depth;
   };
   std::array<Frame, kOctomapMaxDepth + 1> stack{};
   int top = -1;
   std::size_t pos = 0;
-  walk.num_nodes = 1;  // the root
-  auto read_node = [&](int depth) -> bool {
-    if (data.size() - pos < 2) {
-      walk.error = "truncated at byte " + std::to_string(base + data.size()) + ": the node at byte " +
-                   std::to_string(base + pos) + " (depth " + std::to_string(depth) +
-                   ") needs 2 bytes";
-      return false;
-    }
-    const unsigned char b0 = static_cast<unsigned char>(data[pos]);
-    const unsigned char b1 = static_cast<unsigned char>(data[pos + 1]);
-    walk.num_nodes += kBinaryTable.known[b0] + kBinaryTable.known[b1];
-    const unsigned inner = kBinaryTable.inner[b0] | (kBinaryTable.inner[b1] << 4);
-    const unsigned bits = b0 | b1;
-    if (bits == 0 && depth > 0) {
-      walk.error = "the node at byte " + std::to_string(base + pos) + " (depth " +
-                   std::to_string(depth) + ") is marked as having children but has none";
-      return false;
-    }
-    if (inner != 0 && depth + 1 >= max_depth) {
-      walk.error = "the node at byte " + std::to_string(base + pos) + " (depth " +
-                   std::to_string(depth) + ") has children deeper than the maximum depth " +
-                   std::to_string(max_depth);
-      return false;
-    }
-    pos += 2;
-    stack[++top] = Frame{inner, depth};
+  auto read = [&](int depth) {
+    const int children = read_node(depth, pos, walk);
+    if (children < 0) return false;
+    stack[++top] = Frame{static_cast<unsigned>(children), depth};
     return true;
   };
-  if (!read_node(0)) return walk;
+  if (!read(0)) return walk;
   while (top >= 0) {
     Frame& frame = stack[top];
-    if (frame.inner == 0) {
+    if (frame.pending == 0) {
       --top;
       continue;
     }
-    frame.inner &= frame.inner - 1;  // children are read in order 0..7
-    if (!read_node(frame.depth + 1)) return walk;
+    frame.pending &= frame.pending - 1;  // children are read in order 0..7
+    if (!read(frame.depth + 1)) return walk;
   }
   if (pos != data.size()) {
     walk.error = std::to_string(data.size() - pos) + " trailing bytes after the tree ends at byte " +
@@ -158,70 +133,84 @@ Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
   return walk;
 }
 
-// Walks the writeData encoding (pre-order; per node `value_bytes` of value, the first 4 a float
-// log-odds, then one byte with a bit per existing child). When `out` is set, appends the stream
-// re-encoded as an OcTree (log-odds only), which drops ColorOcTree's colour bytes.
+std::string NodeAt(std::size_t byte, int depth) {
+  return "the node at byte " + std::to_string(byte) + " (depth " + std::to_string(depth) + ")";
+}
+
+// The writeBinaryData encoding: per node 2 bytes, 2 bits per child (00 unknown, 01 free,
+// 10 occupied, 11 has children; bit 2i is the low bit of child i), checked without allocating.
+// `base` is the offset of `data` in the caller's byte stream, for messages.
+Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
+  if (data.empty()) {
+    Walk walk;
+    walk.error = "empty data: a binary OctoMap holds at least its root node (2 bytes)";
+    return walk;
+  }
+  Walk walk = WalkPreorder(data, base, [&](int depth, std::size_t& pos, Walk& w) -> int {
+    if (data.size() - pos < 2) {
+      w.error = "truncated at byte " + std::to_string(base + data.size()) + ": " +
+                NodeAt(base + pos, depth) + " needs 2 bytes";
+      return -1;
+    }
+    const unsigned char b0 = static_cast<unsigned char>(data[pos]);
+    const unsigned char b1 = static_cast<unsigned char>(data[pos + 1]);
+    w.num_nodes += kBinaryTable.known[b0] + kBinaryTable.known[b1];
+    const unsigned inner = kBinaryTable.inner[b0] | (kBinaryTable.inner[b1] << 4);
+    if ((b0 | b1) == 0 && depth > 0) {
+      w.error = NodeAt(base + pos, depth) + " is marked as having children but has none";
+      return -1;
+    }
+    if (inner != 0 && depth + 1 >= max_depth) {
+      w.error = NodeAt(base + pos, depth) + " has children deeper than the maximum depth " +
+                std::to_string(max_depth);
+      return -1;
+    }
+    pos += 2;
+    return static_cast<int>(inner);
+  });
+  if (walk.error.empty()) ++walk.num_nodes;  // the root
+  return walk;
+}
+
+// The writeData encoding: per node `value_bytes` of value (the first 4 a float log-odds), then
+// one byte with a bit per existing child. When `out` is set, appends the stream re-encoded as an
+// OcTree (log-odds only), which drops ColorOcTree's colour bytes.
 Walk WalkFull(std::string_view data, std::size_t value_bytes, int max_depth, std::size_t base,
               std::string* out) {
-  Walk walk;
   const std::size_t record = value_bytes + 1;
   if (data.empty()) {
+    Walk walk;
     walk.error = "empty data: a full OctoMap holds at least its root node (" +
                  std::to_string(record) + " bytes)";
     return walk;
   }
-  struct Frame {
-    unsigned children;
-    int depth;
-  };
-  std::array<Frame, kOctomapMaxDepth + 1> stack{};
-  int top = -1;
-  std::size_t pos = 0;
-  auto read_node = [&](int depth) -> bool {
+  return WalkPreorder(data, base, [&](int depth, std::size_t& pos, Walk& w) -> int {
     if (data.size() - pos < record) {
-      walk.error = "truncated at byte " + std::to_string(base + data.size()) + ": the node at byte " +
-                   std::to_string(base + pos) + " (depth " + std::to_string(depth) + ") needs " +
-                   std::to_string(record) + " bytes";
-      return false;
+      w.error = "truncated at byte " + std::to_string(base + data.size()) + ": " +
+                NodeAt(base + pos, depth) + " needs " + std::to_string(record) + " bytes";
+      return -1;
     }
     float log_odds = 0.0f;
     std::memcpy(&log_odds, data.data() + pos, sizeof(float));
     if (!std::isfinite(log_odds)) {
-      walk.error = "the node at byte " + std::to_string(base + pos) +
-                   " has a log-odds value that is not a finite number";
-      return false;
+      w.error = "the node at byte " + std::to_string(base + pos) +
+                " has a log-odds value that is not a finite number";
+      return -1;
     }
     const unsigned children = static_cast<unsigned char>(data[pos + value_bytes]);
     if (children != 0 && depth >= max_depth) {
-      walk.error = "the node at byte " + std::to_string(base + pos) + " (depth " +
-                   std::to_string(depth) + ") has children deeper than the maximum depth " +
-                   std::to_string(max_depth);
-      return false;
+      w.error = NodeAt(base + pos, depth) + " has children deeper than the maximum depth " +
+                std::to_string(max_depth);
+      return -1;
     }
     if (out) {
       out->append(data.data() + pos, sizeof(float));
       out->push_back(static_cast<char>(children));
     }
-    ++walk.num_nodes;
+    ++w.num_nodes;
     pos += record;
-    stack[++top] = Frame{children, depth};
-    return true;
-  };
-  if (!read_node(0)) return walk;
-  while (top >= 0) {
-    Frame& frame = stack[top];
-    if (frame.children == 0) {
-      --top;
-      continue;
-    }
-    frame.children &= frame.children - 1;
-    if (!read_node(frame.depth + 1)) return walk;
-  }
-  if (pos != data.size()) {
-    walk.error = std::to_string(data.size() - pos) + " trailing bytes after the tree ends at byte " +
-                 std::to_string(base + pos);
-  }
-  return walk;
+    return static_cast<int>(children);
+  });
 }
 
 // The decode shared by messages and files. `expected_nodes` is a file header's size field.

@@ -368,9 +368,7 @@ WorldState::UpdateResult WorldState::Publish(std::optional<OccupancyMap> map,
   return result;
 }
 
-WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, double resolution,
-                                                       bool binary, std::string_view data) {
-  DecodeResult decoded = DecodeOctomapMessage(id, resolution, binary, data, limits_);
+WorldState::UpdateResult WorldState::PublishDecoded(DecodeResult decoded) {
   if (!decoded.ok()) {
     UpdateResult result;
     result.error = std::move(decoded.error);
@@ -381,16 +379,13 @@ WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, doub
   return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
 }
 
+WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, double resolution,
+                                                       bool binary, std::string_view data) {
+  return PublishDecoded(DecodeOctomapMessage(id, resolution, binary, data, limits_));
+}
+
 WorldState::UpdateResult WorldState::UpdateFromFile(const std::string& path) {
-  DecodeResult decoded = ReadOctomapFile(path, limits_);
-  if (!decoded.ok()) {
-    UpdateResult result;
-    result.error = std::move(decoded.error);
-    result.version = current()->version();
-    result.decode_seconds = decoded.decode_seconds;
-    return result;
-  }
-  return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
+  return PublishDecoded(ReadOctomapFile(path, limits_));
 }
 
 WorldState::UpdateResult WorldState::UpdateMap(OccupancyMap map) {

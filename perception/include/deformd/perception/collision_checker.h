@@ -58,10 +58,10 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
   WorldCollisionChecker(std::shared_ptr<const WorldSnapshot> world,
                         std::shared_ptr<ShapeBvhCache> cache);
 
-  // True when a triangle of `shape` at X_WO touches an occupied voxel (after dilation) or a
-  // static obstacle. A shape's bounding box that misses everything returns at once. Triangles are
-  // surfaces: a shape wholly inside one voxel or obstacle without touching its boundary is found
-  // only because its triangles overlap the solid voxel box (voxels and boxes are solid).
+  // True when a triangle of `shape` (frame O) at X_WO touches an occupied voxel (after dilation)
+  // or a static obstacle, in W. Voxels and boxes are solid, so a shape inside one is found; mesh
+  // obstacles are surfaces, so a shape wholly inside a closed mesh without meeting a face is not.
+  // A shape whose bounding box misses everything returns at once.
   // @throws std::invalid_argument from ShapeBvhCache::Get for a shape without triangles.
   bool InCollision(std::uint64_t shape_key, const planner::Shape& shape,
                    const planner::Pose& X_WO) const override;

@@ -125,6 +125,8 @@ class WorldState {
   UpdateResult SetObstacles(Scene obstacles);
 
  private:
+  // Publishes a decoded map, or reports why the decode failed and keeps the snapshot.
+  UpdateResult PublishDecoded(DecodeResult decoded);
   // Builds from the new map and/or obstacles (the current ones where not given) and swaps.
   UpdateResult Publish(std::optional<OccupancyMap> map, std::optional<Scene> obstacles,
                        double decode_seconds);
