@@ -140,7 +140,7 @@ std::string NodeAt(std::size_t byte, int depth) {
 // The writeBinaryData encoding: per node 2 bytes, 2 bits per child (00 unknown, 01 free,
 // 10 occupied, 11 has children; bit 2i is the low bit of child i), checked without allocating.
 // `base` is the offset of `data` in the caller's byte stream, for messages.
-Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
+Walk WalkBinary(std::string_view data, int max_depth, std::size_t max_nodes, std::size_t base) {
   if (data.empty()) {
     Walk walk;
     walk.error = "empty data: a binary OctoMap holds at least its root node (2 bytes)";
@@ -165,6 +165,10 @@ Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
                 std::to_string(max_depth);
       return -1;
     }
+    if (w.num_nodes >= max_nodes) {
+      w.error = "the tree holds more than the limit of " + std::to_string(max_nodes) + " nodes";
+      return -1;
+    }
     pos += 2;
     return static_cast<int>(inner);
   });
@@ -175,8 +179,8 @@ Walk WalkBinary(std::string_view data, int max_depth, std::size_t base) {
 // The writeData encoding: per node `value_bytes` of value (the first 4 a float log-odds), then
 // one byte with a bit per existing child. When `out` is set, appends the stream re-encoded as an
 // OcTree (log-odds only), which drops ColorOcTree's colour bytes.
-Walk WalkFull(std::string_view data, std::size_t value_bytes, int max_depth, std::size_t base,
-              std::string* out) {
+Walk WalkFull(std::string_view data, std::size_t value_bytes, int max_depth, std::size_t max_nodes,
+              std::size_t base, std::string* out) {
   const std::size_t record = value_bytes + 1;
   if (data.empty()) {
     Walk walk;
@@ -207,7 +211,10 @@ Walk WalkFull(std::string_view data, std::size_t value_bytes, int max_depth, std
       out->append(data.data() + pos, sizeof(float));
       out->push_back(static_cast<char>(children));
     }
-    ++w.num_nodes;
+    if (++w.num_nodes > max_nodes) {
+      w.error = "the tree holds more than the limit of " + std::to_string(max_nodes) + " nodes";
+      return -1;
+    }
     pos += record;
     return static_cast<int>(children);
   });
@@ -256,8 +263,8 @@ DecodeResult DecodeChecked(std::string_view id, double resolution, bool binary,
 
   std::string transcoded;
   const bool transcode = !binary && value_bytes != sizeof(float);
-  Walk walk = binary ? WalkBinary(data, limits.max_depth, base)
-                     : WalkFull(data, value_bytes, limits.max_depth, base,
+  Walk walk = binary ? WalkBinary(data, limits.max_depth, limits.max_nodes, base)
+                     : WalkFull(data, value_bytes, limits.max_depth, limits.max_nodes, base,
                                 transcode ? &transcoded : nullptr);
   if (!walk.error.empty()) return fail(walk.error);
   if (expected_nodes && *expected_nodes != walk.num_nodes) {

@@ -15,6 +15,7 @@ namespace {
 
 constexpr int kDepth = 16;
 constexpr int kKeyOrigin = 32768;
+constexpr double kMaxDilationVoxels = 2e8;
 
 std::uint64_t BlockLength(int level) { return std::uint64_t{1} << (3 * level); }
 
@@ -85,6 +86,16 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
   const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
   const double r2 = r_vox * r_vox * (1 + 1e-12);
   auto gap = [](int i, int a0, int n) { return i < a0 ? a0 - i - 1 : (i >= a0 + n ? i - a0 - n : 0); };
+  // A pruned block of a hostile or huge map would make this loop run for ever: bound the work.
+  double work = 0;
+  ForEachBlock(intervals, [&](const Eigen::Array3i&, int level) {
+    work += std::pow((1 << level) + 2.0 * r, 3);
+  });
+  if (work > kMaxDilationVoxels) {
+    throw std::runtime_error("dilating the map by the clearance margin would visit " +
+                             std::to_string(work) + " voxels, more than the limit of " +
+                             std::to_string(kMaxDilationVoxels));
+  }
   ForEachBlock(intervals, [&](const Eigen::Array3i& k, int level) {
     const int n = 1 << level;
     for (int z = std::max(0, k[2] - r); z <= std::min(65535, k[2] + n - 1 + r); ++z) {

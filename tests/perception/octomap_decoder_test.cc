@@ -230,12 +230,16 @@ TEST(OctomapDecoder, RejectsBadInputsAndKeepsThePreviousSnapshot) {
        "2 trailing bytes after the tree ends at byte " + std::to_string(data.size())},
       {"file over the byte limit", true, "", 0, true, bt,
        "file of " + std::to_string(bt.size()) + " bytes is over the limit of 100000 bytes",
-       DecodeLimits{100000, 16, 1e-4, 100}},
+       DecodeLimits{100000, 50'000'000, 16, 1e-4, 100}},
       {"message over the byte limit", false, "OcTree", 0.08, true, data,
        "map data of " + std::to_string(data.size()) + " bytes is over the limit of 1000 bytes",
-       DecodeLimits{1000, 16, 1e-4, 100}},
+       DecodeLimits{1000, 50'000'000, 16, 1e-4, 100}},
       {"deeper than a configured depth", false, "OcTree", 0.08, true, data,
-       "children deeper than the maximum depth 10", DecodeLimits{std::size_t{1} << 30, 10, 1e-4, 100}},
+       "children deeper than the maximum depth 10",
+       DecodeLimits{std::size_t{1} << 30, 50'000'000, 10, 1e-4, 100}},
+      {"more nodes than the node limit", false, "OcTree", 0.08, true, data,
+       "the tree holds more than the limit of 100000 nodes",
+       DecodeLimits{std::size_t{1} << 30, 100'000, 16, 1e-4, 100}},
   };
   std::set<std::string> messages;
   for (const Case& c : cases) {
@@ -248,7 +252,8 @@ TEST(OctomapDecoder, RejectsBadInputsAndKeepsThePreviousSnapshot) {
     EXPECT_TRUE(messages.insert(result.error).second) << "same message as another case: " << result.error;
     // Through the world state: refused, and the map in force is still geb079's.
     const bool default_limits = c.limits.max_bytes == DecodeLimits{}.max_bytes &&
-                                c.limits.max_depth == DecodeLimits{}.max_depth;
+                                c.limits.max_depth == DecodeLimits{}.max_depth &&
+                                c.limits.max_nodes == DecodeLimits{}.max_nodes;
     WorldState limited(SnapshotOptions{}, c.limits);
     if (!default_limits) {
       ASSERT_TRUE(limited.UpdateMap(*before->map()).accepted);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <cstring>
 #include <random>
 #include <set>
 
@@ -149,6 +150,24 @@ TEST(WorldSnapshot, ClearanceMarginDilatesOccupiedVoxels) {
       planner::Box3(Eigen::Vector3d::Constant(-0.2), Eigen::Vector3d::Constant(0.3)), 1e-9));
   // The decoded map stays as it was.
   EXPECT_EQ(ComputeMapStats(*s->map()).num_occupied_leaves, 1u);
+}
+
+// A valid full-format map whose root is one occupied leaf (the whole 65536^3 voxel cube): without
+// a margin it is one block; with one, the dilation is refused instead of running for ever.
+TEST(WorldSnapshot, RefusesADilationTooLargeToCompute) {
+  std::string root_only(5, '\0');
+  const float log_odds = 2.0f;
+  std::memcpy(&root_only[0], &log_odds, sizeof log_odds);
+  WorldState plain;
+  ASSERT_TRUE(plain.UpdateFromMessage("OcTree", 0.1, false, root_only).accepted);
+  EXPECT_EQ(plain.current()->num_occupied_voxels(), std::uint64_t{1} << 48);
+  EXPECT_EQ(plain.current()->changed_region().boxes.size(), 1u);
+  WorldState with_margin(SnapshotOptions{0.5, 0.1});
+  const WorldState::UpdateResult r = with_margin.UpdateFromMessage("OcTree", 0.1, false, root_only);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.error.find("dilating the map by the clearance margin would visit"), std::string::npos)
+      << r.error;
+  EXPECT_EQ(with_margin.current()->version(), 0u);
 }
 
 TEST(WorldSnapshot, ObstacleChangesAreChangedRegions) {

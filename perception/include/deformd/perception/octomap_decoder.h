@@ -21,6 +21,9 @@ namespace deformd::perception {
 // Bounds every decode honours. Defaults suit maps of a robot cell up to a large building.
 struct DecodeLimits {
   std::size_t max_bytes = std::size_t{256} << 20;  // encoded size (file or message data), bytes.
+  // Nodes the decoded tree may hold; OctoMap spends about 20 bytes per node and a binary byte can
+  // announce 4, so this, not max_bytes, bounds the memory of a decode (default about 1 GB).
+  std::size_t max_nodes = 50'000'000;
   int max_depth = 16;             // deepest node level (root = 0); OctoMap's maximum is 16.
   double min_resolution = 1e-4;   // leaf size range, m.
   double max_resolution = 100.0;

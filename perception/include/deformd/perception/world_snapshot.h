@@ -57,7 +57,9 @@ class WorldSnapshot {
   // Builds a snapshot of `map` (may be empty) and `obstacles`; its version is previous's + 1 (1
   // without previous) and its changed region is the difference to `previous` (everything occupied
   // when there is none). O(map nodes); the map is shared, not copied, when the margin is 0.
-  // @throws std::invalid_argument when the options are out of range.
+  // @throws std::invalid_argument when the options or an obstacle are out of range;
+  // std::runtime_error when, under a margin, a mesh leaves the voxel key range or the dilation
+  // would visit more than 2e8 voxels.
   static std::shared_ptr<const WorldSnapshot> Build(std::optional<OccupancyMap> map, Scene obstacles,
                                                     const SnapshotOptions& options,
                                                     const WorldSnapshot* previous);
