@@ -26,3 +26,10 @@ add_executable(library_bench library_bench.cc)
 target_link_libraries(library_bench PRIVATE deformd::planner deformd::service benchmark::benchmark)
 target_compile_definitions(library_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 deformd_target_defaults(library_bench)
+
+add_executable(perception_bench perception_bench.cc)
+target_link_libraries(perception_bench PRIVATE deformd::perception octomap benchmark::benchmark)
+target_include_directories(perception_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/perception)
+target_compile_definitions(perception_bench PRIVATE
+  DEFORMD_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+deformd_target_defaults(perception_bench)

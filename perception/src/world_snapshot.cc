@@ -15,6 +15,7 @@ namespace {
 
 constexpr int kDepth = 16;
 constexpr int kKeyOrigin = 32768;
+constexpr double kMaxDilationVoxels = 2e8;
 
 std::uint64_t BlockLength(int level) { return std::uint64_t{1} << (3 * level); }
 
@@ -85,6 +86,16 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
   const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
   const double r2 = r_vox * r_vox * (1 + 1e-12);
   auto gap = [](int i, int a0, int n) { return i < a0 ? a0 - i - 1 : (i >= a0 + n ? i - a0 - n : 0); };
+  // A pruned block of a hostile or huge map would make this loop run for ever: bound the work.
+  double work = 0;
+  ForEachBlock(intervals, [&](const Eigen::Array3i&, int level) {
+    work += std::pow((1 << level) + 2.0 * r, 3);
+  });
+  if (work > kMaxDilationVoxels) {
+    throw std::runtime_error("dilating the map by the clearance margin would visit " +
+                             std::to_string(work) + " voxels, more than the limit of " +
+                             std::to_string(kMaxDilationVoxels));
+  }
   ForEachBlock(intervals, [&](const Eigen::Array3i& k, int level) {
     const int n = 1 << level;
     for (int z = std::max(0, k[2] - r); z <= std::min(65535, k[2] + n - 1 + r); ++z) {
@@ -165,6 +176,15 @@ VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals
   std::uint64_t start = 0;
   VoxelIntervals out;
   while (ia < na || ib < nb) {
+    // Outside both sets, equal intervals cancel: skip runs of them without the sweep (maps that
+    // changed a little are mostly such runs).
+    if (!in_a && !in_b) {
+      std::size_t i = ia / 2, j = ib / 2;
+      while (i < a.size() && j < b.size() && a[i] == b[j]) ++i, ++j;
+      ia = 2 * i;
+      ib = 2 * j;
+      if (ia >= na && ib >= nb) break;
+    }
     const std::uint64_t p = std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
     if (ia < na && endpoint(a, ia) == p) in_a = !in_a, ++ia;
     if (ib < nb && endpoint(b, ib) == p) in_b = !in_b, ++ib;
@@ -359,9 +379,7 @@ WorldState::UpdateResult WorldState::Publish(std::optional<OccupancyMap> map,
   return result;
 }
 
-WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, double resolution,
-                                                       bool binary, std::string_view data) {
-  DecodeResult decoded = DecodeOctomapMessage(id, resolution, binary, data, limits_);
+WorldState::UpdateResult WorldState::PublishDecoded(DecodeResult decoded) {
   if (!decoded.ok()) {
     UpdateResult result;
     result.error = std::move(decoded.error);
@@ -372,16 +390,13 @@ WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, doub
   return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
 }
 
+WorldState::UpdateResult WorldState::UpdateFromMessage(std::string_view id, double resolution,
+                                                       bool binary, std::string_view data) {
+  return PublishDecoded(DecodeOctomapMessage(id, resolution, binary, data, limits_));
+}
+
 WorldState::UpdateResult WorldState::UpdateFromFile(const std::string& path) {
-  DecodeResult decoded = ReadOctomapFile(path, limits_);
-  if (!decoded.ok()) {
-    UpdateResult result;
-    result.error = std::move(decoded.error);
-    result.version = current()->version();
-    result.decode_seconds = decoded.decode_seconds;
-    return result;
-  }
-  return Publish(std::move(decoded.map), std::nullopt, decoded.decode_seconds);
+  return PublishDecoded(ReadOctomapFile(path, limits_));
 }
 
 WorldState::UpdateResult WorldState::UpdateMap(OccupancyMap map) {
