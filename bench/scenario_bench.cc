@@ -142,6 +142,7 @@ struct ChangeRun {
   double apply_seconds = 0.0;
   bool repair_solved = false, rebuild_solved = false;
   std::optional<bool> repair_valid;
+  std::string repair_invalid_reason;
   std::size_t repair_checks = 0, rebuild_checks = 0;
 };
 
@@ -354,9 +355,10 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       c.repair_checks = r1.stats.collision_checks;
       if (r1.solved()) c.repair_seconds = c.apply_seconds + r1.stats.seconds;
       if (r1.solved() && !args.no_validate) {
-        c.repair_valid = planner::ValidatePath(r1.path, library.model(), checker2,
-                                               scenario.bounds.workspace)
-                             .valid;
+        const planner::ValidationReport v = planner::ValidatePath(
+            r1.path, library.model(), checker2, scenario.bounds.workspace);
+        c.repair_valid = v.valid;
+        c.repair_invalid_reason = v.reason;
       }
       repaired.reset();
       auto rebuilt = replay();
@@ -369,7 +371,10 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                          std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
                          " nodes and " + std::to_string(c.edges_marked) +
                          " edges re-opened; repair " + Time(c.repair_seconds, args.deadline_seconds) +
-                         ", rebuild " + Time(c.rebuild_seconds, args.deadline_seconds));
+                         ", rebuild " + Time(c.rebuild_seconds, args.deadline_seconds) +
+                         (c.repair_valid && !*c.repair_valid
+                              ? "; repaired path INVALID: " + c.repair_invalid_reason
+                              : ""));
       rep->changes.push_back(c);
     }
     fs::remove(rm_path);
@@ -655,6 +660,7 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"repair_collision_checks", c.repair_checks},
                           {"rebuild_collision_checks", c.rebuild_checks}};
       if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
+      if (!c.repair_invalid_reason.empty()) x["repair_invalid_reason"] = c.repair_invalid_reason;
       s["changes"].push_back(x);
     }
     for (const auto& o : r.ompl) {
