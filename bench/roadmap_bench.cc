@@ -108,6 +108,7 @@ void Register(const std::string& name) {
 
 int main(int argc, char** argv) {
   deformd::service::Register("plate-u-hole");
+  deformd::service::Register("plate-hinges");
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
