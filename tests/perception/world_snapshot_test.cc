@@ -48,7 +48,9 @@ TEST(WorldSnapshot, FirstSnapshotChangesEveryOccupiedVoxel) {
               1e-6 * stats.occupied_volume);
   EXPECT_NEAR(static_cast<double>(s->num_occupied_voxels()) * res * res * res,
               stats.occupied_volume, 1e-6 * stats.occupied_volume);
-  EXPECT_TRUE(s->map_occupied_bounds().isApprox(stats.occupied_bounds, 1e-9));
+  // OctoMap's coordinates are float; the snapshot's bounds come from exact keys.
+  EXPECT_LT((s->map_occupied_bounds().min() - stats.occupied_bounds.min()).norm(), 1e-5);
+  EXPECT_LT((s->map_occupied_bounds().max() - stats.occupied_bounds.max()).norm(), 1e-5);
 }
 
 TEST(WorldSnapshot, UnchangedMapYieldsNoChangeEvenWhenPrunedDifferently) {
