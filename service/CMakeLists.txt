@@ -1,6 +1,11 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_status.cc
   src/cli_version.cc
+  src/dds_entities.cc
+  src/dds_options.cc
+  src/dds_profiles.cc
+  src/serve.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC
@@ -14,3 +19,7 @@ deformd_library(deformd_service)
 add_executable(deformctl tools/deformctl_main.cc)
 target_link_libraries(deformctl PRIVATE deformd::service CLI11::CLI11)
 deformd_target_defaults(deformctl)
+
+add_executable(deformd tools/deformd_main.cc)
+target_link_libraries(deformd PRIVATE deformd::service CLI11::CLI11)
+deformd_target_defaults(deformd)

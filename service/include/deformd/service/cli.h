@@ -11,5 +11,6 @@ namespace deformd::service {
 // A user-facing failure: main prints "deformctl: <what>" and exits with `code`.
 
 void AddVersionCommand(CLI::App& app, int& exit_code);
+void AddStatusCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service

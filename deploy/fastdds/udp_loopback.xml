@@ -1,0 +1,69 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  deformd Fast DDS profile: UDPv4 on 127.0.0.1 only. Discovery goes unicast to the initial peers on
+  127.0.0.1 (no multicast), every socket is bound to the loopback interface, and Fast DDS's builtin
+  transports (which multicast on every interface) are off. For deformd, deformctl and ROS 2 nodes
+  (rmw_fastrtps_cpp) on the same host: export FASTRTPS_DEFAULT_PROFILES_FILE=.../udp_loopback.xml.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>deformd_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <!-- Large samples go as 64 KB fragments; big socket buffers keep bursts from dropping.
+             The kernel caps them at net.core.rmem_max / wmem_max. -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <!-- deformd asks for this profile by name and refuses to start without it. -->
+    <participant profile_name="deformd_participant" is_default_profile="true">
+      <rtps>
+        <name>deformd</name>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>deformd_udp_loopback</transport_id>
+        </userTransports>
+        <defaultUnicastLocatorList>
+          <locator>
+            <udpv4>
+              <address>127.0.0.1</address>
+            </udpv4>
+          </locator>
+        </defaultUnicastLocatorList>
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </metatrafficUnicastLocatorList>
+          <!-- No port: Fast DDS tries the well-known ports of the first participants of the domain. -->
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Repairs of lost fragments come after the next heartbeat: keep it short. -->
+    <data_writer profile_name="deformd_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
+  </profiles>
+</dds>

@@ -1,0 +1,298 @@
+// RAII owners of Fast DDS entities: participant, topic, writer (with its publisher) and reader
+// (with its subscriber and a listener that only queues samples). Each owns its entity uniquely and
+// deletes it in its destructor; a constructor that fails half-way leaves nothing behind.
+//
+// Lifetime rule: a Topic, Writer or Reader must be destroyed before the Participant it was made
+// from, and a Writer/Reader before its Topic. Declare them in that order (participant first) in the
+// owning class and C++ destroys them in the right one. Breaking the rule aborts with a message.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+
+#include "deformd/service/bounded_queue.h"
+
+namespace deformd::service {
+
+/// Largest domain id whose well-known UDP ports still fit in 16 bits (RTPS port mapping).
+inline constexpr std::uint32_t kMaxDomainId = 232;
+
+/// QoS of one endpoint, on top of the loaded profile's defaults (which set heartbeat timing).
+struct EndpointQos {
+  bool reliable = true;
+  bool transient_local = false;
+  /// KEEP_LAST depth; 0 means KEEP_ALL.
+  std::int32_t depth = 1;
+  /// Writers only: send from Fast DDS's own thread (the safe mode for large fragmented samples).
+  bool asynchronous = false;
+};
+
+/// What happens when a reader's queue is full: refuse the new sample (counted as refused) or make
+/// room by dropping the oldest (counted as dropped; for "latest wins" topics).
+enum class QueueOverflow { kRefuseNew, kDropOldest };
+
+namespace internal {
+struct ParticipantDeleter {
+  void operator()(eprosima::fastdds::dds::DomainParticipant* participant) const;
+};
+struct TopicDeleter {
+  eprosima::fastdds::dds::DomainParticipant* participant;
+  void operator()(eprosima::fastdds::dds::Topic* topic) const;
+};
+struct PublisherDeleter {
+  eprosima::fastdds::dds::DomainParticipant* participant;
+  void operator()(eprosima::fastdds::dds::Publisher* publisher) const;
+};
+struct DataWriterDeleter {
+  eprosima::fastdds::dds::Publisher* publisher;
+  void operator()(eprosima::fastdds::dds::DataWriter* writer) const;
+};
+struct SubscriberDeleter {
+  eprosima::fastdds::dds::DomainParticipant* participant;
+  void operator()(eprosima::fastdds::dds::Subscriber* subscriber) const;
+};
+struct DataReaderDeleter {
+  eprosima::fastdds::dds::Subscriber* subscriber;
+  void operator()(eprosima::fastdds::dds::DataReader* reader) const;
+};
+
+using TopicPtr = std::unique_ptr<eprosima::fastdds::dds::Topic, TopicDeleter>;
+using PublisherPtr = std::unique_ptr<eprosima::fastdds::dds::Publisher, PublisherDeleter>;
+using DataWriterPtr = std::unique_ptr<eprosima::fastdds::dds::DataWriter, DataWriterDeleter>;
+using SubscriberPtr = std::unique_ptr<eprosima::fastdds::dds::Subscriber, SubscriberDeleter>;
+using DataReaderPtr = std::unique_ptr<eprosima::fastdds::dds::DataReader, DataReaderDeleter>;
+
+/// Registers `type` (no-op when already registered) and creates the topic.
+/// @throws std::runtime_error naming the topic when Fast DDS refuses.
+TopicPtr MakeTopic(eprosima::fastdds::dds::DomainParticipant& participant,
+                   eprosima::fastdds::dds::TypeSupport type, const std::string& name);
+/// Creates a publisher and, on it, a writer on `topic` with the profile's defaults plus `qos`.
+/// @throws std::runtime_error naming the topic when Fast DDS refuses.
+std::pair<PublisherPtr, DataWriterPtr> MakeWriter(
+    eprosima::fastdds::dds::DomainParticipant& participant, eprosima::fastdds::dds::Topic& topic,
+    const EndpointQos& qos);
+/// Creates a subscriber and, on it, a reader on `topic` calling `listener` for data.
+/// @throws std::runtime_error naming the topic when Fast DDS refuses.
+std::pair<SubscriberPtr, DataReaderPtr> MakeReader(
+    eprosima::fastdds::dds::DomainParticipant& participant, eprosima::fastdds::dds::Topic& topic,
+    const EndpointQos& qos, eprosima::fastdds::dds::DataReaderListener* listener);
+/// Polls `count()` every few milliseconds until it reaches `n` or `timeout` passes.
+template <typename Count>
+bool WaitUntilCount(Count count, int n, std::chrono::milliseconds timeout);
+}  // namespace internal
+
+/// A DomainParticipant made from the loaded deformd profile (see dds_profiles.h). Move-only.
+class Participant {
+ public:
+  /// Creates a participant on `domain_id` named `name` (shown by discovery tools).
+  /// @pre A deformd profile is loaded (LoadProfiles). @throws std::runtime_error when no deformd
+  ///   profile is loaded (saying how to load one), when domain_id > 232, or when Fast DDS refuses.
+  Participant(std::uint32_t domain_id, const std::string& name);
+
+  eprosima::fastdds::dds::DomainParticipant& get() const { return *participant_; }
+  std::uint32_t domain_id() const { return domain_id_; }
+
+ private:
+  std::unique_ptr<eprosima::fastdds::dds::DomainParticipant, internal::ParticipantDeleter>
+      participant_;
+  std::uint32_t domain_id_;
+};
+
+/// A topic of the fastddsgen type `PubSubType` (e.g. octomap_msgs::msg::OctomapPubSubType), whose
+/// registered name is the ROS 2 one. A participant may hold one Topic per name.
+template <typename PubSubType>
+class Topic {
+ public:
+  using Data = typename PubSubType::type;
+
+  /// @throws std::runtime_error naming the topic when Fast DDS refuses.
+  Topic(Participant& participant, const std::string& name)
+      : participant_(&participant.get()),
+        topic_(internal::MakeTopic(participant.get(),
+                                   eprosima::fastdds::dds::TypeSupport(new PubSubType()), name)) {}
+
+  eprosima::fastdds::dds::Topic& get() const { return *topic_; }
+  eprosima::fastdds::dds::DomainParticipant& participant() const { return *participant_; }
+  std::string name() const { return topic_->get_name(); }
+  std::string type_name() const { return topic_->get_type_name(); }
+
+ private:
+  eprosima::fastdds::dds::DomainParticipant* participant_;
+  internal::TopicPtr topic_;
+};
+
+/// A DataWriter on its own Publisher.
+template <typename PubSubType>
+class Writer {
+ public:
+  using Data = typename PubSubType::type;
+
+  /// @throws std::runtime_error naming the topic when Fast DDS refuses.
+  Writer(Topic<PubSubType>& topic, const EndpointQos& qos) {
+    auto [publisher, writer] = internal::MakeWriter(topic.participant(), topic.get(), qos);
+    publisher_ = std::move(publisher);
+    writer_ = std::move(writer);
+  }
+
+  /// Publishes one sample. @return false when Fast DDS refuses (e.g. history full past blocking).
+  bool Write(const Data& sample) { return writer_->write(const_cast<Data*>(&sample)); }
+
+  /// Publishes one sample with `params` (related_sample_identity for replies); on return
+  /// params.sample_identity() is the identity the sample went out with.
+  bool Write(const Data& sample, eprosima::fastrtps::rtps::WriteParams& params) {
+    return writer_->write(const_cast<Data*>(&sample), params);
+  }
+
+  /// Waits until at least `n` readers are matched. Safety net only: returns false on `timeout`.
+  bool WaitForReaders(int n, std::chrono::milliseconds timeout) const {
+    return internal::WaitUntilCount([this] { return matched_readers(); }, n, timeout);
+  }
+
+  /// Waits until every matched reliable reader acknowledged every sample written so far.
+  bool WaitForAcknowledgments(std::chrono::milliseconds timeout) const {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+    eprosima::fastrtps::Duration_t t(static_cast<std::int32_t>(ns / 1000000000),
+                                     static_cast<std::uint32_t>(ns % 1000000000));
+    return writer_->wait_for_acknowledgments(t) == ReturnOk();
+  }
+
+  int matched_readers() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+
+  const eprosima::fastrtps::rtps::GUID_t& guid() const { return writer_->guid(); }
+
+ private:
+  static eprosima::fastrtps::types::ReturnCode_t ReturnOk() {
+    return eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+  internal::PublisherPtr publisher_;
+  internal::DataWriterPtr writer_;  // After publisher_: destroyed first.
+};
+
+/// A sample as a reader received it, with the identities a ROS 2 style service needs.
+template <typename Data>
+struct Received {
+  Data data;
+  /// The writer GUID and sequence number the sample was written with.
+  eprosima::fastrtps::rtps::SampleIdentity sample_identity;
+  /// For replies: the identity of the request it answers (unknown for plain topics).
+  eprosima::fastrtps::rtps::SampleIdentity related_sample_identity;
+  eprosima::fastrtps::rtps::Time_t source_timestamp;
+};
+
+/// A DataReader on its own Subscriber whose listener only takes samples and moves them onto a
+/// bounded queue; the owner's thread pops them from queue(). No other work runs in the callback.
+template <typename PubSubType>
+class Reader {
+ public:
+  using Data = typename PubSubType::type;
+
+  /// @pre queue_capacity > 0. @throws std::runtime_error naming the topic when Fast DDS refuses,
+  ///   std::invalid_argument when queue_capacity is 0.
+  Reader(Topic<PubSubType>& topic, const EndpointQos& qos, std::size_t queue_capacity,
+         QueueOverflow overflow)
+      : queue_(std::make_unique<BoundedQueue<Received<Data>>>(queue_capacity)),
+        listener_(std::make_unique<QueueingListener>(*queue_, overflow)) {
+    auto [subscriber, reader] =
+        internal::MakeReader(topic.participant(), topic.get(), qos, listener_.get());
+    subscriber_ = std::move(subscriber);
+    reader_ = std::move(reader);
+  }
+
+  ~Reader() {
+    // The reader goes first (member order), so no callback can reach the listener or the queue
+    // after they are gone; closing first wakes a consumer blocked in Pop.
+    if (queue_) {
+      queue_->Close();
+    }
+  }
+  Reader(Reader&&) noexcept = default;
+  Reader& operator=(Reader&&) noexcept = default;
+
+  BoundedQueue<Received<Data>>& queue() { return *queue_; }
+
+  /// Waits until at least `n` writers are matched. Safety net only: returns false on `timeout`.
+  bool WaitForWriters(int n, std::chrono::milliseconds timeout) const {
+    return internal::WaitUntilCount([this] { return matched_writers(); }, n, timeout);
+  }
+
+  int matched_writers() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+
+  const eprosima::fastrtps::rtps::GUID_t& guid() const { return reader_->guid(); }
+
+ private:
+  class QueueingListener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    QueueingListener(BoundedQueue<Received<Data>>& queue, QueueOverflow overflow)
+        : queue_(queue), overflow_(overflow) {}
+
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+      Received<Data> received;
+      eprosima::fastdds::dds::SampleInfo info;
+      while (reader->take_next_sample(&received.data, &info) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) {
+          continue;  // Disposal or unregistration: no sample to hand over.
+        }
+        received.sample_identity = info.sample_identity;
+        received.related_sample_identity = info.related_sample_identity;
+        received.source_timestamp = info.source_timestamp;
+        if (overflow_ == QueueOverflow::kDropOldest) {
+          queue_.PushDropOldest(std::move(received));
+        } else {
+          queue_.TryPush(std::move(received));
+        }
+        received = Received<Data>();
+      }
+    }
+
+   private:
+    BoundedQueue<Received<Data>>& queue_;
+    const QueueOverflow overflow_;
+  };
+
+  // Order matters: the reader is destroyed first, then the subscriber, then listener and queue.
+  std::unique_ptr<BoundedQueue<Received<Data>>> queue_;
+  std::unique_ptr<QueueingListener> listener_;
+  internal::SubscriberPtr subscriber_;
+  internal::DataReaderPtr reader_;
+};
+
+template <typename Count>
+bool internal::WaitUntilCount(Count count, int n, std::chrono::milliseconds timeout) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (count() < n) {
+    if (std::chrono::steady_clock::now() >= until) {
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+}  // namespace deformd::service

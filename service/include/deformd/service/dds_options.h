@@ -1,0 +1,25 @@
+// The command-line options every DDS-facing command shares (deformd serve, deformctl status, ...):
+// which Fast DDS profile file to load and which DDS domain to join.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace deformd::service {
+
+struct DdsOptions {
+  /// Fast DDS profile file; empty: the one FASTRTPS_DEFAULT_PROFILES_FILE names.
+  std::string profile;
+  /// DDS domain id, 0..232 (ROS_DOMAIN_ID when set).
+  std::uint32_t domain_id = 0;
+};
+
+/// Adds --profile (default $FASTRTPS_DEFAULT_PROFILES_FILE) and --domain (default $ROS_DOMAIN_ID,
+/// else 0) to `cmd`, with help text and range checks.
+void AddDdsOptions(CLI::App& cmd, DdsOptions& options);
+
+}  // namespace deformd::service

@@ -1,0 +1,38 @@
+// The deformd daemon's main loop: joins a DDS domain through a deformd profile, publishes the
+// status heartbeat on rt/deformd/status, and ends cleanly on SIGINT/SIGTERM or after a set time.
+// (Planning endpoints come with the service issue; today the heartbeat says planning is absent.)
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "deformd/msg/ServiceStatus.h"
+
+namespace deformd::service {
+
+struct ServeOptions {
+  /// Fast DDS profile file (deploy/fastdds/*.xml); empty: FASTRTPS_DEFAULT_PROFILES_FILE.
+  std::string profile;
+  std::uint32_t domain_id = 0;
+  /// Stop by itself after this long, s; 0: run until SIGINT or SIGTERM.
+  double run_for_s = 0.0;
+  /// Time between two heartbeats, s.
+  double status_period_s = 1.0;
+};
+
+/// Blocks SIGINT and SIGTERM in the calling thread and in every thread it starts later, so that
+/// Serve can wait for them synchronously. Call first thing in main, before any thread exists.
+void BlockStopSignals();
+
+/// Runs the daemon until SIGINT/SIGTERM (needs BlockStopSignals first) or run_for_s.
+/// @return the process exit code: 0 after a clean stop.
+/// @throws std::runtime_error for bad options (saying which), a missing profile, or DDS failure.
+int Serve(const ServeOptions& options);
+
+/// Checks the options; @throws std::runtime_error naming the option that is wrong.
+void ValidateServeOptions(const ServeOptions& options);
+
+/// One line per field, for people.
+std::string FormatStatus(const deformd::msg::ServiceStatus& status);
+
+}  // namespace deformd::service

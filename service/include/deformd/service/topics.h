@@ -1,0 +1,32 @@
+// deformd's DDS endpoints: ROS 2 topic names ("rt/" topics, "rq/"+"rr/" service pairs, as
+// rmw_fastrtps maps them) and the QoS each uses (DESIGN.md §7). Server and clients both use these.
+#pragma once
+
+#include "deformd/service/dds_entities.h"
+
+namespace deformd::service {
+
+/// OctoMaps in, as octomap_server publishes them: octomap_msgs::msg::dds_::Octomap_.
+inline constexpr const char* kOctomapTopic = "rt/octomap_binary";
+/// The planning service (ROS 2 service "deformd/plan"): deformd::srv::dds_::Plan_Request_ and
+/// Plan_Response_, replies matched to requests by DDS sample identity.
+inline constexpr const char* kPlanRequestTopic = "rq/deformd/planRequest";
+inline constexpr const char* kPlanReplyTopic = "rr/deformd/planReply";
+/// deformd's own trajectory stream: deformd::msg::dds_::TrajectoryChunk_.
+inline constexpr const char* kTrajectoryTopic = "rt/deformd/trajectory";
+/// The same trajectory for ros2_control: trajectory_msgs::msg::dds_::JointTrajectory_.
+inline constexpr const char* kJointTrajectoryTopic = "rt/deformd/joint_trajectory";
+/// The heartbeat: deformd::msg::dds_::ServiceStatus_.
+inline constexpr const char* kStatusTopic = "rt/deformd/status";
+
+/// octomap_server's latched map: RELIABLE, TRANSIENT_LOCAL, depth 1. Asynchronous writes, since a
+/// map is far larger than one datagram.
+inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
+/// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
+inline constexpr EndpointQos kServiceQos{true, false, 10, false};
+/// Trajectory streams: RELIABLE, VOLATILE, keep all so no chunk of a stream is overwritten.
+inline constexpr EndpointQos kTrajectoryQos{true, false, 0, false};
+/// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
+inline constexpr EndpointQos kStatusQos{true, true, 1, false};
+
+}  // namespace deformd::service

@@ -1,0 +1,140 @@
+#include "deformd/service/dds_entities.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+#include "deformd/service/dds_profiles.h"
+
+namespace deformd::service {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+// A delete that fails means an entity outlived its parent: a broken ownership invariant in our
+// code, not a user error, so it stops the process with a message rather than leak or dangle.
+void CheckDeleted(ReturnCode_t rc, const char* what) {
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    std::fprintf(stderr,
+                 "deformd: internal error: Fast DDS refused to delete a %s (code %u); an entity "
+                 "made from it is still alive\n",
+                 what, static_cast<unsigned>(rc()));
+    std::abort();
+  }
+}
+
+void ApplyCommon(const EndpointQos& qos, dds::ReliabilityQosPolicy& reliability,
+                 dds::DurabilityQosPolicy& durability, dds::HistoryQosPolicy& history) {
+  reliability.kind = qos.reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
+  durability.kind =
+      qos.transient_local ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
+  if (qos.depth > 0) {
+    history.kind = dds::KEEP_LAST_HISTORY_QOS;
+    history.depth = qos.depth;
+  } else {
+    history.kind = dds::KEEP_ALL_HISTORY_QOS;
+  }
+}
+
+}  // namespace
+
+namespace internal {
+
+void ParticipantDeleter::operator()(dds::DomainParticipant* participant) const {
+  CheckDeleted(dds::DomainParticipantFactory::get_instance()->delete_participant(participant),
+               "participant");
+}
+void TopicDeleter::operator()(dds::Topic* topic) const {
+  CheckDeleted(participant->delete_topic(topic), "topic");
+}
+void PublisherDeleter::operator()(dds::Publisher* publisher) const {
+  CheckDeleted(participant->delete_publisher(publisher), "publisher");
+}
+void DataWriterDeleter::operator()(dds::DataWriter* writer) const {
+  CheckDeleted(publisher->delete_datawriter(writer), "data writer");
+}
+void SubscriberDeleter::operator()(dds::Subscriber* subscriber) const {
+  CheckDeleted(participant->delete_subscriber(subscriber), "subscriber");
+}
+void DataReaderDeleter::operator()(dds::DataReader* reader) const {
+  CheckDeleted(subscriber->delete_datareader(reader), "data reader");
+}
+
+TopicPtr MakeTopic(dds::DomainParticipant& participant, dds::TypeSupport type,
+                   const std::string& name) {
+  const std::string type_name = type.get_type_name();
+  if (type.register_type(&participant) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("Fast DDS could not register type " + type_name + " for topic " +
+                             name);
+  }
+  TopicPtr topic(participant.create_topic(name, type_name, dds::TOPIC_QOS_DEFAULT),
+                 TopicDeleter{&participant});
+  if (!topic) {
+    throw std::runtime_error("Fast DDS could not create topic " + name + " of type " + type_name +
+                             " (a participant holds one topic per name)");
+  }
+  return topic;
+}
+
+std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& participant,
+                                                  dds::Topic& topic, const EndpointQos& qos) {
+  PublisherPtr publisher(participant.create_publisher(dds::PUBLISHER_QOS_DEFAULT),
+                         PublisherDeleter{&participant});
+  if (!publisher) {
+    throw std::runtime_error("Fast DDS could not create a publisher for " + topic.get_name());
+  }
+  dds::DataWriterQos writer_qos = publisher->get_default_datawriter_qos();
+  ApplyCommon(qos, writer_qos.reliability(), writer_qos.durability(), writer_qos.history());
+  writer_qos.publish_mode().kind =
+      qos.asynchronous ? dds::ASYNCHRONOUS_PUBLISH_MODE : dds::SYNCHRONOUS_PUBLISH_MODE;
+  DataWriterPtr writer(publisher->create_datawriter(&topic, writer_qos),
+                       DataWriterDeleter{publisher.get()});
+  if (!writer) {
+    throw std::runtime_error("Fast DDS could not create a writer on " + topic.get_name());
+  }
+  return {std::move(publisher), std::move(writer)};
+}
+
+std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& participant,
+                                                   dds::Topic& topic, const EndpointQos& qos,
+                                                   dds::DataReaderListener* listener) {
+  SubscriberPtr subscriber(participant.create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT),
+                           SubscriberDeleter{&participant});
+  if (!subscriber) {
+    throw std::runtime_error("Fast DDS could not create a subscriber for " + topic.get_name());
+  }
+  dds::DataReaderQos reader_qos = subscriber->get_default_datareader_qos();
+  ApplyCommon(qos, reader_qos.reliability(), reader_qos.durability(), reader_qos.history());
+  DataReaderPtr reader(
+      subscriber->create_datareader(&topic, reader_qos, listener,
+                                    dds::StatusMask::data_available()),
+      DataReaderDeleter{subscriber.get()});
+  if (!reader) {
+    throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
+  }
+  return {std::move(subscriber), std::move(reader)};
+}
+
+}  // namespace internal
+
+Participant::Participant(std::uint32_t domain_id, const std::string& name)
+    : domain_id_(domain_id) {
+  if (domain_id > kMaxDomainId) {
+    throw std::runtime_error("DDS domain id " + std::to_string(domain_id) +
+                             " is out of range: use 0.." + std::to_string(kMaxDomainId));
+  }
+  dds::DomainParticipantQos qos = DeformdParticipantQos();  // Throws without a deformd profile.
+  qos.name(name);
+  participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<dds::DomainId_t>(domain_id), qos));
+  if (!participant_) {
+    throw std::runtime_error("Fast DDS could not create a participant on domain " +
+                             std::to_string(domain_id) + " (see its error above)");
+  }
+}
+
+}  // namespace deformd::service

@@ -1,0 +1,23 @@
+#include "deformd/service/dds_options.h"
+
+#include <CLI/CLI.hpp>
+
+#include "deformd/service/dds_entities.h"
+#include "deformd/service/dds_profiles.h"
+
+namespace deformd::service {
+
+void AddDdsOptions(CLI::App& cmd, DdsOptions& options) {
+  cmd.add_option("--profile", options.profile,
+                 "Fast DDS XML profile file: deploy/fastdds/udp_loopback.xml (UDP on 127.0.0.1) "
+                 "or deploy/fastdds/shm.xml (shared memory). Default: $FASTRTPS_DEFAULT_PROFILES_FILE")
+      ->envname(kProfilesEnvVar)
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--domain", options.domain_id,
+                 "DDS domain id (ROS_DOMAIN_ID of the ROS 2 nodes to talk to), 0..232. "
+                 "Default: $ROS_DOMAIN_ID, else 0")
+      ->envname("ROS_DOMAIN_ID")
+      ->check(CLI::Range(0u, kMaxDomainId));
+}
+
+}  // namespace deformd::service

@@ -1,0 +1,183 @@
+#include "deformd/service/serve.h"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "deformd/msg/ServiceStatusPubSubTypes.h"
+#include "deformd/service/dds_entities.h"
+#include "deformd/service/dds_profiles.h"
+#include "deformd/service/topics.h"
+#include "deformd/service/version.h"
+
+namespace deformd::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+sigset_t StopSignalSet() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+builtin_interfaces::msg::Time NowStamp() {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch())
+                      .count();
+  builtin_interfaces::msg::Time t;
+  t.sec(static_cast<std::int32_t>(ns / 1000000000));
+  t.nanosec(static_cast<std::uint32_t>(ns % 1000000000));
+  return t;
+}
+
+// Waits up to `timeout` for SIGINT/SIGTERM. @return the signal, or 0 when the time ran out.
+int WaitForStopSignal(std::chrono::nanoseconds timeout) {
+  const sigset_t set = StopSignalSet();
+  if (timeout.count() < 0) {
+    timeout = std::chrono::nanoseconds(0);
+  }
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(timeout.count() / 1000000000);
+  ts.tv_nsec = static_cast<long>(timeout.count() % 1000000000);
+  for (;;) {
+    const int sig = sigtimedwait(&set, nullptr, &ts);
+    if (sig > 0) {
+      return sig;
+    }
+    if (errno == EAGAIN) {
+      return 0;
+    }
+    if (errno != EINTR) {
+      throw std::runtime_error(std::string("waiting for signals failed: ") + std::strerror(errno));
+    }
+  }
+}
+
+}  // namespace
+
+void BlockStopSignals() {
+  const sigset_t set = StopSignalSet();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+void ValidateServeOptions(const ServeOptions& options) {
+  if (!std::isfinite(options.run_for_s) || options.run_for_s < 0.0) {
+    throw std::runtime_error("--run-for must be a number of seconds >= 0 (0: until stopped)");
+  }
+  if (!std::isfinite(options.status_period_s) || options.status_period_s < 0.01 ||
+      options.status_period_s > 3600.0) {
+    throw std::runtime_error("--status-period must be between 0.01 and 3600 seconds");
+  }
+  if (options.domain_id > kMaxDomainId) {
+    throw std::runtime_error("--domain must be between 0 and " + std::to_string(kMaxDomainId));
+  }
+}
+
+int Serve(const ServeOptions& options) {
+  ValidateServeOptions(options);
+  LoadProfiles(options.profile);
+
+  const auto start = Clock::now();
+  Participant participant(options.domain_id, "deformd");
+  Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
+  Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, kStatusQos);
+
+  std::cout << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
+            << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
+  if (options.run_for_s > 0.0) {
+    std::cout << " for " << options.run_for_s << " s\n";
+  } else {
+    std::cout << " until SIGINT or SIGTERM\n";
+  }
+  std::cout << "deformd: planning is not available yet (no planner is connected)" << std::endl;
+
+  deformd::msg::ServiceStatus status;
+  status.version(kVersion);
+  status.header().frame_id("world");
+  std::uint64_t heartbeats = 0;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(options.status_period_s));
+  const auto stop_at =
+      start + std::chrono::duration_cast<Clock::duration>(
+                  std::chrono::duration<double>(options.run_for_s));
+  auto next = start;
+  int stop_signal = 0;
+  for (;;) {
+    const auto now = Clock::now();
+    if (options.run_for_s > 0.0 && now >= stop_at) {
+      break;
+    }
+    if (now >= next) {
+      status.header().stamp(NowStamp());
+      status.state("serving; planning not available");
+      status.uptime_s(std::chrono::duration<double>(now - start).count());
+      if (!status_writer.Write(status)) {
+        std::cerr << "deformd: warning: could not publish a heartbeat\n";
+      }
+      ++heartbeats;
+      while (next <= now) {
+        next += period;  // Absolute schedule: no drift, no burst after a stall.
+      }
+    }
+    auto wake = next;
+    if (options.run_for_s > 0.0 && stop_at < wake) {
+      wake = stop_at;
+    }
+    stop_signal = WaitForStopSignal(wake - Clock::now());
+    if (stop_signal != 0) {
+      break;
+    }
+  }
+
+  // A last heartbeat says we are going, so a watcher does not wait for a lease to expire.
+  status.header().stamp(NowStamp());
+  status.state("stopping");
+  status.uptime_s(std::chrono::duration<double>(Clock::now() - start).count());
+  status_writer.Write(status);
+  status_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
+  std::cout << "deformd: stopping ("
+            << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over") << ") after "
+            << heartbeats << " heartbeats" << std::endl;
+  return 0;
+}
+
+std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "deformd " << s.version() << ": " << s.state() << "\n";
+  out << "  uptime          " << s.uptime_s() << " s\n";
+  if (s.has_map()) {
+    out << "  map             version " << s.map_version() << ", " << s.map_age_s() << " s old\n";
+  } else {
+    out << "  map             none yet\n";
+  }
+  if (!s.last_map_error().empty()) {
+    out << "  last map error  " << s.last_map_error() << "\n";
+  }
+  out << "  objects         " << s.objects().size() << "\n";
+  for (const auto& o : s.objects()) {
+    out << "    " << o.object_id() << ": library " << o.library_deformations()
+        << " deformations / " << o.library_edges() << " edges, roadmap " << o.roadmap_nodes()
+        << " nodes / " << o.roadmap_edges() << " edges\n";
+  }
+  out << "  queue           " << s.queue_depth() << " of " << s.queue_capacity() << "\n";
+  out << "  requests        " << s.requests_received() << " received, " << s.replies_sent()
+      << " answered\n";
+  out << "  reply latency   p50 " << s.latency_p50_ms() << " ms, p99 " << s.latency_p99_ms()
+      << " ms\n";
+  return out.str();
+}
+
+}  // namespace deformd::service
