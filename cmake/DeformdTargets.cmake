@@ -18,18 +18,33 @@ function(deformd_library target)
   endif()
 endfunction()
 
-# deformd_add_test(NAME name SOURCES a.cc ... LIBS lib ... LABELS unit|integration [TIMEOUT s])
+# deformd_add_test(NAME name SOURCES a.cc ... LIBS lib ... LABELS unit|integration [TIMEOUT s]
+#                  [PROFILES udp_loopback shm])
+# With PROFILES, the test runs once per Fast DDS profile of deploy/fastdds/ (ctest names
+# name_udp_loopback, name_shm), with FASTRTPS_DEFAULT_PROFILES_FILE naming that profile.
 function(deformd_add_test)
-  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   deformd_target_defaults(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${T_NAME} PRIVATE
     DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEFORMD_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-  add_test(NAME ${T_NAME} COMMAND ${T_NAME})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
-  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  if(T_PROFILES)
+    foreach(profile IN LISTS T_PROFILES)
+      set(file ${PROJECT_SOURCE_DIR}/deploy/fastdds/${profile}.xml)
+      if(NOT EXISTS ${file})
+        message(FATAL_ERROR "deformd_add_test(${T_NAME}): no Fast DDS profile ${file}")
+      endif()
+      add_test(NAME ${T_NAME}_${profile} COMMAND ${T_NAME})
+      set_tests_properties(${T_NAME}_${profile} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+        ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${file}")
+    endforeach()
+  else()
+    add_test(NAME ${T_NAME} COMMAND ${T_NAME})
+    set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  endif()
 endfunction()

@@ -1,1 +1,24 @@
-# service unit tests
+# service tests. DDS tests take their domain id from tests/integration/domain_ids.h; those with
+# PROFILES run once per Fast DDS profile of deploy/fastdds/.
+set(DEFORMD_TEST_HELPERS ${PROJECT_SOURCE_DIR}/tests/integration)
+
+deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
+  LIBS deformd::service LABELS unit)
+
+deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
+  LIBS deformd::idl LABELS unit)
+target_include_directories(service_ros2_wire_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
+  LIBS deformd::service LABELS unit)
+target_include_directories(service_dds_profiles_test PRIVATE ${DEFORMD_TEST_HELPERS})
+set_tests_properties(service_dds_profiles_test PROPERTIES
+  ENVIRONMENT_MODIFICATION "FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+
+deformd_add_test(NAME service_dds_entities_test SOURCES dds_entities_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_dds_entities_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_HELPERS})

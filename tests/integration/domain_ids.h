@@ -1,0 +1,26 @@
+// The one place DDS domain ids of tests, benchmarks and the demo are handed out, so that tests
+// running side by side (ctest -j) never see each other's participants. Ranges per issue:
+//   10-29  foundation (this issue): profiles, sockets, round trips, serve/status, the demo
+//   30-69  the service issue (plan requests, maps, streams, many clients)
+//   70-89  benchmarks
+// deploy/demo.sh uses kDemo (20); keep the number there in step with this file.
+#pragma once
+
+#include <cstdint>
+
+namespace deformd::testing {
+
+inline constexpr std::uint32_t kLoopbackSocketsUdp = 10;
+inline constexpr std::uint32_t kLoopbackSocketsShm = 11;
+inline constexpr std::uint32_t kOctomapRoundTripUdp = 12;
+inline constexpr std::uint32_t kOctomapRoundTripShm = 13;
+inline constexpr std::uint32_t kServeStatusUdp = 14;
+inline constexpr std::uint32_t kServeStatusShm = 15;
+inline constexpr std::uint32_t kDdsEntitiesUdp = 16;
+inline constexpr std::uint32_t kDdsEntitiesShm = 17;
+inline constexpr std::uint32_t kDdsProfiles = 18;
+inline constexpr std::uint32_t kDemo = 20;
+/// Nothing ever serves here: for tests of what clients say when no deformd answers.
+inline constexpr std::uint32_t kNobodyServes = 29;
+
+}  // namespace deformd::testing
