@@ -64,9 +64,9 @@ void DataReaderDeleter::operator()(dds::DataReader* reader) const {
   CheckDeleted(subscriber->delete_datareader(reader), "data reader");
 }
 
-TopicPtr MakeTopic(dds::DomainParticipant& participant, dds::TypeSupport type,
+TopicPtr MakeTopic(dds::DomainParticipant& participant, const dds::TypeSupport& type,
                    const std::string& name) {
-  const std::string type_name = type.get_type_name();
+  const std::string& type_name = type.get_type_name();
   if (type.register_type(&participant) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("Fast DDS could not register type " + type_name + " for topic " +
                              name);

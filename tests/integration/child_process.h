@@ -31,6 +31,7 @@ class ChildProcess {
   explicit ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_path = "",
                         const std::string& stderr_path = "") {
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) {
       args.push_back(const_cast<char*>(a.c_str()));
     }

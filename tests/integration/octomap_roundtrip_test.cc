@@ -76,7 +76,7 @@ TEST(OctomapRoundTrip, LargeOctomapAndSmallMessageFromAnotherProcessArriveByteFo
 
 // The profiles promise 8 MB messages (the SHM segment is sized for them).
 TEST(OctomapRoundTrip, EightMegabyteOctomapArrivesByteForByte) {
-  ExpectRoundTrip(8 * 1000 * 1000);
+  ExpectRoundTrip(std::size_t{8} * 1000 * 1000);
 }
 
 }  // namespace

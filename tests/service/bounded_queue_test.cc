@@ -72,6 +72,7 @@ TEST(BoundedQueue, EveryItemReachesExactlyOneConsumer) {
   std::atomic<long long> sum{0};
   std::atomic<int> count{0};
   std::vector<std::thread> consumers;
+  consumers.reserve(3);
   for (int c = 0; c < 3; ++c) {
     consumers.emplace_back([&] {
       while (auto item = q.Pop()) {

@@ -82,7 +82,7 @@ using DataReaderPtr = std::unique_ptr<eprosima::fastdds::dds::DataReader, DataRe
 /// Registers `type` (no-op when already registered) and creates the topic.
 /// @throws std::runtime_error naming the topic when Fast DDS refuses.
 TopicPtr MakeTopic(eprosima::fastdds::dds::DomainParticipant& participant,
-                   eprosima::fastdds::dds::TypeSupport type, const std::string& name);
+                   const eprosima::fastdds::dds::TypeSupport& type, const std::string& name);
 /// Creates a publisher and, on it, a writer on `topic` with the profile's defaults plus `qos`.
 /// @throws std::runtime_error naming the topic when Fast DDS refuses.
 std::pair<PublisherPtr, DataWriterPtr> MakeWriter(
