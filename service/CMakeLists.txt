@@ -1,10 +1,12 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_solve.cc
   src/cli_status.cc
   src/cli_version.cc
   src/dds_entities.cc
   src/dds_options.cc
   src/dds_profiles.cc
+  src/object_file.cc
   src/serve.cc
 )
 add_library(deformd::service ALIAS deformd_service)

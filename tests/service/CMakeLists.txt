@@ -22,3 +22,6 @@ target_include_directories(service_dds_entities_test PRIVATE ${DEFORMD_TEST_HELP
 deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
 target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
+                 LIBS deformd::service LABELS unit)
