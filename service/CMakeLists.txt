@@ -1,12 +1,17 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 add_library(deformd_service
+  src/cli_plan.cc
   src/cli_solve.cc
+  src/client.cc
   src/cli_status.cc
   src/cli_version.cc
+  src/config.cc
   src/dds_entities.cc
   src/dds_options.cc
   src/dds_profiles.cc
   src/object_file.cc
+  src/plan_request.cc
+  src/plan_service.cc
   src/serve.cc
 )
 add_library(deformd::service ALIAS deformd_service)

@@ -7,15 +7,20 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <iomanip>
+#include <memory>
+#include <optional>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
+#include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/plan_service.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/version.h"
 
@@ -65,6 +70,25 @@ int WaitForStopSignal(std::chrono::nanoseconds timeout) {
   }
 }
 
+// Libraries cannot be loaded or built yet (no planner is connected); say so, and refuse to start
+// when a library is missing and the configuration does not allow building it.
+void CheckLibraries(const ServiceConfig& config) {
+  for (std::size_t i = 0; i < config.objects.size(); ++i) {
+    const ObjectConfig& o = config.objects[i];
+    const bool present = std::filesystem::exists(o.library);
+    if (!present && !o.build_missing_library) {
+      throw std::runtime_error("objects[" + std::to_string(i) + "] '" + o.id + "': library file " +
+                               o.library +
+                               " does not exist and build_missing_library is false");
+    }
+    std::cout << "deformd: object '" << o.id << "' (" << planner::ModelTypeName(o.spec.type)
+              << "): library " << o.library
+              << (present ? " present; loading libraries is not available yet"
+                          : " missing; building libraries is not available yet")
+              << std::endl;
+  }
+}
+
 }  // namespace
 
 void BlockStopSignals() {
@@ -85,14 +109,30 @@ void ValidateServeOptions(const ServeOptions& options) {
   }
 }
 
-int Serve(const ServeOptions& options) {
+int Serve(const ServeOptions& given) {
+  ServeOptions options = given;
+  std::optional<ServiceConfig> config;
+  if (!options.config.empty()) {
+    config = LoadServiceConfig(options.config);
+    options.profile = config->profile;
+    options.domain_id = config->domain_id;
+    options.status_period_s = config->status_period_s;
+  }
   ValidateServeOptions(options);
   LoadProfiles(options.profile);
+  if (config) {
+    CheckLibraries(*config);
+  }
 
   const auto start = Clock::now();
   Participant participant(options.domain_id, "deformd");
   Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
   Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, kStatusQos);
+  // Declared after the participant and destroyed before it; its destructor answers what is queued.
+  std::unique_ptr<PlanService> plan_service;
+  if (config) {
+    plan_service = std::make_unique<PlanService>(participant, *config, PlanFunction{});
+  }
 
   std::cout << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
             << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
@@ -101,11 +141,34 @@ int Serve(const ServeOptions& options) {
   } else {
     std::cout << " until SIGINT or SIGTERM\n";
   }
+  if (plan_service) {
+    std::cout << "deformd: plan requests on " << kPlanRequestTopic << ", replies on "
+              << kPlanReplyTopic << " (" << config->workers << " workers, queue of "
+              << config->request_queue << ")\n";
+  }
   std::cout << "deformd: planning is not available yet (no planner is connected)" << std::endl;
 
   deformd::msg::ServiceStatus status;
   status.version(kVersion);
   status.header().frame_id("world");
+  if (config) {
+    for (const ObjectConfig& o : config->objects) {
+      deformd::msg::ObjectStatus object;
+      object.object_id(o.id);  // Library and roadmap sizes stay 0: none is loaded yet.
+      status.objects().push_back(object);
+    }
+  }
+  auto fill_figures = [&plan_service, &status] {
+    if (plan_service) {
+      const PlanServiceFigures f = plan_service->figures();
+      status.queue_depth(f.queue_depth);
+      status.queue_capacity(f.queue_capacity);
+      status.requests_received(f.requests_received);
+      status.replies_sent(f.replies_sent);
+      status.latency_p50_ms(f.latency_p50_ms);
+      status.latency_p99_ms(f.latency_p99_ms);
+    }
+  };
   std::uint64_t heartbeats = 0;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(options.status_period_s));
@@ -123,6 +186,7 @@ int Serve(const ServeOptions& options) {
       status.header().stamp(NowStamp());
       status.state("serving; planning not available");
       status.uptime_s(std::chrono::duration<double>(now - start).count());
+      fill_figures();
       if (!status_writer.Write(status)) {
         std::cerr << "deformd: warning: could not publish a heartbeat\n";
       }
@@ -141,6 +205,8 @@ int Serve(const ServeOptions& options) {
     }
   }
 
+  // Stop taking requests and answer every queued one before saying goodbye.
+  plan_service.reset();
   // A last heartbeat says we are going, so a watcher does not wait for a lease to expire.
   status.header().stamp(NowStamp());
   status.state("stopping");

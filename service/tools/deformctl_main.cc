@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   deformd::service::AddVersionCommand(app, exit_code);
   deformd::service::AddStatusCommand(app, exit_code);
+  deformd::service::AddPlanCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
   try {
     app.parse(argc, argv);

@@ -20,7 +20,13 @@ int main(int argc, char** argv) {
   deformd::service::DdsOptions dds;
   deformd::service::ServeOptions serve;
   CLI::App* cmd = app.add_subcommand(
-      "serve", "Join a DDS domain and serve: status heartbeat on rt/deformd/status");
+      "serve", "Join a DDS domain and serve: status heartbeat on rt/deformd/status and, with --config, "
+      "plan requests on rq/deformd/planRequest");
+  cmd->add_option("--config", serve.config,
+                  "Service configuration (YAML, e.g. deploy/config/deformd.yaml): DDS domain and "
+                  "profile, objects, workspace, workers, limits. Replaces --profile, --domain and "
+                  "--status-period, and serves plan requests")
+      ->check(CLI::ExistingFile);
   deformd::service::AddDdsOptions(*cmd, dds);
   cmd->add_option("--run-for", serve.run_for_s,
                   "Stop by itself after this many seconds (default 0: run until SIGINT/SIGTERM)");

@@ -12,6 +12,7 @@ namespace deformd::service {
 
 void AddVersionCommand(CLI::App& app, int& exit_code);
 void AddStatusCommand(CLI::App& app, int& exit_code);
+void AddPlanCommand(CLI::App& app, int& exit_code);
 // deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
 void AddSolveCommand(CLI::App& app, int& exit_code);
 

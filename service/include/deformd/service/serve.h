@@ -1,6 +1,7 @@
 // The deformd daemon's main loop: joins a DDS domain through a deformd profile, publishes the
-// status heartbeat on rt/deformd/status, and ends cleanly on SIGINT/SIGTERM or after a set time.
-// (Planning endpoints come with the service issue; today the heartbeat says planning is absent.)
+// status heartbeat on rt/deformd/status, serves plan requests when given a configuration, and ends
+// cleanly on SIGINT/SIGTERM (answering what is queued) or after a set time. No planner is
+// connected yet: valid requests are answered INTERNAL, "planning is not available".
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,10 @@
 namespace deformd::service {
 
 struct ServeOptions {
+  /// Service configuration (deploy/config/deformd.yaml); when given, its dds.domain_id,
+  /// dds.profile and status_period_s are used instead of the three fields below, and the plan
+  /// service runs. Empty: only the heartbeat runs.
+  std::string config;
   /// Fast DDS profile file (deploy/fastdds/*.xml); empty: FASTRTPS_DEFAULT_PROFILES_FILE.
   std::string profile;
   std::uint32_t domain_id = 0;

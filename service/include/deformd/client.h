@@ -1,0 +1,53 @@
+// The C++ client of deformd: ask for plans over the ROS 2 style service (rq/deformd/planRequest,
+// rr/deformd/planReply), read the status heartbeat, publish OctoMaps on rt/octomap_binary. It joins
+// the DDS domain through a deformd Fast DDS profile, like deformd itself. deformctl is built on it.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "deformd/msg/ServiceStatus.h"
+#include "deformd/srv/Plan.h"
+#include "octomap_msgs/msg/Octomap.h"
+
+namespace deformd::service {
+
+/// One client of one deformd. Not thread-safe: use it from one thread at a time. Move-only.
+class Client {
+ public:
+  /// Joins `domain_id` with the profile file `profile` (empty: FASTRTPS_DEFAULT_PROFILES_FILE).
+  /// @throws std::runtime_error when no deformd profile can be loaded, the domain id is out of
+  ///   range, or Fast DDS refuses.
+  Client(const std::string& profile, std::uint32_t domain_id);
+  ~Client();
+  Client(Client&&) noexcept;
+  Client& operator=(Client&&) noexcept;
+
+  /// Waits until a deformd plan service is matched (its request reader and reply writer).
+  /// @return false when none appeared within `timeout`.
+  bool WaitForService(std::chrono::milliseconds timeout);
+
+  /// Sends `request` and waits for the reply to it (the one whose related sample identity is this
+  /// request's; replies to earlier requests that timed out are skipped).
+  /// @return nothing when no reply came within `timeout`.
+  std::optional<deformd::srv::Plan_Response> Plan(const deformd::srv::Plan_Request& request,
+                                                  std::chrono::milliseconds timeout);
+
+  /// The next heartbeat on rt/deformd/status (the latest one at once, if deformd runs).
+  std::optional<deformd::msg::ServiceStatus> WaitForStatus(std::chrono::milliseconds timeout);
+
+  /// Publishes `map` on rt/octomap_binary (RELIABLE, TRANSIENT_LOCAL, depth 1) once `readers`
+  /// subscribers are matched, and waits until they acknowledged it.
+  /// @return false when fewer readers appeared or acknowledged within `timeout`.
+  bool PublishMap(const octomap_msgs::msg::Octomap& map, int readers,
+                  std::chrono::milliseconds timeout);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace deformd::service

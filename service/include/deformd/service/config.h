@@ -1,0 +1,74 @@
+// The deformd service configuration (`deformd serve --config FILE`, deploy/config/deformd.yaml):
+// DDS domain and profile, the objects served with their object and library files, the workspace,
+// worker threads, request and rate limits, log level. Every field is checked when it is read;
+// a wrong one is refused with its name and what is wrong.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "deformd/planner/mechanics/object_spec.h"
+
+namespace deformd::service {
+
+/// One object deformd plans for.
+struct ObjectConfig {
+  /// The name clients use in Plan_Request.object_id.
+  std::string id;
+  /// The object file (deploy/objects/*.yaml), absolute, and what it holds.
+  std::string object_file;
+  planner::ObjectSpec spec;
+  /// The deformation library file, absolute. It may not exist yet.
+  std::string library;
+  /// When the library file is missing: build it at start (true) or refuse to start (false).
+  bool build_missing_library = false;
+};
+
+/// An axis-aligned box in the world frame W, m.
+struct WorkspaceBounds {
+  std::array<double, 3> min{};
+  std::array<double, 3> max{};
+  bool Contains(double x, double y, double z) const {
+    return x >= min[0] && x <= max[0] && y >= min[1] && y <= max[1] && z >= min[2] && z <= max[2];
+  }
+};
+
+enum class LogLevel { kDebug, kInfo, kWarning, kError };
+
+struct ServiceConfig {
+  std::uint32_t domain_id = 0;
+  /// Fast DDS profile file, absolute.
+  std::string profile;
+  std::vector<ObjectConfig> objects;
+  WorkspaceBounds workspace;
+  /// Planner worker threads.
+  int workers = 1;
+  /// Requests that may wait for a worker; one more is answered BUSY.
+  std::size_t request_queue = 16;
+  /// Accepted Plan_Request.stream_rate_hz, Hz.
+  double min_stream_rate_hz = 1.0;
+  double max_stream_rate_hz = 1000.0;
+  /// Largest accepted Plan_Request.deadline_s, s.
+  double max_deadline_s = 60.0;
+  /// Time between two heartbeats on rt/deformd/status, s.
+  double status_period_s = 1.0;
+  LogLevel log_level = LogLevel::kInfo;
+
+  /// The object called `id`, or nullptr.
+  const ObjectConfig* FindObject(const std::string& id) const;
+};
+
+/// Parses configuration text; relative paths are taken from `base_dir`. Object files are read.
+/// @throws std::runtime_error "<field>: <what is wrong>", e.g. "limits.request_queue: must be an
+///   integer between 1 and 10000, got 0" or "objects[1].id: 'plate' is used twice".
+ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string& base_dir);
+
+/// Reads and parses a file. @throws std::runtime_error "<path>: <field>: <what is wrong>".
+ServiceConfig LoadServiceConfig(const std::string& path);
+
+const char* LogLevelName(LogLevel level);
+
+}  // namespace deformd::service

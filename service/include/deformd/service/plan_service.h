@@ -1,0 +1,100 @@
+// The planning endpoint of deformd, a ROS 2 style service on rq/deformd/planRequest and
+// rr/deformd/planReply: every request gets exactly one reply, carrying the request's sample
+// identity (as rmw_fastrtps does). Threads (DESIGN.md §7): the reader's listener only queues; one
+// dispatcher thread checks each request at the boundary and answers refusals at once, or queues it
+// for the workers; a full queue answers BUSY rather than growing; a pool of workers plans.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "deformd/service/bounded_queue.h"
+#include "deformd/service/config.h"
+#include "deformd/service/dds_entities.h"
+#include "deformd/service/plan_request.h"
+#include "deformd/srv/PlanPubSubTypes.h"
+
+namespace deformd::service {
+
+/// What planning a validated request produced; becomes the reply's fields.
+struct PlanOutcome {
+  deformd::srv::PlanStatus status = deformd::srv::INTERNAL;
+  std::string message;
+  std::uint64_t map_version = 0;
+  std::uint32_t roadmap_nodes = 0;
+  std::uint32_t roadmap_edges = 0;
+  double trajectory_duration_s = 0.0;
+  std::uint32_t distinct_deformations = 0;
+  std::uint64_t trajectory_id = 0;
+};
+
+/// The planning itself, from a request that passed the boundary checks to its outcome. Called on
+/// worker threads, several at once: it must be thread-safe. Empty until a planner is connected;
+/// then every valid request is answered INTERNAL with kPlanningNotAvailable.
+using PlanFunction = std::function<PlanOutcome(const ValidatedPlanRequest&)>;
+
+inline constexpr const char* kPlanningNotAvailable =
+    "planning is not available: no planner is connected to this deformd yet";
+
+/// Counters and recent latencies, for the heartbeat.
+struct PlanServiceFigures {
+  std::uint32_t queue_depth = 0;
+  std::uint32_t queue_capacity = 0;
+  std::uint64_t requests_received = 0;
+  std::uint64_t replies_sent = 0;
+  /// Request taken from the reader to reply written, over the last 256 requests, ms.
+  double latency_p50_ms = 0.0;
+  double latency_p99_ms = 0.0;
+};
+
+class PlanService {
+ public:
+  /// Creates the endpoints on `participant` and starts the dispatcher and config.workers workers.
+  /// `config` must outlive the service. @throws std::runtime_error when Fast DDS refuses.
+  PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan);
+  /// Stops taking requests, answers every request already queued, and joins the threads.
+  ~PlanService();
+  PlanService(const PlanService&) = delete;
+  PlanService& operator=(const PlanService&) = delete;
+
+  PlanServiceFigures figures() const;
+
+ private:
+  struct Job {
+    ValidatedPlanRequest validated;
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    std::chrono::steady_clock::time_point received;
+  };
+
+  void Dispatch();
+  void StopThreads();
+  void Work();
+  void Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+             const deformd::srv::Plan_Response& reply, std::chrono::steady_clock::time_point received);
+
+  const ServiceConfig& config_;
+  const PlanFunction plan_;
+  Topic<deformd::srv::Plan_RequestPubSubType> request_topic_;
+  Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic_;
+  Writer<deformd::srv::Plan_ResponsePubSubType> reply_writer_;
+  Reader<deformd::srv::Plan_RequestPubSubType> request_reader_;
+  BoundedQueue<Job> jobs_;
+
+  mutable std::mutex figures_mutex_;
+  std::uint64_t requests_received_ = 0;
+  std::uint64_t replies_sent_ = 0;
+  std::vector<double> latencies_ms_;  // Ring of the last kLatencyWindow.
+  std::size_t latency_next_ = 0;
+
+  // Last: started after everything they use exists, joined in the destructor before it goes.
+  std::thread dispatcher_;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace deformd::service

@@ -1,0 +1,103 @@
+#include "deformd/client.h"
+
+#include <utility>
+
+#include "deformd/msg/ServiceStatusPubSubTypes.h"
+#include "deformd/service/dds_entities.h"
+#include "deformd/service/dds_profiles.h"
+#include "deformd/service/topics.h"
+#include "deformd/srv/PlanPubSubTypes.h"
+#include "octomap_msgs/msg/OctomapPubSubTypes.h"
+
+namespace deformd::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+milliseconds Left(Clock::time_point until) {
+  const auto left = std::chrono::duration_cast<milliseconds>(until - Clock::now());
+  return left.count() > 0 ? left : milliseconds(0);
+}
+
+Participant MakeParticipant(const std::string& profile, std::uint32_t domain_id) {
+  LoadProfiles(profile);
+  return Participant(domain_id, "deformd client");
+}
+
+}  // namespace
+
+// Members in creation order; C++ destroys them in reverse, endpoints before topics before the
+// participant. The map writer is made on first use.
+struct Client::Impl {
+  Impl(const std::string& profile, std::uint32_t domain_id)
+      : participant(MakeParticipant(profile, domain_id)),
+        request_topic(participant, kPlanRequestTopic),
+        reply_topic(participant, kPlanReplyTopic),
+        status_topic(participant, kStatusTopic),
+        map_topic(participant, kOctomapTopic),
+        request_writer(request_topic, kServiceQos),
+        reply_reader(reply_topic, kServiceQos, 64, QueueOverflow::kDropOldest),
+        status_reader(status_topic, kStatusQos, 4, QueueOverflow::kDropOldest) {}
+
+  Participant participant;
+  Topic<deformd::srv::Plan_RequestPubSubType> request_topic;
+  Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic;
+  Topic<deformd::msg::ServiceStatusPubSubType> status_topic;
+  Topic<octomap_msgs::msg::OctomapPubSubType> map_topic;
+  Writer<deformd::srv::Plan_RequestPubSubType> request_writer;
+  Reader<deformd::srv::Plan_ResponsePubSubType> reply_reader;
+  Reader<deformd::msg::ServiceStatusPubSubType> status_reader;
+  std::optional<Writer<octomap_msgs::msg::OctomapPubSubType>> map_writer;
+};
+
+Client::Client(const std::string& profile, std::uint32_t domain_id)
+    : impl_(std::make_unique<Impl>(profile, domain_id)) {}
+Client::~Client() = default;
+Client::Client(Client&&) noexcept = default;
+Client& Client::operator=(Client&&) noexcept = default;
+
+bool Client::WaitForService(milliseconds timeout) {
+  const auto until = Clock::now() + timeout;
+  return impl_->request_writer.WaitForReaders(1, timeout) &&
+         impl_->reply_reader.WaitForWriters(1, Left(until));
+}
+
+std::optional<deformd::srv::Plan_Response> Client::Plan(const deformd::srv::Plan_Request& request,
+                                                        milliseconds timeout) {
+  const auto until = Clock::now() + timeout;
+  eprosima::fastrtps::rtps::WriteParams params;
+  if (!impl_->request_writer.Write(request, params)) {
+    return std::nullopt;
+  }
+  const auto identity = params.sample_identity();
+  while (auto reply = impl_->reply_reader.queue().PopFor(Left(until))) {
+    if (reply->related_sample_identity == identity) {
+      return std::move(reply->data);
+    }
+    // A reply to another request (one that timed out earlier, or another client's): skip it.
+    if (Left(until).count() == 0) {
+      break;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<deformd::msg::ServiceStatus> Client::WaitForStatus(milliseconds timeout) {
+  auto received = impl_->status_reader.queue().PopFor(timeout);
+  if (!received) {
+    return std::nullopt;
+  }
+  return std::move(received->data);
+}
+
+bool Client::PublishMap(const octomap_msgs::msg::Octomap& map, int readers, milliseconds timeout) {
+  const auto until = Clock::now() + timeout;
+  if (!impl_->map_writer) {
+    impl_->map_writer.emplace(impl_->map_topic, kOctomapQos);
+  }
+  return impl_->map_writer->WaitForReaders(readers, timeout) && impl_->map_writer->Write(map) &&
+         impl_->map_writer->WaitForAcknowledgments(Left(until));
+}
+
+}  // namespace deformd::service

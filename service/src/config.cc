@@ -1,0 +1,280 @@
+#include "deformd/service/config.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <yaml-cpp/yaml.h>
+
+#include "deformd/service/dds_entities.h"
+#include "deformd/service/object_file.h"
+
+namespace deformd::service {
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void Refuse(const std::string& field, const std::string& what) {
+  throw std::runtime_error(field + ": " + what);
+}
+
+std::string Join(const std::set<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) {
+    out += (out.empty() ? "" : ", ") + n;
+  }
+  return out;
+}
+
+std::string Shown(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// A YAML mapping and the dotted name it has in the file, for messages.
+class Section {
+ public:
+  Section(YAML::Node node, std::string name, const std::set<std::string>& allowed)
+      : node_(std::move(node)), name_(std::move(name)) {
+    if (!node_.IsMap()) {
+      Refuse(name_.empty() ? "file" : name_, "must be a mapping");
+    }
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.as<std::string>();
+      if (allowed.count(key) == 0) {
+        Refuse(Field(key), "unknown field (expected one of " + Join(allowed) + ")");
+      }
+    }
+  }
+
+  std::string Field(const std::string& key) const { return name_.empty() ? key : name_ + "." + key; }
+  bool Has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+  YAML::Node Get(const std::string& key) const {
+    if (!node_[key]) {
+      Refuse(Field(key), "missing");
+    }
+    return node_[key];
+  }
+
+  std::string String(const std::string& key) const {
+    const YAML::Node n = Get(key);
+    if (!n.IsScalar() || n.Scalar().empty()) {
+      Refuse(Field(key), "must be a non-empty string");
+    }
+    return n.Scalar();
+  }
+
+  double Number(const std::string& key, double fallback, double lo, double hi) const {
+    if (!Has(key)) {
+      return fallback;
+    }
+    double v = 0.0;
+    try {
+      v = node_[key].as<double>();
+    } catch (const YAML::Exception&) {
+      Refuse(Field(key), "must be a number");
+    }
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      Refuse(Field(key), "must be between " + Shown(lo) + " and " + Shown(hi) + ", got " + Shown(v));
+    }
+    return v;
+  }
+
+  long long Integer(const std::string& key, long long fallback, long long lo, long long hi) const {
+    if (!Has(key)) {
+      return fallback;
+    }
+    long long v = 0;
+    try {
+      v = node_[key].as<long long>();
+    } catch (const YAML::Exception&) {
+      Refuse(Field(key), "must be an integer between " + std::to_string(lo) + " and " +
+                             std::to_string(hi));
+    }
+    if (v < lo || v > hi) {
+      Refuse(Field(key), "must be an integer between " + std::to_string(lo) + " and " +
+                             std::to_string(hi) + ", got " + std::to_string(v));
+    }
+    return v;
+  }
+
+  bool Bool(const std::string& key, bool fallback) const {
+    if (!Has(key)) {
+      return fallback;
+    }
+    try {
+      return node_[key].as<bool>();
+    } catch (const YAML::Exception&) {
+      Refuse(Field(key), "must be true or false");
+    }
+  }
+
+  std::array<double, 3> Point(const std::string& key) const {
+    const YAML::Node n = Get(key);
+    if (!n.IsSequence() || n.size() != 3) {
+      Refuse(Field(key), "must be a list of 3 numbers [x, y, z] in m");
+    }
+    std::array<double, 3> p{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      try {
+        p[i] = n[i].as<double>();
+      } catch (const YAML::Exception&) {
+        Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be a number");
+      }
+      if (!std::isfinite(p[i])) {
+        Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be finite");
+      }
+    }
+    return p;
+  }
+
+ private:
+  YAML::Node node_;
+  std::string name_;
+};
+
+std::string Resolve(const std::string& base_dir, const std::string& path) {
+  fs::path p(path);
+  if (p.is_relative()) {
+    p = fs::path(base_dir) / p;
+  }
+  return p.lexically_normal().string();
+}
+
+LogLevel ParseLogLevel(const Section& s, const std::string& key) {
+  if (!s.Has(key)) {
+    return LogLevel::kInfo;
+  }
+  const std::string v = s.String(key);
+  if (v == "debug") return LogLevel::kDebug;
+  if (v == "info") return LogLevel::kInfo;
+  if (v == "warning") return LogLevel::kWarning;
+  if (v == "error") return LogLevel::kError;
+  Refuse(s.Field(key), "must be one of debug, info, warning, error, got '" + v + "'");
+}
+
+ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
+                         const std::string& base_dir) {
+  const Section s(node, name, {"id", "object_file", "library", "build_missing_library"});
+  ObjectConfig o;
+  o.id = s.String("id");
+  o.object_file = Resolve(base_dir, s.String("object_file"));
+  try {
+    o.spec = LoadObjectFile(o.object_file);
+  } catch (const std::exception& e) {
+    Refuse(s.Field("object_file"), e.what());
+  }
+  o.library = Resolve(base_dir, s.String("library"));
+  o.build_missing_library = s.Bool("build_missing_library", false);
+  return o;
+}
+
+}  // namespace
+
+const ObjectConfig* ServiceConfig::FindObject(const std::string& id) const {
+  for (const ObjectConfig& o : objects) {
+    if (o.id == id) {
+      return &o;
+    }
+  }
+  return nullptr;
+}
+
+const char* LogLevelName(LogLevel level) {
+  switch (level) {
+    case LogLevel::kDebug:
+      return "debug";
+    case LogLevel::kInfo:
+      return "info";
+    case LogLevel::kWarning:
+      return "warning";
+    case LogLevel::kError:
+      return "error";
+  }
+  return "info";
+}
+
+ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    Refuse("yaml", e.what());
+  }
+  const Section top(root, "",
+                    {"dds", "objects", "workspace", "workers", "limits", "status_period_s",
+                     "log_level"});
+  ServiceConfig c;
+
+  const Section dds(top.Get("dds"), "dds", {"domain_id", "profile"});
+  c.domain_id = static_cast<std::uint32_t>(dds.Integer("domain_id", 0, 0, kMaxDomainId));
+  c.profile = Resolve(base_dir, dds.String("profile"));
+  if (!fs::is_regular_file(c.profile)) {
+    Refuse("dds.profile", "no such file: " + c.profile);
+  }
+
+  const YAML::Node objects = top.Get("objects");
+  if (!objects.IsSequence() || objects.size() == 0) {
+    Refuse("objects", "must be a non-empty list of objects");
+  }
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const std::string name = "objects[" + std::to_string(i) + "]";
+    ObjectConfig o = ParseObject(objects[i], name, base_dir);
+    if (c.FindObject(o.id) != nullptr) {
+      Refuse(name + ".id", "'" + o.id + "' is used twice");
+    }
+    c.objects.push_back(std::move(o));
+  }
+
+  const Section ws(top.Get("workspace"), "workspace", {"min", "max"});
+  c.workspace.min = ws.Point("min");
+  c.workspace.max = ws.Point("max");
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(c.workspace.min[i] < c.workspace.max[i])) {
+      Refuse("workspace", "min must be below max on every axis (axis " + std::to_string(i) +
+                              ": " + Shown(c.workspace.min[i]) + " >= " +
+                              Shown(c.workspace.max[i]) + ")");
+    }
+  }
+
+  c.workers = static_cast<int>(top.Integer("workers", 1, 1, 256));
+
+  if (top.Has("limits")) {
+    const Section lim(top.Get("limits"), "limits",
+                      {"request_queue", "min_stream_rate_hz", "max_stream_rate_hz",
+                       "max_deadline_s"});
+    c.request_queue = static_cast<std::size_t>(lim.Integer("request_queue", 16, 1, 10000));
+    c.min_stream_rate_hz = lim.Number("min_stream_rate_hz", 1.0, 0.001, 100000.0);
+    c.max_stream_rate_hz = lim.Number("max_stream_rate_hz", 1000.0, 0.001, 100000.0);
+    if (c.min_stream_rate_hz > c.max_stream_rate_hz) {
+      Refuse("limits.min_stream_rate_hz", "must not exceed limits.max_stream_rate_hz (" +
+                                              Shown(c.min_stream_rate_hz) + " > " +
+                                              Shown(c.max_stream_rate_hz) + ")");
+    }
+    c.max_deadline_s = lim.Number("max_deadline_s", 60.0, 0.001, 86400.0);
+  }
+  c.status_period_s = top.Number("status_period_s", 1.0, 0.01, 3600.0);
+  c.log_level = ParseLogLevel(top, "log_level");
+  return c;
+}
+
+ServiceConfig LoadServiceConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw std::runtime_error(path + ": cannot read the configuration file");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  try {
+    return ParseServiceConfig(text.str(), fs::absolute(path).parent_path().string());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
+}  // namespace deformd::service
