@@ -20,6 +20,10 @@ inline constexpr std::uint32_t kDdsEntitiesUdp = 16;
 inline constexpr std::uint32_t kDdsEntitiesShm = 17;
 inline constexpr std::uint32_t kDdsProfiles = 18;
 inline constexpr std::uint32_t kDemo = 20;
+inline constexpr std::uint32_t kPlanServiceUdp = 21;
+inline constexpr std::uint32_t kPlanServiceShm = 22;
+inline constexpr std::uint32_t kDeformdPlanUdp = 23;
+inline constexpr std::uint32_t kDeformdPlanShm = 24;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = 29;
 

@@ -25,3 +25,11 @@ target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_
 
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
+
+deformd_add_test(NAME service_config_test SOURCES config_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_plan_service_test PRIVATE ${DEFORMD_TEST_HELPERS})

@@ -1,0 +1,108 @@
+// The service configuration: the shipped deploy/config/deformd.yaml loads, and each wrong field is
+// refused with its name and what is wrong.
+#include "deformd/service/config.h"
+
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace deformd::service {
+namespace {
+
+const std::string kConfigDir = DEFORMD_SOURCE_DIR "/deploy/config";
+
+// A valid configuration with `replace` substituted for the line that starts like it.
+std::string ConfigText(const std::string& key = "", const std::string& line = "") {
+  std::string text =
+      "dds:\n"
+      "  domain_id: 20\n"
+      "  profile: ../fastdds/udp_loopback.xml\n"
+      "objects:\n"
+      "  - id: plate\n"
+      "    object_file: ../objects/paper-steel-plate.yaml\n"
+      "    library: /tmp/plate.dlib\n"
+      "workspace:\n"
+      "  min: [-1, -1, 0]\n"
+      "  max: [1, 1, 1.5]\n"
+      "workers: 2\n"
+      "limits:\n"
+      "  request_queue: 4\n"
+      "log_level: info\n";
+  if (!key.empty()) {
+    const auto at = text.find(key);
+    EXPECT_NE(at, std::string::npos) << key;
+    const auto end = text.find('\n', at);
+    text.replace(at, end - at, line);
+  }
+  return text;
+}
+
+std::string Refusal(const std::string& text) {
+  try {
+    ParseServiceConfig(text, kConfigDir);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(ServiceConfig, ShippedDefaultLoads) {
+  const ServiceConfig c = LoadServiceConfig(kConfigDir + "/deformd.yaml");
+  EXPECT_EQ(c.domain_id, 20u);
+  EXPECT_EQ(c.profile, DEFORMD_SOURCE_DIR "/deploy/fastdds/udp_loopback.xml");
+  ASSERT_EQ(c.objects.size(), 2u);
+  EXPECT_EQ(c.objects[0].id, "paper-steel-plate");
+  EXPECT_EQ(c.objects[0].spec.constraints.size(), 1u);
+  EXPECT_EQ(c.objects[0].library, DEFORMD_SOURCE_DIR "/var/paper-steel-plate.dlib");
+  EXPECT_TRUE(c.objects[0].build_missing_library);
+  EXPECT_EQ(c.workers, 2);
+  EXPECT_EQ(c.request_queue, 16u);
+  EXPECT_EQ(LogLevelName(c.log_level), std::string("info"));
+}
+
+TEST(ServiceConfig, ValidTextParses) { EXPECT_EQ(Refusal(ConfigText()), "(accepted)"); }
+
+TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
+  EXPECT_EQ(Refusal(ConfigText("  domain_id", "  domain_id: 300")),
+            "dds.domain_id: must be an integer between 0 and 232, got 300");
+  EXPECT_EQ(Refusal(ConfigText("  request_queue", "  request_queue: 0")),
+            "limits.request_queue: must be an integer between 1 and 10000, got 0");
+  EXPECT_EQ(Refusal(ConfigText("workers", "workers: two")),
+            "workers: must be an integer between 1 and 256");
+  EXPECT_EQ(Refusal(ConfigText("log_level", "log_level: loud")),
+            "log_level: must be one of debug, info, warning, error, got 'loud'");
+  EXPECT_EQ(Refusal(ConfigText("  max:", "  max: [1, -2, 1.5]")),
+            "workspace: min must be below max on every axis (axis 1: -1 >= -2)");
+  EXPECT_EQ(Refusal(ConfigText("  profile", "  profile: ../fastdds/none.xml")),
+            "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
+  EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
+            "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
+            "status_period_s, workers, workspace)");
+  EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
+            "objects[0].colour: unknown field (expected one of build_missing_library, id, "
+            "library, object_file)");
+  const std::string missing = Refusal(
+      ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
+  EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
+}
+
+TEST(ServiceConfig, DuplicateObjectIdIsRefused) {
+  const std::string text = ConfigText(
+      "workspace:",
+      "  - id: plate\n    object_file: ../objects/cable.yaml\n    library: /tmp/c.dlib\n"
+      "workspace:");
+  EXPECT_EQ(Refusal(text), "objects[1].id: 'plate' is used twice");
+}
+
+TEST(ServiceConfig, MissingFileIsNamed) {
+  try {
+    LoadServiceConfig("/nonexistent/deformd.yaml");
+    FAIL() << "accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/deformd.yaml: cannot read the configuration file");
+  }
+}
+
+}  // namespace
+}  // namespace deformd::service

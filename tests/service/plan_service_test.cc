@@ -1,0 +1,151 @@
+// The plan service within one process, server and clients on separate participants (ctest runs it
+// once per profile): each request gets exactly one reply, its own; refusals name the field; with no
+// planner connected a valid request is INTERNAL "planning is not available"; and with the worker
+// busy and the queue full, the next request is answered BUSY at once.
+#include "deformd/service/plan_service.h"
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "deformd/client.h"
+#include "deformd/service/dds_profiles.h"
+#include "domain_ids.h"
+#include "profile_under_test.h"
+
+namespace deformd::service {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+constexpr milliseconds kSafety{30000};  // Safety net only.
+
+ServiceConfig Config(int workers, int queue) {
+  return ParseServiceConfig(
+      "dds: {domain_id: 21, profile: ../fastdds/udp_loopback.xml}\n"
+      "objects:\n"
+      "  - {id: plate, object_file: ../objects/paper-steel-plate.yaml, library: /tmp/p.dlib}\n"
+      "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
+      "workers: " + std::to_string(workers) + "\n" +
+          "limits: {request_queue: " + std::to_string(queue) + "}\n",
+      DEFORMD_SOURCE_DIR "/deploy/config");
+}
+
+deformd::srv::Plan_Request Request(double goal_d) {
+  deformd::srv::Plan_Request r;
+  r.object_id("plate");
+  r.start_constraint({0.5});
+  r.start_pose().position().z(0.5);
+  r.start_pose().orientation().w(1.0);
+  r.goal_constraint({goal_d});
+  r.goal_pose().position().z(0.5);
+  r.goal_pose().orientation().w(1.0);
+  r.deadline_s(1.0);
+  r.stream_rate_hz(100.0);
+  r.velocity_scaling(1.0);
+  r.acceleration_scaling(1.0);
+  return r;
+}
+
+class PlanServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { LoadProfiles(""); }
+  std::uint32_t domain() const {
+    return testing::DomainForProfile(testing::kPlanServiceUdp, testing::kPlanServiceShm);
+  }
+};
+
+TEST_F(PlanServiceTest, WithoutAPlannerValidRequestsAreInternalAndBadOnesNameTheField) {
+  const ServiceConfig config = Config(2, 4);
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, PlanFunction{});
+  Client client("", domain());
+  ASSERT_TRUE(client.WaitForService(kSafety));
+
+  auto reply = client.Plan(Request(0.4), kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::INTERNAL);
+  EXPECT_EQ(reply->message(), kPlanningNotAvailable);
+
+  auto bad = Request(0.9);
+  reply = client.Plan(bad, kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::INVALID_REQUEST);
+  EXPECT_EQ(reply->invalid_field(), "goal_constraint[0]");
+  EXPECT_EQ(reply->message(), "goal_constraint[0] (d): 0.9 m is outside [0.35, 0.5] m");
+
+  bad = Request(0.4);
+  bad.object_id("spoon");
+  reply = client.Plan(bad, kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::UNKNOWN_OBJECT);
+
+  // The counter moves just after the reply is written, so the client may be a little ahead.
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (service.figures().replies_sent < 3 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  EXPECT_EQ(service.figures().requests_received, 3u);
+  EXPECT_EQ(service.figures().replies_sent, 3u);
+}
+
+TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
+  const ServiceConfig config = Config(1, 1);
+  std::promise<void> entered;
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<int> calls{0};
+  // A stand-in planner that holds the only worker until the test releases it.
+  PlanFunction hold = [&](const ValidatedPlanRequest& v) {
+    if (calls++ == 0) {
+      entered.set_value();
+    }
+    gate.wait();
+    PlanOutcome o;
+    o.status = deformd::srv::NO_PATH;
+    o.message = "goal d = " + std::to_string(v.goal_constraint[0]);
+    return o;
+  };
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, hold);
+
+  Client a("", domain());
+  Client b("", domain());
+  Client c("", domain());
+  ASSERT_TRUE(a.WaitForService(kSafety) && b.WaitForService(kSafety) && c.WaitForService(kSafety));
+
+  std::optional<deformd::srv::Plan_Response> reply_a;
+  std::optional<deformd::srv::Plan_Response> reply_b;
+  std::thread ta([&] { reply_a = a.Plan(Request(0.36), kSafety); });
+  ASSERT_EQ(entered.get_future().wait_for(kSafety), std::future_status::ready);  // Worker held.
+  std::thread tb([&] { reply_b = b.Plan(Request(0.37), kSafety); });
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (service.figures().queue_depth < 1 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  ASSERT_EQ(service.figures().queue_depth, 1u);  // b waits in the queue of one.
+
+  auto reply_c = c.Plan(Request(0.38), kSafety);
+  ASSERT_TRUE(reply_c.has_value());
+  EXPECT_EQ(reply_c->status(), deformd::srv::BUSY);
+  EXPECT_EQ(reply_c->message(),
+            "deformd is busy: 1 requests are already waiting; try again later");
+
+  release.set_value();
+  ta.join();
+  tb.join();
+  ASSERT_TRUE(reply_a.has_value());
+  ASSERT_TRUE(reply_b.has_value());
+  EXPECT_EQ(reply_a->message(), "goal d = 0.360000");
+  EXPECT_EQ(reply_b->message(), "goal d = 0.370000");
+  EXPECT_EQ(calls.load(), 2);
+}
+
+}  // namespace
+}  // namespace deformd::service
