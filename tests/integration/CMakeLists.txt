@@ -15,3 +15,9 @@ deformd_add_test(NAME integration_serve_status SOURCES serve_status_test.cc
 target_compile_definitions(integration_serve_status PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_serve_status deformd deformctl)
+
+deformd_add_test(NAME integration_deformd_plan SOURCES deformd_plan_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_compile_definitions(integration_deformd_plan PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
+add_dependencies(integration_deformd_plan deformd deformctl)
