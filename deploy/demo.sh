@@ -1,26 +1,39 @@
 #!/usr/bin/env bash
 # The README's first command: install what is missing, build, and run the smallest end-to-end run
-# of the service that exists today: deformd serves on a private DDS domain over UDP on 127.0.0.1,
-# `deformctl status` reads its heartbeat, and deformd is stopped with SIGINT and must exit 0.
-# (Later issues make this the planner demo: map, plan request, streamed trajectory, picture.)
+# of the service that exists today: deformd serves deploy/config/deformd.yaml on private DDS domain
+# 20 over UDP on 127.0.0.1, `deformctl status` reads its heartbeat, `deformctl plan` asks for a
+# plan (answered INTERNAL, "planning is not available", until the planner is connected), and
+# deformd is stopped with SIGINT and must exit 0.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
 bash deploy/build.sh deformd deformctl
 
-domain=20  # kDemo in tests/integration/domain_ids.h: no test uses it
-profile=deploy/fastdds/udp_loopback.xml
-# The profile is given on the command line; a different one from the environment would clash.
+config=deploy/config/deformd.yaml
+domain=20  # dds.domain_id in $config; kDemo in tests/integration/domain_ids.h: no test uses it
+profile=deploy/fastdds/udp_loopback.xml  # dds.profile in $config
+# The profile is given explicitly; a different one from the environment would clash.
 unset FASTRTPS_DEFAULT_PROFILES_FILE
 
-echo "== deformd serve on DDS domain $domain ($profile)"
-./build/service/deformd serve --profile "$profile" --domain "$domain" --status-period 0.5 &
+echo "== deformd serve --config $config"
+./build/service/deformd serve --config "$config" &
 deformd_pid=$!
 # If anything below fails, stop the deformd this script started (by its pid) and nothing else.
 trap 'kill -INT "$deformd_pid" 2>/dev/null || true' EXIT
 
 echo "== deformctl status"
 ./build/service/deformctl status --profile "$profile" --domain "$domain" --timeout 20
+
+echo "== deformctl plan (paper-steel-plate from d = 0.5 m to d = 0.4 m)"
+plan_rc=0
+plan_out=$(./build/service/deformctl plan --profile "$profile" --domain "$domain" \
+  --object paper-steel-plate --start 0.5 --start-pose 0,0,0.5 --goal 0.4 --goal-pose 0.3,0,0.5 \
+  --deadline 1 --rate 100 --timeout 20) || plan_rc=$?
+echo "$plan_out"
+if [[ $plan_rc -ne 0 && "$plan_out" != INTERNAL:\ planning\ is\ not\ available* ]]; then
+  echo "demo: deformctl plan failed (exit $plan_rc)" >&2
+  exit 1
+fi
 
 echo "== stopping deformd (pid $deformd_pid) with SIGINT"
 kill -INT "$deformd_pid"

@@ -234,9 +234,14 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
   }
   out << "  objects         " << s.objects().size() << "\n";
   for (const auto& o : s.objects()) {
-    out << "    " << o.object_id() << ": library " << o.library_deformations()
-        << " deformations / " << o.library_edges() << " edges, roadmap " << o.roadmap_nodes()
-        << " nodes / " << o.roadmap_edges() << " edges\n";
+    out << "    " << o.object_id() << ": ";
+    if (o.library_deformations() == 0) {
+      out << "no library loaded\n";
+    } else {
+      out << "library " << o.library_deformations() << " deformations / " << o.library_edges()
+          << " edges, roadmap " << o.roadmap_nodes() << " nodes / " << o.roadmap_edges()
+          << " edges\n";
+    }
   }
   out << "  queue           " << s.queue_depth() << " of " << s.queue_capacity() << "\n";
   out << "  requests        " << s.requests_received() << " received, " << s.replies_sent()
