@@ -39,8 +39,8 @@ std::string Shown(double v) {
 // A YAML mapping and the dotted name it has in the file, for messages.
 class Section {
  public:
-  Section(YAML::Node node, std::string name, const std::set<std::string>& allowed)
-      : node_(std::move(node)), name_(std::move(name)) {
+  Section(const YAML::Node& node, std::string name, const std::set<std::string>& allowed)
+      : node_(node), name_(std::move(name)) {
     if (!node_.IsMap()) {
       Refuse(name_.empty() ? "file" : name_, "must be a mapping");
     }
