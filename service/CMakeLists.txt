@@ -4,12 +4,23 @@ add_library(deformd_service
   src/cli_plan_offline.cc
   src/cli_library_info.cc
   src/cli_precompute.cc
+  src/cli_plan.cc
   src/cli_solve.cc
+  src/client.cc
+  src/cli_status.cc
   src/cli_version.cc
   src/library_report.cc
   src/object_file.cc
   src/scenario_file.cc
   src/scenario_run.cc
+  src/config.cc
+  src/dds_entities.cc
+  src/dds_options.cc
+  src/dds_profiles.cc
+  src/object_file.cc
+  src/plan_request.cc
+  src/plan_service.cc
+  src/serve.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC
@@ -23,3 +34,7 @@ deformd_library(deformd_service)
 add_executable(deformctl tools/deformctl_main.cc)
 target_link_libraries(deformctl PRIVATE deformd::service CLI11::CLI11)
 deformd_target_defaults(deformctl)
+
+add_executable(deformd tools/deformd_main.cc)
+target_link_libraries(deformd PRIVATE deformd::service CLI11::CLI11)
+deformd_target_defaults(deformd)

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   deformd::service::AddVersionCommand(app, exit_code);
   deformd::service::AddPlanOfflineCommand(app, exit_code);
+  deformd::service::AddStatusCommand(app, exit_code);
+  deformd::service::AddPlanCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
   deformd::service::AddMapInfoCommand(app, exit_code);
   deformd::service::AddPrecomputeCommand(app, exit_code);

@@ -1,4 +1,28 @@
-# service unit tests
+# service tests. DDS tests take their domain id from tests/integration/domain_ids.h; those with
+# PROFILES run once per Fast DDS profile of deploy/fastdds/.
+set(DEFORMD_TEST_HELPERS ${PROJECT_SOURCE_DIR}/tests/integration)
+
+deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
+  LIBS deformd::service LABELS unit)
+
+deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
+  LIBS deformd::idl LABELS unit)
+target_include_directories(service_ros2_wire_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
+  LIBS deformd::service LABELS unit)
+target_include_directories(service_dds_profiles_test PRIVATE ${DEFORMD_TEST_HELPERS})
+set_tests_properties(service_dds_profiles_test PROPERTIES
+  ENVIRONMENT_MODIFICATION "FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
+
+deformd_add_test(NAME service_dds_entities_test SOURCES dds_entities_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_dds_entities_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
@@ -7,3 +31,11 @@ target_compile_definitions(service_scenario_test PRIVATE DEFORMCTL="$<TARGET_FIL
 add_dependencies(service_scenario_test deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
                  LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
+
+deformd_add_test(NAME service_config_test SOURCES config_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+target_include_directories(service_plan_service_test PRIVATE ${DEFORMD_TEST_HELPERS})
