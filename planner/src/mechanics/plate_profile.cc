@@ -139,14 +139,15 @@ ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& 
 
 namespace deformd::planner::internal {
 
-Shape BuildPlateShape(const std::vector<Eigen::Vector2d>& profile, double width, int across) {
+Shape BuildPlateShape(const std::function<Eigen::Vector2d(double)>& profile, int along,
+                      double width, int across) {
   Shape shape;
-  const int along = static_cast<int>(profile.size());
   shape.vertices.reserve(static_cast<std::size_t>(along * across));
   for (int i = 0; i < along; ++i) {
+    const Eigen::Vector2d point = profile(static_cast<double>(i) / (along - 1));
     for (int j = 0; j < across; ++j) {
       const double x2 = width * (static_cast<double>(j) / (across - 1) - 0.5);
-      shape.vertices.emplace_back(profile[i].x(), x2, profile[i].y());
+      shape.vertices.emplace_back(point.x(), x2, point.y());
     }
   }
   shape.samples = shape.vertices;
@@ -190,6 +191,21 @@ void AssignMasked(const Eigen::MatrixXd& dense, const Eigen::Matrix<bool, -1, -1
     sparse->setFromTriplets(triplets.begin(), triplets.end());
     sparse->makeCompressed();
   }
+}
+
+}  // namespace deformd::planner::internal
+
+namespace deformd::planner::internal {
+
+StrainReport PlateStrainReport(const ProfileQuadrature& quad, const PlateSection& plate,
+                               const Eigen::VectorXd& y, double max_stretch, double max_curvature) {
+  const ProfileStrain largest = LargestStrains(quad, plate, y);
+  StrainReport report;
+  report.max_stretch = largest.stretch;
+  report.max_curvature = largest.curvature;
+  report.stretch_limit = max_stretch;
+  report.curvature_limit = max_curvature;
+  return report;
 }
 
 }  // namespace deformd::planner::internal

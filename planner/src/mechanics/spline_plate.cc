@@ -194,13 +194,8 @@ void SplinePlate::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>*
 }
 
 StrainReport SplinePlate::Strains(const Eigen::VectorXd& x) const {
-  const internal::ProfileStrain largest = internal::LargestStrains(quad_, plate_, Coefficients(x));
-  StrainReport report;
-  report.max_stretch = largest.stretch;
-  report.max_curvature = largest.curvature;
-  report.stretch_limit = limits_.max_stretch;
-  report.curvature_limit = limits_.max_curvature;
-  return report;
+  return internal::PlateStrainReport(quad_, plate_, Coefficients(x), limits_.max_stretch,
+                                     limits_.max_curvature);
 }
 
 Eigen::Vector2d SplinePlate::ProfilePoint(const Eigen::VectorXd& x, double u) const {
@@ -215,12 +210,8 @@ Eigen::Vector2d SplinePlate::ProfilePoint(const Eigen::VectorXd& x, double u) co
 }
 
 Shape SplinePlate::ComputeShape(const Eigen::VectorXd& x) const {
-  std::vector<Eigen::Vector2d> profile;
-  profile.reserve(static_cast<std::size_t>(spec_.samples_along));
-  for (int i = 0; i < spec_.samples_along; ++i) {
-    profile.push_back(ProfilePoint(x, static_cast<double>(i) / (spec_.samples_along - 1)));
-  }
-  return internal::BuildPlateShape(profile, spec_.width, spec_.samples_across);
+  return internal::BuildPlateShape([this, &x](double u) { return ProfilePoint(x, u); },
+                                   spec_.samples_along, spec_.width, spec_.samples_across);
 }
 
 GraspFrames SplinePlate::ComputeGraspFrames(const Eigen::VectorXd& m) const {

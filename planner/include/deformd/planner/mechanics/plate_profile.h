@@ -3,12 +3,14 @@
 // Definition 4. Shared by bezier_plate (§5.1) and spline_plate (§5.2).
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
 #include "deformd/planner/geometry.h"
+#include "deformd/planner/mechanics/elastic_model.h"
 
 namespace deformd::planner::internal {
 
@@ -69,9 +71,15 @@ ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& 
 
 namespace deformd::planner::internal {
 
-// The plate surface of a profile: `profile` (points in the x1-x3 plane, along u) extruded along x2
-// over [-W/2, W/2] with `across` rows. Samples and mesh vertices are the same grid, row-major in u.
-Shape BuildPlateShape(const std::vector<Eigen::Vector2d>& profile, double width, int across);
+// The plate surface of a profile S(u) (points in the x1-x3 plane) sampled at `along` values of u
+// evenly over [0, 1] and extruded along x2 over [-W/2, W/2] with `across` rows. Samples and mesh
+// vertices are the same grid, row-major in u.
+Shape BuildPlateShape(const std::function<Eigen::Vector2d(double)>& profile, int along,
+                      double width, int across);
+
+// The Definition 4 report of a plate: largest |e| and |χ| at the quadrature points against limits.
+StrainReport PlateStrainReport(const ProfileQuadrature& quad, const PlateSection& plate,
+                               const Eigen::VectorXd& y, double max_stretch, double max_curvature);
 
 // Copies the entries of the dense symmetric `dense` that `mask` marks into *sparse. Reuses the
 // sparse pattern (no allocation) when *sparse already has it.
