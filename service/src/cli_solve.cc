@@ -45,7 +45,16 @@ Eigen::VectorXd ParseConstraint(const std::string& text, const planner::ElasticM
                              std::to_string(values.size()));
   }
   Eigen::VectorXd m(static_cast<Eigen::Index>(values.size()));
-  for (std::size_t i = 0; i < values.size(); ++i) m[static_cast<Eigen::Index>(i)] = values[i];
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const planner::ConstraintParameter& p = parameters[i];
+    if (!(values[i] >= p.min && values[i] <= p.max)) {
+      std::ostringstream message;
+      message << "--constraint: " << p.name << " = " << values[i] << " " << p.unit
+              << " is outside the object's range [" << p.min << ", " << p.max << "]";
+      throw std::runtime_error(message.str());
+    }
+    m[static_cast<Eigen::Index>(i)] = values[i];
+  }
   return m;
 }
 

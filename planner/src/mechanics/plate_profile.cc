@@ -129,8 +129,10 @@ ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& 
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
     const ProfileStrain here = StrainAt(a, b, plate.length);
-    largest.stretch = std::max(largest.stretch, std::abs(here.stretch));
-    largest.curvature = std::max(largest.curvature, std::abs(here.curvature));
+    // Each strain where its term is integrated: under reduced integration the stretch between
+    // the stretching points is not what the energy sees.
+    if (StretchWeight(quad, s) > 0.0) largest.stretch = std::max(largest.stretch, std::abs(here.stretch));
+    if (quad.weight[s] > 0.0) largest.curvature = std::max(largest.curvature, std::abs(here.curvature));
   }
   return largest;
 }

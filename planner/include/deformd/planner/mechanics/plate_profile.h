@@ -63,7 +63,7 @@ double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
 void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
                        const Eigen::VectorXd& y, Eigen::MatrixXd* hessian);
 
-// Largest |e| and |χ| over the quadrature points.
+// Largest |e| over the stretching points and |χ| over the bending points of the quadrature.
 ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
                              const Eigen::VectorXd& y);
 
