@@ -17,7 +17,6 @@ add_library(deformd_service
   src/dds_entities.cc
   src/dds_options.cc
   src/dds_profiles.cc
-  src/object_file.cc
   src/plan_request.cc
   src/plan_service.cc
   src/serve.cc
