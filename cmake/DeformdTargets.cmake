@@ -24,6 +24,10 @@ endfunction()
 # name_udp_loopback, name_shm), with FASTRTPS_DEFAULT_PROFILES_FILE naming that profile.
 function(deformd_add_test)
   cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES" ${ARGN})
+  # The sanitizer build (DEFORMD_UNIT_ONLY) runs only unit tests: don't spend CI time compiling others.
+  if(DEFORMD_UNIT_ONLY AND NOT "unit" IN_LIST T_LABELS)
+    return()
+  endif()
   add_executable(${T_NAME} ${T_SOURCES})
   deformd_target_defaults(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)

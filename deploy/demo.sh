@@ -1,13 +1,30 @@
 #!/usr/bin/env bash
-# The README's first command: install what is missing, build, and run the smallest end-to-end run
-# of the service that exists today: deformd serves deploy/config/deformd.yaml on private DDS domain
-# 20 over UDP on 127.0.0.1, `deformctl status` reads its heartbeat, `deformctl plan` asks for a
-# plan (answered INTERNAL, "planning is not available", until the planner is connected), and
-# deformd is stopped with SIGINT and must exit 0.
+# The README's first command: install what is missing, build, and run what deformd does end to end
+# today. First the planner, offline: the paper's Fig. 6 problem (a steel plate that must bend to pass
+# a U-shaped hole), library built or reused, roadmap planned in the rasterised OctoMap, the path
+# checked by the independent validator and written to build/demo/. Then the service: deformd serves
+# deploy/config/deformd.yaml on private DDS domain 20 over UDP on 127.0.0.1, `deformctl status`
+# reads its heartbeat, `deformctl plan` asks for a plan (answered INTERNAL, "planning is not
+# available", until the planner is connected to the service), and deformd is stopped with SIGINT
+# and must exit 0.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
 bash deploy/build.sh deformd deformctl
+
+mkdir -p build/demo
+# Libraries are cached in the build tree, so a second run reuses the first run's.
+export DEFORMD_CACHE_DIR="$PWD/build/demo/cache"
+scenario=deploy/scenarios/plate-u-hole.yaml
+echo "== deformctl plan-offline --scenario $scenario --seed 1 --validate"
+./build/service/deformctl plan-offline --scenario "$scenario" --seed 1 --validate \
+  --out build/demo/plate-u-hole-path.json
+
+real_map=../shared/data/octomap/geb079.bt
+if [[ -f "$real_map" ]]; then
+  echo "== deformctl map-info $real_map (a real building scan)"
+  ./build/service/deformctl map-info "$real_map"
+fi
 
 config=deploy/config/deformd.yaml
 domain=20  # dds.domain_id in $config; kDemo in tests/integration/domain_ids.h: no test uses it

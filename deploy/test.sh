@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's second command: install what is missing, build, run every test through ctest
 # (output of failing tests shown), then build the unit tests of planner/ and perception/ with
-# AddressSanitizer + UndefinedBehaviorSanitizer (RelWithDebInfo, build-asan/) and run them too.
+# AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g1, build-asan/) and run them too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
@@ -12,7 +12,9 @@ ctest --test-dir build --output-on-failure --no-tests=error -j"$(nproc)"
 
 echo "== unit tests under AddressSanitizer + UndefinedBehaviorSanitizer =="
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEFORMD_SANITIZE=ON \
+# -O1 -g1: what the sanitizers need (line numbers in reports) at half the compile time of -O2 -g.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DDEFORMD_SANITIZE=ON \
   -DDEFORMD_UNIT_ONLY=ON >/dev/null
 cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

@@ -139,7 +139,9 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << "scenario: " << scenario.name << " (seed " << scenario.seed << ")\n"
-              << "status: " << planner::ToString(result.status) << ": " << result.message << "\n"
+              << "status: " << planner::ToString(result.status)
+              << (result.message == planner::ToString(result.status) ? "" : ": " + result.message)
+              << "\n"
               << "library: " << lib.source << " " << lib.path << " ("
               << lib.library->num_deformations() << " deformations, " << lib.library->num_edges()
               << " edges) in " << lib.seconds << " s\n"
