@@ -10,7 +10,7 @@
 #include <string>
 #include <utility>
 
-#include "byte_codec.h"
+#include "../byte_codec.h"
 #include "deformd/planner/library/branch_guess.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/library/constraint_sequence.h"

@@ -3,7 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../library/byte_codec.h"
+#include "../byte_codec.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"

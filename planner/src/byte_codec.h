@@ -1,5 +1,5 @@
 // Little-endian encoding of the values a library file holds, independent of the host's byte
-// order, with a reader that refuses to run past the end of its bytes. Private to planner/library.
+// order, with a reader that refuses to run past the end of its bytes. Private to planner/: the library and roadmap files share it.
 #pragma once
 
 #include <Eigen/Core>
