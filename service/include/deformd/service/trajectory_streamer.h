@@ -1,0 +1,77 @@
+// Streams planned actuator trajectories to the controllers (DESIGN.md §7): deformd's own chunks on
+// rt/deformd/trajectory (sequence numbers, a final marker) and the same samples as a ROS 2
+// trajectory_msgs JointTrajectory on rt/deformd/joint_trajectory. One streaming thread sleeps to
+// absolute times and allocates nothing per sample; a new stream for a client replaces its stream
+// in flight, so a controller sees one consistent stream per client.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/service/config.h"
+#include "deformd/service/dds_entities.h"
+
+namespace deformd::service {
+
+/// One trajectory to stream, already time-parameterised by planner::TimeParameterize.
+struct StreamRequest {
+  /// Who asked: the request writer's GUID as text (from the request's sample identity). A new
+  /// stream for the same client ends its stream in flight (with a final marker) and takes its place.
+  std::string client;
+  std::string object_id;
+  /// The Plan_Response.trajectory_id the client was given; from TrajectoryStreamer::NextId().
+  std::uint64_t trajectory_id = 0;
+  /// Samples per second; the samples are 1/rate_hz s apart (and the last one at the end).
+  double rate_hz = 0.0;
+  std::vector<planner::TrajectorySample> samples;
+  /// The model's constraint parameter names, in order: the joint names of the JointTrajectory
+  /// (followed by the object pose's x, y, z and rotation-vector components).
+  std::vector<std::string> parameter_names;
+  /// Wall-clock time of the first sample: the header stamp, and the absolute time base of the
+  /// stream (sample i is sent at start + samples[i].t).
+  std::chrono::system_clock::time_point start;
+};
+
+/// Figures for the heartbeat and the benchmarks.
+struct StreamerFigures {
+  std::uint64_t streams_started = 0;
+  std::uint64_t streams_replaced = 0;
+  std::uint64_t samples_sent = 0;
+  std::uint32_t streams_in_flight = 0;
+};
+
+class TrajectoryStreamer {
+ public:
+  /// Creates the two writers on `participant` and starts the streaming thread. `config` must
+  /// outlive the streamer. @throws std::runtime_error when Fast DDS refuses.
+  TrajectoryStreamer(Participant& participant, const ServiceConfig& config);
+  /// Ends every stream in flight with its final marker and joins the thread.
+  ~TrajectoryStreamer();
+  TrajectoryStreamer(const TrajectoryStreamer&) = delete;
+  TrajectoryStreamer& operator=(const TrajectoryStreamer&) = delete;
+
+  /// A fresh, never reused trajectory id (> 0). Thread-safe.
+  std::uint64_t NextId();
+  /// Queues `request` for streaming and returns at once; replaces the client's stream in flight.
+  /// Thread-safe. @throws std::invalid_argument when the request has no samples, a rate <= 0, or
+  /// samples whose constraint size differs from parameter_names.
+  void Start(StreamRequest request);
+  /// Ends every stream in flight with its final marker; later Start calls still work.
+  void StopAll();
+  /// The last sample of the last trajectory given for `client` (where it ends), if any: the start
+  /// of a request with start_from_last_trajectory. Thread-safe.
+  std::optional<planner::TrajectorySample> LastEnd(const std::string& client) const;
+
+  StreamerFigures figures() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace deformd::service
