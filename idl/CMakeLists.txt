@@ -2,6 +2,7 @@
 # `fastddsgen -typeros2` registers the ROS 2 type names (octomap_msgs::msg::dds_::Octomap_), so
 # ROS 2 nodes on the same domain talk to deformd without a bridge. Nothing generated is committed.
 find_program(DEFORMD_FASTDDSGEN fastddsgen REQUIRED)
+set_property(GLOBAL APPEND PROPERTY JOB_POOLS fastddsgen=1)
 
 set(DEFORMD_IDL_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 set(DEFORMD_IDL_GEN ${CMAKE_CURRENT_BINARY_DIR}/generated)
@@ -12,8 +13,9 @@ set(DEFORMD_IDL_HEADERS)
 # Generates <Name>.h/.cxx and <Name>PubSubTypes.h/.cxx into generated/<pkg>/<kind>/, the layout the
 # generated #include "<pkg>/<kind>/<Other>.h" lines expect. fastddsgen also writes every included
 # type next to the one asked for, so it runs in a scratch folder and only this file's four outputs
-# are kept. DEPENDS lists the .idl files this one includes, directly or not, so a change to any of
-# them (and only that) regenerates it.
+# are kept (cmake/RunFastddsgen.cmake, which also retries a run that leaves one out). DEPENDS
+# lists the .idl files this one includes, directly or not, so a change to any of them (and only
+# that) regenerates it.
 function(deformd_idl stem)
   cmake_parse_arguments(I "" "" "DEPENDS" ${ARGN})
   get_filename_component(name ${stem} NAME)
@@ -28,14 +30,13 @@ function(deformd_idl stem)
   endforeach()
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${out}
-    COMMAND ${DEFORMD_FASTDDSGEN} -typeros2 -replace -d ${scratch} -I ${DEFORMD_IDL_ROOT}
-            ${DEFORMD_IDL_ROOT}/${stem}.idl > ${scratch}.log
-    COMMAND ${CMAKE_COMMAND} -E copy ${scratch}/${name}.h ${scratch}/${name}.cxx
-            ${scratch}/${name}PubSubTypes.h ${scratch}/${name}PubSubTypes.cxx ${out}
-    COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch}
-    DEPENDS ${depends}
+    COMMAND ${CMAKE_COMMAND} -DFASTDDSGEN=${DEFORMD_FASTDDSGEN} -DIDL_ROOT=${DEFORMD_IDL_ROOT}
+            -DIDL=${DEFORMD_IDL_ROOT}/${stem}.idl -DNAME=${name} -DSCRATCH=${scratch} -DOUT=${out}
+            -P ${PROJECT_SOURCE_DIR}/cmake/RunFastddsgen.cmake
+    DEPENDS ${depends} ${PROJECT_SOURCE_DIR}/cmake/RunFastddsgen.cmake
+    # One fastddsgen at a time: each is a JVM, and several at once on a loaded machine is when
+    # they have been seen to fail.
+    JOB_POOL fastddsgen
     COMMENT "fastddsgen -typeros2 ${stem}.idl"
     VERBATIM)
   set(DEFORMD_IDL_SOURCES ${DEFORMD_IDL_SOURCES} ${out}/${name}.cxx ${out}/${name}PubSubTypes.cxx
