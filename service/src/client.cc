@@ -1,8 +1,10 @@
 #include "deformd/client.h"
 
+#include <stdexcept>
 #include <utility>
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
+#include "deformd/msg/TrajectoryChunkPubSubTypes.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/topics.h"
@@ -49,6 +51,16 @@ struct Client::Impl {
   Reader<deformd::srv::Plan_ResponsePubSubType> reply_reader;
   Reader<deformd::msg::ServiceStatusPubSubType> status_reader;
   std::optional<Writer<octomap_msgs::msg::OctomapPubSubType>> map_writer;
+  // Made by SubscribeTrajectory; the reader is declared after its topic, so it goes first.
+  std::optional<Topic<deformd::msg::TrajectoryChunkPubSubType>> trajectory_topic;
+  std::optional<Reader<deformd::msg::TrajectoryChunkPubSubType>> trajectory_reader;
+
+  Reader<deformd::msg::TrajectoryChunkPubSubType>& trajectory() {
+    if (!trajectory_reader) {
+      throw std::logic_error("Client: call SubscribeTrajectory before reading trajectories");
+    }
+    return *trajectory_reader;
+  }
 };
 
 Client::Client(const std::string& profile, std::uint32_t domain_id)
@@ -89,6 +101,42 @@ std::optional<deformd::msg::ServiceStatus> Client::WaitForStatus(milliseconds ti
     return std::nullopt;
   }
   return std::move(received->data);
+}
+
+void Client::SubscribeTrajectory(std::size_t queue_capacity) {
+  if (impl_->trajectory_reader) {
+    return;
+  }
+  if (queue_capacity == 0) {
+    throw std::invalid_argument("Client::SubscribeTrajectory: queue_capacity must be at least 1");
+  }
+  if (!impl_->trajectory_topic) {
+    impl_->trajectory_topic.emplace(impl_->participant, kTrajectoryTopic);
+  }
+  impl_->trajectory_reader.emplace(*impl_->trajectory_topic, kTrajectoryQos, queue_capacity,
+                                   QueueOverflow::kRefuseNew);
+}
+
+bool Client::WaitForTrajectoryWriters(int writers, milliseconds timeout) {
+  return impl_->trajectory().WaitForWriters(writers, timeout);
+}
+
+std::optional<ReceivedChunk> Client::NextTrajectoryChunk(milliseconds timeout) {
+  auto received = impl_->trajectory().queue().PopFor(timeout);
+  if (!received) {
+    return std::nullopt;
+  }
+  const auto& t = received->reception_timestamp;
+  const auto since_epoch =
+      std::chrono::seconds(t.seconds()) + std::chrono::nanoseconds(t.nanosec());
+  return ReceivedChunk{
+      std::move(received->data),
+      std::chrono::system_clock::time_point(
+          std::chrono::duration_cast<std::chrono::system_clock::duration>(since_epoch))};
+}
+
+std::size_t Client::trajectory_chunks_refused() const {
+  return impl_->trajectory_reader ? impl_->trajectory_reader->queue().refused() : 0;
 }
 
 bool Client::PublishMap(const octomap_msgs::msg::Octomap& map, int readers, milliseconds timeout) {

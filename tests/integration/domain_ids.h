@@ -24,6 +24,13 @@ inline constexpr std::uint32_t kPlanServiceUdp = 21;
 inline constexpr std::uint32_t kPlanServiceShm = 22;
 inline constexpr std::uint32_t kDeformdPlanUdp = 23;
 inline constexpr std::uint32_t kDeformdPlanShm = 24;
+// 60-69: trajectory streaming (the stream part of the service issue).
+inline constexpr std::uint32_t kTrajectoryStreamerUdp = 60;
+inline constexpr std::uint32_t kTrajectoryStreamerShm = 61;
+inline constexpr std::uint32_t kStreamReplaceUdp = 62;
+inline constexpr std::uint32_t kStreamReplaceShm = 63;
+inline constexpr std::uint32_t kWatchUdp = 64;
+inline constexpr std::uint32_t kWatchShm = 65;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = 29;
 

@@ -4,16 +4,25 @@
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "deformd/msg/ServiceStatus.h"
+#include "deformd/msg/TrajectoryChunk.h"
 #include "deformd/srv/Plan.h"
 #include "octomap_msgs/msg/Octomap.h"
 
 namespace deformd::service {
+
+/// A chunk of a trajectory stream as a controller received it.
+struct ReceivedChunk {
+  deformd::msg::TrajectoryChunk chunk;
+  /// When it arrived, on the wall clock (the clock of the chunk's header stamp).
+  std::chrono::system_clock::time_point received;
+};
 
 /// One client of one deformd. Not thread-safe: use it from one thread at a time. Move-only.
 class Client {
@@ -38,6 +47,22 @@ class Client {
 
   /// The next heartbeat on rt/deformd/status (the latest one at once, if deformd runs).
   std::optional<deformd::msg::ServiceStatus> WaitForStatus(std::chrono::milliseconds timeout);
+
+  /// Subscribes to rt/deformd/trajectory (RELIABLE, VOLATILE, keep all): from now on every chunk
+  /// received waits for NextTrajectoryChunk, up to `queue_capacity` chunks; past that new chunks
+  /// are refused and counted (trajectory_chunks_refused). Calling it again does nothing.
+  /// @throws std::invalid_argument when queue_capacity is 0, std::runtime_error when Fast DDS
+  ///   refuses.
+  void SubscribeTrajectory(std::size_t queue_capacity = 65536);
+  /// Waits until `writers` trajectory writers (deformd streamers) are matched.
+  /// @return false when fewer appeared within `timeout`. @throws std::logic_error before
+  ///   SubscribeTrajectory.
+  bool WaitForTrajectoryWriters(int writers, std::chrono::milliseconds timeout);
+  /// The next chunk received, in arrival order; nothing when none came within `timeout`.
+  /// @throws std::logic_error before SubscribeTrajectory.
+  std::optional<ReceivedChunk> NextTrajectoryChunk(std::chrono::milliseconds timeout);
+  /// Chunks refused because the queue was full (0 before SubscribeTrajectory).
+  std::size_t trajectory_chunks_refused() const;
 
   /// Publishes `map` on rt/octomap_binary (RELIABLE, TRANSIENT_LOCAL, depth 1) once `readers`
   /// subscribers are matched, and waits until they acknowledged it.

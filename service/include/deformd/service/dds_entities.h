@@ -199,6 +199,8 @@ struct Received {
   /// For replies: the identity of the request it answers (unknown for plain topics).
   eprosima::fastrtps::rtps::SampleIdentity related_sample_identity;
   eprosima::fastrtps::rtps::Time_t source_timestamp;
+  /// When this reader received it (wall clock), for latency and jitter figures.
+  eprosima::fastrtps::rtps::Time_t reception_timestamp;
 };
 
 /// A DataReader on its own Subscriber whose listener only takes samples and moves them onto a
@@ -262,6 +264,7 @@ class Reader {
         received.sample_identity = info.sample_identity;
         received.related_sample_identity = info.related_sample_identity;
         received.source_timestamp = info.source_timestamp;
+        received.reception_timestamp = info.reception_timestamp;
         if (overflow_ == QueueOverflow::kDropOldest) {
           queue_.PushDropOldest(std::move(received));
         } else {

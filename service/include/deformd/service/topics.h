@@ -26,6 +26,9 @@ inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
 /// Trajectory streams: RELIABLE, VOLATILE, keep all so no chunk of a stream is overwritten.
 inline constexpr EndpointQos kTrajectoryQos{true, false, 0, false};
+/// The whole JointTrajectory, sent once per stream: as kTrajectoryQos, but written asynchronously
+/// since a long trajectory is far larger than one datagram.
+inline constexpr EndpointQos kJointTrajectoryQos{true, false, 0, true};
 /// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
 inline constexpr EndpointQos kStatusQos{true, true, 1, false};
 

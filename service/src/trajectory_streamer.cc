@@ -1,0 +1,198 @@
+#include "deformd/service/trajectory_streamer.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include "deformd/msg/TrajectoryChunkPubSubTypes.h"
+#include "deformd/service/topics.h"
+#include "deformd/service/trajectory_stream.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+
+namespace deformd::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+}  // namespace
+
+struct TrajectoryStreamer::Impl : StreamSink {
+  Impl(Participant& participant)
+      : chunk_topic(participant, kTrajectoryTopic),
+        joint_topic(participant, kJointTrajectoryTopic),
+        chunk_writer(chunk_topic, kTrajectoryQos),
+        joint_writer(joint_topic, kJointTrajectoryQos) {}
+
+  void SendChunk(const deformd::msg::TrajectoryChunk& chunk) override {
+    // Counted before the write, so a controller that got a sample sees it in figures().
+    samples_sent.fetch_add(chunk.samples().size(), std::memory_order_relaxed);
+    if (!chunk_writer.Write(chunk)) {
+      write_failures.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  void SendJointTrajectory(const trajectory_msgs::msg::JointTrajectory& trajectory) override {
+    if (!joint_writer.Write(trajectory)) {
+      write_failures.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  void Ended(const PreparedStream& stream, bool early) override {
+    if (!early) {
+      return;
+    }
+    // Stopped (not replaced): the controller holds the last sample it got, so that is where the
+    // client's last trajectory ended. A replaced stream's client already has a newer end.
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = latest_trajectory.find(stream.client);
+    if (it != latest_trajectory.end() && it->second == stream.trajectory_id) {
+      last_end[stream.client] = stream.last_sent();
+    }
+  }
+
+  // The streaming thread: adopts new streams, sends what is due, sleeps to the next due time
+  // (an absolute time on the steady clock) or until Start/StopAll/shutdown wakes it.
+  void Run() {
+    std::vector<std::unique_ptr<PreparedStream>> adopted;
+    std::unique_lock<std::mutex> lock(mutex);
+    std::uint64_t stops_seen = stop_requests;
+    for (;;) {
+      adopted.swap(pending);
+      const bool stop = stop_requests != stops_seen;
+      stops_seen = stop_requests;
+      const bool quit = shutdown;
+      lock.unlock();
+      if (stop || quit) {
+        schedule.EndAll(*this);
+      }
+      for (auto& stream : adopted) {
+        if (stream->cancelled) {
+          schedule.Cancel(*stream, *this);
+        } else {
+          schedule.Adopt(std::move(stream), *this);
+        }
+      }
+      replaced.store(schedule.replaced(), std::memory_order_relaxed);
+      adopted.clear();
+      if (quit) {
+        schedule.EndAll(*this);
+        lock.lock();
+        in_flight = 0;
+        return;
+      }
+      schedule.SendDue(Clock::now(), *this);
+      const auto due = schedule.NextDue();
+      lock.lock();
+      in_flight = static_cast<std::uint32_t>(schedule.in_flight());
+      auto woken = [this, stops_seen] {
+        return !pending.empty() || stop_requests != stops_seen || shutdown;
+      };
+      if (due) {
+        wake.wait_until(lock, *due, woken);
+      } else {
+        wake.wait(lock, woken);
+      }
+    }
+  }
+
+  Topic<deformd::msg::TrajectoryChunkPubSubType> chunk_topic;
+  Topic<trajectory_msgs::msg::JointTrajectoryPubSubType> joint_topic;
+  Writer<deformd::msg::TrajectoryChunkPubSubType> chunk_writer;
+  Writer<trajectory_msgs::msg::JointTrajectoryPubSubType> joint_writer;
+  std::atomic<std::uint64_t> write_failures{0};
+  std::atomic<std::uint64_t> next_id{1};
+
+  StreamSchedule schedule;  // The streaming thread's only.
+
+  mutable std::mutex mutex;
+  std::condition_variable wake;
+  std::vector<std::unique_ptr<PreparedStream>> pending;
+  std::uint64_t stop_requests = 0;
+  bool shutdown = false;
+  std::map<std::string, planner::TrajectorySample> last_end;
+  std::map<std::string, std::uint64_t> latest_trajectory;
+  std::uint64_t started = 0;
+  std::atomic<std::uint64_t> replaced{0};
+  std::atomic<std::uint64_t> samples_sent{0};
+  std::uint32_t in_flight = 0;
+
+  std::thread thread;  // Last: started once everything it uses exists.
+};
+
+TrajectoryStreamer::TrajectoryStreamer(Participant& participant, const ServiceConfig& /*config*/)
+    : impl_(std::make_unique<Impl>(participant)) {
+  impl_->thread = std::thread([impl = impl_.get()] { impl->Run(); });
+}
+
+TrajectoryStreamer::~TrajectoryStreamer() {
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    impl_->shutdown = true;
+  }
+  impl_->wake.notify_all();
+  if (impl_->thread.joinable()) {
+    impl_->thread.join();
+  }
+  // Let matched controllers receive the final markers before the writers go.
+  impl_->chunk_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
+  impl_->joint_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
+}
+
+std::uint64_t TrajectoryStreamer::NextId() {
+  return impl_->next_id.fetch_add(1, std::memory_order_relaxed);
+}
+
+void TrajectoryStreamer::Start(StreamRequest request) {
+  // The stream's time base on the steady clock: as far from now as `start` is on the wall clock.
+  const auto steady_now = Clock::now();
+  const auto wall_now = std::chrono::system_clock::now();
+  const auto start =
+      steady_now + std::chrono::duration_cast<Clock::duration>(request.start - wall_now);
+  auto prepared = PrepareStream(request, start);  // Throws std::invalid_argument on a bad request.
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    // Adopted in order: one that a later Start replaces before it began still goes out as its
+    // final marker alone, so every trajectory id handed to a client appears on the wire.
+    impl_->pending.push_back(std::move(prepared));
+    impl_->last_end[request.client] = request.samples.back();
+    impl_->latest_trajectory[request.client] = request.trajectory_id;
+    ++impl_->started;
+  }
+  impl_->wake.notify_all();
+}
+
+void TrajectoryStreamer::StopAll() {
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    for (auto& p : impl_->pending) {
+      p->cancelled = true;  // Started before the stop: ends at once with its final marker.
+    }
+    ++impl_->stop_requests;
+  }
+  impl_->wake.notify_all();
+}
+
+std::optional<planner::TrajectorySample> TrajectoryStreamer::LastEnd(
+    const std::string& client) const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  auto it = impl_->last_end.find(client);
+  if (it == impl_->last_end.end()) {
+    return std::nullopt;
+  }
+  return it->second;
+}
+
+StreamerFigures TrajectoryStreamer::figures() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  StreamerFigures f;
+  f.streams_started = impl_->started;
+  f.streams_replaced = impl_->replaced.load(std::memory_order_relaxed);
+  f.samples_sent = impl_->samples_sent.load(std::memory_order_relaxed);
+  f.streams_in_flight = impl_->in_flight;
+  return f;
+}
+
+}  // namespace deformd::service

@@ -1,0 +1,146 @@
+// The streamer over DDS within one process (ctest runs it once per profile): a controller
+// subscribed to rt/deformd/trajectory receives every sample of a stream in order, stamped at the
+// planned start, ending with the final marker; StopAll ends a stream early with its final marker;
+// LastEnd says where a client's last trajectory ends; bad requests are refused with a message.
+#include "deformd/service/trajectory_streamer.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "deformd/client.h"
+#include "deformd/service/dds_profiles.h"
+#include "domain_ids.h"
+#include "profile_under_test.h"
+
+namespace deformd::service {
+namespace {
+
+using std::chrono::milliseconds;
+
+constexpr milliseconds kSafety{20000};  // Safety net only.
+
+StreamRequest Request(const std::string& client, std::uint64_t id, int n, double rate_hz,
+                      std::chrono::system_clock::time_point start) {
+  StreamRequest r;
+  r.client = client;
+  r.object_id = "plate";
+  r.trajectory_id = id;
+  r.rate_hz = rate_hz;
+  r.parameter_names = {"d"};
+  r.start = start;
+  for (int i = 0; i < n; ++i) {
+    planner::TrajectorySample s;
+    s.t = i / rate_hz;
+    s.m = Eigen::VectorXd::Constant(1, 0.5 + 0.001 * i);
+    r.samples.push_back(s);
+  }
+  return r;
+}
+
+ServiceConfig Config() {
+  ServiceConfig config;
+  config.domain_id = 0;
+  return config;
+}
+
+class TrajectoryStreamerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { LoadProfiles(""); }
+  std::uint32_t domain() const {
+    return testing::DomainForProfile(testing::kTrajectoryStreamerUdp,
+                                     testing::kTrajectoryStreamerShm);
+  }
+};
+
+TEST_F(TrajectoryStreamerTest, AControllerReceivesEverySampleInOrderThenTheFinalMarker) {
+  const ServiceConfig config = Config();
+  Participant server(domain(), "streamer");
+  TrajectoryStreamer streamer(server, config);
+  Client controller("", domain());
+  controller.SubscribeTrajectory();
+  ASSERT_TRUE(controller.WaitForTrajectoryWriters(1, kSafety));
+
+  const auto start = std::chrono::system_clock::now() + milliseconds(50);
+  const std::uint64_t id = streamer.NextId();
+  EXPECT_GT(id, 0u);
+  EXPECT_NE(streamer.NextId(), id);
+  streamer.Start(Request("c1", id, 50, 200.0, start));
+
+  std::uint32_t expected_seq = 0;
+  int samples = 0;
+  bool final_seen = false;
+  while (!final_seen) {
+    auto r = controller.NextTrajectoryChunk(kSafety);
+    ASSERT_TRUE(r.has_value()) << "no chunk after " << samples << " samples";
+    const auto& c = r->chunk;
+    EXPECT_EQ(c.trajectory_id(), id);
+    EXPECT_EQ(c.sequence_number(), expected_seq++);
+    EXPECT_EQ(c.object_id(), "plate");
+    EXPECT_DOUBLE_EQ(c.rate_hz(), 200.0);
+    const auto stamp = std::chrono::seconds(c.header().stamp().sec()) +
+                       std::chrono::nanoseconds(c.header().stamp().nanosec());
+    EXPECT_EQ(std::chrono::duration_cast<std::chrono::nanoseconds>(start.time_since_epoch()),
+              stamp);
+    for (const auto& s : c.samples()) {
+      EXPECT_DOUBLE_EQ(s.time_from_start_s(), samples / 200.0);
+      ++samples;
+    }
+    final_seen = c.is_final();
+  }
+  EXPECT_EQ(samples, 50);
+  const auto figures = streamer.figures();
+  EXPECT_EQ(figures.streams_started, 1u);
+  EXPECT_EQ(figures.samples_sent, 50u);
+
+  auto end = streamer.LastEnd("c1");
+  ASSERT_TRUE(end.has_value());
+  EXPECT_DOUBLE_EQ(end->t, 49 / 200.0);
+  EXPECT_FALSE(streamer.LastEnd("nobody").has_value());
+}
+
+TEST_F(TrajectoryStreamerTest, StopAllEndsAStreamEarlyWithItsFinalMarker) {
+  const ServiceConfig config = Config();
+  Participant server(domain(), "streamer");
+  TrajectoryStreamer streamer(server, config);
+  Client controller("", domain());
+  controller.SubscribeTrajectory();
+  ASSERT_TRUE(controller.WaitForTrajectoryWriters(1, kSafety));
+
+  // 10 s long: it is still running when StopAll comes.
+  streamer.Start(Request("c1", streamer.NextId(), 1000, 100.0, std::chrono::system_clock::now()));
+  auto first = controller.NextTrajectoryChunk(kSafety);
+  ASSERT_TRUE(first.has_value());
+  streamer.StopAll();
+  std::uint32_t expected_seq = 1;
+  for (;;) {
+    auto r = controller.NextTrajectoryChunk(kSafety);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->chunk.sequence_number(), expected_seq++);
+    if (r->chunk.is_final()) {
+      EXPECT_TRUE(r->chunk.samples().empty());
+      break;
+    }
+  }
+  EXPECT_LT(expected_seq, 1000u);
+  // The client's last trajectory now ends where the controller was told to stop.
+  auto end = streamer.LastEnd("c1");
+  ASSERT_TRUE(end.has_value());
+  EXPECT_LT(end->t, 9.99);
+}
+
+TEST_F(TrajectoryStreamerTest, RefusesARequestWithoutSamplesOrRate) {
+  const ServiceConfig config = Config();
+  Participant server(domain(), "streamer");
+  TrajectoryStreamer streamer(server, config);
+  const auto now = std::chrono::system_clock::now();
+  EXPECT_THROW(streamer.Start(Request("c1", 1, 0, 100.0, now)), std::invalid_argument);
+  EXPECT_THROW(streamer.Start(Request("c1", 1, 5, -1.0, now)), std::invalid_argument);
+  EXPECT_EQ(streamer.figures().streams_started, 0u);
+}
+
+}  // namespace
+}  // namespace deformd::service
