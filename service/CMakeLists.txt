@@ -1,4 +1,8 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
+# cairo draws deformctl render's PNGs (libcairo2-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(Cairo REQUIRED IMPORTED_TARGET cairo)
+
 add_library(deformd_service
   src/cli_map_info.cc
   src/cli_plan_offline.cc
@@ -9,6 +13,8 @@ add_library(deformd_service
   src/client.cc
   src/cli_status.cc
   src/cli_version.cc
+  src/cli_render.cc
+  src/cli_watch.cc
   src/library_report.cc
   src/object_file.cc
   src/scenario_file.cc
@@ -20,6 +26,8 @@ add_library(deformd_service
   src/plan_request.cc
   src/plan_service.cc
   src/serve.cc
+  src/path_render.cc
+  src/trajectory_capture.cc
   src/trajectory_stream.cc
   src/trajectory_streamer.cc
 )
@@ -29,7 +37,7 @@ target_include_directories(deformd_service PUBLIC
 target_compile_definitions(deformd_service PUBLIC DEFORMD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(deformd_service
   PUBLIC deformd::idl deformd::perception deformd::planner fastrtps fastcdr
-  PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json)
+  PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json PkgConfig::Cairo)
 deformd_library(deformd_service)
 
 add_executable(deformctl tools/deformctl_main.cc)

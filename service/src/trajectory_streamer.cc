@@ -195,4 +195,8 @@ StreamerFigures TrajectoryStreamer::figures() const {
   return f;
 }
 
+bool TrajectoryStreamer::WaitForSubscribers(int n, std::chrono::milliseconds timeout) const {
+  return impl_->chunk_writer.WaitForReaders(n, timeout);
+}
+
 }  // namespace deformd::service

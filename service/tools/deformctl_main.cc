@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   deformd::service::AddMapInfoCommand(app, exit_code);
   deformd::service::AddPrecomputeCommand(app, exit_code);
   deformd::service::AddLibraryInfoCommand(app, exit_code);
+  deformd::service::AddWatchCommand(app, exit_code);
+  deformd::service::AddRenderCommand(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

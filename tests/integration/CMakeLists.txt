@@ -21,3 +21,8 @@ deformd_add_test(NAME integration_deformd_plan SOURCES deformd_plan_test.cc
 target_compile_definitions(integration_deformd_plan PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_deformd_plan deformd deformctl)
+
+# Streaming: a streamer driven without the planner (stream_driver), watched from other processes.
+add_executable(stream_driver stream_driver_main.cc)
+target_link_libraries(stream_driver PRIVATE deformd::service)
+deformd_target_defaults(stream_driver)

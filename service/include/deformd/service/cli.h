@@ -22,5 +22,9 @@ void AddMapInfoCommand(CLI::App& app, int& exit_code);
 void AddPrecomputeCommand(CLI::App& app, int& exit_code);
 // deformctl library-info FILE.dlib [--object FILE] [--json]
 void AddLibraryInfoCommand(CLI::App& app, int& exit_code);
+// deformctl watch [--domain D] [--profile FILE] [--count N|--seconds S] [--out FILE] [--json]
+void AddWatchCommand(CLI::App& app, int& exit_code);
+// deformctl render --path FILE [--scenario FILE] --out FILE.png [--width W] [--height H]
+void AddRenderCommand(CLI::App& app, int& exit_code);
 
 }  // namespace deformd::service

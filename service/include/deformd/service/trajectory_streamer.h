@@ -69,6 +69,10 @@ class TrajectoryStreamer {
 
   StreamerFigures figures() const;
 
+  /// Waits until `n` subscribers of rt/deformd/trajectory are matched (tests, benchmarks, tools
+  /// that must not stream into the void). @return false when fewer appeared within `timeout`.
+  bool WaitForSubscribers(int n, std::chrono::milliseconds timeout) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

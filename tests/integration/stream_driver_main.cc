@@ -1,0 +1,83 @@
+// A trajectory streamer without the planner, for the streaming integration tests: on the DDS
+// domain given, it waits for one controller, streams "cell-1" a long trajectory (id 1), replaces
+// it after --replace-after-ms with a short one (id 2), streams "cell-2" a trajectory of its own
+// (id 3), and exits 0 once every stream ended and was acknowledged.
+//   stream_driver DOMAIN [--rate HZ] [--replace-after-ms MS]
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "deformd/service/dds_profiles.h"
+#include "deformd/service/trajectory_streamer.h"
+
+namespace {
+
+using deformd::service::StreamRequest;
+
+StreamRequest Stream(const std::string& client, std::uint64_t id, int n, double rate_hz,
+                     double x0) {
+  StreamRequest r;
+  r.client = client;
+  r.object_id = "plate";
+  r.trajectory_id = id;
+  r.rate_hz = rate_hz;
+  r.parameter_names = {"d"};
+  r.start = std::chrono::system_clock::now() + std::chrono::milliseconds(20);
+  for (int i = 0; i < n; ++i) {
+    deformd::planner::TrajectorySample s;
+    s.t = i / rate_hz;
+    s.m = Eigen::VectorXd::Constant(1, 0.5 - 0.0001 * i);
+    s.X_WO.translation() = Eigen::Vector3d(x0 + 0.001 * i, 0.0, 0.1);
+    s.X_WA1 = s.X_WO;
+    s.X_WA2 = s.X_WO;
+    s.p_WS = {s.X_WO.translation(), s.X_WO.translation() + Eigen::Vector3d(0.1, 0.0, 0.0)};
+    r.samples.push_back(s);
+  }
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: stream_driver DOMAIN [--rate HZ] [--replace-after-ms MS]\n";
+    return 2;
+  }
+  const auto domain = static_cast<std::uint32_t>(std::stoul(argv[1]));
+  double rate = 200.0;
+  int replace_after_ms = 300;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--rate") rate = std::stod(argv[i + 1]);
+    if (flag == "--replace-after-ms") replace_after_ms = std::stoi(argv[i + 1]);
+  }
+  try {
+    deformd::service::LoadProfiles("");
+    deformd::service::Participant participant(domain, "stream driver");
+    const deformd::service::ServiceConfig config;
+    deformd::service::TrajectoryStreamer streamer(participant, config);
+    if (!streamer.WaitForSubscribers(1, std::chrono::seconds(20))) {
+      std::cerr << "stream_driver: no controller subscribed within 20 s\n";
+      return 3;
+    }
+    streamer.Start(Stream("cell-1", 1, static_cast<int>(4 * rate), rate, -0.3));  // 4 s.
+    streamer.Start(Stream("cell-2", 3, static_cast<int>(0.5 * rate), rate, 0.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(replace_after_ms));
+    streamer.Start(Stream("cell-1", 2, static_cast<int>(0.3 * rate), rate, -0.1));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (streamer.figures().streams_in_flight > 0 || streamer.figures().streams_started < 3) {
+      if (std::chrono::steady_clock::now() > until) {
+        std::cerr << "stream_driver: streams did not end within 20 s\n";
+        return 4;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::cout << "replaced " << streamer.figures().streams_replaced << "\n";
+  } catch (const std::exception& e) {  // The streamer's destructor waited for acknowledgments.
+    std::cerr << "stream_driver: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
