@@ -1,7 +1,7 @@
 # deformd::service: DDS endpoints, threads, config, the deformd daemon and the deformctl command line.
 # cairo draws deformctl render's PNGs (libcairo2-dev).
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(Cairo REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(Cairo REQUIRED IMPORTED_TARGET GLOBAL cairo)
 
 add_library(deformd_service
   src/cli_map_info.cc

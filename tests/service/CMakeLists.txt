@@ -48,3 +48,7 @@ target_include_directories(service_trajectory_stream_test PRIVATE
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
 target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})
+deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
+  LIBS deformd::service PkgConfig::Cairo LABELS unit)
