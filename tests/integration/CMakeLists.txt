@@ -26,3 +26,9 @@ add_dependencies(integration_deformd_plan deformd deformctl)
 add_executable(stream_driver stream_driver_main.cc)
 target_link_libraries(stream_driver PRIVATE deformd::service)
 deformd_target_defaults(stream_driver)
+
+deformd_add_test(NAME integration_stream_replace SOURCES stream_replace_test.cc
+  LIBS deformd::service nlohmann_json::nlohmann_json LABELS integration PROFILES udp_loopback shm)
+target_compile_definitions(integration_stream_replace PRIVATE
+  DEFORMD_STREAM_DRIVER="$<TARGET_FILE:stream_driver>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
+add_dependencies(integration_stream_replace stream_driver deformctl)
