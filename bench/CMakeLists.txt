@@ -33,3 +33,12 @@ target_include_directories(perception_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/
 target_compile_definitions(perception_bench PRIVATE
   DEFORMD_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 deformd_target_defaults(perception_bench)
+
+# service_bench: reply latency and 500 Hz streaming jitter over DDS beside plain Fast DDS
+# ping-pongs of the same messages (a table, not Google Benchmark: it reports distributions).
+add_executable(service_bench service_bench.cc)
+target_link_libraries(service_bench PRIVATE deformd::service CLI11::CLI11
+  nlohmann_json::nlohmann_json)
+target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+target_compile_definitions(service_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+deformd_target_defaults(service_bench)

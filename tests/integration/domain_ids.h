@@ -31,6 +31,11 @@ inline constexpr std::uint32_t kStreamReplaceUdp = 62;
 inline constexpr std::uint32_t kStreamReplaceShm = 63;
 inline constexpr std::uint32_t kWatchUdp = 64;
 inline constexpr std::uint32_t kWatchShm = 65;
+// 80-83: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams).
+inline constexpr std::uint32_t kBenchReplyLatency = 80;
+inline constexpr std::uint32_t kBenchPingPong = 81;
+inline constexpr std::uint32_t kBenchStreamer = 82;
+inline constexpr std::uint32_t kBenchPlainStream = 83;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = 29;
 
