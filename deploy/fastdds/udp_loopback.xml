@@ -18,6 +18,10 @@
              The kernel caps them at net.core.rmem_max / wmem_max. -->
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
+        <!-- Discovery tries the well-known ports of participant ids 0..N-1 on the initial peer.
+             Fast DDS numbers a process's participants without reusing ids, so a test or tool
+             that makes more than the default 4 over its life would not be found: allow 32. -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

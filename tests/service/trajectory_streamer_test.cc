@@ -13,8 +13,10 @@
 
 #include "deformd/client.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/topics.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
 namespace deformd::service {
 namespace {
@@ -130,6 +132,34 @@ TEST_F(TrajectoryStreamerTest, StopAllEndsAStreamEarlyWithItsFinalMarker) {
   auto end = streamer.LastEnd("c1");
   ASSERT_TRUE(end.has_value());
   EXPECT_LT(end->t, 9.99);
+}
+
+TEST_F(TrajectoryStreamerTest, Ros2ControllersGetTheWholeJointTrajectoryOnce) {
+  const ServiceConfig config = Config();
+  Participant server(domain(), "streamer");
+  TrajectoryStreamer streamer(server, config);
+  Participant controller(domain(), "joint trajectory controller");
+  Topic<trajectory_msgs::msg::JointTrajectoryPubSubType> topic(controller, kJointTrajectoryTopic);
+  EXPECT_EQ(topic.type_name(), "trajectory_msgs::msg::dds_::JointTrajectory_");
+  Reader<trajectory_msgs::msg::JointTrajectoryPubSubType> reader(topic, kJointTrajectoryQos, 8,
+                                                                 QueueOverflow::kRefuseNew);
+  ASSERT_TRUE(reader.WaitForWriters(1, kSafety));
+  ASSERT_TRUE(streamer.WaitForSubscribers(0, kSafety));
+
+  const auto start = std::chrono::system_clock::now() + milliseconds(20);
+  streamer.Start(Request("c1", streamer.NextId(), 30, 100.0, start));
+  auto received = reader.queue().PopFor(kSafety);
+  ASSERT_TRUE(received.has_value());
+  const auto& jt = received->data;
+  EXPECT_EQ(jt.joint_names(), (std::vector<std::string>{"d", "object_x", "object_y", "object_z",
+                                                        "object_rx", "object_ry", "object_rz"}));
+  ASSERT_EQ(jt.points().size(), 30u);
+  EXPECT_DOUBLE_EQ(jt.points()[10].positions()[0], 0.51);
+  EXPECT_NEAR(jt.points()[10].velocities()[0], 0.1, 1e-9);
+  EXPECT_EQ(jt.points()[29].time_from_start().nanosec(), 290000000u);
+  const auto stamp = std::chrono::seconds(jt.header().stamp().sec()) +
+                     std::chrono::nanoseconds(jt.header().stamp().nanosec());
+  EXPECT_EQ(std::chrono::duration_cast<std::chrono::nanoseconds>(start.time_since_epoch()), stamp);
 }
 
 TEST_F(TrajectoryStreamerTest, RefusesARequestWithoutSamplesOrRate) {
