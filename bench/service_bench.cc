@@ -35,6 +35,7 @@
 #include "deformd/service/trajectory_streamer.h"
 #include "deformd/srv/PlanPubSubTypes.h"
 #include "domain_ids.h"
+#include "stream_requests.h"
 
 namespace deformd::service {
 namespace {
@@ -227,22 +228,11 @@ class PingPong {
 };
 
 StreamRequest BenchStream(double seconds) {
-  StreamRequest r;
-  r.client = "bench";
-  r.object_id = "plate";
-  r.trajectory_id = 1;
-  r.rate_hz = kStreamRateHz;
-  r.parameter_names = {"d"};
-  r.start = std::chrono::system_clock::now() + milliseconds(100);
-  const int n = static_cast<int>(seconds * kStreamRateHz) + 1;
-  for (int i = 0; i < n; ++i) {
-    planner::TrajectorySample s;
-    s.t = i / kStreamRateHz;
-    s.m = Eigen::VectorXd::Constant(1, 0.5 - 0.0001 * i);
-    s.X_WO.translation() = Eigen::Vector3d(0.001 * i, 0.0, 0.1);
-    r.samples.push_back(s);
-  }
-  return r;
+  testing::LinearMotion motion;
+  motion.dm = -0.0001;
+  return testing::LinearStream("bench", 1, static_cast<int>(seconds * kStreamRateHz) + 1,
+                               kStreamRateHz, std::chrono::system_clock::now() + milliseconds(100),
+                               motion);
 }
 
 // Lateness of every sample a controller received from `streamer`-like sources on `domain`.

@@ -11,6 +11,7 @@
 
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/trajectory_streamer.h"
+#include "stream_requests.h"
 
 namespace {
 
@@ -18,24 +19,13 @@ using deformd::service::StreamRequest;
 
 StreamRequest Stream(const std::string& client, std::uint64_t id, int n, double rate_hz,
                      double x0) {
-  StreamRequest r;
-  r.client = client;
-  r.object_id = "plate";
-  r.trajectory_id = id;
-  r.rate_hz = rate_hz;
-  r.parameter_names = {"d"};
-  r.start = std::chrono::system_clock::now() + std::chrono::milliseconds(20);
-  for (int i = 0; i < n; ++i) {
-    deformd::planner::TrajectorySample s;
-    s.t = i / rate_hz;
-    s.m = Eigen::VectorXd::Constant(1, 0.5 - 0.0001 * i);
-    s.X_WO.translation() = Eigen::Vector3d(x0 + 0.001 * i, 0.0, 0.1);
-    s.X_WA1 = s.X_WO;
-    s.X_WA2 = s.X_WO;
-    s.p_WS = {s.X_WO.translation(), s.X_WO.translation() + Eigen::Vector3d(0.1, 0.0, 0.0)};
-    r.samples.push_back(s);
-  }
-  return r;
+  deformd::testing::LinearMotion motion;
+  motion.dm = -0.0001;
+  motion.p0 = Eigen::Vector3d(x0, 0.0, 0.1);
+  motion.shape_points = true;
+  return deformd::testing::LinearStream(
+      client, id, n, rate_hz, std::chrono::system_clock::now() + std::chrono::milliseconds(20),
+      motion);
 }
 
 }  // namespace

@@ -44,7 +44,7 @@ deformd_add_test(NAME service_trajectory_stream_test
   SOURCES trajectory_stream_test.cc ${PROJECT_SOURCE_DIR}/tests/perception/allocation_counter.cc
   LIBS deformd::service LABELS unit)
 target_include_directories(service_trajectory_stream_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/perception)
+  ${PROJECT_SOURCE_DIR}/tests/perception ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
 target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})

@@ -13,6 +13,7 @@
 
 #include "allocation_counter.h"
 #include "deformd/service/trajectory_streamer.h"
+#include "stream_requests.h"
 
 namespace deformd::service {
 namespace {
@@ -21,27 +22,17 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
 StreamRequest MakeRequest(const std::string& client, std::uint64_t id, int n, double rate_hz) {
-  StreamRequest r;
-  r.client = client;
-  r.object_id = "plate";
-  r.trajectory_id = id;
-  r.rate_hz = rate_hz;
-  r.parameter_names = {"d"};
-  r.start = std::chrono::system_clock::time_point(std::chrono::seconds(1700000000)) +
-            std::chrono::nanoseconds(250000000);
-  for (int i = 0; i < n; ++i) {
-    planner::TrajectorySample s;
-    s.t = i / rate_hz;
-    s.m = Eigen::VectorXd::Constant(1, 0.5 + 0.01 * i);
-    s.X_WO = planner::Pose::Identity();
-    s.X_WO.translation() = Eigen::Vector3d(0.1 * i, 0.0, 1.0);
-    s.X_WO.rotate(Eigen::AngleAxisd(0.02 * i, Eigen::Vector3d::UnitZ()));
-    s.X_WA1 = s.X_WO;
-    s.X_WA2 = s.X_WO;
-    s.p_WS = {Eigen::Vector3d(i, 1.0, 2.0)};
-    r.samples.push_back(s);
-  }
-  return r;
+  testing::LinearMotion motion;
+  motion.dm = 0.01;
+  motion.p0 = Eigen::Vector3d(0.0, 0.0, 1.0);
+  motion.dp = Eigen::Vector3d(0.1, 0.0, 0.0);
+  motion.yaw_step = 0.02;
+  motion.shape_points = true;
+  return testing::LinearStream(
+      client, id, n, rate_hz,
+      std::chrono::system_clock::time_point(std::chrono::seconds(1700000000)) +
+          std::chrono::nanoseconds(250000000),
+      motion);
 }
 
 // Records what a schedule sends.
@@ -129,8 +120,9 @@ TEST(TrajectoryStream, SamplesConvertToTheWireWithPosesAndShapePoints) {
   // A rotation of 0.04 rad about z: q = (0, 0, sin 0.02, cos 0.02).
   EXPECT_NEAR(w.object_pose().orientation().z(), std::sin(0.02), 1e-12);
   EXPECT_NEAR(w.object_pose().orientation().w(), std::cos(0.02), 1e-12);
-  ASSERT_EQ(w.shape_points().size(), 1u);
-  EXPECT_DOUBLE_EQ(w.shape_points()[0].x(), 2.0);
+  ASSERT_EQ(w.shape_points().size(), 2u);
+  EXPECT_DOUBLE_EQ(w.shape_points()[0].x(), 0.2);
+  EXPECT_NEAR(w.shape_points()[1].y(), 0.1 * std::sin(0.04), 1e-12);
 }
 
 TEST(TrajectoryStream, JointTrajectoryHoldsPositionsVelocitiesAndTimes) {

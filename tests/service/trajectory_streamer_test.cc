@@ -16,6 +16,7 @@
 #include "deformd/service/topics.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"
+#include "stream_requests.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
 namespace deformd::service {
@@ -27,20 +28,7 @@ constexpr milliseconds kSafety{20000};  // Safety net only.
 
 StreamRequest Request(const std::string& client, std::uint64_t id, int n, double rate_hz,
                       std::chrono::system_clock::time_point start) {
-  StreamRequest r;
-  r.client = client;
-  r.object_id = "plate";
-  r.trajectory_id = id;
-  r.rate_hz = rate_hz;
-  r.parameter_names = {"d"};
-  r.start = start;
-  for (int i = 0; i < n; ++i) {
-    planner::TrajectorySample s;
-    s.t = i / rate_hz;
-    s.m = Eigen::VectorXd::Constant(1, 0.5 + 0.001 * i);
-    r.samples.push_back(s);
-  }
-  return r;
+  return testing::LinearStream(client, id, n, rate_hz, start);
 }
 
 ServiceConfig Config() {
