@@ -3,6 +3,13 @@
 // trajectory_msgs JointTrajectory on rt/deformd/joint_trajectory. One streaming thread sleeps to
 // absolute times and allocates nothing per sample; a new stream for a client replaces its stream
 // in flight, so a controller sees one consistent stream per client.
+//
+// Wire contract (trajectory_stream.h builds the messages): one sample per chunk up to 1 kHz, each
+// sent when it is due; a stream's chunks are numbered 0, 1, ... and the last has is_final; a
+// stream ended early (replaced, StopAll, destructor) gets one more chunk with no samples and
+// is_final. The JointTrajectory is sent whole, once, when a stream begins (what ros2_control's
+// joint_trajectory_controller expects: it replaces the one it runs); after StopAll a one-point
+// JointTrajectory stamped 0 ("now") holds the last sample sent.
 #pragma once
 
 #include <chrono>
