@@ -5,6 +5,7 @@ add_library(deformd_service
   src/cli_library_info.cc
   src/cli_precompute.cc
   src/cli_plan.cc
+  src/cli_publish_map.cc
   src/cli_solve.cc
   src/client.cc
   src/cli_status.cc
@@ -19,6 +20,7 @@ add_library(deformd_service
   src/dds_profiles.cc
   src/plan_request.cc
   src/plan_service.cc
+  src/planners.cc
   src/serve.cc
 )
 add_library(deformd::service ALIAS deformd_service)

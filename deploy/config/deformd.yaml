@@ -6,14 +6,21 @@ dds:
   profile: ../fastdds/udp_loopback.xml # or ../fastdds/shm.xml; never Fast DDS's builtin defaults
 
 objects:                               # what clients may name in Plan_Request.object_id
+  # An object's planning settings come from the scenario file it names: placement bounds (where
+  # X_WO may be), roadmap options and seed, library build options, work budget, and velocity and
+  # acceleration limits (a request's scalings multiply them). A plan over DDS in the scenario's map
+  # (`deformctl publish-map --scenario FILE`) is then the plan `deformctl plan-offline --scenario
+  # FILE` makes, as long as it is the roadmap's first request and its seed is 0 or the scenario's.
+  # Without `scenario:`, give `object_file:`; placements may then be anywhere in `workspace` below,
+  # upright, with the scenario-file defaults for everything else.
+  # A request's seed (non-zero) replaces the roadmap's only while the roadmap is still empty.
   - id: paper-steel-plate
-    object_file: ../objects/paper-steel-plate.yaml
+    scenario: ../scenarios/plate-u-hole.yaml  # its object: ../objects/paper-steel-plate.yaml
     library: ../../var/paper-steel-plate.dlib
     build_missing_library: true        # false: refuse to start when the library file is missing
-  - id: cable
-    object_file: ../objects/cable.yaml
-    library: ../../var/cable.dlib
-    build_missing_library: true
+    # The roadmap grown in the current map is saved here at SIGINT/SIGTERM (with the map, as
+    # FILE.bt) and loaded at the next start; only what differs from that map is checked again.
+    roadmap: ../../var/paper-steel-plate.roadmap
 
 workspace:                             # where object placements X_WO may be, world frame W, m
   min: [-1.0, -1.0, 0.0]

@@ -12,6 +12,7 @@
 
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/object_file.h"
+#include "deformd/service/scenario_file.h"
 
 namespace deformd::service {
 namespace {
@@ -159,17 +160,56 @@ LogLevel ParseLogLevel(const Section& s, const std::string& key) {
 }
 
 ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
-                         const std::string& base_dir) {
-  const Section s(node, name, {"id", "object_file", "library", "build_missing_library"});
+                         const std::string& base_dir, const WorkspaceBounds& workspace) {
+  const Section s(node, name,
+                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library"});
   ObjectConfig o;
   o.id = s.String("id");
-  o.object_file = Resolve(base_dir, s.String("object_file"));
-  try {
-    o.spec = LoadObjectFile(o.object_file);
-  } catch (const std::exception& e) {
-    Refuse(s.Field("object_file"), e.what());
+  if (!s.Has("object_file") && !s.Has("scenario")) {
+    Refuse(s.Field("object_file"), "missing (give object_file, or a scenario that names one)");
+  }
+  if (s.Has("scenario")) {
+    o.scenario = Resolve(base_dir, s.String("scenario"));
+    Scenario sc;
+    try {
+      sc = LoadScenario(o.scenario);
+    } catch (const std::exception& e) {
+      Refuse(s.Field("scenario"), e.what());
+    }
+    o.object_file = sc.object_file;
+    o.spec = sc.object;
+    o.bounds = sc.bounds;
+    o.roadmap_options = sc.roadmap;
+    o.seed = sc.seed;
+    o.library_options = sc.library;
+    o.budget = sc.budget;
+    o.limits = sc.limits;
+  }
+  if (s.Has("object_file")) {
+    const std::string file = Resolve(base_dir, s.String("object_file"));
+    if (!o.scenario.empty() && file != o.object_file) {
+      Refuse(s.Field("object_file"), file + " is not the object of the scenario (" +
+                                         o.object_file + "); leave object_file out");
+    }
+    o.object_file = file;
+    if (o.scenario.empty()) {
+      try {
+        o.spec = LoadObjectFile(o.object_file);
+      } catch (const std::exception& e) {
+        Refuse(s.Field("object_file"), e.what());
+      }
+      // No scenario: placements anywhere in the workspace, upright; scenario-file defaults.
+      const Eigen::Vector3d lo(workspace.min[0], workspace.min[1], workspace.min[2]);
+      const Eigen::Vector3d hi(workspace.max[0], workspace.max[1], workspace.max[2]);
+      o.bounds.workspace = planner::Box3(lo, hi);
+      o.bounds.origin = planner::Box3(lo, hi);
+      const auto n = static_cast<Eigen::Index>(o.spec.constraints.size());
+      o.limits.m_velocity = Eigen::VectorXd::Constant(n, 0.05);
+      o.limits.m_acceleration = Eigen::VectorXd::Constant(n, 0.1);
+    }
   }
   o.library = Resolve(base_dir, s.String("library"));
+  o.roadmap = s.Has("roadmap") ? Resolve(base_dir, s.String("roadmap")) : o.library + ".roadmap";
   o.build_missing_library = s.Bool("build_missing_library", false);
   return o;
 }
@@ -218,19 +258,6 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     Refuse("dds.profile", "no such file: " + c.profile);
   }
 
-  const YAML::Node objects = top.Get("objects");
-  if (!objects.IsSequence() || objects.size() == 0) {
-    Refuse("objects", "must be a non-empty list of objects");
-  }
-  for (std::size_t i = 0; i < objects.size(); ++i) {
-    const std::string name = "objects[" + std::to_string(i) + "]";
-    ObjectConfig o = ParseObject(objects[i], name, base_dir);
-    if (c.FindObject(o.id) != nullptr) {
-      Refuse(name + ".id", "'" + o.id + "' is used twice");
-    }
-    c.objects.push_back(std::move(o));
-  }
-
   const Section ws(top.Get("workspace"), "workspace", {"min", "max"});
   c.workspace.min = ws.Point("min");
   c.workspace.max = ws.Point("max");
@@ -240,6 +267,19 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
                               ": " + Shown(c.workspace.min[i]) + " >= " +
                               Shown(c.workspace.max[i]) + ")");
     }
+  }
+
+  const YAML::Node objects = top.Get("objects");
+  if (!objects.IsSequence() || objects.size() == 0) {
+    Refuse("objects", "must be a non-empty list of objects");
+  }
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const std::string name = "objects[" + std::to_string(i) + "]";
+    ObjectConfig o = ParseObject(objects[i], name, base_dir, c.workspace);
+    if (c.FindObject(o.id) != nullptr) {
+      Refuse(name + ".id", "'" + o.id + "' is used twice");
+    }
+    c.objects.push_back(std::move(o));
   }
 
   c.workers = static_cast<int>(top.Integer("workers", 1, 1, 256));

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <iostream>
+#include <sstream>
 #include <utility>
 #include <variant>
 
@@ -32,7 +33,9 @@ Plan_Response FromOutcome(const PlanOutcome& o) {
   Plan_Response r;
   r.status(o.status);
   r.message(o.message);
+  r.invalid_field(o.status == deformd::srv::INVALID_REQUEST ? o.invalid_field : "");
   r.map_version(o.map_version);
+  r.plan_time_s(o.plan_time_s);
   r.roadmap_nodes(o.roadmap_nodes);
   r.roadmap_edges(o.roadmap_edges);
   r.trajectory_duration_s(o.trajectory_duration_s);
@@ -102,16 +105,9 @@ void PlanService::Dispatch() {
       continue;
     }
     auto& validated = std::get<ValidatedPlanRequest>(checked);
-    if (validated.start_from_last_trajectory) {
-      // No trajectory is streamed yet, so there is no "last trajectory" to start from.
-      Reply(received->sample_identity,
-            FromRefusal({deformd::srv::INVALID_REQUEST, "start_from_last_trajectory",
-                         "start_from_last_trajectory: no trajectory has been streamed to this "
-                         "client yet; give start_constraint and start_pose"}),
-            now);
-      continue;
-    }
-    Job job{std::move(validated), received->sample_identity, now};
+    std::ostringstream client;
+    client << received->sample_identity.writer_guid();
+    Job job{std::move(validated), received->sample_identity, PlanContext{client.str(), now}};
     const auto identity = job.identity;
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
@@ -131,14 +127,14 @@ void PlanService::Work() {
       outcome.message = kPlanningNotAvailable;
     } else {
       try {
-        outcome = plan_(job->validated);
+        outcome = plan_(job->validated, job->context);
       } catch (const std::exception& e) {
         outcome = PlanOutcome{};
         outcome.status = deformd::srv::INTERNAL;
         outcome.message = std::string("planning failed: ") + e.what();
       }
     }
-    Reply(job->identity, FromOutcome(outcome), job->received);
+    Reply(job->identity, FromOutcome(outcome), job->context.received);
   }
 }
 

@@ -21,7 +21,9 @@
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/plan_service.h"
+#include "deformd/service/planners.h"
 #include "deformd/service/topics.h"
+#include "deformd/service/trajectory_streamer.h"
 #include "deformd/service/version.h"
 
 namespace deformd::service {
@@ -70,25 +72,6 @@ int WaitForStopSignal(std::chrono::nanoseconds timeout) {
   }
 }
 
-// Libraries cannot be loaded or built yet (no planner is connected); say so, and refuse to start
-// when a library is missing and the configuration does not allow building it.
-void CheckLibraries(const ServiceConfig& config) {
-  for (std::size_t i = 0; i < config.objects.size(); ++i) {
-    const ObjectConfig& o = config.objects[i];
-    const bool present = std::filesystem::exists(o.library);
-    if (!present && !o.build_missing_library) {
-      throw std::runtime_error("objects[" + std::to_string(i) + "] '" + o.id + "': library file " +
-                               o.library +
-                               " does not exist and build_missing_library is false");
-    }
-    std::cout << "deformd: object '" << o.id << "' (" << planner::ModelTypeName(o.spec.type)
-              << "): library " << o.library
-              << (present ? " present; loading libraries is not available yet"
-                          : " missing; building libraries is not available yet")
-              << std::endl;
-  }
-}
-
 }  // namespace
 
 void BlockStopSignals() {
@@ -120,18 +103,33 @@ int Serve(const ServeOptions& given) {
   }
   ValidateServeOptions(options);
   LoadProfiles(options.profile);
+  // Libraries load (or build) and saved roadmaps load before deformd joins the domain, so a
+  // client that sees the service can plan at once (once a map arrives).
+  std::unique_ptr<Planners> planners;
   if (config) {
-    CheckLibraries(*config);
+    planners = std::make_unique<Planners>(*config, std::cout);
   }
 
   const auto start = Clock::now();
   Participant participant(options.domain_id, "deformd");
   Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
   Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, kStatusQos);
-  // Declared after the participant and destroyed before it; its destructor answers what is queued.
+  // Declared after the participant and destroyed before it, in reverse order: the plan service
+  // answers what is queued (its plans may still start streams), then the streamer ends every
+  // stream, then the map intake stops.
+  std::unique_ptr<MapIntake> map_intake;
+  std::unique_ptr<TrajectoryStreamer> streamer;
   std::unique_ptr<PlanService> plan_service;
   if (config) {
-    plan_service = std::make_unique<PlanService>(participant, *config, PlanFunction{});
+    map_intake = std::make_unique<MapIntake>(participant, *planners, std::cout);
+    streamer = std::make_unique<TrajectoryStreamer>(participant, *config);
+    planners->SetStreamer(streamer.get());
+    Planners* p = planners.get();
+    plan_service = std::make_unique<PlanService>(
+        participant, *config,
+        [p](const ValidatedPlanRequest& request, const PlanContext& context) {
+          return p->Plan(request, context);
+        });
   }
 
   std::cout << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
@@ -142,23 +140,18 @@ int Serve(const ServeOptions& given) {
     std::cout << " until SIGINT or SIGTERM\n";
   }
   if (plan_service) {
-    std::cout << "deformd: plan requests on " << kPlanRequestTopic << ", replies on "
-              << kPlanReplyTopic << " (" << config->workers << " workers, queue of "
-              << config->request_queue << ")\n";
+    std::cout << "deformd: maps on " << kOctomapTopic << "; plan requests on " << kPlanRequestTopic
+              << ", replies on " << kPlanReplyTopic << " (" << config->workers
+              << " workers, queue of " << config->request_queue << "); trajectories on "
+              << kTrajectoryTopic << " and " << kJointTrajectoryTopic << std::endl;
+  } else {
+    std::cout << "deformd: no --config: heartbeat only, no planning" << std::endl;
   }
-  std::cout << "deformd: planning is not available yet (no planner is connected)" << std::endl;
 
   deformd::msg::ServiceStatus status;
   status.version(kVersion);
   status.header().frame_id("world");
-  if (config) {
-    for (const ObjectConfig& o : config->objects) {
-      deformd::msg::ObjectStatus object;
-      object.object_id(o.id);  // Library and roadmap sizes stay 0: none is loaded yet.
-      status.objects().push_back(object);
-    }
-  }
-  auto fill_figures = [&plan_service, &status] {
+  auto fill_figures = [&] {
     if (plan_service) {
       const PlanServiceFigures f = plan_service->figures();
       status.queue_depth(f.queue_depth);
@@ -167,6 +160,26 @@ int Serve(const ServeOptions& given) {
       status.replies_sent(f.replies_sent);
       status.latency_p50_ms(f.latency_p50_ms);
       status.latency_p99_ms(f.latency_p99_ms);
+    }
+    if (planners) {
+      const MapFigures m = planners->map_figures();
+      status.has_map(m.has_map);
+      status.map_version(m.version);
+      status.map_age_s(m.age_s);
+      status.last_map_error(m.last_error);
+      status.objects().clear();
+      for (const ObjectFigures& o : planners->object_figures()) {
+        deformd::msg::ObjectStatus object;
+        object.object_id(o.object_id);
+        object.library_deformations(o.library_deformations);
+        object.library_edges(o.library_edges);
+        object.roadmap_nodes(o.roadmap_nodes);
+        object.roadmap_edges(o.roadmap_edges);
+        status.objects().push_back(object);
+      }
+      status.state(m.has_map ? "serving" : "serving; no map yet");
+    } else {
+      status.state("serving; heartbeat only (no --config)");
     }
   };
   std::uint64_t heartbeats = 0;
@@ -184,7 +197,6 @@ int Serve(const ServeOptions& given) {
     }
     if (now >= next) {
       status.header().stamp(NowStamp());
-      status.state("serving; planning not available");
       status.uptime_s(std::chrono::duration<double>(now - start).count());
       fill_figures();
       if (!status_writer.Write(status)) {
@@ -205,17 +217,27 @@ int Serve(const ServeOptions& given) {
     }
   }
 
-  // Stop taking requests and answer every queued one before saying goodbye.
+  // Stop taking requests and answer every queued one, end the streams, stop taking maps, then
+  // keep what the roadmaps learnt in this map for the next start.
+  std::cout << "deformd: stopping ("
+            << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
+            << "): answering queued requests" << std::endl;
   plan_service.reset();
+  if (planners) {
+    planners->SetStreamer(nullptr);
+  }
+  streamer.reset();
+  map_intake.reset();
+  if (planners) {
+    planners->SaveRoadmaps(std::cout);
+  }
   // A last heartbeat says we are going, so a watcher does not wait for a lease to expire.
   status.header().stamp(NowStamp());
   status.state("stopping");
   status.uptime_s(std::chrono::duration<double>(Clock::now() - start).count());
   status_writer.Write(status);
   status_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
-  std::cout << "deformd: stopping ("
-            << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over") << ") after "
-            << heartbeats << " heartbeats" << std::endl;
+  std::cout << "deformd: stopped after " << heartbeats << " heartbeats" << std::endl;
   return 0;
 }
 

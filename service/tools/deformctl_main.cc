@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   deformd::service::AddPlanOfflineCommand(app, exit_code);
   deformd::service::AddStatusCommand(app, exit_code);
   deformd::service::AddPlanCommand(app, exit_code);
+  deformd::service::AddPublishMapCommand(app, exit_code);
   deformd::service::AddSolveCommand(app, exit_code);
   deformd::service::AddMapInfoCommand(app, exit_code);
   deformd::service::AddPrecomputeCommand(app, exit_code);

@@ -35,7 +35,7 @@ void ServeReportAndStop(int signal) {
       {DEFORMCTL_BIN, "status", "--domain", domain, "--timeout", "30", "--json"}, out);
   ASSERT_EQ(status.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
   const nlohmann::json heartbeat = nlohmann::json::parse(ReadFile(out));
-  EXPECT_EQ(heartbeat.at("state"), "serving; planning not available");
+  EXPECT_EQ(heartbeat.at("state"), "serving; heartbeat only (no --config)");
   EXPECT_EQ(heartbeat.at("version"), DEFORMD_VERSION);
   EXPECT_EQ(heartbeat.at("has_map"), false);
 

@@ -51,11 +51,20 @@ TEST(ServiceConfig, ShippedDefaultLoads) {
   const ServiceConfig c = LoadServiceConfig(kConfigDir + "/deformd.yaml");
   EXPECT_EQ(c.domain_id, 20u);
   EXPECT_EQ(c.profile, DEFORMD_SOURCE_DIR "/deploy/fastdds/udp_loopback.xml");
-  ASSERT_EQ(c.objects.size(), 2u);
+  ASSERT_EQ(c.objects.size(), 1u);
   EXPECT_EQ(c.objects[0].id, "paper-steel-plate");
   EXPECT_EQ(c.objects[0].spec.constraints.size(), 1u);
   EXPECT_EQ(c.objects[0].library, DEFORMD_SOURCE_DIR "/var/paper-steel-plate.dlib");
+  EXPECT_EQ(c.objects[0].roadmap, DEFORMD_SOURCE_DIR "/var/paper-steel-plate.roadmap");
   EXPECT_TRUE(c.objects[0].build_missing_library);
+  // The settings are the scenario's: plan over DDS == plan-offline on it.
+  EXPECT_EQ(c.objects[0].scenario, DEFORMD_SOURCE_DIR "/deploy/scenarios/plate-u-hole.yaml");
+  EXPECT_EQ(c.objects[0].object_file, DEFORMD_SOURCE_DIR "/deploy/objects/paper-steel-plate.yaml");
+  EXPECT_EQ(c.objects[0].roadmap_options.placements_per_deformation, 60);
+  EXPECT_EQ(c.objects[0].seed, 1u);
+  EXPECT_EQ(c.objects[0].library_options.samples, 40);
+  EXPECT_DOUBLE_EQ(c.objects[0].limits.m_velocity[0], 0.05);
+  EXPECT_DOUBLE_EQ(c.objects[0].bounds.origin.min().x(), -0.3);
   EXPECT_EQ(c.workers, 2);
   EXPECT_EQ(c.request_queue, 16u);
   EXPECT_EQ(LogLevelName(c.log_level), std::string("info"));
@@ -81,10 +90,36 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of build_missing_library, id, "
-            "library, object_file)");
+            "library, object_file, roadmap, scenario)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
+}
+
+TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
+  const ServiceConfig c = ParseServiceConfig(
+      ConfigText("    object_file", "    scenario: ../scenarios/plate-u-hole.yaml"), kConfigDir);
+  ASSERT_EQ(c.objects.size(), 1u);
+  EXPECT_EQ(c.objects[0].object_file, DEFORMD_SOURCE_DIR "/deploy/objects/paper-steel-plate.yaml");
+  EXPECT_EQ(c.objects[0].roadmap, "/tmp/plate.dlib.roadmap");
+  EXPECT_EQ(c.objects[0].budget.max_collision_checks, 100000u);
+  EXPECT_EQ(Refusal(ConfigText("    object_file", "    object_file: ../objects/cable.yaml\n"
+                                                  "    scenario: ../scenarios/plate-u-hole.yaml")),
+            "objects[0].object_file: " DEFORMD_SOURCE_DIR
+            "/deploy/objects/cable.yaml is not the object of the scenario (" DEFORMD_SOURCE_DIR
+            "/deploy/objects/paper-steel-plate.yaml); leave object_file out");
+  const std::string bad = Refusal(ConfigText("    object_file", "    scenario: ../scenarios/none.yaml"));
+  EXPECT_EQ(bad.rfind("objects[0].scenario: scenario ", 0), 0u) << bad;
+  EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
+            "objects[0].library_x: unknown field (expected one of build_missing_library, id, "
+            "library, object_file, roadmap, scenario)");
+}
+
+TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {
+  const ServiceConfig c = ParseServiceConfig(ConfigText(), kConfigDir);
+  EXPECT_DOUBLE_EQ(c.objects[0].bounds.origin.min().x(), -1.0);
+  EXPECT_DOUBLE_EQ(c.objects[0].bounds.workspace.max().z(), 1.5);
+  EXPECT_EQ(c.objects[0].limits.m_velocity.size(), 1);
 }
 
 TEST(ServiceConfig, DuplicateObjectIdIsRefused) {

@@ -102,7 +102,7 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   std::shared_future<void> gate = release.get_future().share();
   std::atomic<int> calls{0};
   // A stand-in planner that holds the only worker until the test releases it.
-  PlanFunction hold = [&](const ValidatedPlanRequest& v) {
+  PlanFunction hold = [&](const ValidatedPlanRequest& v, const PlanContext&) {
     if (calls++ == 0) {
       entered.set_value();
     }

@@ -15,6 +15,8 @@ void AddVersionCommand(CLI::App& app, int& exit_code);
 void AddPlanOfflineCommand(CLI::App& app, int& exit_code);
 void AddStatusCommand(CLI::App& app, int& exit_code);
 void AddPlanCommand(CLI::App& app, int& exit_code);
+// deformctl publish-map FILE|--scenario FILE: an OctoMap on rt/octomap_binary.
+void AddPublishMapCommand(CLI::App& app, int& exit_code);
 // deformctl solve --object FILE --constraint v1,v2,... [--solver newton|cg] [--json]
 void AddSolveCommand(CLI::App& app, int& exit_code);
 void AddMapInfoCommand(CLI::App& app, int& exit_code);

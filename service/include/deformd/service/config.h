@@ -10,11 +10,17 @@
 #include <string>
 #include <vector>
 
+#include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
 
 namespace deformd::service {
 
-/// One object deformd plans for.
+/// One object deformd plans for. Its planning settings (placement bounds, roadmap options, seed,
+/// library build options, work budget, motion limits) come from the scenario file it names, so a
+/// plan over DDS in the scenario's map is the plan `deformctl plan-offline` makes; without a
+/// scenario they are the scenario defaults with placements anywhere in the service workspace.
 struct ObjectConfig {
   /// The name clients use in Plan_Request.object_id.
   std::string id;
@@ -25,6 +31,20 @@ struct ObjectConfig {
   std::string library;
   /// When the library file is missing: build it at start (true) or refuse to start (false).
   bool build_missing_library = false;
+  /// The scenario file the settings below come from, absolute; empty when none is named.
+  std::string scenario;
+  /// Where the roadmap grown in the current map is saved at stop and loaded at start, absolute
+  /// (default: the library's path with ".roadmap" appended).
+  std::string roadmap;
+  planner::PlacementBounds bounds;
+  planner::RoadmapOptions roadmap_options;
+  /// Seed of the roadmap's random placements (Plan_Request.seed may replace it on a fresh roadmap).
+  std::uint64_t seed = 1;
+  planner::LibraryBuildOptions library_options;
+  /// Collision checks and nodes one request may spend (its deadline bounds it too).
+  planner::WorkBudget budget;
+  /// Per-parameter velocity and acceleration limits before the request's scaling.
+  planner::MotionLimits limits;
 };
 
 /// An axis-aligned box in the world frame W, m.

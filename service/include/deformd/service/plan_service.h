@@ -26,7 +26,11 @@ namespace deformd::service {
 struct PlanOutcome {
   deformd::srv::PlanStatus status = deformd::srv::INTERNAL;
   std::string message;
+  /// For INVALID_REQUEST: the request field at fault.
+  std::string invalid_field;
   std::uint64_t map_version = 0;
+  /// Wall time spent planning and time-parameterising, s.
+  double plan_time_s = 0.0;
   std::uint32_t roadmap_nodes = 0;
   std::uint32_t roadmap_edges = 0;
   double trajectory_duration_s = 0.0;
@@ -34,10 +38,18 @@ struct PlanOutcome {
   std::uint64_t trajectory_id = 0;
 };
 
+/// Who asked and when, besides what: the request writer's GUID as text (a client's identity for
+/// its trajectory stream and "where the last trajectory ended"), and when the request was taken
+/// from the reader (its deadline runs from then).
+struct PlanContext {
+  std::string client;
+  std::chrono::steady_clock::time_point received;
+};
+
 /// The planning itself, from a request that passed the boundary checks to its outcome. Called on
-/// worker threads, several at once: it must be thread-safe. Empty until a planner is connected;
-/// then every valid request is answered INTERNAL with kPlanningNotAvailable.
-using PlanFunction = std::function<PlanOutcome(const ValidatedPlanRequest&)>;
+/// worker threads, several at once: it must be thread-safe. When empty, every valid request is
+/// answered INTERNAL with kPlanningNotAvailable.
+using PlanFunction = std::function<PlanOutcome(const ValidatedPlanRequest&, const PlanContext&)>;
 
 inline constexpr const char* kPlanningNotAvailable =
     "planning is not available: no planner is connected to this deformd yet";
@@ -69,7 +81,7 @@ class PlanService {
   struct Job {
     ValidatedPlanRequest validated;
     eprosima::fastrtps::rtps::SampleIdentity identity;
-    std::chrono::steady_clock::time_point received;
+    PlanContext context;
   };
 
   void Dispatch();

@@ -1,7 +1,7 @@
 // The deformd daemon's main loop: joins a DDS domain through a deformd profile, publishes the
 // status heartbeat on rt/deformd/status, serves plan requests when given a configuration, and ends
-// cleanly on SIGINT/SIGTERM (answering what is queued) or after a set time. No planner is
-// connected yet: valid requests are answered INTERNAL, "planning is not available".
+// cleanly on SIGINT/SIGTERM (answering what is queued, ending streams, saving the roadmaps grown in
+// the current map) or after a set time.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,441 @@
+#include "deformd/service/planners.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <optional>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+#include <thread>
+#include <utility>
+
+#include "deformd/perception/octomap_decoder.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/service/topics.h"
+
+namespace deformd::service {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// Shape BVHs of every object share one cache; bounded well inside the 512 MB the daemon may use.
+constexpr std::size_t kBvhCacheBytes = std::size_t{96} << 20;
+
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Prints a library build's progress at most once per tenth of each phase.
+class BuildProgress {
+ public:
+  BuildProgress(std::ostream& log, std::string id) : log_(log), id_(std::move(id)) {}
+  void operator()(const planner::LibraryBuildProgress& p) {
+    if (p.total == 0) return;
+    const int tenth = static_cast<int>(10 * p.done / p.total);
+    if (phase_ == p.phase && tenth <= last_tenth_) return;
+    phase_ = p.phase;
+    last_tenth_ = tenth;
+    log_ << "deformd: building the library of '" << id_ << "': " << p.phase << " " << p.done
+         << "/" << p.total << " (" << std::fixed << std::setprecision(1) << p.seconds << " s)"
+         << std::defaultfloat << std::endl;
+  }
+
+ private:
+  std::ostream& log_;
+  std::string id_;
+  std::string phase_;
+  int last_tenth_ = -1;
+};
+
+planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size_t index,
+                                                std::ostream& log) {
+  const std::string who = "objects[" + std::to_string(index) + "] '" + o.id + "'";
+  auto model = planner::MakeModel(o.spec);
+  std::error_code ec;
+  if (fs::exists(o.library, ec)) {
+    try {
+      const auto t0 = Clock::now();
+      planner::DeformationLibrary library = planner::DeformationLibrary::Load(o.library, model);
+      log << "deformd: object '" << o.id << "' (" << planner::ModelTypeName(o.spec.type)
+          << "): library " << o.library << " loaded (" << library.num_deformations()
+          << " deformations, " << library.num_edges() << " edges) in " << SecondsSince(t0)
+          << " s" << std::endl;
+      return library;
+    } catch (const std::exception& e) {
+      throw std::runtime_error(who + ": library file " + o.library + " does not load: " + e.what());
+    }
+  }
+  if (!o.build_missing_library) {
+    throw std::runtime_error(who + ": library file " + o.library +
+                             " does not exist and build_missing_library is false (build it with "
+                             "deformctl precompute, or set build_missing_library: true)");
+  }
+  planner::LibraryBuildOptions options = o.library_options;
+  options.jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  log << "deformd: object '" << o.id << "': library " << o.library << " missing; building it ("
+      << options.samples << " samples, " << options.neighbors << " neighbours, " << options.jobs
+      << " threads)" << std::endl;
+  const auto t0 = Clock::now();
+  planner::DeformationLibrary library =
+      planner::BuildLibrary(model, options, BuildProgress(log, o.id));
+  fs::create_directories(fs::path(o.library).parent_path(), ec);
+  try {
+    library.Save(o.library);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(who + ": the library was built but cannot be saved: " + e.what());
+  }
+  log << "deformd: object '" << o.id << "': library built (" << library.num_deformations()
+      << " deformations, " << library.num_edges() << " edges) in " << SecondsSince(t0)
+      << " s and saved to " << o.library << std::endl;
+  return library;
+}
+
+// Writes `bytes` to `path` through a temporary file and a rename, so a crash leaves no half file.
+void WriteFileSafely(const std::string& path, const std::string& bytes) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out.flush()) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+// The request field a planner refusal of the start or goal is about: the pose when the object
+// collides or leaves the workspace there, else the constraint (unstable, beyond the limit, ...).
+std::string FieldOfRefusal(const std::string& end, const std::string& message) {
+  const bool pose = message.find("collision") != std::string::npos ||
+                    message.find("workspace") != std::string::npos ||
+                    message.find("pose") != std::string::npos;
+  return end + (pose ? "_pose" : "_constraint");
+}
+
+}  // namespace
+
+struct Planners::Object {
+  Object(const ObjectConfig& c, planner::DeformationLibrary lib)
+      : config(c), library(std::move(lib)) {}
+
+  const ObjectConfig& config;
+  const planner::DeformationLibrary library;
+  std::vector<std::string> parameter_names;
+
+  std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
+  std::unique_ptr<planner::RoadmapPlanner> roadmap;       // made at the first map.
+  std::shared_ptr<const perception::WorldSnapshot> world;  // the snapshot the roadmap is repaired for.
+  // A roadmap loaded at start and the occupied voxels of the map it was saved with, until the
+  // first map arrives and the difference between the two re-opens what changed.
+  std::unique_ptr<planner::RoadmapPlanner> saved_roadmap;
+  std::optional<perception::OccupancyMap> saved_map;
+  bool used = false;  // planned or repaired since loaded or made: worth saving.
+
+  // Mirrors for the heartbeat, written under `mutex`, read without it.
+  std::atomic<std::uint32_t> roadmap_nodes{0}, roadmap_edges{0};
+
+  void UpdateFigures() {
+    roadmap_nodes = roadmap ? static_cast<std::uint32_t>(roadmap->num_nodes()) : 0;
+    roadmap_edges = roadmap ? static_cast<std::uint32_t>(roadmap->num_edges()) : 0;
+  }
+
+  std::unique_ptr<planner::RoadmapPlanner> FreshRoadmap(double resolution, std::uint64_t seed) {
+    return std::make_unique<planner::RoadmapPlanner>(library, config.bounds, config.roadmap_options,
+                                                     resolution, seed);
+  }
+};
+
+Planners::Planners(const ServiceConfig& config, std::ostream& log)
+    : config_(config), bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+  for (std::size_t i = 0; i < config.objects.size(); ++i) {
+    const ObjectConfig& o = config.objects[i];
+    auto object = std::make_unique<Object>(o, ObtainObjectLibrary(o, i, log));
+    for (const auto& p : object->library.model().constraint_parameters()) {
+      object->parameter_names.push_back(p.name);
+    }
+    std::error_code ec;
+    if (fs::exists(o.roadmap, ec)) {
+      try {
+        object->saved_roadmap = planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds,
+                                                              o.roadmap_options);
+        perception::DecodeResult map = perception::ReadOctomapFile(o.roadmap + ".bt");
+        if (map.ok()) {
+          object->saved_map = std::move(map.map);
+        }
+        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap << " loaded ("
+            << object->saved_roadmap->num_nodes() << " nodes, "
+            << object->saved_roadmap->num_edges() << " edges; "
+            << (object->saved_map ? "its checks stand where the next map is unchanged"
+                                  : "its map is missing, so every check is redone")
+            << ")" << std::endl;
+      } catch (const std::exception& e) {
+        object->saved_roadmap.reset();
+        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap
+            << " not loaded, starting a new one: " << e.what() << std::endl;
+      }
+    }
+    objects_.push_back(std::move(object));
+  }
+}
+
+Planners::~Planners() = default;
+
+Planners::Object& Planners::ObjectFor(const ObjectConfig* config) {
+  for (auto& o : objects_) {
+    if (&o->config == config) return *o;
+  }
+  throw std::logic_error("a validated request names an object deformd does not hold");
+}
+
+PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContext& context) {
+  const auto t0 = Clock::now();
+  Object& object = ObjectFor(request.object);
+  PlanOutcome out;
+  auto refuse = [&](const std::string& field, const std::string& message) {
+    out.status = deformd::srv::INVALID_REQUEST;
+    out.invalid_field = field;
+    out.message = message;
+    return out;
+  };
+
+  planner::PlanQuery query;
+  query.start_m = request.start_constraint;
+  query.start_X_WO = request.X_WO_start;
+  if (request.start_from_last_trajectory) {
+    const auto last =
+        streamer_ != nullptr ? streamer_->LastEnd(context.client) : std::nullopt;
+    if (!last) {
+      return refuse("start_from_last_trajectory",
+                    "start_from_last_trajectory: no trajectory has been streamed to this client "
+                    "yet; give start_constraint and start_pose");
+    }
+    if (last->m.size() != static_cast<Eigen::Index>(object.parameter_names.size())) {
+      return refuse("start_from_last_trajectory",
+                    "start_from_last_trajectory: the last trajectory streamed to this client was "
+                    "for another object; give start_constraint and start_pose");
+    }
+    query.start_m = last->m;
+    query.start_X_WO = last->X_WO;
+  }
+  query.goal_m = request.goal_constraint;
+  query.goal_X_WO = request.X_WO_goal;
+  query.budget = object.config.budget;
+  const auto deadline = context.received + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(request.deadline_s));
+  query.budget.deadline = deadline;
+
+  planner::PlanResult result;
+  {
+    std::lock_guard<std::mutex> lock(object.mutex);
+    if (!object.world || object.world->version() == 0 || !object.roadmap) {
+      out.status = deformd::srv::NO_MAP;
+      out.message = std::string("no map yet: deformd plans once an OctoMap arrives on ") +
+                    kOctomapTopic;
+      return out;
+    }
+    // A request's seed picks the roadmap's random placements while the roadmap is still empty.
+    if (request.seed != 0 && request.seed != object.roadmap->seed() &&
+        object.roadmap->num_nodes() == 0) {
+      object.roadmap = object.FreshRoadmap(object.world->resolution(), request.seed);
+    }
+    const perception::WorldCollisionChecker checker(object.world, bvh_cache_);
+    result = object.roadmap->Plan(query, checker);
+    object.used = true;
+    object.UpdateFigures();
+    out.map_version = object.world->version();
+  }
+  out.roadmap_nodes = static_cast<std::uint32_t>(result.stats.nodes);
+  out.roadmap_edges = static_cast<std::uint32_t>(result.stats.edges);
+  out.distinct_deformations = static_cast<std::uint32_t>(result.stats.distinct_deformations);
+
+  std::ostringstream summary;
+  switch (result.status) {
+    case planner::PlanStatus::kInvalidStart:
+      refuse(FieldOfRefusal("start", result.message), result.message);
+      break;
+    case planner::PlanStatus::kInvalidGoal:
+      refuse(FieldOfRefusal("goal", result.message), result.message);
+      break;
+    case planner::PlanStatus::kNoPath:
+      if (Clock::now() >= deadline) {
+        out.status = deformd::srv::DEADLINE;
+        summary << "no path within the deadline of " << request.deadline_s
+                << " s (the roadmap grown so far is kept for the next request)";
+      } else {
+        out.status = deformd::srv::NO_PATH;
+        summary << result.message;
+      }
+      out.message = summary.str();
+      break;
+    case planner::PlanStatus::kSolved: {
+      planner::MotionLimits limits = object.config.limits;
+      limits.m_velocity *= request.velocity_scaling;
+      limits.placement_velocity *= request.velocity_scaling;
+      limits.m_acceleration *= request.acceleration_scaling;
+      limits.placement_acceleration *= request.acceleration_scaling;
+      std::vector<planner::TrajectorySample> samples = planner::TimeParameterize(
+          result.path, object.library.model(), limits, request.stream_rate_hz, false);
+      out.status = deformd::srv::SOLVED;
+      out.trajectory_duration_s = samples.empty() ? 0.0 : samples.back().t;
+      summary << "solved: " << result.stats.distinct_deformations
+              << " distinct deformations, path length " << result.path.length << " m, "
+              << samples.size() << " samples over " << out.trajectory_duration_s << " s";
+      if (streamer_ != nullptr) {
+        StreamRequest stream;
+        stream.client = context.client;
+        stream.object_id = object.config.id;
+        stream.trajectory_id = streamer_->NextId();
+        stream.rate_hz = request.stream_rate_hz;
+        stream.samples = std::move(samples);
+        stream.parameter_names = object.parameter_names;
+        stream.start = std::chrono::system_clock::now();
+        out.trajectory_id = stream.trajectory_id;
+        streamer_->Start(std::move(stream));
+        summary << ", streamed as trajectory " << out.trajectory_id;
+      }
+      out.message = summary.str();
+      break;
+    }
+  }
+  out.plan_time_s = SecondsSince(t0);
+  return out;
+}
+
+perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
+  const auto& data = m.data();
+  const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
+  perception::WorldState::UpdateResult r = world_.UpdateFromMessage(m.id(), m.resolution(),
+                                                                    m.binary(), bytes);
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    if (!r.accepted) {
+      map_figures_.last_error = r.error;
+      ++map_figures_.rejected;
+      return r;
+    }
+    map_figures_.last_error.clear();
+    ++map_figures_.accepted;
+  }
+  const auto world = world_.current();
+  for (auto& object : objects_) {
+    std::lock_guard<std::mutex> lock(object->mutex);
+    if (object->saved_roadmap &&
+        std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
+      // The roadmap saved at the last stop: re-open what differs from the map it was saved with
+      // (everything, when that map is missing).
+      object->roadmap = std::move(object->saved_roadmap);
+      planner::ChangedRegion region;
+      region.from_version = object->roadmap->map_version();
+      region.to_version = world->version();
+      if (object->saved_map) {
+        const auto saved = perception::WorldSnapshot::Build(*object->saved_map, {},
+                                                            world->options(), nullptr);
+        region.boxes = perception::IntervalsToBoxes(
+            perception::SymmetricDifference(saved->occupied_voxels(), world->occupied_voxels()),
+            world->resolution());
+      } else {
+        region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
+      }
+      object->roadmap->ApplyChange(region);
+    } else if (!object->roadmap ||
+               std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9) {
+      // First map, or one of another resolution: a roadmap of its own.
+      object->roadmap = object->FreshRoadmap(world->resolution(), object->config.seed);
+      object->roadmap->ApplyChange(world->changed_region());
+    } else {
+      object->roadmap->ApplyChange(world->changed_region());  // DESIGN.md §5: only what it touches.
+      object->used = true;
+    }
+    object->saved_roadmap.reset();
+    object->saved_map.reset();
+    object->world = world;
+    object->UpdateFigures();
+  }
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  map_figures_.has_map = true;
+  map_figures_.version = world->version();
+  map_accepted_at_ = Clock::now();
+  return r;
+}
+
+void Planners::SaveRoadmaps(std::ostream& log) {
+  for (auto& object : objects_) {
+    std::lock_guard<std::mutex> lock(object->mutex);
+    if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
+    try {
+      object->roadmap->Save(object->config.roadmap);
+      WriteFileSafely(object->config.roadmap + ".bt",
+                      perception::EncodeOctomapBtFile(*object->world->map()));
+      log << "deformd: object '" << object->config.id << "': roadmap saved to "
+          << object->config.roadmap << " (" << object->roadmap->num_nodes() << " nodes, "
+          << object->roadmap->num_edges() << " edges, map version " << object->world->version()
+          << ")" << std::endl;
+    } catch (const std::exception& e) {
+      log << "deformd: warning: object '" << object->config.id
+          << "': the roadmap could not be saved: " << e.what() << std::endl;
+    }
+  }
+}
+
+MapFigures Planners::map_figures() const {
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  MapFigures f = map_figures_;
+  if (f.has_map) f.age_s = SecondsSince(map_accepted_at_);
+  return f;
+}
+
+std::vector<ObjectFigures> Planners::object_figures() const {
+  std::vector<ObjectFigures> out;
+  for (const auto& o : objects_) {
+    ObjectFigures f;
+    f.object_id = o->config.id;
+    f.library_deformations = static_cast<std::uint32_t>(o->library.num_deformations());
+    f.library_edges = static_cast<std::uint32_t>(o->library.num_edges());
+    f.roadmap_nodes = o->roadmap_nodes;
+    f.roadmap_edges = o->roadmap_edges;
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+MapIntake::MapIntake(Participant& participant, Planners& planners, std::ostream& log)
+    : planners_(planners),
+      log_(log),
+      topic_(participant, kOctomapTopic),
+      reader_(topic_, kOctomapQos, 1, QueueOverflow::kDropOldest),
+      thread_([this] { Run(); }) {}
+
+MapIntake::~MapIntake() {
+  reader_.queue().Close();
+  if (thread_.joinable()) thread_.join();
+}
+
+void MapIntake::Run() {
+  while (auto received = reader_.queue().Pop()) {
+    try {
+      const auto r = planners_.UpdateMap(received->data);
+      if (r.accepted) {
+        log_ << "deformd: map version " << r.version << " accepted (" << received->data.id()
+             << ", " << received->data.resolution() << " m, " << received->data.data().size()
+             << " bytes; decoded in " << r.decode_seconds << " s, snapshot in " << r.build_seconds
+             << " s)" << std::endl;
+      } else {
+        log_ << "deformd: warning: map rejected, version " << r.version
+             << " stays in force: " << r.error << std::endl;
+      }
+    } catch (const std::exception& e) {
+      log_ << "deformd: warning: map update failed: " << e.what() << std::endl;
+    }
+  }
+}
+
+}  // namespace deformd::service
