@@ -260,11 +260,12 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   std::ostringstream summary;
   switch (result.status) {
     case planner::PlanStatus::kInvalidStart:
-      refuse(FieldOfRefusal("start", result.message), result.message);
+    case planner::PlanStatus::kInvalidGoal: {
+      const std::string field = FieldOfRefusal(
+          result.status == planner::PlanStatus::kInvalidStart ? "start" : "goal", result.message);
+      refuse(field, field + ": " + result.message);  // "goal_pose: goal the object is in ..."
       break;
-    case planner::PlanStatus::kInvalidGoal:
-      refuse(FieldOfRefusal("goal", result.message), result.message);
-      break;
+    }
     case planner::PlanStatus::kNoPath:
       if (Clock::now() >= deadline) {
         out.status = deformd::srv::DEADLINE;

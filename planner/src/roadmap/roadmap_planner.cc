@@ -576,6 +576,9 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start, const std::vector<std
       out.length += EdgeLength(seq[i], seq[next], {}, shortcut_path);
     } else {
       const Edge& edge = edges_[edge_path[i]];
+      // A roadmap loaded from a file knows the edge is free but has not walked its deformation
+      // path in this process yet: fill its states before they are copied into the path.
+      if (edge.path >= 0) deformations_.Prepare(static_cast<std::uint32_t>(edge.path), solver_);
       AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
                    edge.path, edge.a != seq[i], &out);
       out.length += edge.length;

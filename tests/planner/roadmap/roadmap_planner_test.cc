@@ -268,6 +268,15 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   ASSERT_TRUE(b.solved());
   EXPECT_EQ(a.stats.collision_checks, b.stats.collision_checks);
   EXPECT_DOUBLE_EQ(a.path.length, b.path.length);
+  // Deformation paths are prepared lazily: the loaded roadmap's path must carry every state too.
+  ASSERT_EQ(a.path.segments.size(), b.path.segments.size());
+  for (std::size_t i = 0; i < a.path.segments.size(); ++i) {
+    EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size()) << "segment " << i;
+  }
+  MotionLimits limits;
+  limits.m_velocity = Eigen::VectorXd::Constant(1, 0.05);
+  limits.m_acceleration = Eigen::VectorXd::Constant(1, 0.1);
+  EXPECT_DOUBLE_EQ(PathDuration(a.path, limits), PathDuration(b.path, limits));
 
   // A flipped byte is refused by the checksum, a cut file as truncated.
   std::string bytes = ReadWholeFile(path);
