@@ -16,8 +16,24 @@ target_compile_definitions(integration_serve_status PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_serve_status deformd deformctl)
 
+# The service tests share the plate-u-hole library, built once by plan-offline into the build
+# tree's cache (DEFORMD_CACHE_DIR).
+set(DEFORMD_TEST_CACHE_DIR ${CMAKE_BINARY_DIR}/test-cache)
+
 deformd_add_test(NAME integration_deformd_plan SOURCES deformd_plan_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm)
 target_compile_definitions(integration_deformd_plan PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_deformd_plan deformd deformctl)
+
+add_executable(plan_client plan_client_main.cc)
+target_link_libraries(plan_client PRIVATE deformd::service)
+deformd_target_defaults(plan_client)
+
+deformd_add_test(NAME integration_deformd_service SOURCES deformd_service_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback)
+target_compile_definitions(integration_deformd_service PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  PLAN_CLIENT_BIN="$<TARGET_FILE:plan_client>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_deformd_service deformd deformctl plan_client)

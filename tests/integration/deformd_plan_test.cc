@@ -1,78 +1,90 @@
-// deformd serve --config and deformctl plan as separate processes on their own domain (ctest runs
-// this once per profile): a malformed request is answered INVALID_REQUEST naming the field, a
-// valid one INTERNAL "planning is not available" (no planner is connected yet), the service
-// survives both, and SIGTERM ends it with exit 0.
+// deformd serve --config as its own process on its own domain (ctest runs this once per profile):
+// malformed requests (NaN, wrong number of constraint values, out of range, unknown object, zero
+// or huge rate, deadline 0) each get INVALID_REQUEST naming the field (UNKNOWN_OBJECT for the
+// object), the service keeps answering (NO_MAP before any map), `deformctl plan` prints what is
+// wrong, and SIGTERM ends deformd with exit 0.
 #include <signal.h>
 
 #include <chrono>
-#include <cstdlib>
-#include <fstream>
+#include <cmath>
+#include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "child_process.h"
-#include "deformd/service/dds_profiles.h"
+#include "deformd/client.h"
+#include "deformd_under_test.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"
 
 namespace deformd::testing {
 namespace {
 
-using std::chrono::seconds;
+struct Malformed {
+  const char* what;
+  std::function<void(deformd::srv::Plan_Request&)> spoil;
+  deformd::srv::PlanStatus status;
+  const char* field;
+  const char* message_start;
+};
 
-constexpr seconds kSafety{60};  // Safety net only.
+TEST(DeformdPlan, MalformedRequestsNameTheFieldAndTheServiceKeepsAnswering) {
+  service::LoadProfiles("");
+  const std::uint32_t domain = DomainForProfile(kServiceMalformedUdp, kServiceMalformedShm);
+  DeformdUnderTest deformd(domain, "malformed");
+  service::Client client("", domain);
+  ASSERT_TRUE(client.WaitForService(kSafety));
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + name; }
-
-TEST(DeformdPlan, MalformedAndValidRequestsGetOneReplyEachAndTheServiceStopsCleanly) {
-  const std::uint32_t domain = DomainForProfile(kDeformdPlanUdp, kDeformdPlanShm);
-  const char* profile = std::getenv(service::kProfilesEnvVar);
-  ASSERT_NE(profile, nullptr);
-  const std::string config = Temp("deformd_plan_test.yaml");
-  {
-    std::ofstream out(config);
-    out << "dds: {domain_id: " << domain << ", profile: " << profile << "}\n"
-        << "objects:\n"
-        << "  - id: plate\n"
-        << "    object_file: " << DEFORMD_SOURCE_DIR << "/deploy/objects/paper-steel-plate.yaml\n"
-        << "    library: " << Temp("no-such-library.dlib") << "\n"
-        << "    build_missing_library: true\n"
-        << "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
-        << "status_period_s: 0.2\n";
-  }
-  const std::string serve_out = Temp("deformd_plan_serve.out");
-  ChildProcess deformd({DEFORMD_BIN, "serve", "--config", config}, serve_out);
-
-  auto plan = [&](const std::string& goal, const std::string& out) {
-    ChildProcess p({DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain), "--object", "plate",
-                    "--start", "0.5", "--start-pose", "0,0,0.5", "--goal", goal, "--goal-pose",
-                    "0.3,0,0.5", "--timeout", "30"},
-                   out);
-    return p.Wait(kSafety);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Malformed cases[] = {
+      {"NaN", [nan](auto& r) { r.start_constraint({nan}); }, deformd::srv::INVALID_REQUEST,
+       "start_constraint[0]", "start_constraint[0]: must be a finite number, got nan"},
+      {"wrong count", [](auto& r) { r.goal_constraint({0.4, 0.4}); },
+       deformd::srv::INVALID_REQUEST, "goal_constraint",
+       "goal_constraint: expected 1 values (d), got 2"},
+      {"out of range", [](auto& r) { r.goal_constraint({0.9}); }, deformd::srv::INVALID_REQUEST,
+       "goal_constraint[0]", "goal_constraint[0] (d): 0.9 m is outside [0.35, 0.5] m"},
+      {"unknown object", [](auto& r) { r.object_id("anvil"); }, deformd::srv::UNKNOWN_OBJECT,
+       "", "object_id: unknown object 'anvil'; this deformd serves: plate"},
+      {"zero rate", [](auto& r) { r.stream_rate_hz(0.0); }, deformd::srv::INVALID_REQUEST,
+       "stream_rate_hz", "stream_rate_hz: must be >= 1 and <= 1000 Hz, got 0"},
+      {"huge rate", [](auto& r) { r.stream_rate_hz(1e9); }, deformd::srv::INVALID_REQUEST,
+       "stream_rate_hz", "stream_rate_hz: must be >= 1 and <= 1000 Hz, got 1e+09"},
+      {"deadline 0", [](auto& r) { r.deadline_s(0.0); }, deformd::srv::INVALID_REQUEST,
+       "deadline_s", "deadline_s: must be > 0 and <= 60 s, got 0"},
   };
-  const std::string bad_out = Temp("deformctl_plan_bad.out");
-  EXPECT_EQ(plan("0.9", bad_out), std::optional<int>(1));
-  EXPECT_NE(ReadFile(bad_out).find(
+  for (const Malformed& c : cases) {
+    deformd::srv::Plan_Request r = ScenarioRequest(5.0);
+    c.spoil(r);
+    const auto reply = client.Plan(r, kSafety);
+    ASSERT_TRUE(reply.has_value()) << c.what;
+    EXPECT_EQ(reply->status(), c.status) << c.what << ": " << reply->message();
+    EXPECT_EQ(reply->invalid_field(), c.field) << c.what;
+    EXPECT_EQ(reply->message().rfind(c.message_start, 0), 0u)
+        << c.what << ": " << reply->message();
+    EXPECT_TRUE(deformd.Running()) << c.what;
+  }
+  // Still answering: a valid request before any map is NO_MAP.
+  const auto reply = client.Plan(ScenarioRequest(5.0), kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::NO_MAP) << reply->message();
+
+  // deformctl plan prints the refusal and exits 1.
+  const std::string out = Temp("deformctl_plan_bad.out");
+  ChildProcess plan({DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain), "--object",
+                     "plate", "--start", "0.5", "--start-pose=-0.25,-0.2,0.1", "--goal", "0.9",
+                     "--goal-pose=-0.25,0.2,0.1", "--timeout", "30"},
+                    out);
+  EXPECT_EQ(plan.Wait(kSafety), std::optional<int>(1));
+  EXPECT_NE(ReadFile(out).find(
                 "INVALID_REQUEST: goal_constraint[0] (d): 0.9 m is outside [0.35, 0.5] m"),
             std::string::npos)
-      << ReadFile(bad_out);
+      << ReadFile(out);
 
-  const std::string good_out = Temp("deformctl_plan_good.out");
-  EXPECT_EQ(plan("0.4", good_out), std::optional<int>(1));
-  EXPECT_NE(ReadFile(good_out).find("INTERNAL: planning is not available: no planner is "
-                                    "connected to this deformd yet"),
-            std::string::npos)
-      << ReadFile(good_out);
-
-  deformd.Signal(SIGTERM);
-  EXPECT_EQ(deformd.Wait(kSafety), std::optional<int>(0)) << ReadFile(serve_out);
-  const std::string log = ReadFile(serve_out);
-  EXPECT_NE(log.find("library " + Temp("no-such-library.dlib") +
-                     " missing; building libraries is not available yet"),
-            std::string::npos)
-      << log;
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0)) << deformd.Log();
 }
 
 }  // namespace

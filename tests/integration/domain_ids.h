@@ -24,6 +24,13 @@ inline constexpr std::uint32_t kPlanServiceUdp = 21;
 inline constexpr std::uint32_t kPlanServiceShm = 22;
 inline constexpr std::uint32_t kDeformdPlanUdp = 23;
 inline constexpr std::uint32_t kDeformdPlanShm = 24;
+// The service issue (30-69): deformd serving plans over DDS, one domain per test.
+inline constexpr std::uint32_t kServiceMatchesPlanOffline = 30;
+inline constexpr std::uint32_t kServiceCorruptMap = 31;
+inline constexpr std::uint32_t kServiceManyClients = 32;
+inline constexpr std::uint32_t kServiceMapWhilePlanning = 33;
+inline constexpr std::uint32_t kServiceMalformedUdp = 34;
+inline constexpr std::uint32_t kServiceMalformedShm = 35;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = 29;
 

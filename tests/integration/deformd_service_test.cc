@@ -1,0 +1,232 @@
+// deformd serving plans over DDS as its own process, each test on its own domain: a plan over
+// DDS is the plan `deformctl plan-offline` makes on the same scenario and seed, and after a
+// restart the saved roadmap is loaded; a corrupt OctoMap is rejected, the heartbeat says so and
+// the next plan uses the previous map; 5 client processes sending 50 requests get exactly 50
+// replies, each to its own request; maps arriving while plans run crash nothing, and each reply
+// names the map version it used.
+#include <signal.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <optional>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "child_process.h"
+#include "deformd/client.h"
+#include "deformd_under_test.h"
+#include "domain_ids.h"
+
+namespace deformd::testing {
+namespace {
+
+using std::chrono::milliseconds;
+
+class DeformdService : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    service::LoadProfiles("");
+    ASSERT_EQ(OfflineReference().value("status", ""), "solved") << OfflineReference().dump();
+  }
+};
+
+// "path length 0.922577 m" in a reply message.
+double PathLengthIn(const std::string& message) {
+  std::smatch m;
+  if (!std::regex_search(message, m, std::regex("path length ([0-9.eE+-]+) m"))) return -1.0;
+  return std::stod(m[1]);
+}
+
+// `deformctl plan --json` for the scenario's start and goal, as its own process.
+nlohmann::json PlanWithDeformctl(std::uint32_t domain, const std::string& name) {
+  const std::string out = Temp(name + ".json");
+  ChildProcess p({DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain), "--object", "plate",
+                  "--start", "0.5", "--start-pose=-0.25,-0.2,0.1", "--goal", "0.5",
+                  "--goal-pose=-0.25,0.2,0.1", "--deadline", "30", "--rate", "50", "--seed", "1",
+                  "--timeout", "60", "--json"},
+                 out);
+  const std::optional<int> rc = p.Wait(kSafety);
+  EXPECT_TRUE(rc.has_value());
+  try {
+    return nlohmann::json::parse(ReadFile(out));
+  } catch (const std::exception&) {
+    ADD_FAILURE() << "deformctl plan printed no JSON: " << ReadFile(out);
+    return nlohmann::json::object();
+  }
+}
+
+void PublishScenarioWithDeformctl(std::uint32_t domain) {
+  const std::string out = Temp("publish_map.out");
+  ChildProcess p({DEFORMCTL_BIN, "publish-map", "--domain", std::to_string(domain), "--scenario",
+                  kScenario, "--timeout", "60"},
+                 out);
+  ASSERT_EQ(p.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
+}
+
+TEST_F(DeformdService, PlanOverDdsEqualsPlanOfflineAndTheSavedRoadmapIsLoadedAtRestart) {
+  const std::uint32_t domain = kServiceMatchesPlanOffline;
+  const nlohmann::json& offline = OfflineReference();
+  std::string roadmap;
+  std::size_t saved_nodes = 0;
+  {
+    DeformdUnderTest deformd(domain, "matches_offline");
+    roadmap = deformd.roadmap();
+    PublishScenarioWithDeformctl(domain);
+    const nlohmann::json dds = PlanWithDeformctl(domain, "matches_offline_plan");
+    EXPECT_EQ(dds.value("status", ""), "SOLVED") << dds.dump();
+    EXPECT_EQ(dds.value("map_version", 0), 1);
+    EXPECT_EQ(dds.value("distinct_deformations", -1), offline.at("distinct_deformations"));
+    EXPECT_EQ(dds.value("roadmap_nodes", -1), offline.at("roadmap").at("nodes"));
+    EXPECT_EQ(dds.value("roadmap_edges", -1), offline.at("roadmap").at("edges"));
+    EXPECT_NEAR(dds.value("trajectory_duration_s", -1.0), offline.at("duration").get<double>(),
+                1e-9);
+    EXPECT_NEAR(PathLengthIn(dds.value("message", "")), offline.at("path_length").get<double>(),
+                1e-5 * offline.at("path_length").get<double>())
+        << dds.value("message", "");
+    EXPECT_EQ(deformd.Stop(), std::optional<int>(0)) << deformd.Log();
+    const std::string log = deformd.Log();
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(log, m, std::regex("roadmap saved to \\S+ \\(([0-9]+) nodes")))
+        << log;
+    saved_nodes = std::stoul(m[1]);
+  }
+  // The next start loads that roadmap (with the map it was grown in) and plans on it.
+  DeformdUnderTest again(domain, "matches_offline_again", 2, roadmap);
+  PublishScenarioWithDeformctl(domain);
+  const nlohmann::json warm = PlanWithDeformctl(domain, "matches_offline_warm");
+  EXPECT_EQ(warm.value("status", ""), "SOLVED") << warm.dump();
+  EXPECT_EQ(warm.value("distinct_deformations", -1), offline.at("distinct_deformations"));
+  EXPECT_GE(warm.value("roadmap_nodes", 0u), saved_nodes);
+  EXPECT_EQ(again.Stop(), std::optional<int>(0));
+  EXPECT_NE(again.Log().find("roadmap " + roadmap + " loaded (" + std::to_string(saved_nodes) +
+                             " nodes"),
+            std::string::npos)
+      << again.Log();
+}
+
+TEST_F(DeformdService, CorruptOctomapIsRejectedAndTheNextPlanUsesThePreviousMap) {
+  const std::uint32_t domain = kServiceCorruptMap;
+  DeformdUnderTest deformd(domain, "corrupt_map");
+  service::Client client("", domain);
+  ASSERT_TRUE(client.WaitForService(kSafety));
+  ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
+
+  octomap_msgs::msg::Octomap corrupt = ScenarioMap();
+  corrupt.data().resize(corrupt.data().size() / 2);  // cut in the middle of the tree
+  ASSERT_TRUE(client.PublishMap(corrupt, 1, kSafety));
+
+  // The heartbeat says the map was rejected and version 1 stays in force.
+  std::optional<deformd::msg::ServiceStatus> status;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (std::chrono::steady_clock::now() < until) {
+    status = client.WaitForStatus(milliseconds(1000));
+    if (status && !status->last_map_error().empty()) break;
+  }
+  ASSERT_TRUE(status.has_value());
+  EXPECT_FALSE(status->last_map_error().empty());
+  EXPECT_TRUE(status->has_map());
+  EXPECT_EQ(status->map_version(), 1u);
+
+  const auto reply = client.Plan(ScenarioRequest(), kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::SOLVED) << reply->message();
+  EXPECT_EQ(reply->map_version(), 1u);
+  EXPECT_TRUE(deformd.Running());
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0));
+  EXPECT_NE(deformd.Log().find("map rejected, version 1 stays in force"), std::string::npos)
+      << deformd.Log();
+}
+
+TEST_F(DeformdService, FiveClientProcessesSendFiftyRequestsAndGetFiftyRepliesEachTheirOwn) {
+  const std::uint32_t domain = kServiceManyClients;
+  DeformdUnderTest deformd(domain, "many_clients");
+  // deformd first, as in a cell: the udp_loopback profile's initial peers are the first few
+  // participant ids of the domain, so the service should hold one of them.
+  service::Client client("", domain);
+  ASSERT_TRUE(client.WaitForService(kSafety));
+  std::vector<std::unique_ptr<ChildProcess>> clients;
+  for (int i = 0; i < 5; ++i) {
+    clients.push_back(std::make_unique<ChildProcess>(
+        std::vector<std::string>{PLAN_CLIENT_BIN, std::to_string(domain), std::to_string(i), "10"},
+        Temp("plan_client_" + std::to_string(i) + ".out")));
+  }
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(clients[i]->Wait(kSafety), std::optional<int>(0))
+        << ReadFile(Temp("plan_client_" + std::to_string(i) + ".out"));
+    EXPECT_NE(ReadFile(Temp("plan_client_" + std::to_string(i) + ".out")).find("own 10 matched 10"),
+              std::string::npos);
+  }
+  // The service counted 50 requests and 50 replies.
+  std::optional<deformd::msg::ServiceStatus> status;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (std::chrono::steady_clock::now() < until) {
+    status = client.WaitForStatus(milliseconds(1000));
+    if (status && status->replies_sent() >= 50) break;
+  }
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(status->requests_received(), 50u);
+  EXPECT_EQ(status->replies_sent(), 50u);
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0));
+}
+
+TEST_F(DeformdService, MapUpdatesWhilePlansRunCrashNothingAndEachReplyNamesItsMapVersion) {
+  const std::uint32_t domain = kServiceMapWhilePlanning;
+  DeformdUnderTest deformd(domain, "map_while_planning");
+  service::Client client("", domain);
+  ASSERT_TRUE(client.WaitForService(kSafety));
+  ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
+  // Two plans run in their own processes while versions 2 and 3 arrive: a box in a far corner of
+  // the second room (it touches nothing the path needs), then the scenario again.
+  std::vector<std::unique_ptr<ChildProcess>> plans;
+  for (int i = 0; i < 2; ++i) {
+    const std::string out = Temp("map_while_planning_" + std::to_string(i) + ".json");
+    plans.push_back(std::make_unique<ChildProcess>(
+        std::vector<std::string>{DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain),
+                                 "--object", "plate", "--start", "0.5",
+                                 "--start-pose=-0.25,-0.2,0.1", "--goal", "0.5",
+                                 "--goal-pose=-0.25,0.2,0.1", "--deadline", "30", "--rate", "50",
+                                 "--timeout", "60", "--json"},
+        out));
+  }
+  perception::Scene corner;
+  perception::BoxObstacle box;
+  box.size = Eigen::Vector3d(0.04, 0.04, 0.04);
+  box.X_WB = planner::Pose::Identity();
+  box.X_WB.translation() = Eigen::Vector3d(0.3, 0.32, 0.17);
+  corner.boxes.push_back(box);
+  ASSERT_TRUE(client.PublishMap(ScenarioMap(corner), 1, kSafety));
+  ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(plans[i]->Wait(kSafety).has_value());
+    const std::string text = ReadFile(Temp("map_while_planning_" + std::to_string(i) + ".json"));
+    const nlohmann::json reply = nlohmann::json::parse(text);
+    EXPECT_EQ(reply.value("status", ""), "SOLVED") << text;
+    EXPECT_GE(reply.value("map_version", 0), 1) << text;
+    EXPECT_LE(reply.value("map_version", 0), 3) << text;
+  }
+  // Once both updates are in force (the heartbeat says so), a plan names version 3.
+  std::optional<deformd::msg::ServiceStatus> status;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (std::chrono::steady_clock::now() < until) {
+    status = client.WaitForStatus(milliseconds(1000));
+    if (status && status->map_version() == 3) break;
+  }
+  ASSERT_TRUE(status.has_value());
+  ASSERT_EQ(status->map_version(), 3u);
+  const auto reply = client.Plan(ScenarioRequest(), kSafety);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), deformd::srv::SOLVED) << reply->message();
+  EXPECT_EQ(reply->map_version(), 3u);
+  EXPECT_TRUE(deformd.Running());
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0));
+  const std::string log = deformd.Log();
+  EXPECT_NE(log.find("map version 2 accepted"), std::string::npos) << log;
+  EXPECT_NE(log.find("map version 3 accepted"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace deformd::testing

@@ -1,0 +1,146 @@
+// What the deformd service tests share: the plate-u-hole scenario's library (built once into the
+// build tree's test cache by `deformctl plan-offline`, which also gives the offline reference), a
+// configuration serving it, `deformd serve` as its own process, and plan requests and maps in the
+// scenario's terms.
+#pragma once
+
+#include <signal.h>
+#include <stdlib.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "child_process.h"
+#include "deformd/client.h"
+#include "deformd/perception/octomap_decoder.h"
+#include "deformd/perception/scene.h"
+#include "deformd/service/dds_profiles.h"
+#include "deformd/service/scenario_file.h"
+
+namespace deformd::testing {
+
+inline constexpr std::chrono::seconds kSafety{60};  // Safety net only.
+inline const std::string kScenario = DEFORMD_SOURCE_DIR "/deploy/scenarios/plate-u-hole.yaml";
+
+inline std::string Temp(const std::string& name) { return ::testing::TempDir() + name; }
+
+/// `deformctl plan-offline --scenario plate-u-hole --json`, run once per test program with the
+/// library cache in the build tree (so every test and run after the first reuses the library).
+inline const nlohmann::json& OfflineReference() {
+  static const nlohmann::json reference = [] {
+    setenv("DEFORMD_CACHE_DIR", DEFORMD_TEST_CACHE_DIR, 1);
+    const std::string out = Temp("plan_offline_reference.json");
+    ChildProcess p({DEFORMCTL_BIN, "plan-offline", "--scenario", kScenario, "--json"}, out);
+    const std::optional<int> rc = p.Wait(std::chrono::seconds(300));
+    if (rc != std::optional<int>(0)) {
+      ADD_FAILURE() << "plan-offline failed: " << ReadFile(out);
+      return nlohmann::json::object();
+    }
+    return nlohmann::json::parse(ReadFile(out));
+  }();
+  return reference;
+}
+
+/// `deformd serve` as its own process, serving the plate-u-hole object as "plate" on `domain` with
+/// the profile FASTRTPS_DEFAULT_PROFILES_FILE names; stopped with SIGTERM by Stop().
+class DeformdUnderTest {
+ public:
+  DeformdUnderTest(std::uint32_t domain, const std::string& name, int workers = 2,
+                   const std::string& roadmap = "")
+      : log_(Temp(name + "_deformd.out")) {
+    const char* profile = std::getenv(service::kProfilesEnvVar);
+    EXPECT_NE(profile, nullptr);
+    const std::string library = OfflineReference().value("/library/path"_json_pointer, "");
+    const std::string config = Temp(name + "_deformd.yaml");
+    roadmap_ = roadmap.empty() ? Temp(name + ".roadmap") : roadmap;
+    if (roadmap.empty()) {
+      std::filesystem::remove(roadmap_);
+      std::filesystem::remove(roadmap_ + ".bt");
+    }
+    std::ofstream out(config);
+    out << "dds: {domain_id: " << domain << ", profile: " << (profile ? profile : "") << "}\n"
+        << "objects:\n"
+        << "  - id: plate\n"
+        << "    scenario: " << kScenario << "\n"
+        << "    library: " << library << "\n"
+        << "    roadmap: " << roadmap_ << "\n"
+        << "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
+        << "workers: " << workers << "\n"
+        << "status_period_s: 0.1\n";
+    out.close();
+    process_ = std::make_unique<ChildProcess>(
+        std::vector<std::string>{DEFORMD_BIN, "serve", "--config", config}, log_);
+  }
+
+  /// SIGTERM; @return the exit code (nothing if it did not end within the safety net).
+  std::optional<int> Stop() {
+    process_->Signal(SIGTERM);
+    return process_->Wait(kSafety);
+  }
+  /// True while the process runs.
+  bool Running() { return !process_->Wait(std::chrono::milliseconds(0)).has_value(); }
+  std::string Log() const { return ReadFile(log_); }
+  const std::string& roadmap() const { return roadmap_; }
+
+ private:
+  std::string log_;
+  std::string roadmap_;
+  std::unique_ptr<ChildProcess> process_;
+};
+
+/// A plan request from the scenario's start to its goal (start_pose/goal_pose from the file).
+inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0) {
+  const service::Scenario s = service::LoadScenario(kScenario);
+  auto pose = [](const planner::Pose& X) {
+    geometry_msgs::msg::Pose p;
+    p.position().x(X.translation().x());
+    p.position().y(X.translation().y());
+    p.position().z(X.translation().z());
+    const Eigen::Quaterniond q(X.rotation());
+    p.orientation().w(q.w());
+    p.orientation().x(q.x());
+    p.orientation().y(q.y());
+    p.orientation().z(q.z());
+    return p;
+  };
+  deformd::srv::Plan_Request r;
+  r.object_id("plate");
+  r.start_constraint(std::vector<double>(s.start.m.data(), s.start.m.data() + s.start.m.size()));
+  r.start_pose(pose(s.start.X_WO));
+  r.goal_constraint(std::vector<double>(s.goal.m.data(), s.goal.m.data() + s.goal.m.size()));
+  r.goal_pose(pose(s.goal.X_WO));
+  r.deadline_s(deadline_s);
+  r.stream_rate_hz(s.sample_rate_hz);
+  r.velocity_scaling(1.0);
+  r.acceleration_scaling(1.0);
+  r.seed(s.seed);
+  return r;
+}
+
+/// The scenario's obstacles (and `extra`) rasterised at its resolution, as an octomap_msgs binary
+/// map: what `deformctl publish-map --scenario` sends.
+inline octomap_msgs::msg::Octomap ScenarioMap(const perception::Scene& extra = {}) {
+  const service::Scenario s = service::LoadScenario(kScenario);
+  perception::Scene scene = s.obstacles;
+  scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
+  const std::string bytes =
+      perception::EncodeOctomapBinary(perception::RasteriseScene(scene, s.resolution));
+  octomap_msgs::msg::Octomap m;
+  m.header().frame_id("map");
+  m.binary(true);
+  m.id("OcTree");
+  m.resolution(s.resolution);
+  m.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
+  return m;
+}
+
+}  // namespace deformd::testing
