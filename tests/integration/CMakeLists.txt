@@ -37,3 +37,8 @@ target_compile_definitions(integration_deformd_service PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   PLAN_CLIENT_BIN="$<TARGET_FILE:plan_client>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_deformd_service deformd deformctl plan_client)
+
+# Streaming: a streamer driven without the planner (stream_driver), watched from other processes.
+add_executable(stream_driver stream_driver_main.cc)
+target_link_libraries(stream_driver PRIVATE deformd::service)
+deformd_target_defaults(stream_driver)

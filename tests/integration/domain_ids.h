@@ -31,6 +31,13 @@ inline constexpr std::uint32_t kServiceManyClients = 32;
 inline constexpr std::uint32_t kServiceMapWhilePlanning = 33;
 inline constexpr std::uint32_t kServiceMalformedUdp = 34;
 inline constexpr std::uint32_t kServiceMalformedShm = 35;
+// 60-69: trajectory streaming (the stream part of the service issue).
+inline constexpr std::uint32_t kTrajectoryStreamerUdp = 60;
+inline constexpr std::uint32_t kTrajectoryStreamerShm = 61;
+inline constexpr std::uint32_t kStreamReplaceUdp = 62;
+inline constexpr std::uint32_t kStreamReplaceShm = 63;
+inline constexpr std::uint32_t kWatchUdp = 64;
+inline constexpr std::uint32_t kWatchShm = 65;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = 29;
 
