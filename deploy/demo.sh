@@ -1,64 +1,81 @@
 #!/usr/bin/env bash
-# The README's first command: install what is missing, build, and run what deformd does end to end
-# today. First the planner, offline: the paper's Fig. 6 problem (a steel plate that must bend to pass
-# a U-shaped hole), library built or reused, roadmap planned in the rasterised OctoMap, the path
-# checked by the independent validator and written to build/demo/. Then the service: deformd serves
-# deploy/config/deformd.yaml on private DDS domain 20 over UDP on 127.0.0.1, `deformctl status`
-# reads its heartbeat, `deformctl plan` asks for a plan (answered INTERNAL, "planning is not
-# available", until the planner is connected to the service), and deformd is stopped with SIGINT
-# and must exit 0.
+# The README's first command: install what is missing, build, and run deformd end to end as its
+# users run it. deformd serves deploy/config/deformd.yaml as its own process on private DDS domain
+# 20 over UDP on 127.0.0.1 (building the plate's library at the first run); deformctl publishes the
+# plate-u-hole scene (the paper's Fig. 6: a steel plate that must bend to pass a U-shaped hole) as
+# an OctoMap on rt/octomap_binary, asks for a plan, and a controller-side `deformctl watch` receives
+# the streamed trajectory; the demo prints a summary (plan time, reply latency, samples received and
+# their rate, distinct deformations), renders the path as a PNG, and stops deformd with SIGINT
+# (it must exit 0, saving its roadmap for the next start).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
 bash deploy/build.sh deformd deformctl
 
-mkdir -p build/demo
-# Libraries are cached in the build tree, so a second run reuses the first run's.
-export DEFORMD_CACHE_DIR="$PWD/build/demo/cache"
-scenario=deploy/scenarios/plate-u-hole.yaml
-echo "== deformctl plan-offline --scenario $scenario --seed 1 --validate"
-./build/service/deformctl plan-offline --scenario "$scenario" --seed 1 --validate \
-  --out build/demo/plate-u-hole-path.json
-
-real_map=../shared/data/octomap/geb079.bt
-if [[ -f "$real_map" ]]; then
-  echo "== deformctl map-info $real_map (a real building scan)"
-  ./build/service/deformctl map-info "$real_map"
-fi
-
+bin=./build/service
+out=build/demo
+mkdir -p "$out"
 config=deploy/config/deformd.yaml
 domain=20  # dds.domain_id in $config; kDemo in tests/integration/domain_ids.h: no test uses it
 profile=deploy/fastdds/udp_loopback.xml  # dds.profile in $config
+scenario=deploy/scenarios/plate-u-hole.yaml  # the settings of paper-steel-plate in $config
 # The profile is given explicitly; a different one from the environment would clash.
 unset FASTRTPS_DEFAULT_PROFILES_FILE
+dds=(--profile "$profile" --domain "$domain")
+
+# The value of "key" in a JSON file deformctl wrote (its first occurrence).
+field() { sed -n "s/^ *\"$2\": \"\{0,1\}\([^\",]*\)\"\{0,1\},\{0,1\}$/\1/p" "$1" | head -n 1; }
 
 echo "== deformd serve --config $config"
-./build/service/deformd serve --config "$config" &
+$bin/deformd serve --config "$config" > "$out/deformd.log" 2>&1 &
 deformd_pid=$!
 # If anything below fails, stop the deformd this script started (by its pid) and nothing else.
 trap 'kill -INT "$deformd_pid" 2>/dev/null || true' EXIT
 
-echo "== deformctl status"
-./build/service/deformctl status --profile "$profile" --domain "$domain" --timeout 20
+echo "== deformctl status (waits for the heartbeat; the first run builds the library first)"
+$bin/deformctl status "${dds[@]}" --timeout 60
 
-echo "== deformctl plan (paper-steel-plate from d = 0.5 m to d = 0.4 m)"
+echo "== deformctl watch: a controller subscribing to rt/deformd/trajectory"
+$bin/deformctl watch "${dds[@]}" --count 1 --timeout 90 --out "$out/trajectory.json" --json \
+  > "$out/watch.json" &
+watch_pid=$!
+
+echo "== deformctl publish-map --scenario $scenario"
+$bin/deformctl publish-map "${dds[@]}" --scenario "$scenario" --timeout 30
+
+echo "== deformctl plan (paper-steel-plate from the first room to the second, d = 0.5 m at both)"
 plan_rc=0
-plan_out=$(./build/service/deformctl plan --profile "$profile" --domain "$domain" \
-  --object paper-steel-plate --start 0.5 --start-pose 0,0,0.5 --goal 0.4 --goal-pose 0.3,0,0.5 \
-  --deadline 1 --rate 100 --timeout 20) || plan_rc=$?
-echo "$plan_out"
-if [[ $plan_rc -ne 0 && "$plan_out" != INTERNAL:\ planning\ is\ not\ available* ]]; then
-  echo "demo: deformctl plan failed (exit $plan_rc)" >&2
+$bin/deformctl plan "${dds[@]}" --object paper-steel-plate \
+  --start 0.5 --start-pose=-0.25,-0.2,0.1 --goal 0.5 --goal-pose=-0.25,0.2,0.1 \
+  --deadline 20 --rate 100 --timeout 60 --json > "$out/plan.json" || plan_rc=$?
+cat "$out/plan.json"
+if [[ $plan_rc -ne 0 ]]; then
+  echo "demo: deformctl plan did not get SOLVED (exit $plan_rc)" >&2
   exit 1
 fi
+
+echo "== waiting for the streamed trajectory ($(field "$out/plan.json" trajectory_duration_s) s)"
+wait "$watch_pid"
+
+echo "== deformctl render"
+$bin/deformctl render --path "$out/trajectory.json" --scenario "$scenario" \
+  --out "$out/plate-u-hole.png"
 
 echo "== stopping deformd (pid $deformd_pid) with SIGINT"
 kill -INT "$deformd_pid"
 rc=0
 wait "$deformd_pid" || rc=$?
 trap - EXIT
+cat "$out/deformd.log"
 if [[ $rc -ne 0 ]]; then
   echo "demo: deformd exited with $rc after SIGINT (expected 0)" >&2
   exit 1
 fi
+
+echo "== summary"
+echo "plan:          $(field "$out/plan.json" status), $(field "$out/plan.json" distinct_deformations) distinct deformations, map version $(field "$out/plan.json" map_version)"
+echo "plan time:     $(field "$out/plan.json" plan_time_s) s"
+echo "reply latency: $(field "$out/plan.json" reply_latency_ms) ms (request sent to reply received)"
+echo "stream:        $(field "$out/watch.json" samples) samples received at $(field "$out/watch.json" measured_rate_hz) Hz (asked $(field "$out/watch.json" stream_rate_hz) Hz), final marker $(field "$out/watch.json" final_received)"
+echo "picture:       $out/plate-u-hole.png"
 echo "== demo done: deformd exited 0"

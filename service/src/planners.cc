@@ -44,9 +44,10 @@ class BuildProgress {
     if (phase_ == p.phase && tenth <= last_tenth_) return;
     phase_ = p.phase;
     last_tenth_ = tenth;
-    log_ << "deformd: building the library of '" << id_ << "': " << p.phase << " " << p.done
-         << "/" << p.total << " (" << std::fixed << std::setprecision(1) << p.seconds << " s)"
-         << std::defaultfloat << std::endl;
+    std::ostringstream line;  // its own stream: the log's number format stays as it was.
+    line << "deformd: building the library of '" << id_ << "': " << p.phase << " " << p.done << "/"
+         << p.total << " (" << std::fixed << std::setprecision(1) << p.seconds << " s)";
+    log_ << line.str() << std::endl;
   }
 
  private:
