@@ -61,6 +61,9 @@ echo "== deformctl render"
 $bin/deformctl render --path "$out/trajectory.json" --scenario "$scenario" \
   --out "$out/plate-u-hole.png"
 
+# Peak resident memory of deformd so far (the issue's bound: 512 MB serving this configuration).
+peak_rss=$(sed -n 's/^VmHWM:[[:space:]]*//p' "/proc/$deformd_pid/status" 2>/dev/null || true)
+
 echo "== stopping deformd (pid $deformd_pid) with SIGINT"
 kill -INT "$deformd_pid"
 rc=0
@@ -77,5 +80,6 @@ echo "plan:          $(field "$out/plan.json" status), $(field "$out/plan.json" 
 echo "plan time:     $(field "$out/plan.json" plan_time_s) s"
 echo "reply latency: $(field "$out/plan.json" reply_latency_ms) ms (request sent to reply received)"
 echo "stream:        $(field "$out/watch.json" samples) samples received at $(field "$out/watch.json" measured_rate_hz) Hz (asked $(field "$out/watch.json" stream_rate_hz) Hz), final marker $(field "$out/watch.json" final_received)"
+echo "deformd peak resident memory (VmHWM): ${peak_rss:-unknown} (bound: 512 MB)"
 echo "picture:       $out/plate-u-hole.png"
 echo "== demo done: deformd exited 0"
