@@ -2,19 +2,19 @@
 // octomap_server does (octomap_msgs/Octomap, RELIABLE, TRANSIENT_LOCAL), from a .bt or .ot file or
 // from a scenario's obstacles rasterised as `deformctl plan-offline` rasterises them, and wait
 // until deformd (or every reader asked for) acknowledged it.
+#include <octomap/OcTree.h>
+
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-#include <octomap/OcTree.h>
 
 #include "deformd/client.h"
 #include "deformd/perception/octomap_decoder.h"
@@ -114,19 +114,15 @@ void RunPublishMap(const PublishMapOptions& o, int& exit_code) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::string source = o.scenario.empty() ? o.file : o.scenario;
   if (o.json) {
-    const nlohmann::json j = {{"source", source},
-                              {"topic", kOctomapTopic},
-                              {"binary", map.binary()},
-                              {"id", map.id()},
-                              {"resolution", map.resolution()},
-                              {"bytes", map.data().size()},
-                              {"acknowledged_ms", ms}};
+    const nlohmann::json j = {
+        {"source", source},     {"topic", kOctomapTopic},         {"binary", map.binary()},
+        {"id", map.id()},       {"resolution", map.resolution()}, {"bytes", map.data().size()},
+        {"acknowledged_ms", ms}};
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << "published " << source << " on " << kOctomapTopic << " ("
-              << (map.binary() ? "binary" : "full") << " " << map.id() << ", "
-              << map.resolution() << " m, " << map.data().size() << " bytes); acknowledged in "
-              << ms << " ms\n";
+              << (map.binary() ? "binary" : "full") << " " << map.id() << ", " << map.resolution()
+              << " m, " << map.data().size() << " bytes); acknowledged in " << ms << " ms\n";
   }
   exit_code = 0;
 }
@@ -140,8 +136,7 @@ void AddPublishMapCommand(CLI::App& app, int& exit_code) {
       "Publish an OctoMap on rt/octomap_binary (as octomap_server does) from a .bt/.ot file or a "
       "scenario's obstacles, and wait until deformd acknowledged it");
   AddDdsOptions(*cmd, o->dds);
-  cmd->add_option("FILE", o->file,
-                  "OctoMap file: .bt is sent as binary data, .ot as full data");
+  cmd->add_option("FILE", o->file, "OctoMap file: .bt is sent as binary data, .ot as full data");
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (deploy/scenarios/*.yaml): its obstacles rasterised at its "
                   "resolution, as plan-offline rasterises them, sent as binary data");

@@ -68,8 +68,8 @@ planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size
       planner::DeformationLibrary library = planner::DeformationLibrary::Load(o.library, model);
       log << "deformd: object '" << o.id << "' (" << planner::ModelTypeName(o.spec.type)
           << "): library " << o.library << " loaded (" << library.num_deformations()
-          << " deformations, " << library.num_edges() << " edges) in " << SecondsSince(t0)
-          << " s" << std::endl;
+          << " deformations, " << library.num_edges() << " edges) in " << SecondsSince(t0) << " s"
+          << std::endl;
       return library;
     } catch (const std::exception& e) {
       throw std::runtime_error(who + ": library file " + o.library + " does not load: " + e.what());
@@ -133,8 +133,9 @@ struct Planners::Object {
   std::vector<std::string> parameter_names;
 
   std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
-  std::unique_ptr<planner::RoadmapPlanner> roadmap;       // made at the first map.
-  std::shared_ptr<const perception::WorldSnapshot> world;  // the snapshot the roadmap is repaired for.
+  std::unique_ptr<planner::RoadmapPlanner> roadmap;  // made at the first map.
+  std::shared_ptr<const perception::WorldSnapshot>
+      world;  // the snapshot the roadmap is repaired for.
   // A roadmap loaded at start and the occupied voxels of the map it was saved with, until the
   // first map arrives and the difference between the two re-opens what changed.
   std::unique_ptr<planner::RoadmapPlanner> saved_roadmap;
@@ -166,8 +167,8 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
     std::error_code ec;
     if (fs::exists(o.roadmap, ec)) {
       try {
-        object->saved_roadmap = planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds,
-                                                              o.roadmap_options);
+        object->saved_roadmap =
+            planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds, o.roadmap_options);
         perception::DecodeResult map = perception::ReadOctomapFile(o.roadmap + ".bt");
         if (map.ok()) {
           object->saved_map = std::move(map.map);
@@ -212,8 +213,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   query.start_m = request.start_constraint;
   query.start_X_WO = request.X_WO_start;
   if (request.start_from_last_trajectory) {
-    const auto last =
-        streamer_ != nullptr ? streamer_->LastEnd(context.client) : std::nullopt;
+    const auto last = streamer_ != nullptr ? streamer_->LastEnd(context.client) : std::nullopt;
     if (!last) {
       return refuse("start_from_last_trajectory",
                     "start_from_last_trajectory: no trajectory has been streamed to this client "
@@ -231,7 +231,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   query.goal_X_WO = request.X_WO_goal;
   query.budget = object.config.budget;
   const auto deadline = context.received + std::chrono::duration_cast<Clock::duration>(
-                                                std::chrono::duration<double>(request.deadline_s));
+                                               std::chrono::duration<double>(request.deadline_s));
   query.budget.deadline = deadline;
 
   planner::PlanResult result;
@@ -239,8 +239,8 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
     std::lock_guard<std::mutex> lock(object.mutex);
     if (!object.world || object.world->version() == 0 || !object.roadmap) {
       out.status = deformd::srv::NO_MAP;
-      out.message = std::string("no map yet: deformd plans once an OctoMap arrives on ") +
-                    kOctomapTopic;
+      out.message =
+          std::string("no map yet: deformd plans once an OctoMap arrives on ") + kOctomapTopic;
       return out;
     }
     // A request's seed picks the roadmap's random placements while the roadmap is still empty.
@@ -315,8 +315,8 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
 perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto& data = m.data();
   const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
-  perception::WorldState::UpdateResult r = world_.UpdateFromMessage(m.id(), m.resolution(),
-                                                                    m.binary(), bytes);
+  perception::WorldState::UpdateResult r =
+      world_.UpdateFromMessage(m.id(), m.resolution(), m.binary(), bytes);
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (!r.accepted) {
@@ -339,8 +339,8 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
       region.from_version = object->roadmap->map_version();
       region.to_version = world->version();
       if (object->saved_map) {
-        const auto saved = perception::WorldSnapshot::Build(*object->saved_map, {},
-                                                            world->options(), nullptr);
+        const auto saved =
+            perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
         region.boxes = perception::IntervalsToBoxes(
             perception::SymmetricDifference(saved->occupied_voxels(), world->occupied_voxels()),
             world->resolution());
@@ -426,8 +426,8 @@ void MapIntake::Run() {
     try {
       const auto r = planners_.UpdateMap(received->data);
       if (r.accepted) {
-        log_ << "deformd: map version " << r.version << " accepted (" << received->data.id()
-             << ", " << received->data.resolution() << " m, " << received->data.data().size()
+        log_ << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
+             << received->data.resolution() << " m, " << received->data.data().size()
              << " bytes; decoded in " << r.decode_seconds << " s, snapshot in " << r.build_seconds
              << " s)" << std::endl;
       } else {

@@ -4,17 +4,16 @@
 // the next plan uses the previous map; 5 client processes sending 50 requests get exactly 50
 // replies, each to its own request; maps arriving while plans run crash nothing, and each reply
 // names the map version it used.
+#include <gtest/gtest.h>
 #include <signal.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "child_process.h"
 #include "deformd/client.h"
@@ -23,8 +22,6 @@
 
 namespace deformd::testing {
 namespace {
-
-using std::chrono::milliseconds;
 
 class DeformdService : public ::testing::Test {
  protected:
@@ -44,10 +41,27 @@ double PathLengthIn(const std::string& message) {
 // `deformctl plan --json` for the scenario's start and goal, as its own process.
 nlohmann::json PlanWithDeformctl(std::uint32_t domain, const std::string& name) {
   const std::string out = Temp(name + ".json");
-  ChildProcess p({DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain), "--object", "plate",
-                  "--start", "0.5", "--start-pose=-0.25,-0.2,0.1", "--goal", "0.5",
-                  "--goal-pose=-0.25,0.2,0.1", "--deadline", "30", "--rate", "50", "--seed", "1",
-                  "--timeout", "60", "--json"},
+  ChildProcess p({DEFORMCTL_BIN,
+                  "plan",
+                  "--domain",
+                  std::to_string(domain),
+                  "--object",
+                  "plate",
+                  "--start",
+                  "0.5",
+                  "--start-pose=-0.25,-0.2,0.1",
+                  "--goal",
+                  "0.5",
+                  "--goal-pose=-0.25,0.2,0.1",
+                  "--deadline",
+                  "30",
+                  "--rate",
+                  "50",
+                  "--seed",
+                  "1",
+                  "--timeout",
+                  "60",
+                  "--json"},
                  out);
   const std::optional<int> rc = p.Wait(kSafety);
   EXPECT_TRUE(rc.has_value());
@@ -102,9 +116,9 @@ TEST_F(DeformdService, PlanOverDdsEqualsPlanOfflineAndTheSavedRoadmapIsLoadedAtR
   EXPECT_EQ(warm.value("distinct_deformations", -1), offline.at("distinct_deformations"));
   EXPECT_GE(warm.value("roadmap_nodes", 0u), saved_nodes);
   EXPECT_EQ(again.Stop(), std::optional<int>(0));
-  EXPECT_NE(again.Log().find("roadmap " + roadmap + " loaded (" + std::to_string(saved_nodes) +
-                             " nodes"),
-            std::string::npos)
+  EXPECT_NE(
+      again.Log().find("roadmap " + roadmap + " loaded (" + std::to_string(saved_nodes) + " nodes"),
+      std::string::npos)
       << again.Log();
 }
 
@@ -120,12 +134,8 @@ TEST_F(DeformdService, CorruptOctomapIsRejectedAndTheNextPlanUsesThePreviousMap)
   ASSERT_TRUE(client.PublishMap(corrupt, 1, kSafety));
 
   // The heartbeat says the map was rejected and version 1 stays in force.
-  std::optional<deformd::msg::ServiceStatus> status;
-  const auto until = std::chrono::steady_clock::now() + kSafety;
-  while (std::chrono::steady_clock::now() < until) {
-    status = client.WaitForStatus(milliseconds(1000));
-    if (status && !status->last_map_error().empty()) break;
-  }
+  const auto status =
+      WaitForStatusWhere(client, [](const auto& s) { return !s.last_map_error().empty(); });
   ASSERT_TRUE(status.has_value());
   EXPECT_FALSE(status->last_map_error().empty());
   EXPECT_TRUE(status->has_map());
@@ -161,12 +171,8 @@ TEST_F(DeformdService, FiveClientProcessesSendFiftyRequestsAndGetFiftyRepliesEac
               std::string::npos);
   }
   // The service counted 50 requests and 50 replies.
-  std::optional<deformd::msg::ServiceStatus> status;
-  const auto until = std::chrono::steady_clock::now() + kSafety;
-  while (std::chrono::steady_clock::now() < until) {
-    status = client.WaitForStatus(milliseconds(1000));
-    if (status && status->replies_sent() >= 50) break;
-  }
+  const auto status =
+      WaitForStatusWhere(client, [](const auto& s) { return s.replies_sent() >= 50; });
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(status->requests_received(), 50u);
   EXPECT_EQ(status->replies_sent(), 50u);
@@ -209,12 +215,8 @@ TEST_F(DeformdService, MapUpdatesWhilePlansRunCrashNothingAndEachReplyNamesItsMa
     EXPECT_LE(reply.value("map_version", 0), 3) << text;
   }
   // Once both updates are in force (the heartbeat says so), a plan names version 3.
-  std::optional<deformd::msg::ServiceStatus> status;
-  const auto until = std::chrono::steady_clock::now() + kSafety;
-  while (std::chrono::steady_clock::now() < until) {
-    status = client.WaitForStatus(milliseconds(1000));
-    if (status && status->map_version() == 3) break;
-  }
+  const auto status =
+      WaitForStatusWhere(client, [](const auto& s) { return s.map_version() == 3; });
   ASSERT_TRUE(status.has_value());
   ASSERT_EQ(status->map_version(), 3u);
   const auto reply = client.Plan(ScenarioRequest(), kSafety);

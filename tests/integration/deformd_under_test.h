@@ -4,20 +4,20 @@
 // scenario's terms.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "child_process.h"
 #include "deformd/client.h"
@@ -38,7 +38,7 @@ inline std::string Temp(const std::string& name) { return ::testing::TempDir() +
 inline const nlohmann::json& OfflineReference() {
   static const nlohmann::json reference = [] {
     setenv("DEFORMD_CACHE_DIR", DEFORMD_TEST_CACHE_DIR, 1);
-    const std::string out = Temp("plan_offline_reference.json");
+    const std::string out = Temp("plan_offline_reference_" + std::to_string(getpid()) + ".json");
     ChildProcess p({DEFORMCTL_BIN, "plan-offline", "--scenario", kScenario, "--json"}, out);
     const std::optional<int> rc = p.Wait(std::chrono::seconds(300));
     if (rc != std::optional<int>(0)) {
@@ -54,9 +54,12 @@ inline const nlohmann::json& OfflineReference() {
 /// the profile FASTRTPS_DEFAULT_PROFILES_FILE names; stopped with SIGTERM by Stop().
 class DeformdUnderTest {
  public:
-  DeformdUnderTest(std::uint32_t domain, const std::string& name, int workers = 2,
+  /// Its files are Temp(name + "_<domain>..."): runs of one test under two profiles, side by
+  /// side, do not share them.
+  DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
                    const std::string& roadmap = "")
-      : log_(Temp(name + "_deformd.out")) {
+      : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
+    const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
     EXPECT_NE(profile, nullptr);
     const std::string library = OfflineReference().value("/library/path"_json_pointer, "");
@@ -96,6 +99,22 @@ class DeformdUnderTest {
   std::string roadmap_;
   std::unique_ptr<ChildProcess> process_;
 };
+
+/// The first heartbeat for which `wanted` holds, or the last one seen when none did within the
+/// safety net (nothing when none came at all).
+template <typename Predicate>
+std::optional<deformd::msg::ServiceStatus> WaitForStatusWhere(service::Client& client,
+                                                              Predicate wanted) {
+  std::optional<deformd::msg::ServiceStatus> last;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (std::chrono::steady_clock::now() < until) {
+    if (auto status = client.WaitForStatus(std::chrono::milliseconds(1000))) {
+      last = std::move(status);
+      if (wanted(*last)) break;
+    }
+  }
+  return last;
+}
 
 /// A plan request from the scenario's start to its goal (start_pose/goal_pose from the file).
 inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0) {

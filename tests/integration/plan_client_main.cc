@@ -59,10 +59,10 @@ int Run(std::uint32_t domain, int index, int count) {
       matched += r.data.status() == deformd::srv::NO_MAP ? 1 : 0;
     } else {
       const std::string expect = "goal_constraint[0] (d): " + GoalText(odd->second) + " m";
-      matched += r.data.status() == deformd::srv::INVALID_REQUEST &&
-                         r.data.message().rfind(expect, 0) == 0
-                     ? 1
-                     : 0;
+      matched +=
+          r.data.status() == deformd::srv::INVALID_REQUEST && r.data.message().rfind(expect, 0) == 0
+              ? 1
+              : 0;
     }
   };
   for (int k = 0; k < count; ++k) {

@@ -23,7 +23,10 @@ constexpr seconds kSafety{60};  // Safety net only.
 
 std::uint32_t Domain() { return DomainForProfile(kServeStatusUdp, kServeStatusShm); }
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + name; }
+// Per domain: the runs under the two profiles go side by side and must not share files.
+std::string Temp(const std::string& name) {
+  return ::testing::TempDir() + std::to_string(Domain()) + "_" + name;
+}
 
 // Starts deformd, reads one heartbeat with deformctl, then stops deformd with `signal`.
 void ServeReportAndStop(int signal) {
