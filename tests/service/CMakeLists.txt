@@ -48,3 +48,9 @@ target_include_directories(service_trajectory_stream_test PRIVATE
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
 target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})
+
+# Planners: the plate-u-hole library, built once into the build tree's cache.
+deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
+  LIBS deformd::service LABELS unit)
+target_compile_definitions(service_planners_test PRIVATE
+  DEFORMD_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
