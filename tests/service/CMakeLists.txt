@@ -44,10 +44,14 @@ deformd_add_test(NAME service_trajectory_stream_test
   SOURCES trajectory_stream_test.cc ${PROJECT_SOURCE_DIR}/tests/perception/allocation_counter.cc
   LIBS deformd::service LABELS unit)
 target_include_directories(service_trajectory_stream_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/perception)
+  ${PROJECT_SOURCE_DIR}/tests/perception ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
 target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})
+deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture_test.cc
+  LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
+  LIBS deformd::service PkgConfig::Cairo LABELS unit)
 
 # Planners: the plate-u-hole library, built once into the build tree's cache.
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
