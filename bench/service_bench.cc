@@ -92,7 +92,7 @@ deformd::srv::Plan_Request BenchRequest() {
 std::vector<double> ReplyLatency(int requests) {
   const ServiceConfig config = BenchConfig();
   Participant server(testing::kBenchReplyLatency, "bench plan service");
-  PlanService service(server, config, [](const ValidatedPlanRequest&) {
+  PlanService service(server, config, [](const ValidatedPlanRequest&, const PlanContext&) {
     PlanOutcome o;
     o.status = deformd::srv::SOLVED;
     o.message = "solved";

@@ -154,8 +154,7 @@ TEST_F(DeformdService, CorruptOctomapIsRejectedAndTheNextPlanUsesThePreviousMap)
 TEST_F(DeformdService, FiveClientProcessesSendFiftyRequestsAndGetFiftyRepliesEachTheirOwn) {
   const std::uint32_t domain = kServiceManyClients;
   DeformdUnderTest deformd(domain, "many_clients");
-  // deformd first, as in a cell: the udp_loopback profile's initial peers are the first few
-  // participant ids of the domain, so the service should hold one of them.
+  // deformd serving first, as in a cell; then the five clients at once.
   service::Client client("", domain);
   ASSERT_TRUE(client.WaitForService(kSafety));
   std::vector<std::unique_ptr<ChildProcess>> clients;
