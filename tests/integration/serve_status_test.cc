@@ -23,7 +23,10 @@ constexpr seconds kSafety{60};  // Safety net only.
 
 std::uint32_t Domain() { return DomainForProfile(kServeStatusUdp, kServeStatusShm); }
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + name; }
+// Per domain: the runs under the two profiles go side by side and must not share files.
+std::string Temp(const std::string& name) {
+  return ::testing::TempDir() + std::to_string(Domain()) + "_" + name;
+}
 
 // Starts deformd, reads one heartbeat with deformctl, then stops deformd with `signal`.
 void ServeReportAndStop(int signal) {
@@ -35,7 +38,7 @@ void ServeReportAndStop(int signal) {
       {DEFORMCTL_BIN, "status", "--domain", domain, "--timeout", "30", "--json"}, out);
   ASSERT_EQ(status.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
   const nlohmann::json heartbeat = nlohmann::json::parse(ReadFile(out));
-  EXPECT_EQ(heartbeat.at("state"), "serving; planning not available");
+  EXPECT_EQ(heartbeat.at("state"), "serving; heartbeat only (no --config)");
   EXPECT_EQ(heartbeat.at("version"), DEFORMD_VERSION);
   EXPECT_EQ(heartbeat.at("has_map"), false);
 
