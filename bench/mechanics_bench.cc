@@ -25,15 +25,15 @@ Case MakeCase(int which) {
       break;
     case 1:
       c.spec = deformd::planner::PaperSplinePlate();
-      c.m0 = Eigen::Vector3d(0.42, 0.0, 0.0);
-      c.m1 = Eigen::Vector3d(0.41, 0.0, 0.02);
+      c.m0 = Eigen::Vector3d(0.48, 0.0, 0.1);
+      c.m1 = Eigen::Vector3d(0.478, 0.005, 0.12);
       break;
     case 2:
       c.spec = deformd::planner::PaperPipe();
       c.m0.resize(5);
-      c.m0 << 0.9, 0.05, 0.05, 0.1, 0.1;
+      c.m0 << 0.95, 0.05, 0.03, 0.1, 0.1;
       c.m1.resize(5);
-      c.m1 << 0.89, 0.055, 0.055, 0.11, 0.11;
+      c.m1 << 0.948, 0.055, 0.035, 0.11, 0.11;
       break;
     default:
       c.spec = deformd::planner::Cable();

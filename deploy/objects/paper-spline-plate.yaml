@@ -3,6 +3,12 @@
 # The profile is a 4-segment cubic Hermite spline; Eq. 3 by Gauss-Legendre per segment (bending)
 # with 2-point reduced integration of the stretching term against membrane locking. Same sheet as
 # paper-steel-plate.yaml (0.5 mm, 350 MPa: χ_max = 6.7 /m), see there for why.
+#
+# Why these ranges (the paper gives none): with χ_max = 6.7 /m the 0.5 m plate, clamped at both
+# edges, buckles past its limit once ξ1 < ~0.46 m, and an end offset ξ3 or tangent angle θ adds
+# bending of its own (about 6·ξ3/L² and 4·θ/L at the edges). Inside this box a sampled scan found
+# every constraint stable and admissible; the paper's wider box ([0.3, 0.5] × ±0.15 × ±1) kept
+# about 1 sample in 1000.
 name: paper-spline-plate
 model: spline_plate
 geometry:
@@ -19,6 +25,6 @@ discretisation:
   samples_along: 33
   samples_across: 5
 constraints:
-  xi1: [0.3, 0.5]      # ξ1 (m), along x1
-  xi3: [-0.15, 0.15]   # ξ3 (m), along x3
-  theta: [-1.0, 1.0]   # θ (rad), end tangent about x2
+  xi1: [0.465, 0.497]  # ξ1 (m), along x1
+  xi3: [-0.04, 0.04]   # ξ3 (m), along x3
+  theta: [-0.4, 0.4]   # θ (rad), end tangent about x2

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Cholesky>
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 
@@ -13,6 +14,13 @@ namespace deformd::planner {
 namespace {
 
 constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
+// The free Hessian is factorised as a dense band when it has at most this many rows (its dense
+// storage is rows² doubles: 32 MB here) and a band no wider than kMaxBand (or is small enough to
+// be dense): blocked dense kernels beat the simplicial sparse Cholesky several times over on the
+// lattice's and the plates' Hessians. Wider or larger ones keep the sparse factorisation.
+constexpr int kMaxBandRows = 2000;
+constexpr int kMaxBand = 128;
+constexpr int kBandBlock = 32;
 
 }  // namespace
 
@@ -35,6 +43,13 @@ struct EquilibriumSolver::Workspace {
       cholesky;
   Eigen::VectorXd solve_buffer;
   bool analysed = false;
+  // Dense band Cholesky L·Lᵀ of hessian_free (lower triangle of `band`, `bandwidth` below the
+  // diagonal), used whenever the Hessian is positive definite; the sparse LDLᵀ above handles the
+  // indefinite and singular cases.
+  bool use_band = false;
+  int bandwidth = 0;
+  Eigen::MatrixXd band;
+  bool band_factorised = false;  // the last unshifted factorisation was the band one.
 
   void Gather(const Eigen::VectorXd& full, Eigen::VectorXd* part) const {
     for (std::size_t i = 0; i < free.size(); ++i) (*part)[static_cast<Eigen::Index>(i)] = full[free[i]];
@@ -134,12 +149,21 @@ struct EquilibriumSolver::Workspace {
     diagonal.resize(static_cast<std::size_t>(nf));
     for (int i = 0; i < nf; ++i) diagonal[static_cast<std::size_t>(i)] = slot(i, i);
     unshifted.resize(nf);
+    bandwidth = 0;
+    for (int c = 0; c < nf; ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
+        bandwidth = std::max(bandwidth, static_cast<int>(it.row()) - c);
+      }
+    }
+    use_band = nf > 0 && nf <= kMaxBandRows && (bandwidth <= kMaxBand || nf <= 2 * kMaxBand);
+    if (use_band) band.setZero(nf, nf);
     pattern_nonzeros = hessian.nonZeros();
     analysed = true;
   }
 
   // Factorises hessian_free + μI as L·D·Lᵀ; returns false when a pivot vanished.
   bool Factorise(double mu) {
+    band_factorised = false;
     double* values = hessian_free.valuePtr();
     if (mu != 0.0) {
       for (std::size_t i = 0; i < diagonal.size(); ++i) {
@@ -154,6 +178,71 @@ struct EquilibriumSolver::Workspace {
       }
     }
     return cholesky.info() == Eigen::Success && cholesky.vectorD().allFinite();
+  }
+
+  // Factorises hessian_free as a dense band L·Lᵀ (blocked: a small dense Cholesky per diagonal
+  // block, a triangular solve for the panel below it, a rank update of the band's trailing
+  // block). Returns false when the Hessian is not positive definite.
+  bool FactoriseBand() {
+    band_factorised = false;
+    const int nf = static_cast<int>(hessian_free.rows());
+    for (int c = 0; c < nf; ++c) {
+      band.col(c).segment(c, std::min(nf - c, bandwidth + 1)).setZero();
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
+        if (it.row() >= c) band(it.row(), c) = it.value();
+      }
+    }
+    for (int k = 0; k < nf; k += kBandBlock) {
+      const int kb = std::min(kBandBlock, nf - k);
+      auto a11 = band.block(k, k, kb, kb);
+      for (int i = 0; i < kb; ++i) {
+        if (!(a11(i, i) > 0.0)) return false;
+      }
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(a11);
+      if (llt.info() != Eigen::Success || !a11.diagonal().allFinite()) return false;
+      const int rows = std::min(nf - k - kb, bandwidth);
+      if (rows <= 0) continue;
+      auto a21 = band.block(k + kb, k, rows, kb);
+      a11.triangularView<Eigen::Lower>().adjoint().solveInPlace<Eigen::OnTheRight>(a21);
+      band.block(k + kb, k + kb, rows, rows).selfadjointView<Eigen::Lower>().rankUpdate(a21, -1.0);
+    }
+    band_factorised = true;
+    return true;
+  }
+
+  // Pivots of the last factorisation (D of LDLᵀ, or the squared diagonal of the band's L).
+  double PivotRatio() const {
+    if (band_factorised) {
+      const Eigen::VectorXd d = band.diagonal().array().square();
+      return d.minCoeff() / d.maxCoeff();
+    }
+    const Eigen::VectorXd& d = cholesky.vectorD();
+    return d.cwiseAbs().minCoeff() / d.cwiseAbs().maxCoeff();
+  }
+
+  // direction_free = -H⁻¹ gradient_free with the last positive definite factorisation.
+  void NewtonDirection() {
+    if (!band_factorised) {
+      direction_free = -cholesky.solve(gradient_free);
+      return;
+    }
+    const int nf = static_cast<int>(band.rows());
+    solve_buffer = gradient_free;
+    double* y = solve_buffer.data();
+    for (int j = 0; j < nf; ++j) {  // L·y = g, column by column within the band.
+      const double* column = band.col(j).data();
+      y[j] /= column[j];
+      const int end = std::min(nf, j + bandwidth + 1);
+      for (int i = j + 1; i < end; ++i) y[i] -= column[i] * y[j];
+    }
+    for (int j = nf - 1; j >= 0; --j) {  // Lᵀ·x = y.
+      const double* column = band.col(j).data();
+      const int end = std::min(nf, j + bandwidth + 1);
+      double sum = y[j];
+      for (int i = j + 1; i < end; ++i) sum -= column[i] * y[i];
+      y[j] = sum / column[j];
+    }
+    direction_free = -solve_buffer;
   }
 
   // Whether the last factorisation is positive definite: every pivot of D positive (Sylvester).
@@ -236,6 +325,7 @@ bool EquilibriumSolver::IsStable(const Eigen::VectorXd& x) {
   if (w.free.empty()) return true;
   model_->Hessian(x, &w.hessian);
   w.ExtractFreeBlock();
+  if (w.use_band && w.FactoriseBand()) return true;
   return w.Factorise(0.0) && w.PositiveDefinite();
 }
 
@@ -288,15 +378,13 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     }
     model_->Hessian(x, &w.hessian);
     if (w.ExtractFreeBlock()) w.Gather(w.gradient, &w.gradient_free);
-    bool factorised = w.Factorise(0.0);
-    const bool unshifted = factorised && w.PositiveDefinite();
+    bool factorised = w.use_band && w.FactoriseBand();
+    if (!factorised) factorised = w.Factorise(0.0);
+    const bool unshifted = factorised && (w.band_factorised || w.PositiveDefinite());
     last_stability = factorised ? (unshifted ? 1 : 0) : -1;
-    if (factorised) {
-      const Eigen::VectorXd& pivots = w.cholesky.vectorD();
-      last_clear = pivots.cwiseAbs().minCoeff() >= 1e-6 * pivots.cwiseAbs().maxCoeff();
-    }
+    if (factorised) last_clear = w.PivotRatio() >= 1e-6;
     if (unshifted) {
-      w.direction_free = -w.cholesky.solve(w.gradient_free);
+      w.NewtonDirection();
     } else if (factorised) {
       // Indefinite: negative pivots flipped (negative curvature is followed downhill), tiny ones
       // raised to 1e-8 of the largest.
@@ -317,7 +405,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
         result.status = EquilibriumResult::Status::kFailed;
         break;
       }
-      w.direction_free = -w.cholesky.solve(w.gradient_free);
+      w.NewtonDirection();
     }
     const double slope = w.gradient_free.dot(w.direction_free);
     // Newton decrement: the predicted decrease is below the energy's rounding error.

@@ -249,7 +249,9 @@ ObjectSpec PaperSplinePlate() {
   spec.type = ModelType::kSplinePlate;
   spec.segments = 4;
   spec.gauss_points = 5;
-  spec.constraints = {{"xi1", "m", 0.3, 0.5}, {"xi3", "m", -0.15, 0.15}, {"theta", "rad", -1.0, 1.0}};
+  // deploy/objects/paper-spline-plate.yaml says why these ranges.
+  spec.constraints = {
+      {"xi1", "m", 0.465, 0.497}, {"xi3", "m", -0.04, 0.04}, {"theta", "rad", -0.4, 0.4}};
   return spec;
 }
 
@@ -258,19 +260,19 @@ ObjectSpec PaperPipe() {
   spec.name = "paper-pipe";
   spec.type = ModelType::kSpringPipe;
   spec.length = 1.0;
-  spec.width = 0.04;
-  spec.thickness = 0.04;
+  spec.width = 0.01;  // deploy/objects/paper-pipe.yaml says why 10 mm and these ranges.
+  spec.thickness = 0.01;
   spec.youngs_modulus = 0.8e9;  // polyethylene.
   spec.poisson_ratio = 0.4;
   spec.yield_strain = 0.025;
   spec.lattice_n1 = 32;
   spec.lattice_n2 = 3;
   spec.lattice_n3 = 3;
-  spec.constraints = {{"xi1", "m", 0.5, 1.0},
-                      {"xi2", "m", -0.4, 0.4},
-                      {"xi3", "m", -0.4, 0.4},
-                      {"theta", "rad", -kPi / 2, kPi / 2},
-                      {"phi", "rad", -kPi / 2, kPi / 2}};
+  spec.constraints = {{"xi1", "m", 0.91, 0.985},
+                      {"xi2", "m", -0.12, 0.12},
+                      {"xi3", "m", -0.12, 0.12},
+                      {"theta", "rad", -0.35, 0.35},
+                      {"phi", "rad", -0.35, 0.35}};
   return spec;
 }
 
