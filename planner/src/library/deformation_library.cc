@@ -51,7 +51,7 @@ constexpr double kDuplicateFraction = 1e-2;
 constexpr double kEndGapFraction = 0.1;
 // Step-count refinements when a walk fails or moves a sample more than allowed per step, and the
 // cap on steps.
-constexpr int kRefinements = 3;
+constexpr int kRefinements = 4;
 constexpr int kMaxSteps = 2000;
 
 using Clock = std::chrono::steady_clock;
@@ -73,6 +73,7 @@ EdgeRefusal RefusalOf(ContinuationResult::Status status) {
       return EdgeRefusal::kUnstable;
     case ContinuationResult::Status::kInadmissible:
       return EdgeRefusal::kInadmissible;
+    case ContinuationResult::Status::kStepTooLong:  // only ever asked for to refine a walk.
     case ContinuationResult::Status::kNotConverged:
     case ContinuationResult::Status::kOk:
       break;
@@ -442,7 +443,15 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
   for (int attempt = 0; attempt <= kRefinements && steps <= kMaxSteps; ++attempt) {
     ContinuationOptions co = options_.continuation;
     co.steps = static_cast<int>(steps);
+    // A walk stops at its first step that moves a sample more than delta: it needs refining, and
+    // walking the rest would be wasted (three edges in four were walked twice without this).
+    co.max_step_move = delta;
     ContinuationResult walk = FollowConstraintPath(solver, A.m, A.x, B.m, co);
+    if (walk.status == ContinuationResult::Status::kStepTooLong) {
+      steps = std::ceil(steps * walk.max_step_displacement / delta * 1.25);
+      check.reason = EdgeRefusal::kBranchJump;
+      continue;
+    }
     if (walk.status != ContinuationResult::Status::kOk) {
       // A coarse first step starts from a's own state (no extrapolation yet) and can fall into
       // another minimum; only a walk that also fails when refined is refused.

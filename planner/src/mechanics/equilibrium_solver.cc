@@ -635,6 +635,9 @@ ContinuationResult FollowConstraintPath(EquilibriumSolver& solver, const Eigen::
       result.status = ContinuationResult::Status::kUnstable;
     } else if (!step.admissible()) {
       result.status = ContinuationResult::Status::kInadmissible;
+    } else if (options.max_step_move > 0.0 && move > options.max_step_move) {
+      result.status = ContinuationResult::Status::kStepTooLong;
+      result.max_step_displacement = std::max(result.max_step_displacement, move);
     } else {
       result.max_step_displacement = std::max(result.max_step_displacement, move);
       result.states.push_back(step.x);

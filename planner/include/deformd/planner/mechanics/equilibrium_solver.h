@@ -76,7 +76,9 @@ class EquilibriumSolver {
 
 // Outcome of following the straight line from m0 to m1 in constraint space.
 struct ContinuationResult {
-  enum class Status { kOk, kNotConverged, kBranchJump, kUnstable, kInadmissible };
+  // kStepTooLong: a step moved a surface sample farther than ContinuationOptions::max_step_move
+  // (the walk stops there: a finer one is needed).
+  enum class Status { kOk, kNotConverged, kBranchJump, kUnstable, kInadmissible, kStepTooLong };
   Status status = Status::kNotConverged;
   int failed_step = -1;                 // first step that failed, or -1.
   std::vector<Eigen::VectorXd> states;  // states[0] = start, states[steps] = end (on success).
@@ -89,6 +91,8 @@ struct ContinuationOptions {
   // displacement (or than `max_jump` absolutely) from the prediction is a jump to another branch.
   double jump_factor = 4.0;
   double max_jump = 0.0;  // m, 0 = derived from the model's size.
+  // m: stop with kStepTooLong at the first step that moves a surface sample farther; 0 = no limit.
+  double max_step_move = 0.0;
 };
 
 // Walks m0 -> m1 in `steps` equal steps, each minimised from the Fig. 4 extrapolation (linear from
