@@ -20,7 +20,6 @@ constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
 // lattice's and the plates' Hessians. Wider or larger ones keep the sparse factorisation.
 constexpr int kMaxBandRows = 2000;
 constexpr int kMaxBand = 128;
-constexpr int kBandBlock = 32;
 
 }  // namespace
 
@@ -43,11 +42,15 @@ struct EquilibriumSolver::Workspace {
       cholesky;
   Eigen::VectorXd solve_buffer;
   bool analysed = false;
-  // Dense band Cholesky L·Lᵀ of hessian_free (lower triangle of `band`, `bandwidth` below the
-  // diagonal), used whenever the Hessian is positive definite; the sparse LDLᵀ above handles the
-  // indefinite and singular cases.
+  // Dense envelope Cholesky L·Lᵀ of hessian_free (lower triangle of `band`; column j of L has
+  // its nonzeros in rows j..reach[j], the envelope, which holds all fill), used whenever the
+  // Hessian is positive definite; the sparse LDLᵀ above handles the indefinite and singular
+  // cases. Blocks of `band_block` columns: a lattice's slice-by-slice coupling then costs a
+  // block-tridiagonal factorisation, not a full band's.
   bool use_band = false;
   int bandwidth = 0;
+  int band_block = 16;
+  std::vector<int> reach;
   Eigen::MatrixXd band;
   bool band_factorised = false;  // the last unshifted factorisation was the band one.
 
@@ -156,6 +159,16 @@ struct EquilibriumSolver::Workspace {
       }
     }
     use_band = nf > 0 && nf <= kMaxBandRows && (bandwidth <= kMaxBand || nf <= 2 * kMaxBand);
+    reach.assign(static_cast<std::size_t>(nf), 0);
+    for (int c = 0; c < nf; ++c) {
+      int last = c;
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
+        last = std::max(last, static_cast<int>(it.row()));
+      }
+      reach[static_cast<std::size_t>(c)] =
+          std::max(last, c > 0 ? reach[static_cast<std::size_t>(c - 1)] : 0);
+    }
+    band_block = std::clamp((bandwidth + 1) / 2, 16, 64);
     if (use_band) band.setZero(nf, nf);
     pattern_nonzeros = hessian.nonZeros();
     analysed = true;
@@ -187,20 +200,20 @@ struct EquilibriumSolver::Workspace {
     band_factorised = false;
     const int nf = static_cast<int>(hessian_free.rows());
     for (int c = 0; c < nf; ++c) {
-      band.col(c).segment(c, std::min(nf - c, bandwidth + 1)).setZero();
+      band.col(c).segment(c, reach[static_cast<std::size_t>(c)] - c + 1).setZero();
       for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
         if (it.row() >= c) band(it.row(), c) = it.value();
       }
     }
-    for (int k = 0; k < nf; k += kBandBlock) {
-      const int kb = std::min(kBandBlock, nf - k);
+    for (int k = 0; k < nf; k += band_block) {
+      const int kb = std::min(band_block, nf - k);
       auto a11 = band.block(k, k, kb, kb);
       for (int i = 0; i < kb; ++i) {
         if (!(a11(i, i) > 0.0)) return false;
       }
       Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(a11);
       if (llt.info() != Eigen::Success || !a11.diagonal().allFinite()) return false;
-      const int rows = std::min(nf - k - kb, bandwidth);
+      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
       if (rows <= 0) continue;
       auto a21 = band.block(k + kb, k, rows, kb);
       a11.triangularView<Eigen::Lower>().adjoint().solveInPlace<Eigen::OnTheRight>(a21);
@@ -232,12 +245,12 @@ struct EquilibriumSolver::Workspace {
     for (int j = 0; j < nf; ++j) {  // L·y = g, column by column within the band.
       const double* column = band.col(j).data();
       y[j] /= column[j];
-      const int end = std::min(nf, j + bandwidth + 1);
+      const int end = reach[static_cast<std::size_t>(j)] + 1;
       for (int i = j + 1; i < end; ++i) y[i] -= column[i] * y[j];
     }
     for (int j = nf - 1; j >= 0; --j) {  // Lᵀ·x = y.
       const double* column = band.col(j).data();
-      const int end = std::min(nf, j + bandwidth + 1);
+      const int end = reach[static_cast<std::size_t>(j)] + 1;
       double sum = y[j];
       for (int i = j + 1; i < end; ++i) sum -= column[i] * y[i];
       y[j] = sum / column[j];

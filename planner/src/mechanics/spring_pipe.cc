@@ -18,27 +18,17 @@ Matrix3 EndRotation(double theta, double phi) {
       .toRotationMatrix();
 }
 
-// cos of the angle between u and v, its gradient (6) and Hessian (6×6) in (u, v).
-double CosineDerivatives(const Vector3& u, const Vector3& v, Eigen::Matrix<double, 6, 1>* g,
-                         Eigen::Matrix<double, 6, 6>* h) {
+// cos of the angle between u and v and its gradient (6) in (u, v).
+double CosineDerivatives(const Vector3& u, const Vector3& v, Eigen::Matrix<double, 6, 1>* g) {
   const double A = u.norm(), B = v.norm();
   const double c = u.dot(v) / (A * B);
-  const Vector3 gu = v / (A * B) - c * u / (A * A);
-  const Vector3 gv = u / (A * B) - c * v / (B * B);
-  g->head<3>() = gu;
-  g->tail<3>() = gv;
-  if (h != nullptr) {
-    const Matrix3 I = Matrix3::Identity();
-    h->topLeftCorner<3, 3>() = -(v * u.transpose() + u * v.transpose()) / (A * A * A * B) +
-                               3.0 * c * u * u.transpose() / (A * A * A * A) - c * I / (A * A);
-    h->bottomRightCorner<3, 3>() = -(u * v.transpose() + v * u.transpose()) / (B * B * B * A) +
-                                   3.0 * c * v * v.transpose() / (B * B * B * B) - c * I / (B * B);
-    const Matrix3 huv = I / (A * B) - v * v.transpose() / (A * B * B * B) -
-                        u * u.transpose() / (A * A * A * B) + c * u * v.transpose() / (A * A * B * B);
-    h->topRightCorner<3, 3>() = huv;
-    h->bottomLeftCorner<3, 3>() = huv.transpose();
-  }
+  g->head<3>() = v / (A * B) - c * u / (A * A);
+  g->tail<3>() = u / (A * B) - c * v / (B * B);
   return c;
+}
+
+double Cosine(const Vector3& u, const Vector3& v) {
+  return u.dot(v) / std::sqrt(u.squaredNorm() * v.squaredNorm());
 }
 
 }  // namespace
@@ -196,9 +186,14 @@ double SpringPipe::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient)
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
     const Vector3 v = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.center);
-    const double c = CosineDerivatives(u, v, &g, nullptr);
+    if (gradient == nullptr) {  // the line search's energy alone: no derivatives.
+      const double c = Cosine(u, v);
+      energy += 0.5 * k_ang_ * c * c;
+      continue;
+    }
+    const double c = CosineDerivatives(u, v, &g);
     energy += 0.5 * k_ang_ * c * c;
-    if (gradient != nullptr) {
+    {
       g *= k_ang_ * c;
       gradient->segment<3>(3 * s.a) += g.head<3>();
       gradient->segment<3>(3 * s.b) += g.tail<3>();
@@ -237,18 +232,31 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
           for (int c = 0; c < 3; ++c) values[*slot++] += sign * K(r, c);
       }
   }
-  Eigen::Matrix<double, 6, 1> g;
-  Eigen::Matrix<double, 6, 6> h;
   Matrix3 blocks[3][3];
   slot = angular_slots_.data();
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
     const Vector3 v = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.center);
-    const double c = CosineDerivatives(u, v, &g, &h);
-    const Eigen::Matrix<double, 6, 6> huv = k_ang_ * (g * g.transpose() + c * h);
+    // With û = u/|u|, v̂ = v/|v| and c = û·v̂ (CosineDerivatives, written out in unit vectors):
+    // ∂c/∂u = (v̂ - c·û)/|u|, ∂²c/∂u² = (3c·ûûᵀ - ûv̂ᵀ - v̂ûᵀ - c·I)/|u|²,
+    // ∂²c/∂u∂v = (I - ûûᵀ - v̂v̂ᵀ + c·ûv̂ᵀ)/(|u||v|); E = k_ang·c²/2, so H = k_ang·(∇c∇cᵀ + c·∇²c).
+    const double inv_a = 1.0 / u.norm(), inv_b = 1.0 / v.norm();
+    const Vector3 uh = u * inv_a, vh = v * inv_b;
+    const double c = uh.dot(vh);
+    const Vector3 gu = (vh - c * uh) * inv_a, gv = (uh - c * vh) * inv_b;
+    const Matrix3 uv = uh * vh.transpose();
+    const Matrix3 sym = uv + uv.transpose();
+    const Matrix3 uu = uh * uh.transpose(), vv = vh * vh.transpose();
+    Matrix3 Huu = (c * inv_a * inv_a) * (3.0 * c * uu - sym) + gu * gu.transpose();
+    Huu.diagonal().array() -= c * c * inv_a * inv_a;
+    Matrix3 Hvv = (c * inv_b * inv_b) * (3.0 * c * vv - sym) + gv * gv.transpose();
+    Hvv.diagonal().array() -= c * c * inv_b * inv_b;
+    Matrix3 Huv = (c * inv_a * inv_b) * (c * uv - uu - vv) + gu * gv.transpose();
+    Huv.diagonal().array() += c * inv_a * inv_b;
+    Huu *= k_ang_;
+    Hvv *= k_ang_;
+    Huv *= k_ang_;
     // u = x_a - x_c, v = x_b - x_c: local order (center, a, b).
-    const Matrix3 Huu = huv.topLeftCorner<3, 3>(), Huv = huv.topRightCorner<3, 3>(),
-                  Hvv = huv.bottomRightCorner<3, 3>();
     blocks[1][1] = Huu;
     blocks[1][2] = Huv;
     blocks[2][1] = Huv.transpose();
@@ -273,11 +281,10 @@ StrainReport SpringPipe::Strains(const Eigen::VectorXd& x) const {
     const double l = (x.segment<3>(3 * s.b) - x.segment<3>(3 * s.a)).norm();
     report.max_stretch = std::max(report.max_stretch, std::abs(l - s.rest_length) / s.rest_length);
   }
-  Eigen::Matrix<double, 6, 1> g;
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
     const Vector3 v = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.center);
-    report.max_curvature = std::max(report.max_curvature, std::abs(CosineDerivatives(u, v, &g, nullptr)));
+    report.max_curvature = std::max(report.max_curvature, std::abs(Cosine(u, v)));
   }
   return report;
 }
