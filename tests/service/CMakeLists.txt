@@ -31,6 +31,8 @@ target_compile_definitions(service_scenario_test PRIVATE DEFORMCTL="$<TARGET_FIL
 add_dependencies(service_scenario_test deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
                  LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
+deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
+                 LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 
 deformd_add_test(NAME service_config_test SOURCES config_test.cc
   LIBS deformd::service LABELS unit)
