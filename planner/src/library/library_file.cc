@@ -1,11 +1,13 @@
 #include "deformd/planner/library/library_file.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 #include <vector>
 
@@ -44,6 +46,30 @@ class FileDescriptor {
   int fd_;
 };
 
+// Removes the temporary files that earlier writes of `name` left in `folder` when their process
+// died before the rename (a write that fails removes its own). Only files older than
+// kStaleTempSeconds: a younger one may belong to a write still in progress. Best effort: a file
+// that cannot be removed stays.
+constexpr double kStaleTempSeconds = 60.0;
+
+void RemoveStaleTemporaries(const std::string& folder, const std::string& name,
+                            const std::string& own) {
+  const std::string prefix = "." + name + ".tmp-";
+  DIR* dir = ::opendir(folder.c_str());
+  if (dir == nullptr) return;
+  const std::time_t now = std::time(nullptr);
+  while (const dirent* entry = ::readdir(dir)) {
+    const std::string file = entry->d_name;
+    // mkstemp's suffix is six characters.
+    if (file.size() != prefix.size() + 6 || file.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string full = folder + "/" + file;
+    struct stat info {};
+    if (full == own || ::lstat(full.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) continue;
+    if (std::difftime(now, info.st_mtime) >= kStaleTempSeconds) ::unlink(full.c_str());
+  }
+  ::closedir(dir);
+}
+
 }  // namespace
 
 void WriteFileAtomically(const std::string& path, std::string_view bytes, WriteFault fault) {
@@ -78,6 +104,7 @@ void WriteFileAtomically(const std::string& path, std::string_view bytes, WriteF
   if (::rename(temp.c_str(), path.c_str()) != 0) {
     fail(SystemError("cannot rename " + temp + " to", path));
   }
+  RemoveStaleTemporaries(folder, name, temp);
   FileDescriptor dir(::open(folder.c_str(), O_RDONLY | O_DIRECTORY));
   if (dir.get() < 0 || ::fsync(dir.get()) != 0) {
     throw std::runtime_error(SystemError("wrote the file but cannot flush its folder", folder));

@@ -17,7 +17,8 @@ enum class WriteFault {
 // renamed over `path`, then the folder fsync'ed so the rename survives a power cut.
 // @throws std::runtime_error naming the path and the system's reason when any step fails (the
 // temporary file is removed then). With WriteFault::kStopBeforeRename it returns after the flush
-// and leaves `path` untouched.
+// and leaves `path` untouched. A successful write also removes the temporary files of `path`
+// that writes which died before their rename left behind, once they are a minute old.
 void WriteFileAtomically(const std::string& path, std::string_view bytes,
                          WriteFault fault = WriteFault::kNone);
 
