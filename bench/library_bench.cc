@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <string>
@@ -47,6 +48,9 @@ LibraryBuildOptions OptionsFor(const Object& o, int jobs) {
 void BM_BuildLibrary(benchmark::State& state, Object* o) {
   const int jobs = static_cast<int>(state.range(0));
   std::size_t deformations = 0, edges = 0, bytes = 0;
+  // CPU seconds of the whole process (every worker thread): on a machine shared with other
+  // builds the wall time says more about the load than about the library.
+  const std::clock_t cpu_start = std::clock();
   for (auto _ : state) {
     DeformationLibrary library = deformd::planner::BuildLibrary(o->model, OptionsFor(*o, jobs));
     state.PauseTiming();
@@ -65,6 +69,8 @@ void BM_BuildLibrary(benchmark::State& state, Object* o) {
   state.counters["edges"] = static_cast<double>(edges);
   state.counters["file_MiB"] = static_cast<double>(bytes) / 1048576.0;
   state.counters["samples"] = o->samples;
+  state.counters["process_cpu_s"] =
+      static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
 }
 
 void BM_LoadLibrary(benchmark::State& state, Object* o) {
