@@ -1,7 +1,9 @@
 // Deformation library figures (issue 5): build time and file size of each shipped object's library
 // at its default sample count, with 1 and 2 jobs, and the time to load each library.
 // Run: build/bench/library_bench [--benchmark_filter=...]; DEFORMD_LIBRARY_BENCH_SAMPLES=N
-// overrides every object's sample count (for a quick look); DEFORMD_OBJECTS_DIR the objects folder.
+// overrides every object's sample count (for a quick look); DEFORMD_OBJECTS_DIR the objects folder;
+// DEFORMD_LIBRARY_BENCH_LIBRARIES a folder of <object>.dlib files the load benchmark reads
+// instead of building them.
 #include <benchmark/benchmark.h>
 #include <dirent.h>
 #include <unistd.h>
@@ -74,6 +76,11 @@ void BM_BuildLibrary(benchmark::State& state, Object* o) {
 }
 
 void BM_LoadLibrary(benchmark::State& state, Object* o) {
+  // A library already built (deformctl precompute) saves building one here.
+  if (const char* dir = std::getenv("DEFORMD_LIBRARY_BENCH_LIBRARIES"); dir != nullptr) {
+    const std::string built = std::string(dir) + "/" + o->name + ".dlib";
+    if (::access(built.c_str(), R_OK) == 0) o->library_path = built;
+  }
   if (o->library_path.empty()) {
     o->library_path =
         "/tmp/deformd-library-bench-" + std::to_string(::getpid()) + "-" + o->name + ".dlib";
@@ -130,7 +137,9 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   for (const auto& o : Objects()) {
-    if (!o->library_path.empty()) ::unlink(o->library_path.c_str());
+    if (o->library_path.rfind("/tmp/deformd-library-bench-", 0) == 0) {
+      ::unlink(o->library_path.c_str());
+    }
   }
   return 0;
 }

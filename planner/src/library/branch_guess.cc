@@ -5,7 +5,7 @@
 
 namespace deformd::planner {
 
-int NumBranches(const ElasticModel& model) { return model.type() == "bezier_plate" ? 2 : 1; }
+int NumBranches(const ElasticModel& model) { return model.num_branches(); }
 
 Eigen::VectorXd BranchGuess(const ElasticModel& model, const Eigen::VectorXd& m, int branch) {
   if (branch < 0 || branch >= NumBranches(model)) {
@@ -13,13 +13,7 @@ Eigen::VectorXd BranchGuess(const ElasticModel& model, const Eigen::VectorXd& m,
                                 std::string(model.type()) + ", which has " +
                                 std::to_string(NumBranches(model)));
   }
-  Eigen::VectorXd x = model.InitialGuess(m);
-  if (branch == 1) {
-    // A bezier_plate state is (x1, x3) per control point (bezier_plate.h): negate every x3.
-    for (Eigen::Index i = 1; i < x.size(); i += 2) x[i] = -x[i];
-    model.ApplyConstraint(m, &x);
-  }
-  return x;
+  return model.BranchInitialGuess(m, branch);
 }
 
 }  // namespace deformd::planner

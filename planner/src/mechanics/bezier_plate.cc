@@ -104,6 +104,17 @@ Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
   return x;
 }
 
+Eigen::VectorXd BezierPlate::BranchInitialGuess(const Eigen::VectorXd& m, int branch) const {
+  Eigen::VectorXd x = InitialGuess(m);
+  if (branch == 1) {
+    // (x1, x3) per control point: negate every x3. The held edges lie in x3 = 0, so the mirror
+    // satisfies the same constraint.
+    for (Eigen::Index i = 1; i < x.size(); i += 2) x[i] = -x[i];
+    ApplyConstraint(m, &x);
+  }
+  return x;
+}
+
 double BezierPlate::Energy(const Eigen::VectorXd& x) const {
   return internal::ProfileEnergy(quad_, plate_, x, nullptr);
 }

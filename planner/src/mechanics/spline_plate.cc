@@ -144,6 +144,17 @@ Eigen::VectorXd SplinePlate::InitialGuess(const Eigen::VectorXd& m) const {
   return x;
 }
 
+Eigen::VectorXd SplinePlate::BranchInitialGuess(const Eigen::VectorXd& m, int branch) const {
+  Eigen::VectorXd x = InitialGuess(m);
+  if (branch == 1) {
+    // (p_x, p_z, v_x, v_z) per knot: negate the x3 parts of the free knots, then the constraint
+    // puts the held edges (position, tangent) back where m says.
+    for (Eigen::Index i = 1; i < 4 * spec_.segments; i += 2) x[i] = -x[i];
+    ApplyConstraint(m, &x);
+  }
+  return x;
+}
+
 Eigen::VectorXd SplinePlate::Coefficients(const Eigen::VectorXd& x) const {
   const int n = spec_.segments;
   Eigen::VectorXd y = x;

@@ -93,5 +93,30 @@ TEST(SplinePlate, HeldEdgesKeepTheirTangents) {
                   .isApprox(Eigen::Vector3d(std::cos(0.6), 0.0, std::sin(0.6)), 1e-12));
 }
 
+// The library seeds both buckled branches through num_branches() / BranchInitialGuess: with the
+// held edges level and parallel the plate buckles up or down, two stable mirror-image equilibria.
+TEST(SplinePlate, MirrorBranchGuessFindsTheOtherBuckledEquilibrium) {
+  const SplinePlate plate(PaperSplinePlate());
+  ASSERT_EQ(plate.num_branches(), 2);
+  const Eigen::Vector3d m(0.48, 0.0, 0.0);
+  EquilibriumSolver solver(plate);
+  const EquilibriumResult up = solver.Solve(m, plate.BranchInitialGuess(m, 0));
+  const EquilibriumResult down = solver.Solve(m, plate.BranchInitialGuess(m, 1));
+  ASSERT_TRUE(up.converged());
+  ASSERT_TRUE(down.converged());
+  EXPECT_TRUE(up.stable);
+  EXPECT_TRUE(down.stable);
+  EXPECT_NEAR(down.energy, up.energy, 1e-6 * up.energy);
+  const Shape up_shape = plate.ComputeShape(up.x), down_shape = plate.ComputeShape(down.x);
+  const Eigen::Vector3d mid_up = up_shape.samples[up_shape.samples.size() / 2];
+  const Eigen::Vector3d mid_down = down_shape.samples[down_shape.samples.size() / 2];
+  EXPECT_GT(mid_up.z(), 0.01);
+  EXPECT_NEAR(mid_down.z(), -mid_up.z(), 1e-6);
+  const Eigen::VectorXd guess = plate.BranchInitialGuess(m, 1);
+  Eigen::VectorXd constrained = guess;
+  plate.ApplyConstraint(m, &constrained);
+  EXPECT_EQ(guess, constrained) << "the mirror guess satisfies m";
+}
+
 }  // namespace
 }  // namespace deformd::planner

@@ -9,13 +9,12 @@
 
 namespace deformd::planner {
 
-// How many initial guesses the library minimises from at each constraint sample: 2 for the
-// bezier_plate (bulging towards +x3 and towards -x3), 1 for models without a discrete symmetry.
+// How many initial guesses the library minimises from at each constraint sample: the model's
+// num_branches() (2 for the plates, bulging towards +x3 and towards -x3; 1 otherwise).
 int NumBranches(const ElasticModel& model);
 
-// The initial guess for `branch` in [0, NumBranches(model)): branch 0 is model.InitialGuess(m),
-// branch 1 of a bezier_plate its mirror image through the plane x3 = 0 (the held edges lie in it,
-// so the mirror satisfies the same constraint). @throws std::invalid_argument for another branch.
+// The initial guess for `branch` in [0, NumBranches(model)): model.BranchInitialGuess(m, branch)
+// (branch 0 is model.InitialGuess(m)). @throws std::invalid_argument for another branch.
 Eigen::VectorXd BranchGuess(const ElasticModel& model, const Eigen::VectorXd& m, int branch);
 
 }  // namespace deformd::planner

@@ -63,6 +63,18 @@ class ElasticModel {
   // A state that satisfies m, from which a minimisation converges to the natural branch.
   virtual Eigen::VectorXd InitialGuess(const Eigen::VectorXd& m) const = 0;
 
+  // How many initial guesses lead to distinct equilibrium branches at one m: 2 for a plate, whose
+  // held edges pushed together buckle it up or down (§5.1), 1 for models without such a symmetry.
+  // The library minimises from every one of them.
+  virtual int num_branches() const { return 1; }
+
+  // The initial guess leaning towards `branch`: branch 0 is InitialGuess(m), the others are the
+  // model's own (a plate's is its mirror image through x3 = 0). It satisfies m.
+  // @pre 0 <= branch < num_branches(), m.size() == num_constraints().
+  virtual Eigen::VectorXd BranchInitialGuess(const Eigen::VectorXd& m, int /*branch*/) const {
+    return InitialGuess(m);
+  }
+
   // Elastic energy (J) and its analytic derivatives with respect to all of x.
   virtual double Energy(const Eigen::VectorXd& x) const = 0;
   virtual double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const = 0;

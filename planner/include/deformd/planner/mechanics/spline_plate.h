@@ -29,6 +29,9 @@ class SplinePlate final : public ElasticModel {
   const std::vector<int>& fixed_indices() const override { return fixed_; }
   void ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const override;
   Eigen::VectorXd InitialGuess(const Eigen::VectorXd& m) const override;
+  // Two branches: bulging towards +x3 (InitialGuess) and its mirror image towards -x3.
+  int num_branches() const override { return 2; }
+  Eigen::VectorXd BranchInitialGuess(const Eigen::VectorXd& m, int branch) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const override;
   void Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const override;
