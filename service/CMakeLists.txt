@@ -20,6 +20,7 @@ add_library(deformd_service
   src/plan_request.cc
   src/plan_service.cc
   src/serve.cc
+  src/yaml_fields.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC

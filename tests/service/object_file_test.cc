@@ -1,6 +1,8 @@
 // Object files: the shipped ones load and match the planner's defaults; bad fields are named.
 #include "deformd/service/object_file.h"
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -26,6 +28,13 @@ geometry: {length: 0.5, width: 0.2, thickness: 0.0005}
 material: {youngs_modulus: 210.0e9, poisson_ratio: 0.3, yield_strain: 1.6e-3}
 constraints: {d: [0.35, 0.5]}
 )";
+
+std::string ReadObject(const std::string& file) {
+  std::ifstream in(kObjects + file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
   text.replace(text.find(from), from.size(), to);
@@ -98,6 +107,21 @@ TEST(ObjectFile, NamesTheFileThatCannotBeOpened) {
   } catch (const std::runtime_error& e) {
     EXPECT_STREQ(e.what(), "/nonexistent/x.yaml: cannot open the object file");
   }
+}
+
+TEST(ObjectFile, RefusesALatticeThatIsNotIntegers) {
+  const std::string pipe = ReadObject("paper-pipe.yaml");
+  EXPECT_EQ(Refusal(Replace(pipe, "lattice: [32, 3, 3]", "lattice: [32, three, 3]")),
+            "discretisation.lattice[1]: must be an integer");
+  EXPECT_EQ(Refusal(Replace(pipe, "lattice: [32, 3, 3]", "lattice: [32, 3]")),
+            "discretisation.lattice: must be [n1, n2, n3]");
+}
+
+TEST(ObjectFile, RefusesAConstraintRangeThatIsNotNumbers) {
+  EXPECT_EQ(Refusal(Replace(kPlate, "d: [0.35, 0.5]", "d: [0.35, far]")),
+            "constraints.d[1]: must be a number");
+  EXPECT_EQ(Refusal(Replace(kPlate, "d: [0.35, 0.5]", "d: 0.35")),
+            "constraints.d: must be [min, max] in m");
 }
 
 }  // namespace
