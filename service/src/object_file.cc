@@ -84,7 +84,7 @@ ObjectSpec ParseObjectSpec(const std::string& yaml_text) {
     spec.samples_along = d.Integer("samples_along", spec.samples_along);
     spec.samples_across = d.Integer("samples_across", spec.samples_across);
     if (d.Has("lattice")) {
-      const std::array<int, 3> lattice = d.Integers<3>("lattice", "[n1, n2, n3]");
+      const std::array<int, 3> lattice = d.List<int, 3>("lattice", "[n1, n2, n3]");
       spec.lattice_n1 = lattice[0];
       spec.lattice_n2 = lattice[1];
       spec.lattice_n3 = lattice[2];
@@ -99,7 +99,7 @@ ObjectSpec ParseObjectSpec(const std::string& yaml_text) {
   for (const auto& p : expected) names.insert(p.name);
   const Section constraints(root.Get("constraints"), "constraints", names);
   for (planner::ConstraintParameter p : expected) {
-    const std::array<double, 2> range = constraints.Numbers<2>(p.name, "[min, max] in " + p.unit);
+    const std::array<double, 2> range = constraints.List<double, 2>(p.name, "[min, max] in " + p.unit);
     p.min = range[0];
     p.max = range[1];
     spec.constraints.push_back(p);

@@ -6,6 +6,7 @@
 #include <array>
 #include <set>
 #include <string>
+#include <type_traits>
 
 #include <yaml-cpp/yaml.h>
 
@@ -39,43 +40,27 @@ class Section {
   double Number(const std::string& key, double fallback) const;
   // An integer, or `fallback` when absent. @throws "<field>: must be an integer".
   int Integer(const std::string& key, int fallback) const;
-  // A list of exactly N numbers (`shape` names them in the message, e.g. "[min, max] in m").
-  template <std::size_t N>
-  std::array<double, N> Numbers(const std::string& key, const std::string& shape) const;
-  // A list of exactly N integers (`shape` as above, e.g. "[n1, n2, n3]").
-  template <std::size_t N>
-  std::array<int, N> Integers(const std::string& key, const std::string& shape) const;
+  // A list of exactly N numbers (T = double) or integers (T = int); `shape` names the list in the
+  // message, e.g. "[min, max] in m" or "[n1, n2, n3]".
+  template <typename T, std::size_t N>
+  std::array<T, N> List(const std::string& key, const std::string& shape) const;
 
  private:
   YAML::Node node_;
   std::string name_;
 };
 
-template <std::size_t N>
-std::array<double, N> Section::Numbers(const std::string& key, const std::string& shape) const {
+template <typename T, std::size_t N>
+std::array<T, N> Section::List(const std::string& key, const std::string& shape) const {
   const YAML::Node n = Get(key);
   if (!n.IsSequence() || n.size() != N) Refuse(Field(key), "must be " + shape);
-  std::array<double, N> values{};
+  std::array<T, N> values{};
   for (std::size_t i = 0; i < N; ++i) {
     try {
-      values[i] = n[i].as<double>();
+      values[i] = n[i].as<T>();
     } catch (const YAML::Exception&) {
-      Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be a number");
-    }
-  }
-  return values;
-}
-
-template <std::size_t N>
-std::array<int, N> Section::Integers(const std::string& key, const std::string& shape) const {
-  const YAML::Node n = Get(key);
-  if (!n.IsSequence() || n.size() != N) Refuse(Field(key), "must be " + shape);
-  std::array<int, N> values{};
-  for (std::size_t i = 0; i < N; ++i) {
-    try {
-      values[i] = n[i].as<int>();
-    } catch (const YAML::Exception&) {
-      Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be an integer");
+      Refuse(Field(key) + "[" + std::to_string(i) + "]",
+             std::is_integral_v<T> ? "must be an integer" : "must be a number");
     }
   }
   return values;

@@ -9,10 +9,12 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/service/cli.h"
+#include "deformctl_run.h"
 
 namespace deformd::service {
 namespace {
@@ -22,38 +24,13 @@ const std::string kPlate =
 const std::string kSpline =
     std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-spline-plate.yaml";
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out, err, error;  // stdout, stderr, and the message main would print.
-};
-
-// Parses and runs one deformctl command line, capturing what it prints.
 CommandRun Deformctl(std::vector<std::string> words) {
-  CLI::App app{"deformctl"};
-  app.require_subcommand(1);
-  CommandRun run;
-  AddPrecomputeCommand(app, run.exit_code);
-  AddLibraryInfoCommand(app, run.exit_code);
-  words.insert(words.begin(), "deformctl");
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  std::ostringstream out, err;
-  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
-  std::streambuf* old_err = std::cerr.rdbuf(err.rdbuf());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::ParseError& e) {
-    run.error = e.what();
-    run.exit_code = e.get_exit_code();
-  } catch (const std::exception& e) {
-    run.error = e.what();
-    run.exit_code = 1;
-  }
-  std::cout.rdbuf(old_out);
-  std::cerr.rdbuf(old_err);
-  run.out = out.str();
-  run.err = err.str();
-  return run;
+  return RunDeformctl(
+      [](CLI::App& app, int& exit_code) {
+        AddPrecomputeCommand(app, exit_code);
+        AddLibraryInfoCommand(app, exit_code);
+      },
+      std::move(words));
 }
 
 std::string TempPath(const std::string& name) {

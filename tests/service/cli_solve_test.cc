@@ -2,49 +2,22 @@
 // fields, and the message and exit code for each kind of bad input.
 #include <gtest/gtest.h>
 
-#include <CLI/CLI.hpp>
-#include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
-#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "deformd/service/cli.h"
+#include "deformctl_run.h"
 
 namespace deformd::service {
 namespace {
 
 const std::string kObjects = std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/";
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out, error;  // stdout, and the message main would print after "deformctl: error: ".
-};
-
-// Parses and runs one deformctl command line as deformctl_main does, capturing stdout.
 CommandRun Solve(std::vector<std::string> words) {
-  CLI::App app{"deformctl"};
-  app.require_subcommand(1);
-  CommandRun run;
-  AddSolveCommand(app, run.exit_code);
-  words.insert(words.begin(), {"deformctl", "solve"});
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  std::ostringstream out;
-  std::streambuf* old_out = std::cout.rdbuf(out.rdbuf());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::ParseError& e) {
-    run.error = e.what();
-    run.exit_code = e.get_exit_code();
-  } catch (const std::exception& e) {
-    run.error = e.what();
-    run.exit_code = 1;
-  }
-  std::cout.rdbuf(old_out);
-  run.out = out.str();
-  return run;
+  words.insert(words.begin(), "solve");
+  return RunDeformctl(AddSolveCommand, std::move(words));
 }
 
 TEST(CliSolveTest, PrintsEnergyStabilityStrainsIterationsAndTime) {
