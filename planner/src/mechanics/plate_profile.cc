@@ -33,14 +33,18 @@ double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Plate
   const double s = a.squaredNorm();
   const double e = (s - L2) / (2.0 * L2);
   const double det = a.x() * b.y() - a.y() * b.x();
-  const double g = std::pow(s, -1.5);  // ‖S'‖⁻³: the exponent 3/2 applies to ‖S'‖² (DESIGN.md §3).
+  // ‖S'‖⁻³: the exponent 3/2 applies to ‖S'‖² (DESIGN.md §3). Powers of 1/s by products and one
+  // square root: std::pow was a fifth of a cold Bézier solve.
+  const double inv_s = 1.0 / s;
+  const double g = inv_s / std::sqrt(s);
+  const double g_5 = g * inv_s;  // s^-2.5
   const double chi = det * g;
 
   Vector4 de = Vector4::Zero();
   de.head<2>() = a / L2;
   Vector4 ddet(b.y(), -b.x(), -a.y(), a.x());
   Vector4 dg = Vector4::Zero();
-  dg.head<2>() = -3.0 * std::pow(s, -2.5) * a;
+  dg.head<2>() = -3.0 * g_5 * a;
   const Vector4 dchi = g * ddet + det * dg;
   *gradient = 2.0 * h * e * de + 2.0 * c * chi * dchi;
   if (hessian != nullptr) {
@@ -50,8 +54,8 @@ double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Plate
     d2det(0, 3) = d2det(3, 0) = 1.0;
     d2det(1, 2) = d2det(2, 1) = -1.0;
     Matrix4 d2g = Matrix4::Zero();
-    d2g.topLeftCorner<2, 2>() = -3.0 * std::pow(s, -2.5) * Eigen::Matrix2d::Identity() +
-                                15.0 * std::pow(s, -3.5) * a * a.transpose();
+    d2g.topLeftCorner<2, 2>() = -3.0 * g_5 * Eigen::Matrix2d::Identity() +
+                                15.0 * g_5 * inv_s * a * a.transpose();
     const Matrix4 d2chi =
         g * d2det + ddet * dg.transpose() + dg * ddet.transpose() + det * d2g;
     *hessian = 2.0 * h * (de * de.transpose() + e * d2e) +
@@ -70,7 +74,7 @@ ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, doubl
   const double s = a.squaredNorm();
   ProfileStrain strain;
   strain.stretch = (s - length * length) / (2.0 * length * length);
-  strain.curvature = (a.x() * b.y() - a.y() * b.x()) * std::pow(s, -1.5);
+  strain.curvature = (a.x() * b.y() - a.y() * b.x()) / (s * std::sqrt(s));
   return strain;
 }
 
