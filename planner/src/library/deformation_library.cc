@@ -51,7 +51,7 @@ constexpr double kDuplicateFraction = 1e-2;
 constexpr double kEndGapFraction = 0.1;
 // Step-count refinements when a walk fails or moves a sample more than allowed per step, and the
 // cap on steps.
-constexpr int kRefinements = 4;
+constexpr int kRefinements = 3;
 constexpr int kMaxSteps = 2000;
 
 using Clock = std::chrono::steady_clock;
