@@ -1,6 +1,9 @@
 // scenario_bench: every scenario of deploy/scenarios/ for N seeds, side by side with the paper's
 // published figures (§5), with an OMPL PRM / LazyPRM baseline and with what a map change costs
 // (DESIGN.md §1, §5). Prints Markdown tables, writes JSON and a PNG plot; progress on stderr.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,17 +16,14 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "bench_plot.h"
 #include "deformd/perception/collision_checker.h"
@@ -50,10 +50,11 @@ double Since(Clock::time_point t0) {
 struct Args {
   std::string scenarios = DEFORMD_SOURCE_DIR "/deploy/scenarios";
   std::vector<std::string> only;
-  int seeds = 10;
+  int seeds = 5;
   int ompl_seeds = 3;
-  double ompl_seconds = 30.0;
-  double deadline_seconds = 30.0;
+  double ompl_seconds = 20.0;
+  double deadline_seconds = 20.0;
+  double minutes = 28.0;  // the whole run's wall time, shared out among the scenarios.
   std::vector<double> changes = {0.1, 1.0, 10.0};
   std::uint64_t seed = 1;
   int jobs = 2;
@@ -125,7 +126,8 @@ struct SeedRun {
   std::optional<bool> valid;  // validator verdict on the found path.
   std::string invalid_reason;
   double plan_seconds = 0.0;
-  double requery_seconds = kInf;  // the same query again, same map: the fixed cost of a query.
+  double plan_check_seconds = 0.0;  // of plan_seconds, inside CollisionChecker::InCollision.
+  double requery_seconds = kInf;    // the same query again, same map: the fixed cost of a query.
   std::size_t requery_checks = 0;
   std::size_t nodes = 0, edges = 0, components = 0, collision_checks = 0;
   int distinct_deformations = 0;
@@ -140,6 +142,10 @@ struct ChangeRun {
   std::size_t nodes_marked = 0, edges_marked = 0, roadmap_nodes = 0, roadmap_edges = 0;
   double repair_seconds = kInf, rebuild_seconds = kInf;  // inf when no path was found.
   double apply_seconds = 0.0;
+  double repair_check_seconds = 0.0, rebuild_check_seconds = 0.0;  // inside InCollision.
+  // Every collision check behind the roadmap's validity before the change, redone on the new map.
+  double recheck_seconds = 0.0;
+  std::size_t recheck_checks = 0;
   bool repair_solved = false, rebuild_solved = false;
   std::optional<bool> repair_valid;
   std::string repair_invalid_reason;
@@ -165,6 +171,9 @@ struct ScenarioReport {
   std::vector<ChangeRun> changes;
   std::vector<OmplRun> ompl;
   std::size_t max_collision_checks = 0;
+  double seconds = 0.0;  // wall time of the whole scenario.
+  double share = 0.0;    // its share of --minutes, s.
+  std::string cut;       // what the share left out, in words; empty when nothing.
 
   std::vector<double> Warm() const {
     std::vector<double> v;
@@ -192,8 +201,8 @@ void Progress(const std::string& scenario, const std::string& text) {
 }
 
 std::string TempFolder() {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("deformd-scenario-bench-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("deformd-scenario-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return dir.string();
 }
@@ -202,12 +211,62 @@ double CheckerBudgetSeconds(const Args& a) { return a.deadline_seconds; }
 
 planner::PlanQuery QueryWithDeadline(const service::Scenario& s, double seconds) {
   planner::PlanQuery q = service::ScenarioQuery(s);
-  q.budget.deadline = Clock::now() + std::chrono::microseconds(static_cast<std::int64_t>(seconds * 1e6));
+  q.budget.deadline =
+      Clock::now() + std::chrono::microseconds(static_cast<std::int64_t>(seconds * 1e6));
   return q;
 }
 
+// Forwards every check to `inner` and times it, so a plan's time splits into collision checks and
+// the rest; with `record`, keeps each check's shape key and placement (and one copy of each shape)
+// so that exactly the same checks can be redone against another map.
+class TimedChecker final : public planner::CollisionChecker {
+ public:
+  TimedChecker(const planner::CollisionChecker& inner, bool record)
+      : inner_(inner), record_(record) {}
+
+  bool InCollision(std::uint64_t key, const planner::Shape& shape,
+                   const planner::Pose& X_WO) const override {
+    if (record_) {
+      shapes_.try_emplace(key, shape);
+      calls_.emplace_back(key, X_WO);
+    }
+    const auto t = Clock::now();
+    const bool hit = inner_.InCollision(key, shape, X_WO);
+    seconds_ += Since(t);
+    return hit;
+  }
+  double resolution() const override { return inner_.resolution(); }
+  std::uint64_t version() const override { return inner_.version(); }
+
+  double seconds() const { return seconds_; }
+  std::size_t recorded() const { return calls_.size(); }
+
+  // Redoes every recorded check against `other`; returns the wall time.
+  double Replay(const planner::CollisionChecker& other) const {
+    const auto t = Clock::now();
+    std::size_t hits = 0;
+    for (const auto& [key, X] : calls_) hits += other.InCollision(key, shapes_.at(key), X);
+    volatile std::size_t sink = hits;  // keeps the loop from being optimised away.
+    (void)sink;
+    return Since(t);
+  }
+
+ private:
+  const planner::CollisionChecker& inner_;
+  bool record_;
+  mutable double seconds_ = 0.0;
+  mutable std::map<std::uint64_t, planner::Shape> shapes_;
+  mutable std::vector<std::pair<std::uint64_t, planner::Pose>> calls_;
+};
+
+// Seconds left until `t` (negative once past).
+double Until(Clock::time_point t) {
+  return std::chrono::duration<double>(t - Clock::now()).count();
+}
+
 void RunScenario(const std::string& file, const Args& args, const std::string& tmp,
-                 ScenarioReport* rep) {
+                 Clock::time_point share_end, ScenarioReport* rep) {
+  const auto scenario_t0 = Clock::now();
   service::Scenario scenario = service::LoadScenario(file);
   rep->name = scenario.name;
   rep->file = fs::path(file).filename().string();
@@ -223,13 +282,19 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
   Progress(name, "building the library from nothing (" + std::to_string(build.samples) +
                      " samples, " + std::to_string(build.jobs) + " jobs)");
   auto t0 = Clock::now();
-  const char* last_phase = "";
-  planner::DeformationLibrary built = planner::BuildLibrary(
-      model, build, [&](const planner::LibraryBuildProgress& p) {
-        if (std::string(p.phase) != last_phase || p.done == p.total || p.done % 16 == 0) {
+  // On a terminal one line counts up; in a log, a line per phase and every tenth of it.
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  std::string last_key;
+  planner::DeformationLibrary built =
+      planner::BuildLibrary(model, build, [&](const planner::LibraryBuildProgress& p) {
+        const std::size_t tenth = p.total > 0 ? 10 * p.done / p.total : 10;
+        if (tty && (p.done == p.total || p.done % 16 == 0)) {
           std::cerr << "\r[" << name << "] library " << p.phase << " " << p.done << "/" << p.total
                     << "   " << (p.done == p.total ? "\n" : "") << std::flush;
-          last_phase = p.phase;
+        } else if (!tty && std::string(p.phase) + std::to_string(tenth) != last_key) {
+          last_key = std::string(p.phase) + std::to_string(tenth);
+          Progress(name, std::string("library ") + p.phase + " " + std::to_string(p.done) + "/" +
+                             std::to_string(p.total) + " (" + Time(Since(t0), 0) + ")");
         }
       });
   rep->library_build_seconds = Since(t0);
@@ -250,7 +315,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     planner::EquilibriumSolver solver(*model, library.build_options().solver);
     std::mt19937_64 rng(args.seed);
     const int n = args.quick ? 10 : 30;
-    for (int i = 0; i < n; ++i) {
+    const auto tm = Clock::now();
+    for (int i = 0; i < n && (i < 3 || Since(tm) < 10.0); ++i) {  // at most ~10 s of them.
       Eigen::VectorXd m(model->num_constraints());
       for (int j = 0; j < m.size(); ++j) {
         const auto& p = model->constraint_parameters()[j];
@@ -268,7 +334,19 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
   rep->world_seconds = Since(t0);
   rep->occupied_voxels = world->num_occupied_voxels();
 
+  // The OMPL runs come after the seeds; keep their budget out of the seeds' time.
+  const double ompl_reserve =
+      args.no_ompl ? 0.0 : 2.0 * args.ompl_seeds * (args.ompl_seconds + 1.0);
+  double slowest_seed = 0.0;
   for (int i = 0; i < args.seeds; ++i) {
+    if (i > 0 && Until(share_end) < slowest_seed + ompl_reserve) {
+      rep->cut = std::to_string(i) + " of " + std::to_string(args.seeds) +
+                 " seeds run: the scenario's share of --minutes (" + Time(rep->share, 0) +
+                 ") was used up";
+      Progress(name, "stopping after " + rep->cut);
+      break;
+    }
+    const auto seed_t0 = Clock::now();
     SeedRun run;
     run.seed = args.seed + static_cast<std::uint64_t>(i);
     // Warm: the library in memory, a fresh map checker and BVH cache, a fresh roadmap.
@@ -278,7 +356,10 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                                     run.seed);
     rep->check_step = roadmap.check_step();
     const planner::PlanQuery query = QueryWithDeadline(scenario, CheckerBudgetSeconds(args));
-    const planner::PlanResult res = roadmap.Plan(query, checker);
+    // Records every check, so the validity the roadmap holds can be redone on a changed map.
+    const TimedChecker recorded(checker, !args.changes.empty());
+    const planner::PlanResult res = roadmap.Plan(query, recorded);
+    run.plan_check_seconds = recorded.seconds();
     run.status = planner::ToString(res.status);
     run.solved = res.solved();
     run.plan_seconds = res.stats.seconds;
@@ -302,19 +383,22 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       if (again.solved()) run.requery_seconds = again.stats.seconds;
       run.requery_checks = again.stats.collision_checks;
     }
-    Progress(name, "seed " + std::to_string(run.seed) + " (" + std::to_string(i + 1) + "/" +
-                       std::to_string(args.seeds) + "): " + run.status + " in " +
-                       Time(run.plan_seconds, 0) + ", " + std::to_string(run.nodes) + " nodes, " +
-                       std::to_string(run.collision_checks) + " checks" +
-                       (run.valid ? (*run.valid ? ", valid" : ", INVALID: " + run.invalid_reason)
-                                  : ""));
+    Progress(name,
+             "seed " + std::to_string(run.seed) + " (" + std::to_string(i + 1) + "/" +
+                 std::to_string(args.seeds) + "): " + run.status + " in " +
+                 Time(run.plan_seconds, 0) + ", " + std::to_string(run.nodes) + " nodes, " +
+                 std::to_string(run.collision_checks) + " checks" +
+                 (run.valid ? (*run.valid ? ", valid" : ", INVALID: " + run.invalid_reason) : ""));
     if (run.solved) {
       Progress(name, "  the same query again, same map: " +
                          Time(run.requery_seconds, args.deadline_seconds) + ", " +
                          std::to_string(run.requery_checks) + " checks");
     }
     rep->runs.push_back(run);
-    if (!run.solved) continue;
+    if (!run.solved) {
+      slowest_seed = std::max(slowest_seed, Since(seed_t0));
+      continue;
+    }
 
     // The cost of change: the roadmap as it stood after this query (saved and loaded back), the
     // map changed near its path; repaired (ApplyChange, then the query) against the same roadmap
@@ -328,9 +412,9 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       ChangeRun c;
       c.percent = percent;
       c.seed = run.seed;
-      const ChangedMap changed = ChangeMapNear(*world->map(), percent / 100.0, near,
-                                               2.0 * scenario.resolution, 4.0 * scenario.resolution,
-                                               scenario.bounds.workspace, !args.spread, run.seed * 7919 + 13);
+      const ChangedMap changed = ChangeMapNear(
+          *world->map(), percent / 100.0, near, 2.0 * scenario.resolution,
+          4.0 * scenario.resolution, scenario.bounds.workspace, !args.spread, run.seed * 7919 + 13);
       c.occupied = changed.occupied_before;
       c.freed = changed.freed;
       c.filled = changed.filled;
@@ -349,40 +433,53 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       c.apply_seconds = Since(ts);
       c.nodes_marked = marked.nodes_marked;
       c.edges_marked = marked.edges_marked;
+      const TimedChecker timed2(checker2, false);
       const planner::PlanResult r1 =
-          repaired->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker2);
+          repaired->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), timed2);
+      c.repair_check_seconds = timed2.seconds();
       c.repair_solved = r1.solved();
       c.repair_checks = r1.stats.collision_checks;
       if (r1.solved()) c.repair_seconds = c.apply_seconds + r1.stats.seconds;
       if (r1.solved() && !args.no_validate) {
-        const planner::ValidationReport v = planner::ValidatePath(
-            r1.path, library.model(), checker2, scenario.bounds.workspace);
+        const planner::ValidationReport v =
+            planner::ValidatePath(r1.path, library.model(), checker2, scenario.bounds.workspace);
         c.repair_valid = v.valid;
         c.repair_invalid_reason = v.reason;
       }
       repaired.reset();
       auto rebuilt = replay();
+      const TimedChecker timed3(checker2, false);
       const planner::PlanResult r2 =
-          rebuilt->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), checker2);
+          rebuilt->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), timed3);
+      c.rebuild_check_seconds = timed3.seconds();
+      // All validity from scratch, eagerly: every check the roadmap's validity rests on, redone.
+      c.recheck_checks = recorded.recorded();
+      c.recheck_seconds = recorded.Replay(checker2);
       c.rebuild_solved = r2.solved();
       c.rebuild_checks = r2.stats.collision_checks;
       if (r2.solved()) c.rebuild_seconds = r2.stats.seconds;
-      Progress(name, "  change " + Fixed(percent, 1) + " % (" + std::to_string(c.freed) + " freed, " +
-                         std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
-                         " nodes and " + std::to_string(c.edges_marked) +
-                         " edges re-opened; repair " + Time(c.repair_seconds, args.deadline_seconds) +
-                         ", rebuild " + Time(c.rebuild_seconds, args.deadline_seconds) +
-                         (c.repair_valid && !*c.repair_valid
-                              ? "; repaired path INVALID: " + c.repair_invalid_reason
-                              : ""));
+      Progress(name,
+               "  change " + Fixed(percent, 1) + " % (" + std::to_string(c.freed) + " freed, " +
+                   std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
+                   " nodes and " + std::to_string(c.edges_marked) + " edges re-opened; repair " +
+                   Time(c.repair_seconds, args.deadline_seconds) + " (" +
+                   Time(c.repair_check_seconds, 0) + " in " + std::to_string(c.repair_checks) +
+                   " checks), rebuild " + Time(c.rebuild_seconds, args.deadline_seconds) + " (" +
+                   Time(c.rebuild_check_seconds, 0) + " in " + std::to_string(c.rebuild_checks) +
+                   " checks), all " + std::to_string(c.recheck_checks) + " checks redone " +
+                   Time(c.recheck_seconds, 0) +
+                   (c.repair_valid && !*c.repair_valid
+                        ? "; repaired path INVALID: " + c.repair_invalid_reason
+                        : ""));
       rep->changes.push_back(c);
     }
     fs::remove(rm_path);
+    slowest_seed = std::max(slowest_seed, Since(seed_t0));
   }
 
   if (!args.no_ompl) {
-    perception::WorldCollisionChecker ompl_checker(world, std::make_shared<perception::ShapeBvhCache>(
-                                                              std::size_t{64} << 20));
+    perception::WorldCollisionChecker ompl_checker(
+        world, std::make_shared<perception::ShapeBvhCache>(std::size_t{64} << 20));
     OmplProblem problem;
     problem.model = model.get();
     problem.solver = library.build_options().solver;
@@ -394,6 +491,13 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     problem.start_X_WO = scenario.start.X_WO;
     problem.goal_X_WO = scenario.goal.X_WO;
     for (int i = 0; i < args.ompl_seeds; ++i) {
+      if (i > 0 && Until(share_end) < 2.0 * (args.ompl_seconds + 1.0)) {
+        const std::string c = std::to_string(i) + " of " + std::to_string(args.ompl_seeds) +
+                              " OMPL runs per planner: the scenario's share was used up";
+        rep->cut += (rep->cut.empty() ? "" : "; ") + c;
+        Progress(name, "stopping after " + c);
+        break;
+      }
       for (OmplPlannerKind kind : {OmplPlannerKind::kLazyPrm, OmplPlannerKind::kPrm}) {
         OmplRun o;
         o.planner = ToString(kind);
@@ -407,13 +511,15 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                            std::to_string(o.r.equilibria) + " equilibria, " +
                            std::to_string(o.r.roadmap_vertices) + " vertices; evaluated " +
                            std::to_string(o.r.valid_states) + " valid, " +
-                           std::to_string(o.r.refused_equilibrium) + " unsolved/unstable/inadmissible, " +
+                           std::to_string(o.r.refused_equilibrium) +
+                           " unsolved/unstable/inadmissible, " +
                            std::to_string(o.r.refused_workspace) + " outside, " +
                            std::to_string(o.r.refused_collision) + " colliding");
         rep->ompl.push_back(o);
       }
     }
   }
+  rep->seconds = Since(scenario_t0);
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -441,19 +547,31 @@ std::string UtcNow() {
 
 std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& a) {
   std::ostringstream md;
-  md << "### deformd against the paper (§5)\n\n"
+  md << "Budget: every deformd query (warm, repair, rebuild) gets " << Fixed(a.deadline_seconds, 0)
+     << " s of wall time besides its scenario's work budget; every OMPL query gets "
+     << Fixed(a.ompl_seconds, 0) << " s. Settings: " << a.seeds << " seeds per scenario, "
+     << (a.no_ompl ? 0 : a.ompl_seeds) << " OMPL runs per planner, changes";
+  for (double c : a.changes) md << " " << Fixed(c, 1) << " %";
+  md << "; the run is boxed to " << Fixed(a.minutes, 0)
+     << " min, shared evenly among the scenarios still to run.\n\n";
+  for (const auto& r : reps) {
+    md << "- " << r.name << ": " << Time(r.seconds, 0) << " of a " << Time(r.share, 0) << " share"
+       << (r.cut.empty() ? "" : "; " + r.cut) << (r.error.empty() ? "" : "; not run: " + r.error)
+       << "\n";
+  }
+  md << "\n### deformd against the paper (§5)\n\n"
      << "| scenario | model | runs solved | validator | cold median / p90 | warm median / p90 | "
-        "re-plan 1 % median / p90 | same query again, no change (median) | nodes (median) | components (median) | collision checks "
-        "(median) | paper time | paper nodes | paper time / deformd cold | paper nodes / deformd "
-        "nodes |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "warm in checks (median) | re-plan 1 % median / p90 | same query again, no change "
+        "(median) | nodes (median) | components (median) | collision checks (median) | paper time "
+        "| paper nodes | paper time / deformd cold | paper nodes / deformd nodes |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reps) {
     if (!r.error.empty()) {
-      md << "| " << r.name << " | — | not run: " << r.error << " |||||||||||\n";
+      md << "| " << r.name << " | — | not run: " << r.error << " ||||||||||||\n";
       continue;
     }
     std::size_t solved = 0, valid = 0, validated = 0;
-    std::vector<double> nodes, comps, checks, replan, requery;
+    std::vector<double> nodes, comps, checks, replan, requery, in_checks;
     for (const auto& s : r.runs) {
       solved += s.solved;
       if (s.valid) {
@@ -463,6 +581,7 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
       nodes.push_back(static_cast<double>(s.nodes));
       comps.push_back(static_cast<double>(s.components));
       checks.push_back(static_cast<double>(s.collision_checks));
+      in_checks.push_back(s.plan_check_seconds);
       if (s.solved) requery.push_back(s.requery_seconds);
     }
     for (const ChangeRun* c : r.ChangesAt(1.0)) replan.push_back(c->repair_seconds);
@@ -472,13 +591,17 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
        << (validated ? std::to_string(valid) + "/" + std::to_string(validated) + " valid" : "—")
        << " | " << Time(Median(cold), a.deadline_seconds) << " / "
        << Time(Quantile(cold, 0.9), a.deadline_seconds) << " | "
-       << Time(Median(warm), a.deadline_seconds) << " / " << Time(Quantile(warm, 0.9), a.deadline_seconds)
-       << " | " << (replan.empty() ? "—" : Time(Median(replan), a.deadline_seconds) + " / " +
-                                              Time(Quantile(replan, 0.9), a.deadline_seconds))
-       << " | " << Time(Median(requery), a.deadline_seconds) << " | " << Fixed(Median(nodes), 0) << " | " << Fixed(Median(comps), 0) << " | "
-       << Fixed(Median(checks), 0) << " | "
+       << Time(Median(warm), a.deadline_seconds) << " / "
+       << Time(Quantile(warm, 0.9), a.deadline_seconds) << " | " << Time(Median(in_checks), 0)
+       << " | "
+       << (replan.empty() ? "—"
+                          : Time(Median(replan), a.deadline_seconds) + " / " +
+                                Time(Quantile(replan, 0.9), a.deadline_seconds))
+       << " | " << Time(Median(requery), a.deadline_seconds) << " | " << Fixed(Median(nodes), 0)
+       << " | " << Fixed(Median(comps), 0) << " | " << Fixed(Median(checks), 0) << " | "
        << (paper ? Time(paper->seconds, 0) + " (" + paper->where + ")" : "—") << " | "
-       << (paper ? Fixed(paper->nodes, 0) + " (" + Fixed(paper->components, 0) + " components)" : "—")
+       << (paper ? Fixed(paper->nodes, 0) + " (" + Fixed(paper->components, 0) + " components)"
+                 : "—")
        << " | " << (paper ? Ratio(paper->seconds, Median(cold)) : "—") << " | "
        << (paper ? Ratio(paper->nodes, Median(nodes)) : "—") << " |\n";
   }
@@ -528,7 +651,8 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
           goal = "no";
         } else if (!std::isfinite(med)) {
           ratio = "> " + Ratio(a.ompl_seconds, warm) + " (OMPL unsolved)";
-          goal = a.ompl_seconds / warm >= 100.0 ? "yes (lower bound)" : "unknown (budget too short)";
+          goal =
+              a.ompl_seconds / warm >= 100.0 ? "yes (lower bound)" : "unknown (budget too short)";
         } else {
           ratio = Ratio(med, warm);
           goal = med / warm >= 100.0 ? "yes" : "no";
@@ -542,17 +666,26 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
   }
   md << "\n### Cost of change (voxels flipped "
      << (a.spread ? "along the whole found path" : "in one cluster at a point of the found path")
-     << ", filled ones kept 2 voxels clear of it; repair against all validity dropped)\n\n"
-     << "| scenario | change | voxels freed + filled (median) | nodes + edges re-opened (median) "
-        "| of roadmap nodes + edges | repair median (solved) | rebuild median (solved) | rebuild / "
-        "repair | goal at 1 %: ≥ 20× | repaired paths valid | snapshot build (median) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << ", filled ones kept 2 voxels clear of it)\n\n"
+     << "repair = `ApplyChange` + the query; lazy rebuild = the query on the same roadmap with all "
+        "validity dropped (only what the search asks for is checked again); re-check all = every "
+        "collision check the roadmap's validity rested on, redone on the new map (the query not "
+        "included). Medians over seeds; \"in checks\" is the part of the time spent inside "
+        "`CollisionChecker::InCollision`.\n\n"
+     << "| scenario | change | voxels freed + filled | nodes + edges re-opened | of roadmap nodes "
+        "+ "
+        "edges | repair (solved) | repair in checks (checks) | lazy rebuild (solved) | lazy "
+        "rebuild "
+        "in checks (checks) | lazy rebuild / repair | re-check all (checks) | re-check all / "
+        "repair | goal at 1 %: ≥ 20× | repaired paths valid | snapshot build |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reps) {
     if (!r.error.empty()) continue;
     for (double pct : a.changes) {
       const auto cs = r.ChangesAt(pct);
       if (cs.empty()) continue;
-      std::vector<double> flipped, opened, size, rep_t, reb_t, snap;
+      std::vector<double> flipped, opened, size, rep_t, reb_t, snap, rep_c, reb_c, rep_n, reb_n,
+          all_t, all_n;
       std::size_t rep_ok = 0, reb_ok = 0, valid = 0, validated = 0;
       for (const ChangeRun* c : cs) {
         flipped.push_back(static_cast<double>(c->freed + c->filled));
@@ -561,6 +694,12 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
         rep_t.push_back(c->repair_seconds);
         reb_t.push_back(c->rebuild_seconds);
         snap.push_back(c->snapshot_seconds);
+        rep_c.push_back(c->repair_check_seconds);
+        reb_c.push_back(c->rebuild_check_seconds);
+        rep_n.push_back(static_cast<double>(c->repair_checks));
+        reb_n.push_back(static_cast<double>(c->rebuild_checks));
+        all_t.push_back(c->recheck_seconds);
+        all_n.push_back(static_cast<double>(c->recheck_checks));
         rep_ok += c->repair_solved;
         reb_ok += c->rebuild_solved;
         if (c->repair_valid) {
@@ -568,19 +707,25 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
           valid += *c->repair_valid;
         }
       }
-      const double rm = Median(rep_t), bm = Median(reb_t);
+      const double rm = Median(rep_t), bm = Median(reb_t), am = Median(all_t);
       const std::string ratio = std::isfinite(rm) && std::isfinite(bm) ? Ratio(bm, rm) : "—";
+      const std::string ratio_all = std::isfinite(rm) ? Ratio(am, rm) : "—";
       std::string goal = "—";
       if (std::abs(pct - 1.0) < 1e-9) {
-        goal = std::isfinite(rm) && std::isfinite(bm) ? (bm / rm >= 20.0 ? "yes" : "no") : "no";
+        auto met = [&](double num) {
+          return std::isfinite(rm) && std::isfinite(num) && num / rm >= 20.0 ? "yes" : "no";
+        };
+        goal = std::string("lazy: ") + met(bm) + ", re-check all: " + met(am);
       }
-      md << "| " << r.name << " | " << Fixed(pct, 1) << " % | " << Fixed(Median(flipped), 0) << " | "
-         << Fixed(Median(opened), 0) << " | " << Fixed(Median(size), 0) << " | "
+      md << "| " << r.name << " | " << Fixed(pct, 1) << " % | " << Fixed(Median(flipped), 0)
+         << " | " << Fixed(Median(opened), 0) << " | " << Fixed(Median(size), 0) << " | "
          << Time(rm, a.deadline_seconds) << " (" << rep_ok << "/" << cs.size() << ") | "
-         << Time(bm, a.deadline_seconds) << " (" << reb_ok << "/" << cs.size() << ") | " << ratio
-         << " | " << goal << " | "
-         << (validated ? std::to_string(valid) + "/" + std::to_string(validated) : "—") << " | "
-         << Time(Median(snap), 0) << " |\n";
+         << Time(Median(rep_c), 0) << " (" << Fixed(Median(rep_n), 0) << ") | "
+         << Time(bm, a.deadline_seconds) << " (" << reb_ok << "/" << cs.size() << ") | "
+         << Time(Median(reb_c), 0) << " (" << Fixed(Median(reb_n), 0) << ") | " << ratio << " | "
+         << Time(am, 0) << " (" << Fixed(Median(all_n), 0) << ") | " << ratio_all << " | " << goal
+         << " | " << (validated ? std::to_string(valid) + "/" + std::to_string(validated) : "—")
+         << " | " << Time(Median(snap), 0) << " |\n";
     }
   }
   return md.str();
@@ -592,12 +737,20 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
   j["date"] = UtcNow();
   j["machine"] = MachineText();
   j["command"] = command;
-  j["settings"] = {{"seeds", a.seeds},           {"ompl_seeds", a.ompl_seeds},
-                   {"ompl_seconds", a.ompl_seconds}, {"deadline_seconds", a.deadline_seconds},
-                   {"changes_percent", a.changes}, {"seed", a.seed},
-                   {"jobs", a.jobs},             {"quick", a.quick},
-                   {"change_shape", a.spread ? "spread along the path" : "one cluster on the path"}};
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["settings"] = {
+      {"seeds", a.seeds},
+      {"ompl_seeds", a.ompl_seeds},
+      {"ompl_seconds", a.ompl_seconds},
+      {"deadline_seconds", a.deadline_seconds},
+      {"changes_percent", a.changes},
+      {"seed", a.seed},
+      {"jobs", a.jobs},
+      {"quick", a.quick},
+      {"minutes", a.minutes},
+      {"change_shape", a.spread ? "spread along the path" : "one cluster on the path"}};
+  auto num = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
   for (const auto& r : reps) {
     nlohmann::json s = {{"name", r.name}, {"file", r.file}, {"model", r.model}};
     if (!r.error.empty()) {
@@ -614,10 +767,15 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                   {"resolution", r.resolution},
                   {"check_step", r.check_step}};
     s["minimisation_seconds"] = r.minimisation_seconds;
+    s["seconds"] = r.seconds;
+    s["share_seconds"] = r.share;
+    if (!r.cut.empty()) s["cut"] = r.cut;
     s["minimisations_converged"] = r.minimisations_converged;
     const auto cold = r.Cold(), warm = r.Warm();
-    s["summary"] = {{"cold_median", num(Median(cold))}, {"cold_p90", num(Quantile(cold, 0.9))},
-                    {"warm_median", num(Median(warm))}, {"warm_p90", num(Quantile(warm, 0.9))}};
+    s["summary"] = {{"cold_median", num(Median(cold))},
+                    {"cold_p90", num(Quantile(cold, 0.9))},
+                    {"warm_median", num(Median(warm))},
+                    {"warm_p90", num(Quantile(warm, 0.9))}};
     if (const auto p = PaperFor(r.name)) {
       s["paper"] = {{"seconds", p->seconds},
                     {"nodes", p->nodes},
@@ -629,6 +787,7 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
       nlohmann::json x = {{"seed", run.seed},
                           {"status", run.status},
                           {"plan_seconds", run.plan_seconds},
+                          {"plan_check_seconds", run.plan_check_seconds},
                           {"requery_seconds", num(run.requery_seconds)},
                           {"requery_collision_checks", run.requery_checks},
                           {"nodes", run.nodes},
@@ -658,6 +817,10 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"repair_solved", c.repair_solved},
                           {"rebuild_solved", c.rebuild_solved},
                           {"repair_collision_checks", c.repair_checks},
+                          {"repair_check_seconds", c.repair_check_seconds},
+                          {"rebuild_check_seconds", c.rebuild_check_seconds},
+                          {"recheck_all_seconds", c.recheck_seconds},
+                          {"recheck_all_collision_checks", c.recheck_checks},
                           {"rebuild_collision_checks", c.rebuild_checks}};
       if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
       if (!c.repair_invalid_reason.empty()) x["repair_invalid_reason"] = c.repair_invalid_reason;
@@ -686,10 +849,14 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
 }
 
 void Plot(const std::vector<ScenarioReport>& reps, const Args& a, const std::string& path) {
-  PlotPanel change{"Cost of a map change (median)", "voxels changed (% of occupied)", "time (ms)",
-                   true, true, {}};
-  PlotPanel size{"Time against roadmap size (each seed)", "roadmap nodes", "time (ms)", false, true,
-                 {}};
+  PlotPanel change{"Cost of a map change (median)",
+                   "voxels changed (% of occupied)",
+                   "time (ms)",
+                   true,
+                   true,
+                   {}};
+  PlotPanel size{
+      "Time against roadmap size (each seed)", "roadmap nodes", "time (ms)", false, true, {}};
   int color = 0;
   for (const auto& r : reps) {
     if (!r.error.empty()) continue;
@@ -731,12 +898,15 @@ void WriteText(const std::string& path, const std::string& text) {
 
 int Run(const Args& args_in, const std::string& command) {
   Args args = args_in;
-  if (args.seeds < 1 || args.ompl_seeds < 0) throw std::runtime_error("--seeds must be >= 1 and --ompl-seeds >= 0");
+  if (args.seeds < 1 || args.ompl_seeds < 0)
+    throw std::runtime_error("--seeds must be >= 1 and --ompl-seeds >= 0");
+  if (!(args.minutes > 0.0)) throw std::runtime_error("--minutes must be positive");
   if (!(args.ompl_seconds > 0.0) || !(args.deadline_seconds > 0.0)) {
     throw std::runtime_error("--ompl-seconds and --deadline-s must be positive");
   }
   for (double c : args.changes) {
-    if (!(c > 0.0 && c <= 100.0)) throw std::runtime_error("--changes: each value must be in (0, 100] %");
+    if (!(c > 0.0 && c <= 100.0))
+      throw std::runtime_error("--changes: each value must be in (0, 100] %");
   }
   if (!fs::is_directory(args.scenarios)) {
     throw std::runtime_error("--scenarios: " + args.scenarios + " is not a folder");
@@ -744,7 +914,8 @@ int Run(const Args& args_in, const std::string& command) {
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(args.scenarios)) {
     const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml")) files.push_back(e.path().string());
+    if (e.is_regular_file() && (ext == ".yaml" || ext == ".yml"))
+      files.push_back(e.path().string());
   }
   std::sort(files.begin(), files.end());
   if (!args.only.empty()) {
@@ -760,13 +931,19 @@ int Run(const Args& args_in, const std::string& command) {
   const std::string tmp = TempFolder();
   std::vector<ScenarioReport> reports;
   const auto t0 = Clock::now();
+  const auto run_end =
+      t0 + std::chrono::microseconds(static_cast<std::int64_t>(args.minutes * 60e6));
   for (std::size_t i = 0; i < files.size(); ++i) {
     ScenarioReport rep;
     rep.name = fs::path(files[i]).stem().string();
+    // What is left of --minutes, shared evenly among the scenarios still to run.
+    rep.share = std::max(0.0, Until(run_end)) / static_cast<double>(files.size() - i);
+    const auto share_end =
+        Clock::now() + std::chrono::microseconds(static_cast<std::int64_t>(rep.share * 1e6));
     std::cerr << "== scenario " << (i + 1) << "/" << files.size() << ": " << files[i] << " ("
-              << Time(Since(t0), 0) << " elapsed)\n";
+              << Time(Since(t0), 0) << " elapsed, " << Time(rep.share, 0) << " for this one)\n";
     try {
-      RunScenario(files[i], args, tmp, &rep);
+      RunScenario(files[i], args, tmp, share_end, &rep);
     } catch (const std::exception& e) {
       rep.error = e.what();
       std::cerr << "[" << rep.name << "] not run: " << e.what() << "\n";
@@ -783,7 +960,8 @@ int Run(const Args& args_in, const std::string& command) {
      << MarkdownTables(reports, args);
   std::cout << md.str();
   if (!args.out_md.empty()) WriteText(args.out_md, md.str());
-  if (!args.out_json.empty()) WriteText(args.out_json, ReportJson(reports, args, command).dump(2) + "\n");
+  if (!args.out_json.empty())
+    WriteText(args.out_json, ReportJson(reports, args, command).dump(2) + "\n");
   if (!args.plot.empty()) Plot(reports, args, args.plot);
   return 0;
 }
@@ -801,19 +979,25 @@ int main(int argc, char** argv) {
   app.add_option("--scenarios", args.scenarios, "Folder of scenario files (*.yaml)")
       ->capture_default_str();
   app.add_option("--only", args.only, "Run only these scenarios (file names without .yaml)");
-  app.add_option("--seeds", args.seeds, "Roadmap seeds per scenario (default 10, --quick 3)");
+  app.add_option("--seeds", args.seeds, "Roadmap seeds per scenario (default 5, --quick 2)");
   app.add_option("--ompl-seeds", args.ompl_seeds,
                  "OMPL runs per planner and scenario (default 3, --quick 1; 0 = none)");
   app.add_option("--ompl-seconds", args.ompl_seconds,
-                 "Wall-time budget of one OMPL query, s (default 30, --quick 10)");
+                 "Wall-time budget of one OMPL query, s (default 20, --quick 10)");
   app.add_option("--deadline-s", args.deadline_seconds,
                  "Wall-time bound on one deformd query, s, besides the scenario's work budget "
                  "(default: the OMPL budget)");
   app.add_option("--changes", args.changes,
                  "Map changes to measure, % of occupied voxels (default 0.1 1 10; --quick 1)");
-  app.add_option("--seed", args.seed, "First seed (seeds are seed, seed+1, ...)")->capture_default_str();
+  app.add_option("--minutes", args.minutes,
+                 "Wall time of the whole run, min (default 28, --quick 5): shared evenly among the "
+                 "scenarios; a scenario whose share runs out runs fewer seeds and OMPL runs, and "
+                 "the tables say so");
+  app.add_option("--seed", args.seed, "First seed (seeds are seed, seed+1, ...)")
+      ->capture_default_str();
   app.add_option("--jobs", args.jobs, "Threads for building libraries")->capture_default_str();
-  app.add_flag("--quick", args.quick, "A few minutes: 3 seeds, 1 OMPL run of 10 s, 1 % change only");
+  app.add_flag("--quick", args.quick,
+               "A few minutes: 2 seeds, 1 OMPL run of 10 s per planner, 1 % change only, 5 min");
   app.add_flag("--spread", args.spread,
                "Strew the changed voxels along the whole path instead of one cluster at a point "
                "of the path drawn by the seed");
@@ -822,7 +1006,8 @@ int main(int argc, char** argv) {
                "Do not check found paths with the independent validator (untimed either way)");
   app.add_option("--out-md", args.out_md, "Also write the Markdown tables to this file");
   app.add_option("--out-json", args.out_json, "Write every run and summary as JSON to this file");
-  app.add_option("--plot", args.plot, "Write a PNG plot (time against map change and roadmap size)");
+  app.add_option("--plot", args.plot,
+                 "Write a PNG plot (time against map change and roadmap size)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -830,7 +1015,8 @@ int main(int argc, char** argv) {
   }
   // --quick changes only what was not given explicitly.
   if (args.quick) {
-    if (app.count("--seeds") == 0) args.seeds = 3;
+    if (app.count("--seeds") == 0) args.seeds = 2;
+    if (app.count("--minutes") == 0) args.minutes = 5.0;
     if (app.count("--ompl-seeds") == 0) args.ompl_seeds = 1;
     if (app.count("--ompl-seconds") == 0) args.ompl_seconds = 10.0;
     if (app.count("--changes") == 0) args.changes = {1.0};
