@@ -1,17 +1,5 @@
 #include "ompl_baseline.h"
 
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <limits>
-#include <map>
-#include <memory>
-#include <mutex>
-#include <stdexcept>
-#include <thread>
-#include <vector>
-
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/PlannerData.h>
 #include <ompl/base/ProblemDefinition.h>
@@ -24,6 +12,18 @@
 #include <ompl/geometric/planners/prm/PRM.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "deformd/planner/roadmap/placement.h"
 
@@ -51,7 +51,7 @@ Eigen::Vector3d RollPitchYaw(const Eigen::Matrix3d& R) {
 // Maps the compound state (m | xyz | free rpy angles) to constraint values and a placement.
 struct StateLayout {
   int k = 0;
-  std::vector<int> free_rpy;        // which of roll, pitch, yaw the third subspace holds.
+  std::vector<int> free_rpy;  // which of roll, pitch, yaw the third subspace holds.
   Eigen::Vector3d fixed_rpy = Eigen::Vector3d::Zero();
 
   void Decode(const ob::State* s, Eigen::VectorXd* m, planner::Pose* X_WO) const {
@@ -104,9 +104,11 @@ class EquilibriumOracle {
   double check_step() const { return problem_.check_step; }
 
   // Solves the equilibrium at m (from `warm` when given, else from the nearest state this thread
-  // has solved, else cold) and checks it. On success fills the shape's samples in W.
+  // has solved, else cold) and checks it; without `collide`, not against the map (a state OMPL
+  // has already found valid). On success fills the shape's samples in W.
   bool Evaluate(const Eigen::VectorXd& m, const planner::Pose& X_WO, const Eigen::VectorXd* warm,
-                Eigen::VectorXd* x, std::vector<Eigen::Vector3d>* p_WS, double* radius) const {
+                Eigen::VectorXd* x, std::vector<Eigen::Vector3d>* p_WS, double* radius,
+                bool collide = true) const {
     Workspace& w = ThisThread();
     counters_.equilibria.fetch_add(1, std::memory_order_relaxed);
     planner::EquilibriumResult r;
@@ -141,6 +143,11 @@ class EquilibriumOracle {
         counters_.outside.fetch_add(1, std::memory_order_relaxed);
         return false;
       }
+    }
+    if (!collide) {
+      if (radius != nullptr) *radius = planner::ShapeRadius(shape);
+      *x = std::move(r.x);
+      return true;
     }
     counters_.collisions.fetch_add(1, std::memory_order_relaxed);
     // Every solved shape is new to the BVH cache: keys from a range the roadmap never uses.
@@ -237,7 +244,8 @@ class EquilibriumMotionValidator : public ob::MotionValidator {
     double t = 0.0;
     const bool ok = Walk(s1, s2, &t);
     if (!ok) {
-      if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, t, last_valid.first);
+      if (last_valid.first != nullptr)
+        si_->getStateSpace()->interpolate(s1, s2, t, last_valid.first);
       last_valid.second = t;
     }
     return ok;
@@ -253,7 +261,8 @@ class EquilibriumMotionValidator : public ob::MotionValidator {
     std::vector<Eigen::Vector3d> p, p_next;
     double radius = 0.0;
     oracle_.layout().Decode(s1, &m, &X1);
-    if (!oracle_.Evaluate(m, X1, nullptr, &x, &p, &radius)) return false;
+    // PRM and LazyPRM only join states they have found valid: s1 needs its shape, not a check.
+    if (!oracle_.Evaluate(m, X1, nullptr, &x, &p, &radius, false)) return false;
     oracle_.layout().Decode(s2, &m, &X2);
     const double rigid = planner::RigidMotionBound(X1, X2, radius);
     const double max_dt = 1.0 / std::max(1.0, std::ceil(rigid / step));
