@@ -18,6 +18,12 @@ target_compile_definitions(scenario_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_
 deformd_target_defaults(scenario_bench)
 add_test(NAME scenario_bench_help COMMAND scenario_bench --help)
 set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT 30)
+# One scenario end to end with tiny settings (a few seconds): every table is printed. Not a timing.
+add_test(NAME scenario_bench_smoke
+  COMMAND scenario_bench --only plate-hinges --seeds 1 --ompl-seeds 1 --ompl-seconds 0.5
+          --deadline-s 10 --changes 1 --minutes 2)
+set_tests_properties(scenario_bench_smoke PROPERTIES LABELS "integration" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "deformd against the paper.*OMPL LazyPRM.*OMPL PRM.*Cost of change.*plate-hinges \\| 1\\.0 %")
 add_executable(roadmap_bench roadmap_bench.cc)
 target_link_libraries(roadmap_bench PRIVATE deformd::service benchmark::benchmark)
 target_compile_definitions(roadmap_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
