@@ -140,6 +140,10 @@ struct ChangeRun {
   double snapshot_seconds = 0.0;  // perception's cost of the new snapshot and its changed region.
   std::size_t region_boxes = 0;
   std::size_t nodes_marked = 0, edges_marked = 0, roadmap_nodes = 0, roadmap_edges = 0;
+  // Of the nodes + edges re-opened, how many had been found blocked (rather than free), and the
+  // changed region's boxes' total volume (m³).
+  std::size_t blocked_reopened = 0;
+  double region_volume = 0.0;
   double repair_seconds = kInf, rebuild_seconds = kInf;  // inf when no path was found.
   double apply_seconds = 0.0;
   double repair_check_seconds = 0.0, rebuild_check_seconds = 0.0;  // inside InCollision.
@@ -149,6 +153,8 @@ struct ChangeRun {
   bool repair_solved = false, rebuild_solved = false;
   std::optional<bool> repair_valid;
   std::string repair_invalid_reason;
+  std::optional<bool> rebuild_valid;  // the lazy rebuild's path, same validator.
+  std::string rebuild_invalid_reason;
   std::size_t repair_checks = 0, rebuild_checks = 0;
 };
 
@@ -423,14 +429,26 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                                                            world->options(), world.get());
       c.snapshot_seconds = Since(ts);
       c.region_boxes = world2->changed_region().boxes.size();
+      for (const auto& b : world2->changed_region().boxes) c.region_volume += b.volume();
       const perception::WorldCollisionChecker checker2(world2, cache);
 
       auto repaired = replay();
       c.roadmap_nodes = repaired->num_nodes();
       c.roadmap_edges = repaired->num_edges();
+      using State = planner::RoadmapPlanner::CheckState;
+      std::vector<State> before;
+      for (const auto& n : repaired->nodes()) before.push_back(n.state);
+      for (const auto& e : repaired->edges()) before.push_back(e.state);
       ts = Clock::now();
       const planner::ChangeReport marked = repaired->ApplyChange(world2->changed_region());
       c.apply_seconds = Since(ts);
+      std::size_t k = 0;
+      for (const auto& n : repaired->nodes()) {
+        c.blocked_reopened += before[k++] == State::kBlocked && n.state == State::kUnchecked;
+      }
+      for (const auto& e : repaired->edges()) {
+        c.blocked_reopened += before[k++] == State::kBlocked && e.state == State::kUnchecked;
+      }
       c.nodes_marked = marked.nodes_marked;
       c.edges_marked = marked.edges_marked;
       const TimedChecker timed2(checker2, false);
@@ -458,10 +476,19 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       c.rebuild_solved = r2.solved();
       c.rebuild_checks = r2.stats.collision_checks;
       if (r2.solved()) c.rebuild_seconds = r2.stats.seconds;
+      if (r2.solved() && !args.no_validate) {
+        const planner::ValidationReport v =
+            planner::ValidatePath(r2.path, library.model(), checker2, scenario.bounds.workspace);
+        c.rebuild_valid = v.valid;
+        c.rebuild_invalid_reason = v.reason;
+      }
       Progress(name,
                "  change " + Fixed(percent, 1) + " % (" + std::to_string(c.freed) + " freed, " +
                    std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
-                   " nodes and " + std::to_string(c.edges_marked) + " edges re-opened; repair " +
+                   " nodes and " + std::to_string(c.edges_marked) + " edges re-opened (" +
+                   std::to_string(c.blocked_reopened) + " had been blocked; " +
+                   std::to_string(c.region_boxes) + " changed boxes, " +
+                   Fixed(c.region_volume * 1e6, 0) + " cm³); repair " +
                    Time(c.repair_seconds, args.deadline_seconds) + " (" +
                    Time(c.repair_check_seconds, 0) + " in " + std::to_string(c.repair_checks) +
                    " checks), rebuild " + Time(c.rebuild_seconds, args.deadline_seconds) + " (" +
@@ -470,6 +497,9 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                    Time(c.recheck_seconds, 0) +
                    (c.repair_valid && !*c.repair_valid
                         ? "; repaired path INVALID: " + c.repair_invalid_reason
+                        : "") +
+                   (c.rebuild_valid && !*c.rebuild_valid
+                        ? "; rebuilt path INVALID: " + c.rebuild_invalid_reason
                         : ""));
       rep->changes.push_back(c);
     }
@@ -672,12 +702,12 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
         "collision check the roadmap's validity rested on, redone on the new map (the query not "
         "included). Medians over seeds; \"in checks\" is the part of the time spent inside "
         "`CollisionChecker::InCollision`.\n\n"
-     << "| scenario | change | voxels freed + filled | nodes + edges re-opened | of roadmap nodes "
-        "+ "
-        "edges | repair (solved) | repair in checks (checks) | lazy rebuild (solved) | lazy "
-        "rebuild "
-        "in checks (checks) | lazy rebuild / repair | re-check all (checks) | re-check all / "
-        "repair | goal at 1 %: ≥ 20× | repaired paths valid | snapshot build |\n"
+     << "| scenario | change | voxels freed + filled | nodes + edges re-opened (of them blocked "
+        "before) | of roadmap nodes + edges | repair (solved) | repair in checks (checks) | lazy "
+        "rebuild (solved) | lazy rebuild in checks (checks) | lazy rebuild / repair | re-check all "
+        "(checks) | re-check all / repair | goal at 1 %: ≥ 20× | paths valid: repaired / rebuilt | "
+        "snapshot "
+        "build |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reps) {
     if (!r.error.empty()) continue;
@@ -685,11 +715,13 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
       const auto cs = r.ChangesAt(pct);
       if (cs.empty()) continue;
       std::vector<double> flipped, opened, size, rep_t, reb_t, snap, rep_c, reb_c, rep_n, reb_n,
-          all_t, all_n;
-      std::size_t rep_ok = 0, reb_ok = 0, valid = 0, validated = 0;
+          all_t, all_n, was_blocked;
+      std::size_t rep_ok = 0, reb_ok = 0, valid = 0, validated = 0, rebuild_valid = 0,
+                  rebuild_validated = 0;
       for (const ChangeRun* c : cs) {
         flipped.push_back(static_cast<double>(c->freed + c->filled));
         opened.push_back(static_cast<double>(c->nodes_marked + c->edges_marked));
+        was_blocked.push_back(static_cast<double>(c->blocked_reopened));
         size.push_back(static_cast<double>(c->roadmap_nodes + c->roadmap_edges));
         rep_t.push_back(c->repair_seconds);
         reb_t.push_back(c->rebuild_seconds);
@@ -706,6 +738,10 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
           ++validated;
           valid += *c->repair_valid;
         }
+        if (c->rebuild_valid) {
+          ++rebuild_validated;
+          rebuild_valid += *c->rebuild_valid;
+        }
       }
       const double rm = Median(rep_t), bm = Median(reb_t), am = Median(all_t);
       const std::string ratio = std::isfinite(rm) && std::isfinite(bm) ? Ratio(bm, rm) : "—";
@@ -718,13 +754,17 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
         goal = std::string("lazy: ") + met(bm) + ", re-check all: " + met(am);
       }
       md << "| " << r.name << " | " << Fixed(pct, 1) << " % | " << Fixed(Median(flipped), 0)
-         << " | " << Fixed(Median(opened), 0) << " | " << Fixed(Median(size), 0) << " | "
-         << Time(rm, a.deadline_seconds) << " (" << rep_ok << "/" << cs.size() << ") | "
-         << Time(Median(rep_c), 0) << " (" << Fixed(Median(rep_n), 0) << ") | "
-         << Time(bm, a.deadline_seconds) << " (" << reb_ok << "/" << cs.size() << ") | "
+         << " | " << Fixed(Median(opened), 0) << " (" << Fixed(Median(was_blocked), 0) << ") | "
+         << Fixed(Median(size), 0) << " | " << Time(rm, a.deadline_seconds) << " (" << rep_ok << "/"
+         << cs.size() << ") | " << Time(Median(rep_c), 0) << " (" << Fixed(Median(rep_n), 0)
+         << ") | " << Time(bm, a.deadline_seconds) << " (" << reb_ok << "/" << cs.size() << ") | "
          << Time(Median(reb_c), 0) << " (" << Fixed(Median(reb_n), 0) << ") | " << ratio << " | "
          << Time(am, 0) << " (" << Fixed(Median(all_n), 0) << ") | " << ratio_all << " | " << goal
          << " | " << (validated ? std::to_string(valid) + "/" + std::to_string(validated) : "—")
+         << " / "
+         << (rebuild_validated
+                 ? std::to_string(rebuild_valid) + "/" + std::to_string(rebuild_validated)
+                 : "—")
          << " | " << Time(Median(snap), 0) << " |\n";
     }
   }
@@ -809,6 +849,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"region_boxes", c.region_boxes},
                           {"nodes_marked", c.nodes_marked},
                           {"edges_marked", c.edges_marked},
+                          {"blocked_reopened", c.blocked_reopened},
+                          {"region_volume_m3", c.region_volume},
                           {"roadmap_nodes", c.roadmap_nodes},
                           {"roadmap_edges", c.roadmap_edges},
                           {"apply_seconds", c.apply_seconds},
@@ -824,6 +866,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"rebuild_collision_checks", c.rebuild_checks}};
       if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
       if (!c.repair_invalid_reason.empty()) x["repair_invalid_reason"] = c.repair_invalid_reason;
+      if (c.rebuild_valid) x["rebuild_valid"] = *c.rebuild_valid;
+      if (!c.rebuild_invalid_reason.empty()) x["rebuild_invalid_reason"] = c.rebuild_invalid_reason;
       s["changes"].push_back(x);
     }
     for (const auto& o : r.ompl) {
