@@ -1,12 +1,12 @@
 #include "bench_plot.h"
 
+#include <cairo.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
-
-#include <cairo.h>
 
 namespace deformd::bench {
 namespace {
@@ -75,6 +75,12 @@ void Text(cairo_t* cr, double x, double y, const std::string& s, double align) {
   cairo_show_text(cr, s.c_str());
 }
 
+// 0 solid, 1 dashed, 2 dotted.
+void SetDash(cairo_t* cr, int style) {
+  static const double kDash[] = {6.0, 4.0}, kDot[] = {1.5, 3.0};
+  if (style != 0) cairo_set_dash(cr, style == 2 ? kDot : kDash, 2, 0);
+}
+
 void DrawPanel(cairo_t* cr, const PlotPanel& p, double x0) {
   std::vector<double> xs, ys;
   for (const auto& s : p.series) {
@@ -129,16 +135,16 @@ void DrawPanel(cairo_t* cr, const PlotPanel& p, double x0) {
     const Rgb c = kPalette[static_cast<std::size_t>(s.color) % std::size(kPalette)];
     cairo_set_source_rgb(cr, c.r, c.g, c.b);
     cairo_set_line_width(cr, 2.0);
-    if (s.dashed) {
-      const double dash[] = {6.0, 4.0};
-      cairo_set_dash(cr, dash, 2, 0);
-    }
+    SetDash(cr, s.dashed);
     bool first = true;
     for (const auto& [x, y] : s.points) {
       if ((p.log_x && x <= 0) || (p.log_y && y <= 0) || !std::isfinite(y)) continue;
       const double px = ax.Map(x, l, r), py = ay.Map(y, b, t);
       if (s.lines) {
-        if (first) cairo_move_to(cr, px, py); else cairo_line_to(cr, px, py);
+        if (first)
+          cairo_move_to(cr, px, py);
+        else
+          cairo_line_to(cr, px, py);
       }
       first = false;
     }
@@ -149,10 +155,7 @@ void DrawPanel(cairo_t* cr, const PlotPanel& p, double x0) {
       cairo_arc(cr, ax.Map(x, l, r), ay.Map(y, b, t), 3.0, 0, 2 * M_PI);
       cairo_fill(cr);
     }
-    if (s.dashed) {
-      const double dash[] = {6.0, 4.0};
-      cairo_set_dash(cr, dash, 2, 0);
-    }
+    SetDash(cr, s.dashed);
     cairo_move_to(cr, l + 10, legend_y - 4);
     cairo_line_to(cr, l + 30, legend_y - 4);
     cairo_stroke(cr);

@@ -11,9 +11,9 @@ namespace deformd::bench {
 struct PlotSeries {
   std::string name;
   std::vector<std::pair<double, double>> points;  // (x, y); points with y <= 0 on a log axis skip.
-  bool lines = true;                               // join the points, else markers only.
-  int dashed = 0;                                  // 0 solid, 1 dashed.
-  int color = 0;                                   // index into a fixed palette.
+  bool lines = true;                              // join the points, else markers only.
+  int dashed = 0;                                 // 0 solid, 1 dashed, 2 dotted.
+  int color = 0;                                  // index into a fixed palette.
 };
 
 struct PlotPanel {

@@ -905,19 +905,23 @@ void Plot(const std::vector<ScenarioReport>& reps, const Args& a, const std::str
   for (const auto& r : reps) {
     if (!r.error.empty()) continue;
     PlotSeries rep{r.name + " repair", {}, true, 0, color};
-    PlotSeries reb{r.name + " rebuild", {}, true, 1, color};
+    PlotSeries reb{r.name + " lazy rebuild", {}, true, 1, color};
+    PlotSeries all{r.name + " re-check all", {}, true, 2, color};
     for (double pct : a.changes) {
-      std::vector<double> rt, bt;
+      std::vector<double> rt, bt, at;
       for (const ChangeRun* c : r.ChangesAt(pct)) {
         rt.push_back(c->repair_seconds);
         bt.push_back(c->rebuild_seconds);
+        at.push_back(c->recheck_seconds);
       }
       if (rt.empty()) continue;
       if (std::isfinite(Median(rt))) rep.points.emplace_back(pct, 1e3 * Median(rt));
       if (std::isfinite(Median(bt))) reb.points.emplace_back(pct, 1e3 * Median(bt));
+      if (std::isfinite(Median(at))) all.points.emplace_back(pct, 1e3 * Median(at));
     }
     change.series.push_back(rep);
     change.series.push_back(reb);
+    change.series.push_back(all);
     PlotSeries warm{r.name + " warm plan", {}, false, 0, color};
     PlotSeries replan{r.name + " repair at 1 %", {}, false, 0, color + 4};
     for (const auto& s : r.runs) {
