@@ -381,7 +381,12 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       run.invalid_reason = v.reason;
     }
     // The roadmap as it stood after this query, for the cost-of-change copies below.
-    const std::string rm_path = tmp + "/" + name + "-" + std::to_string(run.seed) + ".roadmap";
+    std::string rm_path = tmp;
+    rm_path.append("/")
+        .append(name)
+        .append("-")
+        .append(std::to_string(run.seed))
+        .append(".roadmap");
     if (run.solved) roadmap.Save(rm_path);
     if (run.solved) {
       const planner::PlanResult again =
