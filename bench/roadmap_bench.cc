@@ -26,6 +26,18 @@ void Report(benchmark::State& state, const planner::PlanResult& r) {
   state.counters["edges"] = static_cast<double>(r.stats.edges);
   state.counters["checks"] = static_cast<double>(r.stats.collision_checks);
   state.counters["deformations"] = r.stats.distinct_deformations;
+  // Per stage: checks and milliseconds (query ends, growth, search, node and edge checks,
+  // shortcut).
+  const std::pair<const char*, const planner::PlanStage*> stages[] = {
+      {"ends", &r.stats.query_ends},     {"grow", &r.stats.growth},
+      {"search", &r.stats.search},       {"nodes", &r.stats.node_checks},
+      {"edgechk", &r.stats.edge_checks}, {"short", &r.stats.shortcut}};
+  for (const auto& [name, stage] : stages) {
+    state.counters[std::string(name) + "_ms"] = 1e3 * stage->seconds;
+    state.counters[std::string(name) + "_runs"] = static_cast<double>(stage->runs);
+    if (stage->checks > 0)
+      state.counters[std::string(name) + "_chk"] = static_cast<double>(stage->checks);
+  }
 }
 
 // Cold: the library from nothing, the map, a new roadmap, the query.
@@ -38,7 +50,8 @@ void BM_Cold(benchmark::State& state, const std::string& name) {
     build.jobs = 2;
     const planner::DeformationLibrary library = planner::BuildLibrary(model, build);
     const auto world = BuildScenarioWorld(s);
-    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    const perception::WorldCollisionChecker checker(world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
     Report(state, r);
@@ -53,7 +66,8 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
   for (auto _ : state) {
     const ScenarioLibrary lib = ObtainLibrary(s, cached.path);
     const auto world = BuildScenarioWorld(s);
-    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    const perception::WorldCollisionChecker checker(world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
     Report(state, r);

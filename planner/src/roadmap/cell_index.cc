@@ -27,7 +27,8 @@ void CellIndex::CellsOfBox(const Box3& box, std::vector<CellKey>* cells) const {
   const Eigen::Vector3d lo = (box.min() / cell_size_).array().floor();
   const Eigen::Vector3d hi = (box.max() / cell_size_).array().floor();
   for (auto ix = static_cast<std::int64_t>(lo.x()); ix <= static_cast<std::int64_t>(hi.x()); ++ix) {
-    for (auto iy = static_cast<std::int64_t>(lo.y()); iy <= static_cast<std::int64_t>(hi.y()); ++iy) {
+    for (auto iy = static_cast<std::int64_t>(lo.y()); iy <= static_cast<std::int64_t>(hi.y());
+         ++iy) {
       for (auto iz = static_cast<std::int64_t>(lo.z()); iz <= static_cast<std::int64_t>(hi.z());
            ++iz) {
         cells->push_back(Pack(ix, iy, iz));
@@ -77,6 +78,59 @@ std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& box
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+CellCollector::CellCollector(const CellIndex& index, const Box3& domain) : index_(index) {
+  if (domain.isEmpty()) return;
+  const double c = index.cell_size();
+  const Eigen::Array3d lo = (domain.min().array() / c).floor() - 1.0;
+  const Eigen::Array3d hi = (domain.max().array() / c).floor() + 1.0;
+  const Eigen::Array3d dims = hi - lo + 1.0;
+  // A dense grid only while it stays small (16 M cells, 64 MB); beyond, repeats are sorted away.
+  if (dims.prod() > static_cast<double>(1u << 24)) return;
+  lo_ = lo.cast<int>();
+  dims_ = dims.cast<int>();
+  stamp_.assign(static_cast<std::size_t>(dims.prod()), 0u);
+}
+
+void CellCollector::Add(const Box3& box) {
+  if (box.isEmpty()) return;
+  const double c = index_.cell_size();
+  const Eigen::Array3d lo = (box.min().array() / c).floor();
+  const Eigen::Array3d hi = (box.max().array() / c).floor();
+  for (auto ix = static_cast<std::int64_t>(lo.x()); ix <= static_cast<std::int64_t>(hi.x()); ++ix) {
+    for (auto iy = static_cast<std::int64_t>(lo.y()); iy <= static_cast<std::int64_t>(hi.y());
+         ++iy) {
+      for (auto iz = static_cast<std::int64_t>(lo.z()); iz <= static_cast<std::int64_t>(hi.z());
+           ++iz) {
+        const std::int64_t gx = ix - lo_.x(), gy = iy - lo_.y(), gz = iz - lo_.z();
+        if (!stamp_.empty() && gx >= 0 && gy >= 0 && gz >= 0 && gx < dims_.x() && gy < dims_.y() &&
+            gz < dims_.z()) {
+          std::uint32_t& s =
+              stamp_[static_cast<std::size_t>((gx * dims_.y() + gy) * dims_.z() + gz)];
+          if (s == epoch_) continue;
+          s = epoch_;
+        }
+        keys_.push_back(Pack(ix, iy, iz));
+      }
+    }
+  }
+}
+
+void CellCollector::Discard() {
+  keys_.clear();
+  if (++epoch_ == 0) {  // wrapped: forget every stamp.
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    epoch_ = 1;
+  }
+}
+
+std::vector<CellKey> CellCollector::Take() {
+  std::vector<CellKey> out;
+  out.swap(keys_);
+  keys_.reserve(out.size());
+  Discard();
   return out;
 }
 

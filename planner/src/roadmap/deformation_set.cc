@@ -161,6 +161,16 @@ bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
   for (std::uint32_t p : deformations_[q].paths) {
     if (Other(p, q) == e) return paths_[p].valid;
   }
+  // A continuation that failed once fails again (same states, same solver): don't walk it twice.
+  if (std::find(failed_.begin(), failed_.end(), std::make_pair(q, e)) != failed_.end())
+    return false;
+  const bool joined = JoinQueryDeformation(q, e, solver);
+  if (!joined) failed_.emplace_back(q, e);
+  return joined;
+}
+
+bool DeformationSet::JoinQueryDeformation(std::uint32_t q, std::uint32_t e,
+                                          EquilibriumSolver& solver) {
   const RoadmapDeformation& from = deformations_[q];
   const RoadmapDeformation& to = deformations_[e];
   const double distance = DeformationDistance(from.shape, to.shape);
@@ -196,9 +206,9 @@ bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
     for (std::size_t i = 0; i < walk.states.size(); ++i) {
       const double s = static_cast<double>(i) / n;
       path.m.push_back((1.0 - s) * from.m + s * to.m);
-      path.shapes.push_back(i == 0 ? from.shape
-                                   : i + 1 == walk.states.size() ? to.shape
-                                                                 : model().ComputeShape(walk.states[i]));
+      path.shapes.push_back(i == 0                        ? from.shape
+                            : i + 1 == walk.states.size() ? to.shape
+                                                          : model().ComputeShape(walk.states[i]));
     }
     path.x = std::move(walk.states);
     path.x.front() = from.x;
@@ -229,10 +239,10 @@ void DeformationSet::RestoreQueryPath(std::uint32_t a, std::uint32_t b,
   path.m = std::move(m);
   path.x = std::move(x);
   for (std::size_t i = 0; i < path.x.size(); ++i) {
-    path.shapes.push_back(i == 0                    ? deformations_[a].shape
+    path.shapes.push_back(i == 0                   ? deformations_[a].shape
                           : i + 1 == path.x.size() ? deformations_[b].shape
                                                    : model().ComputeShape(path.x[i]));
-    path.keys.push_back(i == 0                    ? deformations_[a].shape_key
+    path.keys.push_back(i == 0                   ? deformations_[a].shape_key
                         : i + 1 == path.x.size() ? deformations_[b].shape_key
                                                  : (key_block_ | next_key_++));
     if (i > 0) path.length += LargestPointMove(path.shapes[i - 1], path.shapes[i]);

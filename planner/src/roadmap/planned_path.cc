@@ -43,8 +43,10 @@ struct Trapezoid {
 
 void CheckLimits(const MotionLimits& limits, int num_m) {
   if (limits.m_velocity.size() != num_m || limits.m_acceleration.size() != num_m) {
-    throw std::invalid_argument("motion limits: need one velocity and one acceleration limit per "
-                                "constraint parameter (" + std::to_string(num_m) + ")");
+    throw std::invalid_argument(
+        "motion limits: need one velocity and one acceleration limit per "
+        "constraint parameter (" +
+        std::to_string(num_m) + ")");
   }
   if ((limits.m_velocity.array() <= 0.0).any() || (limits.m_acceleration.array() <= 0.0).any() ||
       (limits.placement_velocity.array() <= 0.0).any() ||
@@ -74,7 +76,8 @@ Trapezoid SegmentProfile(const PathSegment& seg, const MotionLimits& limits) {
     }
   } else {
     const Eigen::VectorXd dm = s1.m - s0.m;
-    for (int i = 0; i < dm.size(); ++i) bound(dm[i], limits.m_velocity[i], limits.m_acceleration[i]);
+    for (int i = 0; i < dm.size(); ++i)
+      bound(dm[i], limits.m_velocity[i], limits.m_acceleration[i]);
   }
   return Trapezoid::Make(v, a);
 }

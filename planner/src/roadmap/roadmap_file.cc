@@ -130,8 +130,9 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
     const std::uint64_t length = head.U64();
     const std::uint64_t checksum = head.U64();
     const std::string_view body = std::string_view(bytes).substr(sizeof kMagic + head.position());
-    if (body.size() != length) throw fail("truncated (" + std::to_string(body.size()) + " of " +
-                                          std::to_string(length) + " body bytes)");
+    if (body.size() != length)
+      throw fail("truncated (" + std::to_string(body.size()) + " of " + std::to_string(length) +
+                 " body bytes)");
     if (HashBytes(body) != checksum) throw fail("corrupt (checksum mismatch)");
     ByteReader r(body);
     if (r.U64() != LibraryFingerprint(library)) {
@@ -191,7 +192,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
     for (std::uint64_t i = 0; i < ne; ++i) {
       const std::uint32_t a = r.U32(), b = r.U32();
       const std::int64_t p = static_cast<std::int64_t>(r.U64()) - 1;
-      if (a >= nn || b >= nn || p >= static_cast<std::int64_t>(planner->deformations_.num_paths())) {
+      if (a >= nn || b >= nn ||
+          p >= static_cast<std::int64_t>(planner->deformations_.num_paths())) {
         throw fail("an edge names a missing node or deformation path");
       }
       std::vector<Pose> via(r.Count(96));

@@ -23,10 +23,14 @@ namespace deformd::planner {
 
 const char* ToString(PlanStatus status) {
   switch (status) {
-    case PlanStatus::kSolved: return "solved";
-    case PlanStatus::kNoPath: return "no_path";
-    case PlanStatus::kInvalidStart: return "invalid_start";
-    case PlanStatus::kInvalidGoal: return "invalid_goal";
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kNoPath:
+      return "no_path";
+    case PlanStatus::kInvalidStart:
+      return "invalid_start";
+    case PlanStatus::kInvalidGoal:
+      return "invalid_goal";
   }
   return "unknown";
 }
@@ -83,8 +87,8 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       options_(options),
       seed_(seed),
       rng_(seed),
-      deformations_(library,
-                    options.check_step > 0.0 ? options.check_step : 0.5 * std::max(map_resolution, 1e-6)),
+      deformations_(library, options.check_step > 0.0 ? options.check_step
+                                                      : 0.5 * std::max(map_resolution, 1e-6)),
       solver_(library.model(), library.build_options().solver),
       resolution_(map_resolution) {
   if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
@@ -101,10 +105,15 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
         "roadmap options: N, K, walk steps and query connections must be >= 1; M, reflections, "
         "shortcut attempts, check step and cell size must be >= 0");
   }
-  if (library.num_deformations() == 0) throw std::invalid_argument("the library holds no deformation");
+  if (library.num_deformations() == 0)
+    throw std::invalid_argument("the library holds no deformation");
   check_step_ = deformations_.max_step();
-  cells_ = std::make_unique<CellIndex>(options.cell_size > 0.0 ? options.cell_size
-                                                               : std::max(4.0 * map_resolution, 0.02));
+  cells_ = std::make_unique<CellIndex>(
+      options.cell_size > 0.0 ? options.cell_size : std::max(4.0 * map_resolution, 0.02));
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
+  const Box3 domain(bounds.workspace.min() - grow, bounds.workspace.max() + grow);
+  swept_ = std::make_unique<CellCollector>(*cells_, domain);
+  hit_ = std::make_unique<CellCollector>(*cells_, domain);
   for (std::size_t i = 0; i < deformations_.size(); ++i) {
     radius_ = std::max(radius_, deformations_.at(static_cast<std::uint32_t>(i)).radius);
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -129,25 +138,36 @@ RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, con
   return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
 }
 
-// The cells every triangle (or, without a mesh, every sample) touches, each grown by one check step
-// so that the cells also cover the motion between two checks.
-void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO,
-                                 std::vector<CellKey>* cells) const {
+// The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
+// check step so that the cells also cover the motion between two checks.
+void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const {
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
+  thread_local std::vector<Eigen::Vector3d> p;
   if (!shape.triangles.empty()) {
-    std::vector<Eigen::Vector3d> p(shape.vertices.size());
+    p.resize(shape.vertices.size());
     for (std::size_t i = 0; i < p.size(); ++i) p[i] = X_WO * shape.vertices[i];
     for (const auto& t : shape.triangles) {
       Box3 box(p[t[0]]);
       box.extend(p[t[1]]);
       box.extend(p[t[2]]);
-      cells_->CellsOfBox(Box3(box.min() - margin, box.max() + margin), cells);
+      cells->Add(Box3(box.min() - margin, box.max() + margin));
     }
   }
+  // Samples that are the mesh's vertices (plates) lie in the triangles' boxes already.
+  const bool samples_are_vertices =
+      !shape.triangles.empty() && shape.samples.size() == shape.vertices.size() &&
+      std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
+  if (samples_are_vertices) return;
   for (const auto& s : shape.samples) {
     const Eigen::Vector3d w = X_WO * s;
-    cells_->CellsOfBox(Box3(w - margin, w + margin), cells);
+    cells->Add(Box3(w - margin, w + margin));
   }
+}
+
+std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_WO) {
+  hit_->Discard();
+  AppendCells(shape, X_WO, hit_.get());
+  return hit_->Take();
 }
 
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
@@ -157,41 +177,30 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
   std::vector<CellKey> cells;
-  if (placed != Placed::kOutside) AppendCells(d.shape, node.X_WO, &cells);
+  if (placed != Placed::kOutside) cells = CellsOf(d.shape, node.X_WO);
   cells_->Set(CellItemOfNode(n), std::move(cells));
   return node.state == CheckState::kFree;
 }
 
-bool RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
-                                 const std::vector<Pose>& via, const Pose& X_to, std::int64_t path,
-                                 const CollisionChecker& checker, std::vector<CellKey>* cells,
-                                 bool* broken) {
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
+                                                   const std::vector<Pose>& via, const Pose& X_to,
+                                                   std::int64_t path,
+                                                   const CollisionChecker& checker, bool to_checked,
+                                                   std::size_t limit, std::uint32_t* verified,
+                                                   std::vector<CellKey>* cells, bool* broken) {
   *broken = false;
   cells->clear();
-  std::vector<CellKey> swept;
   const RoadmapDeformation& d = deformations_.at(from_def);
-  auto fails = [&](std::uint64_t key, const Shape& shape, const Pose& X) {
-    const Placed placed = CheckConfiguration(key, shape, X, checker);
-    if (placed == Placed::kFree) {
-      AppendCells(shape, X, &swept);
-      return false;
-    }
-    if (placed == Placed::kOutside) {
-      *broken = true;  // the workspace does not change: this motion never becomes free.
-    } else {
-      AppendCells(shape, X, cells);
-    }
-    return true;
-  };
-  // §4.3 local planner: first the rigid motion at the start deformation.
+  motion_.clear();
+  // §4.3 local planner: first the rigid motion at the start deformation, ...
   Pose X0 = X_from;
   for (std::size_t leg = 0; leg <= via.size(); ++leg) {
     const Pose& X1 = leg < via.size() ? via[leg] : X_to;
     const double bound = RigidMotionBound(X0, X1, d.radius);
     const int steps = std::max(1, static_cast<int>(std::ceil(bound / check_step_)));
     for (int i = 1; i <= steps; ++i) {
-      const Pose X = InterpolatePlacement(X0, X1, static_cast<double>(i) / steps);
-      if (fails(d.shape_key, d.shape, X)) return false;
+      motion_.push_back(
+          {d.shape_key, &d.shape, InterpolatePlacement(X0, X1, static_cast<double>(i) / steps)});
     }
     X0 = X1;
   }
@@ -200,33 +209,84 @@ bool RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
     const auto p = static_cast<std::uint32_t>(path);
     if (!deformations_.Prepare(p, solver_)) {
       *broken = true;
-      cells->clear();
-      return false;
+      return Motion::kBlocked;
     }
     const DeformationPath& dp = deformations_.path(p);
     const bool forward = dp.a == from_def;
     const std::size_t n = dp.shapes.size();
     for (std::size_t k = 1; k < n; ++k) {
       const std::size_t i = forward ? k : n - 1 - k;
-      if (fails(dp.keys[i], dp.shapes[i], X_to)) return false;
+      motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
     }
   }
-  *cells = std::move(swept);
-  return true;
+  // Coarse to fine: the midpoint of every interval not yet checked, breadth first.
+  const std::size_t n = motion_.size() - (to_checked && !motion_.empty() ? 1 : 0);
+  motion_order_.clear();
+  if (n > 0) {
+    std::vector<std::pair<std::size_t, std::size_t>> intervals{{0, n - 1}};
+    for (std::size_t head = 0; head < intervals.size(); ++head) {
+      const auto [lo, hi] = intervals[head];
+      const std::size_t mid = lo + (hi - lo) / 2;
+      motion_order_.push_back(mid);
+      if (mid > lo) intervals.emplace_back(lo, mid - 1);
+      if (mid < hi) intervals.emplace_back(mid + 1, hi);
+    }
+  }
+  for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
+    if (k >= limit) {
+      *verified = static_cast<std::uint32_t>(k);
+      return Motion::kPending;
+    }
+    const MotionConfig& c = motion_[motion_order_[k]];
+    const Placed placed = CheckConfiguration(c.key, *c.shape, c.X_WO, checker);
+    if (placed == Placed::kFree) continue;
+    if (placed == Placed::kOutside) {
+      *broken = true;  // the workspace does not change: this motion never becomes free.
+    } else {
+      *cells = CellsOf(*c.shape, c.X_WO);
+    }
+    return Motion::kBlocked;
+  }
+  swept_->Discard();
+  for (const MotionConfig& c : motion_) AppendCells(*c.shape, c.X_WO, swept_.get());
+  *cells = swept_->Take();
+  return Motion::kFree;
 }
 
-bool RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker) {
-  if (edges_[e].state != CheckState::kUnchecked) return edges_[e].state == CheckState::kFree;
-  ++query_edge_checks_;
-  const Edge& edge = edges_[e];
+RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker,
+                                                 std::size_t limit) {
+  auto cached = [&] {
+    return edges_[e].state == CheckState::kFree ? Motion::kFree : Motion::kBlocked;
+  };
+  if (edges_[e].state != CheckState::kUnchecked) {
+    // A free edge of a loaded roadmap may name a deformation path not yet walked in this process:
+    // walk it now (the path's states are what the returned path is made of).
+    if (edges_[e].state == CheckState::kFree && edges_[e].path >= 0 &&
+        !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
+      edges_[e].state = CheckState::kBlocked;
+      edges_[e].broken = true;
+      cells_->Clear(CellItemOfEdge(e));
+    }
+    return cached();
+  }
+  Edge& edge = edges_[e];
+  if (edge.verified == 0) ++query_edge_checks_;
   std::vector<CellKey> cells;
   bool broken = false;
-  const bool free = CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via,
-                                nodes_[edge.b].X_WO, edge.path, checker, &cells, &broken);
+  const std::uint32_t verified_before = edge.verified;
+  const Motion motion = CheckMotion(
+      nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO, edge.path,
+      checker, nodes_[edge.b].state == CheckState::kFree, limit, &edge.verified, &cells, &broken);
+  if (motion == Motion::kPending) {
+    if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
+    return motion;
+  }
+  edge.verified = 0;
+  const bool free = motion == Motion::kFree;
   edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
   edges_[e].broken = broken;
   cells_->Set(CellItemOfEdge(e), std::move(cells));
-  return free;
+  return motion;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -260,6 +320,7 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   node.X_WO = X_WO;
   node.state = state;
   nodes_.push_back(std::move(node));
+  adjacent_.emplace_back();
   cells_->Set(CellItemOfNode(n), std::move(cells));
   while (placement_index_.size() <= deformation) {
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -280,6 +341,9 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
   edges_.push_back(std::move(edge));
   nodes_[a].edges.push_back(e);
   nodes_[b].edges.push_back(e);
+  const int change = nodes_[a].deformation != nodes_[b].deformation ? 1 : 0;
+  adjacent_[a].push_back({b, e, edges_[e].length, change});
+  adjacent_[b].push_back({a, e, edges_[e].length, change});
   cells_->Clear(CellItemOfEdge(e));
   return e;
 }
@@ -316,9 +380,8 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
   for (const auto& [dist, m, path] : candidates) {
     (void)dist;
     if (made >= k) break;
-    const bool exists = std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(), [&](auto e) {
-      return edges_[e].a == m || edges_[e].b == m;
-    });
+    const bool exists = std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(),
+                                    [&](auto e) { return edges_[e].a == m || edges_[e].b == m; });
     if (exists) continue;
     AddEdge(n, m, {}, path);
     ++made;
@@ -329,7 +392,8 @@ Pose RoadmapPlanner::SamplePlacement() {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   Eigen::Vector3d xyz, rpy;
   for (int i = 0; i < 3; ++i) {
-    xyz[i] = bounds_.origin.min()[i] + unit(rng_) * (bounds_.origin.max()[i] - bounds_.origin.min()[i]);
+    xyz[i] =
+        bounds_.origin.min()[i] + unit(rng_) * (bounds_.origin.max()[i] - bounds_.origin.min()[i]);
     rpy[i] = bounds_.rpy_min[i] + unit(rng_) * (bounds_.rpy_max[i] - bounds_.rpy_min[i]);
   }
   return PoseFromXyzRpy(xyz, rpy);
@@ -357,7 +421,7 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   std::normal_distribution<double> gauss(0.0, 1.0);
   Pose X = nodes_[from].X_WO;
   std::vector<Pose> legs;
-  std::vector<CellKey> swept;
+  swept_->Discard();
   for (int r = 0; r <= options_.walk_reflections; ++r) {
     Vector6d u;
     for (int i = 0; i < 6; ++i) u[i] = gauss(rng_);
@@ -367,19 +431,19 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
     const Eigen::Vector3d dt = h * u.head<3>();
     const Eigen::Vector3d dw = h * u.tail<3>() / radius_;
     // Keep each leg's turn below π so the leg is the geodesic InterpolatePlacement reproduces.
-    const int max_steps = std::min(options_.walk_steps,
-                                   static_cast<int>(3.0 / std::max(dw.norm(), 1e-12)));
+    const int max_steps =
+        std::min(options_.walk_steps, static_cast<int>(3.0 / std::max(dw.norm(), 1e-12)));
     int taken = 0;
     const Pose leg_start = X;
     for (int s = 1; s <= max_steps; ++s) {
       Pose next = Pose::Identity();
-      next.linear() = Eigen::AngleAxisd(s * dw.norm(), dw.normalized()).toRotationMatrix() *
-                      leg_start.linear();
+      next.linear() =
+          Eigen::AngleAxisd(s * dw.norm(), dw.normalized()).toRotationMatrix() * leg_start.linear();
       if (dw.norm() <= 0.0) next.linear() = leg_start.linear();
       next.translation() = leg_start.translation() + s * dt;
       const Placed placed = CheckConfiguration(def.shape_key, def.shape, next, checker);
       if (placed != Placed::kFree) break;
-      AppendCells(def.shape, next, &swept);
+      AppendCells(def.shape, next, swept_.get());
       X = next;
       taken = s;
     }
@@ -387,9 +451,8 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   }
   if (legs.empty()) return;
   legs.pop_back();  // the last leg ends at the new node.
-  std::vector<CellKey> node_cells;
-  AppendCells(def.shape, X, &node_cells);
-  const std::uint32_t n = AddNode(d, X, CheckState::kFree, std::move(node_cells));
+  std::vector<CellKey> swept = swept_->Take();
+  const std::uint32_t n = AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
   edges_[e].state = CheckState::kFree;
   cells_->Set(CellItemOfEdge(e), std::move(swept));
@@ -407,9 +470,7 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
     if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
-    std::vector<CellKey> cells;
-    AppendCells(def.shape, X, &cells);
-    Connect(AddNode(d, X, CheckState::kFree, std::move(cells)));
+    Connect(AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X)));
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
   std::vector<char> allowed_mask(deformations_.size(), 0);
@@ -445,30 +506,40 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 
 std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint32_t start,
                                                                        std::uint32_t goal) const {
+  // A* on the length: d_r to the goal is a consistent bound (d_r is a metric and every edge is at
+  // least the d_r between its ends), and the changes of deformation only grow along a path, so
+  // (changes, length + bound) never decreases along an edge and the first pop of the goal is best.
   using Cost = std::pair<int, double>;
   const Cost kInf{std::numeric_limits<int>::max(), 0.0};
   std::vector<Cost> best(nodes_.size(), kInf);
   std::vector<std::uint32_t> via_edge(nodes_.size(), std::numeric_limits<std::uint32_t>::max());
-  using Entry = std::tuple<int, double, std::uint32_t>;
+  std::vector<double> bound(nodes_.size(), -1.0);
+  const Pose& X_goal = nodes_[goal].X_WO;
+  auto to_goal = [&](std::uint32_t n) {
+    if (bound[n] < 0.0) bound[n] = PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
+    return bound[n];
+  };
+  using Entry = std::tuple<int, double, double, std::uint32_t>;  // changes, f, length, node.
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
   best[start] = {0, 0.0};
-  open.emplace(0, 0.0, start);
+  open.emplace(0, to_goal(start), 0.0, start);
   while (!open.empty()) {
-    const auto [changes, length, n] = open.top();
+    const auto [changes, f, length, n] = open.top();
+    (void)f;
     open.pop();
     if (Cost{changes, length} > best[n]) continue;
     if (n == goal) break;
-    for (std::uint32_t e : nodes_[n].edges) {
-      const Edge& edge = edges_[e];
-      if (edge.state == CheckState::kBlocked) continue;
-      const std::uint32_t m = edge.a == n ? edge.b : edge.a;
-      if (nodes_[m].state == CheckState::kBlocked) continue;
-      const Cost c{changes + (nodes_[m].deformation != nodes_[n].deformation ? 1 : 0),
-                   length + edge.length};
-      if (c < best[m]) {
+    for (const Adjacent& adj : adjacent_[n]) {
+      const std::uint32_t m = adj.node, e = adj.edge;
+      const Cost c{changes + adj.change, length + adj.length};
+      if (!(c < best[m])) continue;
+      if (edges_[e].state == CheckState::kBlocked || nodes_[m].state == CheckState::kBlocked) {
+        continue;
+      }
+      {
         best[m] = c;
         via_edge[m] = e;
-        open.emplace(c.first, c.second, m);
+        open.emplace(c.first, c.second + 0.999999 * to_goal(m), c.second, m);
       }
     }
   }
@@ -536,9 +607,18 @@ void RoadmapPlanner::AppendMotion(std::uint32_t from_def, const Pose& X_from,
   for (auto& s : segments) out->segments.push_back(std::move(s));
 }
 
+std::optional<std::uint32_t> RoadmapPlanner::FindEdge(std::uint32_t a, std::uint32_t b) const {
+  for (std::uint32_t e : nodes_[a].edges) {
+    if ((edges_[e].a == a && edges_[e].b == b) || (edges_[e].a == b && edges_[e].b == a)) return e;
+  }
+  return std::nullopt;
+}
+
 // Shortens the node path greedily (from each node, the farthest later node that one valid local
-// motion reaches, if that is shorter), then concatenates the local paths.
-PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
+// motion reaches, if that is shorter), then concatenates the local paths. A shortcut becomes a
+// roadmap edge, so its check is cached and re-opened by a map change like any other.
+PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
+                                      const std::vector<std::uint32_t>& edge_path,
                                       const CollisionChecker& checker) {
   std::vector<std::uint32_t> seq{start};
   for (std::uint32_t e : edge_path) {
@@ -554,32 +634,26 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start, const std::vector<std
   const std::size_t k = seq.size() - 1;
   while (i < k) {
     std::size_t next = i + 1;
-    std::int64_t shortcut_path = -2;  // -2: follow the roadmap edge.
+    std::uint32_t via = edge_path[i];
     for (std::size_t j = k; j >= i + 2 && attempts < options_.shortcut_attempts; --j) {
       const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
       const std::int64_t path = da == db ? -1 : PathBetween(da, db);
       if (da != db && (path < 0 || options_.rigid)) continue;
-      if (EdgeLength(seq[i], seq[j], {}, path) >= prefix[j] - prefix[i]) continue;
+      std::optional<std::uint32_t> e = FindEdge(seq[i], seq[j]);
+      const double length = e ? edges_[*e].length : EdgeLength(seq[i], seq[j], {}, path);
+      if (length >= prefix[j] - prefix[i]) continue;
       ++attempts;
-      std::vector<CellKey> cells;
-      bool broken = false;
-      if (CheckMotion(da, nodes_[seq[i]].X_WO, {}, nodes_[seq[j]].X_WO, path, checker, &cells,
-                      &broken)) {
+      if (!e) e = AddEdge(seq[i], seq[j], {}, path);
+      if (CheckEdge(*e, checker) == Motion::kFree) {
         next = j;
-        shortcut_path = path;
+        via = *e;
         break;
       }
     }
-    if (shortcut_path != -2) {
-      AppendMotion(nodes_[seq[i]].deformation, nodes_[seq[i]].X_WO, {}, nodes_[seq[next]].X_WO,
-                   shortcut_path, false, &out);
-      out.length += EdgeLength(seq[i], seq[next], {}, shortcut_path);
-    } else {
-      const Edge& edge = edges_[edge_path[i]];
-      AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                   edge.path, edge.a != seq[i], &out);
-      out.length += edge.length;
-    }
+    const Edge& edge = edges_[via];
+    AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
+                 edge.path, edge.a != seq[i], &out);
+    out.length += edge.length;
     kept.push_back(seq[next]);
     i = next;
   }
@@ -630,6 +704,26 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
   return report;
 }
 
+std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pose& X_WO) const {
+  if (d >= placement_index_.size()) return std::nullopt;
+  std::vector<std::pair<std::uint32_t, double>> found;
+  placement_index_[d]->Nearest(PlacementCoordinates(X_WO, radius_), 1, &found);
+  if (found.empty() || !nodes_[found.front().first].X_WO.isApprox(X_WO, 1e-12)) return std::nullopt;
+  return found.front().first;
+}
+
+std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
+  const std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
+  if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
+    nodes_[*n].state = CheckState::kFree;
+    cells_->Set(CellItemOfNode(*n), cells);
+    return *n;
+  }
+  const std::uint32_t n = AddNode(d, X_WO, CheckState::kFree, cells);
+  Connect(n);
+  return n;
+}
+
 std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                                           const CollisionChecker& checker,
                                           std::uint32_t* deformation) {
@@ -649,7 +743,27 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
     }
   }
   if (!X_WO.matrix().allFinite()) return "the object pose is not finite";
+  auto place = [&](std::uint32_t d) -> std::string {
+    const RoadmapDeformation& def = deformations_.at(d);
+    switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
+      case Placed::kOutside:
+        return "the object leaves the workspace bounds there";
+      case Placed::kCollides:
+        return "the object is in collision with the world there";
+      case Placed::kFree:
+        break;
+    }
+    *deformation = d;
+    return {};
+  };
+  // The same m as a library deformation or an earlier query's: the warm solve below would return
+  // that equilibrium again (it starts from it), already known stable and admissible.
   const std::uint32_t nearest = deformations_.NearestLibraryByConstraint(m, 1).front();
+  if (deformations_.at(nearest).m == m) return place(nearest);
+  for (std::uint32_t i = static_cast<std::uint32_t>(deformations_.num_library());
+       i < deformations_.size(); ++i) {
+    if (deformations_.at(i).m == m) return place(i);
+  }
   EquilibriumResult r = solver_.Solve(m, deformations_.at(nearest).x);
   if (!r.converged()) r = solver_.SolveCold(m);
   if (!r.converged()) return "no equilibrium found for these constraint values";
@@ -660,24 +774,7 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
         << r.strains.max_curvature << " 1/m against " << r.strains.curvature_limit << ")";
     return why.str();
   }
-  // Reuse an earlier query's deformation when it is the same.
-  std::uint32_t d = static_cast<std::uint32_t>(deformations_.size());
-  const Shape shape = model.ComputeShape(r.x);
-  for (std::uint32_t i = static_cast<std::uint32_t>(deformations_.num_library());
-       i < deformations_.size(); ++i) {
-    if (deformations_.at(i).m == m && DeformationDistance(deformations_.at(i).shape, shape) < 1e-9) {
-      d = i;
-    }
-  }
-  if (d == deformations_.size()) d = deformations_.AddQueryDeformation(m, r.x);
-  const RoadmapDeformation& def = deformations_.at(d);
-  switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
-    case Placed::kOutside: return "the object leaves the workspace bounds there";
-    case Placed::kCollides: return "the object is in collision with the world there";
-    case Placed::kFree: break;
-  }
-  *deformation = d;
-  return {};
+  return place(deformations_.AddQueryDeformation(m, r.x));
 }
 
 PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
@@ -691,7 +788,23 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   }
   const std::size_t checks0 = total_checks_;
   query_edge_checks_ = 0;
+  // Partial progress holds for one query's map only.
+  for (std::uint32_t e : partly_checked_) {
+    if (e < edges_.size()) edges_[e].verified = 0;
+  }
+  partly_checked_.clear();
   PlanResult result;
+  auto stage_t0 = std::chrono::steady_clock::now();
+  std::size_t stage_checks0 = total_checks_;
+  // Adds the time and checks since the last call to `stage`.
+  auto add_stage = [&](PlanStage& stage, auto& since, std::size_t& checks_since) {
+    const auto now = std::chrono::steady_clock::now();
+    stage.seconds += std::chrono::duration<double>(now - since).count();
+    stage.checks += total_checks_ - checks_since;
+    ++stage.runs;
+    since = now;
+    checks_since = total_checks_;
+  };
   auto finish = [&](PlanStatus status, std::string message) {
     result.status = status;
     result.message = std::move(message);
@@ -716,14 +829,17 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   if (options_.rigid) {
     rigid_deformation_ = ds;
     if (dg != ds) {
-      if (DeformationDistance(deformations_.at(ds).shape, deformations_.at(dg).shape) > check_step_) {
-        return finish(PlanStatus::kNoPath,
-                      "the goal's deformation differs from the start's and the object is held rigid");
+      if (DeformationDistance(deformations_.at(ds).shape, deformations_.at(dg).shape) >
+          check_step_) {
+        return finish(
+            PlanStatus::kNoPath,
+            "the goal's deformation differs from the start's and the object is held rigid");
       }
       dg = ds;
     }
   } else {
     for (std::uint32_t q : {ds, dg}) {
+      if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
       for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
                deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
         deformations_.ConnectQueryDeformation(q, e, solver_);
@@ -732,41 +848,43 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   }
 
   // The query's nodes, and nodes of the library deformations they are joined to at the same
-  // placements (a pure deformation step away).
+  // placements (a pure deformation step away); an earlier query's nodes there are reused.
   auto add_end = [&](std::uint32_t d, const Pose& X) {
-    std::vector<CellKey> cells;
-    AppendCells(deformations_.at(d).shape, X, &cells);
-    const std::uint32_t n = AddNode(d, X, CheckState::kFree, std::move(cells));
-    Connect(n);
+    const std::uint32_t n = QueryNode(d, X);
     if (!options_.rigid) {
       const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
       for (std::uint32_t p : paths) {
         const std::uint32_t e = deformations_.Other(p, d);
+        const std::optional<std::uint32_t> known = FindNode(e, X);
+        if (known && nodes_[*known].state != CheckState::kUnchecked) continue;
         const RoadmapDeformation& def = deformations_.at(e);
-        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
-        std::vector<CellKey> anchor_cells;
-        AppendCells(def.shape, X, &anchor_cells);
-        Connect(AddNode(e, X, CheckState::kFree, std::move(anchor_cells)));
+        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
+          if (known) nodes_[*known].state = CheckState::kBlocked;
+          if (known) cells_->Set(CellItemOfNode(*known), CellsOf(def.shape, X));
+          continue;
+        }
+        QueryNode(e, X);
       }
     }
     return n;
   };
   const std::uint32_t start = add_end(ds, query.start_X_WO);
   const std::uint32_t goal = add_end(dg, query.goal_X_WO);
-  if (std::none_of(nodes_[start].edges.begin(), nodes_[start].edges.end(),
-                   [&](auto e) { return edges_[e].a == goal || edges_[e].b == goal; }) &&
-      (dg == ds || PathBetween(ds, dg) >= 0)) {
+  if (!FindEdge(start, goal) && (dg == ds || PathBetween(ds, dg) >= 0)) {
     AddEdge(start, goal, {}, ds == dg ? -1 : PathBetween(ds, dg));
   }
+  add_stage(result.stats.query_ends, stage_t0, stage_checks0);
 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path.
   while (true) {
     const auto edge_path = ShortestPath(start, goal);
+    add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
       if (OutOfWork(query.budget, checks0)) break;
       ++result.stats.growth_rounds;
       Grow(checker, query.budget, checks0);
+      add_stage(result.stats.growth, stage_t0, stage_checks0);
       continue;
     }
     bool ok = true;
@@ -775,18 +893,30 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
       at = edges_[e].a == at ? edges_[e].b : edges_[e].a;
       if (!CheckNode(at, checker)) ok = false;
     }
-    for (std::size_t i = 0; ok && i < edge_path->size(); ++i) {
-      // Check from both ends inwards: collisions near the query's ends show first.
-      const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
-      if (!CheckEdge((*edge_path)[j], checker)) ok = false;
+    add_stage(result.stats.node_checks, stage_t0, stage_checks0);
+    // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
+    // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
+    // them. Within a level, from both ends inwards: collisions near the query's ends show first.
+    for (std::size_t level = 1; ok; level = 2 * level + 1) {
+      bool pending = false;
+      for (std::size_t i = 0; i < edge_path->size(); ++i) {
+        const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
+        const Motion m = CheckEdge((*edge_path)[j], checker, level);
+        if (m == Motion::kBlocked) ok = false;
+        if (m == Motion::kPending) pending = true;
+      }
+      if (!pending) break;
     }
+    add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
     if (ok) {
       result.path = BuildPath(start, *edge_path, checker);
+      add_stage(result.stats.shortcut, stage_t0, stage_checks0);
       return finish(PlanStatus::kSolved, "solved");
     }
     if (OutOfWork(query.budget, checks0)) break;
   }
-  return finish(PlanStatus::kNoPath, "no path within the work budget (roadmap kept for the next query)");
+  return finish(PlanStatus::kNoPath,
+                "no path within the work budget (roadmap kept for the next query)");
 }
 
 }  // namespace deformd::planner

@@ -34,9 +34,33 @@ class CellIndex {
   std::size_t num_cells() const { return items_.size(); }
 
  private:
+  friend class CellCollector;
   double cell_size_;
   std::unordered_map<CellKey, std::vector<std::uint32_t>> items_;
   std::vector<std::vector<CellKey>> cells_;  // per item.
+};
+
+// Gathers the cells of many boxes (every configuration along one motion) without duplicates, with
+// a stamp per cell of a dense grid over `domain` instead of sorting the repeats away: consecutive
+// configurations of a motion touch nearly the same cells. Cells outside the grid are kept too (then
+// CellIndex::Set removes their repeats). Reusable: Take() starts the next collection.
+class CellCollector {
+ public:
+  // @pre the index outlives the collector.
+  CellCollector(const CellIndex& index, const Box3& domain);
+
+  void Add(const Box3& box);  // in W.
+  bool empty() const { return keys_.empty(); }
+  // The distinct cells added since the last Take (unsorted), and a fresh start.
+  std::vector<CellKey> Take();
+  void Discard();
+
+ private:
+  const CellIndex& index_;
+  Eigen::Array3i lo_ = Eigen::Array3i::Zero(), dims_ = Eigen::Array3i::Zero();
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t epoch_ = 1;
+  std::vector<CellKey> keys_;
 };
 
 }  // namespace deformd::planner

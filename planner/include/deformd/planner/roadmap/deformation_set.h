@@ -3,10 +3,10 @@
 // starts and goals joined to the library by verified continuations. Environment-independent.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/library/deformation_library.h"
@@ -16,12 +16,12 @@ namespace deformd::planner {
 
 // One deformation a roadmap node may carry, in the object frame O.
 struct RoadmapDeformation {
-  Eigen::VectorXd m;               // constraint values.
-  Eigen::VectorXd x;               // equilibrium state.
-  Shape shape;                     // in O.
-  double radius = 0.0;             // m, ShapeRadius(shape).
-  std::int64_t library_id = -1;    // its DeformationId, or -1 for a query's deformation.
-  std::uint64_t shape_key = 0;     // CollisionChecker cache key, unique in the process.
+  Eigen::VectorXd m;                 // constraint values.
+  Eigen::VectorXd x;                 // equilibrium state.
+  Shape shape;                       // in O.
+  double radius = 0.0;               // m, ShapeRadius(shape).
+  std::int64_t library_id = -1;      // its DeformationId, or -1 for a query's deformation.
+  std::uint64_t shape_key = 0;       // CollisionChecker cache key, unique in the process.
   std::vector<std::uint32_t> paths;  // indices of the deformation paths that touch it.
 };
 
@@ -29,21 +29,23 @@ struct RoadmapDeformation {
 // surface sample or mesh vertex moves more than `max_step` between consecutive states.
 struct DeformationPath {
   std::uint32_t a = 0, b = 0;
-  std::int64_t library_edge = -1;  // index in the library's edges(), or -1 (a query continuation).
-  double distance = 0.0;           // d_d(a, b), m.
-  bool prepared = false;           // states below are filled (valid or not).
-  bool valid = false;              // every state converged, stable, admissible, steps <= max_step.
-  std::vector<Eigen::VectorXd> m;  // constraint values, m.front() = a's, m.back() = b's.
-  std::vector<Eigen::VectorXd> x;  // states.
-  std::vector<Shape> shapes;       // in O.
+  std::int64_t library_edge = -1;   // index in the library's edges(), or -1 (a query continuation).
+  double distance = 0.0;            // d_d(a, b), m.
+  bool prepared = false;            // states below are filled (valid or not).
+  bool valid = false;               // every state converged, stable, admissible, steps <= max_step.
+  std::vector<Eigen::VectorXd> m;   // constraint values, m.front() = a's, m.back() = b's.
+  std::vector<Eigen::VectorXd> x;   // states.
+  std::vector<Shape> shapes;        // in O.
   std::vector<std::uint64_t> keys;  // shape keys; the ends reuse a's and b's keys.
-  double length = 0.0;             // sum of the largest sample moves between states, m.
+  double length = 0.0;              // sum of the largest sample moves between states, m.
 };
 
-// A fresh block of 2^32 CollisionChecker shape keys, distinct from every other block in the process.
+// A fresh block of 2^32 CollisionChecker shape keys, distinct from every other block in the
+// process.
 std::uint64_t NewShapeKeyBlock();
 
-// The largest distance (m) between corresponding samples and mesh vertices of two shapes of one model.
+// The largest distance (m) between corresponding samples and mesh vertices of two shapes of one
+// model.
 double LargestPointMove(const Shape& a, const Shape& b);
 
 class DeformationSet {
@@ -88,6 +90,7 @@ class DeformationSet {
 
  private:
   std::uint32_t AddPath(DeformationPath path);
+  bool JoinQueryDeformation(std::uint32_t q, std::uint32_t e, EquilibriumSolver& solver);
   bool Refine(DeformationPath* path, EquilibriumSolver& solver) const;
 
   const DeformationLibrary& library_;
@@ -97,6 +100,7 @@ class DeformationSet {
   std::uint64_t next_key_ = 0;
   std::vector<RoadmapDeformation> deformations_;
   std::vector<DeformationPath> paths_;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> failed_;  // (query, library) not joined.
 };
 
 }  // namespace deformd::planner

@@ -26,7 +26,8 @@ double RigidMotionBound(const Pose& X_a, const Pose& X_b, double radius);
 // sqrt(|Δp|² + (radius·θ)²) (m).
 double PlacementDistance(const Pose& X_a, const Pose& X_b, double radius);
 
-// Builds X_WO from a translation (m) and roll-pitch-yaw angles (rad, R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+// Builds X_WO from a translation (m) and roll-pitch-yaw angles (rad, R =
+// Rz(yaw)·Ry(pitch)·Rx(roll)).
 Pose PoseFromXyzRpy(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy);
 
 // The largest distance (m) of a sample or mesh vertex of `shape` from the origin of O.

@@ -3,9 +3,8 @@
 // parameterisation into actuator samples (DESIGN.md §5).
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/mechanics/elastic_model.h"
@@ -51,15 +50,15 @@ struct TrajectorySample {
   double t = 0.0;  // s from the start.
   Eigen::VectorXd m;
   Pose X_WO = Pose::Identity();
-  Pose X_WA1 = Pose::Identity();  // X_WO · X_OA1.
-  Pose X_WA2 = Pose::Identity();  // X_WO · X_OA2(m).
+  Pose X_WA1 = Pose::Identity();      // X_WO · X_OA1.
+  Pose X_WA2 = Pose::Identity();      // X_WO · X_OA2(m).
   std::vector<Eigen::Vector3d> p_WS;  // the shape's samples in W, when asked for.
 };
 
 // Times every segment with a trapezoidal velocity profile (rest to rest) under the limits and
-// samples the whole path every 1/rate_hz s (and at its end). Shapes are blended linearly between the
-// planner's states (they lie at most one check step apart). @throws std::invalid_argument when a
-// limit is not positive, a limit vector has the wrong size, or rate_hz <= 0.
+// samples the whole path every 1/rate_hz s (and at its end). Shapes are blended linearly between
+// the planner's states (they lie at most one check step apart). @throws std::invalid_argument when
+// a limit is not positive, a limit vector has the wrong size, or rate_hz <= 0.
 std::vector<TrajectorySample> TimeParameterize(const PlannedPath& path, const ElasticModel& model,
                                                const MotionLimits& limits, double rate_hz,
                                                bool with_shapes);

@@ -4,15 +4,15 @@
 // by the workspace cells it sweeps so a changed region re-opens exactly what it touches.
 #pragma once
 
+#include <Eigen/Core>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/library/deformation_library.h"
@@ -39,11 +39,11 @@ struct RoadmapOptions {
   int enhancement_nodes = 100;           // M random-walk nodes per round.
   int walk_reflections = 10;             // at most this many reflections per walk.
   int walk_steps = 100;                  // at most this many steps per leg of a walk.
-  double check_step = 0.0;   // m, largest surface move between two collision checks; 0 = res / 2.
-  double cell_size = 0.0;    // m, spatial hash cell; 0 = max(4 · resolution, 0.02).
-  int query_connections = 4;  // library deformations a start/goal deformation is joined to.
+  double check_step = 0.0;     // m, largest surface move between two collision checks; 0 = res / 2.
+  double cell_size = 0.0;      // m, spatial hash cell; 0 = max(4 · resolution, 0.02).
+  int query_connections = 4;   // library deformations a start/goal deformation is joined to.
   int shortcut_attempts = 60;  // local-planner checks spent on shortening a found path.
-  bool rigid = false;  // hold the object to the start deformation: no deformation at all.
+  bool rigid = false;          // hold the object to the start deformation: no deformation at all.
 };
 
 // How much work one query may spend before it answers kNoPath. Work, not time, so results repeat.
@@ -69,14 +69,27 @@ enum class PlanStatus {
 };
 const char* ToString(PlanStatus status);
 
+// Where one query's work went: collision checks and wall-clock seconds per stage.
+struct PlanStage {
+  std::size_t runs = 0;  // how many times the stage ran.
+  std::size_t checks = 0;
+  double seconds = 0.0;
+};
+
 struct PlanStats {
   std::size_t nodes = 0, edges = 0, components = 0;
-  std::size_t collision_checks = 0;   // this query's.
-  std::size_t edges_checked = 0;      // this query's local-planner runs on roadmap edges.
-  std::size_t growth_rounds = 0;      // this query's node generation + enhancement rounds.
+  std::size_t collision_checks = 0;  // this query's.
+  std::size_t edges_checked = 0;     // this query's local-planner runs on roadmap edges.
+  std::size_t growth_rounds = 0;     // this query's node generation + enhancement rounds.
   int distinct_deformations = 0;
   double path_length = 0.0;
   double seconds = 0.0;
+  PlanStage query_ends;   // start and goal: equilibria, continuations to the library, their nodes.
+  PlanStage growth;       // node generation and enhancement (§4.3), connection included.
+  PlanStage search;       // shortest-path searches (no checks).
+  PlanStage node_checks;  // lazy checks of the proposed paths' nodes.
+  PlanStage edge_checks;  // lazy checks of the proposed paths' edges (local planner runs).
+  PlanStage shortcut;     // shortening the found path and assembling it.
 };
 
 struct PlanResult {
@@ -114,6 +127,9 @@ class RoadmapPlanner {
     double length = 0.0;  // d_d + d_r, m.
     CheckState state = CheckState::kUnchecked;
     bool broken = false;  // its deformation path cannot be walked: blocked whatever the map.
+    // While unchecked: how many of its configurations, in coarse-to-fine order, this query found
+    // free so far (a lazy check proceeds a level at a time over the whole proposed path).
+    std::uint32_t verified = 0;
   };
 
   // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
@@ -146,7 +162,8 @@ class RoadmapPlanner {
   const CellIndex& cells() const { return *cells_; }
 
   // Writes nodes, edges, their check states and cells, the query deformations and the map version
-  // to `path` safely (temporary file, checksum, rename). @throws std::runtime_error naming the cause.
+  // to `path` safely (temporary file, checksum, rename). @throws std::runtime_error naming the
+  // cause.
   void Save(const std::string& path) const;
   // Loads a roadmap saved for the same library and bounds. @throws std::runtime_error when the file
   // is truncated, corrupt, of another format version, or for another library.
@@ -168,14 +185,30 @@ class RoadmapPlanner {
   // One collision check (counted); kOutside when a surface point leaves the workspace.
   Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
                             const CollisionChecker& checker);
-  void AppendCells(const Shape& shape, const Pose& X_WO, std::vector<CellKey>* cells) const;
+  void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
+  std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
-  bool CheckEdge(std::uint32_t e, const CollisionChecker& checker);
+  enum class Motion { kFree, kBlocked, kPending };
+  // Checks edge e's configurations up to the first `limit` of its coarse-to-fine order (all of
+  // them by default); kPending when those are free and more remain.
+  Motion CheckEdge(std::uint32_t e, const CollisionChecker& checker,
+                   std::size_t limit = std::numeric_limits<std::size_t>::max());
   // Checks the local motion; on success fills *cells with the swept cells, on failure with the
   // cells of the colliding configuration (empty when the deformation path itself is broken).
-  bool CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
-                   const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
-                   std::vector<CellKey>* cells, bool* broken);
+  // The configurations are checked coarse to fine (midpoints first), so a blocked motion shows
+  // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
+  // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
+  Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
+                     const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
+                     bool to_checked, std::size_t limit, std::uint32_t* verified,
+                     std::vector<CellKey>* cells, bool* broken);
+  // The node of deformation d placed exactly at X_WO, if the roadmap has one.
+  std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
+  // The edge joining nodes a and b (either way), if any.
+  std::optional<std::uint32_t> FindEdge(std::uint32_t a, std::uint32_t b) const;
+  // A query's end at deformation d and X_WO (checked free): an existing node or a new, connected
+  // one.
+  std::uint32_t QueryNode(std::uint32_t d, const Pose& X_WO);
   void AppendMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
                     const Pose& X_to, std::int64_t path, bool reverse, PlannedPath* out) const;
   std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
@@ -207,14 +240,31 @@ class RoadmapPlanner {
   double radius_ = 0.0;      // m, the largest ShapeRadius of the library: scales rotations.
   double check_step_ = 0.0;  // m.
   std::unique_ptr<CellIndex> cells_;
+  std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
+  struct MotionConfig {
+    std::uint64_t key = 0;
+    const Shape* shape = nullptr;
+    Pose X_WO = Pose::Identity();
+  };
+  std::vector<MotionConfig> motion_;       // scratch of CheckMotion.
+  std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
   std::vector<Node> nodes_;
   std::vector<Edge> edges_;
+  // The search's compact view of the graph: per node, its neighbours, the edge, its length and
+  // whether it changes deformation (nodes_ and edges_ are read only for the states).
+  struct Adjacent {
+    std::uint32_t node = 0, edge = 0;
+    double length = 0.0;
+    int change = 0;
+  };
+  std::vector<std::vector<Adjacent>> adjacent_;
   std::vector<std::unique_ptr<PlacementIndex>> placement_index_;  // per deformation.
   std::uint64_t map_version_ = 0;
   double resolution_ = 0.0;
   std::size_t total_checks_ = 0;
   std::size_t query_edge_checks_ = 0;
-  std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
+  std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
+  std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };
 
