@@ -121,6 +121,7 @@ std::string Ratio(double num, double den) {
 
 struct SeedRun {
   std::uint64_t seed = 0;
+  planner::PlanStats stats;  // the warm plan's, stages included.
   std::string status;
   bool solved = false;
   std::optional<bool> valid;  // validator verdict on the found path.
@@ -147,6 +148,7 @@ struct ChangeRun {
   double repair_seconds = kInf, rebuild_seconds = kInf;  // inf when no path was found.
   double apply_seconds = 0.0;
   double repair_check_seconds = 0.0, rebuild_check_seconds = 0.0;  // inside InCollision.
+  planner::PlanStats repair_stats, rebuild_stats;
   // Every collision check behind the roadmap's validity before the change, redone on the new map.
   double recheck_seconds = 0.0;
   std::size_t recheck_checks = 0;
@@ -366,6 +368,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     const TimedChecker recorded(checker, !args.changes.empty());
     const planner::PlanResult res = roadmap.Plan(query, recorded);
     run.plan_check_seconds = recorded.seconds();
+    run.stats = res.stats;
     run.status = planner::ToString(res.status);
     run.solved = res.solved();
     run.plan_seconds = res.stats.seconds;
@@ -460,6 +463,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       const planner::PlanResult r1 =
           repaired->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), timed2);
       c.repair_check_seconds = timed2.seconds();
+      c.repair_stats = r1.stats;
       c.repair_solved = r1.solved();
       c.repair_checks = r1.stats.collision_checks;
       if (r1.solved()) c.repair_seconds = c.apply_seconds + r1.stats.seconds;
@@ -475,6 +479,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       const planner::PlanResult r2 =
           rebuilt->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), timed3);
       c.rebuild_check_seconds = timed3.seconds();
+      c.rebuild_stats = r2.stats;
       // All validity from scratch, eagerly: every check the roadmap's validity rests on, redone.
       c.recheck_checks = recorded.recorded();
       c.recheck_seconds = recorded.Replay(checker2);
@@ -578,6 +583,65 @@ std::string UtcNow() {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
   return buf;
+}
+
+// The stages RoadmapPlanner::Plan reports, by name.
+std::vector<std::pair<const char*, const planner::PlanStage*>> Stages(const planner::PlanStats& s) {
+  return {{"query_ends", &s.query_ends},   {"growth", &s.growth},
+          {"search", &s.search},           {"node_checks", &s.node_checks},
+          {"edge_checks", &s.edge_checks}, {"shortcut", &s.shortcut}};
+}
+
+// Medians over seeds of each stage's seconds (and checks), for the warm plan and, at 1 %, the
+// repair and the lazy rebuild; "InCollision" is the time inside the checker, of any stage.
+std::string WhereTimeGoes(const std::vector<ScenarioReport>& reps, const Args& a) {
+  std::ostringstream md;
+  md << "\n### Where a query's time goes (medians over seeds: time (collision checks; for the "
+        "search, searches run))\n\n"
+     << "| scenario | query | total | query ends | growth | search | node checks | edge checks | "
+        "shortcut + path | inside InCollision | rest |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto row = [&](const std::string& scenario, const std::string& what,
+                 const std::vector<std::pair<const planner::PlanStats*, double>>& runs) {
+    if (runs.empty()) return;
+    std::vector<double> total, in_checks, rest;
+    for (const auto& [st, ic] : runs) {
+      total.push_back(st->seconds);
+      in_checks.push_back(ic);
+      double staged = 0.0;
+      for (const auto& [name, stage] : Stages(*st)) staged += stage->seconds;
+      rest.push_back(st->seconds - staged);
+    }
+    md << "| " << scenario << " | " << what << " | " << Time(Median(total), 0) << " | ";
+    for (std::size_t k = 0; k < 6; ++k) {
+      std::vector<double> t, n;
+      for (const auto& [st, ic] : runs) {
+        t.push_back(Stages(*st)[k].second->seconds);
+        // The search makes no checks: how many searches ran instead.
+        const planner::PlanStage& stage = *Stages(*st)[k].second;
+        n.push_back(static_cast<double>(k == 2 ? stage.runs : stage.checks));
+      }
+      md << Time(Median(t), 0) << " (" << Fixed(Median(n), 0) << ") | ";
+    }
+    md << Time(Median(in_checks), 0) << " | " << Time(Median(rest), 0) << " |\n";
+  };
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    std::vector<std::pair<const planner::PlanStats*, double>> warm, repair, rebuild;
+    for (const auto& s : r.runs) warm.emplace_back(&s.stats, s.plan_check_seconds);
+    const double pct = std::find(a.changes.begin(), a.changes.end(), 1.0) != a.changes.end()
+                           ? 1.0
+                           : (a.changes.empty() ? 0.0 : a.changes.front());
+    for (const ChangeRun* c : r.ChangesAt(pct)) {
+      repair.emplace_back(&c->repair_stats, c->repair_check_seconds);
+      rebuild.emplace_back(&c->rebuild_stats, c->rebuild_check_seconds);
+    }
+    row(r.name, "warm", warm);
+    row(r.name, "repair " + Fixed(pct, 1) + " %", repair);
+    row(r.name, "lazy rebuild " + Fixed(pct, 1) + " %", rebuild);
+  }
+  md << "\n\"rest\" is the part of `Plan` outside the six stages (setup, bookkeeping).\n";
+  return md.str();
 }
 
 std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& a) {
@@ -773,7 +837,16 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
          << " | " << Time(Median(snap), 0) << " |\n";
     }
   }
+  md << WhereTimeGoes(reps, a);
   return md.str();
+}
+
+nlohmann::json StagesJson(const planner::PlanStats& st) {
+  nlohmann::json j;
+  for (const auto& [name, stage] : Stages(st)) {
+    j[name] = {{"runs", stage->runs}, {"checks", stage->checks}, {"seconds", stage->seconds}};
+  }
+  return j;
 }
 
 nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a,
@@ -833,6 +906,7 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"status", run.status},
                           {"plan_seconds", run.plan_seconds},
                           {"plan_check_seconds", run.plan_check_seconds},
+                          {"stages", StagesJson(run.stats)},
                           {"requery_seconds", num(run.requery_seconds)},
                           {"requery_collision_checks", run.requery_checks},
                           {"nodes", run.nodes},
@@ -867,6 +941,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"repair_check_seconds", c.repair_check_seconds},
                           {"rebuild_check_seconds", c.rebuild_check_seconds},
                           {"recheck_all_seconds", c.recheck_seconds},
+                          {"repair_stages", StagesJson(c.repair_stats)},
+                          {"rebuild_stages", StagesJson(c.rebuild_stats)},
                           {"recheck_all_collision_checks", c.recheck_checks},
                           {"rebuild_collision_checks", c.rebuild_checks}};
       if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
