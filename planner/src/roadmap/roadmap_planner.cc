@@ -321,6 +321,7 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   node.state = state;
   nodes_.push_back(std::move(node));
   adjacent_.emplace_back();
+  if (components_valid_) component_.push_back(n);
   cells_->Set(CellItemOfNode(n), std::move(cells));
   while (placement_index_.size() <= deformation) {
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -344,6 +345,13 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
   const int change = nodes_[a].deformation != nodes_[b].deformation ? 1 : 0;
   adjacent_[a].push_back({b, e, edges_[e].length, change});
   adjacent_[b].push_back({a, e, edges_[e].length, change});
+  if (components_valid_) {
+    if (nodes_[a].state == CheckState::kBlocked || nodes_[b].state == CheckState::kBlocked) {
+      components_valid_ = false;
+    } else {
+      component_[FindComponent(a)] = FindComponent(b);
+    }
+  }
   cells_->Clear(CellItemOfEdge(e));
   return e;
 }
@@ -552,6 +560,24 @@ std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint
   }
   std::reverse(path_edges.begin(), path_edges.end());
   return path_edges;
+}
+
+std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
+  while (component_[n] != n) n = component_[n] = component_[component_[n]];
+  return n;
+}
+
+void RoadmapPlanner::BuildComponents() {
+  component_.resize(nodes_.size());
+  std::iota(component_.begin(), component_.end(), 0u);
+  for (const Edge& e : edges_) {
+    if (e.state == CheckState::kBlocked || nodes_[e.a].state == CheckState::kBlocked ||
+        nodes_[e.b].state == CheckState::kBlocked) {
+      continue;
+    }
+    component_[FindComponent(e.a)] = FindComponent(e.b);
+  }
+  components_valid_ = true;
 }
 
 std::size_t RoadmapPlanner::NumComponents() const {
@@ -877,14 +903,20 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path.
+  components_valid_ = false;
   while (true) {
     const auto edge_path = ShortestPath(start, goal);
     add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
       if (OutOfWork(query.budget, checks0)) break;
-      ++result.stats.growth_rounds;
-      Grow(checker, query.budget, checks0);
-      add_stage(result.stats.growth, stage_t0, stage_checks0);
+      BuildComponents();
+      do {
+        ++result.stats.growth_rounds;
+        Grow(checker, query.budget, checks0);
+        add_stage(result.stats.growth, stage_t0, stage_checks0);
+      } while (components_valid_ && FindComponent(start) != FindComponent(goal) &&
+               !OutOfWork(query.budget, checks0));
+      components_valid_ = false;
       continue;
     }
     bool ok = true;

@@ -258,6 +258,12 @@ class RoadmapPlanner {
     int change = 0;
   };
   std::vector<std::vector<Adjacent>> adjacent_;
+  // Components of the graph without known-blocked items, kept while the roadmap only grows (after
+  // a search found no path): a growth round that leaves start and goal apart needs no search.
+  std::vector<std::uint32_t> component_;
+  bool components_valid_ = false;
+  std::uint32_t FindComponent(std::uint32_t n);
+  void BuildComponents();
   std::vector<std::unique_ptr<PlacementIndex>> placement_index_;  // per deformation.
   std::uint64_t map_version_ = 0;
   double resolution_ = 0.0;
