@@ -1,6 +1,7 @@
 // The scenario benchmark of the roadmap (issue 6): per scenario and seed, the time to answer the
 // scenario's query cold (library built from nothing), warm (library loaded, a fresh map and
 // roadmap) and after a change of 1 % of the map's occupied voxels (re-plan on the kept roadmap).
+// Counters per stage: <stage>_ms, <stage>_chk (collision checks), <stage>_runs.
 // Report the median over seeds beside the paper: plate 22.7 min / 12,500 nodes, ship box
 // 4 h 12 min / 33,600 nodes, pipe 14.2 min / 200 nodes.
 #include <benchmark/benchmark.h>
@@ -123,6 +124,7 @@ void Register(const std::string& name) {
 int main(int argc, char** argv) {
   deformd::service::Register("plate-u-hole");
   deformd::service::Register("plate-hinges");
+  deformd::service::Register("ship-box");
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 
@@ -18,22 +20,26 @@ namespace {
 
 std::string Scenarios() { return std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/"; }
 
+// One library per object for the whole test binary, built into a temporary cache.
 const ScenarioLibrary& Library(const Scenario& s) {
-  static ScenarioLibrary* lib = [&] {
+  static std::map<std::string, std::unique_ptr<ScenarioLibrary>>* libraries = [] {
     setenv("DEFORMD_CACHE_DIR", (::testing::TempDir() + "/deformd-cache").c_str(), 1);
-    return new ScenarioLibrary(ObtainLibrary(s, std::nullopt));
+    return new std::map<std::string, std::unique_ptr<ScenarioLibrary>>();
   }();
+  std::unique_ptr<ScenarioLibrary>& lib = (*libraries)[s.object_file];
+  if (!lib) lib = std::make_unique<ScenarioLibrary>(ObtainLibrary(s, std::nullopt));
   return *lib;
 }
 
-// Every shipped scenario of the steel plate (one cached library serves them all).
+// Every shipped scenario (one cached library per object serves them).
 class ShippedScenario : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedScenario, IsSolvedForTenSeedsAndEveryPathValidates) {
   const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
-  const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+  const perception::WorldCollisionChecker checker(world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, seed);
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
@@ -49,7 +55,8 @@ TEST_P(ShippedScenario, NeedsDeformation) {
   const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
-  const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+  const perception::WorldCollisionChecker checker(world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
   planner::RoadmapOptions rigid = s.roadmap;
   rigid.rigid = true;
   planner::RoadmapPlanner planner(*lib.library, s.bounds, rigid, s.resolution, s.seed);
@@ -59,6 +66,7 @@ TEST_P(ShippedScenario, NeedsDeformation) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Plate, ShippedScenario, ::testing::Values("plate-u-hole", "plate-hinges"));
+INSTANTIATE_TEST_SUITE_P(SplinePlate, ShippedScenario, ::testing::Values("ship-box"));
 
 std::string WriteVariant(const std::string& name, const std::string& from, const std::string& to) {
   std::ifstream in(Scenarios() + "plate-u-hole.yaml");
@@ -70,8 +78,9 @@ std::string WriteVariant(const std::string& name, const std::string& from, const
   yaml.replace(at, from.size(), to);
   // Keep the object path valid from the temporary folder.
   const std::string object = "object: ../objects/paper-steel-plate.yaml";
-  yaml.replace(yaml.find(object), object.size(),
-               "object: " + std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-steel-plate.yaml");
+  yaml.replace(
+      yaml.find(object), object.size(),
+      "object: " + std::string(DEFORMD_SOURCE_DIR) + "/deploy/objects/paper-steel-plate.yaml");
   const std::string path = ::testing::TempDir() + "/" + name + ".yaml";
   std::ofstream(path) << yaml;
   return path;
@@ -88,18 +97,21 @@ std::string Refusal(const std::string& path) {
 
 TEST(ScenarioTest, RefusesAWrongFieldNamingIt) {
   EXPECT_EQ(Refusal(WriteVariant("misspelt", "neighbors: 20", "neighbours: 20")),
-            "scenario " + ::testing::TempDir() + "/misspelt.yaml: field 'planner.neighbours': unknown field");
+            "scenario " + ::testing::TempDir() +
+                "/misspelt.yaml: field 'planner.neighbours': unknown field");
   EXPECT_EQ(Refusal(WriteVariant("short-m", "start: {m: [0.5]", "start: {m: [0.5, 0.1]")),
-            "scenario " + ::testing::TempDir() + "/short-m.yaml: field 'start.m': expected 1 value(s), got 2");
+            "scenario " + ::testing::TempDir() +
+                "/short-m.yaml: field 'start.m': expected 1 value(s), got 2");
   EXPECT_EQ(Refusal(WriteVariant("bad-res", "resolution: 0.01", "resolution: -0.01")),
-            "scenario " + ::testing::TempDir() + "/bad-res.yaml: field 'map.resolution': must be positive, got -0.01");
+            "scenario " + ::testing::TempDir() +
+                "/bad-res.yaml: field 'map.resolution': must be positive, got -0.01");
 }
 
 // deformctl plan-offline on a scenario whose start or goal is refused: its own message, exit 1.
 int RunPlanOffline(const std::string& scenario, std::string* err) {
   const std::string out = ::testing::TempDir() + "/plan-offline.err";
-  const std::string cmd = std::string(DEFORMCTL) + " plan-offline --scenario " + scenario + " 2> " + out +
-                          " > /dev/null";
+  const std::string cmd = std::string(DEFORMCTL) + " plan-offline --scenario " + scenario + " 2> " +
+                          out + " > /dev/null";
   const int status = std::system(cmd.c_str());
   std::ifstream in(out);
   std::stringstream text;
@@ -112,11 +124,17 @@ TEST(ScenarioTest, PlanOfflineRefusesBadStartsAndGoalsWithTheirOwnMessage) {
   Library(LoadScenario(Scenarios() + "plate-u-hole.yaml"));  // the cache the command reuses.
   std::string err;
   EXPECT_EQ(RunPlanOffline(WriteVariant("in-wall", "start: {m: [0.5], xyz: [-0.25, -0.2, 0.1]",
-                                        "start: {m: [0.5], xyz: [-0.25, -0.05, 0.1]"), &err), 1);
+                                        "start: {m: [0.5], xyz: [-0.25, -0.05, 0.1]"),
+                           &err),
+            1);
   EXPECT_EQ(err, "deformctl: error: start the object is in collision with the world there\n");
-  EXPECT_EQ(RunPlanOffline(WriteVariant("too-bent", "goal: {m: [0.5]", "goal: {m: [0.351]"), &err), 1);
-  EXPECT_NE(err.find("deformctl: error: goal its equilibrium is beyond the elastic limit"), std::string::npos) << err;
-  EXPECT_EQ(RunPlanOffline(WriteVariant("out-of-range", "goal: {m: [0.5]", "goal: {m: [0.7]"), &err), 1);
+  EXPECT_EQ(RunPlanOffline(WriteVariant("too-bent", "goal: {m: [0.5]", "goal: {m: [0.351]"), &err),
+            1);
+  EXPECT_NE(err.find("deformctl: error: goal its equilibrium is beyond the elastic limit"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(
+      RunPlanOffline(WriteVariant("out-of-range", "goal: {m: [0.5]", "goal: {m: [0.7]"), &err), 1);
   EXPECT_EQ(err, "deformctl: error: goal constraint 'd' = 0.7 m is beyond its range [0.35, 0.5]\n");
   EXPECT_EQ(RunPlanOffline(WriteVariant("misspelt2", "walk_steps: 20", "walk_stepz: 20"), &err), 1);
   EXPECT_NE(err.find("field 'planner.walk_stepz': unknown field"), std::string::npos) << err;

@@ -2,13 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include <iostream>
 #include <cstdlib>
+#include <iostream>
 #include <memory>
 
 #include "box_world.h"
-#include "deformd/planner/library/library_file.h"
 #include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/validation/path_validator.h"
 #include "u_hole_world.h"
@@ -118,7 +118,8 @@ TEST(RoadmapPlannerTest, HeldRigidAtTheStartDeformationFindsNoPathWithTheSameBud
   const PlanResult result = planner.Plan(q, world);
   EXPECT_EQ(result.status, PlanStatus::kNoPath) << result.message;
   EXPECT_GE(result.stats.collision_checks, q.budget.max_collision_checks);
-  for (const auto& n : planner.nodes()) EXPECT_EQ(n.deformation, planner.nodes().front().deformation);
+  for (const auto& n : planner.nodes())
+    EXPECT_EQ(n.deformation, planner.nodes().front().deformation);
 }
 
 TEST(RoadmapPlannerTest, SameSeedSameAnswer) {
@@ -140,7 +141,8 @@ Eigen::Vector3d PointOnFirstMotion(const PlannedPath& path) {
   const ElasticModel& model = PlateLibrary().model();
   for (const auto& seg : path.segments) {
     if (seg.kind != PathSegment::Kind::kRigid) continue;
-    if ((seg.states.back().X_WO.translation() - seg.states.front().X_WO.translation()).norm() < 0.03) {
+    if ((seg.states.back().X_WO.translation() - seg.states.front().X_WO.translation()).norm() <
+        0.03) {
       continue;
     }
     const Pose X = InterpolatePlacement(seg.states.front().X_WO, seg.states.back().X_WO, 0.5);
@@ -149,7 +151,15 @@ Eigen::Vector3d PointOnFirstMotion(const PlannedPath& path) {
     for (const auto& q : shape.samples) {
       if (q.x() - std::abs(q.y()) > far.x() - std::abs(far.y())) far = q;
     }
-    return X * far;
+    // The obstacle goes across the path, not onto the query's start or goal.
+    const Eigen::Vector3d p = X * far;
+    const BoxWorld obstacle(
+        {Box3(p - Eigen::Vector3d::Constant(0.01), p + Eigen::Vector3d::Constant(0.01))},
+        kResolution);
+    const bool on_an_end =
+        obstacle.InCollision(0, model.ComputeShape(path.front().x), path.front().X_WO) ||
+        obstacle.InCollision(0, model.ComputeShape(path.back().x), path.back().X_WO);
+    if (!on_an_end) return p;
   }
   return Eigen::Vector3d::Zero();
 }
@@ -176,9 +186,9 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   std::size_t changed_nodes = 0, changed_edges = 0;
   const double reach = s.planner.cells().cell_size() * std::sqrt(3.0) + s.planner.check_step();
   const BoxWorld only_obstacle({obstacle}, kResolution);
-  const BoxWorld near_obstacle(
-      {Box3(obstacle.min() - Eigen::Vector3d::Constant(reach), obstacle.max() + Eigen::Vector3d::Constant(reach))},
-      kResolution);
+  const BoxWorld near_obstacle({Box3(obstacle.min() - Eigen::Vector3d::Constant(reach),
+                                     obstacle.max() + Eigen::Vector3d::Constant(reach))},
+                               kResolution);
   for (std::size_t i = 0; i < nodes; ++i) {
     const auto& n = s.planner.nodes()[i];
     const auto& d = s.planner.deformations().at(n.deformation);
@@ -268,6 +278,11 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   ASSERT_TRUE(b.solved());
   EXPECT_EQ(a.stats.collision_checks, b.stats.collision_checks);
   EXPECT_DOUBLE_EQ(a.path.length, b.path.length);
+  // The loaded roadmap's free edges name library deformation paths this process never walked:
+  // the path it returns still carries their states and passes the validator.
+  for (const PathSegment& seg : a.path.segments) EXPECT_GE(seg.states.size(), 2u);
+  const ValidationReport report = Validate(a, same);
+  EXPECT_TRUE(report.valid) << report.reason;
 
   // A flipped byte is refused by the checksum, a cut file as truncated.
   std::string bytes = ReadWholeFile(path);
@@ -277,7 +292,8 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
     RoadmapPlanner::Load(path + ".bad", PlateLibrary(), UHoleBounds(), UHoleOptions());
     FAIL() << "a corrupt roadmap loaded";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("corrupt (checksum mismatch)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("corrupt (checksum mismatch)"), std::string::npos)
+        << e.what();
   }
   WriteFileAtomically(path + ".cut", ReadWholeFile(path).substr(0, 100));
   try {
@@ -304,12 +320,16 @@ TEST(RoadmapPlannerTest, TrajectoryKeepsTheLimitsAndTheGraspFrames) {
     const double dt = samples[i].t - samples[i - 1].t;
     ASSERT_GT(dt, 0.0);
     EXPECT_LE(std::abs(samples[i].m[0] - samples[i - 1].m[0]) / dt, 0.05 * 1.0001);
-    const Eigen::Vector3d v = (samples[i].X_WO.translation() - samples[i - 1].X_WO.translation()) / dt;
+    const Eigen::Vector3d v =
+        (samples[i].X_WO.translation() - samples[i - 1].X_WO.translation()) / dt;
     for (int k = 0; k < 3; ++k) EXPECT_LE(std::abs(v[k]), limits.placement_velocity[k] * 1.0001);
     const GraspFrames g = model.ComputeGraspFrames(samples[i].m);
     EXPECT_TRUE(samples[i].X_WA2.isApprox(samples[i].X_WO * g.X_OA2));
     EXPECT_TRUE(samples[i].X_WA1.isApprox(samples[i].X_WO * g.X_OA1));
-    EXPECT_EQ(samples[i].p_WS.size(), s.result.path.front().x.size() > 0 ? model.ComputeShape(s.result.path.front().x).samples.size() : 0u);
+    EXPECT_EQ(samples[i].p_WS.size(),
+              s.result.path.front().x.size() > 0
+                  ? model.ComputeShape(s.result.path.front().x).samples.size()
+                  : 0u);
   }
   MotionLimits bad = limits;
   bad.m_velocity[0] = 0.0;
