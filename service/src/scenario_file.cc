@@ -1,5 +1,7 @@
 #include "deformd/service/scenario_file.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -7,8 +9,6 @@
 #include <stdexcept>
 #include <utility>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/service/object_file.h"
@@ -73,7 +73,8 @@ class Fields {
     const YAML::Node n = Get(key);
     if (!n.IsSequence()) Fail(Name(key), "expected a list of numbers");
     if (size >= 0 && static_cast<int>(n.size()) != size) {
-      Fail(Name(key), "expected " + std::to_string(size) + " value(s), got " + std::to_string(n.size()));
+      Fail(Name(key),
+           "expected " + std::to_string(size) + " value(s), got " + std::to_string(n.size()));
     }
     Eigen::VectorXd v(static_cast<Eigen::Index>(n.size()));
     for (std::size_t i = 0; i < n.size(); ++i) {
@@ -120,9 +121,15 @@ Pose ReadPose(Fields& f) {
   return planner::PoseFromXyzRpy(f.Vector3("xyz"), f.Vector3("rpy", Eigen::Vector3d::Zero()));
 }
 
-planner::Box3 ReadBox(Fields& f, const std::string& what) {
+// `may_be_a_point`: the box may have max == min (the single placement of an object fixed to a
+// base, §5.3); it never has max < min.
+planner::Box3 ReadBox(Fields& f, const std::string& what, bool may_be_a_point = false) {
   const Eigen::Vector3d lo = f.Vector3("min"), hi = f.Vector3("max");
-  if ((hi.array() <= lo.array()).any()) f.Fail(f.Name(what), "every max must exceed its min");
+  if (may_be_a_point) {
+    if ((hi.array() < lo.array()).any()) f.Fail(f.Name(what), "a max is below its min");
+  } else if ((hi.array() <= lo.array()).any()) {
+    f.Fail(f.Name(what), "every max must exceed its min");
+  }
   return planner::Box3(lo, hi);
 }
 
@@ -141,7 +148,8 @@ Scenario LoadScenario(const std::string& path) {
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
-    throw std::runtime_error("scenario " + path + ": cannot be read (missing file or no permission)");
+    throw std::runtime_error("scenario " + path +
+                             ": cannot be read (missing file or no permission)");
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("scenario " + path + ": not valid YAML: " + e.what());
   }
@@ -183,7 +191,8 @@ Scenario LoadScenario(const std::string& path) {
           box.X_WB.translation() = aabb.center();
         } else {
           box.size = b.Vector3("size");
-          if ((box.size.array() <= 0.0).any()) b.Fail(b.Name("size"), "every size must be positive");
+          if ((box.size.array() <= 0.0).any())
+            b.Fail(b.Name("size"), "every size must be positive");
           box.X_WB = ReadPose(b);
         }
         b.Done();
@@ -199,7 +208,8 @@ Scenario LoadScenario(const std::string& path) {
         const double scale = m.Positive("scale", 1.0);
         perception::MeshObstacle mesh;
         try {
-          mesh.mesh = std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
+          mesh.mesh =
+              std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
         } catch (const std::exception& e) {
           m.Fail(m.Name("file"), e.what());
         }
@@ -219,7 +229,7 @@ Scenario LoadScenario(const std::string& path) {
     Fields p = top.Map("placements");
     {
       Fields o = p.Map("origin");
-      s.bounds.origin = ReadBox(o, "placements.origin");
+      s.bounds.origin = ReadBox(o, "placements.origin", /*may_be_a_point=*/true);
       o.Done();
     }
     s.bounds.rpy_min = p.Vector3("rpy_min", Eigen::Vector3d::Zero());
@@ -234,7 +244,8 @@ Scenario LoadScenario(const std::string& path) {
   if (top.Has("planner")) {
     Fields p = top.Map("planner");
     planner::RoadmapOptions& r = s.roadmap;
-    r.placements_per_deformation = p.Count("placements_per_deformation", r.placements_per_deformation, 1);
+    r.placements_per_deformation =
+        p.Count("placements_per_deformation", r.placements_per_deformation, 1);
     r.neighbors = p.Count("neighbors", r.neighbors, 1);
     r.enhancement_nodes = p.Count("enhancement_nodes", r.enhancement_nodes, 0);
     r.walk_reflections = p.Count("walk_reflections", r.walk_reflections, 0);
@@ -250,7 +261,8 @@ Scenario LoadScenario(const std::string& path) {
     Fields l = top.Map("library");
     s.library.samples = l.Count("samples", s.library.samples, 1);
     s.library.neighbors = l.Count("neighbors", s.library.neighbors, 1);
-    s.library.max_step_displacement = l.Positive("max_step_displacement", s.library.max_step_displacement);
+    s.library.max_step_displacement =
+        l.Positive("max_step_displacement", s.library.max_step_displacement);
     s.library.seed = static_cast<std::uint64_t>(l.Count("seed", 1, 0));
     l.Done();
   }
@@ -267,14 +279,16 @@ Scenario LoadScenario(const std::string& path) {
     Fields l = top.Map("limits");
     if (l.Has("m_velocity")) s.limits.m_velocity = l.Numbers("m_velocity", nm);
     if (l.Has("m_acceleration")) s.limits.m_acceleration = l.Numbers("m_acceleration", nm);
-    if (l.Has("placement_velocity")) s.limits.placement_velocity = l.Numbers("placement_velocity", 6);
+    if (l.Has("placement_velocity"))
+      s.limits.placement_velocity = l.Numbers("placement_velocity", 6);
     if (l.Has("placement_acceleration")) {
       s.limits.placement_acceleration = l.Numbers("placement_acceleration", 6);
     }
     s.sample_rate_hz = l.Positive("sample_rate_hz", s.sample_rate_hz);
     l.Done();
     for (const Eigen::VectorXd* v : {&s.limits.m_velocity, &s.limits.m_acceleration}) {
-      if ((v->array() <= 0.0).any()) l.Fail("limits", "every velocity and acceleration limit must be positive");
+      if ((v->array() <= 0.0).any())
+        l.Fail("limits", "every velocity and acceleration limit must be positive");
     }
     if ((s.limits.placement_velocity.array() <= 0.0).any() ||
         (s.limits.placement_acceleration.array() <= 0.0).any()) {

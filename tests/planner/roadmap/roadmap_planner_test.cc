@@ -11,6 +11,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/validation/path_validator.h"
+#include "snap_through_model.h"
 #include "u_hole_world.h"
 
 namespace deformd::planner {
@@ -260,6 +261,35 @@ TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
   q.start_m.resize(2);
   r = planner.Plan(q, world);
   EXPECT_EQ(r.message, "start has 2 constraint values; the bezier_plate takes 1");
+}
+
+TEST(RoadmapPlannerTest, RefusesAnUnstableStartWithItsOwnMessage) {
+  // Below m = 0.5 the straight state of this model is an equilibrium but not a minimum: the
+  // library keeps only m > 0.5, and a start at m = 0.4 solved warm from the nearest (straight)
+  // deformation lands on the unstable straight state.
+  auto model = std::make_shared<const testing::SnapThroughModel>();
+  LibraryBuildOptions options;
+  options.samples = 8;
+  options.neighbors = 2;
+  const DeformationLibrary library = BuildLibrary(model, options);
+  ASSERT_GT(library.num_deformations(), 0u);
+  for (const Deformation& d : library.deformations()) ASSERT_GT(d.m[0], 0.5);
+  PlacementBounds bounds;
+  bounds.workspace = Box3(Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1));
+  bounds.origin = Box3(Eigen::Vector3d(-0.5, -0.5, -0.5), Eigen::Vector3d(0.5, 0.5, 0.5));
+  const BoxWorld empty({}, kResolution);
+  RoadmapPlanner planner(library, bounds, RoadmapOptions{}, kResolution, 1);
+  PlanQuery q;
+  q.start_m = Eigen::VectorXd::Constant(1, 0.4);
+  q.goal_m = Eigen::VectorXd::Constant(1, 0.8);
+  q.goal_X_WO.translation().x() = 0.2;
+  PlanResult r = planner.Plan(q, empty);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.message, "start its equilibrium is unstable (the Hessian is not positive definite)");
+  std::swap(q.start_m, q.goal_m);
+  r = planner.Plan(q, empty);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.message, "goal its equilibrium is unstable (the Hessian is not positive definite)");
 }
 
 TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
