@@ -1,7 +1,5 @@
 #include "deformd/service/scenario_file.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -9,6 +7,8 @@
 #include <stdexcept>
 #include <utility>
 #include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/service/object_file.h"
@@ -73,8 +73,7 @@ class Fields {
     const YAML::Node n = Get(key);
     if (!n.IsSequence()) Fail(Name(key), "expected a list of numbers");
     if (size >= 0 && static_cast<int>(n.size()) != size) {
-      Fail(Name(key),
-           "expected " + std::to_string(size) + " value(s), got " + std::to_string(n.size()));
+      Fail(Name(key), "expected " + std::to_string(size) + " value(s), got " + std::to_string(n.size()));
     }
     Eigen::VectorXd v(static_cast<Eigen::Index>(n.size()));
     for (std::size_t i = 0; i < n.size(); ++i) {
@@ -148,8 +147,7 @@ Scenario LoadScenario(const std::string& path) {
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
-    throw std::runtime_error("scenario " + path +
-                             ": cannot be read (missing file or no permission)");
+    throw std::runtime_error("scenario " + path + ": cannot be read (missing file or no permission)");
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("scenario " + path + ": not valid YAML: " + e.what());
   }
@@ -191,8 +189,7 @@ Scenario LoadScenario(const std::string& path) {
           box.X_WB.translation() = aabb.center();
         } else {
           box.size = b.Vector3("size");
-          if ((box.size.array() <= 0.0).any())
-            b.Fail(b.Name("size"), "every size must be positive");
+          if ((box.size.array() <= 0.0).any()) b.Fail(b.Name("size"), "every size must be positive");
           box.X_WB = ReadPose(b);
         }
         b.Done();
@@ -208,8 +205,7 @@ Scenario LoadScenario(const std::string& path) {
         const double scale = m.Positive("scale", 1.0);
         perception::MeshObstacle mesh;
         try {
-          mesh.mesh =
-              std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
+          mesh.mesh = std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
         } catch (const std::exception& e) {
           m.Fail(m.Name("file"), e.what());
         }
@@ -244,8 +240,7 @@ Scenario LoadScenario(const std::string& path) {
   if (top.Has("planner")) {
     Fields p = top.Map("planner");
     planner::RoadmapOptions& r = s.roadmap;
-    r.placements_per_deformation =
-        p.Count("placements_per_deformation", r.placements_per_deformation, 1);
+    r.placements_per_deformation = p.Count("placements_per_deformation", r.placements_per_deformation, 1);
     r.neighbors = p.Count("neighbors", r.neighbors, 1);
     r.enhancement_nodes = p.Count("enhancement_nodes", r.enhancement_nodes, 0);
     r.walk_reflections = p.Count("walk_reflections", r.walk_reflections, 0);
@@ -261,8 +256,7 @@ Scenario LoadScenario(const std::string& path) {
     Fields l = top.Map("library");
     s.library.samples = l.Count("samples", s.library.samples, 1);
     s.library.neighbors = l.Count("neighbors", s.library.neighbors, 1);
-    s.library.max_step_displacement =
-        l.Positive("max_step_displacement", s.library.max_step_displacement);
+    s.library.max_step_displacement = l.Positive("max_step_displacement", s.library.max_step_displacement);
     s.library.seed = static_cast<std::uint64_t>(l.Count("seed", 1, 0));
     l.Done();
   }
@@ -279,16 +273,14 @@ Scenario LoadScenario(const std::string& path) {
     Fields l = top.Map("limits");
     if (l.Has("m_velocity")) s.limits.m_velocity = l.Numbers("m_velocity", nm);
     if (l.Has("m_acceleration")) s.limits.m_acceleration = l.Numbers("m_acceleration", nm);
-    if (l.Has("placement_velocity"))
-      s.limits.placement_velocity = l.Numbers("placement_velocity", 6);
+    if (l.Has("placement_velocity")) s.limits.placement_velocity = l.Numbers("placement_velocity", 6);
     if (l.Has("placement_acceleration")) {
       s.limits.placement_acceleration = l.Numbers("placement_acceleration", 6);
     }
     s.sample_rate_hz = l.Positive("sample_rate_hz", s.sample_rate_hz);
     l.Done();
     for (const Eigen::VectorXd* v : {&s.limits.m_velocity, &s.limits.m_acceleration}) {
-      if ((v->array() <= 0.0).any())
-        l.Fail("limits", "every velocity and acceleration limit must be positive");
+      if ((v->array() <= 0.0).any()) l.Fail("limits", "every velocity and acceleration limit must be positive");
     }
     if ((s.limits.placement_velocity.array() <= 0.0).any() ||
         (s.limits.placement_acceleration.array() <= 0.0).any()) {
