@@ -204,6 +204,43 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
     }
     X0 = X1;
   }
+  // Coarse to fine: the midpoint of every interval not yet checked, breadth first; the rigid part
+  // first, so a motion blocked there never walks its deformation path.
+  motion_order_.clear();
+  auto order = [&](std::size_t lo, std::size_t count) {
+    if (count == 0) return;
+    std::vector<std::pair<std::size_t, std::size_t>> intervals{{lo, lo + count - 1}};
+    for (std::size_t head = 0; head < intervals.size(); ++head) {
+      const auto [a, b] = intervals[head];
+      const std::size_t mid = a + (b - a) / 2;
+      motion_order_.push_back(mid);
+      if (mid > a) intervals.emplace_back(a, mid - 1);
+      if (mid < b) intervals.emplace_back(mid + 1, b);
+    }
+  };
+  // Checks the order up to its end; nullopt when all of it is free.
+  auto check = [&]() -> std::optional<Motion> {
+    for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
+      if (k >= limit) {
+        *verified = static_cast<std::uint32_t>(k);
+        return Motion::kPending;
+      }
+      const MotionConfig& c = motion_[motion_order_[k]];
+      const Placed placed = CheckConfiguration(c.key, *c.shape, c.X_WO, checker);
+      if (placed == Placed::kFree) continue;
+      if (placed == Placed::kOutside) {
+        *broken = true;  // the workspace does not change: this motion never becomes free.
+      } else {
+        *cells = CellsOf(*c.shape, c.X_WO);
+      }
+      return Motion::kBlocked;
+    }
+    *verified = static_cast<std::uint32_t>(motion_order_.size());
+    return std::nullopt;
+  };
+  const std::size_t rigid = motion_.size();
+  order(0, rigid - (path < 0 && to_checked ? 1 : 0));
+  if (const std::optional<Motion> m = check()) return *m;
   // ... then the deformation path at the goal placement.
   if (path >= 0) {
     const auto p = static_cast<std::uint32_t>(path);
@@ -218,34 +255,8 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
       const std::size_t i = forward ? k : n - 1 - k;
       motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
     }
-  }
-  // Coarse to fine: the midpoint of every interval not yet checked, breadth first.
-  const std::size_t n = motion_.size() - (to_checked && !motion_.empty() ? 1 : 0);
-  motion_order_.clear();
-  if (n > 0) {
-    std::vector<std::pair<std::size_t, std::size_t>> intervals{{0, n - 1}};
-    for (std::size_t head = 0; head < intervals.size(); ++head) {
-      const auto [lo, hi] = intervals[head];
-      const std::size_t mid = lo + (hi - lo) / 2;
-      motion_order_.push_back(mid);
-      if (mid > lo) intervals.emplace_back(lo, mid - 1);
-      if (mid < hi) intervals.emplace_back(mid + 1, hi);
-    }
-  }
-  for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
-    if (k >= limit) {
-      *verified = static_cast<std::uint32_t>(k);
-      return Motion::kPending;
-    }
-    const MotionConfig& c = motion_[motion_order_[k]];
-    const Placed placed = CheckConfiguration(c.key, *c.shape, c.X_WO, checker);
-    if (placed == Placed::kFree) continue;
-    if (placed == Placed::kOutside) {
-      *broken = true;  // the workspace does not change: this motion never becomes free.
-    } else {
-      *cells = CellsOf(*c.shape, c.X_WO);
-    }
-    return Motion::kBlocked;
+    order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
+    if (const std::optional<Motion> m = check()) return *m;
   }
   swept_->Discard();
   for (const MotionConfig& c : motion_) AppendCells(*c.shape, c.X_WO, swept_.get());
