@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <random>
 
 #include "deformd/planner/roadmap/cell_index.h"
@@ -44,6 +46,35 @@ TEST(CellIndexTest, ItemsTouchingReturnsExactlyTheItemsWithAnOverlappingCell) {
   index.Clear(3);
   EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}).empty());
   EXPECT_THROW(CellIndex(0.0), std::invalid_argument);
+}
+
+TEST(CellCollectorTest, GathersEachCellOnceInsideAndOutsideItsGrid) {
+  CellIndex index(0.1);
+  CellCollector collector(index, Box3(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(1.0, 1.0, 1.0)));
+  // Overlapping boxes, one of them reaching past the grid (its cells are kept too).
+  const std::vector<Box3> boxes = {
+      Box3(Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Vector3d(0.25, 0.15, 0.15)),
+      Box3(Eigen::Vector3d(0.15, 0.05, 0.05), Eigen::Vector3d(0.35, 0.15, 0.15)),
+      Box3(Eigen::Vector3d(0.95, 0.95, 0.95), Eigen::Vector3d(1.45, 0.95, 0.95))};
+  std::vector<CellKey> expected;
+  for (const Box3& b : boxes) {
+    collector.Add(b);
+    index.CellsOfBox(b, &expected);
+  }
+  std::sort(expected.begin(), expected.end());
+  expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
+  std::vector<CellKey> got = collector.Take();
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, expected);
+  // A fresh start after Take: the same box again gives its cells again.
+  collector.Add(boxes[0]);
+  std::vector<CellKey> again;
+  index.CellsOfBox(boxes[0], &again);
+  std::vector<CellKey> second = collector.Take();
+  std::sort(second.begin(), second.end());
+  std::sort(again.begin(), again.end());
+  EXPECT_EQ(second, again);
+  EXPECT_TRUE(collector.empty());
 }
 
 }  // namespace
