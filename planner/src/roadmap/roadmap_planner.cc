@@ -524,7 +524,7 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // not known to be blocked.
 
 std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint32_t start,
-                                                                       std::uint32_t goal) const {
+                                                                       std::uint32_t goal) {
   // A* on the length: d_r to the goal is a consistent bound (d_r is a metric and every edge is at
   // least the d_r between its ends), and the changes of deformation only grow along a path, so
   // (changes, length + bound) never decreases along an edge and the first pop of the goal is best.
@@ -532,11 +532,16 @@ std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint
   const Cost kInf{std::numeric_limits<int>::max(), 0.0};
   std::vector<Cost> best(nodes_.size(), kInf);
   std::vector<std::uint32_t> via_edge(nodes_.size(), std::numeric_limits<std::uint32_t>::max());
-  std::vector<double> bound(nodes_.size(), -1.0);
+  // The bounds to one goal are kept across the searches of a query (nodes only get added).
+  if (bound_goal_ != goal) {
+    bound_goal_ = goal;
+    bound_.clear();
+  }
+  bound_.resize(nodes_.size(), -1.0);
   const Pose& X_goal = nodes_[goal].X_WO;
   auto to_goal = [&](std::uint32_t n) {
-    if (bound[n] < 0.0) bound[n] = PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
-    return bound[n];
+    if (bound_[n] < 0.0) bound_[n] = PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
+    return bound_[n];
   };
   using Entry = std::tuple<int, double, double, std::uint32_t>;  // changes, f, length, node.
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;

@@ -219,7 +219,7 @@ class RoadmapPlanner {
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
   bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
   std::optional<std::vector<std::uint32_t>> ShortestPath(std::uint32_t start,
-                                                         std::uint32_t goal) const;
+                                                         std::uint32_t goal);
   PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
                         const CollisionChecker& checker);
   Pose SamplePlacement();
@@ -258,6 +258,8 @@ class RoadmapPlanner {
     int change = 0;
   };
   std::vector<std::vector<Adjacent>> adjacent_;
+  std::vector<double> bound_;  // ShortestPath's d_r from each node to node bound_goal_.
+  std::uint32_t bound_goal_ = std::numeric_limits<std::uint32_t>::max();
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
