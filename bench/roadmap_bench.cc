@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "deformd/perception/collision_checker.h"
 #include "deformd/service/scenario_file.h"
@@ -110,12 +111,15 @@ void BM_Replan(benchmark::State& state, const std::string& name) {
   }
 }
 
-void Register(const std::string& name) {
-  for (auto* b : {benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name),
-                  benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name),
-                  benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name)}) {
+// `cold`: also time the library built from nothing (minutes for the pipe: its cold figure is its
+// library's build time, from deformctl precompute, plus its warm one).
+void Register(const std::string& name, bool cold = true) {
+  std::vector<benchmark::internal::Benchmark*> runs;
+  if (cold) runs.push_back(benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name));
+  runs.push_back(benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name));
+  runs.push_back(benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name));
+  for (auto* b : runs)
     b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-  }
 }
 
 }  // namespace
@@ -125,6 +129,7 @@ int main(int argc, char** argv) {
   deformd::service::Register("plate-u-hole");
   deformd::service::Register("plate-hinges");
   deformd::service::Register("ship-box");
+  deformd::service::Register("pipe-base", /*cold=*/false);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
