@@ -30,6 +30,7 @@ add_library(deformd_service
   src/trajectory_capture.cc
   src/trajectory_stream.cc
   src/trajectory_streamer.cc
+  src/yaml_fields.cc
 )
 add_library(deformd::service ALIAS deformd_service)
 target_include_directories(deformd_service PUBLIC
