@@ -545,7 +545,11 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
         Progress(name, std::string(o.planner) + " run " + std::to_string(i + 1) + "/" +
                            std::to_string(args.ompl_seeds) + " (budget " +
                            Fixed(args.ompl_seconds, 0) + " s)");
-        o.r = RunOmplBaseline(kind, problem, args.ompl_seconds);
+        try {
+          o.r = RunOmplBaseline(kind, problem, args.ompl_seconds);
+        } catch (const std::exception& e) {  // the deformd rows stand; this run is a failure.
+          o.r.status = std::string("not run: ") + e.what();
+        }
         Progress(name, "  " + o.r.status + " in " + Time(o.r.seconds, 0) + ", " +
                            std::to_string(o.r.validity_checks) + " validity checks, " +
                            std::to_string(o.r.equilibria) + " equilibria, " +
