@@ -113,7 +113,7 @@ std::string Time(double seconds, double budget) {
   return Fixed(seconds / 3600.0, 2) + " h";
 }
 std::string Ratio(double num, double den) {
-  if (std::isnan(num) || std::isnan(den) || den <= 0.0) return "—";
+  if (std::isnan(num) || std::isnan(den) || den <= 0.0 || !std::isfinite(den)) return "—";
   if (!std::isfinite(num)) return "> " + Fixed(num, 0);
   const double r = num / den;
   return Fixed(r, r < 10 ? 2 : (r < 1000 ? 1 : 0)) + "×";
