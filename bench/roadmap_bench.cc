@@ -1,6 +1,7 @@
 // The scenario benchmark of the roadmap (issue 6): per scenario and seed, the time to answer the
 // scenario's query cold (library built from nothing), warm (library loaded, a fresh map and
 // roadmap) and after a change of 1 % of the map's occupied voxels (re-plan on the kept roadmap).
+// Counters per stage: <stage>_ms, <stage>_chk (collision checks), <stage>_runs.
 // Report the median over seeds beside the paper: plate 22.7 min / 12,500 nodes, ship box
 // 4 h 12 min / 33,600 nodes, pipe 14.2 min / 200 nodes.
 #include <benchmark/benchmark.h>
@@ -8,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "deformd/perception/collision_checker.h"
 #include "deformd/service/scenario_file.h"
@@ -26,6 +28,18 @@ void Report(benchmark::State& state, const planner::PlanResult& r) {
   state.counters["edges"] = static_cast<double>(r.stats.edges);
   state.counters["checks"] = static_cast<double>(r.stats.collision_checks);
   state.counters["deformations"] = r.stats.distinct_deformations;
+  // Per stage: checks and milliseconds (query ends, growth, search, node and edge checks,
+  // shortcut).
+  const std::pair<const char*, const planner::PlanStage*> stages[] = {
+      {"ends", &r.stats.query_ends},     {"grow", &r.stats.growth},
+      {"search", &r.stats.search},       {"nodes", &r.stats.node_checks},
+      {"edgechk", &r.stats.edge_checks}, {"short", &r.stats.shortcut}};
+  for (const auto& [name, stage] : stages) {
+    state.counters[std::string(name) + "_ms"] = 1e3 * stage->seconds;
+    state.counters[std::string(name) + "_runs"] = static_cast<double>(stage->runs);
+    if (stage->checks > 0)
+      state.counters[std::string(name) + "_chk"] = static_cast<double>(stage->checks);
+  }
 }
 
 // Cold: the library from nothing, the map, a new roadmap, the query.
@@ -38,7 +52,8 @@ void BM_Cold(benchmark::State& state, const std::string& name) {
     build.jobs = 2;
     const planner::DeformationLibrary library = planner::BuildLibrary(model, build);
     const auto world = BuildScenarioWorld(s);
-    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    const perception::WorldCollisionChecker checker(world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
     Report(state, r);
@@ -53,7 +68,8 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
   for (auto _ : state) {
     const ScenarioLibrary lib = ObtainLibrary(s, cached.path);
     const auto world = BuildScenarioWorld(s);
-    const perception::WorldCollisionChecker checker(world, std::make_shared<perception::ShapeBvhCache>());
+    const perception::WorldCollisionChecker checker(world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
     Report(state, r);
@@ -95,12 +111,15 @@ void BM_Replan(benchmark::State& state, const std::string& name) {
   }
 }
 
-void Register(const std::string& name) {
-  for (auto* b : {benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name),
-                  benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name),
-                  benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name)}) {
+// `cold`: also time the library built from nothing (minutes for the pipe: its cold figure is its
+// library's build time, from deformctl precompute, plus its warm one).
+void Register(const std::string& name, bool cold = true) {
+  std::vector<benchmark::internal::Benchmark*> runs;
+  if (cold) runs.push_back(benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name));
+  runs.push_back(benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name));
+  runs.push_back(benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name));
+  for (auto* b : runs)
     b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-  }
 }
 
 }  // namespace
@@ -109,6 +128,8 @@ void Register(const std::string& name) {
 int main(int argc, char** argv) {
   deformd::service::Register("plate-u-hole");
   deformd::service::Register("plate-hinges");
+  deformd::service::Register("ship-box");
+  deformd::service::Register("pipe-base", /*cold=*/false);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

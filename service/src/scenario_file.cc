@@ -120,9 +120,15 @@ Pose ReadPose(Fields& f) {
   return planner::PoseFromXyzRpy(f.Vector3("xyz"), f.Vector3("rpy", Eigen::Vector3d::Zero()));
 }
 
-planner::Box3 ReadBox(Fields& f, const std::string& what) {
+// `may_be_a_point`: the box may have max == min (the single placement of an object fixed to a
+// base, §5.3); it never has max < min.
+planner::Box3 ReadBox(Fields& f, const std::string& what, bool may_be_a_point = false) {
   const Eigen::Vector3d lo = f.Vector3("min"), hi = f.Vector3("max");
-  if ((hi.array() <= lo.array()).any()) f.Fail(f.Name(what), "every max must exceed its min");
+  if (may_be_a_point) {
+    if ((hi.array() < lo.array()).any()) f.Fail(f.Name(what), "a max is below its min");
+  } else if ((hi.array() <= lo.array()).any()) {
+    f.Fail(f.Name(what), "every max must exceed its min");
+  }
   return planner::Box3(lo, hi);
 }
 
@@ -219,7 +225,7 @@ Scenario LoadScenario(const std::string& path) {
     Fields p = top.Map("placements");
     {
       Fields o = p.Map("origin");
-      s.bounds.origin = ReadBox(o, "placements.origin");
+      s.bounds.origin = ReadBox(o, "placements.origin", /*may_be_a_point=*/true);
       o.Done();
     }
     s.bounds.rpy_min = p.Vector3("rpy_min", Eigen::Vector3d::Zero());
