@@ -122,12 +122,12 @@ Pose ReadPose(Fields& f) {
 
 // `may_be_a_point`: the box may have max == min (the single placement of an object fixed to a
 // base, §5.3); it never has max < min.
-planner::Box3 ReadBox(Fields& f, const std::string& what, bool may_be_a_point = false) {
+planner::Box3 ReadBox(Fields& f, bool may_be_a_point = false) {
   const Eigen::Vector3d lo = f.Vector3("min"), hi = f.Vector3("max");
   if (may_be_a_point) {
-    if ((hi.array() < lo.array()).any()) f.Fail(f.Name(what), "a max is below its min");
+    if ((hi.array() < lo.array()).any()) f.Fail(f.Name("max"), "a max is below its min");
   } else if ((hi.array() <= lo.array()).any()) {
-    f.Fail(f.Name(what), "every max must exceed its min");
+    f.Fail(f.Name("max"), "every max must exceed its min");
   }
   return planner::Box3(lo, hi);
 }
@@ -183,7 +183,7 @@ Scenario LoadScenario(const std::string& path) {
         b.Text("name", "");
         perception::BoxObstacle box;
         if (b.Has("min") || b.Has("max")) {
-          const planner::Box3 aabb = ReadBox(b, "min");
+          const planner::Box3 aabb = ReadBox(b);
           box.size = aabb.sizes();
           box.X_WB = Pose::Identity();
           box.X_WB.translation() = aabb.center();
@@ -218,14 +218,14 @@ Scenario LoadScenario(const std::string& path) {
   }
   {
     Fields w = top.Map("workspace");
-    s.bounds.workspace = ReadBox(w, "workspace");
+    s.bounds.workspace = ReadBox(w);
     w.Done();
   }
   {
     Fields p = top.Map("placements");
     {
       Fields o = p.Map("origin");
-      s.bounds.origin = ReadBox(o, "placements.origin", /*may_be_a_point=*/true);
+      s.bounds.origin = ReadBox(o, /*may_be_a_point=*/true);
       o.Done();
     }
     s.bounds.rpy_min = p.Vector3("rpy_min", Eigen::Vector3d::Zero());

@@ -107,6 +107,20 @@ TEST(ScenarioTest, RefusesAWrongFieldNamingIt) {
                 "/bad-res.yaml: field 'map.resolution': must be positive, got -0.01");
 }
 
+// The pipe's fixed end holds it at one placement (§5.3): the origin box may be a single point,
+// never a box whose max is below its min.
+TEST(ScenarioTest, PipeBaseHoldsTheObjectAtTheBasesOnePlacement) {
+  const Scenario s = LoadScenario(Scenarios() + "pipe-base.yaml");
+  EXPECT_EQ(s.bounds.origin.min(), s.bounds.origin.max());
+  EXPECT_TRUE(s.start.X_WO.translation().isApprox(s.bounds.origin.min()));
+  EXPECT_TRUE(s.goal.X_WO.translation().isApprox(s.bounds.origin.min()));
+  EXPECT_EQ(s.roadmap.placements_per_deformation, 1);
+  EXPECT_EQ(Refusal(WriteVariant("origin-inverted", "origin: {min: [-0.3, -0.25, 0.0]",
+                                 "origin: {min: [-0.3, 0.3, 0.0]")),
+            "scenario " + ::testing::TempDir() +
+                "/origin-inverted.yaml: field 'placements.origin.max': a max is below its min");
+}
+
 // deformctl plan-offline on a scenario whose start or goal is refused: its own message, exit 1.
 int RunPlanOffline(const std::string& scenario, std::string* err) {
   const std::string out = ::testing::TempDir() + "/plan-offline.err";
