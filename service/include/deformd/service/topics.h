@@ -24,10 +24,13 @@ inline constexpr const char* kStatusTopic = "rt/deformd/status";
 inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
 /// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
-/// Trajectory streams: RELIABLE, VOLATILE, keep all so no chunk of a stream is overwritten.
-inline constexpr EndpointQos kTrajectoryQos{true, false, 0, false};
-/// The whole JointTrajectory, sent once per stream: as kTrajectoryQos, but written asynchronously
-/// since a long trajectory is far larger than one datagram.
+/// Trajectory streams: RELIABLE, VOLATILE, the last 4000 chunks (8 s at 500 Hz). Not KEEP_ALL: with
+/// keep-all, a matched controller that stops acknowledging fills the writer's history, and every
+/// write then blocks for Fast DDS's max_blocking_time, delaying every client's stream; with keep
+/// last, such a controller sees a gap in the sequence numbers instead, and the others see nothing.
+inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false};
+/// The whole JointTrajectory, sent once per stream: RELIABLE, VOLATILE, keep all, written
+/// asynchronously since a long trajectory is far larger than one datagram.
 inline constexpr EndpointQos kJointTrajectoryQos{true, false, 0, true};
 /// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
 inline constexpr EndpointQos kStatusQos{true, true, 1, false};
