@@ -53,6 +53,9 @@ TEST_F(TrajectoryStreamerTest, AControllerReceivesEverySampleInOrderThenTheFinal
   Client controller("", domain());
   controller.SubscribeTrajectory();
   ASSERT_TRUE(controller.WaitForTrajectoryWriters(1, kSafety));
+  // Discovery is not symmetric: the writer must have matched the controller too, or the first
+  // chunks of a VOLATILE stream go to nobody.
+  ASSERT_TRUE(streamer.WaitForSubscribers(1, kSafety));
 
   const auto start = std::chrono::system_clock::now() + milliseconds(50);
   const std::uint64_t id = streamer.NextId();
@@ -99,6 +102,9 @@ TEST_F(TrajectoryStreamerTest, StopAllEndsAStreamEarlyWithItsFinalMarker) {
   Client controller("", domain());
   controller.SubscribeTrajectory();
   ASSERT_TRUE(controller.WaitForTrajectoryWriters(1, kSafety));
+  // Discovery is not symmetric: the writer must have matched the controller too, or the first
+  // chunks of a VOLATILE stream go to nobody.
+  ASSERT_TRUE(streamer.WaitForSubscribers(1, kSafety));
 
   // 10 s long: it is still running when StopAll comes.
   streamer.Start(Request("c1", streamer.NextId(), 1000, 100.0, std::chrono::system_clock::now()));
@@ -132,7 +138,7 @@ TEST_F(TrajectoryStreamerTest, Ros2ControllersGetTheWholeJointTrajectoryOnce) {
   Reader<trajectory_msgs::msg::JointTrajectoryPubSubType> reader(topic, kJointTrajectoryQos, 8,
                                                                  QueueOverflow::kRefuseNew);
   ASSERT_TRUE(reader.WaitForWriters(1, kSafety));
-  ASSERT_TRUE(streamer.WaitForSubscribers(0, kSafety));
+  ASSERT_TRUE(streamer.WaitForJointTrajectorySubscribers(1, kSafety));
 
   const auto start = std::chrono::system_clock::now() + milliseconds(20);
   streamer.Start(Request("c1", streamer.NextId(), 30, 100.0, start));

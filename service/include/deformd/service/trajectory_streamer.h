@@ -79,6 +79,8 @@ class TrajectoryStreamer {
   /// Waits until `n` subscribers of rt/deformd/trajectory are matched (tests, benchmarks, tools
   /// that must not stream into the void). @return false when fewer appeared within `timeout`.
   bool WaitForSubscribers(int n, std::chrono::milliseconds timeout) const;
+  /// The same for subscribers of rt/deformd/joint_trajectory.
+  bool WaitForJointTrajectorySubscribers(int n, std::chrono::milliseconds timeout) const;
 
  private:
   struct Impl;
