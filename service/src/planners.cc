@@ -5,7 +5,6 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <optional>
 #include <ostream>
@@ -17,6 +16,7 @@
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/service/topics.h"
@@ -98,19 +98,6 @@ planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size
       << " deformations, " << library.num_edges() << " edges) in " << SecondsSince(t0)
       << " s and saved to " << o.library << std::endl;
   return library;
-}
-
-// Writes `bytes` to `path` through a temporary file and a rename, so a crash leaves no half file.
-void WriteFileSafely(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out.flush()) throw std::runtime_error("cannot write " + tmp);
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
 }
 
 // The request field a planner refusal of the start or goal is about: the pose when the object
@@ -375,8 +362,8 @@ void Planners::SaveRoadmaps(std::ostream& log) {
     if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
     try {
       object->roadmap->Save(object->config.roadmap);
-      WriteFileSafely(object->config.roadmap + ".bt",
-                      perception::EncodeOctomapBtFile(*object->world->map()));
+      planner::WriteFileAtomically(object->config.roadmap + ".bt",
+                                   perception::EncodeOctomapBtFile(*object->world->map()));
       log << "deformd: object '" << object->config.id << "': roadmap saved to "
           << object->config.roadmap << " (" << object->roadmap->num_nodes() << " nodes, "
           << object->roadmap->num_edges() << " edges, map version " << object->world->version()

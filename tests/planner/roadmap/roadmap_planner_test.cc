@@ -308,7 +308,8 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   ASSERT_TRUE(b.solved());
   EXPECT_EQ(a.stats.collision_checks, b.stats.collision_checks);
   EXPECT_DOUBLE_EQ(a.path.length, b.path.length);
-  // Deformation paths are prepared lazily: the loaded roadmap's path must carry every state too.
+  // The loaded roadmap's free edges name library deformation paths this process never walked:
+  // its path must still carry every state, time the same, and pass the validator.
   ASSERT_EQ(a.path.segments.size(), b.path.segments.size());
   for (std::size_t i = 0; i < a.path.segments.size(); ++i) {
     EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size()) << "segment " << i;
@@ -317,8 +318,6 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   limits.m_velocity = Eigen::VectorXd::Constant(1, 0.05);
   limits.m_acceleration = Eigen::VectorXd::Constant(1, 0.1);
   EXPECT_DOUBLE_EQ(PathDuration(a.path, limits), PathDuration(b.path, limits));
-  // The loaded roadmap's free edges name library deformation paths this process never walked:
-  // the path it returns still carries their states and passes the validator.
   for (const PathSegment& seg : a.path.segments) EXPECT_GE(seg.states.size(), 2u);
   const ValidationReport report = Validate(a, same);
   EXPECT_TRUE(report.valid) << report.reason;
