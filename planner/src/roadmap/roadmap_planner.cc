@@ -20,6 +20,15 @@
 #include "deformd/planner/roadmap/placement.h"
 
 namespace deformd::planner {
+namespace {
+
+// Plates sample their surface at the mesh's own vertices: then one of the two point sets says all.
+bool SamplesAreVertices(const Shape& shape) {
+  return shape.samples.size() == shape.vertices.size() &&
+         std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
+}
+
+}  // namespace
 
 const char* ToString(PlanStatus status) {
   switch (status) {
@@ -132,8 +141,10 @@ RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, con
   for (const auto& p : shape.vertices) {
     if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
   }
-  for (const auto& p : shape.samples) {
-    if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+  if (!SamplesAreVertices(shape)) {
+    for (const auto& p : shape.samples) {
+      if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+    }
   }
   return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
 }
@@ -154,10 +165,7 @@ void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO, CellColle
     }
   }
   // Samples that are the mesh's vertices (plates) lie in the triangles' boxes already.
-  const bool samples_are_vertices =
-      !shape.triangles.empty() && shape.samples.size() == shape.vertices.size() &&
-      std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
-  if (samples_are_vertices) return;
+  if (!shape.triangles.empty() && SamplesAreVertices(shape)) return;
   for (const auto& s : shape.samples) {
     const Eigen::Vector3d w = X_WO * s;
     cells->Add(Box3(w - margin, w + margin));
