@@ -48,3 +48,9 @@ add_subdirectory(tests)
 if(DEFORMD_BUILD_BENCH AND NOT DEFORMD_UNIT_ONLY)
   add_subdirectory(bench)
 endif()
+
+# `cmake --build build --target deformd_tests`: every program ctest runs, nothing else (CI builds
+# this; `all` adds the benchmarks).
+get_property(deformd_test_programs GLOBAL PROPERTY DEFORMD_TEST_PROGRAMS)
+add_custom_target(deformd_tests)
+add_dependencies(deformd_tests ${deformd_test_programs})

@@ -16,6 +16,7 @@ target_link_libraries(scenario_bench PRIVATE deformd::service deformd::perceptio
   nlohmann_json::nlohmann_json)
 target_compile_definitions(scenario_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 deformd_target_defaults(scenario_bench)
+deformd_test_program(scenario_bench)  # Its --help and a smoke run are tests.
 add_test(NAME scenario_bench_help COMMAND scenario_bench --help)
 set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT 30)
 # One scenario end to end with tiny settings (a few seconds): every table is printed. Not a timing.

@@ -1,5 +1,7 @@
 # Settings every deformd target shares: warnings as errors for our own code, optional sanitizers.
 
+include(GoogleTest)
+
 function(deformd_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
   if(DEFORMD_SANITIZE)
@@ -18,18 +20,29 @@ function(deformd_library target)
   endif()
 endfunction()
 
+# deformd_test_program(target ...): programs that ctest runs (test executables and what they
+# start), built by the `deformd_tests` target: what CI builds, rather than every benchmark.
+function(deformd_test_program)
+  set_property(GLOBAL APPEND PROPERTY DEFORMD_TEST_PROGRAMS ${ARGN})
+endfunction()
+
 # deformd_add_test(NAME name SOURCES a.cc ... LIBS lib ... LABELS unit|integration [TIMEOUT s]
-#                  [PROFILES udp_loopback shm])
+#                  [PROFILES udp_loopback shm] [EACH_TEST] [FIXTURES fixture ...])
 # With PROFILES, the test runs once per Fast DDS profile of deploy/fastdds/ (ctest names
 # name_udp_loopback, name_shm), with FASTRTPS_DEFAULT_PROFILES_FILE naming that profile.
+# EACH_TEST: every gtest TEST is its own ctest entry (name[_profile].Suite.Test, found when ctest
+# starts), so that ctest -j runs them side by side and times each alone; each must then use its
+# own DDS domain id. FIXTURES: ctest fixtures the tests require (FIXTURES_REQUIRED).
 function(deformd_add_test)
-  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES" ${ARGN})
+  cmake_parse_arguments(T "EACH_TEST" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES;FIXTURES"
+                        ${ARGN})
   # The sanitizer build (DEFORMD_UNIT_ONLY) runs only unit tests: don't spend CI time compiling others.
   if(DEFORMD_UNIT_ONLY AND NOT "unit" IN_LIST T_LABELS)
     return()
   endif()
   add_executable(${T_NAME} ${T_SOURCES})
   deformd_target_defaults(${T_NAME})
+  deformd_test_program(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${T_NAME} PRIVATE
     DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -37,18 +50,35 @@ function(deformd_add_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  set(variants "")
+  set(environments "")
   if(T_PROFILES)
     foreach(profile IN LISTS T_PROFILES)
       set(file ${PROJECT_SOURCE_DIR}/deploy/fastdds/${profile}.xml)
       if(NOT EXISTS ${file})
         message(FATAL_ERROR "deformd_add_test(${T_NAME}): no Fast DDS profile ${file}")
       endif()
-      add_test(NAME ${T_NAME}_${profile} COMMAND ${T_NAME})
-      set_tests_properties(${T_NAME}_${profile} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-        ENVIRONMENT "FASTRTPS_DEFAULT_PROFILES_FILE=${file}")
+      list(APPEND variants ${T_NAME}_${profile})
+      list(APPEND environments "FASTRTPS_DEFAULT_PROFILES_FILE=${file}")
     endforeach()
   else()
-    add_test(NAME ${T_NAME} COMMAND ${T_NAME})
-    set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+    set(variants ${T_NAME})
+    set(environments "")
   endif()
+  foreach(variant environment IN ZIP_LISTS variants environments)
+    set(properties LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+    if(environment)
+      list(APPEND properties ENVIRONMENT "${environment}")
+    endif()
+    if(T_FIXTURES)
+      list(APPEND properties FIXTURES_REQUIRED "${T_FIXTURES}")
+    endif()
+    if(T_EACH_TEST)
+      gtest_discover_tests(${T_NAME} TEST_PREFIX "${variant}." DISCOVERY_MODE PRE_TEST
+        DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+    else()
+      add_test(NAME ${variant} COMMAND ${T_NAME})
+      set_tests_properties(${variant} PROPERTIES ${properties})
+    endif()
+  endforeach()
 endfunction()

@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
-bash deploy/build.sh
+# Only what ctest runs (the deformd_tests target): the benchmarks other than scenario_bench, which
+# no test runs, are left to deploy/bench.sh and `deploy/build.sh` without arguments.
+bash deploy/build.sh deformd_tests
 # DDS tests pick their profile themselves; one from the caller's environment would clash.
 unset FASTRTPS_DEFAULT_PROFILES_FILE
 ctest --test-dir build --output-on-failure --no-tests=error -j"$(nproc)"

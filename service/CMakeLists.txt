@@ -42,6 +42,14 @@ target_link_libraries(deformd_service
   PUBLIC deformd::idl deformd::perception deformd::planner fastrtps fastcdr
   PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json PkgConfig::Cairo)
 deformd_library(deformd_service)
+# CLI11 is header-only: each file that builds a CLI::App compiles the same inline code again
+# (~20 s of -O3 each on a free core). The files that use it compile as two unity files, one per
+# core of a CI machine, instead of twelve.
+set_target_properties(deformd_service PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_source_files_properties(src/cli_watch.cc src/cli_render.cc src/cli_plan.cc src/cli_solve.cc
+  src/cli_library_info.cc src/dds_options.cc PROPERTIES UNITY_GROUP cli_a)
+set_source_files_properties(src/cli_publish_map.cc src/cli_plan_offline.cc src/cli_status.cc
+  src/cli_map_info.cc src/cli_version.cc src/cli_precompute.cc PROPERTIES UNITY_GROUP cli_b)
 
 add_executable(deformctl tools/deformctl_main.cc)
 target_link_libraries(deformctl PRIVATE deformd::service CLI11::CLI11)

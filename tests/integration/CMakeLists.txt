@@ -16,12 +16,11 @@ target_compile_definitions(integration_serve_status PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_serve_status deformd deformctl)
 
-# The service tests share the plate-u-hole library, built once by plan-offline into the build
-# tree's cache (DEFORMD_CACHE_DIR).
-set(DEFORMD_TEST_CACHE_DIR ${CMAKE_BINARY_DIR}/test-cache)
-
+# The service tests share the plate-u-hole library of the build tree's cache (the fixture of
+# tests/CMakeLists.txt builds it first).
 deformd_add_test(NAME integration_deformd_plan SOURCES deformd_plan_test.cc
-  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
+  FIXTURES plate_u_hole_library)
 target_compile_definitions(integration_deformd_plan PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
@@ -31,8 +30,10 @@ add_executable(plan_client plan_client_main.cc)
 target_link_libraries(plan_client PRIVATE deformd::service)
 deformd_target_defaults(plan_client)
 
+# Each test its own ctest entry (and DDS domain), so that ctest -j runs them side by side.
 deformd_add_test(NAME integration_deformd_service SOURCES deformd_service_test.cc
-  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback)
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
+  EACH_TEST FIXTURES plate_u_hole_library)
 target_compile_definitions(integration_deformd_service PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   PLAN_CLIENT_BIN="$<TARGET_FILE:plan_client>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
@@ -44,7 +45,8 @@ target_link_libraries(stream_driver PRIVATE deformd::service)
 deformd_target_defaults(stream_driver)
 
 deformd_add_test(NAME integration_stream_replace SOURCES stream_replace_test.cc
-  LIBS deformd::service nlohmann_json::nlohmann_json LABELS integration PROFILES udp_loopback shm)
+  LIBS deformd::service nlohmann_json::nlohmann_json LABELS integration PROFILES udp_loopback shm
+  EACH_TEST)
 target_compile_definitions(integration_stream_replace PRIVATE
   DEFORMD_STREAM_DRIVER="$<TARGET_FILE:stream_driver>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_stream_replace stream_driver deformctl)

@@ -55,8 +55,8 @@ deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture
 deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
   LIBS deformd::service PkgConfig::Cairo LABELS unit)
 
-# Planners: the plate-u-hole library, built once into the build tree's cache.
+# Planners: the plate-u-hole library of the build tree's cache (tests/CMakeLists.txt).
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
 target_compile_definitions(service_planners_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
