@@ -1,5 +1,6 @@
 #include "deformd/service/dds_entities.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -80,8 +81,33 @@ TopicPtr MakeTopic(dds::DomainParticipant& participant, const dds::TypeSupport& 
   return topic;
 }
 
+void MatchedReaders::on_publication_matched(dds::DataWriter* /*writer*/,
+                                            const dds::PublicationMatchedStatus& info) {
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(info.last_subscription_handle);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto known = std::find(readers_.begin(), readers_.end(), guid);
+    if (info.current_count_change > 0 && known == readers_.end()) {
+      readers_.push_back(guid);
+    } else if (info.current_count_change < 0 && known != readers_.end()) {
+      readers_.erase(known);
+    }
+  }
+  changed_.notify_all();
+}
+
+bool MatchedReaders::WaitForParticipant(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix,
+                                        std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] {
+    return std::any_of(readers_.begin(), readers_.end(),
+                       [&](const auto& guid) { return guid.guidPrefix == prefix; });
+  });
+}
+
 std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& participant,
-                                                  dds::Topic& topic, const EndpointQos& qos) {
+                                                  dds::Topic& topic, const EndpointQos& qos,
+                                                  MatchedReaders* matched) {
   PublisherPtr publisher(participant.create_publisher(dds::PUBLISHER_QOS_DEFAULT),
                          PublisherDeleter{&participant});
   if (!publisher) {
@@ -91,8 +117,11 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
   ApplyCommon(qos, writer_qos.reliability(), writer_qos.durability(), writer_qos.history());
   writer_qos.publish_mode().kind =
       qos.asynchronous ? dds::ASYNCHRONOUS_PUBLISH_MODE : dds::SYNCHRONOUS_PUBLISH_MODE;
-  DataWriterPtr writer(publisher->create_datawriter(&topic, writer_qos),
-                       DataWriterDeleter{publisher.get()});
+  DataWriterPtr writer(
+      publisher->create_datawriter(&topic, writer_qos, matched,
+                                   matched ? dds::StatusMask::publication_matched()
+                                           : dds::StatusMask::none()),
+      DataWriterDeleter{publisher.get()});
   if (!writer) {
     throw std::runtime_error("Fast DDS could not create a writer on " + topic.get_name());
   }

@@ -20,6 +20,11 @@ constexpr std::size_t kLatencyWindow = 256;
 // Requests taken off the wire wait here for the dispatcher; it answers them at once (refusal,
 // BUSY or queued), so this only fills if the dispatcher stalls.
 constexpr std::size_t kIntakeCapacity = 1024;
+// How long a reply waits for the requester's reply reader to be discovered. Discovery is not
+// symmetric: deformd can know a client's request writer before its reply reader, and a VOLATILE
+// reply written then goes to nobody (the client waits for a reply that never comes). Only a
+// requester without any reply reader ever waits this long.
+constexpr std::chrono::milliseconds kRequesterReaderWait{2000};
 
 Plan_Response FromRefusal(const RequestRefusal& refusal) {
   Plan_Response r;
@@ -140,6 +145,11 @@ void PlanService::Work() {
 
 void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
                         const Plan_Response& reply, Clock::time_point received) {
+  if (!reply_writer_.WaitForReaderOf(identity.writer_guid().guidPrefix, kRequesterReaderWait)) {
+    std::cerr << "deformd: warning: the client " << identity.writer_guid()
+              << " has no reply reader on " << kPlanReplyTopic
+              << " after 2 s; its reply goes to whoever listens\n";
+  }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
   if (!reply_writer_.Write(reply, params)) {

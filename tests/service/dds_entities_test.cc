@@ -106,6 +106,27 @@ TEST_F(DdsEntitiesTest, ReplyCarriesTheSampleIdentityOfItsRequest) {
   EXPECT_EQ(answer->data.status(), deformd::srv::UNKNOWN_OBJECT);
 }
 
+TEST_F(DdsEntitiesTest, WriterKnowsWhichParticipantsReadersItIsMatchedWith) {
+  // A service replies only once it knows the requester's reply reader: the writer tells the
+  // readers of one participant from another's, and forgets a reader that is gone.
+  Participant service(domain(), "entities test service");
+  Participant client(domain(), "entities test client");
+  Topic<Plan_ResponsePubSubType> service_topic(service, "rt/deformd_test/matched_readers");
+  Topic<Plan_ResponsePubSubType> client_topic(client, "rt/deformd_test/matched_readers");
+  Writer<Plan_ResponsePubSubType> writer(service_topic, kServiceQos);
+  const auto client_prefix = client.get().guid().guidPrefix;
+  const auto service_prefix = service.get().guid().guidPrefix;
+  EXPECT_FALSE(writer.WaitForReaderOf(client_prefix, std::chrono::milliseconds(50)));
+  {
+    Reader<Plan_ResponsePubSubType> reader(client_topic, kServiceQos, 16,
+                                           QueueOverflow::kRefuseNew);
+    EXPECT_TRUE(writer.WaitForReaderOf(client_prefix, kSafety));
+    EXPECT_FALSE(writer.WaitForReaderOf(service_prefix, std::chrono::milliseconds(50)));
+  }
+  EXPECT_TRUE(Eventually([&] { return writer.matched_readers() == 0; }));
+  EXPECT_FALSE(writer.WaitForReaderOf(client_prefix, std::chrono::milliseconds(50)));
+}
+
 TEST_F(DdsEntitiesTest, FullQueueRefusesNewSamplesOrDropsTheOldest) {
   Participant participant(domain(), "queue test");
   Topic<Plan_RequestPubSubType> topic(participant, "rt/deformd_test/full_queue");

@@ -1,7 +1,8 @@
 // The plan service within one process, server and clients on separate participants (ctest runs it
 // once per profile): each request gets exactly one reply, its own; refusals name the field; with no
 // planner connected a valid request is INTERNAL "planning is not available"; and with the worker
-// busy and the queue full, the next request is answered BUSY at once.
+// busy and the queue full, the next request is answered BUSY at once; and a client whose reply
+// reader deformd discovers only after its request still gets the reply.
 #include "deformd/service/plan_service.h"
 
 #include <atomic>
@@ -14,7 +15,10 @@
 #include <gtest/gtest.h>
 
 #include "deformd/client.h"
+#include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/topics.h"
+#include "deformd/srv/PlanPubSubTypes.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"
 
@@ -93,6 +97,30 @@ TEST_F(PlanServiceTest, WithoutAPlannerValidRequestsAreInternalAndBadOnesNameThe
   }
   EXPECT_EQ(service.figures().requests_received, 3u);
   EXPECT_EQ(service.figures().replies_sent, 3u);
+}
+
+TEST_F(PlanServiceTest, ReplyWaitsUntilTheRequestersReplyReaderIsDiscovered) {
+  // Discovery is not symmetric: deformd may know a client's request writer before its reply
+  // reader. Here the client makes its reply reader only after the request is sent; a reply
+  // written at once (VOLATILE) would reach nobody and the client would wait for ever.
+  const ServiceConfig config = Config(1, 4);
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, PlanFunction{});
+  Participant client(domain(), "late reader client");
+  Topic<deformd::srv::Plan_RequestPubSubType> request_topic(client, kPlanRequestTopic);
+  Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic(client, kPlanReplyTopic);
+  Writer<deformd::srv::Plan_RequestPubSubType> writer(request_topic, kServiceQos);
+  ASSERT_TRUE(writer.WaitForReaders(1, kSafety));
+  eprosima::fastrtps::rtps::WriteParams params;
+  ASSERT_TRUE(writer.Write(Request(0.9), params));  // refused at once: goal out of range
+  std::this_thread::sleep_for(milliseconds(300));
+  Reader<deformd::srv::Plan_ResponsePubSubType> reader(reply_topic, kServiceQos, 16,
+                                                       QueueOverflow::kRefuseNew);
+  const auto reply = reader.queue().PopFor(kSafety);
+  ASSERT_TRUE(reply.has_value()) << "the reply went out before deformd knew the reader";
+  EXPECT_EQ(reply->related_sample_identity, params.sample_identity());
+  EXPECT_EQ(reply->data.status(), deformd::srv::INVALID_REQUEST);
+  EXPECT_EQ(reply->data.invalid_field(), "goal_constraint[0]");
 }
 
 TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {

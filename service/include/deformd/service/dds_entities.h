@@ -8,16 +8,20 @@
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -83,11 +87,32 @@ using DataReaderPtr = std::unique_ptr<eprosima::fastdds::dds::DataReader, DataRe
 /// @throws std::runtime_error naming the topic when Fast DDS refuses.
 TopicPtr MakeTopic(eprosima::fastdds::dds::DomainParticipant& participant,
                    const eprosima::fastdds::dds::TypeSupport& type, const std::string& name);
-/// Creates a publisher and, on it, a writer on `topic` with the profile's defaults plus `qos`.
+/// The readers a writer is matched with, kept from its match events: Fast DDS 2.9's
+/// DataWriter::get_matched_subscriptions is unsupported, and a service must know whether the reply
+/// reader of one requester has been discovered (discovery is not symmetric: the requester's
+/// request writer can be known long before its reply reader, and a VOLATILE reply written before
+/// then goes to nobody).
+class MatchedReaders : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter* writer,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
+  /// Waits until a reader of the participant `prefix` is matched. Safety net only: false on
+  /// `timeout`.
+  bool WaitForParticipant(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix,
+                          std::chrono::milliseconds timeout) const;
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::vector<eprosima::fastrtps::rtps::GUID_t> readers_;
+};
+
+/// Creates a publisher and, on it, a writer on `topic` with the profile's defaults plus `qos`,
+/// telling `matched` of every reader matched or lost.
 /// @throws std::runtime_error naming the topic when Fast DDS refuses.
 std::pair<PublisherPtr, DataWriterPtr> MakeWriter(
     eprosima::fastdds::dds::DomainParticipant& participant, eprosima::fastdds::dds::Topic& topic,
-    const EndpointQos& qos);
+    const EndpointQos& qos, MatchedReaders* matched = nullptr);
 /// Creates a subscriber and, on it, a reader on `topic` calling `listener` for data.
 /// @throws std::runtime_error naming the topic when Fast DDS refuses.
 std::pair<SubscriberPtr, DataReaderPtr> MakeReader(
@@ -145,8 +170,10 @@ class Writer {
   using Data = typename PubSubType::type;
 
   /// @throws std::runtime_error naming the topic when Fast DDS refuses.
-  Writer(Topic<PubSubType>& topic, const EndpointQos& qos) {
-    auto [publisher, writer] = internal::MakeWriter(topic.participant(), topic.get(), qos);
+  Writer(Topic<PubSubType>& topic, const EndpointQos& qos)
+      : matched_(std::make_unique<internal::MatchedReaders>()) {
+    auto [publisher, writer] =
+        internal::MakeWriter(topic.participant(), topic.get(), qos, matched_.get());
     publisher_ = std::move(publisher);
     writer_ = std::move(writer);
   }
@@ -173,6 +200,14 @@ class Writer {
     return writer_->wait_for_acknowledgments(t) == ReturnOk();
   }
 
+  /// Waits until a reader of the participant whose GUID prefix is `participant` is matched (e.g.
+  /// the reply reader of the client whose request writer is known). Safety net only: returns false
+  /// on `timeout`.
+  bool WaitForReaderOf(const eprosima::fastrtps::rtps::GuidPrefix_t& participant,
+                       std::chrono::milliseconds timeout) const {
+    return matched_->WaitForParticipant(participant, timeout);
+  }
+
   int matched_readers() const {
     eprosima::fastdds::dds::PublicationMatchedStatus status;
     writer_->get_publication_matched_status(status);
@@ -186,6 +221,7 @@ class Writer {
     return eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
 
+  std::unique_ptr<internal::MatchedReaders> matched_;  // Outlives the writer that calls it.
   internal::PublisherPtr publisher_;
   internal::DataWriterPtr writer_;  // After publisher_: destroyed first.
 };
