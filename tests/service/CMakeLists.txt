@@ -8,6 +8,7 @@ deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
 deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
   LIBS deformd::idl LABELS unit)
 target_include_directories(service_ros2_wire_test PRIVATE ${DEFORMD_TEST_HELPERS})
+deformd_add_test(NAME service_ros2_interfaces_test SOURCES ros2_interfaces_test.cc LABELS unit)
 
 deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
   LIBS deformd::service LABELS unit)

@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>deformd</name>
+  <version>0.1.0</version>
+  <description>
+    ROS 2 interfaces of the deformd planning service (deformd/srv/Plan, deformd/msg/ServiceStatus,
+    deformd/msg/TrajectoryChunk, deformd/msg/TrajectorySample, deformd/msg/ObjectStatus), field for
+    field the types deformd builds from its idl/deformd/ files, so ROS 2 tools and nodes decode
+    what deformd puts on the wire.
+  </description>
+  <maintainer email="deformd@localhost">deformd engineers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <depend>geometry_msgs</depend>
+  <depend>std_msgs</depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
