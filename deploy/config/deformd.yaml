@@ -21,6 +21,18 @@ objects:                               # what clients may name in Plan_Request.o
     # The roadmap grown in the current map is saved here at SIGINT/SIGTERM (with the map, as
     # FILE.bt) and loaded at the next start; only what differs from that map is checked again.
     roadmap: ../../var/paper-steel-plate.roadmap
+  - id: paper-spline-plate             # the §5.2 plate (constraint xi1, xi3, theta); ~1 s to build
+    scenario: ../scenarios/ship-box.yaml  # its object: ../objects/paper-spline-plate.yaml
+    library: ../../var/paper-spline-plate.dlib
+    build_missing_library: true
+    roadmap: ../../var/paper-spline-plate.roadmap
+  # The §5.3 pipe and the cable take minutes to build a library: build it once beforehand
+  # (`deformctl precompute --object ../objects/paper-pipe.yaml --out ../../var/paper-pipe.dlib`),
+  # then serve it:
+  # - id: paper-pipe
+  #   scenario: ../scenarios/pipe-base.yaml
+  #   library: ../../var/paper-pipe.dlib
+  #   build_missing_library: false
 
 workspace:                             # where object placements X_WO may be, world frame W, m
   min: [-1.0, -1.0, 0.0]

@@ -51,7 +51,7 @@ TEST(ServiceConfig, ShippedDefaultLoads) {
   const ServiceConfig c = LoadServiceConfig(kConfigDir + "/deformd.yaml");
   EXPECT_EQ(c.domain_id, 20u);
   EXPECT_EQ(c.profile, DEFORMD_SOURCE_DIR "/deploy/fastdds/udp_loopback.xml");
-  ASSERT_EQ(c.objects.size(), 1u);
+  ASSERT_EQ(c.objects.size(), 2u);
   EXPECT_EQ(c.objects[0].id, "paper-steel-plate");
   EXPECT_EQ(c.objects[0].spec.constraints.size(), 1u);
   EXPECT_EQ(c.objects[0].library, DEFORMD_SOURCE_DIR "/var/paper-steel-plate.dlib");
@@ -65,6 +65,13 @@ TEST(ServiceConfig, ShippedDefaultLoads) {
   EXPECT_EQ(c.objects[0].library_options.samples, 40);
   EXPECT_DOUBLE_EQ(c.objects[0].limits.m_velocity[0], 0.05);
   EXPECT_DOUBLE_EQ(c.objects[0].bounds.origin.min().x(), -0.3);
+  // The §5.2 plate, with the ship-box scenario's settings.
+  EXPECT_EQ(c.objects[1].id, "paper-spline-plate");
+  EXPECT_EQ(c.objects[1].spec.constraints.size(), 3u);
+  EXPECT_EQ(c.objects[1].scenario, DEFORMD_SOURCE_DIR "/deploy/scenarios/ship-box.yaml");
+  EXPECT_EQ(c.objects[1].object_file, DEFORMD_SOURCE_DIR "/deploy/objects/paper-spline-plate.yaml");
+  EXPECT_EQ(c.objects[1].library, DEFORMD_SOURCE_DIR "/var/paper-spline-plate.dlib");
+  EXPECT_TRUE(c.objects[1].build_missing_library);
   EXPECT_EQ(c.workers, 2);
   EXPECT_EQ(c.request_queue, 16u);
   EXPECT_EQ(LogLevelName(c.log_level), std::string("info"));
