@@ -192,6 +192,7 @@ StreamerFigures TrajectoryStreamer::figures() const {
   f.streams_replaced = impl_->replaced.load(std::memory_order_relaxed);
   f.samples_sent = impl_->samples_sent.load(std::memory_order_relaxed);
   f.streams_in_flight = impl_->in_flight;
+  f.write_failures = impl_->write_failures.load(std::memory_order_relaxed);
   return f;
 }
 

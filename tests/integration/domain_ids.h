@@ -38,6 +38,8 @@ inline constexpr std::uint32_t kStreamReplaceUdp = 62;
 inline constexpr std::uint32_t kStreamReplaceShm = 63;
 inline constexpr std::uint32_t kWatchUdp = 64;
 inline constexpr std::uint32_t kWatchShm = 65;
+inline constexpr std::uint32_t kStalledControllerUdp = 66;
+inline constexpr std::uint32_t kStalledControllerShm = 67;
 // 80-83: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams).
 inline constexpr std::uint32_t kBenchReplyLatency = 80;
 inline constexpr std::uint32_t kBenchPingPong = 81;

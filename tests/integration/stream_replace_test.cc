@@ -2,9 +2,12 @@
 // process (stream_driver streams; this test, or deformctl watch, subscribes): every trajectory's
 // sequence numbers run from 0 without a gap, the replaced one ends early with a final marker, the
 // new one and another client's stream arrive complete. Then the watch capture renders as a PNG.
+// A controller that stops (SIGSTOP) while a stream runs costs the other controllers nothing.
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <chrono>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,6 +15,7 @@
 #include "child_process.h"
 #include "deformd/client.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/topics.h"
 #include "deformd/service/trajectory_capture.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"
@@ -71,6 +75,78 @@ TEST(StreamReplace, TheControllerSeesOneConsistentStreamPerClient) {
   // cell-1's streams do not overlap: nothing of 1 arrives after 2 began.
   EXPECT_LE(replaced.last_arrival, by_id[2]->first_arrival);
   EXPECT_EQ(controller.trajectory_chunks_refused(), 0u);
+}
+
+// The trajectory writer keeps the last kTrajectoryQos.depth chunks (topics.h): a controller that
+// stops acknowledging falls out of that history and gets a gap, and the writes never block, so
+// another controller's stream arrives whole. The stream is longer than the history by a margin,
+// so that the stopped controller's unacknowledged chunks must be dropped while it is stopped.
+TEST(StreamReplace, AStoppedControllerLeavesAnotherControllersStreamCompleteAndGapless) {
+  service::LoadProfiles("");
+  const std::uint32_t domain = Domain(kStalledControllerUdp, kStalledControllerShm);
+  constexpr double kFastRate = 1000.0;  // The highest rate of the wire contract: 5 s of stream.
+  constexpr int kSamples = 5000;
+  static_assert(kSamples > service::kTrajectoryQos.depth + 500,
+                "the stream must outlast the writer's history while the controller is stopped");
+  const std::string dir = ::testing::TempDir();
+  const std::string name = dir + "stalled_controller_" + std::to_string(domain);
+
+  service::Client controller("", domain);
+  controller.SubscribeTrajectory();
+  // The controller that stops: deformctl watch in its own process, waiting for one trajectory.
+  ChildProcess stalled({DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain), "--count", "1",
+                        "--timeout", "60"},
+                       name + "_watch.out", name + "_watch.err");
+  // The driver streams once both controllers are matched.
+  ChildProcess driver({DEFORMD_STREAM_DRIVER, std::to_string(domain), "--controllers", "2",
+                       "--rate", std::to_string(kFastRate), "--samples", std::to_string(kSamples)},
+                      name + "_driver.out", name + "_driver.err");
+
+  service::TrajectoryCapture capture;
+  bool stopped = false;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (capture.finished() < 1 && std::chrono::steady_clock::now() < until) {
+    if (auto r = controller.NextTrajectoryChunk(milliseconds(200))) {
+      if (!stopped) {  // The first chunk: the stream runs, both controllers matched. Stop one.
+        ASSERT_FALSE(stalled.Wait(milliseconds(0)).has_value()) << ReadFile(name + "_watch.err");
+        stalled.Signal(SIGSTOP);
+        stopped = true;
+      }
+      capture.Add(*r);
+    }
+  }
+  ASSERT_TRUE(stopped) << ReadFile(name + "_driver.err");
+  ASSERT_EQ(driver.Wait(kSafety), 0) << ReadFile(name + "_driver.err");
+  // The stopped controller was still there, stopped, for the whole stream.
+  EXPECT_FALSE(stalled.Wait(milliseconds(0)).has_value());
+
+  // Every write went out, and this controller got every chunk in order, on the stream's clock.
+  const std::string figures = ReadFile(name + "_driver.out");
+  EXPECT_NE(figures.find("samples sent " + std::to_string(kSamples)), std::string::npos) << figures;
+  EXPECT_NE(figures.find("write failures 0\n"), std::string::npos) << figures;
+  ASSERT_EQ(capture.trajectories().size(), 1u);
+  const service::CapturedTrajectory& t = capture.trajectories().front();
+  EXPECT_EQ(t.trajectory_id, 1u);
+  EXPECT_EQ(t.rate_hz, kFastRate);
+  EXPECT_TRUE(t.gaps.empty()) << t.gaps.size() << " gaps, the first from "
+                              << (t.gaps.empty() ? 0 : t.gaps.front().first);
+  EXPECT_EQ(t.out_of_order, 0u);
+  EXPECT_TRUE(t.final_received);
+  ASSERT_EQ(t.samples.size(), static_cast<std::size_t>(kSamples));
+  EXPECT_EQ(t.chunks, static_cast<std::uint32_t>(kSamples));  // One sample per chunk.
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    ASSERT_DOUBLE_EQ(t.samples[i].t, i / kFastRate) << "sample " << i;
+  }
+  EXPECT_EQ(controller.trajectory_chunks_refused(), 0u);
+  // How the arrivals kept time, for the log (a figure of this machine's load, not asserted).
+  std::cout << "stream beside a stopped controller: " << t.measured_rate_hz()
+            << " Hz as received, lateness p99 " << 1e3 * service::Percentile(t.lateness_s, 0.99)
+            << " ms\n";
+
+  // The stopped controller goes on and is ended, by its pid.
+  stalled.Signal(SIGCONT);
+  stalled.Signal(SIGTERM);
+  EXPECT_TRUE(stalled.Wait(kSafety).has_value());
 }
 
 TEST(StreamReplace, WatchReportsEachTrajectoryAndItsCaptureRenders) {

@@ -50,6 +50,9 @@ struct StreamerFigures {
   std::uint64_t streams_replaced = 0;
   std::uint64_t samples_sent = 0;
   std::uint32_t streams_in_flight = 0;
+  /// Writes Fast DDS refused or gave up on (a full history blocking past max_blocking_time): each
+  /// is a chunk or JointTrajectory that no controller got.
+  std::uint64_t write_failures = 0;
 };
 
 class TrajectoryStreamer {
