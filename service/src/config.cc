@@ -1,9 +1,7 @@
 #include "deformd/service/config.h"
 
-#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -13,131 +11,16 @@
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/object_file.h"
 #include "deformd/service/scenario_file.h"
+#include "yaml_fields.h"
 
 namespace deformd::service {
 namespace {
 
 namespace fs = std::filesystem;
 
-[[noreturn]] void Refuse(const std::string& field, const std::string& what) {
-  throw std::runtime_error(field + ": " + what);
-}
-
-std::string Join(const std::set<std::string>& names) {
-  std::string out;
-  for (const std::string& n : names) {
-    out += (out.empty() ? "" : ", ") + n;
-  }
-  return out;
-}
-
-std::string Shown(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-
-// A YAML mapping and the dotted name it has in the file, for messages.
-class Section {
- public:
-  Section(const YAML::Node& node, std::string name, const std::set<std::string>& allowed)
-      : node_(node), name_(std::move(name)) {
-    if (!node_.IsMap()) {
-      Refuse(name_.empty() ? "file" : name_, "must be a mapping");
-    }
-    for (const auto& entry : node_) {
-      const std::string key = entry.first.as<std::string>();
-      if (allowed.count(key) == 0) {
-        Refuse(Field(key), "unknown field (expected one of " + Join(allowed) + ")");
-      }
-    }
-  }
-
-  std::string Field(const std::string& key) const { return name_.empty() ? key : name_ + "." + key; }
-  bool Has(const std::string& key) const { return static_cast<bool>(node_[key]); }
-  YAML::Node Get(const std::string& key) const {
-    if (!node_[key]) {
-      Refuse(Field(key), "missing");
-    }
-    return node_[key];
-  }
-
-  std::string String(const std::string& key) const {
-    const YAML::Node n = Get(key);
-    if (!n.IsScalar() || n.Scalar().empty()) {
-      Refuse(Field(key), "must be a non-empty string");
-    }
-    return n.Scalar();
-  }
-
-  double Number(const std::string& key, double fallback, double lo, double hi) const {
-    if (!Has(key)) {
-      return fallback;
-    }
-    double v = 0.0;
-    try {
-      v = node_[key].as<double>();
-    } catch (const YAML::Exception&) {
-      Refuse(Field(key), "must be a number");
-    }
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      Refuse(Field(key), "must be between " + Shown(lo) + " and " + Shown(hi) + ", got " + Shown(v));
-    }
-    return v;
-  }
-
-  long long Integer(const std::string& key, long long fallback, long long lo, long long hi) const {
-    if (!Has(key)) {
-      return fallback;
-    }
-    long long v = 0;
-    try {
-      v = node_[key].as<long long>();
-    } catch (const YAML::Exception&) {
-      Refuse(Field(key), "must be an integer between " + std::to_string(lo) + " and " +
-                             std::to_string(hi));
-    }
-    if (v < lo || v > hi) {
-      Refuse(Field(key), "must be an integer between " + std::to_string(lo) + " and " +
-                             std::to_string(hi) + ", got " + std::to_string(v));
-    }
-    return v;
-  }
-
-  bool Bool(const std::string& key, bool fallback) const {
-    if (!Has(key)) {
-      return fallback;
-    }
-    try {
-      return node_[key].as<bool>();
-    } catch (const YAML::Exception&) {
-      Refuse(Field(key), "must be true or false");
-    }
-  }
-
-  std::array<double, 3> Point(const std::string& key) const {
-    const YAML::Node n = Get(key);
-    if (!n.IsSequence() || n.size() != 3) {
-      Refuse(Field(key), "must be a list of 3 numbers [x, y, z] in m");
-    }
-    std::array<double, 3> p{};
-    for (std::size_t i = 0; i < 3; ++i) {
-      try {
-        p[i] = n[i].as<double>();
-      } catch (const YAML::Exception&) {
-        Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be a number");
-      }
-      if (!std::isfinite(p[i])) {
-        Refuse(Field(key) + "[" + std::to_string(i) + "]", "must be finite");
-      }
-    }
-    return p;
-  }
-
- private:
-  YAML::Node node_;
-  std::string name_;
-};
+using yaml_fields::Refuse;
+using yaml_fields::Section;
+using yaml_fields::Shown;
 
 std::string Resolve(const std::string& base_dir, const std::string& path) {
   fs::path p(path);
