@@ -27,11 +27,14 @@ planner:
   enhancement_nodes: 0             # M: none needed (§5.3)
   walk_reflections: 3
   walk_steps: 20
-  query_connections: 6
+  query_connections: 3             # each join re-walks a long deformation path: 6 cost 5x the plan
   seed: 1
+# The paper built 200 nodes in 14.2 min; 20 library deformations (their 71 edges: 6.5 CPU s to
+# build) solve this query for seeds 1-10, every path passing the validator, and keep the cold
+# run near 10 s on 2 cores (60 deformations and K = 8 took about 30).
 library:
-  samples: 60
-  neighbors: 8
+  samples: 20
+  neighbors: 6
   max_step_displacement: 0.005
 budget:
   max_collision_checks: 20000

@@ -53,6 +53,12 @@ constexpr double kEndGapFraction = 0.1;
 // cap on steps.
 constexpr int kRefinements = 3;
 constexpr int kMaxSteps = 2000;
+// A walk's first step count is this many times d_d / max_step_displacement: shapes do not move
+// uniformly along the constraint line (on paper-pipe the largest step of a verified walk is 1.24
+// times the mean in the median edge, 1.56 in the upper quartile), and a count that is too small
+// costs a restart (at 1.0, two walks in five were restarts and 29 of 360 edges were refused for
+// outrunning every refinement; at 1.3, 17, for the same number of solves).
+constexpr double kFirstStepsFactor = 1.3;
 
 using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point start) {
@@ -438,7 +444,7 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
   const Deformation& B = deformations_[b];
   const double delta = options_.max_step_displacement;
   const double distance = DeformationDistance(A.shape, B.shape);
-  double steps = std::max(1.0, std::ceil(distance / delta));
+  double steps = std::max(1.0, std::ceil(kFirstStepsFactor * distance / delta));
   check.reason = EdgeRefusal::kBranchJump;
   for (int attempt = 0; attempt <= kRefinements && steps <= kMaxSteps; ++attempt) {
     ContinuationOptions co = options_.continuation;
