@@ -18,6 +18,12 @@ constraints:
   xi1: [-0.2, 1.0]    # m
   xi2: [-0.6, 0.6]    # m
   xi3: [-0.6, 0.6]    # m
-  rx: [-3.1415927, 3.1415927]   # rad, rotation vector of the second end
-  ry: [-3.1415927, 3.1415927]
-  rz: [-3.1415927, 3.1415927]
+  # rad, rotation vector of the second end. Each at most 1.8 (π/√3), so |r| < π in the whole
+  # box: every end orientation has one rotation vector, and the straight constraint line between
+  # two near deformations turns the end the short way. With ±π, |r| reached 5.4 rad: an end
+  # turned by 2π - |r| the other way, near in shape to a deformation whose r points the opposite
+  # way, and the line between the two twisted the cable a full turn (66 of 170 edges at 50
+  # samples ended on another equilibrium; 23 with ±1.8).
+  rx: [-1.8, 1.8]
+  ry: [-1.8, 1.8]
+  rz: [-1.8, 1.8]

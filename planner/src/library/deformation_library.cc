@@ -460,9 +460,16 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     }
     if (walk.status != ContinuationResult::Status::kOk) {
       // A coarse first step starts from a's own state (no extrapolation yet) and can fall into
-      // another minimum; only a walk that also fails when refined is refused.
+      // another minimum; only a walk that also fails when refined is refused. A later step that
+      // passed the jump test, extrapolated from steps that each moved at most delta, is on the
+      // branch being followed: when that branch loses stability or its limits there, a finer
+      // walk finds the same (on the cable, refining those cost a fifth of the build and never
+      // made an edge).
       check.reason = RefusalOf(walk.status);
-      if (attempt == kRefinements) return check;
+      const bool branch_fails = walk.failed_step > 1 &&
+                                (walk.status == ContinuationResult::Status::kUnstable ||
+                                 walk.status == ContinuationResult::Status::kInadmissible);
+      if (attempt == kRefinements || branch_fails) return check;
       steps = 2 * steps + 1;
       continue;
     }
