@@ -142,7 +142,10 @@ void SpringPipe::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) c
 
 Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
   // Sections at equal arc length on a centreline of length L1 from the origin (tangent x1) to ξ
-  // (tangent R·x1), each turned by the slerp of the identity to R, then aligned with the tangent.
+  // (tangent R·x1), each turned by the slerp of the identity to R, then set square to the chord
+  // to the next section: each point's angular springs measure its section's edges against its
+  // forward x1 edge, so a section square to the curve's tangent instead (half a segment's turn
+  // off) loads them all and costs Newton some 40 iterations more from a cold start.
   const int n1 = spec_.lattice_n1;
   const Matrix3 end_rotation = EndRotation(m[3], m[4]);
   const Eigen::Quaterniond end(end_rotation);
@@ -153,10 +156,12 @@ Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
   for (int i = 0; i < n1; ++i) {
     const double s = static_cast<double>(i) / (n1 - 1);
     const Eigen::Quaterniond turned = Eigen::Quaterniond::Identity().slerp(s, end);
-    const Matrix3 R = (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(),
-                                                          curve.tangents[static_cast<std::size_t>(i)]) *
-                       turned)
-                          .toRotationMatrix();
+    const auto here = static_cast<std::size_t>(i);
+    const Vector3 axis = i + 1 < n1 ? Vector3(curve.points[here + 1] - curve.points[here])
+                                    : curve.tangents[here];
+    const Matrix3 R =
+        (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(), axis) * turned)
+            .toRotationMatrix();
     for (int j = 0; j < spec_.lattice_n2; ++j) {
       for (int k = 0; k < spec_.lattice_n3; ++k) {
         const int p = PointIndex(i, j, k);
