@@ -65,18 +65,6 @@ const Tensors& T() {
   return tensors;
 }
 
-// f = u / w with its gradient and Hessian, from those of u and w.
-template <int kSize>
-void Quotient(double u, const Eigen::Matrix<double, kSize, 1>& du,
-              const Eigen::Matrix<double, kSize, kSize>& d2u, double w,
-              const Eigen::Matrix<double, kSize, 1>& dw,
-              const Eigen::Matrix<double, kSize, kSize>& d2w, double* f,
-              Eigen::Matrix<double, kSize, 1>* df, Eigen::Matrix<double, kSize, kSize>* d2f) {
-  *f = u / w;
-  *df = (du - *f * dw) / w;
-  *d2f = (d2u - *df * dw.transpose() - dw * df->transpose() - *f * d2w) / w;
-}
-
 Vector4 AxisAngleQuaternion(const Vector3& r) {
   const double angle = r.norm();
   const Eigen::Quaterniond q =
@@ -109,6 +97,21 @@ ElasticRod::ElasticRod(const ObjectSpec& spec) : spec_(spec) {
   for (int c = 0; c < 4; ++c) fixed_.push_back(frame_offset(0) + c);
   for (int c = 0; c < 4; ++c) fixed_.push_back(frame_offset(edges_ + 1) + c);
   std::sort(fixed_.begin(), fixed_.end());
+  // The Hessian's pattern and, for each entry Evaluate emits, its slot in the value array.
+  std::vector<Eigen::Triplet<double>> triplets;
+  HessianSink sink;
+  sink.triplets = &triplets;
+  Evaluate(RestState(), nullptr, &sink);
+  pattern_.resize(num_coordinates(), num_coordinates());
+  pattern_.setFromTriplets(triplets.begin(), triplets.end());
+  pattern_.makeCompressed();
+  pattern_.coeffs().setZero();
+  slots_.reserve(triplets.size());
+  for (const Eigen::Triplet<double>& entry : triplets) {
+    const int* inner = pattern_.innerIndexPtr();
+    const int begin = pattern_.outerIndexPtr()[entry.col()], end = pattern_.outerIndexPtr()[entry.col() + 1];
+    slots_.push_back(static_cast<int>(std::lower_bound(inner + begin, inner + end, entry.row()) - inner));
+  }
 }
 
 Eigen::VectorXd ElasticRod::RestState() const {
@@ -149,10 +152,12 @@ Eigen::VectorXd ElasticRod::InitialGuess(const Eigen::VectorXd& m) const {
 }
 
 double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
-                            std::vector<Eigen::Triplet<double>>* hessian) const {
+                            HessianSink* hessian) const {
   const Tensors& t = T();
   const double l0 = rest_length_;
   double energy = 0.0;
+  // The energy's value takes the same operations whatever is asked for, so the line search's
+  // Energy() equals EnergyAndGradient() to the last bit; the derivatives only when asked.
   // Stretch and shear per edge; local variables z = (q_e (4), d (3)), d = x_{e+1} - x_e.
   const double shear[3] = {EA_, GA_, GA_};
   for (int e = 0; e < edges_; ++e) {
@@ -165,28 +170,31 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
     Eigen::Matrix<double, 7, 1> dw = Eigen::Matrix<double, 7, 1>::Zero();
     Eigen::Matrix<double, 7, 7> d2w = Eigen::Matrix<double, 7, 7>::Zero();
     dw.head<4>() = 2.0 * q;
-    d2w.topLeftCorner<4, 4>() = 2.0 * Matrix4::Identity();
+    if (hessian != nullptr) d2w.topLeftCorner<4, 4>() = 2.0 * Matrix4::Identity();
     const Eigen::Matrix3d R2 = Rotation2(q);
     for (int k = 0; k < 3; ++k) {
       Matrix4 Mk = Matrix4::Zero();
       for (int j = 0; j < 3; ++j) Mk += d[j] * t.N[j][k];
-      const double u = q.dot(Mk * q);
+      const Vector4 Mq = Mk * q;
+      const double u = q.dot(Mq);
+      const double f = u / n;
+      const double phi = f / l0 - (k == 0 ? 1.0 : 0.0);
+      energy += 0.5 * l0 * shear[k] * phi * phi;
+      if (gradient == nullptr && hessian == nullptr) continue;
       Eigen::Matrix<double, 7, 1> du;
-      du.head<4>() = 2.0 * Mk * q;
+      du.head<4>() = 2.0 * Mq;
       du.tail<3>() = R2.col(k);
+      const Eigen::Matrix<double, 7, 1> df = (du - f * dw) / n;
+      g += shear[k] * phi * df;  // l0·c·φ·∇φ with ∇φ = ∇f / l0.
+      if (hessian == nullptr) continue;
       Eigen::Matrix<double, 7, 7> d2u = Eigen::Matrix<double, 7, 7>::Zero();
       d2u.topLeftCorner<4, 4>() = 2.0 * Mk;
       for (int j = 0; j < 3; ++j) {
         d2u.block<4, 1>(0, 4 + j) = 2.0 * t.N[j][k] * q;
         d2u.block<1, 4>(4 + j, 0) = (2.0 * t.N[j][k] * q).transpose();
       }
-      double f;
-      Eigen::Matrix<double, 7, 1> df;
-      Eigen::Matrix<double, 7, 7> d2f;
-      Quotient<7>(u, du, d2u, n, dw, d2w, &f, &df, &d2f);
-      const double phi = f / l0 - (k == 0 ? 1.0 : 0.0);
-      energy += 0.5 * l0 * shear[k] * phi * phi;
-      g += shear[k] * phi * df;  // l0·c·φ·∇φ with ∇φ = ∇f / l0.
+      const Eigen::Matrix<double, 7, 7> d2f =
+          (d2u - df * dw.transpose() - dw * df.transpose() - f * d2w) / n;
       H += shear[k] * (df * df.transpose() / l0 + phi * d2f);
     }
     if (gradient != nullptr) {
@@ -204,8 +212,8 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
         for (int s = 0; s < 3; ++s)
           for (int r = 0; r < size[p]; ++r)
             for (int c = 0; c < size[s]; ++c)
-              hessian->emplace_back(index[p] + r, index[s] + c,
-                                    sign[p] * sign[s] * H(start[p] + r, start[s] + c));
+              hessian->Add(index[p] + r, index[s] + c,
+                           sign[p] * sign[s] * H(start[p] + r, start[s] + c));
     }
   }
   // Bending and twist per joint between frames j and j+1; local z = (q_j, q_{j+1}).
@@ -216,6 +224,14 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
     const Vector4 a = x.segment<4>(ia), b = x.segment<4>(ib);
     const double na = a.squaredNorm(), nb = b.squaredNorm();
     const Vector4 p = ConjugateProduct(a, b);
+    const double w = na * nb;
+    if (gradient == nullptr && hessian == nullptr) {
+      for (int k = 1; k <= 3; ++k) {
+        const double omega = 2.0 * (p[0] * p[k] / w) / ell;
+        energy += 0.5 * ell * stiffness[k - 1] * omega * omega;
+      }
+      continue;
+    }
     std::array<Eigen::Matrix<double, 8, 1>, 4> dp;
     for (int i = 0; i < 4; ++i) {
       dp[i].head<4>() = t.M[i] * b;
@@ -225,26 +241,29 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
     dw.head<4>() = 2.0 * a * nb;
     dw.tail<4>() = 2.0 * b * na;
     Eigen::Matrix<double, 8, 8> d2w;
-    d2w.topLeftCorner<4, 4>() = 2.0 * nb * Matrix4::Identity();
-    d2w.bottomRightCorner<4, 4>() = 2.0 * na * Matrix4::Identity();
-    d2w.topRightCorner<4, 4>() = 4.0 * a * b.transpose();
-    d2w.bottomLeftCorner<4, 4>() = 4.0 * b * a.transpose();
+    if (hessian != nullptr) {
+      d2w.topLeftCorner<4, 4>() = 2.0 * nb * Matrix4::Identity();
+      d2w.bottomRightCorner<4, 4>() = 2.0 * na * Matrix4::Identity();
+      d2w.topRightCorner<4, 4>() = 4.0 * a * b.transpose();
+      d2w.bottomLeftCorner<4, 4>() = 4.0 * b * a.transpose();
+    }
     Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
     Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero();
     for (int k = 1; k <= 3; ++k) {
       const double u = p[0] * p[k];
-      const Eigen::Matrix<double, 8, 1> du = p[0] * dp[k] + p[k] * dp[0];
-      Eigen::Matrix<double, 8, 8> d2u = dp[0] * dp[k].transpose() + dp[k] * dp[0].transpose();
-      d2u.topRightCorner<4, 4>() += p[0] * t.M[k] + p[k] * t.M[0];
-      d2u.bottomLeftCorner<4, 4>() += (p[0] * t.M[k] + p[k] * t.M[0]).transpose();
-      double f;
-      Eigen::Matrix<double, 8, 1> df;
-      Eigen::Matrix<double, 8, 8> d2f;
-      Quotient<8>(u, du, d2u, na * nb, dw, d2w, &f, &df, &d2f);
+      const double f = u / w;
       const double omega = 2.0 * f / ell;  // Ω_k, ∇Ω = 2∇f/ℓ.
       const double c = stiffness[k - 1];
       energy += 0.5 * ell * c * omega * omega;
+      const Eigen::Matrix<double, 8, 1> du = p[0] * dp[k] + p[k] * dp[0];
+      const Eigen::Matrix<double, 8, 1> df = (du - f * dw) / w;
       g += 2.0 * c * omega * df;
+      if (hessian == nullptr) continue;
+      Eigen::Matrix<double, 8, 8> d2u = dp[0] * dp[k].transpose() + dp[k] * dp[0].transpose();
+      d2u.topRightCorner<4, 4>() += p[0] * t.M[k] + p[k] * t.M[0];
+      d2u.bottomLeftCorner<4, 4>() += (p[0] * t.M[k] + p[k] * t.M[0]).transpose();
+      const Eigen::Matrix<double, 8, 8> d2f =
+          (d2u - df * dw.transpose() - dw * df.transpose() - f * d2w) / w;
       H += c * (4.0 / ell * df * df.transpose() + 2.0 * omega * d2f);
     }
     if (gradient != nullptr) {
@@ -256,8 +275,7 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
       for (int P = 0; P < 2; ++P)
         for (int S = 0; S < 2; ++S)
           for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c)
-              hessian->emplace_back(index[P] + r, index[S] + c, H(4 * P + r, 4 * S + c));
+            for (int c = 0; c < 4; ++c) hessian->Add(index[P] + r, index[S] + c, H(4 * P + r, 4 * S + c));
     }
   }
   // Gauge of every quaternion: ½k_g(|q|² - 1)².
@@ -270,7 +288,7 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
     if (hessian != nullptr) {
       const Matrix4 H = gauge_ * (4.0 * q * q.transpose() + 2.0 * s * Matrix4::Identity());
       for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) hessian->emplace_back(iq + r, iq + c, H(r, c));
+        for (int c = 0; c < 4; ++c) hessian->Add(iq + r, iq + c, H(r, c));
     }
   }
   return energy;
@@ -284,12 +302,18 @@ double ElasticRod::EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* 
 }
 
 void ElasticRod::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const {
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(static_cast<std::size_t>(edges_ * (100 + 64 + 16) + 200));
-  Evaluate(x, nullptr, &triplets);
-  hessian->resize(x.size(), x.size());
-  hessian->setFromTriplets(triplets.begin(), triplets.end());
-  hessian->makeCompressed();
+  // Into the pattern found at construction: the k-th entry Evaluate emits goes to slot
+  // slots_[k] of the value array (entries that meet at one place are summed).
+  if (hessian->rows() != pattern_.rows() || hessian->nonZeros() != pattern_.nonZeros() ||
+      !hessian->isCompressed()) {
+    *hessian = pattern_;
+  }
+  double* values = hessian->valuePtr();
+  std::fill(values, values + hessian->nonZeros(), 0.0);
+  HessianSink sink;
+  sink.values = values;
+  sink.slots = slots_.data();
+  Evaluate(x, nullptr, &sink);
 }
 
 StrainReport ElasticRod::Strains(const Eigen::VectorXd& x) const {

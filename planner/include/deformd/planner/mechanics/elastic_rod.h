@@ -50,8 +50,22 @@ class ElasticRod final : public ElasticModel {
   const ObjectSpec& spec() const { return spec_; }
 
  private:
-  double Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
-                  std::vector<Eigen::Triplet<double>>* hessian) const;
+  // Where Evaluate puts Hessian entries: as triplets (to find the pattern) or, the k-th entry,
+  // added to values[slots[k]].
+  struct HessianSink {
+    std::vector<Eigen::Triplet<double>>* triplets = nullptr;
+    double* values = nullptr;
+    const int* slots = nullptr;
+    void Add(int row, int col, double value) {
+      if (triplets != nullptr) {
+        triplets->emplace_back(row, col, value);
+      } else {
+        values[*slots++] += value;
+      }
+    }
+  };
+  // Energy; adds the gradient to *gradient and emits the Hessian into *hessian when non-null.
+  double Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient, HessianSink* hessian) const;
 
   ObjectSpec spec_;
   ElasticLimits limits_;
@@ -59,6 +73,8 @@ class ElasticRod final : public ElasticModel {
   double rest_length_ = 0.0;  // l0.
   double EA_ = 0.0, GA_ = 0.0, EI_ = 0.0, GJ_ = 0.0, gauge_ = 0.0;
   std::vector<int> fixed_;
+  Eigen::SparseMatrix<double> pattern_;  // the Hessian's pattern, values zero.
+  std::vector<int> slots_;               // value slot of each entry Evaluate emits, in order.
 };
 
 }  // namespace deformd::planner
