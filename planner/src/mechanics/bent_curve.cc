@@ -105,13 +105,26 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
 namespace deformd::planner::internal {
 
 BentCurve MakeElastica(double span, double length, bool clamped, int count) {
+  // Newton's method on r(k) = 2E/K - 1 - d/L (decreasing in k), from the small-amplitude
+  // r ≈ 1 - k², kept inside a bracket that bisection shrinks where a step leaves it: a few
+  // iterations where bisection took 60 (two elliptic integrals each, a third of a cold guess).
+  const double ratio = span / length;
   double lo = 0.0, hi = 0.9999999;
+  double k = std::clamp(std::sqrt(std::max(0.0, 1.0 - ratio)), 1e-3, hi);
+  double K = std::comp_ellint_1(k);
   for (int i = 0; i < 60; ++i) {
-    const double k = 0.5 * (lo + hi);
-    (2.0 * std::comp_ellint_2(k) / std::comp_ellint_1(k) - 1.0 > span / length ? lo : hi) = k;
+    const double E = std::comp_ellint_2(k);
+    const double r = 2.0 * E / K - 1.0 - ratio;
+    (r > 0.0 ? lo : hi) = k;
+    const double dE = (E - K) / k, dK = (E - (1.0 - k * k) * K) / (k * (1.0 - k * k));
+    const double slope = 2.0 * (dE * K - E * dK) / (K * K);
+    double next = k - r / slope;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    const bool done = std::abs(next - k) <= 1e-14 || hi - lo <= 1e-14;
+    k = next;
+    K = std::comp_ellint_1(k);
+    if (done) break;
   }
-  const double k = 0.5 * (lo + hi);
-  const double K = std::comp_ellint_1(k);
   const double lambda = (clamped ? 4.0 : 2.0) * K / length;
   // State (θ, θ', x1, x3); pinned: θ(0) = 2 asin k, θ'(0) = 0; clamped: θ(0) = 0, θ'(0) = 2kλ.
   Eigen::Vector4d y = clamped ? Eigen::Vector4d(0.0, 2.0 * k * lambda, 0.0, 0.0)
@@ -120,7 +133,9 @@ BentCurve MakeElastica(double span, double length, bool clamped, int count) {
     return Eigen::Vector4d(v[1], -lambda * lambda * std::sin(v[0]), std::cos(v[0]), std::sin(v[0]));
   };
   BentCurve curve;
-  const int substeps = std::max(1, 256 / std::max(1, count - 1));
+  // About 100 RK4 steps over the length: λh ≤ 0.15 for the moduli of interest, errors far below
+  // what a minimisation starting here notices.
+  const int substeps = std::max(1, (96 + count - 2) / std::max(1, count - 1));
   const double h = length / ((count - 1) * substeps);
   for (int j = 0; j < count; ++j) {
     curve.points.emplace_back(y[2], 0.0, y[3]);

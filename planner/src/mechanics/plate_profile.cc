@@ -117,10 +117,14 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
       // J_iᵀ H, 2×4.
       JtH = quad.d1[i] * hz.topRows<2>() + quad.d2[i] * hz.bottomRows<2>();
       const int p = quad.entry[i];
-      for (int j = k0; j < k0 + K; ++j) {
+      // Block (p, p) whole, the others once and mirrored: the Hessian is symmetric.
+      hessian->block<2, 2>(2 * p, 2 * p) +=
+          quad.d1[i] * JtH.leftCols<2>() + quad.d2[i] * JtH.rightCols<2>();
+      for (int j = i + 1; j < k0 + K; ++j) {
         const int q = quad.entry[j];
-        hessian->block<2, 2>(2 * p, 2 * q) +=
-            quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
+        const Eigen::Matrix2d block = quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
+        hessian->block<2, 2>(2 * p, 2 * q) += block;
+        hessian->block<2, 2>(2 * q, 2 * p) += block.transpose();
       }
     }
   }
