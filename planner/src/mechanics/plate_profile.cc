@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 namespace deformd::planner::internal {
 namespace {
 
@@ -126,6 +128,46 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
         hessian->block<2, 2>(2 * p, 2 * q) += block;
         hessian->block<2, 2>(2 * q, 2 * p) += block.transpose();
       }
+    }
+  }
+}
+
+void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
+                                const std::vector<int>& entries, Eigen::VectorXd* y) {
+  const int count = static_cast<int>(entries.size());
+  if (count == 0) return;
+  std::vector<int> column(static_cast<std::size_t>(quad.num_entries), -1);
+  for (int c = 0; c < count; ++c) column[static_cast<std::size_t>(entries[static_cast<std::size_t>(c)])] = c;
+  const double L2 = length * length;
+  Eigen::MatrixXd normal(count, count);
+  Eigen::VectorXd rhs(count), row(count);
+  Eigen::Vector2d a, b;
+  for (int iteration = 0; iteration < 4; ++iteration) {
+    normal.setZero();
+    rhs.setZero();
+    for (int s = 0; s < quad.num_points(); ++s) {
+      const double w = StretchWeight(quad, s);
+      if (!(w > 0.0)) continue;
+      Derivatives(quad, *y, s, &a, &b);
+      const double e = (a.squaredNorm() - L2) / (2.0 * L2);
+      // ∂e/∂σ_p at σ = 1: S'·(φ'_p Q_p) / L².
+      row.setZero();
+      const int k0 = s * quad.entries_per_point;
+      for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
+        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        if (c < 0) continue;
+        const Eigen::Vector2d q(y->coeff(2 * quad.entry[k]), y->coeff(2 * quad.entry[k] + 1));
+        row[c] += quad.d1[k] * a.dot(q) / L2;
+      }
+      normal.noalias() += w * row * row.transpose();
+      rhs.noalias() -= w * e * row;
+    }
+    normal.diagonal().array() += 1e-12 * (normal.diagonal().maxCoeff() + 1e-300);
+    const Eigen::VectorXd step = normal.ldlt().solve(rhs);
+    if (!step.allFinite()) return;
+    for (int c = 0; c < count; ++c) {
+      const int p = entries[static_cast<std::size_t>(c)];
+      y->segment<2>(2 * p) *= 1.0 + std::clamp(step[c], -0.5, 0.5);
     }
   }
 }

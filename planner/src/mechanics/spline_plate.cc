@@ -141,6 +141,16 @@ Eigen::VectorXd SplinePlate::InitialGuess(const Eigen::VectorXd& m) const {
   }
   x[4 * n + 2] = L;
   ApplyConstraint(m, &x);
+  // Knot vectors of length L give a Hermite segment that turns much a speed below L between its
+  // knots (about 6 % for the clamped elastica on 4 segments): lengthen them until the stretch
+  // at the stretching points is least. The minimisation then starts near its energy instead
+  // of 100 times above it.
+  Eigen::VectorXd y = Coefficients(x);
+  std::vector<int> vectors;
+  for (int i = 0; i <= n; ++i) vectors.push_back(2 * i + 1);
+  internal::ScaleEntriesAgainstStretch(quad_, L, vectors, &y);
+  for (int i = 0; i < n; ++i) x.segment<2>(4 * i + 2) = y.segment<2>(4 * i + 2);
+  x[4 * n + 2] = y.segment<2>(4 * n + 2).norm();
   return x;
 }
 

@@ -63,6 +63,13 @@ double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
 void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
                        const Eigen::VectorXd& y, Eigen::MatrixXd* hessian);
 
+// Multiplies each 2-D control entry Q_p, p in `entries`, by its own factor, chosen by a few
+// Gauss-Newton steps to make the stretch e least at the stretching points (weighted least
+// squares): directions are kept, so constraints on them still hold. For an initial guess whose
+// geometry is right but whose parametrisation is not, which the stiff h·e² term punishes.
+void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
+                                const std::vector<int>& entries, Eigen::VectorXd* y);
+
 // Largest |e| over the stretching points and |χ| over the bending points of the quadrature.
 ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
                              const Eigen::VectorXd& y);
