@@ -101,6 +101,10 @@ Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
   Eigen::VectorXd x(2 * (n + 1));
   for (int p = 1; p < n; ++p) x.segment<2>(2 * p) = interior.row(p - 1).transpose();
   ApplyConstraint(m, &x);
+  // The fit's parametrisation is only near arc length; the stiff stretching term sees that.
+  std::vector<int> interior_points;
+  for (int p = 1; p < n; ++p) interior_points.push_back(p);
+  internal::ReduceStretch(quad_, spec_.length, interior_points, &x);
   return x;
 }
 

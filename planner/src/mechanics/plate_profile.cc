@@ -172,6 +172,45 @@ void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
   }
 }
 
+void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vector<int>& entries,
+                   Eigen::VectorXd* y) {
+  const int count = 2 * static_cast<int>(entries.size());
+  if (count == 0) return;
+  std::vector<int> column(static_cast<std::size_t>(quad.num_entries), -1);
+  for (std::size_t c = 0; c < entries.size(); ++c) {
+    column[static_cast<std::size_t>(entries[c])] = 2 * static_cast<int>(c);
+  }
+  const double L2 = length * length;
+  Eigen::MatrixXd normal(count, count);
+  Eigen::VectorXd rhs(count), row(count);
+  Eigen::Vector2d a, b;
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    normal.setZero();
+    rhs.setZero();
+    for (int s = 0; s < quad.num_points(); ++s) {
+      const double w = StretchWeight(quad, s);
+      if (!(w > 0.0)) continue;
+      Derivatives(quad, *y, s, &a, &b);
+      const double e = (a.squaredNorm() - L2) / (2.0 * L2);
+      row.setZero();  // ∂e/∂Q_p = φ'_p S' / L².
+      const int k0 = s * quad.entries_per_point;
+      for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
+        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        if (c >= 0) row.segment<2>(c) += quad.d1[k] * a / L2;
+      }
+      normal.noalias() += w * row * row.transpose();
+      rhs.noalias() -= w * e * row;
+    }
+    // Levenberg-Marquardt damping: directions the stretch does not see stay where they are.
+    normal.diagonal().array() += 1e-6 * normal.diagonal().maxCoeff() + 1e-300;
+    const Eigen::VectorXd step = normal.ldlt().solve(rhs);
+    if (!step.allFinite()) return;
+    for (std::size_t c = 0; c < entries.size(); ++c) {
+      y->segment<2>(2 * entries[c]) += step.segment<2>(2 * static_cast<Eigen::Index>(c));
+    }
+  }
+}
+
 ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
                              const Eigen::VectorXd& y) {
   ProfileStrain largest;

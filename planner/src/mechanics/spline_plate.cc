@@ -149,7 +149,11 @@ Eigen::VectorXd SplinePlate::InitialGuess(const Eigen::VectorXd& m) const {
   std::vector<int> vectors;
   for (int i = 0; i <= n; ++i) vectors.push_back(2 * i + 1);
   internal::ScaleEntriesAgainstStretch(quad_, L, vectors, &y);
-  for (int i = 0; i < n; ++i) x.segment<2>(4 * i + 2) = y.segment<2>(4 * i + 2);
+  // Then the interior knots move to the nearest curve of least stretch.
+  std::vector<int> inner;
+  for (int p = 2; p < 2 * n; ++p) inner.push_back(p);
+  internal::ReduceStretch(quad_, L, inner, &y);
+  x.segment(2, 4 * n - 2) = y.segment(2, 4 * n - 2);  // all but P_0 and the last knot.
   x[4 * n + 2] = y.segment<2>(4 * n + 2).norm();
   return x;
 }

@@ -70,6 +70,12 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
 void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
                                 const std::vector<int>& entries, Eigen::VectorXd* y);
 
+// Moves the 2-D control entries `entries` of y by a few Gauss-Newton steps that make the stretch
+// e least at the stretching points (weighted least squares, each step the smallest such move):
+// the nearest curve to y that the stiff h·e² term does not punish, for an initial guess.
+void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vector<int>& entries,
+                   Eigen::VectorXd* y);
+
 // Largest |e| over the stretching points and |χ| over the bending points of the quadrature.
 ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& plate,
                              const Eigen::VectorXd& y);
