@@ -77,7 +77,10 @@ void BM_ContinuationStep(benchmark::State& state) {
   const Eigen::VectorXd x0 = newton.SolveCold(c.m0).x;
   const Eigen::VectorXd x1 = newton.Solve(c.m1, x0).x;
   EquilibriumSolver solver(*model, Options(static_cast<int>(state.range(1))));
+  // As FollowConstraintPath predicts a step: extrapolated, constrained, prepared by the model.
   Eigen::VectorXd prediction = 2.0 * x1 - x0;
+  model->ApplyConstraint(c.m2, &prediction);
+  model->PrepareStart(&prediction);
   int iterations = 0;
   bool converged = true;
   for (auto _ : state) {

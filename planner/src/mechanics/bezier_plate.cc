@@ -102,10 +102,15 @@ Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
   for (int p = 1; p < n; ++p) x.segment<2>(2 * p) = interior.row(p - 1).transpose();
   ApplyConstraint(m, &x);
   // The fit's parametrisation is only near arc length; the stiff stretching term sees that.
+  PrepareStart(&x);
+  return x;
+}
+
+void BezierPlate::PrepareStart(Eigen::VectorXd* x) const {
+  const int n = spec_.control_points - 1;
   std::vector<int> interior_points;
   for (int p = 1; p < n; ++p) interior_points.push_back(p);
-  internal::ReduceStretch(quad_, spec_.length, interior_points, &x);
-  return x;
+  internal::ReduceStretch(quad_, spec_.length, interior_points, x);
 }
 
 Eigen::VectorXd BezierPlate::BranchInitialGuess(const Eigen::VectorXd& m, int branch) const {

@@ -634,6 +634,7 @@ ContinuationResult FollowConstraintPath(EquilibriumSolver& solver, const Eigen::
       prediction = 3.0 * s[i - 1] - 3.0 * s[i - 2] + s[i - 3];
     }
     model.ApplyConstraint(m, &prediction);
+    if (i > 1) model.PrepareStart(&prediction);  // an extrapolation, not a converged state.
     const EquilibriumResult step = solver.Solve(m, prediction);
     const Shape predicted_shape = model.ComputeShape(prediction);
     const Shape shape = model.ComputeShape(step.x);

@@ -149,13 +149,21 @@ Eigen::VectorXd SplinePlate::InitialGuess(const Eigen::VectorXd& m) const {
   std::vector<int> vectors;
   for (int i = 0; i <= n; ++i) vectors.push_back(2 * i + 1);
   internal::ScaleEntriesAgainstStretch(quad_, L, vectors, &y);
-  // Then the interior knots move to the nearest curve of least stretch.
-  std::vector<int> inner;
-  for (int p = 2; p < 2 * n; ++p) inner.push_back(p);
-  internal::ReduceStretch(quad_, L, inner, &y);
   x.segment(2, 4 * n - 2) = y.segment(2, 4 * n - 2);  // all but P_0 and the last knot.
   x[4 * n + 2] = y.segment<2>(4 * n + 2).norm();
+  // Then the interior knots move to the nearest curve of least stretch.
+  PrepareStart(&x);
   return x;
+}
+
+void SplinePlate::PrepareStart(Eigen::VectorXd* x) const {
+  // The interior knots P_1, V_1 ... P_{n-1}, V_{n-1} (coordinates 4 to 4n-1 of x and y alike).
+  const int n = spec_.segments;
+  Eigen::VectorXd y = Coefficients(*x);
+  std::vector<int> inner;
+  for (int p = 2; p < 2 * n; ++p) inner.push_back(p);
+  internal::ReduceStretch(quad_, spec_.length, inner, &y);
+  x->segment(4, 4 * (n - 1)) = y.segment(4, 4 * (n - 1));
 }
 
 Eigen::VectorXd SplinePlate::BranchInitialGuess(const Eigen::VectorXd& m, int branch) const {

@@ -75,6 +75,12 @@ class ElasticModel {
     return InitialGuess(m);
   }
 
+  // Cheaply improves a predicted start state before a minimisation, leaving the fixed entries as
+  // they are: a plate moves its free control entries to the nearest curve of least stretch, which
+  // an extrapolated or fitted curve lacks and its stiff stretching term punishes. Never applied
+  // to a converged state. Default: leaves *x as it is. @pre x->size() == num_coordinates().
+  virtual void PrepareStart(Eigen::VectorXd* /*x*/) const {}
+
   // Elastic energy (J) and its analytic derivatives with respect to all of x.
   virtual double Energy(const Eigen::VectorXd& x) const = 0;
   virtual double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const = 0;

@@ -32,6 +32,8 @@ class SplinePlate final : public ElasticModel {
   // Two branches: bulging towards +x3 (InitialGuess) and its mirror image towards -x3.
   int num_branches() const override { return 2; }
   Eigen::VectorXd BranchInitialGuess(const Eigen::VectorXd& m, int branch) const override;
+  // Moves the free control entries to the nearest curve of least stretch (ReduceStretch).
+  void PrepareStart(Eigen::VectorXd* x) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   double EnergyAndGradient(const Eigen::VectorXd& x, Eigen::VectorXd* gradient) const override;
   void Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* hessian) const override;
