@@ -29,11 +29,12 @@ planner:
   walk_steps: 20
   query_connections: 3             # each join re-walks a long deformation path: 6 cost 5x the plan
   seed: 1
-# The paper built 200 nodes in 14.2 min; 20 library deformations (their 71 edges: 6.5 CPU s to
-# build) solve this query for seeds 1-10, every path passing the validator, and keep the cold
-# run near 10 s on 2 cores (60 deformations and K = 8 took about 30).
+# The paper built 200 nodes in 14.2 min. 30 library deformations (100 edges, about 9 CPU s to
+# build; 60 and K = 8 took about 30) solve this query, every path passing the validator, for a
+# cold run of 13.5 CPU s. With 20 the nearest deformation to the goal is so far that the
+# planner's warm goal solve from it lands beyond the elastic limit.
 library:
-  samples: 20
+  samples: 30
   neighbors: 6
   max_step_displacement: 0.005
 budget:
