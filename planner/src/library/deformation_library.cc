@@ -53,6 +53,12 @@ constexpr double kEndGapFraction = 0.1;
 // cap on steps.
 constexpr int kRefinements = 3;
 constexpr int kMaxSteps = 2000;
+// A walk's first step count is this many times d_d / max_step_displacement: shapes do not move
+// uniformly along the constraint line (on paper-pipe the largest step of a verified walk is 1.24
+// times the mean in the median edge, 1.56 in the upper quartile), and a count that is too small
+// costs a restart (at 1.0, two walks in five were restarts and 29 of 360 edges were refused for
+// outrunning every refinement; at 1.3, 17, for the same number of solves).
+constexpr double kFirstStepsFactor = 1.3;
 
 using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point start) {
@@ -438,7 +444,7 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
   const Deformation& B = deformations_[b];
   const double delta = options_.max_step_displacement;
   const double distance = DeformationDistance(A.shape, B.shape);
-  double steps = std::max(1.0, std::ceil(distance / delta));
+  double steps = std::max(1.0, std::ceil(kFirstStepsFactor * distance / delta));
   check.reason = EdgeRefusal::kBranchJump;
   for (int attempt = 0; attempt <= kRefinements && steps <= kMaxSteps; ++attempt) {
     ContinuationOptions co = options_.continuation;
@@ -454,9 +460,16 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     }
     if (walk.status != ContinuationResult::Status::kOk) {
       // A coarse first step starts from a's own state (no extrapolation yet) and can fall into
-      // another minimum; only a walk that also fails when refined is refused.
+      // another minimum; only a walk that also fails when refined is refused. A later step that
+      // passed the jump test, extrapolated from steps that each moved at most delta, is on the
+      // branch being followed: when that branch loses stability or its limits there, a finer
+      // walk finds the same (on the cable, refining those cost a fifth of the build and never
+      // made an edge).
       check.reason = RefusalOf(walk.status);
-      if (attempt == kRefinements) return check;
+      const bool branch_fails = walk.failed_step > 1 &&
+                                (walk.status == ContinuationResult::Status::kUnstable ||
+                                 walk.status == ContinuationResult::Status::kInadmissible);
+      if (attempt == kRefinements || branch_fails) return check;
       steps = 2 * steps + 1;
       continue;
     }
