@@ -239,21 +239,28 @@ struct EquilibriumSolver::Workspace {
       direction_free = -cholesky.solve(gradient_free);
       return;
     }
+    // By the factorisation's blocks: a triangular solve per diagonal block and a matrix-vector
+    // product with the panel below it (L·y = g), then the same backwards (Lᵀ·x = y).
     const int nf = static_cast<int>(band.rows());
     solve_buffer = gradient_free;
-    double* y = solve_buffer.data();
-    for (int j = 0; j < nf; ++j) {  // L·y = g, column by column within the band.
-      const double* column = band.col(j).data();
-      y[j] /= column[j];
-      const int end = reach[static_cast<std::size_t>(j)] + 1;
-      for (int i = j + 1; i < end; ++i) y[i] -= column[i] * y[j];
+    for (int k = 0; k < nf; k += band_block) {
+      const int kb = std::min(band_block, nf - k);
+      band.block(k, k, kb, kb).triangularView<Eigen::Lower>().solveInPlace(solve_buffer.segment(k, kb));
+      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
+      if (rows > 0) {
+        solve_buffer.segment(k + kb, rows).noalias() -=
+            band.block(k + kb, k, rows, kb) * solve_buffer.segment(k, kb);
+      }
     }
-    for (int j = nf - 1; j >= 0; --j) {  // Lᵀ·x = y.
-      const double* column = band.col(j).data();
-      const int end = reach[static_cast<std::size_t>(j)] + 1;
-      double sum = y[j];
-      for (int i = j + 1; i < end; ++i) sum -= column[i] * y[i];
-      y[j] = sum / column[j];
+    for (int k = ((nf - 1) / band_block) * band_block; k >= 0; k -= band_block) {
+      const int kb = std::min(band_block, nf - k);
+      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
+      if (rows > 0) {
+        solve_buffer.segment(k, kb).noalias() -=
+            band.block(k + kb, k, rows, kb).transpose() * solve_buffer.segment(k + kb, rows);
+      }
+      band.block(k, k, kb, kb).triangularView<Eigen::Lower>().adjoint().solveInPlace(
+          solve_buffer.segment(k, kb));
     }
     direction_free = -solve_buffer;
   }

@@ -180,30 +180,35 @@ void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vect
   for (std::size_t c = 0; c < entries.size(); ++c) {
     column[static_cast<std::size_t>(entries[c])] = 2 * static_cast<int>(c);
   }
+  std::vector<int> points;  // the stretching points.
+  for (int s = 0; s < quad.num_points(); ++s) {
+    if (StretchWeight(quad, s) > 0.0) points.push_back(s);
+  }
   const double L2 = length * length;
+  // Rows √w·∂e/∂Q (∂e/∂Q_p = φ'_p S' / L²) and residuals √w·e of the stretching points.
+  Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(points.size()), count);
+  Eigen::VectorXd residual(jacobian.rows());
   Eigen::MatrixXd normal(count, count);
-  Eigen::VectorXd rhs(count), row(count);
   Eigen::Vector2d a, b;
   for (int iteration = 0; iteration < 3; ++iteration) {
-    normal.setZero();
-    rhs.setZero();
-    for (int s = 0; s < quad.num_points(); ++s) {
-      const double w = StretchWeight(quad, s);
-      if (!(w > 0.0)) continue;
+    jacobian.setZero();
+    for (Eigen::Index i = 0; i < jacobian.rows(); ++i) {
+      const int s = points[static_cast<std::size_t>(i)];
+      const double root = std::sqrt(StretchWeight(quad, s));
       Derivatives(quad, *y, s, &a, &b);
-      const double e = (a.squaredNorm() - L2) / (2.0 * L2);
-      row.setZero();  // ∂e/∂Q_p = φ'_p S' / L².
+      residual[i] = root * (a.squaredNorm() - L2) / (2.0 * L2);
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
         const int c = column[static_cast<std::size_t>(quad.entry[k])];
-        if (c >= 0) row.segment<2>(c) += quad.d1[k] * a / L2;
+        if (c >= 0) jacobian.row(i).segment<2>(c) += (root * quad.d1[k] / L2) * a.transpose();
       }
-      normal.noalias() += w * row * row.transpose();
-      rhs.noalias() -= w * e * row;
     }
+    normal.setZero();
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(jacobian.transpose());
     // Levenberg-Marquardt damping: directions the stretch does not see stay where they are.
     normal.diagonal().array() += 1e-6 * normal.diagonal().maxCoeff() + 1e-300;
-    const Eigen::VectorXd step = normal.ldlt().solve(rhs);
+    const Eigen::VectorXd step =
+        normal.selfadjointView<Eigen::Lower>().ldlt().solve(-(jacobian.transpose() * residual));
     if (!step.allFinite()) return;
     for (std::size_t c = 0; c < entries.size(); ++c) {
       y->segment<2>(2 * entries[c]) += step.segment<2>(2 * static_cast<Eigen::Index>(c));

@@ -110,11 +110,11 @@ SpringPipe::SpringPipe(const ObjectSpec& spec) : spec_(spec) {
     const int begin = pattern_.outerIndexPtr()[c], end = pattern_.outerIndexPtr()[c + 1];
     return static_cast<int>(std::lower_bound(inner + begin, inner + end, r) - inner);
   };
+  // A 3×3 block's three rows are adjacent in each of its columns: one slot per block column.
   auto add_slots = [&](const int* points, int count, std::vector<int>* slots) {
     for (int p = 0; p < count; ++p)
       for (int q = 0; q < count; ++q)
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) slots->push_back(slot(3 * points[p] + r, 3 * points[q] + c));
+        for (int c = 0; c < 3; ++c) slots->push_back(slot(3 * points[p], 3 * points[q] + c));
   };
   for (const LinearSpring& s : linear_) {
     const int points[2] = {s.a, s.b};
@@ -233,8 +233,10 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
     for (int p = 0; p < 2; ++p)
       for (int q = 0; q < 2; ++q) {
         const double sign = p == q ? 1.0 : -1.0;
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) values[*slot++] += sign * K(r, c);
+        for (int c = 0; c < 3; ++c) {
+          double* column = values + *slot++;
+          for (int r = 0; r < 3; ++r) column[r] += sign * K(r, c);
+        }
       }
   }
   Matrix3 blocks[3][3];
@@ -273,8 +275,10 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
     blocks[0][0] = Huu + Huv + Huv.transpose() + Hvv;
     for (int p = 0; p < 3; ++p)
       for (int q = 0; q < 3; ++q)
-        for (int r = 0; r < 3; ++r)
-          for (int cc = 0; cc < 3; ++cc) values[*slot++] += blocks[p][q](r, cc);
+        for (int cc = 0; cc < 3; ++cc) {
+          double* column = values + *slot++;
+          for (int r = 0; r < 3; ++r) column[r] += blocks[p][q](r, cc);
+        }
   }
 }
 

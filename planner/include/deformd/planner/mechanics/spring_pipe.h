@@ -65,8 +65,10 @@ class SpringPipe final : public ElasticModel {
   std::vector<AngularSpring> angular_;
   std::vector<int> fixed_;
   Eigen::SparseMatrix<double> pattern_;  // the Hessian's pattern, values zero.
-  std::vector<int> linear_slots_;        // 36 value slots of `pattern_` per linear spring.
-  std::vector<int> angular_slots_;       // 81 per angular spring.
+  // Per spring, the value slot of `pattern_` where each column of each 3×3 block starts (its
+  // rows follow): 12 per linear spring, 27 per angular spring.
+  std::vector<int> linear_slots_;
+  std::vector<int> angular_slots_;
 };
 
 }  // namespace deformd::planner
