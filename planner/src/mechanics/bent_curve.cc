@@ -9,7 +9,7 @@ namespace deformd::planner::internal {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kFine = 256;  // polyline segments for lengths and resampling.
+constexpr int kFine = 128;  // polyline segments for lengths and resampling.
 
 }  // namespace
 
@@ -54,10 +54,10 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
   if (f_lo < 0.0) {
     double hi = length, f_hi = curve_length(hi) - length;
     int side = 0;
-    for (int i = 0; i < 30 && hi - lo > 1e-9 * length; ++i) {
+    for (int i = 0; i < 30 && hi - lo > 1e-7 * length; ++i) {
       amplitude = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
       const double f = curve_length(amplitude) - length;
-      if (std::abs(f) < 1e-9 * length) break;
+      if (std::abs(f) < 1e-7 * length) break;
       if (f < 0.0) {
         lo = amplitude;
         f_lo = f;
