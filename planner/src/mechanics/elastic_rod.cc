@@ -109,8 +109,10 @@ ElasticRod::ElasticRod(const ObjectSpec& spec) : spec_(spec) {
   slots_.reserve(triplets.size());
   for (const Eigen::Triplet<double>& entry : triplets) {
     const int* inner = pattern_.innerIndexPtr();
-    const int begin = pattern_.outerIndexPtr()[entry.col()], end = pattern_.outerIndexPtr()[entry.col() + 1];
-    slots_.push_back(static_cast<int>(std::lower_bound(inner + begin, inner + end, entry.row()) - inner));
+    const int begin = pattern_.outerIndexPtr()[entry.col()],
+              end = pattern_.outerIndexPtr()[entry.col() + 1];
+    slots_.push_back(
+        static_cast<int>(std::lower_bound(inner + begin, inner + end, entry.row()) - inner));
   }
 }
 
@@ -275,7 +277,8 @@ double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
       for (int P = 0; P < 2; ++P)
         for (int S = 0; S < 2; ++S)
           for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c) hessian->Add(index[P] + r, index[S] + c, H(4 * P + r, 4 * S + c));
+            for (int c = 0; c < 4; ++c)
+              hessian->Add(index[P] + r, index[S] + c, H(4 * P + r, 4 * S + c));
     }
   }
   // Gauge of every quaternion: ½k_g(|q|² - 1)².

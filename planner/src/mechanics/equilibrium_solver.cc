@@ -245,7 +245,9 @@ struct EquilibriumSolver::Workspace {
     solve_buffer = gradient_free;
     for (int k = 0; k < nf; k += band_block) {
       const int kb = std::min(band_block, nf - k);
-      band.block(k, k, kb, kb).triangularView<Eigen::Lower>().solveInPlace(solve_buffer.segment(k, kb));
+      band.block(k, k, kb, kb)
+          .triangularView<Eigen::Lower>()
+          .solveInPlace(solve_buffer.segment(k, kb));
       const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
       if (rows > 0) {
         solve_buffer.segment(k + kb, rows).noalias() -=
@@ -259,8 +261,10 @@ struct EquilibriumSolver::Workspace {
         solve_buffer.segment(k, kb).noalias() -=
             band.block(k + kb, k, rows, kb).transpose() * solve_buffer.segment(k + kb, rows);
       }
-      band.block(k, k, kb, kb).triangularView<Eigen::Lower>().adjoint().solveInPlace(
-          solve_buffer.segment(k, kb));
+      band.block(k, k, kb, kb)
+          .triangularView<Eigen::Lower>()
+          .adjoint()
+          .solveInPlace(solve_buffer.segment(k, kb));
     }
     direction_free = -solve_buffer;
   }

@@ -124,7 +124,8 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
           quad.d1[i] * JtH.leftCols<2>() + quad.d2[i] * JtH.rightCols<2>();
       for (int j = i + 1; j < k0 + K; ++j) {
         const int q = quad.entry[j];
-        const Eigen::Matrix2d block = quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
+        const Eigen::Matrix2d block =
+            quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
         hessian->block<2, 2>(2 * p, 2 * q) += block;
         hessian->block<2, 2>(2 * q, 2 * p) += block.transpose();
       }
@@ -137,7 +138,8 @@ void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
   const int count = static_cast<int>(entries.size());
   if (count == 0) return;
   std::vector<int> column(static_cast<std::size_t>(quad.num_entries), -1);
-  for (int c = 0; c < count; ++c) column[static_cast<std::size_t>(entries[static_cast<std::size_t>(c)])] = c;
+  for (int c = 0; c < count; ++c)
+    column[static_cast<std::size_t>(entries[static_cast<std::size_t>(c)])] = c;
   const double L2 = length * length;
   Eigen::MatrixXd normal(count, count);
   Eigen::VectorXd rhs(count), row(count);

@@ -157,11 +157,10 @@ Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
     const double s = static_cast<double>(i) / (n1 - 1);
     const Eigen::Quaterniond turned = Eigen::Quaterniond::Identity().slerp(s, end);
     const auto here = static_cast<std::size_t>(i);
-    const Vector3 axis = i + 1 < n1 ? Vector3(curve.points[here + 1] - curve.points[here])
-                                    : curve.tangents[here];
-    const Matrix3 R =
-        (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(), axis) * turned)
-            .toRotationMatrix();
+    const Vector3 axis =
+        i + 1 < n1 ? Vector3(curve.points[here + 1] - curve.points[here]) : curve.tangents[here];
+    const Matrix3 R = (Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(), axis) * turned)
+                          .toRotationMatrix();
     for (int j = 0; j < spec_.lattice_n2; ++j) {
       for (int k = 0; k < spec_.lattice_n3; ++k) {
         const int p = PointIndex(i, j, k);
