@@ -106,29 +106,11 @@ TEST(BezierPlate, GraspFramesSitAtTheHeldEdges) {
 }
 
 // Continuation starts each step from an extrapolation of converged states (Fig. 4), which a plate
-// prepares: the held edges stay exactly where the constraint puts them, and the stretch that
-// extrapolating a nearly inextensible curve creates (the stiff h·e² term of Eq. 3) mostly goes.
+// prepares (model_checks.h says what that must do).
 TEST(BezierPlate, PrepareStartKeepsTheHeldEdgesAndRemovesTheStretchOfAnExtrapolation) {
-  const BezierPlate plate(PaperSteelPlate());
-  EquilibriumSolver solver(plate);
-  const Eigen::VectorXd m0 = Eigen::VectorXd::Constant(1, 0.42),
-                        m1 = Eigen::VectorXd::Constant(1, 0.41);
-  const Eigen::VectorXd m2 = 2.0 * m1 - m0;
-  const EquilibriumResult first = solver.SolveCold(m0);
-  const EquilibriumResult second = solver.Solve(m1, first.x);
-  ASSERT_TRUE(first.converged() && second.converged());
-  Eigen::VectorXd extrapolated = 2.0 * second.x - first.x;
-  plate.ApplyConstraint(m2, &extrapolated);
-  Eigen::VectorXd prepared = extrapolated;
-  plate.PrepareStart(&prepared);
-  for (int i : plate.fixed_indices()) EXPECT_EQ(prepared[i], extrapolated[i]) << "coordinate " << i;
-  EXPECT_LT(plate.Strains(prepared).max_stretch, 0.5 * plate.Strains(extrapolated).max_stretch);
-  EXPECT_LT(plate.Energy(prepared), plate.Energy(extrapolated));
-  // And the minimisation from it lands on the same equilibrium as from the raw extrapolation.
-  const EquilibriumResult from_prepared = solver.Solve(m2, prepared);
-  const EquilibriumResult from_raw = solver.Solve(m2, extrapolated);
-  ASSERT_TRUE(from_prepared.converged() && from_raw.converged());
-  EXPECT_NEAR(from_prepared.energy, from_raw.energy, 1e-9 * from_raw.energy);
+  mechanics_test::ExpectPrepareStartHelpsAnExtrapolation(BezierPlate(PaperSteelPlate()),
+                                                         Eigen::VectorXd::Constant(1, 0.42),
+                                                         Eigen::VectorXd::Constant(1, 0.41));
 }
 
 }  // namespace

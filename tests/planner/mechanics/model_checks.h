@@ -3,14 +3,15 @@
 // integrals) that the plate models are measured against.
 #pragma once
 
-#include <cmath>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
 
 #include "deformd/planner/mechanics/elastic_model.h"
+#include "deformd/planner/mechanics/equilibrium_solver.h"
 
 namespace deformd::planner::mechanics_test {
 
@@ -92,6 +93,31 @@ inline Elastica SolveElastica(double d_over_L) {
   e.K = std::comp_ellint_1(e.k);
   e.E = std::comp_ellint_2(e.k);
   return e;
+}
+
+// A plate's PrepareStart on the Fig. 4 extrapolation 2·x(m1) - x(m0) to m2 = 2·m1 - m0: the held
+// edges stay exactly where the constraint puts them, the stretch that extrapolating a nearly
+// inextensible curve creates (the stiff h·e² term of Eq. 3) at least halves, the energy drops,
+// and Newton from it reaches the raw extrapolation's equilibrium.
+inline void ExpectPrepareStartHelpsAnExtrapolation(const ElasticModel& plate,
+                                                   const Eigen::VectorXd& m0,
+                                                   const Eigen::VectorXd& m1) {
+  EquilibriumSolver solver(plate);
+  const Eigen::VectorXd m2 = 2.0 * m1 - m0;
+  const EquilibriumResult first = solver.SolveCold(m0);
+  const EquilibriumResult second = solver.Solve(m1, first.x);
+  ASSERT_TRUE(first.converged() && second.converged());
+  Eigen::VectorXd extrapolated = 2.0 * second.x - first.x;
+  plate.ApplyConstraint(m2, &extrapolated);
+  Eigen::VectorXd prepared = extrapolated;
+  plate.PrepareStart(&prepared);
+  for (int i : plate.fixed_indices()) EXPECT_EQ(prepared[i], extrapolated[i]) << "coordinate " << i;
+  EXPECT_LT(plate.Strains(prepared).max_stretch, 0.5 * plate.Strains(extrapolated).max_stretch);
+  EXPECT_LT(plate.Energy(prepared), plate.Energy(extrapolated));
+  const EquilibriumResult from_prepared = solver.Solve(m2, prepared);
+  const EquilibriumResult from_raw = solver.Solve(m2, extrapolated);
+  ASSERT_TRUE(from_prepared.converged() && from_raw.converged());
+  EXPECT_NEAR(from_prepared.energy, from_raw.energy, 1e-9 * from_raw.energy);
 }
 
 }  // namespace deformd::planner::mechanics_test
