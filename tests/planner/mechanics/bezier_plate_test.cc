@@ -105,5 +105,14 @@ TEST(BezierPlate, GraspFramesSitAtTheHeldEdges) {
   EXPECT_TRUE(frames.X_OA2.translation().isApprox(Eigen::Vector3d(0.42, 0.0, 0.0)));
 }
 
+// Continuation starts each step from an extrapolation of converged states (Fig. 4), which a plate
+// prepares (model_checks.h says what that must do).
+TEST(BezierPlate, PrepareStartKeepsTheHeldEdgesAndRemovesTheStretchOfAnExtrapolation) {
+  mechanics_test::ExpectPrepareStartHelpsAnExtrapolation(BezierPlate(PaperSteelPlate()),
+                                                         Eigen::VectorXd::Constant(1, 0.42),
+                                                         Eigen::VectorXd::Constant(1, 0.41));
+}
+
 }  // namespace
+
 }  // namespace deformd::planner

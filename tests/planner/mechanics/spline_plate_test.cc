@@ -118,5 +118,14 @@ TEST(SplinePlate, MirrorBranchGuessFindsTheOtherBuckledEquilibrium) {
   EXPECT_EQ(guess, constrained) << "the mirror guess satisfies m";
 }
 
+// Continuation starts each step from an extrapolation of converged states (Fig. 4), which a plate
+// prepares (model_checks.h says what that must do).
+TEST(SplinePlate, PrepareStartKeepsTheHeldEdgesAndRemovesTheStretchOfAnExtrapolation) {
+  mechanics_test::ExpectPrepareStartHelpsAnExtrapolation(SplinePlate(PaperSplinePlate()),
+                                                         Eigen::Vector3d(0.48, 0.0, 0.1),
+                                                         Eigen::Vector3d(0.478, 0.005, 0.12));
+}
+
 }  // namespace
+
 }  // namespace deformd::planner
