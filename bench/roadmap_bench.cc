@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -20,6 +21,25 @@ namespace {
 
 std::string ScenarioPath(const std::string& name) {
   return std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/" + name + ".yaml";
+}
+
+// This thread's CPU time (s): on the shared 2-core machine the wall clock also counts the other
+// helpers' work, the thread's CPU time much less so.
+double ThreadSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Plan, with its wall-clock and CPU milliseconds as counters plan_ms and plan_cpu_ms.
+planner::PlanResult TimedPlan(benchmark::State& state, planner::RoadmapPlanner& planner,
+                              const planner::PlanQuery& query,
+                              const planner::CollisionChecker& checker) {
+  const double cpu0 = ThreadSeconds();
+  planner::PlanResult r = planner.Plan(query, checker);
+  state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
+  state.counters["plan_ms"] = 1e3 * r.stats.seconds;
+  return r;
 }
 
 void Report(benchmark::State& state, const planner::PlanResult& r) {
@@ -71,7 +91,7 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
     const perception::WorldCollisionChecker checker(world,
                                                     std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
-    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
     Report(state, r);
   }
 }
@@ -105,8 +125,13 @@ void BM_Replan(benchmark::State& state, const std::string& name) {
     planner.Plan(ScenarioQuery(s), before);
     state.ResumeTiming();
     const perception::WorldCollisionChecker after(changed, cache);
+    const double cpu0 = ThreadSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
     planner.ApplyChange(changed->changed_region());
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), after);
+    state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
+    state.counters["plan_ms"] =
+        1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     Report(state, r);
   }
 }

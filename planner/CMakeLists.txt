@@ -4,6 +4,7 @@ add_library(deformd_planner
   src/geometry.cc
   src/roadmap/cell_index.cc
   src/roadmap/deformation_set.cc
+  src/roadmap/lifelong_search.cc
   src/roadmap/placement.cc
   src/roadmap/planned_path.cc
   src/roadmap/roadmap_file.cc

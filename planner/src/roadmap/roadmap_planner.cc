@@ -184,6 +184,7 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   const RoadmapDeformation& d = deformations_.at(node.deformation);
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
+  if (node.state == CheckState::kBlocked) search_.BlockNode(n);
   std::vector<CellKey> cells;
   if (placed != Placed::kOutside) cells = CellsOf(d.shape, node.X_WO);
   cells_->Set(CellItemOfNode(n), std::move(cells));
@@ -284,6 +285,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
         !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
       edges_[e].state = CheckState::kBlocked;
       edges_[e].broken = true;
+      search_.BlockEdge(e);
       cells_->Clear(CellItemOfEdge(e));
     }
     return cached();
@@ -303,6 +305,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   edge.verified = 0;
   const bool free = motion == Motion::kFree;
   edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
+  if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;
   cells_->Set(CellItemOfEdge(e), std::move(cells));
   return motion;
@@ -339,7 +342,8 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   node.X_WO = X_WO;
   node.state = state;
   nodes_.push_back(std::move(node));
-  adjacent_.emplace_back();
+  search_.AddNode();
+  if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
   cells_->Set(CellItemOfNode(n), std::move(cells));
   while (placement_index_.size() <= deformation) {
@@ -361,9 +365,8 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
   edges_.push_back(std::move(edge));
   nodes_[a].edges.push_back(e);
   nodes_[b].edges.push_back(e);
-  const int change = nodes_[a].deformation != nodes_[b].deformation ? 1 : 0;
-  adjacent_[a].push_back({b, e, edges_[e].length, change});
-  adjacent_[b].push_back({a, e, edges_[e].length, change});
+  search_.AddEdge(a, b, e, edges_[e].length,
+                  nodes_[a].deformation != nodes_[b].deformation ? 1 : 0);
   if (components_valid_) {
     if (nodes_[a].state == CheckState::kBlocked || nodes_[b].state == CheckState::kBlocked) {
       components_valid_ = false;
@@ -531,59 +534,17 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // Search: fewest deformation changes first, then the shortest length (§4.3), over nodes and edges
 // not known to be blocked.
 
-std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint32_t start,
-                                                                       std::uint32_t goal) {
-  // A* on the length: d_r to the goal is a consistent bound (d_r is a metric and every edge is at
-  // least the d_r between its ends), and the changes of deformation only grow along a path, so
-  // (changes, length + bound) never decreases along an edge and the first pop of the goal is best.
-  using Cost = std::pair<int, double>;
-  const Cost kInf{std::numeric_limits<int>::max(), 0.0};
-  std::vector<Cost> best(nodes_.size(), kInf);
-  std::vector<std::uint32_t> via_edge(nodes_.size(), std::numeric_limits<std::uint32_t>::max());
-  // The bounds to one goal are kept across the searches of a query (nodes only get added).
-  if (bound_goal_ != goal) {
-    bound_goal_ = goal;
-    bound_.clear();
-  }
-  bound_.resize(nodes_.size(), -1.0);
-  const Pose& X_goal = nodes_[goal].X_WO;
-  auto to_goal = [&](std::uint32_t n) {
-    if (bound_[n] < 0.0) bound_[n] = PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
-    return bound_[n];
-  };
-  using Entry = std::tuple<int, double, double, std::uint32_t>;  // changes, f, length, node.
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  best[start] = {0, 0.0};
-  open.emplace(0, to_goal(start), 0.0, start);
-  while (!open.empty()) {
-    const auto [changes, f, length, n] = open.top();
-    (void)f;
-    open.pop();
-    if (Cost{changes, length} > best[n]) continue;
-    if (n == goal) break;
-    for (const Adjacent& adj : adjacent_[n]) {
-      const std::uint32_t m = adj.node, e = adj.edge;
-      const Cost c{changes + adj.change, length + adj.length};
-      if (!(c < best[m])) continue;
-      if (edges_[e].state == CheckState::kBlocked || nodes_[m].state == CheckState::kBlocked) {
-        continue;
-      }
-      {
-        best[m] = c;
-        via_edge[m] = e;
-        open.emplace(c.first, c.second + 0.999999 * to_goal(m), c.second, m);
-      }
-    }
-  }
-  if (best[goal] == kInf) return std::nullopt;
-  std::vector<std::uint32_t> path_edges;
-  for (std::uint32_t n = goal; n != start;) {
-    const std::uint32_t e = via_edge[n];
-    path_edges.push_back(e);
-    n = edges_[e].a == n ? edges_[e].b : edges_[e].a;
-  }
-  std::reverse(path_edges.begin(), path_edges.end());
-  return path_edges;
+// Lifelong Planning A* on (changes, length): d_r to the goal is a consistent bound (d_r is a metric
+// and every edge is at least the d_r between its ends; scaled a hair below 1 against rounding), and
+// the changes of deformation only grow along a path, so the order is that of A* on the pair.
+void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
+  const Pose X_goal = nodes_[goal].X_WO;
+  search_.Reset(
+      start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
+      [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },
+      [this, X_goal](std::uint32_t n) {
+        return 0.999999 * PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
+      });
 }
 
 std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
@@ -910,6 +871,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         const RoadmapDeformation& def = deformations_.at(e);
         if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
           if (known) nodes_[*known].state = CheckState::kBlocked;
+          if (known) search_.BlockNode(*known);
           if (known) cells_->Set(CellItemOfNode(*known), CellsOf(def.shape, X));
           continue;
         }
@@ -928,8 +890,9 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path.
   components_valid_ = false;
+  ResetSearch(start, goal);
   while (true) {
-    const auto edge_path = ShortestPath(start, goal);
+    const auto edge_path = search_.ShortestPath();
     add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
       if (OutOfWork(query.budget, checks0)) break;

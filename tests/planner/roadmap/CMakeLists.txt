@@ -4,3 +4,6 @@ deformd_add_test(NAME planner_roadmap_placement_test SOURCES placement_test.cc
 # roadmap_planner_test plans the U-hole of Fig. 6 many times (about 2 min in Release): integration.
 deformd_add_test(NAME planner_roadmap_test SOURCES roadmap_planner_test.cc
                  LIBS deformd::planner LABELS integration TIMEOUT 900)
+# lifelong_search_test: the incremental search against Dijkstra on random graphs (well under 1 s).
+deformd_add_test(NAME planner_roadmap_lifelong_search_test SOURCES lifelong_search_test.cc
+                 LIBS deformd::planner LABELS unit)

@@ -19,6 +19,7 @@
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/roadmap/cell_index.h"
 #include "deformd/planner/roadmap/deformation_set.h"
+#include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/world.h"
 
@@ -218,8 +219,8 @@ class RoadmapPlanner {
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
   bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
-  std::optional<std::vector<std::uint32_t>> ShortestPath(std::uint32_t start,
-                                                         std::uint32_t goal);
+  // Starts the query's search between its start and goal nodes over the current states.
+  void ResetSearch(std::uint32_t start, std::uint32_t goal);
   PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
                         const CollisionChecker& checker);
   Pose SamplePlacement();
@@ -250,16 +251,9 @@ class RoadmapPlanner {
   std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
   std::vector<Node> nodes_;
   std::vector<Edge> edges_;
-  // The search's compact view of the graph: per node, its neighbours, the edge, its length and
-  // whether it changes deformation (nodes_ and edges_ are read only for the states).
-  struct Adjacent {
-    std::uint32_t node = 0, edge = 0;
-    double length = 0.0;
-    int change = 0;
-  };
-  std::vector<std::vector<Adjacent>> adjacent_;
-  std::vector<double> bound_;  // ShortestPath's d_r from each node to node bound_goal_.
-  std::uint32_t bound_goal_ = std::numeric_limits<std::uint32_t>::max();
+  // The search's view of the graph (adjacency with lengths and deformation changes, blocked
+  // items), incremental over the Lazy PRM rounds of one query.
+  LifelongSearch search_;
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
