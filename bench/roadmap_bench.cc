@@ -96,6 +96,28 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
   }
 }
 
+// Requery: the roadmap of a solved query, then the same query on the same map again (what a
+// client that asks twice costs); nodes_added says how much the second query grew the roadmap.
+void BM_Requery(benchmark::State& state, const std::string& name) {
+  Scenario s = LoadScenario(ScenarioPath(name));
+  s.seed = static_cast<std::uint64_t>(state.range(0));
+  const ScenarioLibrary lib = ObtainLibrary(s, std::nullopt);
+  const auto world = BuildScenarioWorld(s);
+  const perception::WorldCollisionChecker checker(world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
+  for (auto _ : state) {
+    state.PauseTiming();
+    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    planner.Plan(ScenarioQuery(s), checker);
+    const std::size_t nodes = planner.num_nodes(), edges = planner.num_edges();
+    state.ResumeTiming();
+    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
+    Report(state, r);
+    state.counters["nodes_added"] = static_cast<double>(planner.num_nodes() - nodes);
+    state.counters["edges_added"] = static_cast<double>(planner.num_edges() - edges);
+  }
+}
+
 // Re-plan: the roadmap of a solved query, then 1 % of the map's occupied voxels added (a box in a
 // corner of the first room) and the same query again.
 void BM_Replan(benchmark::State& state, const std::string& name) {
@@ -143,6 +165,7 @@ void Register(const std::string& name, bool cold = true) {
   if (cold) runs.push_back(benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name));
   runs.push_back(benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name));
   runs.push_back(benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name));
+  runs.push_back(benchmark::RegisterBenchmark(("requery/" + name).c_str(), BM_Requery, name));
   for (auto* b : runs)
     b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 }

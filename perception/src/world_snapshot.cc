@@ -165,7 +165,12 @@ VoxelIntervals OccupiedVoxelIntervals(const OccupancyMap& map, double occupancy_
   return TreeIntervals(map.octree(), occupancy_threshold);
 }
 
-VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals& b) {
+namespace {
+
+// The voxels in a and not b (when a_only) and in b and not a (when b_only), by one sweep over both
+// sets' interval ends.
+VoxelIntervals OneSided(const VoxelIntervals& a, const VoxelIntervals& b, bool a_only,
+                        bool b_only) {
   constexpr std::uint64_t kEnd = std::numeric_limits<std::uint64_t>::max();
   auto endpoint = [](const VoxelIntervals& v, std::size_t k) {
     return k % 2 == 0 ? v[k / 2].first : v[k / 2].second;
@@ -188,7 +193,7 @@ VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals
     const std::uint64_t p = std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
     if (ia < na && endpoint(a, ia) == p) in_a = !in_a, ++ia;
     if (ib < nb && endpoint(b, ib) == p) in_b = !in_b, ++ib;
-    const bool x = in_a != in_b;
+    const bool x = (a_only && in_a && !in_b) || (b_only && in_b && !in_a);
     if (x && !in_x) {
       start = p;
     } else if (!x && in_x) {
@@ -201,6 +206,16 @@ VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals
     in_x = x;
   }
   return out;
+}
+
+}  // namespace
+
+VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals& b) {
+  return OneSided(a, b, true, true);
+}
+
+VoxelIntervals Difference(const VoxelIntervals& a, const VoxelIntervals& b) {
+  return OneSided(a, b, true, false);
 }
 
 std::vector<planner::Box3> IntervalsToBoxes(const VoxelIntervals& intervals, double resolution) {
@@ -315,13 +330,12 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   const VoxelIntervals& before = previous ? previous->voxels_ : kNone;
   const double before_res = previous ? previous->resolution_ : 0.0;
   if (before.empty() || snapshot->voxels_.empty() || before_res == snapshot->resolution_) {
-    changed.boxes = IntervalsToBoxes(SymmetricDifference(before, snapshot->voxels_),
-                                     before.empty() ? snapshot->resolution_ : before_res);
-  } else {  // a new grid: every voxel of either map may have changed
-    changed.boxes = IntervalsToBoxes(before, before_res);
-    for (const planner::Box3& b : IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_)) {
-      changed.boxes.push_back(b);
-    }
+    const double res = before.empty() ? snapshot->resolution_ : before_res;
+    changed.filled = IntervalsToBoxes(Difference(snapshot->voxels_, before), res);
+    changed.freed = IntervalsToBoxes(Difference(before, snapshot->voxels_), res);
+  } else {  // a new grid: the old map's voxels went, the new map's came
+    changed.freed = IntervalsToBoxes(before, before_res);
+    changed.filled = IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_);
   }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
   const std::vector<ObstacleKey> then =
@@ -334,11 +348,14 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     return false;
   };
   for (const ObstacleKey& k : now) {
-    if (!contains(then, k)) changed.boxes.push_back(k.bounds_W);
+    if (!contains(then, k)) changed.filled.push_back(k.bounds_W);
   }
   for (const ObstacleKey& k : then) {
-    if (!contains(now, k)) changed.boxes.push_back(k.bounds_W);
+    if (!contains(now, k)) changed.freed.push_back(k.bounds_W);
   }
+  changed.boxes = changed.filled;
+  changed.boxes.insert(changed.boxes.end(), changed.freed.begin(), changed.freed.end());
+  changed.sided = true;
 
   snapshot->map_ = std::move(map);
   snapshot->obstacles_ = std::move(obstacles);

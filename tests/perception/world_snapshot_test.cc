@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <set>
@@ -96,13 +97,18 @@ TEST(WorldSnapshot, ChangedRegionIsExactlyTheFlippedVoxels) {
     copy->setNodeValue(k, copy->getClampingThresMinLog());
     flipped.insert(k);
   }
+  const std::size_t num_freed = flipped.size();
+  std::vector<octomap::OcTreeKey> filled_keys;
   while (flipped.size() < kK) {
     // Free or unknown voxels next to the map (unknown ones are not in the tree at all).
     octomap::OcTreeKey k = other_keys[rng() % other_keys.size()];
     if (rng() % 2) k[2] = static_cast<octomap::key_type>(k[2] + 1);
     const octomap::OcTreeNode* n = original.search(k);
     if (n && original.isNodeOccupied(n)) continue;
-    if (flipped.insert(k).second) copy->setNodeValue(k, copy->getClampingThresMaxLog());
+    if (flipped.insert(k).second) {
+      copy->setNodeValue(k, copy->getClampingThresMaxLog());
+      filled_keys.push_back(k);
+    }
   }
   const auto before = WorldSnapshot::Build(Geb079(), {}, {}, nullptr);
   const auto after = WorldSnapshot::Build(OccupancyMap(copy, "OcTree"), {}, {}, before.get());
@@ -114,9 +120,37 @@ TEST(WorldSnapshot, ChangedRegionIsExactlyTheFlippedVoxels) {
     EXPECT_TRUE(Covered(boxes, Eigen::Vector3d(c.x(), c.y(), c.z())));
   }
   EXPECT_EQ(after->changed_region().from_version, before->version());
-  // And back again: the same K voxels.
+  // Which way each voxel went: the filled ones in `filled` only, the rest in `freed` only.
+  const planner::ChangedRegion& region = after->changed_region();
+  EXPECT_TRUE(region.sided);
+  EXPECT_NEAR(VoxelCount(region.filled, res), static_cast<double>(filled_keys.size()), 1e-6);
+  EXPECT_NEAR(VoxelCount(region.freed, res), static_cast<double>(num_freed), 1e-6);
+  for (const octomap::OcTreeKey& k : flipped) {
+    const octomap::point3d c = original.keyToCoord(k);
+    const Eigen::Vector3d p(c.x(), c.y(), c.z());
+    const bool filled = std::find(filled_keys.begin(), filled_keys.end(), k) != filled_keys.end();
+    EXPECT_EQ(Covered(region.filled, p), filled);
+    EXPECT_EQ(Covered(region.freed, p), !filled);
+  }
+  // And back again: the same K voxels, the other way round.
   const auto back = WorldSnapshot::Build(Geb079(), {}, {}, after.get());
   EXPECT_NEAR(VoxelCount(back->changed_region().boxes, res), kK, 1e-6);
+  EXPECT_NEAR(VoxelCount(back->changed_region().freed, res),
+              static_cast<double>(filled_keys.size()), 1e-6);
+  EXPECT_NEAR(VoxelCount(back->changed_region().filled, res), static_cast<double>(num_freed),
+              1e-6);
+}
+
+TEST(WorldSnapshot, DifferenceOfIntervals) {
+  const VoxelIntervals a = {{0, 8}, {16, 24}, {100, 164}};
+  const VoxelIntervals b = {{0, 4}, {16, 24}, {120, 130}, {200, 201}};
+  const VoxelIntervals a_not_b = {{4, 8}, {100, 120}, {130, 164}};
+  const VoxelIntervals b_not_a = {{200, 201}};
+  EXPECT_EQ(Difference(a, b), a_not_b);
+  EXPECT_EQ(Difference(b, a), b_not_a);
+  EXPECT_TRUE(Difference(a, a).empty());
+  EXPECT_EQ(Difference(a, {}), a);
+  EXPECT_TRUE(Difference({}, a).empty());
 }
 
 TEST(WorldSnapshot, SymmetricDifferenceOfIntervals) {
@@ -183,10 +217,14 @@ TEST(WorldSnapshot, ObstacleChangesAreChangedRegions) {
   EXPECT_TRUE(a->changed_region().boxes[0].isApprox(
       planner::Box3(Eigen::Vector3d(4.5, -1, -1.5), Eigen::Vector3d(5.5, 1, 1.5))));
   EXPECT_TRUE(a->occupied_bounds().isApprox(a->changed_region().boxes[0]));
+  EXPECT_EQ(a->changed_region().filled.size(), 1u);  // an obstacle that came fills its bounds.
+  EXPECT_TRUE(a->changed_region().freed.empty());
   const auto b = WorldSnapshot::Build(std::nullopt, scene, {}, a.get());
   EXPECT_TRUE(b->changed_region().boxes.empty());
   const auto c = WorldSnapshot::Build(std::nullopt, {}, {}, b.get());
   EXPECT_EQ(c->changed_region().boxes.size(), 1u);
+  EXPECT_EQ(c->changed_region().freed.size(), 1u);  // and one that went frees them.
+  EXPECT_TRUE(c->changed_region().filled.empty());
   EXPECT_TRUE(c->occupied_bounds().isEmpty());
 }
 

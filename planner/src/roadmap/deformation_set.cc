@@ -106,27 +106,26 @@ bool DeformationSet::Prepare(std::uint32_t p, EquilibriumSolver& solver) {
   if (path.prepared) return path.valid;
   path.prepared = true;
   path.valid = false;
-  if (path.library_edge >= 0) {
-    std::vector<Eigen::VectorXd> states;
-    if (!library_.EdgeStates(static_cast<std::uint32_t>(path.library_edge),
-                             static_cast<DeformationId>(path.a), solver, &states) ||
-        states.size() < 2) {
-      return false;
-    }
-    const Eigen::VectorXd& ma = deformations_[path.a].m;
-    const Eigen::VectorXd& mb = deformations_[path.b].m;
-    const double n = static_cast<double>(states.size() - 1);
-    path.m.clear();
-    path.shapes.clear();
-    for (std::size_t i = 0; i < states.size(); ++i) {
-      const double s = static_cast<double>(i) / n;
-      path.m.push_back((1.0 - s) * ma + s * mb);
-      path.shapes.push_back(i == 0                   ? deformations_[path.a].shape
-                            : i + 1 == states.size() ? deformations_[path.b].shape
-                                                     : model().ComputeShape(states[i]));
-    }
-    path.x = std::move(states);
+  if (path.library_edge < 0) return WalkQueryJoin(&path, solver);
+  std::vector<Eigen::VectorXd> states;
+  if (!library_.EdgeStates(static_cast<std::uint32_t>(path.library_edge),
+                           static_cast<DeformationId>(path.a), solver, &states) ||
+      states.size() < 2) {
+    return false;
   }
+  const Eigen::VectorXd& ma = deformations_[path.a].m;
+  const Eigen::VectorXd& mb = deformations_[path.b].m;
+  const double n = static_cast<double>(states.size() - 1);
+  path.m.clear();
+  path.shapes.clear();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const double s = static_cast<double>(i) / n;
+    path.m.push_back((1.0 - s) * ma + s * mb);
+    path.shapes.push_back(i == 0                   ? deformations_[path.a].shape
+                          : i + 1 == states.size() ? deformations_[path.b].shape
+                                                   : model().ComputeShape(states[i]));
+  }
+  path.x = std::move(states);
   if (!Refine(&path, solver)) return false;
   path.keys.clear();
   path.length = 0.0;
@@ -156,29 +155,31 @@ std::uint32_t DeformationSet::AddQueryDeformation(const Eigen::VectorXd& m,
   return static_cast<std::uint32_t>(deformations_.size() - 1);
 }
 
-bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
-                                             EquilibriumSolver& solver) {
+std::int64_t DeformationSet::AddQueryJoin(std::uint32_t q, std::uint32_t e) {
   for (std::uint32_t p : deformations_[q].paths) {
-    if (Other(p, q) == e) return paths_[p].valid;
+    if (Other(p, q) == e) return p;
   }
-  // A continuation that failed once fails again (same states, same solver): don't walk it twice.
-  if (std::find(failed_.begin(), failed_.end(), std::make_pair(q, e)) != failed_.end())
-    return false;
-  const bool joined = JoinQueryDeformation(q, e, solver);
-  if (!joined) failed_.emplace_back(q, e);
-  return joined;
-}
-
-bool DeformationSet::JoinQueryDeformation(std::uint32_t q, std::uint32_t e,
-                                          EquilibriumSolver& solver) {
-  const RoadmapDeformation& from = deformations_[q];
-  const RoadmapDeformation& to = deformations_[e];
-  const double distance = DeformationDistance(from.shape, to.shape);
   DeformationPath path;
   path.a = q;
   path.b = e;
-  path.distance = distance;
-  path.prepared = true;
+  path.distance = DeformationDistance(deformations_[q].shape, deformations_[e].shape);
+  return AddPath(std::move(path));
+}
+
+bool DeformationSet::ConnectQueryDeformation(std::uint32_t q, std::uint32_t e,
+                                             EquilibriumSolver& solver) {
+  return Prepare(static_cast<std::uint32_t>(AddQueryJoin(q, e)), solver);
+}
+
+bool DeformationSet::WalkQueryJoin(DeformationPath* out, EquilibriumSolver& solver) {
+  DeformationPath& path = *out;
+  const RoadmapDeformation& from = deformations_[path.a];
+  const RoadmapDeformation& to = deformations_[path.b];
+  const double distance = path.distance;
+  path.m.clear();
+  path.x.clear();
+  path.shapes.clear();
+  path.keys.clear();
   if (distance <= 1e-12) {
     path.m = {from.m, to.m};
     path.x = {from.x, to.x};
@@ -190,7 +191,6 @@ bool DeformationSet::JoinQueryDeformation(std::uint32_t q, std::uint32_t e,
     ContinuationOptions options;
     options.steps = std::max(2, static_cast<int>(std::ceil(distance / max_step_)));
     ContinuationResult walk = FollowConstraintPath(solver, from.m, from.x, to.m, options);
-    bool reversed = false;
     if (walk.status != ContinuationResult::Status::kOk || walk.states.size() < 2 ||
         DeformationDistance(model().ComputeShape(walk.states.back()), to.shape) > max_step_) {
       walk = FollowConstraintPath(solver, to.m, to.x, from.m, options);
@@ -199,9 +199,7 @@ bool DeformationSet::JoinQueryDeformation(std::uint32_t q, std::uint32_t e,
         return false;  // another branch.
       }
       std::reverse(walk.states.begin(), walk.states.end());
-      reversed = true;
     }
-    (void)reversed;
     const double n = static_cast<double>(walk.states.size() - 1);
     for (std::size_t i = 0; i < walk.states.size(); ++i) {
       const double s = static_cast<double>(i) / n;
@@ -223,7 +221,6 @@ bool DeformationSet::JoinQueryDeformation(std::uint32_t q, std::uint32_t e,
     if (i > 0) path.length += LargestPointMove(path.shapes[i - 1], path.shapes[i]);
   }
   path.valid = true;
-  AddPath(std::move(path));
   return true;
 }
 
@@ -234,6 +231,10 @@ void DeformationSet::RestoreQueryPath(std::uint32_t a, std::uint32_t b,
   path.a = a;
   path.b = b;
   path.distance = DeformationDistance(deformations_[a].shape, deformations_[b].shape);
+  if (x.empty()) {  // not walked (or not walkable) when saved: walked again when an edge needs it.
+    AddPath(std::move(path));
+    return;
+  }
   path.prepared = true;
   path.valid = true;
   path.m = std::move(m);

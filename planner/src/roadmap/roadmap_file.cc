@@ -71,8 +71,11 @@ void RoadmapPlanner::Save(const std::string& path) const {
     const DeformationPath& p = deformations_.path(static_cast<std::uint32_t>(i));
     body.U32(p.a);
     body.U32(p.b);
-    body.U64(p.x.size());
-    for (std::size_t k = 0; k < p.x.size(); ++k) {
+    // A join not walked yet, or that could not be walked, is saved without states: walked (again,
+    // deterministically) when an edge needs it.
+    const std::size_t states = p.prepared && p.valid ? p.x.size() : 0;
+    body.U64(states);
+    for (std::size_t k = 0; k < states; ++k) {
       body.Vector(p.m[k]);
       body.Vector(p.x[k]);
     }

@@ -439,6 +439,10 @@ std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
 bool RoadmapPlanner::OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const {
   if (total_checks_ - checks_at_start >= budget.max_collision_checks) return true;
   if (nodes_.size() >= budget.max_nodes) return true;
+  return PastDeadline(budget);
+}
+
+bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
   return budget.deadline && std::chrono::steady_clock::now() >= *budget.deadline;
 }
 
@@ -630,7 +634,7 @@ std::optional<std::uint32_t> RoadmapPlanner::FindEdge(std::uint32_t a, std::uint
 // roadmap edge, so its check is cached and re-opened by a map change like any other.
 PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
                                       const std::vector<std::uint32_t>& edge_path,
-                                      const CollisionChecker& checker) {
+                                      const CollisionChecker& checker, const WorkBudget& budget) {
   std::vector<std::uint32_t> seq{start};
   for (std::uint32_t e : edge_path) {
     seq.push_back(edges_[e].a == seq.back() ? edges_[e].b : edges_[e].a);
@@ -646,7 +650,9 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
   while (i < k) {
     std::size_t next = i + 1;
     std::uint32_t via = edge_path[i];
-    for (std::size_t j = k; j >= i + 2 && attempts < options_.shortcut_attempts; --j) {
+    // Past the deadline the path is returned as found: shortening is optional work.
+    for (std::size_t j = k;
+         j >= i + 2 && attempts < options_.shortcut_attempts && !PastDeadline(budget); --j) {
       const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
       const std::int64_t path = da == db ? -1 : PathBetween(da, db);
       if (da != db && (path < 0 || options_.rigid)) continue;
@@ -701,15 +707,23 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
     map_version_ = region.to_version;
     return report;
   }
-  for (std::uint32_t item : cells_->ItemsTouching(region.boxes)) {
-    if (item % 2 == 0) {
-      nodes_[item / 2].state = CheckState::kUnchecked;
-      ++report.nodes_marked;
-    } else {
-      edges_[item / 2].state = CheckState::kUnchecked;
-      ++report.edges_marked;
+  // A free item stays free where space only emptied, a blocked one stays blocked where space only
+  // filled (its recorded cells are those of the configuration that collided).
+  auto reopen = [&](const std::vector<Box3>& boxes, bool want_free) {
+    for (std::uint32_t item : cells_->ItemsTouching(boxes)) {
+      CheckState& state = item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
+      if (region.sided && (state == CheckState::kFree) != want_free) continue;
+      if (state == CheckState::kUnchecked) continue;
+      state = CheckState::kUnchecked;
+      ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
+      cells_->Clear(item);
     }
-    cells_->Clear(item);
+  };
+  if (region.sided) {
+    reopen(region.filled, true);
+    reopen(region.freed, false);
+  } else {
+    reopen(region.boxes, true);
   }
   map_version_ = region.to_version;
   return report;
@@ -851,9 +865,11 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   } else {
     for (std::uint32_t q : {ds, dg}) {
       if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
+      // Joined lazily: a join's continuation is walked when the search first proposes an edge
+      // along it (CheckMotion), so the query's deadline and budget govern that work too.
       for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
                deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
-        deformations_.ConnectQueryDeformation(q, e, solver_);
+        deformations_.AddQueryJoin(q, e);
       }
     }
   }
@@ -916,9 +932,16 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
     // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
     // them. Within a level, from both ends inwards: collisions near the query's ends show first.
-    for (std::size_t level = 1; ok; level = 2 * level + 1) {
+    // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
+    bool late = false;
+    for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
       bool pending = false;
-      for (std::size_t i = 0; i < edge_path->size(); ++i) {
+      for (std::size_t i = 0; i < edge_path->size() && !late; ++i) {
+        if (PastDeadline(query.budget)) {
+          late = true;
+          ok = false;
+          break;
+        }
         const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
         const Motion m = CheckEdge((*edge_path)[j], checker, level);
         if (m == Motion::kBlocked) ok = false;
@@ -928,11 +951,11 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     }
     add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
     if (ok) {
-      result.path = BuildPath(start, *edge_path, checker);
+      result.path = BuildPath(start, *edge_path, checker, query.budget);
       add_stage(result.stats.shortcut, stage_t0, stage_checks0);
       return finish(PlanStatus::kSolved, "solved");
     }
-    if (OutOfWork(query.budget, checks0)) break;
+    if (late || OutOfWork(query.budget, checks0)) break;
   }
   return finish(PlanStatus::kNoPath,
                 "no path within the work budget (roadmap kept for the next query)");

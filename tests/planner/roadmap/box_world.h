@@ -65,21 +65,21 @@ class BoxWorld final : public CollisionChecker {
   std::uint64_t version() const override { return version_; }
 
   const std::vector<Box3>& boxes() const { return boxes_; }
-  // A new world with `box` added (version + 1) and the changed region between the two.
+  // A new world with `box` added (version + 1) and the changed region between the two (filled).
   BoxWorld With(const Box3& box, ChangedRegion* change) const {
     std::vector<Box3> boxes = boxes_;
     boxes.push_back(box);
     BoxWorld next(boxes, resolution_, version_ + 1);
-    *change = ChangedRegion{version_, version_ + 1, {box}};
+    *change = ChangedRegion{version_, version_ + 1, {box}, {box}, {}, true};
     return next;
   }
-  // A new world without box `i` (version + 1) and the changed region.
+  // A new world without box `i` (version + 1) and the changed region (freed).
   BoxWorld Without(std::size_t i, ChangedRegion* change) const {
     std::vector<Box3> boxes = boxes_;
     const Box3 removed = boxes[i];
     boxes.erase(boxes.begin() + static_cast<std::ptrdiff_t>(i));
     BoxWorld next(boxes, resolution_, version_ + 1);
-    *change = ChangedRegion{version_, version_ + 1, {removed}};
+    *change = ChangedRegion{version_, version_ + 1, {removed}, {}, {removed}, true};
     return next;
   }
 

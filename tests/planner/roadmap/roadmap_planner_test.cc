@@ -208,9 +208,20 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   }
   for (std::size_t i = 0; i < edges; ++i) {
     changed_edges += s.planner.edges()[i].state != edge_before[i];
+    // Space that filled cannot free what was blocked: only free items are re-opened.
+    if (s.planner.edges()[i].state != edge_before[i]) {
+      EXPECT_EQ(edge_before[i], RoadmapPlanner::CheckState::kFree) << "edge " << i;
+    }
+  }
+  for (std::size_t i = 0; i < nodes; ++i) {
+    if (s.planner.nodes()[i].state != node_before[i]) {
+      EXPECT_EQ(node_before[i], RoadmapPlanner::CheckState::kFree) << "node " << i;
+    }
   }
   EXPECT_EQ(changed_nodes, report.nodes_marked);
   EXPECT_EQ(changed_edges, report.edges_marked);
+  // What the obstacle re-opens is a small part of the roadmap: the items near it.
+  EXPECT_LT(report.nodes_marked + report.edges_marked, (nodes + edges) / 10);
 
   PlanQuery repair = UHoleQuery();
   repair.budget.max_collision_checks = 100000;
@@ -221,8 +232,26 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
 
   ChangedRegion removed;
   const BoxWorld clear = blocked.Without(blocked.boxes().size() - 1, &removed);
+  std::vector<RoadmapPlanner::CheckState> repaired_nodes, repaired_edges;
+  for (const auto& n : s.planner.nodes()) repaired_nodes.push_back(n.state);
+  for (const auto& e : s.planner.edges()) repaired_edges.push_back(e.state);
   const ChangeReport back = s.planner.ApplyChange(removed);
   EXPECT_FALSE(back.full_reset);
+  // Space that emptied cannot block what was free: only blocked items are re-opened (the repair
+  // blocked some against the obstacle, so there are some).
+  std::size_t reopened = 0;
+  for (std::size_t i = 0; i < repaired_nodes.size(); ++i) {
+    if (s.planner.nodes()[i].state == repaired_nodes[i]) continue;
+    ++reopened;
+    EXPECT_EQ(repaired_nodes[i], RoadmapPlanner::CheckState::kBlocked) << "node " << i;
+  }
+  for (std::size_t i = 0; i < repaired_edges.size(); ++i) {
+    if (s.planner.edges()[i].state == repaired_edges[i]) continue;
+    ++reopened;
+    EXPECT_EQ(repaired_edges[i], RoadmapPlanner::CheckState::kBlocked) << "edge " << i;
+  }
+  EXPECT_EQ(reopened, back.nodes_marked + back.edges_marked);
+  EXPECT_GE(reopened, 1u);
   const PlanResult again = s.planner.Plan(repair, clear);
   ASSERT_TRUE(again.solved()) << again.message;
   EXPECT_TRUE(Validate(again, clear).valid);
@@ -312,7 +341,8 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   // its path must still carry every state, time the same, and pass the validator.
   ASSERT_EQ(a.path.segments.size(), b.path.segments.size());
   for (std::size_t i = 0; i < a.path.segments.size(); ++i) {
-    EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size()) << "segment " << i;
+    EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size())
+        << "segment " << i;
   }
   MotionLimits limits;
   limits.m_velocity = Eigen::VectorXd::Constant(1, 0.05);

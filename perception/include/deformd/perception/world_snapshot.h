@@ -93,6 +93,9 @@ VoxelIntervals OccupiedVoxelIntervals(const OccupancyMap& map, double occupancy_
 // The leaf voxels occupied in exactly one of `a` and `b`, as intervals. O(|a| + |b|).
 VoxelIntervals SymmetricDifference(const VoxelIntervals& a, const VoxelIntervals& b);
 
+// The leaf voxels occupied in `a` and not in `b`, as intervals. O(|a| + |b|).
+VoxelIntervals Difference(const VoxelIntervals& a, const VoxelIntervals& b);
+
 // Converts voxel intervals to the fewest aligned cubes that cover exactly them, in W.
 // @pre resolution > 0.
 std::vector<planner::Box3> IntervalsToBoxes(const VoxelIntervals& intervals, double resolution);

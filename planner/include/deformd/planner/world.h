@@ -17,7 +17,8 @@ class CollisionChecker {
 
   // `shape_key` identifies `shape` for the implementation's per-shape cache (a BVH built on first
   // use): equal keys must mean equal shapes for the lifetime of the process. `shape` is in frame O.
-  // @returns true when any part of the shape at X_WO overlaps an occupied voxel or a static obstacle.
+  // @returns true when any part of the shape at X_WO overlaps an occupied voxel or a static
+  // obstacle.
   virtual bool InCollision(std::uint64_t shape_key, const Shape& shape, const Pose& X_WO) const = 0;
 
   // The size (m) of the smallest feature the world resolves: the map's leaf size.
@@ -28,10 +29,17 @@ class CollisionChecker {
 };
 
 // The part of the world whose occupancy changed between two snapshots, as axis-aligned boxes in W.
+// `filled` and `freed` say which way it changed: a roadmap then re-checks only what was free and
+// is touched by a filled box, and what was blocked and is touched by a freed box.
 struct ChangedRegion {
   std::uint64_t from_version = 0;
   std::uint64_t to_version = 0;
-  std::vector<Box3> boxes;  // in W; empty when nothing changed.
+  std::vector<Box3> boxes;   // in W, every change; empty when nothing changed.
+  std::vector<Box3> filled;  // in W, the part of `boxes` that became occupied.
+  std::vector<Box3> freed;   // in W, the part of `boxes` that became free.
+  // True when filled and freed describe `boxes` (their union); false for a region that gives
+  // `boxes` alone, each of which may then have gone either way.
+  bool sided = false;
 };
 
 }  // namespace deformd::planner

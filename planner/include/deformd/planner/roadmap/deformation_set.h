@@ -69,18 +69,25 @@ class DeformationSet {
     return paths_[p].a == from ? paths_[p].b : paths_[p].a;
   }
 
-  // Fills path `p`'s states (once; the result is cached). @returns its validity.
+  // Fills path `p`'s states (once; the result is cached): a library edge's by EdgeStates, a query
+  // join's by continuation. @returns its validity.
   bool Prepare(std::uint32_t p, EquilibriumSolver& solver);
 
   // Adds a query's deformation (converged, stable, admissible state x at m). @returns its index.
   std::uint32_t AddQueryDeformation(const Eigen::VectorXd& m, const Eigen::VectorXd& x);
 
-  // Joins query deformation q to library deformation e by continuation along the straight line of
-  // constraints; keeps the path only when it arrives on e's branch (end shape within max_step of
-  // e's). @returns true when a path was added.
+  // The path joining query deformation q to library deformation e (the existing one, or a new
+  // one not walked yet: Prepare walks it the first time an edge needs it, so a query pays only for
+  // the joins its search tries). @returns its index.
+  std::int64_t AddQueryJoin(std::uint32_t q, std::uint32_t e);
+
+  // Joins query deformation q to library deformation e now (AddQueryJoin, then Prepare): by
+  // continuation along the straight line of constraints, valid only when it arrives on e's branch
+  // (end shape within max_step of e's). @returns the path's validity.
   bool ConnectQueryDeformation(std::uint32_t q, std::uint32_t e, EquilibriumSolver& solver);
 
-  // Re-adds a query path saved earlier (states from a to b, verified when it was made).
+  // Re-adds a query path saved earlier (states from a to b, verified when it was made; none for a
+  // path that was not walked, which stays to be walked).
   void RestoreQueryPath(std::uint32_t a, std::uint32_t b, std::vector<Eigen::VectorXd> m,
                         std::vector<Eigen::VectorXd> x);
 
@@ -90,7 +97,8 @@ class DeformationSet {
 
  private:
   std::uint32_t AddPath(DeformationPath path);
-  bool JoinQueryDeformation(std::uint32_t q, std::uint32_t e, EquilibriumSolver& solver);
+  // Fills a query join's states by continuation. @returns its validity.
+  bool WalkQueryJoin(DeformationPath* path, EquilibriumSolver& solver);
   bool Refine(DeformationPath* path, EquilibriumSolver& solver) const;
 
   const DeformationLibrary& library_;
@@ -100,7 +108,6 @@ class DeformationSet {
   std::uint64_t next_key_ = 0;
   std::vector<RoadmapDeformation> deformations_;
   std::vector<DeformationPath> paths_;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> failed_;  // (query, library) not joined.
 };
 
 }  // namespace deformd::planner

@@ -219,10 +219,11 @@ class RoadmapPlanner {
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
   bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
+  static bool PastDeadline(const WorkBudget& budget);
   // Starts the query's search between its start and goal nodes over the current states.
   void ResetSearch(std::uint32_t start, std::uint32_t goal);
   PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
-                        const CollisionChecker& checker);
+                        const CollisionChecker& checker, const WorkBudget& budget);
   Pose SamplePlacement();
   double EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
                     std::int64_t path) const;
