@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "deformd/planner/roadmap/placement.h"
@@ -249,6 +250,39 @@ void DeformationSet::RestoreQueryPath(std::uint32_t a, std::uint32_t b,
     if (i > 0) path.length += LargestPointMove(path.shapes[i - 1], path.shapes[i]);
   }
   AddPath(std::move(path));
+}
+
+void DeformationSet::RestoreLibraryPath(std::uint32_t p, std::vector<Eigen::VectorXd> m,
+                                        std::vector<Eigen::VectorXd> x) {
+  if (p >= paths_.size() || paths_[p].library_edge < 0) {
+    throw std::invalid_argument("restored path " + std::to_string(p) + " is not a library path");
+  }
+  DeformationPath& path = paths_[p];
+  const RoadmapDeformation& a = deformations_[path.a];
+  const RoadmapDeformation& b = deformations_[path.b];
+  if (x.size() < 2 || m.size() != x.size() || x.front().size() != a.x.size() ||
+      x.back().size() != b.x.size() || m.front() != a.m || m.back() != b.m) {
+    throw std::invalid_argument("restored path " + std::to_string(p) +
+                                " does not run between its deformations");
+  }
+  path.m = std::move(m);
+  path.x = std::move(x);
+  path.x.front() = a.x;
+  path.x.back() = b.x;
+  path.shapes.clear();
+  path.keys.clear();
+  path.length = 0.0;
+  for (std::size_t i = 0; i < path.x.size(); ++i) {
+    path.shapes.push_back(i == 0                   ? a.shape
+                          : i + 1 == path.x.size() ? b.shape
+                                                   : model().ComputeShape(path.x[i]));
+    path.keys.push_back(i == 0                   ? a.shape_key
+                        : i + 1 == path.x.size() ? b.shape_key
+                                                 : (key_block_ | next_key_++));
+    if (i > 0) path.length += LargestPointMove(path.shapes[i - 1], path.shapes[i]);
+  }
+  path.prepared = true;
+  path.valid = true;
 }
 
 std::vector<std::uint32_t> DeformationSet::NearestLibraryByConstraint(const Eigen::VectorXd& m,

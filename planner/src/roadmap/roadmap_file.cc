@@ -1,5 +1,6 @@
 // Save and Load of RoadmapPlanner: a versioned, checksummed file written atomically, with the
 // library's byte codec, checksum and atomic write (planner/library).
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,7 +16,8 @@ using library_detail::ByteReader;
 using library_detail::ByteWriter;
 
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
-constexpr std::uint32_t kVersion = 1;
+// 2 adds the walked library deformation paths (version 1 files still load, without them).
+constexpr std::uint32_t kVersion = 2;
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -103,6 +105,33 @@ void RoadmapPlanner::Save(const std::string& path) const {
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
+  // The library deformation paths this roadmap walked, so a loaded roadmap does not solve their
+  // equilibria again (EdgeStates would reproduce them bit for bit, at the price of the solves).
+  std::vector<std::uint32_t> walked;
+  for (std::uint32_t i = 0; i < np; ++i) {
+    const DeformationPath& p = deformations_.path(i);
+    if (p.prepared && p.valid) walked.push_back(i);
+  }
+  body.U64(walked.size());
+  for (std::uint32_t i : walked) {
+    const DeformationPath& p = deformations_.path(i);
+    body.U32(i);
+    body.U64(p.x.size());
+    for (std::size_t k = 0; k < p.x.size(); ++k) {
+      body.Vector(p.m[k]);
+      body.Vector(p.x[k]);
+    }
+  }
+  // Where each blocked edge collided (checked first when a map change re-opens it).
+  std::vector<std::uint32_t> hits;
+  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
+    if (edges_[e].hit != std::numeric_limits<std::uint32_t>::max()) hits.push_back(e);
+  }
+  body.U64(hits.size());
+  for (std::uint32_t e : hits) {
+    body.U32(e);
+    body.U32(edges_[e].hit);
+  }
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);
   file.U32(kVersion);
@@ -126,7 +155,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
   try {
     ByteReader head(std::string_view(bytes).substr(sizeof kMagic));
     const std::uint32_t version = head.U32();
-    if (version != kVersion) {
+    if (version != kVersion && version != 1) {
       throw fail("format version " + std::to_string(version) + ", this deformd reads " +
                  std::to_string(kVersion));
     }
@@ -207,6 +236,27 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
       planner->cells_->Set(planner->CellItemOfEdge(e), std::move(cells));
+    }
+    if (version >= 2) {
+      const std::uint64_t nwalked = r.Count(12);
+      for (std::uint64_t i = 0; i < nwalked; ++i) {
+        const std::uint32_t p = r.U32();
+        if (p >= library.num_edges()) throw fail("a walked path names a missing library edge");
+        const std::uint64_t n = r.Count(16);
+        if (n < 2) throw fail("a walked path has fewer than two states");
+        std::vector<Eigen::VectorXd> ms, xs;
+        for (std::uint64_t k = 0; k < n; ++k) {
+          ms.push_back(r.Vector());
+          xs.push_back(r.Vector());
+        }
+        planner->deformations_.RestoreLibraryPath(p, std::move(ms), std::move(xs));
+      }
+      const std::uint64_t nhits = r.Count(8);
+      for (std::uint64_t i = 0; i < nhits; ++i) {
+        const std::uint32_t e = r.U32();
+        if (e >= ne) throw fail("a collision hint names a missing edge");
+        planner->edges_[e].hit = r.U32();
+      }
     }
     if (r.remaining() != 0) throw fail("trailing bytes after the roadmap");
     return planner;

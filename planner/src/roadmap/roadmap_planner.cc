@@ -191,12 +191,10 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   return node.state == CheckState::kFree;
 }
 
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
-                                                   const std::vector<Pose>& via, const Pose& X_to,
-                                                   std::int64_t path,
-                                                   const CollisionChecker& checker, bool to_checked,
-                                                   std::size_t limit, std::uint32_t* verified,
-                                                   std::vector<CellKey>* cells, bool* broken) {
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
+    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
+    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
+    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
   *broken = false;
   cells->clear();
   const RoadmapDeformation& d = deformations_.at(from_def);
@@ -227,6 +225,16 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
       if (mid < b) intervals.emplace_back(mid + 1, b);
     }
   };
+  // The configuration that blocked this motion before (a map change re-opened it): when it still
+  // collides the motion is blocked again for one check.
+  const std::uint32_t hint = *hit;
+  auto check_hint = [&]() -> bool {
+    if (hint >= motion_.size() || *verified > 0) return false;
+    const MotionConfig& c = motion_[hint];
+    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
+    *cells = CellsOf(*c.shape, c.X_WO);
+    return true;
+  };
   // Checks the order up to its end; nullopt when all of it is free.
   auto check = [&]() -> std::optional<Motion> {
     for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
@@ -241,6 +249,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
         *broken = true;  // the workspace does not change: this motion never becomes free.
       } else {
         *cells = CellsOf(*c.shape, c.X_WO);
+        *hit = static_cast<std::uint32_t>(motion_order_[k]);
       }
       return Motion::kBlocked;
     }
@@ -248,6 +257,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
     return std::nullopt;
   };
   const std::size_t rigid = motion_.size();
+  if (hint < rigid && check_hint()) return Motion::kBlocked;
   order(0, rigid - (path < 0 && to_checked ? 1 : 0));
   if (const std::optional<Motion> m = check()) return *m;
   // ... then the deformation path at the goal placement.
@@ -264,6 +274,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
       const std::size_t i = forward ? k : n - 1 - k;
       motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
     }
+    if (hint >= rigid && check_hint()) return Motion::kBlocked;
     order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
     if (const std::optional<Motion> m = check()) return *m;
   }
@@ -295,15 +306,17 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   std::vector<CellKey> cells;
   bool broken = false;
   const std::uint32_t verified_before = edge.verified;
-  const Motion motion = CheckMotion(
-      nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO, edge.path,
-      checker, nodes_[edge.b].state == CheckState::kFree, limit, &edge.verified, &cells, &broken);
+  const Motion motion =
+      CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
+                  edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
+                  &edge.verified, &edge.hit, &cells, &broken);
   if (motion == Motion::kPending) {
     if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
     return motion;
   }
   edge.verified = 0;
   const bool free = motion == Motion::kFree;
+  if (free) edge.hit = std::numeric_limits<std::uint32_t>::max();
   edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
   if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;

@@ -91,6 +91,12 @@ class DeformationSet {
   void RestoreQueryPath(std::uint32_t a, std::uint32_t b, std::vector<Eigen::VectorXd> m,
                         std::vector<Eigen::VectorXd> x);
 
+  // Fills library path `p` with states saved earlier from a walk of it (m and x from p's a to b).
+  // @throws std::invalid_argument when p is not a library path or the states do not match its
+  // ends.
+  void RestoreLibraryPath(std::uint32_t p, std::vector<Eigen::VectorXd> m,
+                          std::vector<Eigen::VectorXd> x);
+
   // Library deformations ordered by constraint distance to m (each parameter scaled by its range).
   std::vector<std::uint32_t> NearestLibraryByConstraint(const Eigen::VectorXd& m,
                                                         std::size_t count) const;

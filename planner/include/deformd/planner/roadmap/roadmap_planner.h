@@ -131,6 +131,9 @@ class RoadmapPlanner {
     // While unchecked: how many of its configurations, in coarse-to-fine order, this query found
     // free so far (a lazy check proceeds a level at a time over the whole proposed path).
     std::uint32_t verified = 0;
+    // The configuration (index along the motion, rigid part first) that was last found in
+    // collision, checked first when a map change re-opens the edge; none when >= the motion's size.
+    std::uint32_t hit = std::numeric_limits<std::uint32_t>::max();
   };
 
   // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
@@ -199,10 +202,11 @@ class RoadmapPlanner {
   // The configurations are checked coarse to fine (midpoints first), so a blocked motion shows
   // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
   // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
+  // *hit: the configuration that collided last time (in, checked first), or that collides now.
   Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
                      const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
                      bool to_checked, std::size_t limit, std::uint32_t* verified,
-                     std::vector<CellKey>* cells, bool* broken);
+                     std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken);
   // The node of deformation d placed exactly at X_WO, if the roadmap has one.
   std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
   // The edge joining nodes a and b (either way), if any.
