@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -255,6 +256,45 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   const PlanResult again = s.planner.Plan(repair, clear);
   ASSERT_TRUE(again.solved()) << again.message;
   EXPECT_TRUE(Validate(again, clear).valid);
+}
+
+TEST(RoadmapPlannerTest, TheSameQueryAgainReusesWhatTheFirstAdded) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  const PlanResult first = planner.Plan(UHoleQuery(), world);
+  ASSERT_TRUE(first.solved()) << first.message;
+  const std::size_t nodes = planner.num_nodes(), edges = planner.num_edges();
+  const std::size_t deformations = planner.deformations().size();
+  const PlanResult again = planner.Plan(UHoleQuery(), world);
+  ASSERT_TRUE(again.solved()) << again.message;
+  EXPECT_EQ(planner.num_nodes(), nodes);
+  EXPECT_EQ(planner.num_edges(), edges);
+  EXPECT_EQ(planner.deformations().size(), deformations);
+  EXPECT_EQ(again.stats.growth_rounds, 0u);
+  // Only the query's own ends are checked again; the path comes from the cached checks.
+  EXPECT_LE(again.stats.collision_checks, 2u);
+  EXPECT_EQ(again.path.segments.size(), first.path.segments.size());
+  EXPECT_DOUBLE_EQ(again.path.length, first.path.length);
+  EXPECT_TRUE(Validate(again, world).valid);
+}
+
+TEST(RoadmapPlannerTest, APassedDeadlineStopsEveryStage) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  PlanQuery q = UHoleQuery();
+  q.budget.deadline = std::chrono::steady_clock::now();
+  const PlanResult r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kNoPath) << r.message;
+  // The ends' placements are checked (and the start's equilibrium solved), then nothing: no join
+  // walked, no edge checked, no growth.
+  EXPECT_EQ(r.stats.growth_rounds, 0u);
+  EXPECT_EQ(r.stats.edges_checked, 0u);
+  EXPECT_LE(r.stats.collision_checks,
+            2u + 2u * static_cast<std::size_t>(UHoleOptions().query_connections));
+  for (std::uint32_t p = static_cast<std::uint32_t>(PlateLibrary().num_edges());
+       p < planner.deformations().num_paths(); ++p) {
+    EXPECT_FALSE(planner.deformations().path(p).prepared) << "join " << p << " was walked";
+  }
 }
 
 TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
