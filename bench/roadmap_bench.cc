@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -20,6 +21,25 @@ namespace {
 
 std::string ScenarioPath(const std::string& name) {
   return std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/" + name + ".yaml";
+}
+
+// This thread's CPU time (s): on the shared 2-core machine the wall clock also counts the other
+// helpers' work, the thread's CPU time much less so.
+double ThreadSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Plan, with its wall-clock and CPU milliseconds as counters plan_ms and plan_cpu_ms.
+planner::PlanResult TimedPlan(benchmark::State& state, planner::RoadmapPlanner& planner,
+                              const planner::PlanQuery& query,
+                              const planner::CollisionChecker& checker) {
+  const double cpu0 = ThreadSeconds();
+  planner::PlanResult r = planner.Plan(query, checker);
+  state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
+  state.counters["plan_ms"] = 1e3 * r.stats.seconds;
+  return r;
 }
 
 void Report(benchmark::State& state, const planner::PlanResult& r) {
@@ -71,8 +91,30 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
     const perception::WorldCollisionChecker checker(world,
                                                     std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
-    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
     Report(state, r);
+  }
+}
+
+// Requery: the roadmap of a solved query, then the same query on the same map again (what a
+// client that asks twice costs); nodes_added says how much the second query grew the roadmap.
+void BM_Requery(benchmark::State& state, const std::string& name) {
+  Scenario s = LoadScenario(ScenarioPath(name));
+  s.seed = static_cast<std::uint64_t>(state.range(0));
+  const ScenarioLibrary lib = ObtainLibrary(s, std::nullopt);
+  const auto world = BuildScenarioWorld(s);
+  const perception::WorldCollisionChecker checker(world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
+  for (auto _ : state) {
+    state.PauseTiming();
+    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    planner.Plan(ScenarioQuery(s), checker);
+    const std::size_t nodes = planner.num_nodes(), edges = planner.num_edges();
+    state.ResumeTiming();
+    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
+    Report(state, r);
+    state.counters["nodes_added"] = static_cast<double>(planner.num_nodes() - nodes);
+    state.counters["edges_added"] = static_cast<double>(planner.num_edges() - edges);
   }
 }
 
@@ -105,8 +147,13 @@ void BM_Replan(benchmark::State& state, const std::string& name) {
     planner.Plan(ScenarioQuery(s), before);
     state.ResumeTiming();
     const perception::WorldCollisionChecker after(changed, cache);
+    const double cpu0 = ThreadSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
     planner.ApplyChange(changed->changed_region());
     const planner::PlanResult r = planner.Plan(ScenarioQuery(s), after);
+    state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
+    state.counters["plan_ms"] =
+        1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     Report(state, r);
   }
 }
@@ -118,6 +165,7 @@ void Register(const std::string& name, bool cold = true) {
   if (cold) runs.push_back(benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name));
   runs.push_back(benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name));
   runs.push_back(benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name));
+  runs.push_back(benchmark::RegisterBenchmark(("requery/" + name).c_str(), BM_Requery, name));
   for (auto* b : runs)
     b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 }

@@ -184,18 +184,17 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   const RoadmapDeformation& d = deformations_.at(node.deformation);
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
+  if (node.state == CheckState::kBlocked) search_.BlockNode(n);
   std::vector<CellKey> cells;
   if (placed != Placed::kOutside) cells = CellsOf(d.shape, node.X_WO);
   cells_->Set(CellItemOfNode(n), std::move(cells));
   return node.state == CheckState::kFree;
 }
 
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
-                                                   const std::vector<Pose>& via, const Pose& X_to,
-                                                   std::int64_t path,
-                                                   const CollisionChecker& checker, bool to_checked,
-                                                   std::size_t limit, std::uint32_t* verified,
-                                                   std::vector<CellKey>* cells, bool* broken) {
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
+    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
+    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
+    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
   *broken = false;
   cells->clear();
   const RoadmapDeformation& d = deformations_.at(from_def);
@@ -226,6 +225,16 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
       if (mid < b) intervals.emplace_back(mid + 1, b);
     }
   };
+  // The configuration that blocked this motion before (a map change re-opened it): when it still
+  // collides the motion is blocked again for one check.
+  const std::uint32_t hint = *hit;
+  auto check_hint = [&]() -> bool {
+    if (hint >= motion_.size() || *verified > 0) return false;
+    const MotionConfig& c = motion_[hint];
+    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
+    *cells = CellsOf(*c.shape, c.X_WO);
+    return true;
+  };
   // Checks the order up to its end; nullopt when all of it is free.
   auto check = [&]() -> std::optional<Motion> {
     for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
@@ -240,6 +249,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
         *broken = true;  // the workspace does not change: this motion never becomes free.
       } else {
         *cells = CellsOf(*c.shape, c.X_WO);
+        *hit = static_cast<std::uint32_t>(motion_order_[k]);
       }
       return Motion::kBlocked;
     }
@@ -247,6 +257,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
     return std::nullopt;
   };
   const std::size_t rigid = motion_.size();
+  if (hint < rigid && check_hint()) return Motion::kBlocked;
   order(0, rigid - (path < 0 && to_checked ? 1 : 0));
   if (const std::optional<Motion> m = check()) return *m;
   // ... then the deformation path at the goal placement.
@@ -263,6 +274,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
       const std::size_t i = forward ? k : n - 1 - k;
       motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
     }
+    if (hint >= rigid && check_hint()) return Motion::kBlocked;
     order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
     if (const std::optional<Motion> m = check()) return *m;
   }
@@ -284,6 +296,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
         !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
       edges_[e].state = CheckState::kBlocked;
       edges_[e].broken = true;
+      search_.BlockEdge(e);
       cells_->Clear(CellItemOfEdge(e));
     }
     return cached();
@@ -293,16 +306,19 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   std::vector<CellKey> cells;
   bool broken = false;
   const std::uint32_t verified_before = edge.verified;
-  const Motion motion = CheckMotion(
-      nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO, edge.path,
-      checker, nodes_[edge.b].state == CheckState::kFree, limit, &edge.verified, &cells, &broken);
+  const Motion motion =
+      CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
+                  edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
+                  &edge.verified, &edge.hit, &cells, &broken);
   if (motion == Motion::kPending) {
     if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
     return motion;
   }
   edge.verified = 0;
   const bool free = motion == Motion::kFree;
+  if (free) edge.hit = std::numeric_limits<std::uint32_t>::max();
   edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
+  if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;
   cells_->Set(CellItemOfEdge(e), std::move(cells));
   return motion;
@@ -339,7 +355,8 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   node.X_WO = X_WO;
   node.state = state;
   nodes_.push_back(std::move(node));
-  adjacent_.emplace_back();
+  search_.AddNode();
+  if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
   cells_->Set(CellItemOfNode(n), std::move(cells));
   while (placement_index_.size() <= deformation) {
@@ -361,9 +378,8 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
   edges_.push_back(std::move(edge));
   nodes_[a].edges.push_back(e);
   nodes_[b].edges.push_back(e);
-  const int change = nodes_[a].deformation != nodes_[b].deformation ? 1 : 0;
-  adjacent_[a].push_back({b, e, edges_[e].length, change});
-  adjacent_[b].push_back({a, e, edges_[e].length, change});
+  search_.AddEdge(a, b, e, edges_[e].length,
+                  nodes_[a].deformation != nodes_[b].deformation ? 1 : 0);
   if (components_valid_) {
     if (nodes_[a].state == CheckState::kBlocked || nodes_[b].state == CheckState::kBlocked) {
       components_valid_ = false;
@@ -436,6 +452,10 @@ std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
 bool RoadmapPlanner::OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const {
   if (total_checks_ - checks_at_start >= budget.max_collision_checks) return true;
   if (nodes_.size() >= budget.max_nodes) return true;
+  return PastDeadline(budget);
+}
+
+bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
   return budget.deadline && std::chrono::steady_clock::now() >= *budget.deadline;
 }
 
@@ -531,59 +551,17 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // Search: fewest deformation changes first, then the shortest length (§4.3), over nodes and edges
 // not known to be blocked.
 
-std::optional<std::vector<std::uint32_t>> RoadmapPlanner::ShortestPath(std::uint32_t start,
-                                                                       std::uint32_t goal) {
-  // A* on the length: d_r to the goal is a consistent bound (d_r is a metric and every edge is at
-  // least the d_r between its ends), and the changes of deformation only grow along a path, so
-  // (changes, length + bound) never decreases along an edge and the first pop of the goal is best.
-  using Cost = std::pair<int, double>;
-  const Cost kInf{std::numeric_limits<int>::max(), 0.0};
-  std::vector<Cost> best(nodes_.size(), kInf);
-  std::vector<std::uint32_t> via_edge(nodes_.size(), std::numeric_limits<std::uint32_t>::max());
-  // The bounds to one goal are kept across the searches of a query (nodes only get added).
-  if (bound_goal_ != goal) {
-    bound_goal_ = goal;
-    bound_.clear();
-  }
-  bound_.resize(nodes_.size(), -1.0);
-  const Pose& X_goal = nodes_[goal].X_WO;
-  auto to_goal = [&](std::uint32_t n) {
-    if (bound_[n] < 0.0) bound_[n] = PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
-    return bound_[n];
-  };
-  using Entry = std::tuple<int, double, double, std::uint32_t>;  // changes, f, length, node.
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  best[start] = {0, 0.0};
-  open.emplace(0, to_goal(start), 0.0, start);
-  while (!open.empty()) {
-    const auto [changes, f, length, n] = open.top();
-    (void)f;
-    open.pop();
-    if (Cost{changes, length} > best[n]) continue;
-    if (n == goal) break;
-    for (const Adjacent& adj : adjacent_[n]) {
-      const std::uint32_t m = adj.node, e = adj.edge;
-      const Cost c{changes + adj.change, length + adj.length};
-      if (!(c < best[m])) continue;
-      if (edges_[e].state == CheckState::kBlocked || nodes_[m].state == CheckState::kBlocked) {
-        continue;
-      }
-      {
-        best[m] = c;
-        via_edge[m] = e;
-        open.emplace(c.first, c.second + 0.999999 * to_goal(m), c.second, m);
-      }
-    }
-  }
-  if (best[goal] == kInf) return std::nullopt;
-  std::vector<std::uint32_t> path_edges;
-  for (std::uint32_t n = goal; n != start;) {
-    const std::uint32_t e = via_edge[n];
-    path_edges.push_back(e);
-    n = edges_[e].a == n ? edges_[e].b : edges_[e].a;
-  }
-  std::reverse(path_edges.begin(), path_edges.end());
-  return path_edges;
+// Lifelong Planning A* on (changes, length): d_r to the goal is a consistent bound (d_r is a metric
+// and every edge is at least the d_r between its ends; scaled a hair below 1 against rounding), and
+// the changes of deformation only grow along a path, so the order is that of A* on the pair.
+void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
+  const Pose X_goal = nodes_[goal].X_WO;
+  search_.Reset(
+      start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
+      [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },
+      [this, X_goal](std::uint32_t n) {
+        return 0.999999 * PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
+      });
 }
 
 std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
@@ -669,7 +647,7 @@ std::optional<std::uint32_t> RoadmapPlanner::FindEdge(std::uint32_t a, std::uint
 // roadmap edge, so its check is cached and re-opened by a map change like any other.
 PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
                                       const std::vector<std::uint32_t>& edge_path,
-                                      const CollisionChecker& checker) {
+                                      const CollisionChecker& checker, const WorkBudget& budget) {
   std::vector<std::uint32_t> seq{start};
   for (std::uint32_t e : edge_path) {
     seq.push_back(edges_[e].a == seq.back() ? edges_[e].b : edges_[e].a);
@@ -685,7 +663,9 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
   while (i < k) {
     std::size_t next = i + 1;
     std::uint32_t via = edge_path[i];
-    for (std::size_t j = k; j >= i + 2 && attempts < options_.shortcut_attempts; --j) {
+    // Past the deadline the path is returned as found: shortening is optional work.
+    for (std::size_t j = k;
+         j >= i + 2 && attempts < options_.shortcut_attempts && !PastDeadline(budget); --j) {
       const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
       const std::int64_t path = da == db ? -1 : PathBetween(da, db);
       if (da != db && (path < 0 || options_.rigid)) continue;
@@ -740,15 +720,23 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
     map_version_ = region.to_version;
     return report;
   }
-  for (std::uint32_t item : cells_->ItemsTouching(region.boxes)) {
-    if (item % 2 == 0) {
-      nodes_[item / 2].state = CheckState::kUnchecked;
-      ++report.nodes_marked;
-    } else {
-      edges_[item / 2].state = CheckState::kUnchecked;
-      ++report.edges_marked;
+  // A free item stays free where space only emptied, a blocked one stays blocked where space only
+  // filled (its recorded cells are those of the configuration that collided).
+  auto reopen = [&](const std::vector<Box3>& boxes, bool want_free) {
+    for (std::uint32_t item : cells_->ItemsTouching(boxes)) {
+      CheckState& state = item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
+      if (region.sided && (state == CheckState::kFree) != want_free) continue;
+      if (state == CheckState::kUnchecked) continue;
+      state = CheckState::kUnchecked;
+      ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
+      cells_->Clear(item);
     }
-    cells_->Clear(item);
+  };
+  if (region.sided) {
+    reopen(region.filled, true);
+    reopen(region.freed, false);
+  } else {
+    reopen(region.boxes, true);
   }
   map_version_ = region.to_version;
   return report;
@@ -890,9 +878,11 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   } else {
     for (std::uint32_t q : {ds, dg}) {
       if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
+      // Joined lazily: a join's continuation is walked when the search first proposes an edge
+      // along it (CheckMotion), so the query's deadline and budget govern that work too.
       for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
                deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
-        deformations_.ConnectQueryDeformation(q, e, solver_);
+        deformations_.AddQueryJoin(q, e);
       }
     }
   }
@@ -910,6 +900,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         const RoadmapDeformation& def = deformations_.at(e);
         if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
           if (known) nodes_[*known].state = CheckState::kBlocked;
+          if (known) search_.BlockNode(*known);
           if (known) cells_->Set(CellItemOfNode(*known), CellsOf(def.shape, X));
           continue;
         }
@@ -928,8 +919,9 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path.
   components_valid_ = false;
+  ResetSearch(start, goal);
   while (true) {
-    const auto edge_path = ShortestPath(start, goal);
+    const auto edge_path = search_.ShortestPath();
     add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
       if (OutOfWork(query.budget, checks0)) break;
@@ -953,9 +945,16 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
     // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
     // them. Within a level, from both ends inwards: collisions near the query's ends show first.
-    for (std::size_t level = 1; ok; level = 2 * level + 1) {
+    // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
+    bool late = false;
+    for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
       bool pending = false;
-      for (std::size_t i = 0; i < edge_path->size(); ++i) {
+      for (std::size_t i = 0; i < edge_path->size() && !late; ++i) {
+        if (PastDeadline(query.budget)) {
+          late = true;
+          ok = false;
+          break;
+        }
         const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
         const Motion m = CheckEdge((*edge_path)[j], checker, level);
         if (m == Motion::kBlocked) ok = false;
@@ -965,11 +964,11 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     }
     add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
     if (ok) {
-      result.path = BuildPath(start, *edge_path, checker);
+      result.path = BuildPath(start, *edge_path, checker, query.budget);
       add_stage(result.stats.shortcut, stage_t0, stage_checks0);
       return finish(PlanStatus::kSolved, "solved");
     }
-    if (OutOfWork(query.budget, checks0)) break;
+    if (late || OutOfWork(query.budget, checks0)) break;
   }
   return finish(PlanStatus::kNoPath,
                 "no path within the work budget (roadmap kept for the next query)");

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -208,9 +209,20 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   }
   for (std::size_t i = 0; i < edges; ++i) {
     changed_edges += s.planner.edges()[i].state != edge_before[i];
+    // Space that filled cannot free what was blocked: only free items are re-opened.
+    if (s.planner.edges()[i].state != edge_before[i]) {
+      EXPECT_EQ(edge_before[i], RoadmapPlanner::CheckState::kFree) << "edge " << i;
+    }
+  }
+  for (std::size_t i = 0; i < nodes; ++i) {
+    if (s.planner.nodes()[i].state != node_before[i]) {
+      EXPECT_EQ(node_before[i], RoadmapPlanner::CheckState::kFree) << "node " << i;
+    }
   }
   EXPECT_EQ(changed_nodes, report.nodes_marked);
   EXPECT_EQ(changed_edges, report.edges_marked);
+  // What the obstacle re-opens is a small part of the roadmap: the items near it.
+  EXPECT_LT(report.nodes_marked + report.edges_marked, (nodes + edges) / 10);
 
   PlanQuery repair = UHoleQuery();
   repair.budget.max_collision_checks = 100000;
@@ -221,11 +233,68 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
 
   ChangedRegion removed;
   const BoxWorld clear = blocked.Without(blocked.boxes().size() - 1, &removed);
+  std::vector<RoadmapPlanner::CheckState> repaired_nodes, repaired_edges;
+  for (const auto& n : s.planner.nodes()) repaired_nodes.push_back(n.state);
+  for (const auto& e : s.planner.edges()) repaired_edges.push_back(e.state);
   const ChangeReport back = s.planner.ApplyChange(removed);
   EXPECT_FALSE(back.full_reset);
+  // Space that emptied cannot block what was free: only blocked items are re-opened (the repair
+  // blocked some against the obstacle, so there are some).
+  std::size_t reopened = 0;
+  for (std::size_t i = 0; i < repaired_nodes.size(); ++i) {
+    if (s.planner.nodes()[i].state == repaired_nodes[i]) continue;
+    ++reopened;
+    EXPECT_EQ(repaired_nodes[i], RoadmapPlanner::CheckState::kBlocked) << "node " << i;
+  }
+  for (std::size_t i = 0; i < repaired_edges.size(); ++i) {
+    if (s.planner.edges()[i].state == repaired_edges[i]) continue;
+    ++reopened;
+    EXPECT_EQ(repaired_edges[i], RoadmapPlanner::CheckState::kBlocked) << "edge " << i;
+  }
+  EXPECT_EQ(reopened, back.nodes_marked + back.edges_marked);
+  EXPECT_GE(reopened, 1u);
   const PlanResult again = s.planner.Plan(repair, clear);
   ASSERT_TRUE(again.solved()) << again.message;
   EXPECT_TRUE(Validate(again, clear).valid);
+}
+
+TEST(RoadmapPlannerTest, TheSameQueryAgainReusesWhatTheFirstAdded) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  const PlanResult first = planner.Plan(UHoleQuery(), world);
+  ASSERT_TRUE(first.solved()) << first.message;
+  const std::size_t nodes = planner.num_nodes(), edges = planner.num_edges();
+  const std::size_t deformations = planner.deformations().size();
+  const PlanResult again = planner.Plan(UHoleQuery(), world);
+  ASSERT_TRUE(again.solved()) << again.message;
+  EXPECT_EQ(planner.num_nodes(), nodes);
+  EXPECT_EQ(planner.num_edges(), edges);
+  EXPECT_EQ(planner.deformations().size(), deformations);
+  EXPECT_EQ(again.stats.growth_rounds, 0u);
+  // Only the query's own ends are checked again; the path comes from the cached checks.
+  EXPECT_LE(again.stats.collision_checks, 2u);
+  EXPECT_EQ(again.path.segments.size(), first.path.segments.size());
+  EXPECT_DOUBLE_EQ(again.path.length, first.path.length);
+  EXPECT_TRUE(Validate(again, world).valid);
+}
+
+TEST(RoadmapPlannerTest, APassedDeadlineStopsEveryStage) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  PlanQuery q = UHoleQuery();
+  q.budget.deadline = std::chrono::steady_clock::now();
+  const PlanResult r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kNoPath) << r.message;
+  // The ends' placements are checked (and the start's equilibrium solved), then nothing: no join
+  // walked, no edge checked, no growth.
+  EXPECT_EQ(r.stats.growth_rounds, 0u);
+  EXPECT_EQ(r.stats.edges_checked, 0u);
+  EXPECT_LE(r.stats.collision_checks,
+            2u + 2u * static_cast<std::size_t>(UHoleOptions().query_connections));
+  for (std::uint32_t p = static_cast<std::uint32_t>(PlateLibrary().num_edges());
+       p < planner.deformations().num_paths(); ++p) {
+    EXPECT_FALSE(planner.deformations().path(p).prepared) << "join " << p << " was walked";
+  }
 }
 
 TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
@@ -312,7 +381,8 @@ TEST(RoadmapPlannerTest, SavedRoadmapLoadsAndAnswersTheSame) {
   // its path must still carry every state, time the same, and pass the validator.
   ASSERT_EQ(a.path.segments.size(), b.path.segments.size());
   for (std::size_t i = 0; i < a.path.segments.size(); ++i) {
-    EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size()) << "segment " << i;
+    EXPECT_EQ(a.path.segments[i].states.size(), b.path.segments[i].states.size())
+        << "segment " << i;
   }
   MotionLimits limits;
   limits.m_velocity = Eigen::VectorXd::Constant(1, 0.05);

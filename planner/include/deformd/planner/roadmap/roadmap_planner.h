@@ -19,6 +19,7 @@
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/roadmap/cell_index.h"
 #include "deformd/planner/roadmap/deformation_set.h"
+#include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/world.h"
 
@@ -130,6 +131,9 @@ class RoadmapPlanner {
     // While unchecked: how many of its configurations, in coarse-to-fine order, this query found
     // free so far (a lazy check proceeds a level at a time over the whole proposed path).
     std::uint32_t verified = 0;
+    // The configuration (index along the motion, rigid part first) that was last found in
+    // collision, checked first when a map change re-opens the edge; none when >= the motion's size.
+    std::uint32_t hit = std::numeric_limits<std::uint32_t>::max();
   };
 
   // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
@@ -198,10 +202,11 @@ class RoadmapPlanner {
   // The configurations are checked coarse to fine (midpoints first), so a blocked motion shows
   // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
   // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
+  // *hit: the configuration that collided last time (in, checked first), or that collides now.
   Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
                      const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
                      bool to_checked, std::size_t limit, std::uint32_t* verified,
-                     std::vector<CellKey>* cells, bool* broken);
+                     std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken);
   // The node of deformation d placed exactly at X_WO, if the roadmap has one.
   std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
   // The edge joining nodes a and b (either way), if any.
@@ -218,10 +223,11 @@ class RoadmapPlanner {
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
   bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
-  std::optional<std::vector<std::uint32_t>> ShortestPath(std::uint32_t start,
-                                                         std::uint32_t goal);
+  static bool PastDeadline(const WorkBudget& budget);
+  // Starts the query's search between its start and goal nodes over the current states.
+  void ResetSearch(std::uint32_t start, std::uint32_t goal);
   PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
-                        const CollisionChecker& checker);
+                        const CollisionChecker& checker, const WorkBudget& budget);
   Pose SamplePlacement();
   double EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
                     std::int64_t path) const;
@@ -250,16 +256,9 @@ class RoadmapPlanner {
   std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
   std::vector<Node> nodes_;
   std::vector<Edge> edges_;
-  // The search's compact view of the graph: per node, its neighbours, the edge, its length and
-  // whether it changes deformation (nodes_ and edges_ are read only for the states).
-  struct Adjacent {
-    std::uint32_t node = 0, edge = 0;
-    double length = 0.0;
-    int change = 0;
-  };
-  std::vector<std::vector<Adjacent>> adjacent_;
-  std::vector<double> bound_;  // ShortestPath's d_r from each node to node bound_goal_.
-  std::uint32_t bound_goal_ = std::numeric_limits<std::uint32_t>::max();
+  // The search's view of the graph (adjacency with lengths and deformation changes, blocked
+  // items), incremental over the Lazy PRM rounds of one query.
+  LifelongSearch search_;
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
