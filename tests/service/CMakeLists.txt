@@ -26,8 +26,9 @@ target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_
 
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
+# One ctest entry per test, so the four scenarios run side by side (pipe-base alone is ~15 CPU-s).
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
-                 LIBS deformd::service LABELS integration TIMEOUT 900)
+                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST)
 target_compile_definitions(service_scenario_test PRIVATE DEFORMCTL="$<TARGET_FILE:deformctl>")
 add_dependencies(service_scenario_test deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc

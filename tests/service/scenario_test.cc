@@ -62,11 +62,18 @@ TEST_P(ShippedScenario, NeedsDeformation) {
   planner::RoadmapPlanner planner(*lib.library, s.bounds, rigid, s.resolution, s.seed);
   const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
   EXPECT_EQ(r.status, planner::PlanStatus::kNoPath) << r.message;
-  EXPECT_GE(r.stats.collision_checks, s.budget.max_collision_checks);
+  if (s.bounds.origin.min() == s.bounds.origin.max() && s.roadmap.placements_per_deformation == 1) {
+    // The pipe's fixed end (§5.3) leaves a rigid pipe one configuration, its start: nothing to
+    // spend a budget on, and no path, since the goal is another deformation.
+    EXPECT_LE(r.stats.nodes, 2u) << r.message;
+  } else {
+    EXPECT_GE(r.stats.collision_checks, s.budget.max_collision_checks);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Plate, ShippedScenario, ::testing::Values("plate-u-hole", "plate-hinges"));
 INSTANTIATE_TEST_SUITE_P(SplinePlate, ShippedScenario, ::testing::Values("ship-box"));
+INSTANTIATE_TEST_SUITE_P(SpringPipe, ShippedScenario, ::testing::Values("pipe-base"));
 
 std::string WriteVariant(const std::string& name, const std::string& from, const std::string& to) {
   std::ifstream in(Scenarios() + "plate-u-hole.yaml");

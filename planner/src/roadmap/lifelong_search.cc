@@ -7,6 +7,12 @@ namespace deformd::planner {
 namespace {
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+// The shortest arc, m. Two nodes joined by a zero-cost arc (same configuration, same
+// deformation: a query end that coincides with a roadmap node, as on pipe-base) have equal costs,
+// and re-deriving one may then take the other as its parent while the other hangs from it: a
+// parent cycle of consistent nodes that LPA* never breaks. With every arc longer than this, no
+// cycle costs nothing, so none can form; 1 nm changes no ranking that matters.
+constexpr double kMinArcLength = 1e-9;
 
 SearchCost Plus(const SearchCost& c, const LifelongSearch::Arc& arc) {
   return {c.changes + arc.change, c.length + arc.length};
@@ -36,6 +42,7 @@ void LifelongSearch::AddEdge(std::uint32_t a, std::uint32_t b, std::uint32_t edg
   }
   edge_ends_[edge] = {a, b};
   edge_blocked_[edge] = 0;
+  length = std::max(length, kMinArcLength);
   adjacent_[a].push_back({b, edge, length, change});
   adjacent_[b].push_back({a, edge, length, change});
   if (active_) pending_new_edges_.push_back(edge);

@@ -68,14 +68,23 @@ SearchCost CostOf(const Graph& g, const std::vector<std::uint32_t>& path, std::u
   return cost;
 }
 
-TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) {
+// Lazy PRM rounds on random graphs, each answer checked against Dijkstra. With `twins`, that
+// fraction of the nodes sits exactly on an earlier node, joined to it by a zero-length edge that
+// changes nothing (a query end on a roadmap node): the search must stay correct there too, within
+// `tolerance` (m) of the reference length.
+void RunLazyRounds(double twins, double tolerance) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
     Graph g;
     LifelongSearch search;
     auto add_node = [&] {
-      g.points.emplace_back(unit(rng), unit(rng));
+      if (!g.points.empty() && unit(rng) < twins) {
+        const Eigen::Vector2d twin = g.points[rng() % g.points.size()];
+        g.points.push_back(twin);
+      } else {
+        g.points.emplace_back(unit(rng), unit(rng));
+      }
       g.node_blocked.push_back(0);
       return search.AddNode();
     };
@@ -105,7 +114,7 @@ TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) {
       if (path) {
         const SearchCost got = CostOf(g, *path, start, goal);
         EXPECT_EQ(got.changes, want.changes);
-        EXPECT_NEAR(got.length, want.length, 1e-9);
+        EXPECT_NEAR(got.length, want.length, tolerance);
       }
       // Lazy PRM's changes: block an edge and maybe a node of the found path, sometimes grow.
       if (path && !path->empty()) {
@@ -123,6 +132,13 @@ TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) {
       }
     }
   }
+}
+
+TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) { RunLazyRounds(0.0, 1e-9); }
+
+TEST(LifelongSearchTest, ZeroLengthEdgesBetweenTwinNodesMakeNoParentCycle) {
+  // Arcs count at least 1 nm, so a path of k twin edges may be k nm longer than the reference.
+  RunLazyRounds(0.3, 1e-7);
 }
 
 TEST(LifelongSearchTest, ReportsNoPathAndAStartThatIsTheGoal) {
