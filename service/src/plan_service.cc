@@ -148,7 +148,8 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
   if (!reply_writer_.WaitForReaderOf(identity.writer_guid().guidPrefix, kRequesterReaderWait)) {
     std::cerr << "deformd: warning: the client " << identity.writer_guid()
               << " has no reply reader on " << kPlanReplyTopic
-              << " after 2 s; its reply goes to whoever listens\n";
+              << " after " << kRequesterReaderWait.count()
+              << " ms; its reply goes to whoever listens\n";
   }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
