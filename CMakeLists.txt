@@ -13,6 +13,14 @@ endif()
 option(DEFORMD_SANITIZE "Build our code with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DEFORMD_UNIT_ONLY "Build only planner/ and perception/ with their unit tests (no DDS)" OFF)
 option(DEFORMD_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# Added to every DDS domain id of the tests and benchmarks (tests/integration/domain_ids.h), so two
+# checkouts can run their tests on one machine at the same time without seeing each other.
+set(DEFORMD_TEST_DOMAIN_OFFSET 0 CACHE STRING
+    "Added to the DDS domain ids of tests and benchmarks (0-140)")
+if(NOT DEFORMD_TEST_DOMAIN_OFFSET MATCHES "^[0-9]+$" OR DEFORMD_TEST_DOMAIN_OFFSET GREATER 140)
+  message(FATAL_ERROR "DEFORMD_TEST_DOMAIN_OFFSET must be a whole number from 0 to 140 (domain "
+                      "ids stay below 233, the largest UDP ports allow), got '${DEFORMD_TEST_DOMAIN_OFFSET}'")
+endif()
 
 find_program(DEFORMD_CCACHE ccache)
 if(DEFORMD_CCACHE)

@@ -47,5 +47,6 @@ add_executable(service_bench service_bench.cc)
 target_link_libraries(service_bench PRIVATE deformd::service CLI11::CLI11
   nlohmann_json::nlohmann_json)
 target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
-target_compile_definitions(service_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(service_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET})
 deformd_target_defaults(service_bench)

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <exception>
 #include <iostream>
+#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 #include <variant>
+#include <vector>
 
 #include "deformd/service/topics.h"
 
@@ -20,11 +23,10 @@ constexpr std::size_t kLatencyWindow = 256;
 // Requests taken off the wire wait here for the dispatcher; it answers them at once (refusal,
 // BUSY or queued), so this only fills if the dispatcher stalls.
 constexpr std::size_t kIntakeCapacity = 1024;
-// How long a reply waits for the requester's reply reader to be discovered. Discovery is not
-// symmetric: deformd can know a client's request writer before its reply reader, and a VOLATILE
-// reply written then goes to nobody (the client waits for a reply that never comes). Only a
-// requester without any reply reader ever waits this long.
-constexpr std::chrono::milliseconds kRequesterReaderWait{2000};
+// Replies that may wait for their requester's reply reader at once; one more is written at once.
+constexpr std::size_t kLateReplyCapacity = 256;
+// How often replies that wait for their requester's reply reader look again.
+constexpr std::chrono::milliseconds kLateSlice{5};
 
 Plan_Response FromRefusal(const RequestRefusal& refusal) {
   Plan_Response r;
@@ -61,16 +63,25 @@ double Percentile(std::vector<double> v, double q) {
 
 }  // namespace
 
-PlanService::PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan)
+PlanService::PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
+                         std::chrono::milliseconds reply_reader_wait)
     : config_(config),
       plan_(std::move(plan)),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
       reply_writer_(reply_topic_, kServiceQos),
       request_reader_(request_topic_, kServiceQos, kIntakeCapacity, QueueOverflow::kRefuseNew),
-      jobs_(config.request_queue) {
+      jobs_(config.request_queue),
+      reply_reader_wait_(reply_reader_wait),
+      late_replies_(kLateReplyCapacity) {
+  if (reply_reader_wait.count() < 0) {
+    throw std::invalid_argument(
+        "the wait for a requester's reply reader must not be negative, got " +
+        std::to_string(reply_reader_wait.count()) + " ms");
+  }
   latencies_ms_.reserve(kLatencyWindow);
   try {
+    late_replier_ = std::thread([this] { WriteLateReplies(); });
     dispatcher_ = std::thread([this] { Dispatch(); });
     workers_.reserve(static_cast<std::size_t>(config.workers));
     for (int i = 0; i < config.workers; ++i) {
@@ -94,6 +105,10 @@ void PlanService::StopThreads() {
     if (t.joinable()) {
       t.join();
     }
+  }
+  late_replies_.Close();  // The late replier writes what waits, without waiting further.
+  if (late_replier_.joinable()) {
+    late_replier_.join();
   }
 }
 
@@ -145,11 +160,60 @@ void PlanService::Work() {
 
 void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
                         const Plan_Response& reply, Clock::time_point received) {
-  if (!reply_writer_.WaitForReaderOf(identity.writer_guid().guidPrefix, kRequesterReaderWait)) {
+  const auto& participant = identity.writer_guid().guidPrefix;
+  if (reply_writer_.WaitForReaderOf(participant, std::chrono::milliseconds(0))) {
+    Send(identity, reply, received, true);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(figures_mutex_);
+    ++replies_waiting_;
+  }
+  if (!late_replies_.TryPush(
+          LateReply{identity, reply, received, Clock::now() + reply_reader_wait_})) {
+    {
+      std::lock_guard<std::mutex> lock(figures_mutex_);
+      --replies_waiting_;
+    }
+    Send(identity, reply, received, false);
+  }
+}
+
+void PlanService::WriteLateReplies() {
+  // Every waiting reply is looked at on each round, so one requester that never listens holds up
+  // no other: a reply goes out within a slice of its reader being matched, or at its give_up time.
+  std::vector<LateReply> waiting;
+  bool open = true;
+  while (open || !waiting.empty()) {
+    std::optional<LateReply> next =
+        waiting.empty() ? late_replies_.Pop() : late_replies_.PopFor(kLateSlice);
+    for (; next; next = late_replies_.TryPop()) waiting.push_back(std::move(*next));
+    open = !late_replies_.closed();
+    const auto now = Clock::now();
+    for (auto it = waiting.begin(); it != waiting.end();) {
+      const bool matched = reply_writer_.WaitForReaderOf(it->identity.writer_guid().guidPrefix,
+                                                         std::chrono::milliseconds(0));
+      if (!matched && open && now < it->give_up) {
+        ++it;
+        continue;
+      }
+      {
+        std::lock_guard<std::mutex> lock(figures_mutex_);
+        --replies_waiting_;
+      }
+      Send(it->identity, it->reply, it->received, matched);
+      it = waiting.erase(it);
+    }
+  }
+}
+
+void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+                       const Plan_Response& reply, Clock::time_point received,
+                       bool reader_matched) {
+  if (!reader_matched) {
     std::cerr << "deformd: warning: the client " << identity.writer_guid()
-              << " has no reply reader on " << kPlanReplyTopic
-              << " after " << kRequesterReaderWait.count()
-              << " ms; its reply goes to whoever listens\n";
+              << " has no reply reader on " << kPlanReplyTopic << " after "
+              << reply_reader_wait_.count() << " ms; its reply goes to whoever listens\n";
   }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
@@ -177,6 +241,7 @@ PlanServiceFigures PlanService::figures() const {
     std::lock_guard<std::mutex> lock(figures_mutex_);
     f.requests_received = requests_received_;
     f.replies_sent = replies_sent_;
+    f.replies_waiting_for_reader = replies_waiting_;
     latencies = latencies_ms_;
   }
   f.latency_p50_ms = Percentile(latencies, 0.50);

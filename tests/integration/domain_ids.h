@@ -4,48 +4,57 @@
 //   30-69  the service issue (plan requests, maps, streams, many clients)
 //   70-89  benchmarks
 // deploy/demo.sh uses kDemo (20); keep the number there in step with this file.
+// Every id but kDemo is shifted by the CMake cache variable DEFORMD_TEST_DOMAIN_OFFSET (0 unless
+// set, e.g. `DEFORMD_TEST_DOMAIN_OFFSET=100 bash deploy/test.sh`), so that two checkouts can run
+// their tests on one machine at once.
 #pragma once
 
 #include <cstdint>
 
+#ifndef DEFORMD_TEST_DOMAIN_OFFSET
+#error "DEFORMD_TEST_DOMAIN_OFFSET is set by deformd_add_test (cmake/DeformdTargets.cmake)"
+#endif
+
 namespace deformd::testing {
 
-inline constexpr std::uint32_t kLoopbackSocketsUdp = 10;
-inline constexpr std::uint32_t kLoopbackSocketsShm = 11;
-inline constexpr std::uint32_t kOctomapRoundTripUdp = 12;
-inline constexpr std::uint32_t kOctomapRoundTripShm = 13;
-inline constexpr std::uint32_t kServeStatusUdp = 14;
-inline constexpr std::uint32_t kServeStatusShm = 15;
-inline constexpr std::uint32_t kDdsEntitiesUdp = 16;
-inline constexpr std::uint32_t kDdsEntitiesShm = 17;
-inline constexpr std::uint32_t kDdsProfiles = 18;
+inline constexpr std::uint32_t kDomainOffset = DEFORMD_TEST_DOMAIN_OFFSET;
+
+inline constexpr std::uint32_t kLoopbackSocketsUdp = kDomainOffset + 10;
+inline constexpr std::uint32_t kLoopbackSocketsShm = kDomainOffset + 11;
+inline constexpr std::uint32_t kOctomapRoundTripUdp = kDomainOffset + 12;
+inline constexpr std::uint32_t kOctomapRoundTripShm = kDomainOffset + 13;
+inline constexpr std::uint32_t kServeStatusUdp = kDomainOffset + 14;
+inline constexpr std::uint32_t kServeStatusShm = kDomainOffset + 15;
+inline constexpr std::uint32_t kDdsEntitiesUdp = kDomainOffset + 16;
+inline constexpr std::uint32_t kDdsEntitiesShm = kDomainOffset + 17;
+inline constexpr std::uint32_t kDdsProfiles = kDomainOffset + 18;
 inline constexpr std::uint32_t kDemo = 20;
-inline constexpr std::uint32_t kPlanServiceUdp = 21;
-inline constexpr std::uint32_t kPlanServiceShm = 22;
-inline constexpr std::uint32_t kDeformdPlanUdp = 23;
-inline constexpr std::uint32_t kDeformdPlanShm = 24;
+inline constexpr std::uint32_t kPlanServiceUdp = kDomainOffset + 21;
+inline constexpr std::uint32_t kPlanServiceShm = kDomainOffset + 22;
+inline constexpr std::uint32_t kDeformdPlanUdp = kDomainOffset + 23;
+inline constexpr std::uint32_t kDeformdPlanShm = kDomainOffset + 24;
 // The service issue (30-69): deformd serving plans over DDS, one domain per test.
-inline constexpr std::uint32_t kServiceMatchesPlanOffline = 30;
-inline constexpr std::uint32_t kServiceCorruptMap = 31;
-inline constexpr std::uint32_t kServiceManyClients = 32;
-inline constexpr std::uint32_t kServiceMapWhilePlanning = 33;
-inline constexpr std::uint32_t kServiceMalformedUdp = 34;
-inline constexpr std::uint32_t kServiceMalformedShm = 35;
+inline constexpr std::uint32_t kServiceMatchesPlanOffline = kDomainOffset + 30;
+inline constexpr std::uint32_t kServiceCorruptMap = kDomainOffset + 31;
+inline constexpr std::uint32_t kServiceManyClients = kDomainOffset + 32;
+inline constexpr std::uint32_t kServiceMapWhilePlanning = kDomainOffset + 33;
+inline constexpr std::uint32_t kServiceMalformedUdp = kDomainOffset + 34;
+inline constexpr std::uint32_t kServiceMalformedShm = kDomainOffset + 35;
 // 60-69: trajectory streaming (the stream part of the service issue).
-inline constexpr std::uint32_t kTrajectoryStreamerUdp = 60;
-inline constexpr std::uint32_t kTrajectoryStreamerShm = 61;
-inline constexpr std::uint32_t kStreamReplaceUdp = 62;
-inline constexpr std::uint32_t kStreamReplaceShm = 63;
-inline constexpr std::uint32_t kWatchUdp = 64;
-inline constexpr std::uint32_t kWatchShm = 65;
-inline constexpr std::uint32_t kStalledControllerUdp = 66;
-inline constexpr std::uint32_t kStalledControllerShm = 67;
+inline constexpr std::uint32_t kTrajectoryStreamerUdp = kDomainOffset + 60;
+inline constexpr std::uint32_t kTrajectoryStreamerShm = kDomainOffset + 61;
+inline constexpr std::uint32_t kStreamReplaceUdp = kDomainOffset + 62;
+inline constexpr std::uint32_t kStreamReplaceShm = kDomainOffset + 63;
+inline constexpr std::uint32_t kWatchUdp = kDomainOffset + 64;
+inline constexpr std::uint32_t kWatchShm = kDomainOffset + 65;
+inline constexpr std::uint32_t kStalledControllerUdp = kDomainOffset + 66;
+inline constexpr std::uint32_t kStalledControllerShm = kDomainOffset + 67;
 // 80-83: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams).
-inline constexpr std::uint32_t kBenchReplyLatency = 80;
-inline constexpr std::uint32_t kBenchPingPong = 81;
-inline constexpr std::uint32_t kBenchStreamer = 82;
-inline constexpr std::uint32_t kBenchPlainStream = 83;
+inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
+inline constexpr std::uint32_t kBenchPingPong = kDomainOffset + 81;
+inline constexpr std::uint32_t kBenchStreamer = kDomainOffset + 82;
+inline constexpr std::uint32_t kBenchPlainStream = kDomainOffset + 83;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
-inline constexpr std::uint32_t kNobodyServes = 29;
+inline constexpr std::uint32_t kNobodyServes = kDomainOffset + 29;
 
 }  // namespace deformd::testing

@@ -5,14 +5,15 @@
 // reader deformd discovers only after its request still gets the reply.
 #include "deformd/service/plan_service.h"
 
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <future>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "deformd/client.h"
 #include "deformd/service/dds_entities.h"
@@ -36,8 +37,9 @@ ServiceConfig Config(int workers, int queue) {
       "objects:\n"
       "  - {id: plate, object_file: ../objects/paper-steel-plate.yaml, library: /tmp/p.dlib}\n"
       "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
-      "workers: " + std::to_string(workers) + "\n" +
-          "limits: {request_queue: " + std::to_string(queue) + "}\n",
+      "workers: " +
+          std::to_string(workers) + "\n" + "limits: {request_queue: " + std::to_string(queue) +
+          "}\n",
       DEFORMD_SOURCE_DIR "/deploy/config");
 }
 
@@ -123,6 +125,52 @@ TEST_F(PlanServiceTest, ReplyWaitsUntilTheRequestersReplyReaderIsDiscovered) {
   EXPECT_EQ(reply->data.invalid_field(), "goal_constraint[0]");
 }
 
+TEST_F(PlanServiceTest, ARequesterWithoutAReplyReaderHoldsUpNobodyElse) {
+  // A client that only writes requests (no reply reader, e.g. a misconfigured node) must not stall
+  // the dispatcher: its reply waits on the late-reply thread while other clients get theirs. The
+  // wait is set far above the safety net's share, so "still waiting" cannot be a timing accident.
+  const ServiceConfig config = Config(1, 4);
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, PlanFunction{}, std::chrono::minutes(5));
+  Participant mute(domain(), "client without a reply reader");
+  Topic<deformd::srv::Plan_RequestPubSubType> request_topic(mute, kPlanRequestTopic);
+  Writer<deformd::srv::Plan_RequestPubSubType> writer(request_topic, kServiceQos);
+  ASSERT_TRUE(writer.WaitForReaders(1, kSafety));
+  eprosima::fastrtps::rtps::WriteParams params;
+  ASSERT_TRUE(writer.Write(Request(0.9), params));  // refused at once: goal out of range
+  auto until = std::chrono::steady_clock::now() + kSafety;
+  while (service.figures().replies_waiting_for_reader < 1 &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  ASSERT_EQ(service.figures().replies_waiting_for_reader, 1u);
+
+  Client client("", domain());
+  ASSERT_TRUE(client.WaitForService(kSafety));
+  const auto reply = client.Plan(Request(0.9), kSafety);
+  ASSERT_TRUE(reply.has_value()) << "the other client's reply was held up";
+  EXPECT_EQ(reply->status(), deformd::srv::INVALID_REQUEST);
+  EXPECT_EQ(reply->invalid_field(), "goal_constraint[0]");
+  const PlanServiceFigures figures = service.figures();
+  EXPECT_EQ(figures.requests_received, 2u);
+  EXPECT_EQ(figures.replies_waiting_for_reader, 1u) << "the mute client's reply went out already";
+  // Closing the service writes the waiting reply at once instead of waiting out the 5 minutes.
+}
+
+TEST(PlanServiceConstruction, RefusesANegativeReplyReaderWait) {
+  LoadProfiles("");
+  const ServiceConfig config = Config(1, 4);
+  Participant server(testing::DomainForProfile(testing::kPlanServiceUdp, testing::kPlanServiceShm),
+                     "plan service");
+  try {
+    PlanService service(server, config, PlanFunction{}, milliseconds(-1));
+    FAIL() << "a negative wait was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "the wait for a requester's reply reader must not be negative, got -1 ms");
+  }
+}
+
 TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   const ServiceConfig config = Config(1, 1);
   std::promise<void> entered;
@@ -162,8 +210,7 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   auto reply_c = c.Plan(Request(0.38), kSafety);
   ASSERT_TRUE(reply_c.has_value());
   EXPECT_EQ(reply_c->status(), deformd::srv::BUSY);
-  EXPECT_EQ(reply_c->message(),
-            "deformd is busy: 1 requests are already waiting; try again later");
+  EXPECT_EQ(reply_c->message(), "deformd is busy: 1 requests are already waiting; try again later");
 
   release.set_value();
   ta.join();

@@ -2,7 +2,9 @@
 // rr/deformd/planReply: every request gets exactly one reply, carrying the request's sample
 // identity (as rmw_fastrtps does). Threads (DESIGN.md §7): the reader's listener only queues; one
 // dispatcher thread checks each request at the boundary and answers refusals at once, or queues it
-// for the workers; a full queue answers BUSY rather than growing; a pool of workers plans.
+// for the workers; a full queue answers BUSY rather than growing; a pool of workers plans; a reply
+// whose requester's reply reader is not discovered yet waits on its own thread, so a client
+// without a reply reader never holds up anyone else's replies.
 #pragma once
 
 #include <chrono>
@@ -51,6 +53,12 @@ struct PlanContext {
 /// answered INTERNAL with kPlanningNotAvailable.
 using PlanFunction = std::function<PlanOutcome(const ValidatedPlanRequest&, const PlanContext&)>;
 
+/// How long a reply waits for the requester's reply reader to be discovered before it is written
+/// anyway. Discovery is not symmetric: deformd can know a client's request writer before its reply
+/// reader, and a VOLATILE reply written then reaches nobody. Only a requester that has no reply
+/// reader at all waits this long (rmw_fastrtps guards ROS 2 services the same way).
+inline constexpr std::chrono::milliseconds kDefaultReplyReaderWait{2000};
+
 inline constexpr const char* kPlanningNotAvailable =
     "planning is not available: no planner is connected to this deformd yet";
 
@@ -60,6 +68,8 @@ struct PlanServiceFigures {
   std::uint32_t queue_capacity = 0;
   std::uint64_t requests_received = 0;
   std::uint64_t replies_sent = 0;
+  /// Replies waiting for their requester's reply reader to be discovered.
+  std::uint32_t replies_waiting_for_reader = 0;
   /// Request taken from the reader to reply written, over the last 256 requests, ms.
   double latency_p50_ms = 0.0;
   double latency_p99_ms = 0.0;
@@ -68,9 +78,13 @@ struct PlanServiceFigures {
 class PlanService {
  public:
   /// Creates the endpoints on `participant` and starts the dispatcher and config.workers workers.
-  /// `config` must outlive the service. @throws std::runtime_error when Fast DDS refuses.
-  PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan);
-  /// Stops taking requests, answers every request already queued, and joins the threads.
+  /// `config` must outlive the service. `reply_reader_wait` bounds how long a reply waits for its
+  /// requester's reply reader. @throws std::runtime_error when Fast DDS refuses, or
+  /// std::invalid_argument for a negative wait.
+  PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
+              std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait);
+  /// Stops taking requests, answers every request already queued (replies still waiting for a
+  /// reader are written at once), and joins the threads.
   ~PlanService();
   PlanService(const PlanService&) = delete;
   PlanService& operator=(const PlanService&) = delete;
@@ -84,11 +98,26 @@ class PlanService {
     PlanContext context;
   };
 
+  /// A reply whose requester's reply reader is not matched yet.
+  struct LateReply {
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    deformd::srv::Plan_Response reply;
+    std::chrono::steady_clock::time_point received;
+    std::chrono::steady_clock::time_point give_up;
+  };
+
   void Dispatch();
   void StopThreads();
   void Work();
+  void WriteLateReplies();
+  /// Writes the reply at once when the requester's reply reader is matched; otherwise hands it to
+  /// the late-reply thread (or, with that queue full, writes it at once with a warning).
   void Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
-             const deformd::srv::Plan_Response& reply, std::chrono::steady_clock::time_point received);
+             const deformd::srv::Plan_Response& reply,
+             std::chrono::steady_clock::time_point received);
+  void Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+            const deformd::srv::Plan_Response& reply,
+            std::chrono::steady_clock::time_point received, bool reader_matched);
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
@@ -97,16 +126,20 @@ class PlanService {
   Writer<deformd::srv::Plan_ResponsePubSubType> reply_writer_;
   Reader<deformd::srv::Plan_RequestPubSubType> request_reader_;
   BoundedQueue<Job> jobs_;
+  const std::chrono::milliseconds reply_reader_wait_;
+  BoundedQueue<LateReply> late_replies_;
 
   mutable std::mutex figures_mutex_;
   std::uint64_t requests_received_ = 0;
   std::uint64_t replies_sent_ = 0;
+  std::uint32_t replies_waiting_ = 0;
   std::vector<double> latencies_ms_;  // Ring of the last kLatencyWindow.
   std::size_t latency_next_ = 0;
 
   // Last: started after everything they use exists, joined in the destructor before it goes.
   std::thread dispatcher_;
   std::vector<std::thread> workers_;
+  std::thread late_replier_;
 };
 
 }  // namespace deformd::service
