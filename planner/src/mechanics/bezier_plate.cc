@@ -43,8 +43,8 @@ BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
     const double u = s * du;
     const double w = (s == 0 || s == samples - 1) ? 1.0 : (s % 2 == 1 ? 4.0 : 2.0);
     quad_.weight.push_back(w * du / 3.0);
+    quad_.first.push_back(0);
     for (int p = 0; p <= n; ++p) {
-      quad_.entry.push_back(p);
       quad_.d1.push_back(n * (Bernstein(n - 1, p - 1, u) - Bernstein(n - 1, p, u)));
       quad_.d2.push_back(n * (n - 1) *
                          (Bernstein(n - 2, p - 2, u) - 2.0 * Bernstein(n - 2, p - 1, u) +

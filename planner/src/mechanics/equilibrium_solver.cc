@@ -439,13 +439,16 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
       break;
     }
     w.Scatter(w.direction_free, &w.direction);
-    // Armijo backtracking.
+    // Armijo backtracking. The full step, which near the minimum is taken, is evaluated with its
+    // gradient; a shortened one without, its gradient then follows.
     double step = 1.0;
     double trial_energy = 0.0;
     bool accepted = false;
-    for (int k = 0; k < 60; ++k) {
+    int k = 0;
+    for (; k < 60; ++k) {
       w.trial = x + step * w.direction;
-      trial_energy = model_->Energy(w.trial);
+      trial_energy = k == 0 ? model_->EnergyAndGradient(w.trial, &w.trial_gradient)
+                            : model_->Energy(w.trial);
       if (std::isfinite(trial_energy) &&
           trial_energy <= energy + 1e-4 * step * slope + 16.0 * kEpsilon * std::abs(energy)) {
         accepted = true;
@@ -459,7 +462,12 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     }
     last_move = step * w.direction_free.lpNorm<Eigen::Infinity>();
     x.swap(w.trial);
-    energy = model_->EnergyAndGradient(x, &w.gradient);
+    if (k == 0) {
+      w.gradient.swap(w.trial_gradient);
+      energy = trial_energy;
+    } else {
+      energy = model_->EnergyAndGradient(x, &w.gradient);
+    }
   }
   result.x = std::move(x);
   result.energy = energy;

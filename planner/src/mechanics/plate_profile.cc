@@ -11,17 +11,22 @@ namespace {
 using Vector4 = Eigen::Matrix<double, 4, 1>;
 using Matrix4 = Eigen::Matrix<double, 4, 4>;
 
-// S'(u_s), S''(u_s) of point s.
+// S'(u_s), S''(u_s) of point s: sums over its consecutive entries.
 void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s, Eigen::Vector2d* a,
                  Eigen::Vector2d* b) {
-  a->setZero();
-  b->setZero();
-  const int k0 = s * quad.entries_per_point;
-  for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-    const Eigen::Vector2d q(y[2 * quad.entry[k]], y[2 * quad.entry[k] + 1]);
-    *a += quad.d1[k] * q;
-    *b += quad.d2[k] * q;
+  const int K = quad.entries_per_point;
+  const double* d1 = quad.d1.data() + s * K;
+  const double* d2 = quad.d2.data() + s * K;
+  const double* q = y.data() + 2 * quad.first[static_cast<std::size_t>(s)];
+  double a1 = 0.0, a3 = 0.0, b1 = 0.0, b3 = 0.0;
+  for (int k = 0; k < K; ++k) {
+    a1 += d1[k] * q[2 * k];
+    a3 += d1[k] * q[2 * k + 1];
+    b1 += d2[k] * q[2 * k];
+    b3 += d2[k] * q[2 * k + 1];
   }
+  *a = Eigen::Vector2d(a1, a3);
+  *b = Eigen::Vector2d(b1, b3);
 }
 
 // Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its derivatives with respect to
@@ -70,6 +75,25 @@ double StretchWeight(const ProfileQuadrature& quad, int s) {
   return quad.stretch_weight.empty() ? quad.weight[s] : quad.stretch_weight[s];
 }
 
+// One point's share of the Hessian block of the control entries' components c (rows) and c'
+// (columns): z = (S'_1, S'_3, S''_1, S''_3) and ∂z/∂Q_{p,c} is d1_p at S'_c and d2_p at S''_c, so
+// the (p, q) entry is d1_q·w1_p + d2_q·w2_p with w1 = d1·hz(c, c') + d2·hz(2+c, c') and w2 =
+// d1·hz(c, 2+c') + d2·hz(2+c, 2+c') (m11 = hz(c, c'), m21 = hz(2+c, c'), m12 = hz(c, 2+c'),
+// m22 = hz(2+c, 2+c')). `lower`: the lower triangle only. target: K×K, column stride ld.
+void AddComponentPair(const double* d1, const double* d2, double m11, double m21, double m12,
+                      double m22, int K, bool lower, double* __restrict target, int ld,
+                      double* __restrict w1, double* __restrict w2) {
+  for (int k = 0; k < K; ++k) {
+    w1[k] = d1[k] * m11 + d2[k] * m21;
+    w2[k] = d1[k] * m12 + d2[k] * m22;
+  }
+  for (int q = 0; q < K; ++q) {
+    double* __restrict column = target + q * ld;
+    const double a = d1[q], b = d2[q];
+    for (int p = lower ? q : 0; p < K; ++p) column[p] += w1[p] * a + w2[p] * b;
+  }
+}
+
 }  // namespace
 
 ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double length) {
@@ -83,6 +107,7 @@ ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, doubl
 double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
                      const Eigen::VectorXd& y, Eigen::VectorXd* gradient) {
   const double factor = plate.EnergyFactor();
+  const int K = quad.entries_per_point;
   double energy = 0.0;
   Eigen::Vector2d a, b;
   Vector4 dz;
@@ -91,44 +116,59 @@ double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
     const double w = factor;
     energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, nullptr);
     if (gradient == nullptr) continue;
-    const int k0 = s * quad.entries_per_point;
-    for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-      const int p = quad.entry[k];
-      (*gradient)[2 * p] += w * (quad.d1[k] * dz[0] + quad.d2[k] * dz[2]);
-      (*gradient)[2 * p + 1] += w * (quad.d1[k] * dz[1] + quad.d2[k] * dz[3]);
+    const double* d1 = quad.d1.data() + s * K;
+    const double* d2 = quad.d2.data() + s * K;
+    double* g = gradient->data() + 2 * quad.first[static_cast<std::size_t>(s)];
+    for (int k = 0; k < K; ++k) {
+      g[2 * k] += w * (d1[k] * dz[0] + d2[k] * dz[2]);
+      g[2 * k + 1] += w * (d1[k] * dz[1] + d2[k] * dz[3]);
     }
   }
   return energy;
 }
 
 void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
-                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian) {
+                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian,
+                       Eigen::VectorXd* gradient) {
   const double factor = plate.EnergyFactor();
+  const int N = quad.num_entries;
   const int K = quad.entries_per_point;
+  // By component pairs over the control entries Q_p = (x1, x3): block xz has x1 rows and x3
+  // columns (zx is its transpose); xx and zz are symmetric, their lower triangles suffice.
+  Eigen::MatrixXd hxx = Eigen::MatrixXd::Zero(N, N), hxz = Eigen::MatrixXd::Zero(N, N),
+                  hzz = Eigen::MatrixXd::Zero(N, N);
+  Eigen::VectorXd w1(K), w2(K);
   Eigen::Vector2d a, b;
   Vector4 dz;
   Matrix4 hz;
-  // Rows of the chain rule: for entry k, ∂z/∂Q_p = [d1 I; d2 I]; J_k (4×2) = [d1 I; d2 I].
-  Eigen::Matrix<double, 2, 4> JtH;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
     Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, &hz);
-    hz *= factor;
-    const int k0 = s * K;
-    for (int i = k0; i < k0 + K; ++i) {
-      // J_iᵀ H, 2×4.
-      JtH = quad.d1[i] * hz.topRows<2>() + quad.d2[i] * hz.bottomRows<2>();
-      const int p = quad.entry[i];
-      // Block (p, p) whole, the others once and mirrored: the Hessian is symmetric.
-      hessian->block<2, 2>(2 * p, 2 * p) +=
-          quad.d1[i] * JtH.leftCols<2>() + quad.d2[i] * JtH.rightCols<2>();
-      for (int j = i + 1; j < k0 + K; ++j) {
-        const int q = quad.entry[j];
-        const Eigen::Matrix2d block =
-            quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
-        hessian->block<2, 2>(2 * p, 2 * q) += block;
-        hessian->block<2, 2>(2 * q, 2 * p) += block.transpose();
+    const double* d1 = quad.d1.data() + s * K;
+    const double* d2 = quad.d2.data() + s * K;
+    const int f = quad.first[static_cast<std::size_t>(s)];
+    if (gradient != nullptr) {
+      double* g = gradient->data() + 2 * f;
+      for (int k = 0; k < K; ++k) {
+        g[2 * k] += factor * (d1[k] * dz[0] + d2[k] * dz[2]);
+        g[2 * k + 1] += factor * (d1[k] * dz[1] + d2[k] * dz[3]);
       }
+    }
+    hz *= factor;
+    AddComponentPair(d1, d2, hz(0, 0), hz(2, 0), hz(0, 2), hz(2, 2), K, true, hxx.data() + f * N + f, N,
+                     w1.data(), w2.data());
+    AddComponentPair(d1, d2, hz(0, 1), hz(2, 1), hz(0, 3), hz(2, 3), K, false,
+                     hxz.data() + f * N + f, N, w1.data(), w2.data());
+    AddComponentPair(d1, d2, hz(1, 1), hz(3, 1), hz(1, 3), hz(3, 3), K, true, hzz.data() + f * N + f, N,
+                     w1.data(), w2.data());
+  }
+  for (int q = 0; q < N; ++q) {
+    for (int p = 0; p < N; ++p) {
+      const int lo = std::max(p, q), hi = std::min(p, q);  // the stored (lower) triangle.
+      (*hessian)(2 * p, 2 * q) += hxx(lo, hi);
+      (*hessian)(2 * p, 2 * q + 1) += hxz(p, q);
+      (*hessian)(2 * p + 1, 2 * q) += hxz(q, p);
+      (*hessian)(2 * p + 1, 2 * q + 1) += hzz(lo, hi);
     }
   }
 }
@@ -156,9 +196,10 @@ void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
       row.setZero();
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        const int p = quad.first[static_cast<std::size_t>(s)] + (k - k0);
+        const int c = column[static_cast<std::size_t>(p)];
         if (c < 0) continue;
-        const Eigen::Vector2d q(y->coeff(2 * quad.entry[k]), y->coeff(2 * quad.entry[k] + 1));
+        const Eigen::Vector2d q(y->coeff(2 * p), y->coeff(2 * p + 1));
         row[c] += quad.d1[k] * a.dot(q) / L2;
       }
       normal.noalias() += w * row * row.transpose();
@@ -201,7 +242,7 @@ void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vect
       residual[i] = root * (a.squaredNorm() - L2) / (2.0 * L2);
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        const int c = column[static_cast<std::size_t>(quad.first[static_cast<std::size_t>(s)] + (k - k0))];
         if (c >= 0) jacobian.row(i).segment<2>(c) += (root * quad.d1[k] / L2) * a.transpose();
       }
     }

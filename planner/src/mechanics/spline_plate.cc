@@ -80,8 +80,8 @@ SplinePlate::SplinePlate(const ObjectSpec& spec) : spec_(spec) {
     // with u = (i + t)/n, so d/du = n·d/dt.
     const double scale1[4] = {double(n), 1.0, double(n), 1.0};
     const double scale2[4] = {double(n) * n, double(n), double(n) * n, double(n)};
+    quad_.first.push_back(2 * i);
     for (int k = 0; k < 4; ++k) {
-      quad_.entry.push_back(2 * i + k);
       quad_.d1.push_back(scale1[k] * d1[k]);
       quad_.d2.push_back(scale2[k] * d2[k]);
     }
@@ -206,24 +206,28 @@ void SplinePlate::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>*
   const int n = spec_.segments;
   const int size = num_coordinates();
   const Eigen::VectorXd y = Coefficients(x);
-  Eigen::MatrixXd hy = Eigen::MatrixXd::Zero(size, size);
-  internal::AddProfileHessian(quad_, plate_, y, &hy);
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(size, size);
   Eigen::VectorXd gy = Eigen::VectorXd::Zero(size);
-  internal::ProfileEnergy(quad_, plate_, y, &gy);
+  internal::AddProfileHessian(quad_, plate_, y, &h, &gy);
   const double b = x[4 * n + 2], c = std::cos(x[4 * n + 3]), s = std::sin(x[4 * n + 3]);
   const int ib = 4 * n + 2, it = 4 * n + 3;
-  // H_x = Jᵀ H_y J + Σ_k ∂E/∂y_k ∇²y_k, J the identity but for the columns of b and θ.
-  Eigen::MatrixXd J = Eigen::MatrixXd::Identity(size, size);
-  J(ib, ib) = c;
-  J(it, ib) = s;
-  J(ib, it) = -b * s;
-  J(it, it) = b * c;
-  Eigen::MatrixXd hx = J.transpose() * hy * J;
+  // H_x = Jᵀ H_y J + Σ_k ∂E/∂y_k ∇²y_k, J the identity but for the columns of b and θ
+  // (∂y/∂b = (c, s), ∂y/∂θ = b·(-s, c)): H_y J changes those two columns, Jᵀ(H_y J) those rows.
+  for (int r = 0; r < size; ++r) {
+    const double hb = h(r, ib), ht = h(r, it);
+    h(r, ib) = c * hb + s * ht;
+    h(r, it) = -b * s * hb + b * c * ht;
+  }
+  for (int col = 0; col < size; ++col) {
+    const double hb = h(ib, col), ht = h(it, col);
+    h(ib, col) = c * hb + s * ht;
+    h(it, col) = -b * s * hb + b * c * ht;
+  }
   const double g1 = gy[ib], g3 = gy[it];
-  hx(ib, it) += -g1 * s + g3 * c;
-  hx(it, ib) += -g1 * s + g3 * c;
-  hx(it, it) += -b * (g1 * c + g3 * s);
-  internal::AssignMasked(hx, pattern_, hessian);
+  h(ib, it) += -g1 * s + g3 * c;
+  h(it, ib) += -g1 * s + g3 * c;
+  h(it, it) += -b * (g1 * c + g3 * s);
+  internal::AssignMasked(h, pattern_, hessian);
 }
 
 StrainReport SplinePlate::Strains(const Eigen::VectorXd& x) const {

@@ -33,8 +33,8 @@ struct PlateSection {
 };
 
 // Quadrature of Eq. 3 over u ∈ [0,1] for a curve S(u) = Σ_p φ_p(u) Q_p with 2-D control entries Q_p
-// stored at y[2p], y[2p+1]. Point s uses `entries_per_point` entries: entry[s*K+k] with basis
-// derivative values d1 = φ'_p(u_s), d2 = φ''_p(u_s).
+// stored at y[2p], y[2p+1]. Point s uses K = `entries_per_point` consecutive entries p = first[s]
+// + k, k < K, with basis derivative values d1[s*K+k] = φ'_p(u_s) and d2[s*K+k] = φ''_p(u_s).
 struct ProfileQuadrature {
   int num_entries = 0;  // number of 2-D control entries Q_p.
   int entries_per_point = 0;
@@ -42,7 +42,7 @@ struct ProfileQuadrature {
   // du weight of each point for the stretching term h e²; empty = `weight`. A lower-order rule
   // here is selective reduced integration, which keeps a low-order curve from membrane locking.
   std::vector<double> stretch_weight;
-  std::vector<int> entry;
+  std::vector<int> first;
   std::vector<double> d1;
   std::vector<double> d2;
   int num_points() const { return static_cast<int>(weight.size()); }
@@ -59,9 +59,11 @@ ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, doubl
 double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
                      const Eigen::VectorXd& y, Eigen::VectorXd* gradient);
 
-// Adds the Hessian of Eq. 3 with respect to y to the dense symmetric *hessian.
+// Adds the Hessian of Eq. 3 with respect to y to the dense symmetric *hessian, and its gradient
+// to *gradient when non-null (the same values ProfileEnergy adds).
 void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
-                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian);
+                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian,
+                       Eigen::VectorXd* gradient = nullptr);
 
 // Multiplies each 2-D control entry Q_p, p in `entries`, by its own factor, chosen by a few
 // Gauss-Newton steps to make the stretch e least at the stretching points (weighted least
