@@ -33,6 +33,9 @@ struct EquilibriumSolver::Workspace {
   Eigen::VectorXd previous_gradient_free;
   Eigen::SparseMatrix<double> hessian, hessian_free;
   std::vector<int> free_position;  // for each nonzero of `hessian`, its slot in hessian_free or -1.
+  bool free_block_filled = false;  // hessian_free holds the values of the current `hessian`.
+  // For each nonzero of `hessian`, its place in `band` (lower triangle of the free block) or -1.
+  std::vector<Eigen::Index> band_position;
   std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
   Eigen::VectorXd unshifted;       // diagonal values before a shift.
   Eigen::Index pattern_nonzeros = -1;
@@ -62,9 +65,10 @@ struct EquilibriumSolver::Workspace {
     for (std::size_t i = 0; i < free.size(); ++i) (*full)[free[i]] = part[static_cast<Eigen::Index>(i)];
   }
 
-  // Copies the free block of `hessian` into hessian_free, building its pattern on first use (or
-  // when the model's pattern changed) and analysing it once. Returns whether the free
-  // coordinates were renumbered (then vectors gathered before are stale).
+  // Takes a new `hessian`: builds the free block's pattern on first use (or when the model's
+  // pattern changed) and analyses it once; the values follow on demand (FillFreeBlock, or the
+  // band straight from `hessian`). Returns whether the free coordinates were renumbered (then
+  // vectors gathered before are stale).
   bool ExtractFreeBlock() {
     bool renumbered = false;
     if (hessian.nonZeros() != pattern_nonzeros || !hessian.isCompressed()) {
@@ -73,6 +77,14 @@ struct EquilibriumSolver::Workspace {
       if (renumbered) BuildPattern();
       cholesky.analyzePattern(hessian_free);
     }
+    free_block_filled = false;
+    return renumbered;
+  }
+
+  // Copies the free block of `hessian` into hessian_free, once per Hessian.
+  void FillFreeBlock() {
+    if (free_block_filled) return;
+    free_block_filled = true;
     double* values = hessian_free.valuePtr();
     std::fill(values, values + hessian_free.nonZeros(), 0.0);
     const double* source = hessian.valuePtr();
@@ -81,7 +93,6 @@ struct EquilibriumSolver::Workspace {
         values[free_position[static_cast<std::size_t>(k)]] += source[k];
       }
     }
-    return renumbered;
   }
 
   // Profile Σ (row - first column)² of the pattern under the numbering `index` (old -> new): the
@@ -170,6 +181,16 @@ struct EquilibriumSolver::Workspace {
     }
     band_block = std::clamp((bandwidth + 1) / 2, 16, 64);
     if (use_band) band.setZero(nf, nf);
+    band_position.assign(static_cast<std::size_t>(hessian.nonZeros()), -1);
+    for (int c = 0; use_band && c < n; ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian, c); it; ++it) {
+        const int r = to_free[static_cast<int>(it.row())], fc = to_free[c];
+        if (r >= 0 && fc >= 0 && r >= fc) {
+          band_position[static_cast<std::size_t>(&it.valueRef() - hessian.valuePtr())] =
+              static_cast<Eigen::Index>(fc) * nf + r;
+        }
+      }
+    }
     pattern_nonzeros = hessian.nonZeros();
     analysed = true;
   }
@@ -177,6 +198,7 @@ struct EquilibriumSolver::Workspace {
   // Factorises hessian_free + μI as L·D·Lᵀ; returns false when a pivot vanished.
   bool Factorise(double mu) {
     band_factorised = false;
+    FillFreeBlock();
     double* values = hessian_free.valuePtr();
     if (mu != 0.0) {
       for (std::size_t i = 0; i < diagonal.size(); ++i) {
@@ -201,9 +223,12 @@ struct EquilibriumSolver::Workspace {
     const int nf = static_cast<int>(hessian_free.rows());
     for (int c = 0; c < nf; ++c) {
       band.col(c).segment(c, reach[static_cast<std::size_t>(c)] - c + 1).setZero();
-      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
-        if (it.row() >= c) band(it.row(), c) = it.value();
-      }
+    }
+    // The free block's lower triangle straight from `hessian` (its entries are distinct).
+    double* data = band.data();
+    const double* source = hessian.valuePtr();
+    for (std::size_t k = 0; k < band_position.size(); ++k) {
+      if (band_position[k] >= 0) data[band_position[k]] = source[k];
     }
     for (int k = 0; k < nf; k += band_block) {
       const int kb = std::min(band_block, nf - k);
@@ -417,6 +442,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     } else {
       // A vanishing pivot: shift by μI, growing μ until the factorisation is positive definite.
       double diagonal_size = 0.0;
+      w.FillFreeBlock();
       for (int slot : w.diagonal) {
         diagonal_size = std::max(diagonal_size, std::abs(w.hessian_free.valuePtr()[slot]));
       }
