@@ -27,6 +27,17 @@ double CosineDerivatives(const Vector3& u, const Vector3& v, Eigen::Matrix<doubl
   return c;
 }
 
+// Adds sign·M into a 3×3 block of a value array whose three columns start at values[slot[0..2]]
+// (a block's rows are adjacent in each column).
+inline void AddBlock(const Matrix3& M, double sign, double* values, const int* slot) {
+  for (int c = 0; c < 3; ++c) {
+    double* column = values + slot[c];
+    column[0] += sign * M(0, c);
+    column[1] += sign * M(1, c);
+    column[2] += sign * M(2, c);
+  }
+}
+
 double Cosine(const Vector3& u, const Vector3& v) {
   return u.dot(v) / std::sqrt(u.squaredNorm() * v.squaredNorm());
 }
@@ -221,24 +232,21 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
   }
   double* values = hessian->valuePtr();
   std::fill(values, values + hessian->nonZeros(), 0.0);
-  const Matrix3 I = Matrix3::Identity();
   const int* slot = linear_slots_.data();
   for (const LinearSpring& s : linear_) {
     const Vector3 d = x.segment<3>(3 * s.b) - x.segment<3>(3 * s.a);
     const double l = d.norm();
-    const Matrix3 dd = d * d.transpose() / (l * l);
-    const Matrix3 K = k_lin_ * (dd + (l - s.rest_length) / l * (I - dd));
+    // K = k_lin·(d̂d̂ᵀ + (l - l0)/l·(I - d̂d̂ᵀ)).
+    const double t = (l - s.rest_length) / l;
+    Matrix3 K = (k_lin_ * (1.0 - t) / (l * l)) * (d * d.transpose());
+    K.diagonal().array() += k_lin_ * t;
     // Local order (a, b): [[K, -K], [-K, K]].
-    for (int p = 0; p < 2; ++p)
-      for (int q = 0; q < 2; ++q) {
-        const double sign = p == q ? 1.0 : -1.0;
-        for (int c = 0; c < 3; ++c) {
-          double* column = values + *slot++;
-          for (int r = 0; r < 3; ++r) column[r] += sign * K(r, c);
-        }
-      }
+    AddBlock(K, 1.0, values, slot);
+    AddBlock(K, -1.0, values, slot + 3);
+    AddBlock(K, -1.0, values, slot + 6);
+    AddBlock(K, 1.0, values, slot + 9);
+    slot += 12;
   }
-  Matrix3 blocks[3][3];
   slot = angular_slots_.data();
   for (const AngularSpring& s : angular_) {
     const Vector3 u = x.segment<3>(3 * s.a) - x.segment<3>(3 * s.center);
@@ -262,22 +270,20 @@ void SpringPipe::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>* 
     Huu *= k_ang_;
     Hvv *= k_ang_;
     Huv *= k_ang_;
-    // u = x_a - x_c, v = x_b - x_c: local order (center, a, b).
-    blocks[1][1] = Huu;
-    blocks[1][2] = Huv;
-    blocks[2][1] = Huv.transpose();
-    blocks[2][2] = Hvv;
-    blocks[0][1] = -(Huu + Huv.transpose());
-    blocks[0][2] = -(Huv + Hvv);
-    blocks[1][0] = blocks[0][1].transpose();
-    blocks[2][0] = blocks[0][2].transpose();
-    blocks[0][0] = Huu + Huv + Huv.transpose() + Hvv;
-    for (int p = 0; p < 3; ++p)
-      for (int q = 0; q < 3; ++q)
-        for (int cc = 0; cc < 3; ++cc) {
-          double* column = values + *slot++;
-          for (int r = 0; r < 3; ++r) column[r] += blocks[p][q](r, cc);
-        }
+    // u = x_a - x_c, v = x_b - x_c: local order (center, a, b); blocks (p, q) in that order.
+    const Matrix3 Hca = -(Huu + Huv.transpose()), Hcb = -(Huv + Hvv);
+    const Matrix3 Hcc = Huu + Huv + Huv.transpose() + Hvv;
+    const Matrix3 Huv_t = Huv.transpose(), Hca_t = Hca.transpose(), Hcb_t = Hcb.transpose();
+    AddBlock(Hcc, 1.0, values, slot);
+    AddBlock(Hca, 1.0, values, slot + 3);
+    AddBlock(Hcb, 1.0, values, slot + 6);
+    AddBlock(Hca_t, 1.0, values, slot + 9);
+    AddBlock(Huu, 1.0, values, slot + 12);
+    AddBlock(Huv, 1.0, values, slot + 15);
+    AddBlock(Hcb_t, 1.0, values, slot + 18);
+    AddBlock(Huv_t, 1.0, values, slot + 21);
+    AddBlock(Hvv, 1.0, values, slot + 24);
+    slot += 27;
   }
 }
 
