@@ -179,7 +179,10 @@ struct EquilibriumSolver::Workspace {
       reach[static_cast<std::size_t>(c)] =
           std::max(last, c > 0 ? reach[static_cast<std::size_t>(c - 1)] : 0);
     }
-    band_block = std::clamp((bandwidth + 1) / 2, 16, 64);
+    // A third of the band per block: below that the blocks' kernels are too small to pay, above
+    // it the trailing updates cover more of the envelope's zeros (measured on the 32×3×3 lattice).
+    // A plate's few coordinates are one dense block.
+    band_block = nf <= 32 ? std::max(nf, 1) : std::clamp((bandwidth + 1) / 3, 12, 64);
     if (use_band) band.setZero(nf, nf);
     band_position.assign(static_cast<std::size_t>(hessian.nonZeros()), -1);
     for (int c = 0; use_band && c < n; ++c) {
