@@ -29,11 +29,10 @@ void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s,
   *b = Eigen::Vector2d(b1, b3);
 }
 
-// Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its derivatives with respect to
-// z = (S'_1, S'_3, S''_1, S''_3). `hessian` may be null.
-// `stretch_scale` and `bend_scale` weight the two terms.
+// Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its gradient with respect to
+// z = (S'_1, S'_3, S''_1, S''_3). `stretch_scale` and `bend_scale` weight the two terms.
 double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
-                 double stretch_scale, double bend_scale, Vector4* gradient, Matrix4* hessian) {
+                 double stretch_scale, double bend_scale, Vector4* gradient) {
   const double L2 = plate.length * plate.length;
   const double h = plate.thickness * stretch_scale;
   const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
@@ -54,45 +53,56 @@ double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Plate
   dg.head<2>() = -3.0 * g_5 * a;
   const Vector4 dchi = g * ddet + det * dg;
   *gradient = 2.0 * h * e * de + 2.0 * c * chi * dchi;
-  if (hessian != nullptr) {
-    Matrix4 d2e = Matrix4::Zero();
-    d2e.topLeftCorner<2, 2>().diagonal().setConstant(1.0 / L2);
-    Matrix4 d2det = Matrix4::Zero();  // ∂²det/∂a∂b.
-    d2det(0, 3) = d2det(3, 0) = 1.0;
-    d2det(1, 2) = d2det(2, 1) = -1.0;
-    Matrix4 d2g = Matrix4::Zero();
-    d2g.topLeftCorner<2, 2>() = -3.0 * g_5 * Eigen::Matrix2d::Identity() +
-                                15.0 * g_5 * inv_s * a * a.transpose();
-    const Matrix4 d2chi =
-        g * d2det + ddet * dg.transpose() + dg * ddet.transpose() + det * d2g;
-    *hessian = 2.0 * h * (de * de.transpose() + e * d2e) +
-               2.0 * c * (dchi * dchi.transpose() + chi * d2chi);
-  }
   return h * e * e + c * chi * chi;
+}
+
+// Hessian (4×4, symmetric) of the integrand f = h e² + h³/12 χ² of Eq. 3 with respect to
+// z = (S'_1, S'_3, S''_1, S''_3), written out: e depends on a = S' alone, det(a, b) is bilinear and
+// ‖a‖⁻³ ignores b, so the bb block is the outer product of ∂χ/∂b alone.
+Matrix4 IntegrandHessian(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                         const PlateSection& plate, double stretch_scale, double bend_scale) {
+  const double L2 = plate.length * plate.length;
+  const double h = plate.thickness * stretch_scale;
+  const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
+  const double s = a.squaredNorm();
+  const double e = (s - L2) / (2.0 * L2);
+  const double det = a.x() * b.y() - a.y() * b.x();
+  const double inv_s = 1.0 / s;
+  const double g = inv_s / std::sqrt(s);  // ‖a‖⁻³.
+  const double g5 = g * inv_s;             // ‖a‖⁻⁵.
+  const double chi = det * g;
+  // ∂det/∂a = (b3, -b1), ∂det/∂b = (-a3, a1); ∂g/∂a = -3 g5 a; ∂²g/∂a² = -3 g5 I + 15 g5/s a aᵀ.
+  const double da1 = b.y(), da3 = -b.x();
+  const double ga1 = -3.0 * g5 * a.x(), ga3 = -3.0 * g5 * a.y();
+  const Vector4 dchi(g * da1 + det * ga1, g * da3 + det * ga3, -g * a.y(), g * a.x());
+  const double q = 15.0 * g5 * inv_s * det;
+  // χ's second derivatives: aa = ∂det ∂gᵀ + ∂g ∂detᵀ + det ∂²g; ab = g ∂²det + ∂g ∂det_bᵀ.
+  const double caa11 = 2.0 * da1 * ga1 - 3.0 * g5 * det + q * a.x() * a.x();
+  const double caa13 = da1 * ga3 + ga1 * da3 + q * a.x() * a.y();
+  const double caa33 = 2.0 * da3 * ga3 - 3.0 * g5 * det + q * a.y() * a.y();
+  const double cab11 = ga1 * -a.y(), cab13 = g + ga1 * a.x();
+  const double cab31 = -g + ga3 * -a.y(), cab33 = ga3 * a.x();
+  const double sh = 2.0 * h / (L2 * L2), se = 2.0 * h * e / L2, sc = 2.0 * c, sx = 2.0 * c * chi;
+  Matrix4 H = sc * dchi * dchi.transpose();
+  H(0, 0) += sh * a.x() * a.x() + se + sx * caa11;
+  H(0, 1) += sh * a.x() * a.y() + sx * caa13;
+  H(1, 1) += sh * a.y() * a.y() + se + sx * caa33;
+  H(0, 2) += sx * cab11;
+  H(0, 3) += sx * cab13;
+  H(1, 2) += sx * cab31;
+  H(1, 3) += sx * cab33;
+  H(1, 0) = H(0, 1);
+  H(2, 0) = H(0, 2);
+  H(3, 0) = H(0, 3);
+  H(2, 1) = H(1, 2);
+  H(3, 1) = H(1, 3);
+  return H;
 }
 
 double StretchWeight(const ProfileQuadrature& quad, int s) {
   return quad.stretch_weight.empty() ? quad.weight[s] : quad.stretch_weight[s];
 }
 
-// One point's share of the Hessian block of the control entries' components c (rows) and c'
-// (columns): z = (S'_1, S'_3, S''_1, S''_3) and ∂z/∂Q_{p,c} is d1_p at S'_c and d2_p at S''_c, so
-// the (p, q) entry is d1_q·w1_p + d2_q·w2_p with w1 = d1·hz(c, c') + d2·hz(2+c, c') and w2 =
-// d1·hz(c, 2+c') + d2·hz(2+c, 2+c') (m11 = hz(c, c'), m21 = hz(2+c, c'), m12 = hz(c, 2+c'),
-// m22 = hz(2+c, 2+c')). `lower`: the lower triangle only. target: K×K, column stride ld.
-void AddComponentPair(const double* d1, const double* d2, double m11, double m21, double m12,
-                      double m22, int K, bool lower, double* __restrict target, int ld,
-                      double* __restrict w1, double* __restrict w2) {
-  for (int k = 0; k < K; ++k) {
-    w1[k] = d1[k] * m11 + d2[k] * m21;
-    w2[k] = d1[k] * m12 + d2[k] * m22;
-  }
-  for (int q = 0; q < K; ++q) {
-    double* __restrict column = target + q * ld;
-    const double a = d1[q], b = d2[q];
-    for (int p = lower ? q : 0; p < K; ++p) column[p] += w1[p] * a + w2[p] * b;
-  }
-}
 
 }  // namespace
 
@@ -114,7 +124,7 @@ double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
     const double w = factor;
-    energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, nullptr);
+    energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz);
     if (gradient == nullptr) continue;
     const double* d1 = quad.d1.data() + s * K;
     const double* d2 = quad.d2.data() + s * K;
@@ -133,42 +143,64 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
   const double factor = plate.EnergyFactor();
   const int N = quad.num_entries;
   const int K = quad.entries_per_point;
-  // By component pairs over the control entries Q_p = (x1, x3): block xz has x1 rows and x3
-  // columns (zx is its transpose); xx and zz are symmetric, their lower triangles suffice.
+  // By component pairs over the control entries Q_p = (x1, x3): rows of `blocks` are the xx, xz
+  // and zz blocks (K rows each; xz has x1 rows and x3 columns, zx is its transpose) of the points'
+  // K entries. z = (S'_1, S'_3, S''_1, S''_3) and ∂z/∂Q_{p,c} is d1_p at S'_c and d2_p at S''_c,
+  // so a point adds d1_q·w1_p + d2_q·w2_p to entry (p, q) of block (c, c'), with
+  // w1 = d1·hz(c, c') + d2·hz(2+c, c') and w2 = d1·hz(c, 2+c') + d2·hz(2+c, 2+c'). A run of points
+  // on the same entries is one product: blocks += W1·D1ᵀ + W2·D2ᵀ, D1 and D2 their K×points
+  // basis derivatives.
   Eigen::MatrixXd hxx = Eigen::MatrixXd::Zero(N, N), hxz = Eigen::MatrixXd::Zero(N, N),
                   hzz = Eigen::MatrixXd::Zero(N, N);
-  Eigen::VectorXd w1(K), w2(K);
+  Eigen::MatrixXd w1(3 * K, quad.num_points()), w2(3 * K, quad.num_points());
+  Eigen::MatrixXd blocks(3 * K, K);
   Eigen::Vector2d a, b;
   Vector4 dz;
-  Matrix4 hz;
+  const int pairs[3][2] = {{0, 0}, {0, 1}, {1, 1}};
+  int run_start = 0;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
-    Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, &hz);
+    const Matrix4 hz = factor * IntegrandHessian(a, b, plate, StretchWeight(quad, s), quad.weight[s]);
     const double* d1 = quad.d1.data() + s * K;
     const double* d2 = quad.d2.data() + s * K;
     const int f = quad.first[static_cast<std::size_t>(s)];
     if (gradient != nullptr) {
+      Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz);
       double* g = gradient->data() + 2 * f;
       for (int k = 0; k < K; ++k) {
         g[2 * k] += factor * (d1[k] * dz[0] + d2[k] * dz[2]);
         g[2 * k + 1] += factor * (d1[k] * dz[1] + d2[k] * dz[3]);
       }
     }
-    hz *= factor;
-    AddComponentPair(d1, d2, hz(0, 0), hz(2, 0), hz(0, 2), hz(2, 2), K, true, hxx.data() + f * N + f, N,
-                     w1.data(), w2.data());
-    AddComponentPair(d1, d2, hz(0, 1), hz(2, 1), hz(0, 3), hz(2, 3), K, false,
-                     hxz.data() + f * N + f, N, w1.data(), w2.data());
-    AddComponentPair(d1, d2, hz(1, 1), hz(3, 1), hz(1, 3), hz(3, 3), K, true, hzz.data() + f * N + f, N,
-                     w1.data(), w2.data());
+    for (int pair = 0; pair < 3; ++pair) {
+      const int c = pairs[pair][0], cc = pairs[pair][1];
+      const double m11 = hz(c, cc), m21 = hz(2 + c, cc), m12 = hz(c, 2 + cc), m22 = hz(2 + c, 2 + cc);
+      double* c1 = w1.col(s).data() + pair * K;
+      double* c2 = w2.col(s).data() + pair * K;
+      for (int k = 0; k < K; ++k) {
+        c1[k] = d1[k] * m11 + d2[k] * m21;
+        c2[k] = d1[k] * m12 + d2[k] * m22;
+      }
+    }
+    const bool run_ends = s + 1 == quad.num_points() ||
+                          quad.first[static_cast<std::size_t>(s + 1)] != f;
+    if (!run_ends) continue;
+    const int count = s + 1 - run_start;
+    const Eigen::Map<const Eigen::MatrixXd> D1(quad.d1.data() + run_start * K, K, count);
+    const Eigen::Map<const Eigen::MatrixXd> D2(quad.d2.data() + run_start * K, K, count);
+    blocks.noalias() = w1.middleCols(run_start, count) * D1.transpose();
+    blocks.noalias() += w2.middleCols(run_start, count) * D2.transpose();
+    hxx.block(f, f, K, K) += blocks.topRows(K);
+    hxz.block(f, f, K, K) += blocks.middleRows(K, K);
+    hzz.block(f, f, K, K) += blocks.bottomRows(K);
+    run_start = s + 1;
   }
   for (int q = 0; q < N; ++q) {
     for (int p = 0; p < N; ++p) {
-      const int lo = std::max(p, q), hi = std::min(p, q);  // the stored (lower) triangle.
-      (*hessian)(2 * p, 2 * q) += hxx(lo, hi);
+      (*hessian)(2 * p, 2 * q) += hxx(p, q);
       (*hessian)(2 * p, 2 * q + 1) += hxz(p, q);
       (*hessian)(2 * p + 1, 2 * q) += hxz(q, p);
-      (*hessian)(2 * p + 1, 2 * q + 1) += hzz(lo, hi);
+      (*hessian)(2 * p + 1, 2 * q + 1) += hzz(p, q);
     }
   }
 }
