@@ -1,5 +1,6 @@
 // Equilibrium solves per model: one cold start and one warm continuation step (Fig. 4 linear
-// extrapolation from two converged states), Newton and the paper's conjugate gradient side by side.
+// extrapolation from two converged states), Newton and the paper's conjugate gradient side by side;
+// and the model's construction, which includes any start table it builds (bezier_plate).
 #include <benchmark/benchmark.h>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
@@ -94,12 +95,22 @@ void BM_ContinuationStep(benchmark::State& state) {
   state.SetLabel(std::string(model->type()) + (state.range(1) == 0 ? " newton" : " cg"));
 }
 
+void BM_MakeModel(benchmark::State& state) {
+  const Case c = MakeCase(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    const auto model = deformd::planner::MakeModel(c.spec);
+    benchmark::DoNotOptimize(model.get());
+  }
+  state.SetLabel(std::string(deformd::planner::ModelTypeName(c.spec.type)));
+}
+
 // range(0): 0 bezier_plate, 1 spline_plate, 2 spring_pipe 32×3×3, 3 elastic_rod 50 edges;
 // range(1): 0 Newton, 1 conjugate gradient.
 BENCHMARK(BM_Cold)->ArgsProduct({{0, 1, 2, 3}, {0}})->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ContinuationStep)->ArgsProduct({{0, 1, 2, 3}, {0}})->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_Cold)->ArgsProduct({{0, 1, 2, 3}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ContinuationStep)->ArgsProduct({{0, 1, 2, 3}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_MakeModel)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 

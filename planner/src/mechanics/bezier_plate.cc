@@ -3,9 +3,11 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 
 #include "deformd/planner/mechanics/bent_curve.h"
+#include "deformd/planner/mechanics/equilibrium_solver.h"
 
 namespace deformd::planner {
 namespace {
@@ -63,6 +65,63 @@ BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
   }
   fit_ = basis.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(fit_samples, fit_samples));
   pattern_ = Eigen::Matrix<bool, -1, -1>::Constant(2 * (n + 1), 2 * (n + 1), true);
+  BuildStartTable();
+}
+
+void BezierPlate::BuildStartTable() {
+  // Nodes evenly spaced in u = sqrt(L - d): the buckled shape grows like sqrt(L - d) near the
+  // flat plate, so it is smooth in u, and a cubic in u between nodes lands Newton within its
+  // tolerance in about one step. The table stops at d = 0.99 L, clear of the bifurcation just
+  // below d = L (compression π²h²/(12L²) of the flat plate), where the elastica start is kept.
+  constexpr int kNodes = 48;
+  const double L = spec_.length;
+  const ConstraintParameter& range = spec_.constraints.front();
+  const double d_lo = range.min, d_hi = std::min(range.max, 0.99 * L);
+  if (!(d_lo < d_hi) || !(d_lo > 0.0)) return;
+  const double u_lo = std::sqrt(L - d_hi), u_hi = std::sqrt(L - d_lo);
+  const double du = (u_hi - u_lo) / (kNodes - 1);
+  const int n = spec_.control_points - 1;
+  EquilibriumSolver solver(*this);  // table_states_ is empty: InitialGuess is the elastica's.
+  std::vector<Eigen::VectorXd> states, slopes;
+  Eigen::SparseMatrix<double> hessian;
+  const std::vector<int> free = [&] {
+    std::vector<int> f;
+    for (int i = 0; i < num_coordinates(); ++i) {
+      if (i != 0 && i != 1 && i != 2 * n && i != 2 * n + 1) f.push_back(i);
+    }
+    return f;
+  }();
+  const auto nf = static_cast<Eigen::Index>(free.size());
+  for (int j = 0; j < kNodes; ++j) {
+    const double u = u_lo + j * du;
+    const Eigen::VectorXd m = Eigen::VectorXd::Constant(1, L - u * u);
+    const EquilibriumResult result = solver.SolveCold(m);
+    if (!result.converged() || !result.stable) return;  // no table: the elastica start everywhere.
+    // Implicit function theorem on the free gradient g_f(x_f, d) = 0: H_ff·dx_f/dd = -∂g_f/∂d,
+    // ∂g_f/∂d the Hessian column of d's coordinate (x1 of P_n); dd/du = -2u.
+    Hessian(result.x, &hessian);
+    const Eigen::MatrixXd dense(hessian);
+    Eigen::MatrixXd hff(nf, nf);
+    Eigen::VectorXd column(nf);
+    for (Eigen::Index r = 0; r < nf; ++r) {
+      column[r] = dense(free[static_cast<std::size_t>(r)], 2 * n);
+      for (Eigen::Index c = 0; c < nf; ++c) {
+        hff(r, c) = dense(free[static_cast<std::size_t>(r)], free[static_cast<std::size_t>(c)]);
+      }
+    }
+    const Eigen::LLT<Eigen::MatrixXd> llt(hff);
+    if (llt.info() != Eigen::Success) return;
+    const Eigen::VectorXd dxf = llt.solve(-column);
+    Eigen::VectorXd slope = Eigen::VectorXd::Zero(num_coordinates());
+    for (Eigen::Index r = 0; r < nf; ++r) slope[free[static_cast<std::size_t>(r)]] = -2.0 * u * dxf[r];
+    slope[2 * n] = -2.0 * u;
+    states.push_back(result.x);
+    slopes.push_back(slope);
+  }
+  table_u0_ = u_lo;
+  table_du_ = du;
+  table_states_ = std::move(states);
+  table_slopes_ = std::move(slopes);
 }
 
 void BezierPlate::ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const {
@@ -81,6 +140,26 @@ Eigen::VectorXd BezierPlate::RestState() const {
 }
 
 Eigen::VectorXd BezierPlate::InitialGuess(const Eigen::VectorXd& m) const {
+  const int nodes = start_table_nodes();
+  if (nodes > 1 && m[0] < spec_.length) {
+    const double t = (std::sqrt(spec_.length - m[0]) - table_u0_) / table_du_;
+    if (t >= 0.0 && t <= nodes - 1) {
+      // Cubic Hermite between the two nodes around u, in the node interval's own unit.
+      const int i = std::min(static_cast<int>(t), nodes - 2);
+      const double s = t - i, s2 = s * s, s3 = s2 * s;
+      const auto k = static_cast<std::size_t>(i);
+      Eigen::VectorXd x = (2 * s3 - 3 * s2 + 1) * table_states_[k] +
+                          ((s3 - 2 * s2 + s) * table_du_) * table_slopes_[k] +
+                          (-2 * s3 + 3 * s2) * table_states_[k + 1] +
+                          ((s3 - s2) * table_du_) * table_slopes_[k + 1];
+      ApplyConstraint(m, &x);
+      return x;
+    }
+  }
+  return ElasticaGuess(m);
+}
+
+Eigen::VectorXd BezierPlate::ElasticaGuess(const Eigen::VectorXd& m) const {
   // The least-squares Bézier fit, at u = s/L, of the pinned Euler elastica over [0, d] bulging to
   // +x3 (the inextensible limit of the equilibrium): Newton lands on the upper branch in a few
   // steps.

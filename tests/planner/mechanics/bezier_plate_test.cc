@@ -83,6 +83,32 @@ INSTANTIATE_TEST_SUITE_P(EndsPushedTo, BezierElastica,
                          ::testing::Values(ElasticaCase{0.9, 10}, ElasticaCase{0.7, 10},
                                            ElasticaCase{0.5, 12}));
 
+TEST(BezierPlate, StartTableLeadsToTheElasticaStartsEquilibriaInFewerNewtonSteps) {
+  const BezierPlate tabled(PaperSteelPlate());
+  // The same plate with a constraint range above 0.99 L has no table: the elastica start.
+  ObjectSpec spec = PaperSteelPlate();
+  spec.constraints.front().min = 0.496;
+  const BezierPlate untabled(spec);
+  EXPECT_EQ(tabled.start_table_nodes(), 48);
+  EXPECT_EQ(untabled.start_table_nodes(), 0);
+  EquilibriumSolver with_table(tabled), without_table(untabled);
+  for (double d : {0.351, 0.3777, 0.41, 0.4433, 0.47, 0.494}) {
+    const Eigen::VectorXd m = Eigen::VectorXd::Constant(1, d);
+    for (int branch = 0; branch < 2; ++branch) {
+      const EquilibriumResult a = with_table.Solve(m, tabled.BranchInitialGuess(m, branch));
+      const EquilibriumResult b = without_table.Solve(m, untabled.BranchInitialGuess(m, branch));
+      ASSERT_TRUE(a.converged() && b.converged()) << "d = " << d;
+      EXPECT_NEAR(a.energy, b.energy, 1e-9 * b.energy) << "d = " << d << ", branch " << branch;
+      EXPECT_EQ(a.stable, b.stable) << "d = " << d;
+      EXPECT_EQ(a.admissible(), b.admissible()) << "d = " << d;
+      EXPECT_NEAR(tabled.ProfilePoint(a.x, 0.5).y(), untabled.ProfilePoint(b.x, 0.5).y(), 1e-9)
+          << "d = " << d << ", branch " << branch;
+      EXPECT_LE(a.iterations, 2) << "d = " << d;
+      EXPECT_LT(a.iterations, b.iterations) << "d = " << d;
+    }
+  }
+}
+
 TEST(BezierPlate, ShapeHasTheSameSamplesForEveryStateAndSpansTheWidth) {
   const ObjectSpec spec = PaperSteelPlate();
   const BezierPlate plate(spec);

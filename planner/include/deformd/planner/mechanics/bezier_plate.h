@@ -26,6 +26,8 @@ class BezierPlate final : public ElasticModel {
   int num_coordinates() const override { return 2 * (spec_.control_points); }
   const std::vector<int>& fixed_indices() const override { return fixed_; }
   void ApplyConstraint(const Eigen::VectorXd& m, Eigen::VectorXd* x) const override;
+  // Within the table's span (see start_table_nodes), the cubic Hermite interpolation of the
+  // table's equilibria; elsewhere the least-squares fit of the pinned Euler elastica.
   Eigen::VectorXd InitialGuess(const Eigen::VectorXd& m) const override;
   // Two branches: bulging towards +x3 (InitialGuess) and its mirror image towards -x3.
   int num_branches() const override { return 2; }
@@ -48,7 +50,19 @@ class BezierPlate final : public ElasticModel {
   Eigen::Vector2d ProfilePoint(const Eigen::VectorXd& x, double u) const;
   const ObjectSpec& spec() const { return spec_; }
 
+  // The start table: equilibria of the +x3 branch (minimised from the elastica fit, as any cold
+  // start away from the table) and their derivatives along the constraint, at nodes evenly
+  // spaced in u = sqrt(L - d) over the constraint range up to d = 0.99 L (u makes the buckled
+  // shape smooth where d nears L). Built once by the constructor, which takes about
+  // start_table_nodes() cold minimisations longer for it; 0 nodes when the range has no room for
+  // a table or a node's minimisation did not end in a stable equilibrium.
+  int start_table_nodes() const { return static_cast<int>(table_states_.size()); }
+
  private:
+  // The elastica-fit start of §5.1 (see InitialGuess), with the stretch reduced.
+  Eigen::VectorXd ElasticaGuess(const Eigen::VectorXd& m) const;
+  void BuildStartTable();
+
   ObjectSpec spec_;
   internal::PlateSection plate_;
   ElasticLimits limits_;
@@ -57,6 +71,9 @@ class BezierPlate final : public ElasticModel {
   Eigen::Matrix<bool, -1, -1> pattern_;
   Eigen::MatrixXd fit_;       // interior control points = fit_ · (samples - P_n part).
   Eigen::VectorXd fit_last_;  // B_n^n at the fit samples (the P_n part).
+  double table_u0_ = 0.0, table_du_ = 0.0;      // first node and spacing in u = sqrt(L - d) (√m).
+  std::vector<Eigen::VectorXd> table_states_;   // equilibria at the nodes.
+  std::vector<Eigen::VectorXd> table_slopes_;   // their derivatives dx/du.
 };
 
 }  // namespace deformd::planner
