@@ -27,22 +27,34 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
   if (normal.norm() < 1e-6) normal = axis.unitOrthogonal();
   normal.normalize();
   const double scale = std::max(chord, 1e-3 * length);
-  auto point = [&](double t, double amplitude) -> Eigen::Vector3d {
-    Eigen::Vector3d p = t * end;
-    double bump = std::sin(kPi * t);
+  // The curve at t is base(t) + amplitude·bump(t)·normal.
+  auto base = [&](double t, double* bump) -> Eigen::Vector3d {
     if (clamped) {
       const double h10 = t * t * t - 2 * t * t + t, h01 = -2 * t * t * t + 3 * t * t,
                    h11 = t * t * t - t * t;
-      p = h10 * scale * start_tangent + h01 * end + h11 * scale * end_tangent;
-      bump = 0.5 * (1.0 - std::cos(2.0 * kPi * t));
+      *bump = 0.5 * (1.0 - std::cos(2.0 * kPi * t));
+      return h10 * scale * start_tangent + h01 * end + h11 * scale * end_tangent;
     }
+    *bump = std::sin(kPi * t);
+    return t * end;
+  };
+  auto point = [&](double t, double amplitude) -> Eigen::Vector3d {
+    double bump = 0.0;
+    const Eigen::Vector3d p = base(t, &bump);
     return p + amplitude * bump * normal;
   };
+  // The length's polyline points, apart from the amplitude, once for every amplitude tried.
+  constexpr int kCoarse = kFine / 4;
+  Eigen::Vector3d coarse[kCoarse + 1];
+  double coarse_bump[kCoarse + 1];
+  for (int i = 0; i <= kCoarse; ++i) {
+    coarse[i] = base(i == 0 ? 0.0 : static_cast<double>(i) / kCoarse, &coarse_bump[i]);
+  }
   auto curve_length = [&](double amplitude) {
     double total = 0.0;
-    Eigen::Vector3d previous = point(0.0, amplitude);
-    for (int i = 1; i <= kFine / 4; ++i) {
-      const Eigen::Vector3d here = point(static_cast<double>(i) / (kFine / 4), amplitude);
+    Eigen::Vector3d previous = coarse[0] + amplitude * coarse_bump[0] * normal;
+    for (int i = 1; i <= kCoarse; ++i) {
+      const Eigen::Vector3d here = coarse[i] + amplitude * coarse_bump[i] * normal;
       total += (here - previous).norm();
       previous = here;
     }
