@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/OrderingMethods>
@@ -34,8 +35,9 @@ struct EquilibriumSolver::Workspace {
   Eigen::SparseMatrix<double> hessian, hessian_free;
   std::vector<int> free_position;  // for each nonzero of `hessian`, its slot in hessian_free or -1.
   bool free_block_filled = false;  // hessian_free holds the values of the current `hessian`.
-  // For each nonzero of `hessian`, its place in `band` (lower triangle of the free block) or -1.
-  std::vector<Eigen::Index> band_position;
+  // The nonzeros of `hessian` in the free block's lower triangle: (index in its value array,
+  // place in `band`).
+  std::vector<std::pair<int, Eigen::Index>> band_position;
   std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
   Eigen::VectorXd unshifted;       // diagonal values before a shift.
   Eigen::Index pattern_nonzeros = -1;
@@ -184,13 +186,13 @@ struct EquilibriumSolver::Workspace {
     // A plate's few coordinates are one dense block.
     band_block = nf <= 32 ? std::max(nf, 1) : std::clamp((bandwidth + 1) / 3, 12, 64);
     if (use_band) band.setZero(nf, nf);
-    band_position.assign(static_cast<std::size_t>(hessian.nonZeros()), -1);
+    band_position.clear();
     for (int c = 0; use_band && c < n; ++c) {
       for (Eigen::SparseMatrix<double>::InnerIterator it(hessian, c); it; ++it) {
         const int r = to_free[static_cast<int>(it.row())], fc = to_free[c];
         if (r >= 0 && fc >= 0 && r >= fc) {
-          band_position[static_cast<std::size_t>(&it.valueRef() - hessian.valuePtr())] =
-              static_cast<Eigen::Index>(fc) * nf + r;
+          band_position.emplace_back(static_cast<int>(&it.valueRef() - hessian.valuePtr()),
+                                     static_cast<Eigen::Index>(fc) * nf + r);
         }
       }
     }
@@ -230,9 +232,7 @@ struct EquilibriumSolver::Workspace {
     // The free block's lower triangle straight from `hessian` (its entries are distinct).
     double* data = band.data();
     const double* source = hessian.valuePtr();
-    for (std::size_t k = 0; k < band_position.size(); ++k) {
-      if (band_position[k] >= 0) data[band_position[k]] = source[k];
-    }
+    for (const auto& [from, to] : band_position) data[to] = source[from];
     for (int k = 0; k < nf; k += band_block) {
       const int kb = std::min(band_block, nf - k);
       auto a11 = band.block(k, k, kb, kb);
