@@ -29,48 +29,54 @@ void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s,
   *b = Eigen::Vector2d(b1, b3);
 }
 
-// Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its gradient with respect to
-// z = (S'_1, S'_3, S''_1, S''_3). `stretch_scale` and `bend_scale` weight the two terms.
-double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
-                 double stretch_scale, double bend_scale, Vector4* gradient) {
-  const double L2 = plate.length * plate.length;
-  const double h = plate.thickness * stretch_scale;
-  const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
-  const double s = a.squaredNorm();
-  const double e = (s - L2) / (2.0 * L2);
-  const double det = a.x() * b.y() - a.y() * b.x();
+// The scalars of Eq. 3's integrand f = h e² + h³/12 χ² at one point, from S' = a and S'' = b.
+struct IntegrandTerms {
+  double L2, h, c;  // L², h and h³/12, each weighted by its term's scale.
+  double s, e, det;  // ‖a‖², e and det(a, b).
+  double inv_s, g, g5, chi;  // 1/s, ‖a‖⁻³, ‖a‖⁻⁵ and χ = det·g.
+};
+
+IntegrandTerms Terms(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
+                     double stretch_scale, double bend_scale) {
+  IntegrandTerms t;
+  t.L2 = plate.length * plate.length;
+  t.h = plate.thickness * stretch_scale;
+  t.c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
+  t.s = a.squaredNorm();
+  t.e = (t.s - t.L2) / (2.0 * t.L2);
+  t.det = a.x() * b.y() - a.y() * b.x();
   // ‖S'‖⁻³: the exponent 3/2 applies to ‖S'‖² (DESIGN.md §3). Powers of 1/s by products and one
   // square root: std::pow was a fifth of a cold Bézier solve.
-  const double inv_s = 1.0 / s;
-  const double g = inv_s / std::sqrt(s);
-  const double g_5 = g * inv_s;  // s^-2.5
-  const double chi = det * g;
-
-  Vector4 de = Vector4::Zero();
-  de.head<2>() = a / L2;
-  Vector4 ddet(b.y(), -b.x(), -a.y(), a.x());
-  Vector4 dg = Vector4::Zero();
-  dg.head<2>() = -3.0 * g_5 * a;
-  const Vector4 dchi = g * ddet + det * dg;
-  *gradient = 2.0 * h * e * de + 2.0 * c * chi * dchi;
-  return h * e * e + c * chi * chi;
+  t.inv_s = 1.0 / t.s;
+  t.g = t.inv_s / std::sqrt(t.s);
+  t.g5 = t.g * t.inv_s;
+  t.chi = t.det * t.g;
+  return t;
 }
 
-// Hessian (4×4, symmetric) of the integrand f = h e² + h³/12 χ² of Eq. 3 with respect to
-// z = (S'_1, S'_3, S''_1, S''_3), written out: e depends on a = S' alone, det(a, b) is bilinear and
-// ‖a‖⁻³ ignores b, so the bb block is the outer product of ∂χ/∂b alone.
+// Integrand f of Eq. 3 at one point and its gradient with respect to z = (S'_1, S'_3, S''_1,
+// S''_3). `stretch_scale` and `bend_scale` weight the two terms.
+double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
+                 double stretch_scale, double bend_scale, Vector4* gradient) {
+  const IntegrandTerms t = Terms(a, b, plate, stretch_scale, bend_scale);
+  Vector4 de = Vector4::Zero();
+  de.head<2>() = a / t.L2;
+  Vector4 ddet(b.y(), -b.x(), -a.y(), a.x());
+  Vector4 dg = Vector4::Zero();
+  dg.head<2>() = -3.0 * t.g5 * a;
+  const Vector4 dchi = t.g * ddet + t.det * dg;
+  *gradient = 2.0 * t.h * t.e * de + 2.0 * t.c * t.chi * dchi;
+  return t.h * t.e * t.e + t.c * t.chi * t.chi;
+}
+
+// Hessian (4×4, symmetric) of the integrand f with respect to z, written out: e depends on a = S'
+// alone, det(a, b) is bilinear and ‖a‖⁻³ ignores b, so the bb block is the outer product of
+// ∂χ/∂b alone.
 Matrix4 IntegrandHessian(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                          const PlateSection& plate, double stretch_scale, double bend_scale) {
-  const double L2 = plate.length * plate.length;
-  const double h = plate.thickness * stretch_scale;
-  const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
-  const double s = a.squaredNorm();
-  const double e = (s - L2) / (2.0 * L2);
-  const double det = a.x() * b.y() - a.y() * b.x();
-  const double inv_s = 1.0 / s;
-  const double g = inv_s / std::sqrt(s);  // ‖a‖⁻³.
-  const double g5 = g * inv_s;             // ‖a‖⁻⁵.
-  const double chi = det * g;
+  const IntegrandTerms t = Terms(a, b, plate, stretch_scale, bend_scale);
+  const double L2 = t.L2, h = t.h, c = t.c, e = t.e, det = t.det, inv_s = t.inv_s, g = t.g,
+               g5 = t.g5, chi = t.chi;
   // ∂det/∂a = (b3, -b1), ∂det/∂b = (-a3, a1); ∂g/∂a = -3 g5 a; ∂²g/∂a² = -3 g5 I + 15 g5/s a aᵀ.
   const double da1 = b.y(), da3 = -b.x();
   const double ga1 = -3.0 * g5 * a.x(), ga3 = -3.0 * g5 * a.y();
