@@ -1,5 +1,6 @@
 #include "deformd/planner/mechanics/bezier_plate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -84,13 +85,10 @@ void BezierPlate::BuildStartTable() {
   EquilibriumSolver solver(*this);  // table_states_ is empty: InitialGuess is the elastica's.
   std::vector<Eigen::VectorXd> states, slopes;
   Eigen::SparseMatrix<double> hessian;
-  const std::vector<int> free = [&] {
-    std::vector<int> f;
-    for (int i = 0; i < num_coordinates(); ++i) {
-      if (i != 0 && i != 1 && i != 2 * n && i != 2 * n + 1) f.push_back(i);
-    }
-    return f;
-  }();
+  std::vector<int> free;
+  for (int i = 0; i < num_coordinates(); ++i) {
+    if (!std::binary_search(fixed_.begin(), fixed_.end(), i)) free.push_back(i);
+  }
   const auto nf = static_cast<Eigen::Index>(free.size());
   for (int j = 0; j < kNodes; ++j) {
     const double u = u_lo + j * du;
@@ -113,7 +111,9 @@ void BezierPlate::BuildStartTable() {
     if (llt.info() != Eigen::Success) return;
     const Eigen::VectorXd dxf = llt.solve(-column);
     Eigen::VectorXd slope = Eigen::VectorXd::Zero(num_coordinates());
-    for (Eigen::Index r = 0; r < nf; ++r) slope[free[static_cast<std::size_t>(r)]] = -2.0 * u * dxf[r];
+    for (Eigen::Index r = 0; r < nf; ++r) {
+      slope[free[static_cast<std::size_t>(r)]] = -2.0 * u * dxf[r];
+    }
     slope[2 * n] = -2.0 * u;
     states.push_back(result.x);
     slopes.push_back(slope);
