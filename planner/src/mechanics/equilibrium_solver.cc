@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/OrderingMethods>
@@ -33,6 +34,10 @@ struct EquilibriumSolver::Workspace {
   Eigen::VectorXd previous_gradient_free;
   Eigen::SparseMatrix<double> hessian, hessian_free;
   std::vector<int> free_position;  // for each nonzero of `hessian`, its slot in hessian_free or -1.
+  bool free_block_filled = false;  // hessian_free holds the values of the current `hessian`.
+  // The nonzeros of `hessian` in the free block's lower triangle: (index in its value array,
+  // place in `band`).
+  std::vector<std::pair<int, Eigen::Index>> band_position;
   std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
   Eigen::VectorXd unshifted;       // diagonal values before a shift.
   Eigen::Index pattern_nonzeros = -1;
@@ -62,9 +67,10 @@ struct EquilibriumSolver::Workspace {
     for (std::size_t i = 0; i < free.size(); ++i) (*full)[free[i]] = part[static_cast<Eigen::Index>(i)];
   }
 
-  // Copies the free block of `hessian` into hessian_free, building its pattern on first use (or
-  // when the model's pattern changed) and analysing it once. Returns whether the free
-  // coordinates were renumbered (then vectors gathered before are stale).
+  // Takes a new `hessian`: builds the free block's pattern on first use (or when the model's
+  // pattern changed) and analyses it once; the values follow on demand (FillFreeBlock, or the
+  // band straight from `hessian`). Returns whether the free coordinates were renumbered (then
+  // vectors gathered before are stale).
   bool ExtractFreeBlock() {
     bool renumbered = false;
     if (hessian.nonZeros() != pattern_nonzeros || !hessian.isCompressed()) {
@@ -73,6 +79,14 @@ struct EquilibriumSolver::Workspace {
       if (renumbered) BuildPattern();
       cholesky.analyzePattern(hessian_free);
     }
+    free_block_filled = false;
+    return renumbered;
+  }
+
+  // Copies the free block of `hessian` into hessian_free, once per Hessian.
+  void FillFreeBlock() {
+    if (free_block_filled) return;
+    free_block_filled = true;
     double* values = hessian_free.valuePtr();
     std::fill(values, values + hessian_free.nonZeros(), 0.0);
     const double* source = hessian.valuePtr();
@@ -81,7 +95,6 @@ struct EquilibriumSolver::Workspace {
         values[free_position[static_cast<std::size_t>(k)]] += source[k];
       }
     }
-    return renumbered;
   }
 
   // Profile Σ (row - first column)² of the pattern under the numbering `index` (old -> new): the
@@ -168,8 +181,21 @@ struct EquilibriumSolver::Workspace {
       reach[static_cast<std::size_t>(c)] =
           std::max(last, c > 0 ? reach[static_cast<std::size_t>(c - 1)] : 0);
     }
-    band_block = std::clamp((bandwidth + 1) / 2, 16, 64);
+    // A third of the band per block: below that the blocks' kernels are too small to pay, above
+    // it the trailing updates cover more of the envelope's zeros (measured on the 32×3×3 lattice).
+    // A plate's few coordinates are one dense block.
+    band_block = nf <= 32 ? std::max(nf, 1) : std::clamp((bandwidth + 1) / 3, 12, 64);
     if (use_band) band.setZero(nf, nf);
+    band_position.clear();
+    for (int c = 0; use_band && c < n; ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian, c); it; ++it) {
+        const int r = to_free[static_cast<int>(it.row())], fc = to_free[c];
+        if (r >= 0 && fc >= 0 && r >= fc) {
+          band_position.emplace_back(static_cast<int>(&it.valueRef() - hessian.valuePtr()),
+                                     static_cast<Eigen::Index>(fc) * nf + r);
+        }
+      }
+    }
     pattern_nonzeros = hessian.nonZeros();
     analysed = true;
   }
@@ -177,6 +203,7 @@ struct EquilibriumSolver::Workspace {
   // Factorises hessian_free + μI as L·D·Lᵀ; returns false when a pivot vanished.
   bool Factorise(double mu) {
     band_factorised = false;
+    FillFreeBlock();
     double* values = hessian_free.valuePtr();
     if (mu != 0.0) {
       for (std::size_t i = 0; i < diagonal.size(); ++i) {
@@ -201,10 +228,11 @@ struct EquilibriumSolver::Workspace {
     const int nf = static_cast<int>(hessian_free.rows());
     for (int c = 0; c < nf; ++c) {
       band.col(c).segment(c, reach[static_cast<std::size_t>(c)] - c + 1).setZero();
-      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
-        if (it.row() >= c) band(it.row(), c) = it.value();
-      }
     }
+    // The free block's lower triangle straight from `hessian` (its entries are distinct).
+    double* data = band.data();
+    const double* source = hessian.valuePtr();
+    for (const auto& [from, to] : band_position) data[to] = source[from];
     for (int k = 0; k < nf; k += band_block) {
       const int kb = std::min(band_block, nf - k);
       auto a11 = band.block(k, k, kb, kb);
@@ -417,6 +445,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     } else {
       // A vanishing pivot: shift by μI, growing μ until the factorisation is positive definite.
       double diagonal_size = 0.0;
+      w.FillFreeBlock();
       for (int slot : w.diagonal) {
         diagonal_size = std::max(diagonal_size, std::abs(w.hessian_free.valuePtr()[slot]));
       }
@@ -439,13 +468,16 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
       break;
     }
     w.Scatter(w.direction_free, &w.direction);
-    // Armijo backtracking.
+    // Armijo backtracking. The full step, which near the minimum is taken, is evaluated with its
+    // gradient; a shortened one without, its gradient then follows.
     double step = 1.0;
     double trial_energy = 0.0;
     bool accepted = false;
-    for (int k = 0; k < 60; ++k) {
+    int k = 0;
+    for (; k < 60; ++k) {
       w.trial = x + step * w.direction;
-      trial_energy = model_->Energy(w.trial);
+      trial_energy = k == 0 ? model_->EnergyAndGradient(w.trial, &w.trial_gradient)
+                            : model_->Energy(w.trial);
       if (std::isfinite(trial_energy) &&
           trial_energy <= energy + 1e-4 * step * slope + 16.0 * kEpsilon * std::abs(energy)) {
         accepted = true;
@@ -459,7 +491,12 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     }
     last_move = step * w.direction_free.lpNorm<Eigen::Infinity>();
     x.swap(w.trial);
-    energy = model_->EnergyAndGradient(x, &w.gradient);
+    if (k == 0) {
+      w.gradient.swap(w.trial_gradient);
+      energy = trial_energy;
+    } else {
+      energy = model_->EnergyAndGradient(x, &w.gradient);
+    }
   }
   result.x = std::move(x);
   result.energy = energy;

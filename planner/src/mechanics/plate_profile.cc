@@ -11,64 +11,104 @@ namespace {
 using Vector4 = Eigen::Matrix<double, 4, 1>;
 using Matrix4 = Eigen::Matrix<double, 4, 4>;
 
-// S'(u_s), S''(u_s) of point s.
+// S'(u_s), S''(u_s) of point s: sums over its consecutive entries.
 void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s, Eigen::Vector2d* a,
                  Eigen::Vector2d* b) {
-  a->setZero();
-  b->setZero();
-  const int k0 = s * quad.entries_per_point;
-  for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-    const Eigen::Vector2d q(y[2 * quad.entry[k]], y[2 * quad.entry[k] + 1]);
-    *a += quad.d1[k] * q;
-    *b += quad.d2[k] * q;
+  const int K = quad.entries_per_point;
+  const double* d1 = quad.d1.data() + s * K;
+  const double* d2 = quad.d2.data() + s * K;
+  const double* q = y.data() + 2 * quad.first[static_cast<std::size_t>(s)];
+  double a1 = 0.0, a3 = 0.0, b1 = 0.0, b3 = 0.0;
+  for (int k = 0; k < K; ++k) {
+    a1 += d1[k] * q[2 * k];
+    a3 += d1[k] * q[2 * k + 1];
+    b1 += d2[k] * q[2 * k];
+    b3 += d2[k] * q[2 * k + 1];
   }
+  *a = Eigen::Vector2d(a1, a3);
+  *b = Eigen::Vector2d(b1, b3);
 }
 
-// Integrand f = h e² + h³/12 χ² of Eq. 3 at one point and its derivatives with respect to
-// z = (S'_1, S'_3, S''_1, S''_3). `hessian` may be null.
-// `stretch_scale` and `bend_scale` weight the two terms.
-double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
-                 double stretch_scale, double bend_scale, Vector4* gradient, Matrix4* hessian) {
-  const double L2 = plate.length * plate.length;
-  const double h = plate.thickness * stretch_scale;
-  const double c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
-  const double s = a.squaredNorm();
-  const double e = (s - L2) / (2.0 * L2);
-  const double det = a.x() * b.y() - a.y() * b.x();
+// The scalars of Eq. 3's integrand f = h e² + h³/12 χ² at one point, from S' = a and S'' = b.
+struct IntegrandTerms {
+  double L2, h, c;  // L², h and h³/12, each weighted by its term's scale.
+  double s, e, det;  // ‖a‖², e and det(a, b).
+  double inv_s, g, g5, chi;  // 1/s, ‖a‖⁻³, ‖a‖⁻⁵ and χ = det·g.
+};
+
+IntegrandTerms Terms(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
+                     double stretch_scale, double bend_scale) {
+  IntegrandTerms t;
+  t.L2 = plate.length * plate.length;
+  t.h = plate.thickness * stretch_scale;
+  t.c = plate.thickness * plate.thickness * plate.thickness / 12.0 * bend_scale;
+  t.s = a.squaredNorm();
+  t.e = (t.s - t.L2) / (2.0 * t.L2);
+  t.det = a.x() * b.y() - a.y() * b.x();
   // ‖S'‖⁻³: the exponent 3/2 applies to ‖S'‖² (DESIGN.md §3). Powers of 1/s by products and one
   // square root: std::pow was a fifth of a cold Bézier solve.
-  const double inv_s = 1.0 / s;
-  const double g = inv_s / std::sqrt(s);
-  const double g_5 = g * inv_s;  // s^-2.5
-  const double chi = det * g;
+  t.inv_s = 1.0 / t.s;
+  t.g = t.inv_s / std::sqrt(t.s);
+  t.g5 = t.g * t.inv_s;
+  t.chi = t.det * t.g;
+  return t;
+}
 
+// Integrand f of Eq. 3 at one point and its gradient with respect to z = (S'_1, S'_3, S''_1,
+// S''_3). `stretch_scale` and `bend_scale` weight the two terms.
+double Integrand(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const PlateSection& plate,
+                 double stretch_scale, double bend_scale, Vector4* gradient) {
+  const IntegrandTerms t = Terms(a, b, plate, stretch_scale, bend_scale);
   Vector4 de = Vector4::Zero();
-  de.head<2>() = a / L2;
+  de.head<2>() = a / t.L2;
   Vector4 ddet(b.y(), -b.x(), -a.y(), a.x());
   Vector4 dg = Vector4::Zero();
-  dg.head<2>() = -3.0 * g_5 * a;
-  const Vector4 dchi = g * ddet + det * dg;
-  *gradient = 2.0 * h * e * de + 2.0 * c * chi * dchi;
-  if (hessian != nullptr) {
-    Matrix4 d2e = Matrix4::Zero();
-    d2e.topLeftCorner<2, 2>().diagonal().setConstant(1.0 / L2);
-    Matrix4 d2det = Matrix4::Zero();  // ∂²det/∂a∂b.
-    d2det(0, 3) = d2det(3, 0) = 1.0;
-    d2det(1, 2) = d2det(2, 1) = -1.0;
-    Matrix4 d2g = Matrix4::Zero();
-    d2g.topLeftCorner<2, 2>() = -3.0 * g_5 * Eigen::Matrix2d::Identity() +
-                                15.0 * g_5 * inv_s * a * a.transpose();
-    const Matrix4 d2chi =
-        g * d2det + ddet * dg.transpose() + dg * ddet.transpose() + det * d2g;
-    *hessian = 2.0 * h * (de * de.transpose() + e * d2e) +
-               2.0 * c * (dchi * dchi.transpose() + chi * d2chi);
-  }
-  return h * e * e + c * chi * chi;
+  dg.head<2>() = -3.0 * t.g5 * a;
+  const Vector4 dchi = t.g * ddet + t.det * dg;
+  *gradient = 2.0 * t.h * t.e * de + 2.0 * t.c * t.chi * dchi;
+  return t.h * t.e * t.e + t.c * t.chi * t.chi;
+}
+
+// Hessian (4×4, symmetric) of the integrand f with respect to z, written out: e depends on a = S'
+// alone, det(a, b) is bilinear and ‖a‖⁻³ ignores b, so the bb block is the outer product of
+// ∂χ/∂b alone.
+Matrix4 IntegrandHessian(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                         const PlateSection& plate, double stretch_scale, double bend_scale) {
+  const IntegrandTerms t = Terms(a, b, plate, stretch_scale, bend_scale);
+  const double L2 = t.L2, h = t.h, c = t.c, e = t.e, det = t.det, inv_s = t.inv_s, g = t.g,
+               g5 = t.g5, chi = t.chi;
+  // ∂det/∂a = (b3, -b1), ∂det/∂b = (-a3, a1); ∂g/∂a = -3 g5 a; ∂²g/∂a² = -3 g5 I + 15 g5/s a aᵀ.
+  const double da1 = b.y(), da3 = -b.x();
+  const double ga1 = -3.0 * g5 * a.x(), ga3 = -3.0 * g5 * a.y();
+  const Vector4 dchi(g * da1 + det * ga1, g * da3 + det * ga3, -g * a.y(), g * a.x());
+  const double q = 15.0 * g5 * inv_s * det;
+  // χ's second derivatives: aa = ∂det ∂gᵀ + ∂g ∂detᵀ + det ∂²g; ab = g ∂²det + ∂g ∂det_bᵀ.
+  const double caa11 = 2.0 * da1 * ga1 - 3.0 * g5 * det + q * a.x() * a.x();
+  const double caa13 = da1 * ga3 + ga1 * da3 + q * a.x() * a.y();
+  const double caa33 = 2.0 * da3 * ga3 - 3.0 * g5 * det + q * a.y() * a.y();
+  const double cab11 = ga1 * -a.y(), cab13 = g + ga1 * a.x();
+  const double cab31 = -g + ga3 * -a.y(), cab33 = ga3 * a.x();
+  const double sh = 2.0 * h / (L2 * L2), se = 2.0 * h * e / L2, sc = 2.0 * c, sx = 2.0 * c * chi;
+  Matrix4 H = sc * dchi * dchi.transpose();
+  H(0, 0) += sh * a.x() * a.x() + se + sx * caa11;
+  H(0, 1) += sh * a.x() * a.y() + sx * caa13;
+  H(1, 1) += sh * a.y() * a.y() + se + sx * caa33;
+  H(0, 2) += sx * cab11;
+  H(0, 3) += sx * cab13;
+  H(1, 2) += sx * cab31;
+  H(1, 3) += sx * cab33;
+  H(1, 0) = H(0, 1);
+  H(2, 0) = H(0, 2);
+  H(3, 0) = H(0, 3);
+  H(2, 1) = H(1, 2);
+  H(3, 1) = H(1, 3);
+  return H;
 }
 
 double StretchWeight(const ProfileQuadrature& quad, int s) {
   return quad.stretch_weight.empty() ? quad.weight[s] : quad.stretch_weight[s];
 }
+
 
 }  // namespace
 
@@ -83,52 +123,90 @@ ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, doubl
 double ProfileEnergy(const ProfileQuadrature& quad, const PlateSection& plate,
                      const Eigen::VectorXd& y, Eigen::VectorXd* gradient) {
   const double factor = plate.EnergyFactor();
+  const int K = quad.entries_per_point;
   double energy = 0.0;
   Eigen::Vector2d a, b;
   Vector4 dz;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
     const double w = factor;
-    energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, nullptr);
+    energy += w * Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz);
     if (gradient == nullptr) continue;
-    const int k0 = s * quad.entries_per_point;
-    for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-      const int p = quad.entry[k];
-      (*gradient)[2 * p] += w * (quad.d1[k] * dz[0] + quad.d2[k] * dz[2]);
-      (*gradient)[2 * p + 1] += w * (quad.d1[k] * dz[1] + quad.d2[k] * dz[3]);
+    const double* d1 = quad.d1.data() + s * K;
+    const double* d2 = quad.d2.data() + s * K;
+    double* g = gradient->data() + 2 * quad.first[static_cast<std::size_t>(s)];
+    for (int k = 0; k < K; ++k) {
+      g[2 * k] += w * (d1[k] * dz[0] + d2[k] * dz[2]);
+      g[2 * k + 1] += w * (d1[k] * dz[1] + d2[k] * dz[3]);
     }
   }
   return energy;
 }
 
 void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
-                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian) {
+                       const Eigen::VectorXd& y, Eigen::MatrixXd* hessian,
+                       Eigen::VectorXd* gradient) {
   const double factor = plate.EnergyFactor();
+  const int N = quad.num_entries;
   const int K = quad.entries_per_point;
+  // By component pairs over the control entries Q_p = (x1, x3): rows of `blocks` are the xx, xz
+  // and zz blocks (K rows each; xz has x1 rows and x3 columns, zx is its transpose) of the points'
+  // K entries. z = (S'_1, S'_3, S''_1, S''_3) and ∂z/∂Q_{p,c} is d1_p at S'_c and d2_p at S''_c,
+  // so a point adds d1_q·w1_p + d2_q·w2_p to entry (p, q) of block (c, c'), with
+  // w1 = d1·hz(c, c') + d2·hz(2+c, c') and w2 = d1·hz(c, 2+c') + d2·hz(2+c, 2+c'). A run of points
+  // on the same entries is one product: blocks += W1·D1ᵀ + W2·D2ᵀ, D1 and D2 their K×points
+  // basis derivatives.
+  Eigen::MatrixXd hxx = Eigen::MatrixXd::Zero(N, N), hxz = Eigen::MatrixXd::Zero(N, N),
+                  hzz = Eigen::MatrixXd::Zero(N, N);
+  Eigen::MatrixXd w1(3 * K, quad.num_points()), w2(3 * K, quad.num_points());
+  Eigen::MatrixXd blocks(3 * K, K);
   Eigen::Vector2d a, b;
   Vector4 dz;
-  Matrix4 hz;
-  // Rows of the chain rule: for entry k, ∂z/∂Q_p = [d1 I; d2 I]; J_k (4×2) = [d1 I; d2 I].
-  Eigen::Matrix<double, 2, 4> JtH;
+  const int pairs[3][2] = {{0, 0}, {0, 1}, {1, 1}};
+  int run_start = 0;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
-    Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz, &hz);
-    hz *= factor;
-    const int k0 = s * K;
-    for (int i = k0; i < k0 + K; ++i) {
-      // J_iᵀ H, 2×4.
-      JtH = quad.d1[i] * hz.topRows<2>() + quad.d2[i] * hz.bottomRows<2>();
-      const int p = quad.entry[i];
-      // Block (p, p) whole, the others once and mirrored: the Hessian is symmetric.
-      hessian->block<2, 2>(2 * p, 2 * p) +=
-          quad.d1[i] * JtH.leftCols<2>() + quad.d2[i] * JtH.rightCols<2>();
-      for (int j = i + 1; j < k0 + K; ++j) {
-        const int q = quad.entry[j];
-        const Eigen::Matrix2d block =
-            quad.d1[j] * JtH.leftCols<2>() + quad.d2[j] * JtH.rightCols<2>();
-        hessian->block<2, 2>(2 * p, 2 * q) += block;
-        hessian->block<2, 2>(2 * q, 2 * p) += block.transpose();
+    const Matrix4 hz = factor * IntegrandHessian(a, b, plate, StretchWeight(quad, s), quad.weight[s]);
+    const double* d1 = quad.d1.data() + s * K;
+    const double* d2 = quad.d2.data() + s * K;
+    const int f = quad.first[static_cast<std::size_t>(s)];
+    if (gradient != nullptr) {
+      Integrand(a, b, plate, StretchWeight(quad, s), quad.weight[s], &dz);
+      double* g = gradient->data() + 2 * f;
+      for (int k = 0; k < K; ++k) {
+        g[2 * k] += factor * (d1[k] * dz[0] + d2[k] * dz[2]);
+        g[2 * k + 1] += factor * (d1[k] * dz[1] + d2[k] * dz[3]);
       }
+    }
+    for (int pair = 0; pair < 3; ++pair) {
+      const int c = pairs[pair][0], cc = pairs[pair][1];
+      const double m11 = hz(c, cc), m21 = hz(2 + c, cc), m12 = hz(c, 2 + cc), m22 = hz(2 + c, 2 + cc);
+      double* c1 = w1.col(s).data() + pair * K;
+      double* c2 = w2.col(s).data() + pair * K;
+      for (int k = 0; k < K; ++k) {
+        c1[k] = d1[k] * m11 + d2[k] * m21;
+        c2[k] = d1[k] * m12 + d2[k] * m22;
+      }
+    }
+    const bool run_ends = s + 1 == quad.num_points() ||
+                          quad.first[static_cast<std::size_t>(s + 1)] != f;
+    if (!run_ends) continue;
+    const int count = s + 1 - run_start;
+    const Eigen::Map<const Eigen::MatrixXd> D1(quad.d1.data() + run_start * K, K, count);
+    const Eigen::Map<const Eigen::MatrixXd> D2(quad.d2.data() + run_start * K, K, count);
+    blocks.noalias() = w1.middleCols(run_start, count) * D1.transpose();
+    blocks.noalias() += w2.middleCols(run_start, count) * D2.transpose();
+    hxx.block(f, f, K, K) += blocks.topRows(K);
+    hxz.block(f, f, K, K) += blocks.middleRows(K, K);
+    hzz.block(f, f, K, K) += blocks.bottomRows(K);
+    run_start = s + 1;
+  }
+  for (int q = 0; q < N; ++q) {
+    for (int p = 0; p < N; ++p) {
+      (*hessian)(2 * p, 2 * q) += hxx(p, q);
+      (*hessian)(2 * p, 2 * q + 1) += hxz(p, q);
+      (*hessian)(2 * p + 1, 2 * q) += hxz(q, p);
+      (*hessian)(2 * p + 1, 2 * q + 1) += hzz(p, q);
     }
   }
 }
@@ -156,9 +234,10 @@ void ScaleEntriesAgainstStretch(const ProfileQuadrature& quad, double length,
       row.setZero();
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        const int p = quad.first[static_cast<std::size_t>(s)] + (k - k0);
+        const int c = column[static_cast<std::size_t>(p)];
         if (c < 0) continue;
-        const Eigen::Vector2d q(y->coeff(2 * quad.entry[k]), y->coeff(2 * quad.entry[k] + 1));
+        const Eigen::Vector2d q(y->coeff(2 * p), y->coeff(2 * p + 1));
         row[c] += quad.d1[k] * a.dot(q) / L2;
       }
       normal.noalias() += w * row * row.transpose();
@@ -201,7 +280,7 @@ void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vect
       residual[i] = root * (a.squaredNorm() - L2) / (2.0 * L2);
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-        const int c = column[static_cast<std::size_t>(quad.entry[k])];
+        const int c = column[static_cast<std::size_t>(quad.first[static_cast<std::size_t>(s)] + (k - k0))];
         if (c >= 0) jacobian.row(i).segment<2>(c) += (root * quad.d1[k] / L2) * a.transpose();
       }
     }
