@@ -234,12 +234,17 @@ class TimedChecker final : public planner::CollisionChecker {
 
   bool InCollision(std::uint64_t key, const planner::Shape& shape,
                    const planner::Pose& X_WO) const override {
+    planner::Box3 witness;
+    return FindCollision(key, shape, X_WO, &witness);
+  }
+  bool FindCollision(std::uint64_t key, const planner::Shape& shape, const planner::Pose& X_WO,
+                     planner::Box3* witness) const override {
     if (record_) {
       shapes_.try_emplace(key, shape);
       calls_.emplace_back(key, X_WO);
     }
     const auto t = Clock::now();
-    const bool hit = inner_.InCollision(key, shape, X_WO);
+    const bool hit = inner_.FindCollision(key, shape, X_WO, witness);
     seconds_ += Since(t);
     return hit;
   }

@@ -2,6 +2,7 @@
 
 #include <fcl/narrowphase/collision.h>
 
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <shared_mutex>
@@ -135,8 +136,8 @@ std::size_t ShapeBvhCache::size() const {
 }
 
 WorldCollisionChecker::WorldCollisionChecker(std::shared_ptr<const WorldSnapshot> world,
-                                             std::shared_ptr<ShapeBvhCache> cache)
-    : world_(std::move(world)), cache_(std::move(cache)) {
+                                             std::shared_ptr<ShapeBvhCache> cache, Method method)
+    : world_(std::move(world)), cache_(std::move(cache)), method_(method) {
   if (!world_ || !cache_) {
     throw std::invalid_argument("WorldCollisionChecker needs a world snapshot and a BVH cache");
   }
@@ -144,25 +145,120 @@ WorldCollisionChecker::WorldCollisionChecker(std::shared_ptr<const WorldSnapshot
 
 bool WorldCollisionChecker::InCollision(std::uint64_t shape_key, const planner::Shape& shape,
                                         const planner::Pose& X_WO) const {
-  const std::shared_ptr<const ShapeBvhCache::Entry> entry = cache_->Get(shape_key, shape);
-  const planner::Box3 bounds_W = internal::TransformedBounds(entry->bounds_O, X_WO);
+  planner::Box3 witness;
+  return FindCollision(shape_key, shape, X_WO, &witness);
+}
+
+namespace {
+
+constexpr int kKeyOrigin = 32768;  // OctoMap's key of the cell at coordinate 0.
+
+// The first voxel of `grid` (in leaf keys) that the triangle (a, b, c) in W meets, in *key; false
+// when it meets none. Visits the voxels of the triangle's bounds (grown by a hair, so a triangle on
+// a voxel face visits both sides) and tests each occupied one exactly.
+bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double resolution,
+                       const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                       Eigen::Array3i* key) {
+  const double inv = 1.0 / resolution;
+  const double hair = 1e-9 * resolution;
+  const Eigen::Array3d lo_W = a.array().min(b.array()).min(c.array()) - hair;
+  const Eigen::Array3d hi_W = a.array().max(b.array()).max(c.array()) + hair;
+  Eigen::Array3i lo, hi;
+  for (int i = 0; i < 3; ++i) {
+    const double l = std::floor(lo_W[i] * inv) + kKeyOrigin;
+    const double h = std::floor(hi_W[i] * inv) + kKeyOrigin;
+    const double g0 = grid.key_lo[i], g1 = grid.key_lo[i] + grid.dims[i] - 1;
+    if (h < g0 || l > g1) return false;
+    lo[i] = static_cast<int>(std::max(l, g0));
+    hi[i] = static_cast<int>(std::min(h, g1));
+  }
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(resolution / 2);
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        if (!grid.Occupied(x, y, z)) continue;
+        // OctoMap's keyToCoord: the voxel's centre.
+        const Eigen::Vector3d centre((x - kKeyOrigin + 0.5) * resolution,
+                                     (y - kKeyOrigin + 0.5) * resolution,
+                                     (z - kKeyOrigin + 0.5) * resolution);
+        if (internal::TriangleMeetsCentredBox(a - centre, b - centre, c - centre, half)) {
+          *key = Eigen::Array3i(x, y, z);
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                                          const planner::Pose& X_WO,
+                                          planner::Box3* witness) const {
+  witness->setEmpty();
+  const WorldSnapshot::Geometry& geometry = world_->geometry();
+  const bool by_grid = method_ == Method::kVoxelGrid && !geometry.grid.empty();
+  std::shared_ptr<const ShapeBvhCache::Entry> entry;
+  // The shape in W: its vertices (checked here, as ShapeBvhCache::Get would) and their bounds.
+  thread_local std::vector<Eigen::Vector3d> p_W;
+  planner::Box3 bounds_W;
+  if (by_grid) {
+    if (shape.triangles.empty()) {
+      internal::CheckTriangles(shape, "shape " + std::to_string(shape_key));  // throws
+    }
+    p_W.resize(shape.vertices.size());
+    for (std::size_t i = 0; i < p_W.size(); ++i) {
+      if (!shape.vertices[i].allFinite()) {
+        internal::CheckTriangles(shape, "shape " + std::to_string(shape_key));  // throws
+      }
+      p_W[i] = X_WO * shape.vertices[i];
+    }
+    // A pose that is not finite places the shape nowhere (the octree path's bounds meet nothing).
+    if (!X_WO.matrix().allFinite()) return false;
+    const int n = static_cast<int>(p_W.size());
+    for (const Eigen::Vector3i& t : shape.triangles) {
+      if ((t.array() < 0).any() || (t.array() >= n).any()) {
+        internal::CheckTriangles(shape, "shape " + std::to_string(shape_key));  // throws
+      }
+      for (int i = 0; i < 3; ++i) bounds_W.extend(p_W[t[i]]);
+    }
+  } else {
+    entry = cache_->Get(shape_key, shape);
+    bounds_W = internal::TransformedBounds(entry->bounds_O, X_WO);
+  }
   if (!bounds_W.intersects(world_->occupied_bounds())) return false;  // quick reject
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;
-  const WorldSnapshot::Geometry& geometry = world_->geometry();
-  if (geometry.fcl_octree && bounds_W.intersects(world_->map_occupied_bounds())) {
+  if (by_grid) {
+    if (bounds_W.intersects(world_->map_occupied_bounds())) {
+      const double res = world_->resolution();
+      Eigen::Array3i key;
+      for (const Eigen::Vector3i& t : shape.triangles) {
+        if (TriangleMeetsGrid(geometry.grid, res, p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
+          const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * res;
+          *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(res));
+          return true;
+        }
+      }
+    }
+  } else if (geometry.fcl_octree && bounds_W.intersects(world_->map_occupied_bounds())) {
     static const fcl::Transform3d kIdentity = fcl::Transform3d::Identity();
     result.clear();
     fcl::collide(geometry.fcl_octree.get(), kIdentity, &entry->bvh, X_WO, &Solver(), Request(),
                  result);
-    if (result.isCollision()) return true;
+    if (result.isCollision()) return true;  // the octree node is not named: no witness.
   }
   for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) {
     if (!bounds_W.intersects(o.bounds_W)) continue;
+    if (!entry) entry = cache_->Get(shape_key, shape);
     result.clear();
     fcl::collide(o.geometry.get(), o.X_WG, &entry->bvh, X_WO, &Solver(), Request(), result);
-    if (result.isCollision()) return true;
+    if (result.isCollision()) {
+      *witness = o.bounds_W;  // the obstacle's box: it goes only when the obstacle goes.
+      return true;
+    }
   }
   return false;
 }

@@ -6,12 +6,12 @@
 #include <fcl/geometry/shape/box.h>
 #include <fcl/narrowphase/detail/gjk_solver_indep.h>
 
+#include "deformd/planner/geometry.h"
+
 namespace deformd::perception::internal {
 
-// Separating-axis test (Akenine-Moeller 2001: 3 box normals, the triangle normal, 9 edge cross
-// products) of triangle (a, b, c) and the box [-half, half], all in the box frame.
-bool TriangleMeetsCentredBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                             const Eigen::Vector3d& c, const Eigen::Vector3d& half);
+// The separating-axis test, shared with the planner.
+using planner::TriangleMeetsCentredBox;
 
 class VoxelTriangleSolver : public fcl::detail::GJKSolver_indep<double> {
  public:

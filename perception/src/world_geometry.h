@@ -24,6 +24,30 @@ struct WorldSnapshot::Geometry {
     planner::Box3 bounds_W;
   };
   std::vector<Obstacle> obstacles;  // boxes (grown by the margin) and meshes checked exactly.
+
+  // The occupied leaf voxels (those of `octree` the checker counts) as one bit per voxel over the
+  // box of OctoMap keys [key_lo, key_lo + dims): the checker's own broad phase, which visits only
+  // the voxels a triangle's bounds cover. Empty when nothing is occupied or when the box would
+  // hold more than kMaxVoxels (then the checker traverses the octree through FCL).
+  struct VoxelGrid {
+    static constexpr double kMaxVoxels = double{1 << 27};  // 16 MB of bits.
+    Eigen::Array3i key_lo = Eigen::Array3i::Zero();
+    Eigen::Array3i dims = Eigen::Array3i::Zero();
+    std::vector<std::uint64_t> bits;
+    bool empty() const { return bits.empty(); }
+    // @pre the key lies in the box.
+    bool Occupied(int x, int y, int z) const {
+      const std::size_t i = Index(x, y, z);
+      return (bits[i >> 6] >> (i & 63)) & 1u;
+    }
+    std::size_t Index(int x, int y, int z) const {
+      return (static_cast<std::size_t>(z - key_lo[2]) * static_cast<std::size_t>(dims[1]) +
+              static_cast<std::size_t>(y - key_lo[1])) *
+                 static_cast<std::size_t>(dims[0]) +
+             static_cast<std::size_t>(x - key_lo[0]);
+    }
+  };
+  VoxelGrid grid;
 };
 
 }  // namespace deformd::perception

@@ -115,6 +115,36 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
   });
 }
 
+// The voxel bit grid of `intervals` (leaf keys), or an empty one when the intervals are empty or
+// their key box spans more than VoxelGrid::kMaxVoxels.
+WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
+  WorldSnapshot::Geometry::VoxelGrid grid;
+  if (intervals.empty()) return grid;
+  Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+  Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
+  ForEachBlock(intervals, [&](const Eigen::Array3i& key, int level) {
+    lo = lo.min(key);
+    hi = hi.max(key + (1 << level) - 1);
+  });
+  const Eigen::Array3i dims = hi - lo + 1;
+  if (dims.cast<double>().prod() > WorldSnapshot::Geometry::VoxelGrid::kMaxVoxels) return grid;
+  grid.key_lo = lo;
+  grid.dims = dims;
+  grid.bits.assign((static_cast<std::size_t>(dims.cast<double>().prod()) + 63) / 64, 0u);
+  ForEachBlock(intervals, [&](const Eigen::Array3i& k, int level) {
+    const int n = 1 << level;
+    for (int z = k[2]; z < k[2] + n; ++z) {
+      for (int y = k[1]; y < k[1] + n; ++y) {
+        for (int x = k[0]; x < k[0] + n; ++x) {
+          const std::size_t i = grid.Index(x, y, z);
+          grid.bits[i >> 6] |= std::uint64_t{1} << (i & 63);
+        }
+      }
+    }
+  });
+  return grid;
+}
+
 void CheckOptions(const SnapshotOptions& options) {
   if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
     throw std::invalid_argument("occupancy threshold " + std::to_string(options.occupancy_threshold) +
@@ -290,6 +320,7 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     ForEachBlock(snapshot->voxels_, [&](const Eigen::Array3i& key, int level) {
       snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
     });
+    geometry->grid = BuildGrid(snapshot->voxels_);
   }
 
   // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they

@@ -22,4 +22,28 @@ double DeformationDistance(const Shape& a, const Shape& b) {
   return std::sqrt(largest_sq);
 }
 
+bool TriangleMeetsCentredBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c, const Eigen::Vector3d& half) {
+  const Eigen::Vector3d e0 = b - a, e1 = c - b, e2 = a - c;
+  auto separated = [&](const Eigen::Vector3d& axis) {
+    const double p0 = axis.dot(a), p1 = axis.dot(b), p2 = axis.dot(c);
+    const double r = half.dot(axis.cwiseAbs());
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  for (int j = 0; j < 3; ++j) {  // box normals
+    if (std::max({a[j], b[j], c[j]}) < -half[j] || std::min({a[j], b[j], c[j]}) > half[j]) {
+      return false;
+    }
+  }
+  if (separated(e0.cross(e1))) return false;  // triangle normal
+  for (const Eigen::Vector3d* e : {&e0, &e1, &e2}) {
+    if (separated(Eigen::Vector3d(0, -(*e)[2], (*e)[1])) ||
+        separated(Eigen::Vector3d((*e)[2], 0, -(*e)[0])) ||
+        separated(Eigen::Vector3d(-(*e)[1], (*e)[0], 0))) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace deformd::planner

@@ -61,6 +61,12 @@ bool TriangleMeetsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const 
   return !separated(e[0].cross(e[1]));
 }
 
+planner::Pose X_far() {
+  planner::Pose X = planner::Pose::Identity();
+  X.translation() = Eigen::Vector3d(500, 0, 0);
+  return X;
+}
+
 bool ShapeMeetsBox(const planner::Shape& shape, const planner::Pose& X_WO, const planner::Box3& box) {
   for (const Eigen::Vector3i& t : shape.triangles) {
     if (TriangleMeetsBox(X_WO * shape.vertices[t[0]], X_WO * shape.vertices[t[1]],
@@ -188,10 +194,67 @@ TEST(CollisionChecker, ChecksStaticBoxesAndMeshes) {
   EXPECT_TRUE(checker.InCollision(1, plate, X));  // across the cube's x = 1 face
 }
 
+// The checker's voxel grid against FCL's octree traversal on the real map and on its dilation, at
+// poses across the map and poses through occupied voxels: the same answer everywhere, and every
+// witness an occupied voxel (by OctoMap) that the shape meets.
+TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
+  SnapshotOptions dilated;
+  dilated.clearance_margin = 0.1;
+  for (const auto& world : {Geb079World(), WorldSnapshot::Build(Geb079World()->map(), {}, dilated,
+                                                                nullptr)}) {
+    auto cache = std::make_shared<ShapeBvhCache>();
+    const WorldCollisionChecker grid(world, cache, WorldCollisionChecker::Method::kVoxelGrid);
+    const WorldCollisionChecker fcl(world, cache, WorldCollisionChecker::Method::kFclOctree);
+    const octomap::OcTree& tree = world->map()->octree();
+    const planner::Shape plate = CurvedPlate(0.3, 0.2, 0.6, 12, 9);
+    std::vector<octomap::point3d> centres;
+    for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+      if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
+    }
+    // Whether the leaf voxel at p is occupied in the snapshot (after dilation): its Morton code
+    // in the snapshot's intervals.
+    auto occupied = [&](const Eigen::Vector3d& p) {
+      const octomap::OcTreeKey k = tree.coordToKey(p.x(), p.y(), p.z());
+      std::uint64_t m = 0;
+      for (int b = 0; b < 16; ++b) {
+        for (int a = 0; a < 3; ++a) m |= std::uint64_t{(k[a] >> b) & 1u} << (3 * b + a);
+      }
+      for (const auto& [lo, hi] : world->occupied_voxels()) {
+        if (m >= lo && m < hi) return true;
+      }
+      return false;
+    };
+    std::mt19937_64 rng(21);
+    const planner::Box3& bounds = world->map_occupied_bounds();
+    int collisions = 0, frees = 0;
+    for (int i = 0; i < 3000; ++i) {
+      planner::Pose X = RandomPose(rng, bounds.min(), bounds.max());
+      if (i % 3 == 0) {  // near the surface of an obstacle: O's origin a little off a voxel
+        const octomap::point3d c = centres[rng() % centres.size()];
+        X.translation() = Eigen::Vector3d(c.x(), c.y(), c.z()) +
+                          0.3 * Eigen::Vector3d::Random() * world->resolution();
+      }
+      planner::Box3 witness;
+      const bool by_grid = grid.FindCollision(1, plate, X, &witness);
+      ASSERT_EQ(by_grid, fcl.InCollision(1, plate, X)) << "pose " << i << "\n" << X.matrix();
+      (by_grid ? collisions : frees) += 1;
+      if (!by_grid) continue;
+      ASSERT_FALSE(witness.isEmpty());
+      EXPECT_NEAR(witness.sizes().maxCoeff(), world->resolution(), 1e-12);
+      EXPECT_TRUE(occupied(witness.center()));
+      EXPECT_TRUE(ShapeMeetsBox(plate, X, witness));
+    }
+    std::cout << collisions << " in collision, " << frees << " free\n";
+    EXPECT_GT(collisions, 500);
+    EXPECT_GT(frees, 500);
+    EXPECT_EQ(grid.InCollision(1, plate, X_far()), false);
+  }
+}
+
 TEST(CollisionChecker, ThreadsAgreeWithOneThread) {
   const auto world = Geb079World();
   auto cache = std::make_shared<ShapeBvhCache>();
-  const WorldCollisionChecker checker(world, cache);
+  const WorldCollisionChecker checker(world, cache, WorldCollisionChecker::Method::kFclOctree);
   const planner::Shape plate = CurvedPlate();
   std::mt19937_64 rng(3);
   std::vector<planner::Pose, Eigen::aligned_allocator<planner::Pose>> poses;
@@ -217,6 +280,21 @@ TEST(CollisionChecker, ThreadsAgreeWithOneThread) {
   for (std::thread& t : threads) t.join();
   EXPECT_EQ(mismatches.load(), 0);
   EXPECT_EQ(cache->size(), 3u);
+
+  // The voxel grid from several threads: the same answers, and no BVH built for the map.
+  auto grid_cache = std::make_shared<ShapeBvhCache>();
+  const WorldCollisionChecker grid(world, grid_cache);
+  threads.clear();
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&] {
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        if (grid.InCollision(1, plate, poses[i]) != static_cast<bool>(expected[i])) ++mismatches;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(grid_cache->size(), 0u);
 }
 
 TEST(CollisionChecker, CacheStaysWithinItsByteBudget) {

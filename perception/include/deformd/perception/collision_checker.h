@@ -50,21 +50,36 @@ class ShapeBvhCache {
 };
 
 // Answers CollisionChecker queries for one snapshot. The checker is immutable; InCollision is safe
-// from several threads and allocates nothing once a shape's BVH is cached (each thread reuses one
-// FCL result object).
+// from several threads and allocates nothing once a thread's buffers have grown (each thread
+// reuses one vertex buffer and one FCL result object).
 class WorldCollisionChecker final : public planner::CollisionChecker {
  public:
+  // How the map's voxels are searched; both give the same answers (tests compare them).
+  enum class Method {
+    // The snapshot's voxel bit grid: each triangle, placed in W, against the occupied voxels its
+    // bounds cover, by the separating-axis test. No BVH (one is built only for static obstacles).
+    // Falls back to kFclOctree for a map whose bounds the grid does not cover.
+    kVoxelGrid,
+    kFclOctree,  // FCL's octree traversal against the shape's cached BVH.
+  };
+
   // @pre world != nullptr, cache != nullptr.
   WorldCollisionChecker(std::shared_ptr<const WorldSnapshot> world,
-                        std::shared_ptr<ShapeBvhCache> cache);
+                        std::shared_ptr<ShapeBvhCache> cache, Method method = Method::kVoxelGrid);
 
   // True when a triangle of `shape` (frame O) at X_WO touches an occupied voxel (after dilation)
   // or a static obstacle, in W. Voxels and boxes are solid, so a shape inside one is found; mesh
   // obstacles are surfaces, so a shape wholly inside a closed mesh without meeting a face is not.
   // A shape whose bounding box misses everything returns at once.
-  // @throws std::invalid_argument from ShapeBvhCache::Get for a shape without triangles.
+  // @throws std::invalid_argument for a shape without triangles, with a triangle index out of
+  // range or a non-finite vertex (as ShapeBvhCache::Get).
   bool InCollision(std::uint64_t shape_key, const planner::Shape& shape,
                    const planner::Pose& X_WO) const override;
+
+  // InCollision with a witness: the occupied voxel a triangle meets (kVoxelGrid), or the bounds
+  // of the static obstacle it meets; empty when FCL's octree traversal found the voxel.
+  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
+                     planner::Box3* witness) const override;
 
   double resolution() const override { return world_->resolution(); }
   std::uint64_t version() const override { return world_->version(); }
@@ -73,6 +88,7 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
  private:
   std::shared_ptr<const WorldSnapshot> world_;
   std::shared_ptr<ShapeBvhCache> cache_;
+  Method method_;
 };
 
 }  // namespace deformd::perception

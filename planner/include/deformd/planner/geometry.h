@@ -29,4 +29,9 @@ struct Shape {
 // @pre a.samples.size() == b.samples.size().
 double DeformationDistance(const Shape& a, const Shape& b);
 
+// Separating-axis test (Akenine-Moeller 2001: 3 box normals, the triangle normal, 9 edge cross
+// products) of triangle (a, b, c) and the closed box [-half, half], all in the box frame.
+bool TriangleMeetsCentredBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c, const Eigen::Vector3d& half);
+
 }  // namespace deformd::planner

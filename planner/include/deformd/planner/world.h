@@ -21,6 +21,17 @@ class CollisionChecker {
   // obstacle.
   virtual bool InCollision(std::uint64_t shape_key, const Shape& shape, const Pose& X_WO) const = 0;
 
+  // InCollision, and when it returns true a witness: *witness (in W) is a box of the world that
+  // the shape meets and that is occupied throughout, so the shape at X_WO stays in collision while
+  // no part of the box is freed (a map change re-opens a blocked roadmap item only when it frees
+  // part of its witness). An empty box when the implementation cannot name one, as this default.
+  // @pre witness != nullptr.
+  virtual bool FindCollision(std::uint64_t shape_key, const Shape& shape, const Pose& X_WO,
+                             Box3* witness) const {
+    witness->setEmpty();
+    return InCollision(shape_key, shape, X_WO);
+  }
+
   // The size (m) of the smallest feature the world resolves: the map's leaf size.
   virtual double resolution() const = 0;
 
