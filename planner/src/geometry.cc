@@ -12,6 +12,11 @@ void Shape::UpdateBounds() {
   for (const auto& p : samples) bounds.extend(p);
 }
 
+bool SamplesAreVertices(const Shape& shape) {
+  return shape.samples.size() == shape.vertices.size() &&
+         std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
+}
+
 double DeformationDistance(const Shape& a, const Shape& b) {
   assert(a.samples.size() == b.samples.size());
   double largest_sq = 0.0;

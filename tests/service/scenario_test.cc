@@ -2,11 +2,14 @@
 // temporary cache), rasterised OctoMap, FCL checker, roadmap, independent validator; and the
 // refusals a user sees from a bad scenario or from deformctl plan-offline.
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -70,6 +73,147 @@ TEST_P(ShippedScenario, NeedsDeformation) {
     EXPECT_GE(r.stats.collision_checks, s.budget.max_collision_checks);
   }
 }
+
+// The map changed in a few balls (radius 3 voxels) around random points of the roadmap's checked
+// shapes: in each ball every voxel flips with probability 1/2 (occupied -> free, free or unknown ->
+// occupied), so the change frees voxels that blocked items collided with and fills voxels next to
+// free items.
+// No voxel is filled within `keep_clear` (boxes in W: the query's ends), so the query stays valid.
+perception::OccupancyMap ChangeAroundRoadmap(const perception::OccupancyMap& map,
+                                             const planner::RoadmapPlanner& roadmap,
+                                             const std::vector<planner::Box3>& keep_clear,
+                                             std::uint64_t seed) {
+  auto tree = std::make_shared<octomap::OcTree>(map.octree());
+  std::mt19937_64 rng(seed);
+  std::vector<std::uint32_t> checked;
+  for (std::uint32_t n = 0; n < roadmap.num_nodes(); ++n) {
+    if (roadmap.nodes()[n].state != planner::RoadmapPlanner::CheckState::kUnchecked) {
+      checked.push_back(n);
+    }
+  }
+  // Occupied voxels in reach of the workspace: centres of the balls that free as well as fill.
+  const double res = map.resolution();
+  const planner::Box3& ws = roadmap.bounds().workspace;
+  std::vector<Eigen::Vector3d> occupied;
+  for (auto it = tree->begin_leafs_bbx(
+           octomap::point3d(ws.min().x() - 3 * res, ws.min().y() - 3 * res, ws.min().z() - 3 * res),
+           octomap::point3d(ws.max().x() + 3 * res, ws.max().y() + 3 * res, ws.max().z() + 3 * res));
+       it != tree->end_leafs_bbx(); ++it) {
+    if (tree->isNodeOccupied(*it)) occupied.emplace_back(it.getX(), it.getY(), it.getZ());
+  }
+  for (int ball = 0; ball < 6 && !checked.empty() && !occupied.empty(); ++ball) {
+    const auto& node = roadmap.nodes()[checked[rng() % checked.size()]];
+    const planner::Shape& shape = roadmap.deformations().at(node.deformation).shape;
+    const Eigen::Vector3d c = ball % 2 == 0
+                                  ? node.X_WO * shape.vertices[rng() % shape.vertices.size()]
+                                  : occupied[rng() % occupied.size()];
+    for (int z = -3; z <= 3; ++z) {
+      for (int y = -3; y <= 3; ++y) {
+        for (int x = -3; x <= 3; ++x) {
+          if (x * x + y * y + z * z > 9 || rng() % 2 == 0) continue;
+          const Eigen::Vector3d p = c + res * Eigen::Vector3d(x, y, z);
+          const octomap::OcTreeKey key = tree->coordToKey(p.x(), p.y(), p.z());
+          const octomap::OcTreeNode* v = tree->search(key);
+          const bool occupied = v && tree->isNodeOccupied(v);
+          bool clear = false;
+          for (const planner::Box3& b : keep_clear) clear = clear || b.contains(p);
+          if (!occupied && clear) continue;
+          tree->setNodeValue(key, occupied ? tree->getClampingThresMinLog()
+                                           : tree->getClampingThresMaxLog());
+        }
+      }
+    }
+  }
+  tree->updateInnerOccupancy();
+  return perception::OccupancyMap(tree, "OcTree");
+}
+
+// Repair is exact: after random fills and frees (several seeds) of a shipped scenario's map,
+// every node and edge the repaired roadmap calls free or blocked is what a check from scratch on
+// the new map says, before and after the repaired query, whose path validates. The roadmap goes
+// through Save and Load first, as a service's saved roadmap does (witnesses included).
+class RepairedScenario : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
+  const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
+  const ScenarioLibrary& lib = Library(s);
+  const auto world = BuildScenarioWorld(s);
+  auto cache = std::make_shared<perception::ShapeBvhCache>();
+  const perception::WorldCollisionChecker checker(world, cache);
+  planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, 1);
+  ASSERT_TRUE(planner.Plan(ScenarioQuery(s), checker).solved());
+  const std::string saved = ::testing::TempDir() + "/" + s.name + "-repair.roadmap";
+  planner.Save(saved);
+  using State = planner::RoadmapPlanner::CheckState;
+  // The shapes at the query's ends (the roadmap's nodes placed there), grown by 3 voxels.
+  const planner::PlanQuery query = ScenarioQuery(s);
+  std::vector<planner::Box3> ends;
+  for (const auto& node : planner.nodes()) {
+    if (!node.X_WO.isApprox(query.start_X_WO, 1e-12) && !node.X_WO.isApprox(query.goal_X_WO, 1e-12)) {
+      continue;
+    }
+    planner::Box3 b;
+    for (const auto& v : planner.deformations().at(node.deformation).shape.vertices) {
+      b.extend(node.X_WO * v);
+    }
+    ends.emplace_back(b.min().array() - 3 * s.resolution, b.max().array() + 3 * s.resolution);
+  }
+  ASSERT_FALSE(ends.empty());
+  std::size_t compared = 0, reopened = 0, blocked_kept = 0, free_kept = 0, solved = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const auto world2 = perception::WorldSnapshot::Build(
+        ChangeAroundRoadmap(*world->map(), planner, ends, seed), {}, world->options(), world.get());
+    ASSERT_FALSE(world2->changed_region().filled.empty());
+    ASSERT_FALSE(world2->changed_region().freed.empty());
+    const perception::WorldCollisionChecker checker2(world2, cache);
+    auto repaired = planner::RoadmapPlanner::Load(saved, *lib.library, s.bounds, s.roadmap);
+    const planner::ChangeReport report = repaired->ApplyChange(world2->changed_region());
+    EXPECT_FALSE(report.full_reset);
+    reopened += report.nodes_marked + report.edges_marked;
+    auto expect_exact = [&](const char* when) {
+      for (std::uint32_t n = 0; n < repaired->num_nodes(); ++n) {
+        const State state = repaired->nodes()[n].state;
+        if (state == State::kUnchecked) continue;
+        ++compared;
+        ASSERT_EQ(state, repaired->CheckFromScratch(false, n, checker2))
+            << when << ", seed " << seed << ": node " << n;
+      }
+      for (std::uint32_t e = 0; e < repaired->num_edges(); ++e) {
+        const State state = repaired->edges()[e].state;
+        if (state == State::kUnchecked) continue;
+        ++compared;
+        ASSERT_EQ(state, repaired->CheckFromScratch(true, e, checker2))
+            << when << ", seed " << seed << ": edge " << e;
+        (state == State::kBlocked ? blocked_kept : free_kept) += 1;
+      }
+    };
+    expect_exact("after ApplyChange");
+    planner::PlanQuery q = ScenarioQuery(s);
+    q.budget.max_collision_checks = 3000;  // enough to repair; a walled-in query stops soon.
+    const planner::PlanResult r = repaired->Plan(q, checker2);
+    std::cout << "seed " << seed << ": " << report.nodes_marked << " nodes and "
+              << report.edges_marked << " edges re-opened; repaired query " << r.message << " ("
+              << r.stats.collision_checks << " checks)\n";
+    if (r.solved()) {
+      ++solved;
+      const planner::ValidationReport v =
+          planner::ValidatePath(r.path, lib.library->model(), checker2, s.bounds.workspace);
+      EXPECT_TRUE(v.valid) << "seed " << seed << ": " << v.reason;
+    }
+    expect_exact("after the repaired query");
+  }
+  std::remove(saved.c_str());
+  std::cout << compared << " states compared, " << reopened << " items re-opened, "
+            << blocked_kept << " blocked and " << free_kept << " free edges compared\n";
+  EXPECT_GT(reopened, 0u);
+  EXPECT_GT(blocked_kept, 0u);
+  EXPECT_GT(free_kept, 0u);
+  EXPECT_GT(solved, 0u);  // at least one change leaves a way through
+}
+
+// The two plates whose roadmaps a test re-checks in a few seconds (plate-hinges keeps ~27,000
+// checked items, pipe-base's plan takes seconds).
+INSTANTIATE_TEST_SUITE_P(Plates, RepairedScenario, ::testing::Values("plate-u-hole", "ship-box"));
 
 INSTANTIATE_TEST_SUITE_P(Plate, ShippedScenario, ::testing::Values("plate-u-hole", "plate-hinges"));
 INSTANTIATE_TEST_SUITE_P(SplinePlate, ShippedScenario, ::testing::Values("ship-box"));

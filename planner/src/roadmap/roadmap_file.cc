@@ -16,8 +16,9 @@ using library_detail::ByteReader;
 using library_detail::ByteWriter;
 
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
-// 2 adds the walked library deformation paths (version 1 files still load, without them).
-constexpr std::uint32_t kVersion = 2;
+// 2 adds the walked library deformation paths, 3 the witnesses of blocked items (older files still
+// load, without them: their blocked items re-open when a freed box meets their cells).
+constexpr std::uint32_t kVersion = 3;
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -132,6 +133,18 @@ void RoadmapPlanner::Save(const std::string& path) const {
     body.U32(e);
     body.U32(edges_[e].hit);
   }
+  // The witness of each blocked item's collision (what a map change must free to re-open it).
+  std::vector<std::uint32_t> witnessed;
+  for (std::uint32_t item = 0; item < witness_.size(); ++item) {
+    const bool blocked = item % 2 == 0 ? nodes_[item / 2].state == CheckState::kBlocked
+                                       : edges_[item / 2].state == CheckState::kBlocked;
+    if (blocked && !witness_[item].isEmpty()) witnessed.push_back(item);
+  }
+  body.U64(witnessed.size());
+  for (std::uint32_t item : witnessed) {
+    body.U32(item);
+    WriteBox(body, witness_[item]);
+  }
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);
   file.U32(kVersion);
@@ -155,7 +168,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
   try {
     ByteReader head(std::string_view(bytes).substr(sizeof kMagic));
     const std::uint32_t version = head.U32();
-    if (version != kVersion && version != 1) {
+    if (version < 1 || version > kVersion) {
       throw fail("format version " + std::to_string(version) + ", this deformd reads " +
                  std::to_string(kVersion));
     }
@@ -256,6 +269,18 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
         const std::uint32_t e = r.U32();
         if (e >= ne) throw fail("a collision hint names a missing edge");
         planner->edges_[e].hit = r.U32();
+      }
+    }
+    if (version >= 3) {
+      const std::uint64_t nwitnessed = r.Count(52);
+      for (std::uint64_t i = 0; i < nwitnessed; ++i) {
+        const std::uint32_t item = r.U32();
+        if (item / 2 >= (item % 2 == 0 ? nn : ne)) {
+          throw fail("a witness names a missing node or edge");
+        }
+        const Box3 witness = ReadBox(r);
+        if (witness.isEmpty()) throw fail("a witness box is empty");
+        planner->SetWitness(item, witness);
       }
     }
     if (r.remaining() != 0) throw fail("trailing bytes after the roadmap");

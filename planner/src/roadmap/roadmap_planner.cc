@@ -20,16 +20,6 @@
 #include "deformd/planner/roadmap/placement.h"
 
 namespace deformd::planner {
-namespace {
-
-// Plates sample their surface at the mesh's own vertices: then one of the two point sets says all.
-bool SamplesAreVertices(const Shape& shape) {
-  return shape.samples.size() == shape.vertices.size() &&
-         std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
-}
-
-}  // namespace
-
 const char* ToString(PlanStatus status) {
   switch (status) {
     case PlanStatus::kSolved:
@@ -146,7 +136,8 @@ RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, con
       if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
     }
   }
-  return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
+  return checker.FindCollision(key, shape, X_WO, &last_witness_) ? Placed::kCollides
+                                                                  : Placed::kFree;
 }
 
 // The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
@@ -186,20 +177,15 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
   if (node.state == CheckState::kBlocked) search_.BlockNode(n);
   std::vector<CellKey> cells;
-  if (placed != Placed::kOutside) cells = CellsOf(d.shape, node.X_WO);
+  if (placed == Placed::kFree) cells = CellsOf(d.shape, node.X_WO);
+  if (placed == Placed::kCollides) cells = BlockedCells(d.shape, node.X_WO);
   cells_->Set(CellItemOfNode(n), std::move(cells));
+  SetWitness(CellItemOfNode(n), placed == Placed::kCollides ? last_witness_ : Box3());
   return node.state == CheckState::kFree;
 }
 
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
-    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
-    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
-    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
-  *broken = false;
-  cells->clear();
-  const RoadmapDeformation& d = deformations_.at(from_def);
-  motion_.clear();
-  // §4.3 local planner: first the rigid motion at the start deformation, ...
+void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
+                                       const std::vector<Pose>& via, const Pose& X_to) {
   Pose X0 = X_from;
   for (std::size_t leg = 0; leg <= via.size(); ++leg) {
     const Pose& X1 = leg < via.size() ? via[leg] : X_to;
@@ -211,6 +197,18 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     }
     X0 = X1;
   }
+}
+
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
+    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
+    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
+    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
+  *broken = false;
+  cells->clear();
+  const RoadmapDeformation& d = deformations_.at(from_def);
+  motion_.clear();
+  // §4.3 local planner: first the rigid motion at the start deformation, ...
+  AppendRigidMotion(d, X_from, via, X_to);
   // Coarse to fine: the midpoint of every interval not yet checked, breadth first; the rigid part
   // first, so a motion blocked there never walks its deformation path.
   motion_order_.clear();
@@ -232,7 +230,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     if (hint >= motion_.size() || *verified > 0) return false;
     const MotionConfig& c = motion_[hint];
     if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
-    *cells = CellsOf(*c.shape, c.X_WO);
+    *cells = BlockedCells(*c.shape, c.X_WO);
     return true;
   };
   // Checks the order up to its end; nullopt when all of it is free.
@@ -248,7 +246,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
       if (placed == Placed::kOutside) {
         *broken = true;  // the workspace does not change: this motion never becomes free.
       } else {
-        *cells = CellsOf(*c.shape, c.X_WO);
+        *cells = BlockedCells(*c.shape, c.X_WO);
         *hit = static_cast<std::uint32_t>(motion_order_[k]);
       }
       return Motion::kBlocked;
@@ -321,6 +319,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;
   cells_->Set(CellItemOfEdge(e), std::move(cells));
+  SetWitness(CellItemOfEdge(e), !free && !broken ? last_witness_ : Box3());
   return motion;
 }
 
@@ -710,38 +709,6 @@ void RoadmapPlanner::ResetAll() {
   }
 }
 
-ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
-  ChangeReport report;
-  if (region.from_version != map_version_) {
-    ResetAll();
-    report.full_reset = true;
-    report.nodes_marked = nodes_.size();
-    report.edges_marked = edges_.size();
-    map_version_ = region.to_version;
-    return report;
-  }
-  // A free item stays free where space only emptied, a blocked one stays blocked where space only
-  // filled (its recorded cells are those of the configuration that collided).
-  auto reopen = [&](const std::vector<Box3>& boxes, bool want_free) {
-    for (std::uint32_t item : cells_->ItemsTouching(boxes)) {
-      CheckState& state = item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
-      if (region.sided && (state == CheckState::kFree) != want_free) continue;
-      if (state == CheckState::kUnchecked) continue;
-      state = CheckState::kUnchecked;
-      ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
-      cells_->Clear(item);
-    }
-  };
-  if (region.sided) {
-    reopen(region.filled, true);
-    reopen(region.freed, false);
-  } else {
-    reopen(region.boxes, true);
-  }
-  map_version_ = region.to_version;
-  return report;
-}
-
 std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pose& X_WO) const {
   if (d >= placement_index_.size()) return std::nullopt;
   std::vector<std::pair<std::uint32_t, double>> found;
@@ -901,7 +868,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
           if (known) nodes_[*known].state = CheckState::kBlocked;
           if (known) search_.BlockNode(*known);
-          if (known) cells_->Set(CellItemOfNode(*known), CellsOf(def.shape, X));
+          if (known) cells_->Set(CellItemOfNode(*known), BlockedCells(def.shape, X));
+          if (known) SetWitness(CellItemOfNode(*known), last_witness_);
           continue;
         }
         QueryNode(e, X);

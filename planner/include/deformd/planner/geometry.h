@@ -25,6 +25,10 @@ struct Shape {
   void UpdateBounds();
 };
 
+// Whether the samples are the mesh's own vertices (plates sample their surface so): then one of
+// the two point sets says all.
+bool SamplesAreVertices(const Shape& shape);
+
 // d_d of §4.3: the largest distance between corresponding surface samples of two deformations.
 // @pre a.samples.size() == b.samples.size().
 double DeformationDistance(const Shape& a, const Shape& b);

@@ -149,8 +149,20 @@ class RoadmapPlanner {
   // @throws std::invalid_argument when the checker's resolution is not the roadmap's.
   PlanResult Plan(const PlanQuery& query, const CollisionChecker& checker);
 
-  // Re-opens exactly the nodes and edges whose recorded cells overlap the region's boxes.
+  // Re-opens the nodes and edges whose check the change may have overturned: for a sided region,
+  // a free item when a filled voxel meets one of its configurations (each triangle's box grown by
+  // a check step, at the map's resolution), a blocked item when the region frees part of the
+  // witness of the collision that blocked it (or, without a witness, meets its cells); for a
+  // region without sides, every item whose recorded cells meet a box. A region that does not
+  // start at the roadmap's map version re-opens everything.
   ChangeReport ApplyChange(const ChangedRegion& region);
+
+  // What checking node (edge = false) or edge i from nothing in `checker`'s world says: kBlocked
+  // when a configuration of it collides or leaves the workspace (or its deformation path cannot
+  // be walked), else kFree. The roadmap's states, cells and counts stay as they are (a deformation
+  // path may be walked). The reference a repaired state must match.
+  // @throws std::out_of_range when there is no such node or edge.
+  CheckState CheckFromScratch(bool edge, std::uint32_t i, const CollisionChecker& checker);
 
   std::size_t num_nodes() const { return nodes_.size(); }
   std::size_t num_edges() const { return edges_.size(); }
@@ -186,9 +198,25 @@ class RoadmapPlanner {
   std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                             const CollisionChecker& checker, std::uint32_t* deformation);
   enum class Placed { kFree, kCollides, kOutside };
-  // One collision check (counted); kOutside when a surface point leaves the workspace.
+  // One collision check (counted); kOutside when a surface point leaves the workspace. On
+  // kCollides, last_witness_ holds the checker's witness (empty when it named none).
   Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
                             const CollisionChecker& checker);
+  // The cells to record for an item blocked by the configuration just checked (shape at X_WO):
+  // those of its witness box when the checker named one (the item re-opens only when that box is
+  // freed), else those of the whole configuration.
+  std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
+  // Records for cell item `item` the witness of the collision that blocked it (empty: none).
+  void SetWitness(std::uint32_t item, const Box3& witness);
+  // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
+  // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
+  class FilledGrid;
+  bool FreeItemMeets(std::uint32_t item, const FilledGrid& filled);
+  bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
+  // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
+  // placements, X_from excluded, that bound the surface move between two checks by check_step_.
+  void AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
+                         const std::vector<Pose>& via, const Pose& X_to);
   void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
   std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
@@ -271,6 +299,9 @@ class RoadmapPlanner {
   std::size_t total_checks_ = 0;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
+  // Per cell item: the witness box of the collision that blocked it (empty when none is known).
+  std::vector<Box3> witness_;
+  Box3 last_witness_;  // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };

@@ -1,0 +1,250 @@
+// Map-change repair of RoadmapPlanner (DESIGN.md §5): which nodes and edges a changed region
+// re-opens. A blocked item re-opens only when the region frees part of the witness of the
+// collision that blocked it; a free item only when a filled voxel meets one of its configurations'
+// grown triangle boxes (those its swept cells are made of) at the map's resolution, not merely one
+// of its coarse cells.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "deformd/planner/roadmap/placement.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
+
+namespace deformd::planner {
+
+// The voxels (cubes of the map's leaf size, aligned on multiples of it) that a set of boxes
+// meets, as bits over the boxes' bounds: a box's voxels are those its interior meets. Not usable
+// when the bounds span more than kMaxVoxels (then the caller falls back to the boxes' cells).
+class RoadmapPlanner::FilledGrid {
+ public:
+  static constexpr double kMaxVoxels = double{1 << 26};  // 8 MB of bits.
+
+  FilledGrid(const std::vector<Box3>& boxes, double resolution)
+      : res_(resolution), hair_(1e-6 * resolution) {
+    for (const Box3& b : boxes) {
+      if (!b.isEmpty()) bounds_.extend(b);
+    }
+    if (bounds_.isEmpty() || !bounds_.sizes().allFinite()) return;
+    lo_ = Key(bounds_.min());
+    const Eigen::Array3i hi = Key(bounds_.max());
+    dims_ = hi - lo_ + 1;
+    if (dims_.cast<double>().prod() > kMaxVoxels) return;
+    bits_.assign((static_cast<std::size_t>(dims_.cast<double>().prod()) + 63) / 64, 0u);
+    for (const Box3& b : boxes) {
+      if (b.isEmpty()) continue;
+      // A voxel-aligned box marks its own voxels, not its neighbours across its faces.
+      const Eigen::Array3i a = Key(b.min().array() + hair_).max(lo_);
+      const Eigen::Array3i z = Key(b.max().array() - hair_).min(hi);
+      for (int k = a[2]; k <= z[2]; ++k) {
+        for (int j = a[1]; j <= z[1]; ++j) {
+          for (int i = a[0]; i <= z[0]; ++i) {
+            const std::size_t n = Index(i, j, k);
+            bits_[n >> 6] |= std::uint64_t{1} << (n & 63);
+          }
+        }
+      }
+    }
+    usable_ = true;
+  }
+
+  bool usable() const { return usable_; }
+  const Box3& bounds() const { return bounds_; }
+
+  // Whether `box` (in W) meets a marked voxel: when `touching`, also one that only shares a face,
+  // edge or corner with it (closed boxes); else only one whose interior the box's interior meets.
+  // @pre usable().
+  bool Meets(const Box3& box, bool touching) const {
+    if (!box.intersects(bounds_)) return false;
+    const double h = touching ? hair_ : -hair_;
+    const Eigen::Array3i a = Key(box.min().array() - h).max(lo_);
+    const Eigen::Array3i z = Key(box.max().array() + h).min(lo_ + dims_ - 1);
+    for (int k = a[2]; k <= z[2]; ++k) {
+      for (int j = a[1]; j <= z[1]; ++j) {
+        for (int i = a[0]; i <= z[0]; ++i) {
+          const std::size_t n = Index(i, j, k);
+          if ((bits_[n >> 6] >> (n & 63)) & 1u) return true;
+        }
+      }
+    }
+    return false;
+  }
+
+ private:
+  Eigen::Array3i Key(const Eigen::Array3d& p) const {
+    constexpr double kLimit = 1 << 30;
+    return (p / res_).floor().max(-kLimit).min(kLimit).cast<int>();
+  }
+  std::size_t Index(int i, int j, int k) const {
+    return (static_cast<std::size_t>(k - lo_[2]) * static_cast<std::size_t>(dims_[1]) +
+            static_cast<std::size_t>(j - lo_[1])) *
+               static_cast<std::size_t>(dims_[0]) +
+           static_cast<std::size_t>(i - lo_[0]);
+  }
+
+  double res_, hair_;
+  Box3 bounds_;
+  Eigen::Array3i lo_ = Eigen::Array3i::Zero(), dims_ = Eigen::Array3i::Zero();
+  std::vector<std::uint64_t> bits_;
+  bool usable_ = false;
+};
+
+std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose& X_WO) {
+  if (last_witness_.isEmpty()) return CellsOf(shape, X_WO);
+  std::vector<CellKey> cells;
+  cells_->CellsOfBox(last_witness_, &cells);
+  return cells;
+}
+
+void RoadmapPlanner::SetWitness(std::uint32_t item, const Box3& witness) {
+  if (witness.isEmpty() && item >= witness_.size()) return;
+  if (item >= witness_.size()) witness_.resize(item + 1);
+  witness_[item] = witness;
+}
+
+// The same boxes as AppendCells (each triangle's, and each sample's that is not a mesh vertex,
+// grown by one check step), tested against the filled voxels instead of turned into cells.
+bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
+                                        const FilledGrid& filled) const {
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
+  // The whole shape first: most configurations of a motion lie far from a local change.
+  if (!shape.bounds.isEmpty()) {
+    const Eigen::Vector3d centre = X_WO * shape.bounds.center();
+    const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + margin;
+    if (!Box3(centre - half, centre + half).intersects(filled.bounds())) return false;
+  }
+  thread_local std::vector<Eigen::Vector3d> p;
+  if (!shape.triangles.empty()) {
+    p.resize(shape.vertices.size());
+    for (std::size_t i = 0; i < p.size(); ++i) p[i] = X_WO * shape.vertices[i];
+    for (const auto& t : shape.triangles) {
+      Box3 box(p[t[0]]);
+      box.extend(p[t[1]]);
+      box.extend(p[t[2]]);
+      if (filled.Meets(Box3(box.min() - margin, box.max() + margin), true)) return true;
+    }
+  }
+  if (!shape.triangles.empty() && SamplesAreVertices(shape)) return false;
+  for (const auto& s : shape.samples) {
+    const Eigen::Vector3d w = X_WO * s;
+    if (filled.Meets(Box3(w - margin, w + margin), true)) return true;
+  }
+  return false;
+}
+
+bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled) {
+  if (item % 2 == 0) {
+    const Node& node = nodes_[item / 2];
+    return ConfigurationMeets(deformations_.at(node.deformation).shape, node.X_WO, filled);
+  }
+  const Edge& edge = edges_[item / 2];
+  const std::uint32_t from_def = nodes_[edge.a].deformation;
+  const Pose& X_to = nodes_[edge.b].X_WO;
+  motion_.clear();
+  AppendRigidMotion(deformations_.at(from_def), nodes_[edge.a].X_WO, edge.via, X_to);
+  if (edge.path >= 0) {
+    const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
+    if (!dp.prepared || !dp.valid) return true;  // its shapes are not at hand: re-open.
+    const bool forward = dp.a == from_def;
+    const std::size_t n = dp.shapes.size();
+    for (std::size_t k = 1; k < n; ++k) {
+      const std::size_t i = forward ? k : n - 1 - k;
+      motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
+    }
+  }
+  for (const MotionConfig& c : motion_) {
+    if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
+  }
+  return false;
+}
+
+ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
+  ChangeReport report;
+  if (region.from_version != map_version_) {
+    ResetAll();
+    report.full_reset = true;
+    report.nodes_marked = nodes_.size();
+    report.edges_marked = edges_.size();
+    map_version_ = region.to_version;
+    return report;
+  }
+  auto state_of = [&](std::uint32_t item) -> CheckState& {
+    return item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
+  };
+  auto reopen = [&](std::uint32_t item) {
+    state_of(item) = CheckState::kUnchecked;
+    ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
+    cells_->Clear(item);
+    SetWitness(item, Box3());
+  };
+  if (!region.sided) {  // each box may have gone either way: everything it touches.
+    for (std::uint32_t item : cells_->ItemsTouching(region.boxes)) {
+      if (state_of(item) != CheckState::kUnchecked) reopen(item);
+    }
+    map_version_ = region.to_version;
+    return report;
+  }
+  // A free item stays free where space only emptied: it re-opens when a filled voxel meets one of
+  // its configurations (grown by a check step, as its cells are).
+  const FilledGrid filled(region.filled, resolution_);
+  for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
+    if (state_of(item) != CheckState::kFree) continue;
+    if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
+  }
+  // A blocked item stays blocked while its witness stays: it re-opens when the region frees part
+  // of it (without a witness, when a freed box meets its cells: those of the whole colliding
+  // configuration).
+  const FilledGrid freed(region.freed, resolution_);
+  for (std::uint32_t item : cells_->ItemsTouching(region.freed)) {
+    if (state_of(item) != CheckState::kBlocked) continue;
+    const Box3 witness = item < witness_.size() ? witness_[item] : Box3();
+    bool gone = witness.isEmpty();
+    if (!gone && freed.usable()) gone = freed.Meets(witness, false);
+    for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
+      gone = witness.intersects(region.freed[i]);
+    }
+    if (gone) reopen(item);
+  }
+  map_version_ = region.to_version;
+  return report;
+}
+
+RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint32_t i,
+                                                            const CollisionChecker& checker) {
+  const std::size_t checks = total_checks_;
+  const Box3 witness = last_witness_;
+  auto blocked_if = [&](bool b) {
+    total_checks_ = checks;
+    last_witness_ = witness;
+    return b ? CheckState::kBlocked : CheckState::kFree;
+  };
+  if (!edge) {
+    const Node& node = nodes_.at(i);
+    const RoadmapDeformation& d = deformations_.at(node.deformation);
+    return blocked_if(CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker) !=
+                      Placed::kFree);
+  }
+  const Edge& e = edges_.at(i);
+  const std::uint32_t from_def = nodes_[e.a].deformation;
+  const Pose X_to = nodes_[e.b].X_WO;
+  motion_.clear();
+  AppendRigidMotion(deformations_.at(from_def), nodes_[e.a].X_WO, e.via, X_to);
+  if (e.path >= 0) {
+    const auto p = static_cast<std::uint32_t>(e.path);
+    if (!deformations_.Prepare(p, solver_)) return blocked_if(true);
+    const DeformationPath& dp = deformations_.path(p);
+    const bool forward = dp.a == from_def;
+    const std::size_t n = dp.shapes.size();
+    for (std::size_t k = 1; k < n; ++k) {
+      const std::size_t j = forward ? k : n - 1 - k;
+      motion_.push_back({dp.keys[j], &dp.shapes[j], X_to});
+    }
+  }
+  for (const MotionConfig& c : motion_) {
+    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kFree) {
+      return blocked_if(true);
+    }
+  }
+  return blocked_if(false);
+}
+
+}  // namespace deformd::planner
