@@ -328,9 +328,17 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
       if (object->saved_map) {
         const auto saved =
             perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
-        region.boxes = perception::IntervalsToBoxes(
-            perception::SymmetricDifference(saved->occupied_voxels(), world->occupied_voxels()),
+        // Sided, as a snapshot's own changed region: a free item re-opens only where voxels
+        // filled, a blocked one only where its witness was freed.
+        region.filled = perception::IntervalsToBoxes(
+            perception::Difference(world->occupied_voxels(), saved->occupied_voxels()),
             world->resolution());
+        region.freed = perception::IntervalsToBoxes(
+            perception::Difference(saved->occupied_voxels(), world->occupied_voxels()),
+            world->resolution());
+        region.boxes = region.filled;
+        region.boxes.insert(region.boxes.end(), region.freed.begin(), region.freed.end());
+        region.sided = true;
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
       }
