@@ -42,23 +42,36 @@ void CellIndex::Set(std::uint32_t item, std::vector<CellKey> cells) {
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   for (CellKey c : cells) items_[c].push_back(item);
+  entries_ += cells.size();
+  live_ += cells.size();
   cells_[item] = std::move(cells);
 }
 
+// Lazily: the item's entries stay in the cells' lists (ItemsTouching skips them) until stale
+// entries outnumber live ones, then every list is rebuilt from the items' cells.
 void CellIndex::Clear(std::uint32_t item) {
   if (item >= cells_.size()) cells_.resize(item + 1);
-  for (CellKey c : cells_[item]) {
-    auto it = items_.find(c);
-    if (it == items_.end()) continue;
-    auto& list = it->second;
-    auto pos = std::find(list.begin(), list.end(), item);
-    if (pos != list.end()) {
-      *pos = list.back();
-      list.pop_back();
-    }
-    if (list.empty()) items_.erase(it);
-  }
+  live_ -= cells_[item].size();
   cells_[item].clear();
+  if (entries_ - live_ > std::max<std::size_t>(live_, 1u << 16)) Compact();
+}
+
+void CellIndex::Compact() {
+  items_.clear();
+  for (std::uint32_t item = 0; item < cells_.size(); ++item) {
+    for (CellKey c : cells_[item]) items_[c].push_back(item);
+  }
+  entries_ = live_;
+}
+
+std::size_t CellIndex::num_cells() const {
+  std::size_t n = 0;
+  for (const auto& [c, list] : items_) {
+    n += std::any_of(list.begin(), list.end(), [&](std::uint32_t item) {
+      return std::binary_search(cells_[item].begin(), cells_[item].end(), c);
+    });
+  }
+  return n;
 }
 
 const std::vector<CellKey>& CellIndex::cells_of(std::uint32_t item) const {
@@ -74,7 +87,11 @@ std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& box
   std::vector<std::uint32_t> out;
   for (CellKey c : cells) {
     auto it = items_.find(c);
-    if (it != items_.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+    if (it == items_.end()) continue;
+    for (std::uint32_t item : it->second) {
+      // A stale entry: the item was cleared or set to other cells since.
+      if (std::binary_search(cells_[item].begin(), cells_[item].end(), c)) out.push_back(item);
+    }
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());

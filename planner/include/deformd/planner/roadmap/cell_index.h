@@ -31,13 +31,19 @@ class CellIndex {
   // Every item with a cell that overlaps one of `boxes`, sorted, each once.
   std::vector<std::uint32_t> ItemsTouching(const std::vector<Box3>& boxes) const;
 
-  std::size_t num_cells() const { return items_.size(); }
+  std::size_t num_cells() const;  // cells that hold at least one item. O(entries).
 
  private:
   friend class CellCollector;
+  void Compact();  // drops the stale entries of cleared items.
+
   double cell_size_;
+  // Per cell, the items recorded there; may also hold stale entries of items cleared or set to
+  // other cells since (Clear is O(1): no list is searched), which readers skip.
   std::unordered_map<CellKey, std::vector<std::uint32_t>> items_;
-  std::vector<std::vector<CellKey>> cells_;  // per item.
+  std::vector<std::vector<CellKey>> cells_;  // per item, sorted: the truth.
+  std::size_t entries_ = 0;                  // in items_, stale ones included.
+  std::size_t live_ = 0;                     // sum of cells_[i].size().
 };
 
 // Gathers the cells of many boxes (every configuration along one motion) without duplicates, with
