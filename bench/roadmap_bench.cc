@@ -4,11 +4,17 @@
 // Counters per stage: <stage>_ms, <stage>_chk (collision checks), <stage>_runs.
 // Report the median over seeds beside the paper: plate 22.7 min / 12,500 nodes, ship box
 // 4 h 12 min / 33,600 nodes, pipe 14.2 min / 200 nodes.
+// "Warm" is scenario_bench's definition: the library built by this binary with the scenario's
+// options, saved and loaded back (never a cached file from another build), a fresh map checker,
+// BVH cache and roadmap, the 20 s deadline scenario_bench gives; the time is Plan's alone.
 #include <benchmark/benchmark.h>
+
+#include <unistd.h>
 
 #include <chrono>
 #include <ctime>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +27,36 @@ namespace {
 
 std::string ScenarioPath(const std::string& name) {
   return std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/" + name + ".yaml";
+}
+
+// The scenario's library as scenario_bench has it: built now from nothing with the scenario's
+// options (2 jobs; the result does not depend on them), saved to a temporary file and loaded back.
+// Built once per scenario and process. A cached library from an earlier build of deformd would
+// measure another library: its cache key covers the build options, not the solver's code.
+const planner::DeformationLibrary& FreshLibrary(const Scenario& s) {
+  static std::map<std::string, std::unique_ptr<planner::DeformationLibrary>> built;
+  auto& slot = built[s.name];
+  if (!slot) {
+    auto model = planner::MakeModel(s.object);
+    planner::LibraryBuildOptions build = s.library;
+    build.jobs = 2;
+    const planner::DeformationLibrary library = planner::BuildLibrary(model, build);
+    const std::filesystem::path file =
+        std::filesystem::temp_directory_path() /
+        ("deformd-roadmap-bench-" + std::to_string(::getpid()) + "-" + s.name + ".dlib");
+    library.Save(file.string());
+    slot = std::make_unique<planner::DeformationLibrary>(
+        planner::DeformationLibrary::Load(file.string(), model));
+    std::filesystem::remove(file);
+  }
+  return *slot;
+}
+
+// scenario_bench's query: the scenario's, with its default 20 s deadline from now.
+planner::PlanQuery BenchQuery(const Scenario& s) {
+  planner::PlanQuery q = ScenarioQuery(s);
+  q.budget.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  return q;
 }
 
 // This thread's CPU time (s): on the shared 2-core machine the wall clock also counts the other
@@ -39,6 +75,7 @@ planner::PlanResult TimedPlan(benchmark::State& state, planner::RoadmapPlanner& 
   planner::PlanResult r = planner.Plan(query, checker);
   state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
   state.counters["plan_ms"] = 1e3 * r.stats.seconds;
+  state.SetIterationTime(r.stats.seconds);
   return r;
 }
 
@@ -75,23 +112,23 @@ void BM_Cold(benchmark::State& state, const std::string& name) {
     const perception::WorldCollisionChecker checker(world,
                                                     std::make_shared<perception::ShapeBvhCache>());
     planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
-    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    const planner::PlanResult r = planner.Plan(BenchQuery(s), checker);
     Report(state, r);
   }
 }
 
-// Warm: the library loaded from its file; a fresh map and roadmap.
+// Warm: the library in memory (loaded from its file), a fresh map checker, BVH cache and roadmap;
+// the reported time is Plan's alone (manual time), as in scenario_bench.
 void BM_Warm(benchmark::State& state, const std::string& name) {
   Scenario s = LoadScenario(ScenarioPath(name));
   s.seed = static_cast<std::uint64_t>(state.range(0));
-  const ScenarioLibrary cached = ObtainLibrary(s, std::nullopt);  // builds the cache once.
+  const planner::DeformationLibrary& library = FreshLibrary(s);
+  const auto world = BuildScenarioWorld(s);
   for (auto _ : state) {
-    const ScenarioLibrary lib = ObtainLibrary(s, cached.path);
-    const auto world = BuildScenarioWorld(s);
     const perception::WorldCollisionChecker checker(world,
                                                     std::make_shared<perception::ShapeBvhCache>());
-    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
-    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
+    planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
+    const planner::PlanResult r = TimedPlan(state, planner, BenchQuery(s), checker);
     Report(state, r);
   }
 }
@@ -101,17 +138,15 @@ void BM_Warm(benchmark::State& state, const std::string& name) {
 void BM_Requery(benchmark::State& state, const std::string& name) {
   Scenario s = LoadScenario(ScenarioPath(name));
   s.seed = static_cast<std::uint64_t>(state.range(0));
-  const ScenarioLibrary lib = ObtainLibrary(s, std::nullopt);
+  const planner::DeformationLibrary& library = FreshLibrary(s);
   const auto world = BuildScenarioWorld(s);
   const perception::WorldCollisionChecker checker(world,
                                                   std::make_shared<perception::ShapeBvhCache>());
   for (auto _ : state) {
-    state.PauseTiming();
-    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
-    planner.Plan(ScenarioQuery(s), checker);
+    planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
+    planner.Plan(BenchQuery(s), checker);
     const std::size_t nodes = planner.num_nodes(), edges = planner.num_edges();
-    state.ResumeTiming();
-    const planner::PlanResult r = TimedPlan(state, planner, ScenarioQuery(s), checker);
+    const planner::PlanResult r = TimedPlan(state, planner, BenchQuery(s), checker);
     Report(state, r);
     state.counters["nodes_added"] = static_cast<double>(planner.num_nodes() - nodes);
     state.counters["edges_added"] = static_cast<double>(planner.num_edges() - edges);
@@ -123,7 +158,7 @@ void BM_Requery(benchmark::State& state, const std::string& name) {
 void BM_Replan(benchmark::State& state, const std::string& name) {
   Scenario s = LoadScenario(ScenarioPath(name));
   s.seed = static_cast<std::uint64_t>(state.range(0));
-  const ScenarioLibrary lib = ObtainLibrary(s, std::nullopt);
+  const planner::DeformationLibrary& library = FreshLibrary(s);
   auto cache = std::make_shared<perception::ShapeBvhCache>();
   const auto world = BuildScenarioWorld(s);
   const double voxels = static_cast<double>(world->num_occupied_voxels());
@@ -141,33 +176,39 @@ void BM_Replan(benchmark::State& state, const std::string& name) {
   state.counters["changed_voxels_pct"] =
       100.0 * std::abs(static_cast<double>(changed->num_occupied_voxels()) - voxels) / voxels;
   for (auto _ : state) {
-    state.PauseTiming();
-    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    planner::RoadmapPlanner planner(library, s.bounds, s.roadmap, s.resolution, s.seed);
     const perception::WorldCollisionChecker before(world, cache);
-    planner.Plan(ScenarioQuery(s), before);
-    state.ResumeTiming();
+    planner.Plan(BenchQuery(s), before);
     const perception::WorldCollisionChecker after(changed, cache);
     const double cpu0 = ThreadSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     planner.ApplyChange(changed->changed_region());
-    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), after);
+    const planner::PlanResult r = planner.Plan(BenchQuery(s), after);
     state.counters["plan_cpu_ms"] = 1e3 * (ThreadSeconds() - cpu0);
-    state.counters["plan_ms"] =
-        1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.counters["plan_ms"] = 1e3 * seconds;
+    state.SetIterationTime(seconds);
     Report(state, r);
   }
 }
 
 // `cold`: also time the library built from nothing (minutes for the pipe: its cold figure is its
 // library's build time, from deformctl precompute, plus its warm one).
+// Cold is timed whole (real time); warm, replan and requery time only the query they measure.
 void Register(const std::string& name, bool cold = true) {
-  std::vector<benchmark::internal::Benchmark*> runs;
-  if (cold) runs.push_back(benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name));
-  runs.push_back(benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name));
-  runs.push_back(benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name));
-  runs.push_back(benchmark::RegisterBenchmark(("requery/" + name).c_str(), BM_Requery, name));
-  for (auto* b : runs)
-    b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+  if (cold) {
+    benchmark::RegisterBenchmark(("cold/" + name).c_str(), BM_Cold, name)
+        ->DenseRange(1, 10)
+        ->Iterations(1)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  for (auto* b : {benchmark::RegisterBenchmark(("warm/" + name).c_str(), BM_Warm, name),
+                  benchmark::RegisterBenchmark(("replan/" + name).c_str(), BM_Replan, name),
+                  benchmark::RegisterBenchmark(("requery/" + name).c_str(), BM_Requery, name)}) {
+    b->DenseRange(1, 10)->Iterations(1)->Unit(benchmark::kMillisecond)->UseManualTime();
+  }
 }
 
 }  // namespace
