@@ -84,6 +84,7 @@ void Report(benchmark::State& state, const planner::PlanResult& r) {
   state.counters["nodes"] = static_cast<double>(r.stats.nodes);
   state.counters["edges"] = static_cast<double>(r.stats.edges);
   state.counters["checks"] = static_cast<double>(r.stats.collision_checks);
+  state.counters["map_checks"] = static_cast<double>(r.stats.map_checks);
   state.counters["deformations"] = r.stats.distinct_deformations;
   // Per stage: checks and milliseconds (query ends, growth, search, node and edge checks,
   // shortcut).

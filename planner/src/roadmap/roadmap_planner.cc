@@ -136,17 +136,24 @@ RoadmapPlanner::~RoadmapPlanner() = default;
 
 RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, const Shape& shape,
                                                           const Pose& X_WO,
-                                                          const CollisionChecker& checker) {
-  ++total_checks_;
+                                                          const CollisionChecker& checker,
+                                                          bool prepaid) {
+  if (!prepaid) ++total_checks_;
+  if (!InsideWorkspace(shape, X_WO)) return Placed::kOutside;
+  ++total_map_checks_;
+  return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
+}
+
+bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const {
   for (const auto& p : shape.vertices) {
-    if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+    if (!bounds_.workspace.contains(X_WO * p)) return false;
   }
   if (!SamplesAreVertices(shape)) {
     for (const auto& p : shape.samples) {
-      if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+      if (!bounds_.workspace.contains(X_WO * p)) return false;
     }
   }
-  return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
+  return true;
 }
 
 // The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
@@ -182,7 +189,9 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   Node& node = nodes_[n];
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
-  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
+  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
+                                           node.prepaid != 0 && node.prepaid == queries_);
+  node.prepaid = 0;
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
   if (node.state == CheckState::kBlocked) search_.BlockNode(n);
   std::vector<CellKey> cells;
@@ -513,11 +522,18 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   // §4.3 node generation: N collision-free placements of one deformation.
   const std::uint32_t d = allowed[pick(rng_)];
   const RoadmapDeformation& def = deformations_.at(d);
+  // Lazy PRM (Bohlin & Kavraki): a placement inside the workspace becomes an unchecked node, checked
+  // against the map only when a search first proposes a path through it. Each placement counts as
+  // one check of the work budget now, as when every placement was checked here, so a budget buys
+  // no larger roadmap than before (a held-rigid planner still spends it all and finds no path).
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
-    if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
-    Connect(AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X)));
+    ++total_checks_;
+    if (!InsideWorkspace(def.shape, X)) continue;
+    const std::uint32_t n = AddNode(d, X, CheckState::kUnchecked, {});
+    nodes_[n].prepaid = queries_;
+    Connect(n);
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
   std::vector<char> allowed_mask(deformations_.size(), 0);
@@ -824,7 +840,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     ResetAll();
     map_version_ = checker.version();
   }
-  const std::size_t checks0 = total_checks_;
+  ++queries_;
+  const std::size_t checks0 = total_checks_, map_checks0 = total_map_checks_;
   query_edge_checks_ = 0;
   // Partial progress holds for one query's map only.
   for (std::uint32_t e : partly_checked_) {
@@ -850,6 +867,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     result.stats.edges = edges_.size();
     result.stats.components = NumComponents();
     result.stats.collision_checks = total_checks_ - checks0;
+    result.stats.map_checks = total_map_checks_ - map_checks0;
     result.stats.edges_checked = query_edge_checks_;
     result.stats.distinct_deformations = result.path.distinct_deformations;
     result.stats.path_length = result.path.length;

@@ -197,11 +197,15 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
     const bool reopened = n.state == RoadmapPlanner::CheckState::kUnchecked &&
                           node_before[i] != RoadmapPlanner::CheckState::kUnchecked;
     changed_nodes += reopened;
-    // Complete: a checked node the obstacle touches is re-opened. Local: a re-opened node comes
-    // within a cell of the obstacle.
-    if (node_before[i] != RoadmapPlanner::CheckState::kUnchecked &&
+    // Complete: a free node the obstacle touches is re-opened (growth leaves nodes unchecked, so a
+    // search may have found some blocked: space that filled cannot free them, they stay blocked).
+    // Local: a re-opened node comes within a cell of the obstacle.
+    if (node_before[i] == RoadmapPlanner::CheckState::kFree &&
         only_obstacle.InCollision(0, d.shape, n.X_WO)) {
       EXPECT_TRUE(reopened) << "node " << i;
+    }
+    if (node_before[i] == RoadmapPlanner::CheckState::kBlocked) {
+      EXPECT_EQ(n.state, RoadmapPlanner::CheckState::kBlocked) << "node " << i;
     }
     if (reopened) {
       EXPECT_TRUE(near_obstacle.InCollision(0, d.shape, n.X_WO)) << "node " << i;

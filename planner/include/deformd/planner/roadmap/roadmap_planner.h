@@ -79,7 +79,8 @@ struct PlanStage {
 
 struct PlanStats {
   std::size_t nodes = 0, edges = 0, components = 0;
-  std::size_t collision_checks = 0;  // this query's.
+  std::size_t collision_checks = 0;  // this query's, as the work budget counts them.
+  std::size_t map_checks = 0;        // this query's CollisionChecker::InCollision calls.
   std::size_t edges_checked = 0;     // this query's local-planner runs on roadmap edges.
   std::size_t growth_rounds = 0;     // this query's node generation + enhancement rounds.
   int distinct_deformations = 0;
@@ -116,6 +117,10 @@ class RoadmapPlanner {
     std::uint32_t deformation = 0;  // index in deformations().
     Pose X_WO = Pose::Identity();
     CheckState state = CheckState::kUnchecked;
+    // The query (1, 2, ...) whose growth added it unchecked and counted it against its work budget
+    // as one check (as a checked placement was): its first check in that query is not counted
+    // again. 0: none.
+    std::uint32_t prepaid = 0;
     std::vector<std::uint32_t> edges;
   };
 
@@ -186,9 +191,12 @@ class RoadmapPlanner {
   std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                             const CollisionChecker& checker, std::uint32_t* deformation);
   enum class Placed { kFree, kCollides, kOutside };
-  // One collision check (counted); kOutside when a surface point leaves the workspace.
+  // One collision check (counted unless `prepaid`); kOutside when a surface point leaves the
+  // workspace.
   Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
-                            const CollisionChecker& checker);
+                            const CollisionChecker& checker, bool prepaid = false);
+  // Every surface point and mesh vertex of `shape` at X_WO inside the workspace bounds (no map).
+  bool InsideWorkspace(const Shape& shape, const Pose& X_WO) const;
   void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
   std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
@@ -269,6 +277,8 @@ class RoadmapPlanner {
   std::uint64_t map_version_ = 0;
   double resolution_ = 0.0;
   std::size_t total_checks_ = 0;
+  std::size_t total_map_checks_ = 0;
+  std::uint32_t queries_ = 0;  // Plan calls so far.
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
   std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
