@@ -136,9 +136,12 @@ void RoadmapPlanner::Save(const std::string& path) const {
   // The witness of each blocked item's collision (what a map change must free to re-open it).
   std::vector<std::uint32_t> witnessed;
   for (std::uint32_t item = 0; item < witness_.size(); ++item) {
-    const bool blocked = item % 2 == 0 ? nodes_[item / 2].state == CheckState::kBlocked
-                                       : edges_[item / 2].state == CheckState::kBlocked;
-    if (blocked && !witness_[item].isEmpty()) witnessed.push_back(item);
+    if (witness_[item].isEmpty()) continue;  // witness_ is indexed by cell item: 2n and 2e + 1.
+    const std::uint32_t i = item / 2;
+    const bool blocked = item % 2 == 0
+                             ? i < nodes_.size() && nodes_[i].state == CheckState::kBlocked
+                             : i < edges_.size() && edges_[i].state == CheckState::kBlocked;
+    if (blocked) witnessed.push_back(item);
   }
   body.U64(witnessed.size());
   for (std::uint32_t item : witnessed) {
