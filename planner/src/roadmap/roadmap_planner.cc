@@ -20,16 +20,6 @@
 #include "deformd/planner/roadmap/placement.h"
 
 namespace deformd::planner {
-namespace {
-
-// Plates sample their surface at the mesh's own vertices: then one of the two point sets says all.
-bool SamplesAreVertices(const Shape& shape) {
-  return shape.samples.size() == shape.vertices.size() &&
-         std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
-}
-
-}  // namespace
-
 const char* ToString(PlanStatus status) {
   switch (status) {
     case PlanStatus::kSolved:
@@ -136,17 +126,25 @@ RoadmapPlanner::~RoadmapPlanner() = default;
 
 RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, const Shape& shape,
                                                           const Pose& X_WO,
-                                                          const CollisionChecker& checker) {
-  ++total_checks_;
+                                                          const CollisionChecker& checker,
+                                                          bool prepaid) {
+  if (!prepaid) ++total_checks_;
+  if (!InsideWorkspace(shape, X_WO)) return Placed::kOutside;
+  ++total_map_checks_;
+  return checker.FindCollision(key, shape, X_WO, &last_witness_) ? Placed::kCollides
+                                                                  : Placed::kFree;
+}
+
+bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const {
   for (const auto& p : shape.vertices) {
-    if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+    if (!bounds_.workspace.contains(X_WO * p)) return false;
   }
   if (!SamplesAreVertices(shape)) {
     for (const auto& p : shape.samples) {
-      if (!bounds_.workspace.contains(X_WO * p)) return Placed::kOutside;
+      if (!bounds_.workspace.contains(X_WO * p)) return false;
     }
   }
-  return checker.InCollision(key, shape, X_WO) ? Placed::kCollides : Placed::kFree;
+  return true;
 }
 
 // The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
@@ -182,24 +180,21 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   Node& node = nodes_[n];
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
-  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker);
+  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
+                                           node.prepaid != 0 && node.prepaid == queries_);
+  node.prepaid = 0;
   node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
   if (node.state == CheckState::kBlocked) search_.BlockNode(n);
   std::vector<CellKey> cells;
-  if (placed != Placed::kOutside) cells = CellsOf(d.shape, node.X_WO);
+  if (placed == Placed::kFree) cells = CellsOf(d.shape, node.X_WO);
+  if (placed == Placed::kCollides) cells = BlockedCells(d.shape, node.X_WO);
   cells_->Set(CellItemOfNode(n), std::move(cells));
+  SetWitness(CellItemOfNode(n), placed == Placed::kCollides ? last_witness_ : Box3());
   return node.state == CheckState::kFree;
 }
 
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
-    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
-    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
-    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
-  *broken = false;
-  cells->clear();
-  const RoadmapDeformation& d = deformations_.at(from_def);
-  motion_.clear();
-  // §4.3 local planner: first the rigid motion at the start deformation, ...
+void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
+                                       const std::vector<Pose>& via, const Pose& X_to) {
   Pose X0 = X_from;
   for (std::size_t leg = 0; leg <= via.size(); ++leg) {
     const Pose& X1 = leg < via.size() ? via[leg] : X_to;
@@ -211,6 +206,18 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     }
     X0 = X1;
   }
+}
+
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
+    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
+    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
+    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
+  *broken = false;
+  cells->clear();
+  const RoadmapDeformation& d = deformations_.at(from_def);
+  motion_.clear();
+  // §4.3 local planner: first the rigid motion at the start deformation, ...
+  AppendRigidMotion(d, X_from, via, X_to);
   // Coarse to fine: the midpoint of every interval not yet checked, breadth first; the rigid part
   // first, so a motion blocked there never walks its deformation path.
   motion_order_.clear();
@@ -232,7 +239,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     if (hint >= motion_.size() || *verified > 0) return false;
     const MotionConfig& c = motion_[hint];
     if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
-    *cells = CellsOf(*c.shape, c.X_WO);
+    *cells = BlockedCells(*c.shape, c.X_WO);
     return true;
   };
   // Checks the order up to its end; nullopt when all of it is free.
@@ -248,7 +255,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
       if (placed == Placed::kOutside) {
         *broken = true;  // the workspace does not change: this motion never becomes free.
       } else {
-        *cells = CellsOf(*c.shape, c.X_WO);
+        *cells = BlockedCells(*c.shape, c.X_WO);
         *hit = static_cast<std::uint32_t>(motion_order_[k]);
       }
       return Motion::kBlocked;
@@ -321,6 +328,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;
   cells_->Set(CellItemOfEdge(e), std::move(cells));
+  SetWitness(CellItemOfEdge(e), !free && !broken ? last_witness_ : Box3());
   return motion;
 }
 
@@ -513,11 +521,18 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   // §4.3 node generation: N collision-free placements of one deformation.
   const std::uint32_t d = allowed[pick(rng_)];
   const RoadmapDeformation& def = deformations_.at(d);
+  // Lazy PRM (Bohlin & Kavraki): a placement inside the workspace becomes an unchecked node, checked
+  // against the map only when a search first proposes a path through it. Each placement counts as
+  // one check of the work budget now, as when every placement was checked here, so a budget buys
+  // no larger roadmap than before (a held-rigid planner still spends it all and finds no path).
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
-    if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
-    Connect(AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X)));
+    ++total_checks_;
+    if (!InsideWorkspace(def.shape, X)) continue;
+    const std::uint32_t n = AddNode(d, X, CheckState::kUnchecked, {});
+    nodes_[n].prepaid = queries_;
+    Connect(n);
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
   std::vector<char> allowed_mask(deformations_.size(), 0);
@@ -710,38 +725,6 @@ void RoadmapPlanner::ResetAll() {
   }
 }
 
-ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
-  ChangeReport report;
-  if (region.from_version != map_version_) {
-    ResetAll();
-    report.full_reset = true;
-    report.nodes_marked = nodes_.size();
-    report.edges_marked = edges_.size();
-    map_version_ = region.to_version;
-    return report;
-  }
-  // A free item stays free where space only emptied, a blocked one stays blocked where space only
-  // filled (its recorded cells are those of the configuration that collided).
-  auto reopen = [&](const std::vector<Box3>& boxes, bool want_free) {
-    for (std::uint32_t item : cells_->ItemsTouching(boxes)) {
-      CheckState& state = item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
-      if (region.sided && (state == CheckState::kFree) != want_free) continue;
-      if (state == CheckState::kUnchecked) continue;
-      state = CheckState::kUnchecked;
-      ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
-      cells_->Clear(item);
-    }
-  };
-  if (region.sided) {
-    reopen(region.filled, true);
-    reopen(region.freed, false);
-  } else {
-    reopen(region.boxes, true);
-  }
-  map_version_ = region.to_version;
-  return report;
-}
-
 std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pose& X_WO) const {
   if (d >= placement_index_.size()) return std::nullopt;
   std::vector<std::pair<std::uint32_t, double>> found;
@@ -824,7 +807,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     ResetAll();
     map_version_ = checker.version();
   }
-  const std::size_t checks0 = total_checks_;
+  ++queries_;
+  const std::size_t checks0 = total_checks_, map_checks0 = total_map_checks_;
   query_edge_checks_ = 0;
   // Partial progress holds for one query's map only.
   for (std::uint32_t e : partly_checked_) {
@@ -850,6 +834,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     result.stats.edges = edges_.size();
     result.stats.components = NumComponents();
     result.stats.collision_checks = total_checks_ - checks0;
+    result.stats.map_checks = total_map_checks_ - map_checks0;
     result.stats.edges_checked = query_edge_checks_;
     result.stats.distinct_deformations = result.path.distinct_deformations;
     result.stats.path_length = result.path.length;
@@ -901,7 +886,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
           if (known) nodes_[*known].state = CheckState::kBlocked;
           if (known) search_.BlockNode(*known);
-          if (known) cells_->Set(CellItemOfNode(*known), CellsOf(def.shape, X));
+          if (known) cells_->Set(CellItemOfNode(*known), BlockedCells(def.shape, X));
+          if (known) SetWitness(CellItemOfNode(*known), last_witness_);
           continue;
         }
         QueryNode(e, X);

@@ -25,8 +25,17 @@ struct Shape {
   void UpdateBounds();
 };
 
+// Whether the samples are the mesh's own vertices (plates sample their surface so): then one of
+// the two point sets says all.
+bool SamplesAreVertices(const Shape& shape);
+
 // d_d of §4.3: the largest distance between corresponding surface samples of two deformations.
 // @pre a.samples.size() == b.samples.size().
 double DeformationDistance(const Shape& a, const Shape& b);
+
+// Separating-axis test (Akenine-Moeller 2001: 3 box normals, the triangle normal, 9 edge cross
+// products) of triangle (a, b, c) and the closed box [-half, half], all in the box frame.
+bool TriangleMeetsCentredBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c, const Eigen::Vector3d& half);
 
 }  // namespace deformd::planner
