@@ -202,8 +202,9 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
 
 RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
-    std::int64_t path, const CollisionChecker& checker, bool to_checked, std::size_t limit,
-    std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken) {
+    std::uint32_t to_node, std::int64_t path, const CollisionChecker& checker, bool to_checked,
+    std::size_t limit, std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells,
+    bool* broken) {
   *broken = false;
   cells->clear();
   const RoadmapDeformation& d = deformations_.at(from_def);
@@ -262,7 +263,8 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
       }
       return Motion::kBlocked;
     }
-    *verified = static_cast<std::uint32_t>(motion_order_.size());
+    // Resumed past this part (its rigid half verified by an earlier level): keep that progress.
+    *verified = std::max(*verified, static_cast<std::uint32_t>(motion_order_.size()));
     return std::nullopt;
   };
   const std::size_t rigid = motion_.size();
@@ -277,6 +279,26 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
       return Motion::kBlocked;
     }
     const DeformationPath& dp = deformations_.path(p);
+    const std::uint64_t half_key = (static_cast<std::uint64_t>(p) << 32) | to_node;
+    auto rigid_cells = [&] {
+      swept_->Discard();
+      for (std::size_t i = 0; i < rigid; ++i) {
+        AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
+      }
+      return swept_->Take();
+    };
+    if (const auto known = half_checks_.find(half_key); known != half_checks_.end()) {
+      const HalfCheck& half = known->second;
+      if (!half.free) {
+        *broken = half.broken;
+        if (!half.broken) *hit = static_cast<std::uint32_t>(rigid) + half.hit;
+        *cells = half.cells;
+        return Motion::kBlocked;
+      }
+      *cells = rigid_cells();
+      cells->insert(cells->end(), half.cells.begin(), half.cells.end());
+      return Motion::kFree;
+    }
     const bool forward = dp.a == from_def;
     const std::size_t n = dp.shapes.size();
     for (std::size_t k = 1; k < n; ++k) {
@@ -285,7 +307,25 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
     }
     if (hint >= rigid && check_hint()) return Motion::kBlocked;
     order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
-    if (const std::optional<Motion> m = check()) return *m;
+    if (const std::optional<Motion> m = check()) {
+      if (*m == Motion::kBlocked) {
+        HalfCheck& half = half_checks_[half_key];
+        half.broken = *broken;
+        half.hit = *broken ? 0 : *hit - static_cast<std::uint32_t>(rigid);
+        half.cells = *cells;
+      }
+      return *m;
+    }
+    swept_->Discard();
+    for (std::size_t i = rigid; i < motion_.size(); ++i) {
+      AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
+    }
+    HalfCheck& half = half_checks_[half_key];
+    half.free = true;
+    half.cells = swept_->Take();
+    *cells = rigid_cells();
+    cells->insert(cells->end(), half.cells.begin(), half.cells.end());
+    return Motion::kFree;
   }
   swept_->Discard();
   for (const MotionConfig& c : motion_) AppendCells(*c.shape, c.X_WO, swept_.get());
@@ -317,7 +357,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   const std::uint32_t verified_before = edge.verified;
   const Motion motion =
       CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                  edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
+                  edge.b, edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
                   &edge.verified, &edge.hit, &cells, &broken);
   if (motion == Motion::kPending) {
     if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
@@ -715,6 +755,7 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 // Queries and map changes.
 
 void RoadmapPlanner::ResetAll() {
+  half_checks_.clear();
   for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
     nodes_[n].state = CheckState::kUnchecked;
     cells_->Clear(CellItemOfNode(n));
@@ -728,6 +769,7 @@ void RoadmapPlanner::ResetAll() {
 
 ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
   ChangeReport report;
+  half_checks_.clear();  // checks of shared deformation halves hold for one map version.
   if (region.from_version != map_version_) {
     ResetAll();
     report.full_reset = true;

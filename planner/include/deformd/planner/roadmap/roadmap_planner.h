@@ -12,6 +12,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "deformd/planner/geometry.h"
@@ -211,10 +212,13 @@ class RoadmapPlanner {
   // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
   // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
   // *hit: the configuration that collided last time (in, checked first), or that collides now.
+  // `to_node`: the node at X_to, whose deformation-path half (path, to_node) is checked once per
+  // map version and reused by every edge that ends in it.
   Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
-                     const Pose& X_to, std::int64_t path, const CollisionChecker& checker,
-                     bool to_checked, std::size_t limit, std::uint32_t* verified,
-                     std::uint32_t* hit, std::vector<CellKey>* cells, bool* broken);
+                     const Pose& X_to, std::uint32_t to_node, std::int64_t path,
+                     const CollisionChecker& checker, bool to_checked, std::size_t limit,
+                     std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells,
+                     bool* broken);
   // The node of deformation d placed exactly at X_WO, if the roadmap has one.
   std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
   // The edge joining nodes a and b (either way), if any.
@@ -261,6 +265,16 @@ class RoadmapPlanner {
     Pose X_WO = Pose::Identity();
   };
   std::vector<MotionConfig> motion_;       // scratch of CheckMotion.
+  // The deformation half of a local motion (§4.3: the library's path at the goal node's
+  // placement) is the same for every edge that ends in that node through that path: its check,
+  // by (path << 32 | node), for the current map version only (dropped by any change).
+  struct HalfCheck {
+    bool free = false;
+    bool broken = false;     // it leaves the workspace.
+    std::uint32_t hit = 0;   // the colliding configuration, counted from the half's start.
+    std::vector<CellKey> cells;  // swept (free) or the colliding configuration's (blocked).
+  };
+  std::unordered_map<std::uint64_t, HalfCheck> half_checks_;
   std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
   std::vector<Node> nodes_;
   std::vector<Edge> edges_;
