@@ -159,6 +159,7 @@ bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled)
 
 ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
   ChangeReport report;
+  half_checks_.clear();  // checks of shared deformation halves hold for one map version.
   if (region.from_version != map_version_) {
     ResetAll();
     report.full_reset = true;
@@ -210,10 +211,11 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
 
 RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint32_t i,
                                                             const CollisionChecker& checker) {
-  const std::size_t checks = total_checks_;
+  const std::size_t checks = total_checks_, map_checks = total_map_checks_;
   const Box3 witness = last_witness_;
   auto blocked_if = [&](bool b) {
     total_checks_ = checks;
+    total_map_checks_ = map_checks;
     last_witness_ = witness;
     return b ? CheckState::kBlocked : CheckState::kFree;
   };
