@@ -7,9 +7,35 @@
 #include <sstream>
 
 #include "deformd/planner/library/checksum.h"
+#include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/mechanics/object_spec.h"
 
 namespace deformd::service {
+namespace {
+
+// What this build's solver answers for the object at three constraints (30, 50 and 70 % of every
+// range): the bits of each cold equilibrium. A cached library is reused only by a build whose
+// solver gives the same equilibria (a file's checksum says it is whole, not that this code made
+// it); a few cold solves cost milliseconds, a library built by other code costs wrong edge checks.
+std::uint64_t SolverFingerprint(const planner::ElasticModel& model) {
+  planner::EquilibriumSolver solver(model);
+  const auto& parameters = model.constraint_parameters();
+  std::string bits;
+  for (const double f : {0.3, 0.5, 0.7}) {
+    Eigen::VectorXd m(static_cast<Eigen::Index>(parameters.size()));
+    for (std::size_t i = 0; i < parameters.size(); ++i) {
+      m[static_cast<Eigen::Index>(i)] =
+          parameters[i].min + f * (parameters[i].max - parameters[i].min);
+    }
+    const planner::EquilibriumResult r = solver.SolveCold(m);
+    bits.append(reinterpret_cast<const char*>(r.x.data()),
+                static_cast<std::size_t>(r.x.size()) * sizeof(double));
+    bits.append(r.converged() ? "c" : "n");
+  }
+  return planner::HashBytes(bits);
+}
+
+}  // namespace
 
 std::string LibraryCacheFolder() {
   if (const char* dir = std::getenv("DEFORMD_CACHE_DIR"); dir && *dir) return dir;
@@ -38,11 +64,13 @@ ScenarioLibrary ObtainLibrary(const Scenario& scenario,
     out.seconds = seconds();
     return out;
   }
-  // The cache key covers the object's parameters and every build option that changes the result.
+  // The cache key covers the object's parameters, every build option that changes the result, and
+  // what this build's solver answers (a library cached by an older deformd is not reused).
   const planner::LibraryBuildOptions& o = scenario.library;
   std::ostringstream key;
   key << out.model->ParameterText() << "|samples=" << o.samples << "|neighbors=" << o.neighbors
-      << "|seed=" << o.seed << "|step=" << std::setprecision(17) << o.max_step_displacement;
+      << "|seed=" << o.seed << "|step=" << std::setprecision(17) << o.max_step_displacement
+      << "|solver=" << SolverFingerprint(*out.model);
   std::ostringstream name;
   name << out.model->type() << "-" << std::hex << std::setw(16) << std::setfill('0')
        << planner::HashBytes(key.str()) << ".dlib";
@@ -62,7 +90,8 @@ ScenarioLibrary ObtainLibrary(const Scenario& scenario,
   }
   planner::LibraryBuildOptions build = o;
   build.jobs = 2;
-  out.library = std::make_unique<planner::DeformationLibrary>(planner::BuildLibrary(out.model, build));
+  out.library =
+      std::make_unique<planner::DeformationLibrary>(planner::BuildLibrary(out.model, build));
   out.source = "built";
   out.seconds = seconds();
   std::filesystem::create_directories(file.parent_path(), ec);
