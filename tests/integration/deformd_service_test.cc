@@ -204,6 +204,14 @@ TEST_F(DeformdService, MapUpdatesWhilePlansRunCrashNothingAndEachReplyNamesItsMa
   box.X_WB.translation() = Eigen::Vector3d(0.3, 0.32, 0.17);
   corner.boxes.push_back(box);
   ASSERT_TRUE(client.PublishMap(ScenarioMap(corner), 1, kSafety));
+  // Maps are "latest wins" (depth 1, as octomap_server publishes them, and deformd's intake keeps
+  // only the newest while its map thread waits for a running plan), so a map sent before the one
+  // before it was taken would replace it unseen and never get a version of its own. Version 3 is
+  // therefore sent once version 2 is in force (which may be only after a plan ends).
+  const auto second =
+      WaitForStatusWhere(client, [](const auto& s) { return s.map_version() >= 2; });
+  ASSERT_TRUE(second.has_value());
+  ASSERT_EQ(second->map_version(), 2u);
   ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
   for (int i = 0; i < 2; ++i) {
     ASSERT_TRUE(plans[i]->Wait(kSafety).has_value());
