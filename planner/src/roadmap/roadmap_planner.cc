@@ -18,6 +18,7 @@
 #pragma GCC diagnostic pop
 
 #include "deformd/planner/roadmap/placement.h"
+#include "grown_boxes.h"
 
 namespace deformd::planner {
 const char* ToString(PlanStatus status) {
@@ -132,7 +133,7 @@ RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, con
   if (!InsideWorkspace(shape, X_WO)) return Placed::kOutside;
   ++total_map_checks_;
   return checker.FindCollision(key, shape, X_WO, &last_witness_) ? Placed::kCollides
-                                                                  : Placed::kFree;
+                                                                 : Placed::kFree;
 }
 
 bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const {
@@ -150,24 +151,10 @@ bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const
 // The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
 // check step so that the cells also cover the motion between two checks.
 void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const {
-  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
-  thread_local std::vector<Eigen::Vector3d> p;
-  if (!shape.triangles.empty()) {
-    p.resize(shape.vertices.size());
-    for (std::size_t i = 0; i < p.size(); ++i) p[i] = X_WO * shape.vertices[i];
-    for (const auto& t : shape.triangles) {
-      Box3 box(p[t[0]]);
-      box.extend(p[t[1]]);
-      box.extend(p[t[2]]);
-      cells->Add(Box3(box.min() - margin, box.max() + margin));
-    }
-  }
-  // Samples that are the mesh's vertices (plates) lie in the triangles' boxes already.
-  if (!shape.triangles.empty() && SamplesAreVertices(shape)) return;
-  for (const auto& s : shape.samples) {
-    const Eigen::Vector3d w = X_WO * s;
-    cells->Add(Box3(w - margin, w + margin));
-  }
+  internal::VisitGrownBoxes(shape, X_WO, check_step_, [cells](const Box3& box) {
+    cells->Add(box);
+    return false;
+  });
 }
 
 std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_WO) {
@@ -208,11 +195,23 @@ void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& 
   }
 }
 
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
-    std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via, const Pose& X_to,
-    std::uint32_t to_node, std::int64_t path, const CollisionChecker& checker, bool to_checked,
-    std::size_t limit, std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells,
-    bool* broken) {
+void RoadmapPlanner::AppendDeformationMotion(const DeformationPath& path,
+                                             std::uint32_t from_deformation, const Pose& X_to) {
+  const bool forward = path.a == from_deformation;
+  const std::size_t n = path.shapes.size();
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::size_t i = forward ? k : n - 1 - k;
+    motion_.push_back({path.keys[i], &path.shapes[i], X_to});
+  }
+}
+
+RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
+                                                   const std::vector<Pose>& via, const Pose& X_to,
+                                                   std::uint32_t to_node, std::int64_t path,
+                                                   const CollisionChecker& checker, bool to_checked,
+                                                   std::size_t limit, std::uint32_t* verified,
+                                                   std::uint32_t* hit, std::vector<CellKey>* cells,
+                                                   bool* broken) {
   *broken = false;
   cells->clear();
   const RoadmapDeformation& d = deformations_.at(from_def);
@@ -298,12 +297,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(
       cells->insert(cells->end(), half.cells.begin(), half.cells.end());
       return Motion::kFree;
     }
-    const bool forward = dp.a == from_def;
-    const std::size_t n = dp.shapes.size();
-    for (std::size_t k = 1; k < n; ++k) {
-      const std::size_t i = forward ? k : n - 1 - k;
-      motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
-    }
+    AppendDeformationMotion(dp, from_def, X_to);
     if (hint >= rigid && check_hint()) return Motion::kBlocked;
     order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
     if (const std::optional<Motion> m = check()) {
@@ -563,10 +557,11 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   // §4.3 node generation: N collision-free placements of one deformation.
   const std::uint32_t d = allowed[pick(rng_)];
   const RoadmapDeformation& def = deformations_.at(d);
-  // Lazy PRM (Bohlin & Kavraki): a placement inside the workspace becomes an unchecked node, checked
-  // against the map only when a search first proposes a path through it. Each placement counts as
-  // one check of the work budget now, as when every placement was checked here, so a budget buys
-  // no larger roadmap than before (a held-rigid planner still spends it all and finds no path).
+  // Lazy PRM (Bohlin & Kavraki): a placement inside the workspace becomes an unchecked node,
+  // checked against the map only when a search first proposes a path through it. Each placement
+  // counts as one check of the work budget now, as when every placement was checked here, so a
+  // budget buys no larger roadmap than before (a held-rigid planner still spends it all and finds
+  // no path).
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();

@@ -9,6 +9,7 @@
 
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "grown_boxes.h"
 
 namespace deformd::planner {
 
@@ -112,23 +113,8 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
     const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + margin;
     if (!Box3(centre - half, centre + half).intersects(filled.bounds())) return false;
   }
-  thread_local std::vector<Eigen::Vector3d> p;
-  if (!shape.triangles.empty()) {
-    p.resize(shape.vertices.size());
-    for (std::size_t i = 0; i < p.size(); ++i) p[i] = X_WO * shape.vertices[i];
-    for (const auto& t : shape.triangles) {
-      Box3 box(p[t[0]]);
-      box.extend(p[t[1]]);
-      box.extend(p[t[2]]);
-      if (filled.Meets(Box3(box.min() - margin, box.max() + margin), true)) return true;
-    }
-  }
-  if (!shape.triangles.empty() && SamplesAreVertices(shape)) return false;
-  for (const auto& s : shape.samples) {
-    const Eigen::Vector3d w = X_WO * s;
-    if (filled.Meets(Box3(w - margin, w + margin), true)) return true;
-  }
-  return false;
+  return internal::VisitGrownBoxes(shape, X_WO, check_step_,
+                                   [&filled](const Box3& box) { return filled.Meets(box, true); });
 }
 
 bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled) {
@@ -144,12 +130,7 @@ bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled)
   if (edge.path >= 0) {
     const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
     if (!dp.prepared || !dp.valid) return true;  // its shapes are not at hand: re-open.
-    const bool forward = dp.a == from_def;
-    const std::size_t n = dp.shapes.size();
-    for (std::size_t k = 1; k < n; ++k) {
-      const std::size_t i = forward ? k : n - 1 - k;
-      motion_.push_back({dp.keys[i], &dp.shapes[i], X_to});
-    }
+    AppendDeformationMotion(dp, from_def, X_to);
   }
   for (const MotionConfig& c : motion_) {
     if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
@@ -233,13 +214,7 @@ RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint
   if (e.path >= 0) {
     const auto p = static_cast<std::uint32_t>(e.path);
     if (!deformations_.Prepare(p, solver_)) return blocked_if(true);
-    const DeformationPath& dp = deformations_.path(p);
-    const bool forward = dp.a == from_def;
-    const std::size_t n = dp.shapes.size();
-    for (std::size_t k = 1; k < n; ++k) {
-      const std::size_t j = forward ? k : n - 1 - k;
-      motion_.push_back({dp.keys[j], &dp.shapes[j], X_to});
-    }
+    AppendDeformationMotion(deformations_.path(p), from_def, X_to);
   }
   for (const MotionConfig& c : motion_) {
     if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kFree) {

@@ -225,6 +225,10 @@ class RoadmapPlanner {
   // placements, X_from excluded, that bound the surface move between two checks by check_step_.
   void AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
                          const std::vector<Pose>& via, const Pose& X_to);
+  // The deformation part at the goal placement X_to: the path's shapes after the one at
+  // `from_deformation` (whichever end of `path` that is), in the order the motion meets them.
+  void AppendDeformationMotion(const DeformationPath& path, std::uint32_t from_deformation,
+                               const Pose& X_to);
   void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
   std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
@@ -291,14 +295,14 @@ class RoadmapPlanner {
     const Shape* shape = nullptr;
     Pose X_WO = Pose::Identity();
   };
-  std::vector<MotionConfig> motion_;       // scratch of CheckMotion.
+  std::vector<MotionConfig> motion_;  // scratch of CheckMotion.
   // The deformation half of a local motion (§4.3: the library's path at the goal node's
   // placement) is the same for every edge that ends in that node through that path: its check,
   // by (path << 32 | node), for the current map version only (dropped by any change).
   struct HalfCheck {
     bool free = false;
-    bool broken = false;     // it leaves the workspace.
-    std::uint32_t hit = 0;   // the colliding configuration, counted from the half's start.
+    bool broken = false;         // it leaves the workspace.
+    std::uint32_t hit = 0;       // the colliding configuration, counted from the half's start.
     std::vector<CellKey> cells;  // swept (free) or the colliding configuration's (blocked).
     Box3 witness;                // of the collision (blocked), as last_witness_ held it.
   };
@@ -325,8 +329,8 @@ class RoadmapPlanner {
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
   // Per cell item: the witness box of the collision that blocked it (empty when none is known).
   std::vector<Box3> witness_;
-  Box3 last_witness_;  // of the last check that collided.
-  std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
+  Box3 last_witness_;                    // of the last check that collided.
+  std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };
 
