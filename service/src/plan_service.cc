@@ -162,7 +162,7 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
                         const Plan_Response& reply, Clock::time_point received) {
   const auto& participant = identity.writer_guid().guidPrefix;
   if (reply_writer_.WaitForReaderOf(participant, std::chrono::milliseconds(0))) {
-    Send(identity, reply, received, true);
+    Send(identity, reply, received, SendCause::kReaderMatched);
     return;
   }
   {
@@ -175,7 +175,7 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
       std::lock_guard<std::mutex> lock(figures_mutex_);
       --replies_waiting_;
     }
-    Send(identity, reply, received, false);
+    Send(identity, reply, received, SendCause::kQueueFull);
   }
 }
 
@@ -201,7 +201,9 @@ void PlanService::WriteLateReplies() {
         std::lock_guard<std::mutex> lock(figures_mutex_);
         --replies_waiting_;
       }
-      Send(it->identity, it->reply, it->received, matched);
+      Send(it->identity, it->reply, it->received,
+           matched ? SendCause::kReaderMatched
+                   : (open ? SendCause::kWaitRanOut : SendCause::kClosing));
       it = waiting.erase(it);
     }
   }
@@ -209,11 +211,24 @@ void PlanService::WriteLateReplies() {
 
 void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
                        const Plan_Response& reply, Clock::time_point received,
-                       bool reader_matched) {
-  if (!reader_matched) {
+                       SendCause cause) {
+  if (cause != SendCause::kReaderMatched) {
     std::cerr << "deformd: warning: the client " << identity.writer_guid()
-              << " has no reply reader on " << kPlanReplyTopic << " after "
-              << reply_reader_wait_.count() << " ms; its reply goes to whoever listens\n";
+              << " has no reply reader on " << kPlanReplyTopic;
+    switch (cause) {
+      case SendCause::kWaitRanOut:
+        std::cerr << " after " << reply_reader_wait_.count() << " ms";
+        break;
+      case SendCause::kClosing:
+        std::cerr << " and the service is closing";
+        break;
+      case SendCause::kQueueFull:
+        std::cerr << " and " << kLateReplyCapacity << " other replies are already waiting";
+        break;
+      case SendCause::kReaderMatched:
+        break;
+    }
+    std::cerr << "; its reply goes to whoever listens\n";
   }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);

@@ -125,6 +125,22 @@ TEST_F(PlanServiceTest, ReplyWaitsUntilTheRequestersReplyReaderIsDiscovered) {
   EXPECT_EQ(reply->data.invalid_field(), "goal_constraint[0]");
 }
 
+// Sends one request from a participant that has no reply reader and waits until its reply is
+// held for that reader.
+void SendFromAMuteClient(const PlanService& service, std::uint32_t domain, Participant& mute) {
+  Topic<deformd::srv::Plan_RequestPubSubType> request_topic(mute, kPlanRequestTopic);
+  Writer<deformd::srv::Plan_RequestPubSubType> writer(request_topic, kServiceQos);
+  ASSERT_TRUE(writer.WaitForReaders(1, kSafety));
+  eprosima::fastrtps::rtps::WriteParams params;
+  ASSERT_TRUE(writer.Write(Request(0.9), params));  // refused at once: goal out of range
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (service.figures().replies_waiting_for_reader < 1 &&
+         std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  ASSERT_EQ(service.figures().replies_waiting_for_reader, 1u) << "domain " << domain;
+}
+
 TEST_F(PlanServiceTest, ARequesterWithoutAReplyReaderHoldsUpNobodyElse) {
   // A client that only writes requests (no reply reader, e.g. a misconfigured node) must not stall
   // the dispatcher: its reply waits on the late-reply thread while other clients get theirs. The
@@ -133,17 +149,7 @@ TEST_F(PlanServiceTest, ARequesterWithoutAReplyReaderHoldsUpNobodyElse) {
   Participant server(domain(), "plan service");
   PlanService service(server, config, PlanFunction{}, std::chrono::minutes(5));
   Participant mute(domain(), "client without a reply reader");
-  Topic<deformd::srv::Plan_RequestPubSubType> request_topic(mute, kPlanRequestTopic);
-  Writer<deformd::srv::Plan_RequestPubSubType> writer(request_topic, kServiceQos);
-  ASSERT_TRUE(writer.WaitForReaders(1, kSafety));
-  eprosima::fastrtps::rtps::WriteParams params;
-  ASSERT_TRUE(writer.Write(Request(0.9), params));  // refused at once: goal out of range
-  auto until = std::chrono::steady_clock::now() + kSafety;
-  while (service.figures().replies_waiting_for_reader < 1 &&
-         std::chrono::steady_clock::now() < until) {
-    std::this_thread::sleep_for(milliseconds(2));
-  }
-  ASSERT_EQ(service.figures().replies_waiting_for_reader, 1u);
+  SendFromAMuteClient(service, domain(), mute);
 
   Client client("", domain());
   ASSERT_TRUE(client.WaitForService(kSafety));
@@ -155,6 +161,43 @@ TEST_F(PlanServiceTest, ARequesterWithoutAReplyReaderHoldsUpNobodyElse) {
   EXPECT_EQ(figures.requests_received, 2u);
   EXPECT_EQ(figures.replies_waiting_for_reader, 1u) << "the mute client's reply went out already";
   // Closing the service writes the waiting reply at once instead of waiting out the 5 minutes.
+}
+
+TEST_F(PlanServiceTest, AReplyWrittenAtCloseSaysTheServiceWasClosingNotThatTheWaitRanOut) {
+  const ServiceConfig config = Config(1, 4);
+  Participant server(domain(), "plan service");
+  std::optional<PlanService> service;
+  service.emplace(server, config, PlanFunction{}, std::chrono::minutes(5));
+  Participant mute(domain(), "client without a reply reader");
+  SendFromAMuteClient(*service, domain(), mute);
+  ::testing::internal::CaptureStderr();
+  service.reset();  // writes the waiting reply at once
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(log.find("has no reply reader on " + std::string(kPlanReplyTopic) +
+                     " and the service is closing; its reply goes to whoever listens"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(log.find("after 300000 ms"), std::string::npos) << log;
+}
+
+TEST_F(PlanServiceTest, AReplyWhoseWaitRanOutSaysHowLongItWaited) {
+  const ServiceConfig config = Config(1, 4);
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, PlanFunction{}, milliseconds(50));
+  Participant mute(domain(), "client without a reply reader");
+  ::testing::internal::CaptureStderr();
+  SendFromAMuteClient(service, domain(), mute);
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (service.figures().replies_sent < 1 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(milliseconds(2));
+  }
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(service.figures().replies_sent, 1u);
+  EXPECT_EQ(service.figures().replies_waiting_for_reader, 0u);
+  EXPECT_NE(log.find("has no reply reader on " + std::string(kPlanReplyTopic) +
+                     " after 50 ms; its reply goes to whoever listens"),
+            std::string::npos)
+      << log;
 }
 
 TEST(PlanServiceConstruction, RefusesANegativeReplyReaderWait) {

@@ -115,9 +115,12 @@ class PlanService {
   void Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
              const deformd::srv::Plan_Response& reply,
              std::chrono::steady_clock::time_point received);
+  /// Why a reply is written: its requester's reply reader is matched, or it is written without
+  /// one (the wait ran out, the service is closing, or the late-reply queue is full).
+  enum class SendCause { kReaderMatched, kWaitRanOut, kClosing, kQueueFull };
   void Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
             const deformd::srv::Plan_Response& reply,
-            std::chrono::steady_clock::time_point received, bool reader_matched);
+            std::chrono::steady_clock::time_point received, SendCause cause);
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
