@@ -210,8 +210,7 @@ void PlanService::WriteLateReplies() {
 }
 
 void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
-                       const Plan_Response& reply, Clock::time_point received,
-                       SendCause cause) {
+                       const Plan_Response& reply, Clock::time_point received, SendCause cause) {
   if (cause != SendCause::kReaderMatched) {
     std::cerr << "deformd: warning: the client " << identity.writer_guid()
               << " has no reply reader on " << kPlanReplyTopic;
