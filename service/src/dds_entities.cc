@@ -1,6 +1,7 @@
 #include "deformd/service/dds_entities.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -56,6 +57,15 @@ void PublisherDeleter::operator()(dds::Publisher* publisher) const {
   CheckDeleted(participant->delete_publisher(publisher), "publisher");
 }
 void DataWriterDeleter::operator()(dds::DataWriter* writer) const {
+  // Fast DDS 2.9 deletes a writer by releasing its samples in RTPSWriter::deinit without the
+  // writer's lock, while the periodic heartbeat (armed as long as one reader has not acknowledged
+  // everything: a stopped controller) walks the same history for holes to send as GAPs; a released
+  // sample's sequence number reads 0 and the walk counts up to it forever, holding the lock
+  // (eProsima/Fast-DDS#4076, fixed in late 2023 for 2.6.x and 2.10.x on, not in 2.9). Emptying the
+  // history first, under that lock, leaves deinit nothing to release and the heartbeat nothing to
+  // walk. (An empty history "fails" to clear: nothing to do.)
+  std::size_t removed = 0;
+  writer->clear_history(&removed);
   CheckDeleted(publisher->delete_datawriter(writer), "data writer");
 }
 void SubscriberDeleter::operator()(dds::Subscriber* subscriber) const {

@@ -3,9 +3,15 @@
 // it after --replace-after-ms with a short one (id 2), streams "cell-2" a trajectory of its own
 // (id 3), and exits 0 once every stream ended and was acknowledged. With --samples N, it waits for
 // --controllers controllers (default 1) and streams "cell-1" one trajectory of N samples (id 1)
-// instead. It prints the samples sent and the writes Fast DDS refused.
+// instead. With --linger-ms MS it then keeps the streamer (and so the writer's history) until
+// SIGUSR1 or MS pass, so that a stopped controller, resumed, can catch up. It prints the samples
+// sent and the writes Fast DDS refused.
 //   stream_driver DOMAIN [--rate HZ] [--replace-after-ms MS] [--samples N] [--controllers K]
+//                 [--linger-ms MS]
+#include <signal.h>
+
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -18,6 +24,9 @@
 namespace {
 
 using deformd::service::StreamRequest;
+
+volatile std::sig_atomic_t linger_ended = 0;
+extern "C" void EndLinger(int /*signal*/) { linger_ended = 1; }
 
 StreamRequest Stream(const std::string& client, std::uint64_t id, int n, double rate_hz,
                      double x0) {
@@ -35,7 +44,7 @@ StreamRequest Stream(const std::string& client, std::uint64_t id, int n, double 
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::cerr << "usage: stream_driver DOMAIN [--rate HZ] [--replace-after-ms MS] [--samples N] "
-                 "[--controllers K]\n";
+                 "[--controllers K] [--linger-ms MS]\n";
     return 2;
   }
   const auto domain = static_cast<std::uint32_t>(std::stoul(argv[1]));
@@ -43,13 +52,16 @@ int main(int argc, char** argv) {
   int replace_after_ms = 300;
   int samples = 0;  // 0: the replace scenario.
   int controllers = 1;
+  int linger_ms = 0;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--rate") rate = std::stod(argv[i + 1]);
     if (flag == "--replace-after-ms") replace_after_ms = std::stoi(argv[i + 1]);
     if (flag == "--samples") samples = std::stoi(argv[i + 1]);
     if (flag == "--controllers") controllers = std::stoi(argv[i + 1]);
+    if (flag == "--linger-ms") linger_ms = std::stoi(argv[i + 1]);
   }
+  std::signal(SIGUSR1, EndLinger);  // Before any controller can see us: the test may send it early.
   try {
     deformd::service::LoadProfiles("");
     deformd::service::Participant participant(domain, "stream driver");
@@ -87,7 +99,13 @@ int main(int argc, char** argv) {
     }
     const deformd::service::StreamerFigures figures = streamer.figures();
     std::cout << "replaced " << figures.streams_replaced << "\nsamples sent "
-              << figures.samples_sent << "\nwrite failures " << figures.write_failures << "\n";
+              << figures.samples_sent << "\nwrite failures " << figures.write_failures << "\n"
+              << std::flush;
+    const auto linger_until =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(linger_ms);
+    while (!linger_ended && std::chrono::steady_clock::now() < linger_until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
   } catch (const std::exception& e) {  // The streamer's destructor waited for acknowledgments.
     std::cerr << "stream_driver: " << e.what() << "\n";
     return 1;

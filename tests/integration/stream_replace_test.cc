@@ -7,10 +7,13 @@
 #include <signal.h>
 
 #include <chrono>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "child_process.h"
 #include "deformd/client.h"
@@ -77,53 +80,64 @@ TEST(StreamReplace, TheControllerSeesOneConsistentStreamPerClient) {
   EXPECT_EQ(controller.trajectory_chunks_refused(), 0u);
 }
 
-// The trajectory writer keeps the last kTrajectoryQos.depth chunks (topics.h): a controller that
-// stops acknowledging falls out of that history and gets a gap, and the writes never block, so
-// another controller's stream arrives whole. The stream is longer than the history by a margin,
-// so that the stopped controller's unacknowledged chunks must be dropped while it is stopped.
+// The trajectory writer keeps the last kTrajectoryQos.depth chunks (topics.h). Two controllers stop
+// (SIGSTOP) at the first chunk of a stream longer than that history and longer than Fast DDS's
+// default writer max_samples (so a KEEP_ALL writer, which would keep every chunk they have not
+// acknowledged, would block and fail this test). The writes never wait for them, and a third
+// controller's stream arrives whole. One stopped controller is resumed while the streamer lives:
+// it gets what its transport still buffered (the SHM port queue, the UDP socket buffer) and the
+// chunks the writer still keeps, the final marker last, and gaps in the sequence numbers for every
+// other chunk. The other is still stopped when the streamer exits: the exit does not wait on it
+// (Fast DDS 2.9 could hang deleting a writer that a reader had not acknowledged).
 TEST(StreamReplace, AStoppedControllerLeavesAnotherControllersStreamCompleteAndGapless) {
   service::LoadProfiles("");
   const std::uint32_t domain = Domain(kStalledControllerUdp, kStalledControllerShm);
-  constexpr double kFastRate = 1000.0;  // The highest rate of the wire contract: 5 s of stream.
-  constexpr int kSamples = 5000;
-  static_assert(kSamples > service::kTrajectoryQos.depth + 500,
-                "the stream must outlast the writer's history while the controller is stopped");
+  constexpr double kFastRate = 1000.0;  // The highest rate of the wire contract: 7 s of stream.
+  constexpr int kSamples = 7000;
+  static_assert(kSamples >= service::kTrajectoryQos.depth + 3000,
+                "the stream must outlast the writer's history while the controllers are stopped");
+  const int keep_all_limit = eprosima::fastdds::dds::DataWriterQos().resource_limits().max_samples;
+  ASSERT_GE(kSamples, keep_all_limit + 1000)
+      << "the stream must outlast what a KEEP_ALL writer holds by default";
   const std::string dir = ::testing::TempDir();
   const std::string name = dir + "stalled_controller_" + std::to_string(domain);
 
   service::Client controller("", domain);
   controller.SubscribeTrajectory();
-  // The controller that stops: deformctl watch in its own process, waiting for one trajectory.
-  ChildProcess stalled({DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain), "--count", "1",
-                        "--timeout", "60"},
-                       name + "_watch.out", name + "_watch.err");
-  // The driver streams once both controllers are matched.
-  ChildProcess driver({DEFORMD_STREAM_DRIVER, std::to_string(domain), "--controllers", "2",
-                       "--rate", std::to_string(kFastRate), "--samples", std::to_string(kSamples)},
-                      name + "_driver.out", name + "_driver.err");
+  // The controllers that stop: deformctl watch in their own processes, waiting for one trajectory.
+  auto watch = [&](const std::string& which) {
+    return std::make_unique<ChildProcess>(
+        std::vector<std::string>{DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain),
+                                 "--count", "1", "--json", "--timeout", "60"},
+        name + "_" + which + ".out", name + "_" + which + ".err");
+  };
+  auto resumed = watch("resumed");
+  auto stalled = watch("stalled");
+  // The driver streams once the three controllers are matched, then keeps its writer until
+  // SIGUSR1 (or 60 s).
+  ChildProcess driver(
+      {DEFORMD_STREAM_DRIVER, std::to_string(domain), "--controllers", "3", "--rate",
+       std::to_string(kFastRate), "--samples", std::to_string(kSamples), "--linger-ms", "60000"},
+      name + "_driver.out", name + "_driver.err");
 
   service::TrajectoryCapture capture;
   bool stopped = false;
   const auto until = std::chrono::steady_clock::now() + kSafety;
   while (capture.finished() < 1 && std::chrono::steady_clock::now() < until) {
     if (auto r = controller.NextTrajectoryChunk(milliseconds(200))) {
-      if (!stopped) {  // The first chunk: the stream runs, both controllers matched. Stop one.
-        ASSERT_FALSE(stalled.Wait(milliseconds(0)).has_value()) << ReadFile(name + "_watch.err");
-        stalled.Signal(SIGSTOP);
+      if (!stopped) {  // The first chunk: the stream runs, all controllers matched. Stop two.
+        ASSERT_FALSE(resumed->Wait(milliseconds(0)).has_value()) << ReadFile(name + "_resumed.err");
+        ASSERT_FALSE(stalled->Wait(milliseconds(0)).has_value()) << ReadFile(name + "_stalled.err");
+        resumed->Signal(SIGSTOP);
+        stalled->Signal(SIGSTOP);
         stopped = true;
       }
       capture.Add(*r);
     }
   }
   ASSERT_TRUE(stopped) << ReadFile(name + "_driver.err");
-  ASSERT_EQ(driver.Wait(kSafety), 0) << ReadFile(name + "_driver.err");
-  // The stopped controller was still there, stopped, for the whole stream.
-  EXPECT_FALSE(stalled.Wait(milliseconds(0)).has_value());
 
-  // Every write went out, and this controller got every chunk in order, on the stream's clock.
-  const std::string figures = ReadFile(name + "_driver.out");
-  EXPECT_NE(figures.find("samples sent " + std::to_string(kSamples)), std::string::npos) << figures;
-  EXPECT_NE(figures.find("write failures 0\n"), std::string::npos) << figures;
+  // This controller got every chunk in order, on the stream's clock, while two were stopped.
   ASSERT_EQ(capture.trajectories().size(), 1u);
   const service::CapturedTrajectory& t = capture.trajectories().front();
   EXPECT_EQ(t.trajectory_id, 1u);
@@ -139,14 +153,42 @@ TEST(StreamReplace, AStoppedControllerLeavesAnotherControllersStreamCompleteAndG
   }
   EXPECT_EQ(controller.trajectory_chunks_refused(), 0u);
   // How the arrivals kept time, for the log (a figure of this machine's load, not asserted).
-  std::cout << "stream beside a stopped controller: " << t.measured_rate_hz()
+  std::cout << "stream beside two stopped controllers: " << t.measured_rate_hz()
             << " Hz as received, lateness p99 " << 1e3 * service::Percentile(t.lateness_s, 0.99)
             << " ms\n";
 
+  // The first stopped controller goes on while the writer lives: it ends with the final marker,
+  // having got at least the chunks the writer kept, and its gaps account for every other chunk
+  // (on UDP its socket buffer may have held all that the writer dropped; SHM's port queue cannot).
+  resumed->Signal(SIGCONT);
+  ASSERT_EQ(resumed->Wait(kSafety), 0) << ReadFile(name + "_resumed.err");
+  const auto doc = nlohmann::json::parse(ReadFile(name + "_resumed.out"));
+  ASSERT_EQ(doc.at("trajectories").size(), 1u) << doc.dump();
+  const auto& seen = doc.at("trajectories").front();
+  EXPECT_EQ(seen.at("trajectory_id"), 1) << seen.dump();
+  EXPECT_TRUE(seen.at("final_received").get<bool>()) << seen.dump();
+  EXPECT_EQ(seen.at("out_of_order"), 0) << seen.dump();
+  std::size_t missed = 0;
+  for (const auto& gap : seen.at("gaps")) {
+    missed += gap.at(1).get<std::size_t>() - gap.at(0).get<std::size_t>() + 1;
+  }
+  const auto got = seen.at("samples").get<std::size_t>();
+  EXPECT_GE(got, static_cast<std::size_t>(service::kTrajectoryQos.depth)) << seen.dump();
+  EXPECT_EQ(got + missed, static_cast<std::size_t>(kSamples)) << seen.dump();
+  EXPECT_EQ(doc.at("chunks_refused"), 0) << doc.dump();
+
+  // The streamer exits with the other controller still stopped, and every write went out.
+  driver.Signal(SIGUSR1);
+  ASSERT_EQ(driver.Wait(kSafety), 0) << ReadFile(name + "_driver.err");
+  const std::string figures = ReadFile(name + "_driver.out");
+  EXPECT_NE(figures.find("samples sent " + std::to_string(kSamples)), std::string::npos) << figures;
+  EXPECT_NE(figures.find("write failures 0\n"), std::string::npos) << figures;
+  EXPECT_FALSE(stalled->Wait(milliseconds(0)).has_value());  // Stopped the whole time.
+
   // The stopped controller goes on and is ended, by its pid.
-  stalled.Signal(SIGCONT);
-  stalled.Signal(SIGTERM);
-  EXPECT_TRUE(stalled.Wait(kSafety).has_value());
+  stalled->Signal(SIGCONT);
+  stalled->Signal(SIGTERM);
+  EXPECT_TRUE(stalled->Wait(kSafety).has_value());
 }
 
 TEST(StreamReplace, WatchReportsEachTrajectoryAndItsCaptureRenders) {
