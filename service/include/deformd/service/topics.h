@@ -24,10 +24,12 @@ inline constexpr const char* kStatusTopic = "rt/deformd/status";
 inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
 /// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
-/// Trajectory streams: RELIABLE, VOLATILE, the last 4000 chunks (8 s at 500 Hz). Not KEEP_ALL: with
-/// keep-all, a matched controller that stops acknowledging fills the writer's history, and every
-/// write then blocks for Fast DDS's max_blocking_time, delaying every client's stream; with keep
-/// last, such a controller sees a gap in the sequence numbers instead, and the others see nothing.
+/// Trajectory streams: RELIABLE, VOLATILE, the last 4000 chunks (8 s at 500 Hz, 4 s at 1 kHz),
+/// within the writer's default resource_limits.max_samples (5000). Not KEEP_ALL: with keep-all, a
+/// matched controller that stops acknowledging fills the writer's history (max_samples), and every
+/// write then blocks for Fast DDS's max_blocking_time and fails, starving every client's stream;
+/// with keep last, writes never wait, and such a controller, once it goes on, gets the chunks still
+/// kept (the final marker among them) and a gap in the chunks' sequence numbers for the rest.
 inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false};
 /// The whole JointTrajectory, sent once per stream: RELIABLE, VOLATILE, keep all, written
 /// asynchronously since a long trajectory is far larger than one datagram.
