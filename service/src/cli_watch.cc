@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -23,6 +24,12 @@ namespace deformd::service {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Set by SIGINT/SIGTERM: the watch ends and reports like --seconds. Ending by the default action
+// instead could leave a Fast DDS shared-memory port locked by the dead process, and every later
+// participant of that domain would block opening it.
+volatile std::sig_atomic_t interrupted = 0;
+extern "C" void Interrupt(int /*signal*/) { interrupted = 1; }
 
 struct WatchOptions {
   DdsOptions dds;
@@ -96,7 +103,10 @@ int RunWatch(const WatchOptions& o) {
                                     std::chrono::duration<double>(o.timeout_s));
   TrajectoryCapture capture;
   std::size_t reported = 0;
+  std::signal(SIGINT, Interrupt);
+  std::signal(SIGTERM, Interrupt);
   for (;;) {
+    if (interrupted) break;
     if (!o.seconds && capture.finished() >= wanted) break;
     const auto now = Clock::now();
     if (until && now >= *until) break;
@@ -144,7 +154,8 @@ void AddWatchCommand(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "watch",
       "Subscribe to deformd's trajectory stream (rt/deformd/trajectory) and report per trajectory "
-      "the samples received, their measured rate, sequence gaps and the final marker");
+      "the samples received, their measured rate, sequence gaps and the final marker; SIGINT or "
+      "SIGTERM ends the watch and reports what arrived");
   AddDdsOptions(*cmd, options->dds);
   auto* count = cmd->add_option("--count", options->count,
                                 "Stop once this many trajectories have ended with their final "

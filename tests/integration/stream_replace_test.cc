@@ -185,10 +185,11 @@ TEST(StreamReplace, AStoppedControllerLeavesAnotherControllersStreamCompleteAndG
   EXPECT_NE(figures.find("write failures 0\n"), std::string::npos) << figures;
   EXPECT_FALSE(stalled->Wait(milliseconds(0)).has_value());  // Stopped the whole time.
 
-  // The stopped controller goes on and is ended, by its pid.
+  // The stopped controller goes on and is ended, by its pid: SIGTERM ends a watch cleanly (it
+  // reports what arrived), so no Fast DDS shared-memory port is left locked by a dead process.
   stalled->Signal(SIGCONT);
   stalled->Signal(SIGTERM);
-  EXPECT_TRUE(stalled->Wait(kSafety).has_value());
+  EXPECT_EQ(stalled->Wait(kSafety), 0) << ReadFile(name + "_stalled.err");
 }
 
 TEST(StreamReplace, WatchReportsEachTrajectoryAndItsCaptureRenders) {
