@@ -65,12 +65,14 @@ ScenarioLibrary ObtainLibrary(const Scenario& scenario,
     return out;
   }
   // The cache key covers the object's parameters, every build option that changes the result, and
-  // what this build's solver answers (a library cached by an older deformd is not reused).
+  // what this build's solver answers, and the file format (a library cached by an older deformd,
+  // or one without its edges' states, is not reused).
   const planner::LibraryBuildOptions& o = scenario.library;
   std::ostringstream key;
   key << out.model->ParameterText() << "|samples=" << o.samples << "|neighbors=" << o.neighbors
       << "|seed=" << o.seed << "|step=" << std::setprecision(17) << o.max_step_displacement
-      << "|solver=" << SolverFingerprint(*out.model);
+      << "|solver=" << SolverFingerprint(*out.model)
+      << "|format=" << planner::DeformationLibrary::kFormatVersion;
   std::ostringstream name;
   name << out.model->type() << "-" << std::hex << std::setw(16) << std::setfill('0')
        << planner::HashBytes(key.str()) << ".dlib";

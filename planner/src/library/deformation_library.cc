@@ -25,14 +25,16 @@ using library_detail::ByteWriter;
 using library_detail::OutOfBytes;
 using library_detail::ParallelFor;
 
-// File format, version 1, every number little-endian, doubles as their IEEE 754 bits:
+// File format, version 2, every number little-endian, doubles as their IEEE 754 bits:
 //   "DEFORMDL" | u32 version | text model type | text ParameterText() | u64 FNV-1a of that text |
 //   u32 constraints | u32 coordinates | u64 body length | u64 body FNV-1a | u64 header FNV-1a
 //   (over every byte before it) | body.
 // Body: build options (seed, samples drawn, K, max step, solver and continuation settings),
 // rejection counts, deformations (sample, branch, m, x, energy, strains, grasp frames, surface
 // samples, vertices unless they are the samples, triangles unless the previous deformation's,
-// bounds), edges (a, b, steps, largest step move, d_d) and refused pairs (a, b, reason).
+// bounds), edges (a, b, steps, largest step move, d_d, then u8 1 and the steps - 1 intermediate
+// states of its walk as `coordinates` doubles each, or u8 0) and refused pairs (a, b, reason).
+// Version 1 is the same without the edges' states (neither the flag nor the states).
 // A text is a u64 length and its bytes; a vector a u64 count and its items.
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'L'};
 // Samples are minimised in waves of this many constraint samples; a sample whose cold start fails
@@ -216,9 +218,12 @@ std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header
   ByteReader r(std::string_view(bytes).substr(sizeof kMagic));
   try {
     h->format_version = r.U32();
-    if (h->format_version != DeformationLibrary::kFormatVersion) {
+    if (h->format_version < DeformationLibrary::kOldestFormatVersion ||
+        h->format_version > DeformationLibrary::kFormatVersion) {
       throw std::runtime_error("library file '" + path + "' has format version " +
-                               std::to_string(h->format_version) + "; this deformd reads version " +
+                               std::to_string(h->format_version) +
+                               "; this deformd reads versions " +
+                               std::to_string(DeformationLibrary::kOldestFormatVersion) + " to " +
                                std::to_string(DeformationLibrary::kFormatVersion) +
                                ": rebuild it with 'deformctl precompute'");
     }
@@ -354,7 +359,7 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
       d.shape.bounds = Box3(lo, hi);
       body.deformations.push_back(std::move(d));
     }
-    body.edges.resize(r.Count(28));
+    body.edges.resize(r.Count(h.format_version >= 2 ? 29 : 28));
     for (DeformationEdge& e : body.edges) {
       e.a = r.U32();
       e.b = r.U32();
@@ -363,6 +368,18 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
       e.distance = r.F64();
       if (e.a >= n || e.b >= n || e.a >= e.b || e.steps < 1) {
         CorruptBody(path, "an edge joins deformations that are not in the library");
+      }
+      if (h.format_version >= 2 && r.U8() == 1) {
+        const std::uint64_t count = static_cast<std::uint64_t>(e.steps) - 1;
+        const std::uint64_t state_bytes = 8 * std::max<std::uint64_t>(h.num_coordinates, 1);
+        if (count > r.remaining() / state_bytes) {
+          throw OutOfBytes("an edge's states run past the end");
+        }
+        e.states.resize(count);
+        for (Eigen::VectorXd& x : e.states) {
+          x.resize(h.num_coordinates);
+          for (Eigen::Index k = 0; k < x.size(); ++k) x[k] = r.F64();
+        }
       }
     }
     body.refused.resize(r.Count(9));
@@ -466,9 +483,9 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
       // walk finds the same (on the cable, refining those cost a fifth of the build and never
       // made an edge).
       check.reason = RefusalOf(walk.status);
-      const bool branch_fails = walk.failed_step > 1 &&
-                                (walk.status == ContinuationResult::Status::kUnstable ||
-                                 walk.status == ContinuationResult::Status::kInadmissible);
+      const bool branch_fails =
+          walk.failed_step > 1 && (walk.status == ContinuationResult::Status::kUnstable ||
+                                   walk.status == ContinuationResult::Status::kInadmissible);
       if (attempt == kRefinements || branch_fails) return check;
       steps = 2 * steps + 1;
       continue;
@@ -487,7 +504,10 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
     const double moved = std::max(walk.max_step_displacement, last_step);
     if (moved <= delta) {
       check.made = true;
-      check.edge = DeformationEdge{a, b, co.steps, moved, distance};
+      check.edge = DeformationEdge{a, b, co.steps, moved, distance, {}};
+      // The walk's own states between the ends (EdgeStates hands out a's and b's for the ends).
+      check.edge.states.assign(std::make_move_iterator(walk.states.begin() + 1),
+                               std::make_move_iterator(walk.states.end() - 1));
       return check;
     }
     // The shape moved faster than the straight line predicts: refine so each step stays within
@@ -524,6 +544,15 @@ bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from
   }
   const Deformation& A = deformations_[edge.a];
   const Deformation& B = deformations_[edge.b];
+  if (edge.states.size() + 1 == static_cast<std::size_t>(edge.steps)) {
+    states->clear();
+    states->reserve(edge.states.size() + 2);
+    states->push_back(A.x);
+    states->insert(states->end(), edge.states.begin(), edge.states.end());
+    states->push_back(B.x);
+    if (from == edge.b) std::reverse(states->begin(), states->end());
+    return true;
+  }
   ContinuationOptions co = options_.continuation;
   co.steps = edge.steps;
   ContinuationResult walk = FollowConstraintPath(*walker, A.m, A.x, B.m, co);
@@ -757,7 +786,12 @@ LibraryBuildSummary DeformationLibrary::Grow(
 
 // ---- Serialisation ----
 
-std::string DeformationLibrary::Serialize() const {
+std::string DeformationLibrary::Serialize(std::uint32_t version) const {
+  if (version < kOldestFormatVersion || version > kFormatVersion) {
+    throw std::invalid_argument(
+        "this deformd writes library format versions " + std::to_string(kOldestFormatVersion) +
+        " to " + std::to_string(kFormatVersion) + ", not " + std::to_string(version));
+  }
   ByteWriter body;
   WriteOptions(options_, samples_drawn_, &body);
   WriteCounts(summary_, &body);
@@ -806,6 +840,15 @@ std::string DeformationLibrary::Serialize() const {
     body.U32(static_cast<std::uint32_t>(e.steps));
     body.F64(e.max_step_displacement);
     body.F64(e.distance);
+    if (version >= 2) {
+      const bool stored = e.states.size() + 1 == static_cast<std::size_t>(e.steps);
+      body.U8(stored ? 1 : 0);
+      if (stored) {
+        for (const Eigen::VectorXd& x : e.states) {
+          for (Eigen::Index k = 0; k < x.size(); ++k) body.F64(x[k]);
+        }
+      }
+    }
   }
   body.U64(refused_.size());
   for (const RefusedEdge& e : refused_) {
@@ -816,7 +859,7 @@ std::string DeformationLibrary::Serialize() const {
 
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);
-  file.U32(kFormatVersion);
+  file.U32(version);
   const std::string text = model_->ParameterText();
   file.Text(model_->type());
   file.Text(text);

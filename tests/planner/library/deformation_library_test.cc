@@ -181,6 +181,47 @@ TEST_F(DeformationLibraryTest, EdgeStatesReproduceTheWalkInBothDirections) {
   EXPECT_THROW(library_->EdgeStates(0, 9999, solver, &forward), std::invalid_argument);
 }
 
+TEST_F(DeformationLibraryTest, StoresEveryEdgesWalkAndHandsItOutWithoutSolving) {
+  ASSERT_GT(library_->num_edges(), 0u);
+  // A version 1 file has no states: its edges are walked again, which must give the stored ones.
+  const DeformationLibrary old =
+      DeformationLibrary::Parse(library_->Serialize(1), "old.dlib", model_);
+  EquilibriumSolver solver(*model_, library_->build_options().solver);
+  for (std::size_t e = 0; e < library_->num_edges(); ++e) {
+    const DeformationEdge& edge = library_->edges()[e];
+    ASSERT_EQ(edge.states.size() + 1, static_cast<std::size_t>(edge.steps)) << "edge " << e;
+    EXPECT_TRUE(old.edges()[e].states.empty()) << "edge " << e;
+    std::vector<Eigen::VectorXd> stored, walked;
+    ASSERT_TRUE(library_->EdgeStates(static_cast<std::uint32_t>(e), edge.b, solver, &stored));
+    ASSERT_TRUE(old.EdgeStates(static_cast<std::uint32_t>(e), edge.b, solver, &walked));
+    ASSERT_EQ(stored.size(), walked.size()) << "edge " << e;
+    for (std::size_t i = 0; i < stored.size(); ++i) {
+      EXPECT_EQ(stored[i], walked[i]) << "edge " << e << " state " << i;
+    }
+  }
+  // The states survive a save and load; the old library writes its file without them.
+  const DeformationLibrary loaded =
+      DeformationLibrary::Parse(library_->Serialize(), "new.dlib", model_);
+  for (std::size_t e = 0; e < library_->num_edges(); ++e) {
+    EXPECT_EQ(loaded.edges()[e].states, library_->edges()[e].states) << "edge " << e;
+  }
+  EXPECT_EQ(old.Serialize(1), library_->Serialize(1));
+  EXPECT_LT(old.Serialize().size(), library_->Serialize().size());
+  EXPECT_NE(ErrorOf([&] { library_->Serialize(3); }).find("not 3"), std::string::npos);
+}
+
+TEST_F(DeformationLibraryTest, LoadsAVersion1FileWithoutEdgeStates) {
+  const std::string path = TempPath("v1.dlib");
+  WriteFileAtomically(path, library_->Serialize(1));
+  const LibraryFileInfo info = ReadLibraryInfo(path);
+  EXPECT_EQ(info.format_version, 1u);
+  EXPECT_EQ(info.num_edges, library_->num_edges());
+  const DeformationLibrary loaded = DeformationLibrary::Load(path, model_);
+  EXPECT_EQ(loaded.num_deformations(), library_->num_deformations());
+  for (const DeformationEdge& e : loaded.edges()) EXPECT_TRUE(e.states.empty());
+  ::unlink(path.c_str());
+}
+
 TEST_F(DeformationLibraryTest, EveryLoadedDeformationIsStableAndAdmissibleWhenResolved) {
   const std::string path = TempPath("resolve.dlib");
   library_->Save(path);
@@ -212,7 +253,7 @@ TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
   std::string flipped = good;
   flipped[good.size() - 100] = static_cast<char>(flipped[good.size() - 100] ^ 0x10);
   std::string other_version = good;
-  other_version[8] = 2;  // the version follows the 8-byte mark, little-endian.
+  other_version[8] = 3;  // the version follows the 8-byte mark, little-endian.
   ObjectSpec thicker = SmallPlate();
   thicker.thickness *= 2;
   const std::vector<Case> cases = {
@@ -223,7 +264,7 @@ TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
       {"another object", good, MakeModel(thicker),
        "was built for another object's parameters: parameter hash"},
       {"another format version", other_version, model_,
-       "has format version 2; this deformd reads version 1"},
+       "has format version 3; this deformd reads versions 1 to 2"},
       {"not a library", "hello, world", model_, "is not a deformd deformation library"},
   };
   for (const Case& c : cases) {

@@ -32,16 +32,18 @@ struct Deformation {
 };
 
 // A verified quasi-static deformation path between two deformations: the straight line in
-// constraint space, walked in `steps` steps (§4.3 local planner, deformation half). The
-// intermediate states are not stored: EdgeStates recomputes them on demand with the same solver
-// settings, steps and warm start, which reproduces them bit for bit (the paper's "recomputed on
-// demand"; storing them would cost steps x state size per edge, 100s of MB for the pipe).
+// constraint space, walked in `steps` steps (§4.3 local planner, deformation half). The walk's
+// intermediate states are kept (the library is the offline step: a roadmap then places and checks
+// them without solving an equilibrium). A library read from a version 1 file has none: EdgeStates
+// recomputes them with the same solver settings, steps and warm start, bit for bit the same.
 struct DeformationEdge {
   DeformationId a = 0;  // a < b; the walk is computed from a to b.
   DeformationId b = 0;
   int steps = 0;
   double max_step_displacement = 0.0;  // m, largest surface-sample move between two steps.
   double distance = 0.0;               // d_d(a, b), m.
+  // The steps - 1 states strictly between a's and b's, from a to b; empty when not stored.
+  std::vector<Eigen::VectorXd> states;
 };
 
 // Why the walk between two deformations was refused.
@@ -109,7 +111,9 @@ struct LibraryFileInfo {
 
 class DeformationLibrary {
  public:
-  static constexpr std::uint32_t kFormatVersion = 1;
+  // Version 2 keeps every edge's intermediate states; version 1 files (without them) still load.
+  static constexpr std::uint32_t kFormatVersion = 2;
+  static constexpr std::uint32_t kOldestFormatVersion = 1;
 
   explicit DeformationLibrary(std::shared_ptr<const ElasticModel> model);
 
@@ -128,10 +132,11 @@ class DeformationLibrary {
   // Indices into edges() of the edges that touch deformation `id`.
   const std::vector<std::uint32_t>& edges_of(DeformationId id) const { return adjacency_[id]; }
 
-  // Reproduces, deterministically, every state along edge `edge_index` walked from deformation
-  // `from` (one of its ends): states.front() is `from`'s state, states.back() the other end's,
-  // steps + 1 states in all. `solver` must be for this library's model and have the library's
-  // solver options (build_options().solver), or the walk could differ from the verified one.
+  // Every state along edge `edge_index` walked from deformation `from` (one of its ends):
+  // states.front() is `from`'s state, states.back() the other end's, steps + 1 states in all. The
+  // stored states when the edge has them, else the walk reproduced deterministically. `solver` must
+  // be for this library's model and have the library's solver options (build_options().solver), or
+  // the walk could differ from the verified one.
   // @returns false when the walk cannot be reproduced (never for an edge the library made).
   // @throws std::invalid_argument for an edge index out of range, `from` not an end of the edge,
   // or a solver for another model or with other options.
@@ -157,8 +162,9 @@ class DeformationLibrary {
   LibraryBuildSummary Grow(const LibraryBuildOptions& options,
                            const std::function<void(const LibraryBuildProgress&)>& progress = {});
 
-  // The library as the bytes of its file (format version kFormatVersion).
-  std::string Serialize() const;
+  // The library as the bytes of its file: format version kFormatVersion, or `version` 1 (no edge
+  // states, for an older deformd). @throws std::invalid_argument for a version it cannot write.
+  std::string Serialize(std::uint32_t version = kFormatVersion) const;
 
   // Writes the library to `path` safely (temporary file in the same folder, flush, rename).
   // @throws std::runtime_error with a message naming the path and the cause.
