@@ -11,6 +11,15 @@
 #include "deformd/planner/roadmap/placement.h"
 
 namespace deformd::planner {
+namespace {
+
+// A query join's step count is this many times d_d / max_step, as the library's first walks are:
+// shapes do not move uniformly along the constraint line, and every step that outruns max_step
+// costs Refine a cold-ish solve from a blend (on the pipe, at 1.0, a third of a warm plan's join
+// time was Refine's; at 1.3 its joins took 10 % less CPU in all).
+constexpr double kJoinStepsFactor = 1.3;
+
+}  // namespace
 
 std::uint64_t NewShapeKeyBlock() {
   static std::atomic<std::uint64_t> next_block{1};
@@ -190,7 +199,8 @@ bool DeformationSet::WalkQueryJoin(DeformationPath* out, EquilibriumSolver& solv
     // buckling stays on the unstable straight branch), walk from e's state back to the query's m
     // and accept it when it ends on the query's shape.
     ContinuationOptions options;
-    options.steps = std::max(2, static_cast<int>(std::ceil(distance / max_step_)));
+    options.steps =
+        std::max(2, static_cast<int>(std::ceil(kJoinStepsFactor * distance / max_step_)));
     ContinuationResult walk = FollowConstraintPath(solver, from.m, from.x, to.m, options);
     if (walk.status != ContinuationResult::Status::kOk || walk.states.size() < 2 ||
         DeformationDistance(model().ComputeShape(walk.states.back()), to.shape) > max_step_) {

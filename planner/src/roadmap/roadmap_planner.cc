@@ -79,6 +79,20 @@ class RoadmapPlanner::PlacementIndex {
       tree_;
 };
 
+namespace {
+
+// A query end's warm solve from the nearest library deformation: one that has not converged in
+// this many Newton iterations is not going to (the pipe's ran all 200 of the library's and failed,
+// 0.2 s per end, where the cold solve after it takes 4 ms; the plates' converge in 18-27).
+constexpr int kWarmEndIterations = 50;
+
+SolverOptions WarmEndOptions(SolverOptions options) {
+  options.max_iterations = std::min(options.max_iterations, kWarmEndIterations);
+  return options;
+}
+
+}  // namespace
+
 RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const PlacementBounds& bounds,
                                const RoadmapOptions& options, double map_resolution,
                                std::uint64_t seed)
@@ -90,6 +104,7 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       deformations_(library, options.check_step > 0.0 ? options.check_step
                                                       : 0.5 * std::max(map_resolution, 1e-6)),
       solver_(library.model(), library.build_options().solver),
+      end_solver_(library.model(), WarmEndOptions(library.build_options().solver)),
       resolution_(map_resolution) {
   if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
   if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");
@@ -823,7 +838,7 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
        i < deformations_.size(); ++i) {
     if (deformations_.at(i).m == m) return place(i);
   }
-  EquilibriumResult r = solver_.Solve(m, deformations_.at(nearest).x);
+  EquilibriumResult r = end_solver_.Solve(m, deformations_.at(nearest).x);
   if (!r.converged()) r = solver_.SolveCold(m);
   if (!r.converged()) return "no equilibrium found for these constraint values";
   if (!r.stable) return "its equilibrium is unstable (the Hessian is not positive definite)";

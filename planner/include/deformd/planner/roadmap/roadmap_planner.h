@@ -286,8 +286,9 @@ class RoadmapPlanner {
   std::mt19937_64 rng_;
   DeformationSet deformations_;
   EquilibriumSolver solver_;
-  double radius_ = 0.0;      // m, the largest ShapeRadius of the library: scales rotations.
-  double check_step_ = 0.0;  // m.
+  EquilibriumSolver end_solver_;  // the query ends' warm solves, with fewer iterations.
+  double radius_ = 0.0;           // m, the largest ShapeRadius of the library: scales rotations.
+  double check_step_ = 0.0;       // m.
   std::unique_ptr<CellIndex> cells_;
   std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
   struct MotionConfig {
