@@ -1,5 +1,6 @@
 // Save and Load of RoadmapPlanner: a versioned, checksummed file written atomically, with the
 // library's byte codec, checksum and atomic write (planner/library).
+#include <algorithm>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -135,18 +136,18 @@ void RoadmapPlanner::Save(const std::string& path) const {
   }
   // The witness of each blocked item's collision (what a map change must free to re-open it).
   std::vector<std::uint32_t> witnessed;
-  for (std::uint32_t item = 0; item < witness_.size(); ++item) {
-    if (witness_[item].isEmpty()) continue;  // witness_ is indexed by cell item: 2n and 2e + 1.
+  for (const auto& [item, box] : witness_) {  // by cell item: 2n and 2e + 1.
     const std::uint32_t i = item / 2;
     const bool blocked = item % 2 == 0
                              ? i < nodes_.size() && nodes_[i].state == CheckState::kBlocked
                              : i < edges_.size() && edges_[i].state == CheckState::kBlocked;
     if (blocked) witnessed.push_back(item);
   }
+  std::sort(witnessed.begin(), witnessed.end());
   body.U64(witnessed.size());
   for (std::uint32_t item : witnessed) {
     body.U32(item);
-    WriteBox(body, witness_[item]);
+    WriteBox(body, witness_.at(item));
   }
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);

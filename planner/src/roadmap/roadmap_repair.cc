@@ -97,8 +97,10 @@ std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose
 }
 
 void RoadmapPlanner::SetWitness(std::uint32_t item, const Box3& witness) {
-  if (witness.isEmpty() && item >= witness_.size()) return;
-  if (item >= witness_.size()) witness_.resize(item + 1);
+  if (witness.isEmpty()) {
+    witness_.erase(item);
+    return;
+  }
   witness_[item] = witness;
 }
 
@@ -178,7 +180,8 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
   const FilledGrid freed(region.freed, resolution_);
   for (std::uint32_t item : cells_->ItemsTouching(region.freed)) {
     if (state_of(item) != CheckState::kBlocked) continue;
-    const Box3 witness = item < witness_.size() ? witness_[item] : Box3();
+    const auto known = witness_.find(item);
+    const Box3 witness = known != witness_.end() ? known->second : Box3();
     bool gone = witness.isEmpty();
     if (!gone && freed.usable()) gone = freed.Meets(witness, false);
     for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {

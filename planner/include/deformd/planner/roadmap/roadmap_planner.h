@@ -329,7 +329,9 @@ class RoadmapPlanner {
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
   // Per cell item: the witness box of the collision that blocked it (empty when none is known).
-  std::vector<Box3> witness_;
+  // Sparse: most items are free or unchecked, and a dense vector over every edge's item cost a
+  // warm plate plan a tenth of its time growing (and faulting in) megabytes.
+  std::unordered_map<std::uint32_t, Box3> witness_;
   Box3 last_witness_;                    // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
