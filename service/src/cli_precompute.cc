@@ -26,6 +26,7 @@ struct PrecomputeArgs {
   std::uint64_t seed = 1;
   double max_step_mm = 5.0;
   bool grow = false;
+  bool no_edge_states = false;
   bool json = false;
 };
 
@@ -56,6 +57,7 @@ void RunPrecompute(const PrecomputeArgs& args) {
                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   options.seed = args.seed;
   options.max_step_displacement = args.max_step_mm * 1e-3;
+  options.keep_edge_states = !args.no_edge_states;
 
   std::cerr << "precompute: " << (args.grow ? "growing " : "building ") << args.out << " for "
             << spec.name << " (" << model->type() << "): " << options.samples
@@ -123,6 +125,9 @@ void AddPrecomputeCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.001, 1000.0));
   cmd->add_flag("--grow", args->grow,
                 "Add --samples more samples to the existing library at --out (same seed)");
+  cmd->add_flag("--no-edge-states", args->no_edge_states,
+                "Do not store the edges' intermediate equilibria (a much smaller file for a large "
+                "object; a roadmap then solves them again the first time it uses an edge)");
   cmd->add_flag("--json", args->json, "Print the summary as JSON");
   cmd->callback([args, &exit_code] {
     RunPrecompute(*args);

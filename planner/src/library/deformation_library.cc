@@ -759,7 +759,8 @@ LibraryBuildSummary DeformationLibrary::Grow(
       [&](std::size_t done) { report("edges", done, candidates.size(), edges_start); });
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     if (checks[c].made) {
-      edges_.push_back(checks[c].edge);
+      if (!options.keep_edge_states) checks[c].edge.states = {};
+      edges_.push_back(std::move(checks[c].edge));
       ++added.edges_made;
       continue;
     }

@@ -210,6 +210,23 @@ TEST_F(DeformationLibraryTest, StoresEveryEdgesWalkAndHandsItOutWithoutSolving) 
   EXPECT_NE(ErrorOf([&] { library_->Serialize(3); }).find("not 3"), std::string::npos);
 }
 
+TEST_F(DeformationLibraryTest, BuildsWithoutEdgeStatesWhenAskedAndWalksThemOnDemand) {
+  LibraryBuildOptions o = SmallOptions(1);
+  o.keep_edge_states = false;
+  const DeformationLibrary lean = BuildLibrary(model_, o);
+  ASSERT_EQ(lean.num_edges(), library_->num_edges());
+  EquilibriumSolver solver(*model_, lean.build_options().solver);
+  for (std::size_t e = 0; e < lean.num_edges(); ++e) {
+    EXPECT_TRUE(lean.edges()[e].states.empty()) << "edge " << e;
+    std::vector<Eigen::VectorXd> walked, stored;
+    const DeformationId from = lean.edges()[e].a;
+    ASSERT_TRUE(lean.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &walked));
+    ASSERT_TRUE(library_->EdgeStates(static_cast<std::uint32_t>(e), from, solver, &stored));
+    EXPECT_EQ(walked, stored) << "edge " << e;
+  }
+  EXPECT_LT(lean.Serialize().size(), library_->Serialize().size());
+}
+
 TEST_F(DeformationLibraryTest, LoadsAVersion1FileWithoutEdgeStates) {
   const std::string path = TempPath("v1.dlib");
   WriteFileAtomically(path, library_->Serialize(1));

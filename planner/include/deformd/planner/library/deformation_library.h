@@ -77,6 +77,10 @@ struct LibraryBuildOptions {
   SolverOptions solver;                  // used for every minimisation, and kept in the file.
   // jump_factor and max_jump of the walks along edges; `steps` is chosen per edge.
   ContinuationOptions continuation;
+  // Keep each new edge's intermediate states (in memory and in the file): a roadmap then checks the
+  // edge without solving. They cost steps x coordinates doubles per edge (the pipe's 30-sample
+  // library: 29.5 MB); without them the first use of an edge in a process walks it again.
+  bool keep_edge_states = true;
 };
 
 struct LibraryBuildProgress {
