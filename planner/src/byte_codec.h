@@ -1,5 +1,6 @@
 // Little-endian encoding of the values a library file holds, independent of the host's byte
-// order, with a reader that refuses to run past the end of its bytes. Private to planner/: the library and roadmap files share it.
+// order, with a reader that refuses to run past the end of its bytes. Private to planner/: the
+// library and roadmap files share it.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,6 +40,14 @@ class ByteWriter {
   void Vector(const Eigen::VectorXd& v) {
     U64(static_cast<std::uint64_t>(v.size()));
     for (Eigen::Index i = 0; i < v.size(); ++i) F64(v[i]);
+  }
+  // n doubles in a row (a little-endian host copies them whole: a pipe library holds 3.6 million).
+  void F64s(const double* v, std::size_t n) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    bytes_.append(reinterpret_cast<const char*>(v), 8 * n);
+#else
+    for (std::size_t i = 0; i < n; ++i) F64(v[i]);
+#endif
   }
   void Point(const Eigen::Vector3d& p) {
     F64(p.x());
@@ -95,6 +104,15 @@ class ByteReader {
     Eigen::VectorXd v(static_cast<Eigen::Index>(n));
     for (std::uint64_t i = 0; i < n; ++i) v[static_cast<Eigen::Index>(i)] = F64();
     return v;
+  }
+  void F64s(double* v, std::size_t n) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    if (n > remaining() / 8) throw OutOfBytes("needs " + std::to_string(8 * n) + " more bytes");
+    std::memcpy(v, bytes_.data() + pos_, 8 * n);
+    pos_ += 8 * n;
+#else
+    for (std::size_t i = 0; i < n; ++i) v[i] = F64();
+#endif
   }
   Eigen::Vector3d Point() {
     Eigen::Vector3d p;

@@ -378,7 +378,7 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
         e.states.resize(count);
         for (Eigen::VectorXd& x : e.states) {
           x.resize(h.num_coordinates);
-          for (Eigen::Index k = 0; k < x.size(); ++k) x[k] = r.F64();
+          r.F64s(x.data(), static_cast<std::size_t>(x.size()));
         }
       }
     }
@@ -846,7 +846,7 @@ std::string DeformationLibrary::Serialize(std::uint32_t version) const {
       body.U8(stored ? 1 : 0);
       if (stored) {
         for (const Eigen::VectorXd& x : e.states) {
-          for (Eigen::Index k = 0; k < x.size(); ++k) body.F64(x[k]);
+          body.F64s(x.data(), static_cast<std::size_t>(x.size()));
         }
       }
     }
