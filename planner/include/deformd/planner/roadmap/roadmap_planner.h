@@ -286,8 +286,9 @@ class RoadmapPlanner {
   std::mt19937_64 rng_;
   DeformationSet deformations_;
   EquilibriumSolver solver_;
-  double radius_ = 0.0;      // m, the largest ShapeRadius of the library: scales rotations.
-  double check_step_ = 0.0;  // m.
+  EquilibriumSolver end_solver_;  // the query ends' warm solves, with fewer iterations.
+  double radius_ = 0.0;           // m, the largest ShapeRadius of the library: scales rotations.
+  double check_step_ = 0.0;       // m.
   std::unique_ptr<CellIndex> cells_;
   std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
   struct MotionConfig {
@@ -328,7 +329,9 @@ class RoadmapPlanner {
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
   // Per cell item: the witness box of the collision that blocked it (empty when none is known).
-  std::vector<Box3> witness_;
+  // Sparse: most items are free or unchecked, and a dense vector over every edge's item cost a
+  // warm plate plan a tenth of its time growing (and faulting in) megabytes.
+  std::unordered_map<std::uint32_t, Box3> witness_;
   Box3 last_witness_;                    // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
