@@ -2,8 +2,10 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <iomanip>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -27,6 +29,7 @@ struct PrecomputeArgs {
   double max_step_mm = 5.0;
   bool grow = false;
   bool no_edge_states = false;
+  double edge_states_limit_mb = 256.0;
   bool json = false;
 };
 
@@ -40,6 +43,20 @@ void CheckWritableFolder(const std::string& out) {
         "cannot write the library to '" + out + "': folder '" + folder + "' " +
         (::access(folder.c_str(), F_OK) != 0 ? "does not exist" : "is not writable"));
   }
+}
+
+// Drops the edges' stored walks when they would take more than the limit, and says so: a pipe
+// library of 500 samples would otherwise write about half a gigabyte.
+void KeepEdgeStatesWithinLimit(planner::DeformationLibrary& library, double limit_mb) {
+  const std::size_t bytes = library.edge_state_bytes();
+  if (bytes == 0 || static_cast<double>(bytes) <= limit_mb * 1024.0 * 1024.0) return;
+  std::ostringstream note;
+  note << std::fixed << std::setprecision(1) << "precompute: the edges' stored walks would take "
+       << static_cast<double>(bytes) / (1024.0 * 1024.0) << " MiB, over --edge-states-limit-mb "
+       << limit_mb
+       << ": the library keeps none (a roadmap walks an edge again when it first uses it)\n";
+  std::cerr << note.str();
+  library.DropEdgeStates();
 }
 
 void RunPrecompute(const PrecomputeArgs& args) {
@@ -74,10 +91,12 @@ void RunPrecompute(const PrecomputeArgs& args) {
     options.continuation = library.build_options().continuation;
     built = library.Grow(options, progress);
     printer.Finish();
+    KeepEdgeStatesWithinLimit(library, args.edge_states_limit_mb);
     library.Save(args.out);
   } else {
     planner::DeformationLibrary library = planner::BuildLibrary(model, options, progress, &built);
     printer.Finish();
+    KeepEdgeStatesWithinLimit(library, args.edge_states_limit_mb);
     library.Save(args.out);
   }
   LibraryReport report;
@@ -128,6 +147,10 @@ void AddPrecomputeCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-edge-states", args->no_edge_states,
                 "Do not store the edges' intermediate equilibria (a much smaller file for a large "
                 "object; a roadmap then solves them again the first time it uses an edge)");
+  cmd->add_option("--edge-states-limit-mb", args->edge_states_limit_mb,
+                  "Store the edges' intermediate equilibria only while they take at most this "
+                  "many MiB (default 256; a 500-sample pipe library would need about 500)")
+      ->check(CLI::Range(0.0, 1e6));
   cmd->add_flag("--json", args->json, "Print the summary as JSON");
   cmd->callback([args, &exit_code] {
     RunPrecompute(*args);

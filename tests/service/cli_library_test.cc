@@ -12,9 +12,9 @@
 #include <utility>
 #include <vector>
 
+#include "deformctl_run.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/service/cli.h"
-#include "deformctl_run.h"
 
 namespace deformd::service {
 namespace {
@@ -69,6 +69,36 @@ TEST(CliLibraryTest, PrecomputeWritesTheLibraryAndPrintsItsSummary) {
   ASSERT_EQ(grow.exit_code, 0) << grow.error;
   EXPECT_EQ(nlohmann::json::parse(grow.out)["samples"], 8);
   ::unlink(path.c_str());
+}
+
+TEST(CliLibraryTest, PrecomputeDropsTheStoredWalksOverTheirLimitAndSaysSo) {
+  const std::string with = TempPath("with-walks.dlib");
+  const std::string without = TempPath("without-walks.dlib");
+  const CommandRun full = Deformctl({"precompute", "--object", kPlate, "--out", with, "--samples",
+                                     "5", "--neighbors", "3", "--json"});
+  ASSERT_EQ(full.exit_code, 0) << full.error;
+  EXPECT_EQ(full.err.find("stored walks would take"), std::string::npos) << full.err;
+  const CommandRun lean =
+      Deformctl({"precompute", "--object", kPlate, "--out", without, "--samples", "5",
+                 "--neighbors", "3", "--json", "--edge-states-limit-mb", "0"});
+  ASSERT_EQ(lean.exit_code, 0) << lean.error;
+  EXPECT_NE(lean.err.find("the edges' stored walks would take "), std::string::npos) << lean.err;
+  EXPECT_NE(lean.err.find(" MiB, over --edge-states-limit-mb 0.0: the library keeps none"),
+            std::string::npos)
+      << lean.err;
+  const nlohmann::json a = nlohmann::json::parse(full.out);
+  const nlohmann::json b = nlohmann::json::parse(lean.out);
+  EXPECT_EQ(a["edges"], b["edges"]) << "the same edges, without their walks";
+  EXPECT_LT(b["file_bytes"].get<long>(), a["file_bytes"].get<long>());
+  const CommandRun info = Deformctl({"library-info", without, "--object", kPlate});
+  EXPECT_EQ(info.exit_code, 0) << info.error;
+  const CommandRun bad = Deformctl({"precompute", "--object", kPlate, "--out", without, "--samples",
+                                    "1", "--edge-states-limit-mb", "-1"});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.error.find("--edge-states-limit-mb: Value -1 not in range 0"), std::string::npos)
+      << bad.error;
+  ::unlink(with.c_str());
+  ::unlink(without.c_str());
 }
 
 TEST(CliLibraryTest, LibraryInfoRefusesALibraryOfAnotherObject) {

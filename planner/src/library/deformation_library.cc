@@ -422,6 +422,19 @@ DeformationLibrary::DeformationLibrary(std::shared_ptr<const ElasticModel> model
   if (!model_) throw std::invalid_argument("a deformation library needs a model");
 }
 
+std::size_t DeformationLibrary::edge_state_bytes() const {
+  std::size_t bytes = 0;
+  for (const DeformationEdge& e : edges_) {
+    for (const Eigen::VectorXd& x : e.states)
+      bytes += sizeof(double) * static_cast<std::size_t>(x.size());
+  }
+  return bytes;
+}
+
+void DeformationLibrary::DropEdgeStates() {
+  for (DeformationEdge& e : edges_) std::vector<Eigen::VectorXd>().swap(e.states);
+}
+
 void DeformationLibrary::RebuildAdjacency() {
   adjacency_.assign(deformations_.size(), {});
   for (std::size_t e = 0; e < edges_.size(); ++e) {

@@ -227,6 +227,28 @@ TEST_F(DeformationLibraryTest, BuildsWithoutEdgeStatesWhenAskedAndWalksThemOnDem
   EXPECT_LT(lean.Serialize().size(), library_->Serialize().size());
 }
 
+TEST_F(DeformationLibraryTest, DropEdgeStatesForgetsTheStoredWalksButNotTheEdges) {
+  DeformationLibrary copy = *library_;
+  std::size_t expected = 0;
+  for (const DeformationEdge& e : copy.edges()) {
+    for (const Eigen::VectorXd& x : e.states) expected += sizeof(double) * x.size();
+  }
+  ASSERT_GT(expected, 0u);
+  EXPECT_EQ(copy.edge_state_bytes(), expected);
+  copy.DropEdgeStates();
+  EXPECT_EQ(copy.edge_state_bytes(), 0u);
+  ASSERT_EQ(copy.num_edges(), library_->num_edges());
+  EquilibriumSolver solver(*model_, copy.build_options().solver);
+  for (std::size_t e = 0; e < copy.num_edges(); ++e) {
+    EXPECT_TRUE(copy.edges()[e].states.empty()) << "edge " << e;
+    std::vector<Eigen::VectorXd> walked, stored;
+    const DeformationId from = copy.edges()[e].b;
+    ASSERT_TRUE(copy.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &walked));
+    ASSERT_TRUE(library_->EdgeStates(static_cast<std::uint32_t>(e), from, solver, &stored));
+    EXPECT_EQ(walked, stored) << "edge " << e;
+  }
+}
+
 TEST_F(DeformationLibraryTest, LoadsAVersion1FileWithoutEdgeStates) {
   const std::string path = TempPath("v1.dlib");
   WriteFileAtomically(path, library_->Serialize(1));

@@ -133,6 +133,12 @@ class DeformationLibrary {
   // Totals over the build and every growth (seconds: this process's builds only).
   const LibraryBuildSummary& summary() const { return summary_; }
 
+  // Bytes the edges' stored intermediate states take in memory (the file takes about as much).
+  std::size_t edge_state_bytes() const;
+  // Forgets every edge's stored states: a roadmap then walks an edge again (deterministically, the
+  // same states) the first time it uses it. For a library whose walks would be too large to keep.
+  void DropEdgeStates();
+
   // Indices into edges() of the edges that touch deformation `id`.
   const std::vector<std::uint32_t>& edges_of(DeformationId id) const { return adjacency_[id]; }
 
