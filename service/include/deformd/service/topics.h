@@ -31,9 +31,11 @@ inline constexpr EndpointQos kServiceQos{true, false, 10, false};
 /// with keep last, writes never wait, and such a controller, once it goes on, gets the chunks still
 /// kept (the final marker among them) and a gap in the chunks' sequence numbers for the rest.
 inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false};
-/// The whole JointTrajectory, sent once per stream: RELIABLE, VOLATILE, keep all, written
-/// asynchronously since a long trajectory is far larger than one datagram.
-inline constexpr EndpointQos kJointTrajectoryQos{true, false, 0, true};
+/// The whole JointTrajectory, sent once per stream: RELIABLE, VOLATILE, the last 10 (ROS 2's
+/// default profile), written asynchronously since a long trajectory is far larger than one
+/// datagram. Not KEEP_ALL, for the reason above: a stopped ros2_control subscriber would pile up
+/// trajectories until max_samples and then hold up the start of every stream.
+inline constexpr EndpointQos kJointTrajectoryQos{true, false, 10, true};
 /// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
 inline constexpr EndpointQos kStatusQos{true, true, 1, false};
 
