@@ -144,6 +144,7 @@ struct ChangeRun {
   // Of the nodes + edges re-opened, how many had been found blocked (rather than free), and the
   // changed region's boxes' total volume (m³).
   std::size_t blocked_reopened = 0;
+  std::size_t resolved = 0, resolve_checks = 0;  // decided by ApplyChange against the new map.
   double region_volume = 0.0;
   double repair_seconds = kInf, rebuild_seconds = kInf;  // inf when no path was found.
   double apply_seconds = 0.0;
@@ -453,7 +454,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       for (const auto& n : repaired->nodes()) before.push_back(n.state);
       for (const auto& e : repaired->edges()) before.push_back(e.state);
       ts = Clock::now();
-      const planner::ChangeReport marked = repaired->ApplyChange(world2->changed_region());
+      const planner::ChangeReport marked = repaired->ApplyChange(world2->changed_region(), checker2);
       c.apply_seconds = Since(ts);
       std::size_t k = 0;
       for (const auto& n : repaired->nodes()) {
@@ -464,6 +465,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       }
       c.nodes_marked = marked.nodes_marked;
       c.edges_marked = marked.edges_marked;
+      c.resolved = marked.nodes_resolved + marked.edges_resolved;
+      c.resolve_checks = marked.checks;
       const TimedChecker timed2(checker2, false);
       const planner::PlanResult r1 =
           repaired->Plan(QueryWithDeadline(scenario, CheckerBudgetSeconds(args)), timed2);
@@ -502,6 +505,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                    std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
                    " nodes and " + std::to_string(c.edges_marked) + " edges re-opened (" +
                    std::to_string(c.blocked_reopened) + " had been blocked; " +
+                   std::to_string(c.resolved) + " resolved against the new map in " +
+                   std::to_string(c.resolve_checks) + " checks; " +
                    std::to_string(c.region_boxes) + " changed boxes, " +
                    Fixed(c.region_volume * 1e6, 0) + " cm³); repair " +
                    Time(c.repair_seconds, args.deadline_seconds) + " (" +
@@ -938,6 +943,8 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"nodes_marked", c.nodes_marked},
                           {"edges_marked", c.edges_marked},
                           {"blocked_reopened", c.blocked_reopened},
+                          {"resolved", c.resolved},
+                          {"resolve_checks", c.resolve_checks},
                           {"region_volume_m3", c.region_volume},
                           {"roadmap_nodes", c.roadmap_nodes},
                           {"roadmap_edges", c.roadmap_edges},

@@ -193,12 +193,24 @@ bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double re
 
 }  // namespace
 
-bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
-                                          const planner::Pose& X_WO,
-                                          planner::Box3* witness) const {
+namespace {
+
+// The parts of a world one check runs against: a voxel grid (or, without one, the octree through
+// FCL) and static obstacles.
+struct CheckedParts {
+  const WorldSnapshot::Geometry::VoxelGrid* grid = nullptr;  // null: the octree, if any.
+  const fcl::OcTreed* octree = nullptr;
+  planner::Box3 voxel_bounds;  // in W, of the occupied voxels checked.
+  planner::Box3 bounds;        // in W, of everything checked.
+  const std::vector<WorldSnapshot::Geometry::Obstacle>* obstacles = nullptr;
+};
+
+// FindCollision against `parts` (see WorldCollisionChecker::FindCollision).
+bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
+             std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
+             planner::Box3* witness) {
   witness->setEmpty();
-  const WorldSnapshot::Geometry& geometry = world_->geometry();
-  const bool by_grid = method_ == Method::kVoxelGrid && !geometry.grid.empty();
+  const bool by_grid = parts.grid != nullptr;
   std::shared_ptr<const ShapeBvhCache::Entry> entry;
   // The shape in W: its vertices (checked here, as ShapeBvhCache::Get would) and their bounds.
   thread_local std::vector<Eigen::Vector3d> p_W;
@@ -224,35 +236,33 @@ bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner
       for (int i = 0; i < 3; ++i) bounds_W.extend(p_W[t[i]]);
     }
   } else {
-    entry = cache_->Get(shape_key, shape);
+    entry = cache.Get(shape_key, shape);
     bounds_W = internal::TransformedBounds(entry->bounds_O, X_WO);
   }
-  if (!bounds_W.intersects(world_->occupied_bounds())) return false;  // quick reject
+  if (!bounds_W.intersects(parts.bounds)) return false;  // quick reject
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;
   if (by_grid) {
-    if (bounds_W.intersects(world_->map_occupied_bounds())) {
-      const double res = world_->resolution();
+    if (!parts.grid->empty() && bounds_W.intersects(parts.voxel_bounds)) {
       Eigen::Array3i key;
       for (const Eigen::Vector3i& t : shape.triangles) {
-        if (TriangleMeetsGrid(geometry.grid, res, p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
-          const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * res;
-          *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(res));
+        if (TriangleMeetsGrid(*parts.grid, resolution, p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
+          const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
+          *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
           return true;
         }
       }
     }
-  } else if (geometry.fcl_octree && bounds_W.intersects(world_->map_occupied_bounds())) {
+  } else if (parts.octree && bounds_W.intersects(parts.voxel_bounds)) {
     static const fcl::Transform3d kIdentity = fcl::Transform3d::Identity();
     result.clear();
-    fcl::collide(geometry.fcl_octree.get(), kIdentity, &entry->bvh, X_WO, &Solver(), Request(),
-                 result);
+    fcl::collide(parts.octree, kIdentity, &entry->bvh, X_WO, &Solver(), Request(), result);
     if (result.isCollision()) return true;  // the octree node is not named: no witness.
   }
-  for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) {
+  for (const WorldSnapshot::Geometry::Obstacle& o : *parts.obstacles) {
     if (!bounds_W.intersects(o.bounds_W)) continue;
-    if (!entry) entry = cache_->Get(shape_key, shape);
+    if (!entry) entry = cache.Get(shape_key, shape);
     result.clear();
     fcl::collide(o.geometry.get(), o.X_WG, &entry->bvh, X_WO, &Solver(), Request(), result);
     if (result.isCollision()) {
@@ -261,6 +271,129 @@ bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner
     }
   }
   return false;
+}
+
+// The voxels of `world`'s grid whose interior a filled box's interior meets, and its obstacles
+// whose bounds meet a filled box: a superset, within the world, of what the change filled (its
+// voxels are voxel-aligned blocks of the new grid; a new obstacle's filled box is its bounds).
+class FilledPartChecker final : public planner::CollisionChecker {
+ public:
+  static constexpr double kMaxVoxels = double{1 << 24};  // 2 MB of bits.
+
+  // nullptr when the filled voxels span more than kMaxVoxels.
+  static std::unique_ptr<FilledPartChecker> Make(std::shared_ptr<const WorldSnapshot> world,
+                                                 std::shared_ptr<ShapeBvhCache> cache,
+                                                 const std::vector<planner::Box3>& filled) {
+    std::unique_ptr<FilledPartChecker> part(new FilledPartChecker(std::move(world), std::move(cache)));
+    const WorldSnapshot::Geometry& geometry = part->world_->geometry();
+    const double res = part->world_->resolution();
+    const auto& all = geometry.grid;
+    // Keys of the voxels a box's interior meets, clipped to the world's grid.
+    auto keys = [&](const planner::Box3& b, Eigen::Array3i* lo, Eigen::Array3i* hi) {
+      const double hair = 1e-6;
+      for (int i = 0; i < 3; ++i) {
+        const double l = std::floor(b.min()[i] / res + hair) + kKeyOrigin;
+        const double h = std::ceil(b.max()[i] / res - hair) - 1 + kKeyOrigin;
+        (*lo)[i] = static_cast<int>(std::max(l, static_cast<double>(all.key_lo[i])));
+        (*hi)[i] = static_cast<int>(std::min(h, static_cast<double>(all.key_lo[i] + all.dims[i] - 1)));
+      }
+      return ((*lo) <= (*hi)).all();
+    };
+    Eigen::Array3i lo_all = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+    Eigen::Array3i hi_all = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
+    Eigen::Array3i lo, hi;
+    if (!all.empty()) {
+      for (const planner::Box3& b : filled) {
+        if (b.isEmpty() || !b.sizes().allFinite() || !keys(b, &lo, &hi)) continue;
+        lo_all = lo_all.min(lo);
+        hi_all = hi_all.max(hi);
+      }
+    }
+    auto& grid = part->grid_;
+    if ((lo_all <= hi_all).all()) {
+      const Eigen::Array3i dims = hi_all - lo_all + 1;
+      if (dims.cast<double>().prod() > kMaxVoxels) return nullptr;
+      grid.key_lo = lo_all;
+      grid.dims = dims;
+      grid.bits.assign((static_cast<std::size_t>(dims.cast<double>().prod()) + 63) / 64, 0u);
+      for (const planner::Box3& b : filled) {
+        if (b.isEmpty() || !b.sizes().allFinite() || !keys(b, &lo, &hi)) continue;
+        for (int z = lo[2]; z <= hi[2]; ++z) {
+          for (int y = lo[1]; y <= hi[1]; ++y) {
+            for (int x = lo[0]; x <= hi[0]; ++x) {
+              if (!all.Occupied(x, y, z)) continue;
+              const std::size_t i = grid.Index(x, y, z);
+              if ((grid.bits[i >> 6] >> (i & 63)) & 1u) continue;
+              grid.bits[i >> 6] |= std::uint64_t{1} << (i & 63);
+              const Eigen::Vector3d min =
+                  (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
+              part->parts_.voxel_bounds.extend(planner::Box3(min, min + Eigen::Vector3d::Constant(res)));
+            }
+          }
+        }
+      }
+    }
+    for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) {
+      for (const planner::Box3& b : filled) {
+        if (!b.intersects(o.bounds_W)) continue;
+        part->obstacles_.push_back(o);
+        break;
+      }
+    }
+    part->parts_.grid = &grid;
+    part->parts_.obstacles = &part->obstacles_;
+    part->parts_.bounds = part->parts_.voxel_bounds;
+    for (const auto& o : part->obstacles_) part->parts_.bounds.extend(o.bounds_W);
+    return part;
+  }
+
+  bool InCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                   const planner::Pose& X_WO) const override {
+    planner::Box3 witness;
+    return FindCollision(shape_key, shape, X_WO, &witness);
+  }
+  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
+                     planner::Box3* witness) const override {
+    return Collide(parts_, world_->resolution(), *cache_, shape_key, shape, X_WO, witness);
+  }
+  double resolution() const override { return world_->resolution(); }
+  std::uint64_t version() const override { return world_->version(); }
+
+ private:
+  FilledPartChecker(std::shared_ptr<const WorldSnapshot> world, std::shared_ptr<ShapeBvhCache> cache)
+      : world_(std::move(world)), cache_(std::move(cache)) {}
+
+  std::shared_ptr<const WorldSnapshot> world_;
+  std::shared_ptr<ShapeBvhCache> cache_;
+  WorldSnapshot::Geometry::VoxelGrid grid_;
+  std::vector<WorldSnapshot::Geometry::Obstacle> obstacles_;
+  CheckedParts parts_;
+};
+
+}  // namespace
+
+bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                                          const planner::Pose& X_WO,
+                                          planner::Box3* witness) const {
+  const WorldSnapshot::Geometry& geometry = world_->geometry();
+  CheckedParts parts;
+  if (method_ == Method::kVoxelGrid && !geometry.grid.empty()) parts.grid = &geometry.grid;
+  parts.octree = geometry.fcl_octree.get();
+  parts.voxel_bounds = world_->map_occupied_bounds();
+  parts.bounds = world_->occupied_bounds();
+  parts.obstacles = &geometry.obstacles;
+  return Collide(parts, world_->resolution(), *cache_, shape_key, shape, X_WO, witness);
+}
+
+std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
+    const planner::ChangedRegion& region) const {
+  const WorldSnapshot::Geometry& geometry = world_->geometry();
+  // Without the grid, the octree's own traversal decides: no part of it is named here.
+  if (region.to_version != world_->version() || !region.sided ||
+      (geometry.fcl_octree && (method_ != Method::kVoxelGrid || geometry.grid.empty()))) {
+    return nullptr;
+  }
+  return FilledPartChecker::Make(world_, cache_, region.filled);
 }
 
 }  // namespace deformd::perception

@@ -132,10 +132,10 @@ perception::OccupancyMap ChangeAroundRoadmap(const perception::OccupancyMap& map
 // every node and edge the repaired roadmap calls free or blocked is what a check from scratch on
 // the new map says, before and after the repaired query, whose path validates. The roadmap goes
 // through Save and Load first, as a service's saved roadmap does (witnesses included).
-class RepairedScenario : public ::testing::TestWithParam<const char*> {};
-
-TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
-  const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
+// With `with_checker`, ApplyChange is given the new map's checker and resolves what it can against
+// it (the filled part of the map for free items) instead of re-opening it.
+void ExpectRepairMatchesChecksFromScratch(const char* scenario, bool with_checker) {
+  const Scenario s = LoadScenario(Scenarios() + scenario + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
   auto cache = std::make_shared<perception::ShapeBvhCache>();
@@ -159,7 +159,7 @@ TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
     ends.emplace_back(b.min().array() - 3 * s.resolution, b.max().array() + 3 * s.resolution);
   }
   ASSERT_FALSE(ends.empty());
-  std::size_t compared = 0, reopened = 0, blocked_kept = 0, free_kept = 0, solved = 0;
+  std::size_t compared = 0, reopened = 0, resolved = 0, blocked_kept = 0, free_kept = 0, solved = 0;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const auto world2 = perception::WorldSnapshot::Build(
         ChangeAroundRoadmap(*world->map(), planner, ends, seed), {}, world->options(), world.get());
@@ -167,9 +167,12 @@ TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
     ASSERT_FALSE(world2->changed_region().freed.empty());
     const perception::WorldCollisionChecker checker2(world2, cache);
     auto repaired = planner::RoadmapPlanner::Load(saved, *lib.library, s.bounds, s.roadmap);
-    const planner::ChangeReport report = repaired->ApplyChange(world2->changed_region());
+    const planner::ChangeReport report =
+        with_checker ? repaired->ApplyChange(world2->changed_region(), checker2)
+                     : repaired->ApplyChange(world2->changed_region());
     EXPECT_FALSE(report.full_reset);
     reopened += report.nodes_marked + report.edges_marked;
+    resolved += report.nodes_resolved + report.edges_resolved;
     auto expect_exact = [&](const char* when) {
       for (std::uint32_t n = 0; n < repaired->num_nodes(); ++n) {
         const State state = repaired->nodes()[n].state;
@@ -203,12 +206,28 @@ TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
     expect_exact("after the repaired query");
   }
   std::remove(saved.c_str());
-  std::cout << compared << " states compared, " << reopened << " items re-opened, "
-            << blocked_kept << " blocked and " << free_kept << " free edges compared\n";
+  std::cout << compared << " states compared, " << reopened << " items re-opened, " << resolved
+            << " resolved against the new map, " << blocked_kept << " blocked and " << free_kept
+            << " free edges compared\n";
   EXPECT_GT(reopened, 0u);
+  if (with_checker) {
+    EXPECT_GT(resolved, 0u);
+  } else {
+    EXPECT_EQ(resolved, 0u);
+  }
   EXPECT_GT(blocked_kept, 0u);
   EXPECT_GT(free_kept, 0u);
   EXPECT_GT(solved, 0u);  // at least one change leaves a way through
+}
+
+class RepairedScenario : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RepairedScenario, RepairAfterRandomChangesMatchesChecksFromScratch) {
+  ExpectRepairMatchesChecksFromScratch(GetParam(), false);
+}
+
+TEST_P(RepairedScenario, RepairWithTheNewMapsCheckerMatchesChecksFromScratch) {
+  ExpectRepairMatchesChecksFromScratch(GetParam(), true);
 }
 
 // The two plates whose roadmaps a test re-checks in a few seconds (plate-hinges keeps ~27,000

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
@@ -117,28 +120,91 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
                                    [&filled](const Box3& box) { return filled.Meets(box, true); });
 }
 
-bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled) {
+bool RoadmapPlanner::ItemMotion(std::uint32_t item) {
+  motion_.clear();
   if (item % 2 == 0) {
     const Node& node = nodes_[item / 2];
-    return ConfigurationMeets(deformations_.at(node.deformation).shape, node.X_WO, filled);
+    const RoadmapDeformation& d = deformations_.at(node.deformation);
+    motion_.push_back({d.shape_key, &d.shape, node.X_WO});
+    return true;
   }
   const Edge& edge = edges_[item / 2];
   const std::uint32_t from_def = nodes_[edge.a].deformation;
   const Pose& X_to = nodes_[edge.b].X_WO;
-  motion_.clear();
   AppendRigidMotion(deformations_.at(from_def), nodes_[edge.a].X_WO, edge.via, X_to);
   if (edge.path >= 0) {
     const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
-    if (!dp.prepared || !dp.valid) return true;  // its shapes are not at hand: re-open.
+    if (!dp.prepared || !dp.valid) return false;
     AppendDeformationMotion(dp, from_def, X_to);
   }
+  return true;
+}
+
+bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled) {
+  if (!ItemMotion(item)) return true;  // its shapes are not at hand: re-open.
   for (const MotionConfig& c : motion_) {
     if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
   }
   return false;
 }
 
+void RoadmapPlanner::MarkBlocked(std::uint32_t item, std::size_t config) {
+  const MotionConfig& c = motion_[config];
+  cells_->Set(item, BlockedCells(*c.shape, c.X_WO));
+  SetWitness(item, last_witness_);
+  if (item % 2 == 0) {
+    nodes_[item / 2].state = CheckState::kBlocked;
+    nodes_[item / 2].prepaid = 0;
+    search_.BlockNode(item / 2);
+    return;
+  }
+  Edge& edge = edges_[item / 2];
+  edge.state = CheckState::kBlocked;
+  edge.broken = false;
+  edge.verified = 0;
+  edge.hit = static_cast<std::uint32_t>(config);
+  search_.BlockEdge(item / 2);
+}
+
+// Exact because the item was free on the map before the change: each voxel and obstacle it could
+// meet now that it did not meet then is one the change filled, so `part` (holding all of those)
+// answers for the whole new map. Only configurations whose grown boxes meet a filled voxel can
+// meet one: the others are not checked.
+RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item, const FilledGrid& filled,
+                                                     const CollisionChecker& part,
+                                                     std::size_t* checks) {
+  if (!ItemMotion(item)) return Resolved::kUnsure;
+  for (std::size_t i = 0; i < motion_.size(); ++i) {
+    const MotionConfig& c = motion_[i];
+    if (!ConfigurationMeets(*c.shape, c.X_WO, filled)) continue;
+    ++*checks;
+    if (part.FindCollision(c.key, *c.shape, c.X_WO, &last_witness_)) {
+      MarkBlocked(item, i);
+      return Resolved::kBlocked;
+    }
+  }
+  return Resolved::kFree;
+}
+
 ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
+  return ApplyChangeWith(region, nullptr);
+}
+
+ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region,
+                                         const CollisionChecker& now) {
+  if (now.version() != region.to_version) {
+    throw std::invalid_argument("the checker answers for map version " +
+                                std::to_string(now.version()) + ", the change leads to version " +
+                                std::to_string(region.to_version));
+  }
+  if (std::abs(now.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
+    throw std::invalid_argument("the map's resolution differs from the roadmap's");
+  }
+  return ApplyChangeWith(region, &now);
+}
+
+ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
+                                             const CollisionChecker* now) {
   ChangeReport report;
   half_checks_.clear();  // checks of shared deformation halves hold for one map version.
   if (region.from_version != map_version_) {
@@ -165,17 +231,40 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
     map_version_ = region.to_version;
     return report;
   }
-  // A free item stays free where space only emptied: it re-opens when a filled voxel meets one of
-  // its configurations (grown by a check step, as its cells are).
+  auto resolved = [&](std::uint32_t item) {
+    ++(item % 2 == 0 ? report.nodes_resolved : report.edges_resolved);
+  };
+  // A free item stays free where space only emptied: it can change only where a filled voxel
+  // meets one of its configurations (grown by a check step, as its cells are). With the new map's
+  // checker, those configurations are checked against the filled part of it; without, the item
+  // re-opens.
   const FilledGrid filled(region.filled, resolution_);
+  const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
+  const CollisionChecker* part = filled_part ? filled_part.get() : now;
   for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
     if (state_of(item) != CheckState::kFree) continue;
-    if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
+    if (!filled.usable()) {
+      reopen(item);
+    } else if (!part) {
+      if (FreeItemMeets(item, filled)) reopen(item);
+    } else {
+      switch (ResolveFree(item, filled, *part, &report.checks)) {
+        case Resolved::kFree:
+          break;
+        case Resolved::kBlocked:
+          resolved(item);
+          break;
+        case Resolved::kUnsure:
+          reopen(item);
+          break;
+      }
+    }
   }
   // A blocked item stays blocked while its witness stays: it re-opens when the region frees part
   // of it (without a witness, when a freed box meets its cells: those of the whole colliding
   // configuration).
   const FilledGrid freed(region.freed, resolution_);
+  std::vector<std::uint32_t> unblocked;
   for (std::uint32_t item : cells_->ItemsTouching(region.freed)) {
     if (state_of(item) != CheckState::kBlocked) continue;
     const Box3 witness = item < witness_.size() ? witness_[item] : Box3();
@@ -184,7 +273,31 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
     for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
       gone = witness.intersects(region.freed[i]);
     }
-    if (gone) reopen(item);
+    if (gone) {
+      reopen(item);
+      unblocked.push_back(item);
+    }
+  }
+  // With the new map's checker: a re-opened node is one check from its state, and a re-opened
+  // edge's configuration that collided last often still does (then it is blocked again). Each
+  // such blocked item would otherwise cost the query a check and a search.
+  for (std::uint32_t item : now ? unblocked : std::vector<std::uint32_t>()) {
+    if (item % 2 == 0) {
+      const std::size_t checks = total_checks_;
+      CheckNode(item / 2, *now);
+      report.checks += total_checks_ - checks;
+      --report.nodes_marked;
+      resolved(item);
+      continue;
+    }
+    Edge& edge = edges_[item / 2];
+    if (!ItemMotion(item) || edge.hit >= motion_.size()) continue;
+    const MotionConfig& c = motion_[edge.hit];
+    ++report.checks;
+    if (CheckConfiguration(c.key, *c.shape, c.X_WO, *now) != Placed::kCollides) continue;
+    MarkBlocked(item, edge.hit);
+    --report.edges_marked;
+    resolved(item);
   }
   map_version_ = region.to_version;
   return report;

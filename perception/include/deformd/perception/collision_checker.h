@@ -81,6 +81,13 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
   bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
                      planner::Box3* witness) const override;
 
+  // For a sided region into this snapshot's version, with the voxel grid (or no voxels at all):
+  // a checker of the grid's voxels whose interior a filled box's interior meets and of the static
+  // obstacles whose bounds meet a filled box, by the same tests. nullptr otherwise, or when the
+  // filled boxes span more than 2^24 voxels.
+  std::unique_ptr<planner::CollisionChecker> FilledPart(
+      const planner::ChangedRegion& region) const override;
+
   double resolution() const override { return world_->resolution(); }
   std::uint64_t version() const override { return world_->version(); }
   const WorldSnapshot& world() const { return *world_; }

@@ -3,11 +3,14 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "deformd/planner/geometry.h"
 
 namespace deformd::planner {
+
+struct ChangedRegion;
 
 // Answers "is this shape, placed at X_WO, in collision with the world?" for one immutable world
 // snapshot. Implementations are safe to call from several planner threads at once.
@@ -30,6 +33,18 @@ class CollisionChecker {
                              Box3* witness) const {
     witness->setEmpty();
     return InCollision(shape_key, shape, X_WO);
+  }
+
+  // A checker over part of this world that holds everything `region` (a change that led to this
+  // world) filled: each voxel and static obstacle of this world that the world before the change
+  // lacked, perhaps with others of this world, answered as this checker answers them (same test,
+  // same witnesses). A shape that was free before the change collides in this world exactly when
+  // it collides in the part, so a roadmap can resolve its free items against the few filled
+  // voxels instead of the whole map. nullptr (this default) when the implementation names no such
+  // part: this checker itself is one.
+  virtual std::unique_ptr<CollisionChecker> FilledPart(const ChangedRegion& region) const {
+    (void)region;
+    return nullptr;
   }
 
   // The size (m) of the smallest feature the world resolves: the map's leaf size.

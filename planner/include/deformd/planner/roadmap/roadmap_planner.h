@@ -107,6 +107,12 @@ struct PlanResult {
 struct ChangeReport {
   std::size_t nodes_marked = 0;
   std::size_t edges_marked = 0;
+  // Given the new map's checker: items the change could have overturned whose state ApplyChange
+  // decided against the new map instead of re-opening them (free or blocked now), and the
+  // configurations it checked for that.
+  std::size_t nodes_resolved = 0;
+  std::size_t edges_resolved = 0;
+  std::size_t checks = 0;
   bool full_reset = false;  // the region did not start at the roadmap's map version.
 };
 
@@ -162,6 +168,14 @@ class RoadmapPlanner {
   // region without sides, every item whose recorded cells meet a box. A region that does not
   // start at the roadmap's map version re-opens everything.
   ChangeReport ApplyChange(const ChangedRegion& region);
+  // ApplyChange, resolving what it can against `now`, the new map's checker, instead of re-opening
+  // it: a free item a filled voxel meets is checked against the filled part of the map only (the
+  // rest cannot block what was free; CollisionChecker::FilledPart) and stays free or becomes
+  // blocked; a re-opened node is checked again, and a re-opened edge's last colliding
+  // configuration, which blocks it again when it still collides. What stays unsure re-opens.
+  // @throws std::invalid_argument when `now` answers for another map version than the region's
+  // end or another resolution than the roadmap's.
+  ChangeReport ApplyChange(const ChangedRegion& region, const CollisionChecker& now);
 
   // What checking node (edge = false) or edge i from nothing in `checker`'s world says: kBlocked
   // when a configuration of it collides or leaves the workspace (or its deformation path cannot
@@ -220,6 +234,19 @@ class RoadmapPlanner {
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
   class FilledGrid;
   bool FreeItemMeets(std::uint32_t item, const FilledGrid& filled);
+  ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
+  // The motion of cell item `item` (a node: its one configuration) in motion_; false when an
+  // edge's deformation path is not at hand (not walked in this process).
+  bool ItemMotion(std::uint32_t item);
+  enum class Resolved { kFree, kBlocked, kUnsure };
+  // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
+  // set) when a configuration whose grown boxes meet `filled` collides in `part`.
+  // *checks counts the configurations checked.
+  Resolved ResolveFree(std::uint32_t item, const FilledGrid& filled, const CollisionChecker& part,
+                       std::size_t* checks);
+  // Marks cell item `item` blocked by configuration `config` of motion_, whose check just
+  // collided (last_witness_).
+  void MarkBlocked(std::uint32_t item, std::size_t config);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
   // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
   // placements, X_from excluded, that bound the surface move between two checks by check_step_.
