@@ -251,6 +251,84 @@ TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
   }
 }
 
+// FilledPart after a map change (voxels filled and freed around occupied voxels, and a new box
+// obstacle): what it finds in collision collides on the new map, with a witness the shape meets;
+// and a pose free on the old map collides on the new map exactly when the part says so (what a
+// roadmap's repair of its free items rests on).
+TEST(CollisionChecker, FilledPartDecidesWhatWasFreeAsTheWholeNewMapDoes) {
+  const auto world = Geb079World();
+  auto cache = std::make_shared<ShapeBvhCache>();
+  const octomap::OcTree& tree = world->map()->octree();
+  std::vector<octomap::point3d> centres;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
+  }
+  auto changed = std::make_shared<octomap::OcTree>(tree);
+  std::mt19937_64 rng(8);
+  const double res = world->resolution();
+  std::vector<Eigen::Vector3d> around;
+  for (int ball = 0; ball < 12; ++ball) {
+    const octomap::point3d c = centres[rng() % centres.size()];
+    around.emplace_back(c.x(), c.y(), c.z());
+    for (int z = -3; z <= 3; ++z) {
+      for (int y = -3; y <= 3; ++y) {
+        for (int x = -3; x <= 3; ++x) {
+          if (rng() % 3 != 0) continue;
+          const octomap::OcTreeKey k =
+              changed->coordToKey(c.x() + x * res, c.y() + y * res, c.z() + z * res);
+          const octomap::OcTreeNode* v = changed->search(k);
+          changed->setNodeValue(k, v && changed->isNodeOccupied(v)
+                                       ? changed->getClampingThresMinLog()
+                                       : changed->getClampingThresMaxLog());
+        }
+      }
+    }
+  }
+  changed->updateInnerOccupancy();
+  Scene scene;
+  BoxObstacle box;
+  box.size = Eigen::Vector3d(0.3, 0.2, 0.4);
+  box.X_WB = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
+  box.X_WB.translation() = around.front() + Eigen::Vector3d(0.5, 0, 0);
+  scene.boxes.push_back(box);
+  const auto world2 = WorldSnapshot::Build(OccupancyMap(changed, "OcTree"), scene, {}, world.get());
+  const WorldCollisionChecker before(world, cache), after(world2, cache);
+  const std::unique_ptr<planner::CollisionChecker> part = after.FilledPart(world2->changed_region());
+  ASSERT_NE(part, nullptr);
+  EXPECT_EQ(part->version(), world2->version());
+  EXPECT_EQ(part->resolution(), res);
+  const planner::Shape plate = CurvedPlate(0.12, 0.1, 0.6, 10, 8);
+  int newly_blocked = 0, stayed_free = 0, part_hits = 0;
+  for (int i = 0; i < 4000; ++i) {
+    planner::Pose X = RandomPose(rng, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    X.translation() = around[rng() % around.size()] + 0.4 * Eigen::Vector3d::Random();
+    planner::Box3 witness;
+    const bool in_part = part->FindCollision(1, plate, X, &witness);
+    const bool now = after.InCollision(1, plate, X);
+    if (in_part) {
+      ++part_hits;
+      ASSERT_TRUE(now) << "pose " << i;
+      ASSERT_FALSE(witness.isEmpty());
+      EXPECT_TRUE(ShapeMeetsBox(plate, X, witness)) << "pose " << i;
+    }
+    if (before.InCollision(1, plate, X)) continue;
+    ASSERT_EQ(in_part, now) << "pose " << i << " free before the change\n" << X.matrix();
+    (now ? newly_blocked : stayed_free) += 1;
+  }
+  std::cout << part_hits << " poses in collision with the filled part, " << newly_blocked
+            << " free poses blocked by the change, " << stayed_free << " still free\n";
+  EXPECT_GT(newly_blocked, 50);
+  EXPECT_GT(stayed_free, 50);
+  // Nothing changed: an empty part, which finds nothing.
+  const auto same = WorldSnapshot::Build(*world->map(), {}, {}, world.get());
+  const WorldCollisionChecker unchanged(same, cache);
+  const auto none = unchanged.FilledPart(same->changed_region());
+  ASSERT_NE(none, nullptr);
+  EXPECT_FALSE(none->InCollision(1, plate, planner::Pose::Identity()));
+  // A region that does not lead to this world names no part.
+  EXPECT_EQ(before.FilledPart(world2->changed_region()), nullptr);
+}
+
 TEST(CollisionChecker, ThreadsAgreeWithOneThread) {
   const auto world = Geb079World();
   auto cache = std::make_shared<ShapeBvhCache>();

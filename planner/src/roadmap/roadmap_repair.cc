@@ -15,6 +15,35 @@
 #include "grown_boxes.h"
 
 namespace deformd::planner {
+namespace {
+
+// Whether `shape` at X_WO (its bounds, in O, grown by `margin`) may meet one of `boxes` (in W,
+// with bounds `all`): each test is of bounds that hold the shape, in W and then in O, so a false
+// answer is sure. The thin, tilted plates fill little of their bounds in W.
+bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vector<Box3>& boxes,
+             const Box3& all) {
+  if (shape.bounds.isEmpty()) return true;
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(margin);
+  const Eigen::Vector3d centre = X_WO * shape.bounds.center();
+  const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + grow;
+  if (!Box3(centre - half, centre + half).intersects(all)) return false;
+  const Box3 grown_O(shape.bounds.min() - grow, shape.bounds.max() + grow);
+  const Pose X_OW = X_WO.inverse(Eigen::Isometry);
+  auto meets_in_O = [&](const Box3& b) {
+    const Eigen::Vector3d c = X_OW * b.center();
+    const Eigen::Vector3d h = X_OW.linear().cwiseAbs() * (b.sizes() / 2);
+    return Box3(c - h, c + h).intersects(grown_O);
+  };
+  if (!meets_in_O(all)) return false;
+  constexpr std::size_t kFewBoxes = 256;  // beyond, the bounds of them all decide.
+  if (boxes.size() > kFewBoxes) return true;
+  for (const Box3& b : boxes) {
+    if (!b.isEmpty() && meets_in_O(b)) return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 // The voxels (cubes of the map's leaf size, aligned on multiples of it) that a set of boxes
 // meets, as bits over the boxes' bounds: a box's voxels are those its interior meets. Not usable
@@ -168,15 +197,17 @@ void RoadmapPlanner::MarkBlocked(std::uint32_t item, std::size_t config) {
 
 // Exact because the item was free on the map before the change: each voxel and obstacle it could
 // meet now that it did not meet then is one the change filled, so `part` (holding all of those)
-// answers for the whole new map. Only configurations whose grown boxes meet a filled voxel can
-// meet one: the others are not checked.
-RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item, const FilledGrid& filled,
+// answers for the whole new map. Only configurations whose bounds meet a filled box can meet one:
+// the others are not checked.
+RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item,
+                                                     const std::vector<Box3>& filled,
+                                                     const Box3& filled_bounds,
                                                      const CollisionChecker& part,
                                                      std::size_t* checks) {
   if (!ItemMotion(item)) return Resolved::kUnsure;
   for (std::size_t i = 0; i < motion_.size(); ++i) {
     const MotionConfig& c = motion_[i];
-    if (!ConfigurationMeets(*c.shape, c.X_WO, filled)) continue;
+    if (!MayMeet(*c.shape, c.X_WO, check_step_, filled, filled_bounds)) continue;
     ++*checks;
     if (part.FindCollision(c.key, *c.shape, c.X_WO, &last_witness_)) {
       MarkBlocked(item, i);
@@ -238,17 +269,16 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // meets one of its configurations (grown by a check step, as its cells are). With the new map's
   // checker, those configurations are checked against the filled part of it; without, the item
   // re-opens.
-  const FilledGrid filled(region.filled, resolution_);
   const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
   const CollisionChecker* part = filled_part ? filled_part.get() : now;
-  for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
-    if (state_of(item) != CheckState::kFree) continue;
-    if (!filled.usable()) {
-      reopen(item);
-    } else if (!part) {
-      if (FreeItemMeets(item, filled)) reopen(item);
-    } else {
-      switch (ResolveFree(item, filled, *part, &report.checks)) {
+  if (part) {
+    Box3 filled_bounds;
+    for (const Box3& b : region.filled) {
+      if (!b.isEmpty()) filled_bounds.extend(b);
+    }
+    for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
+      if (state_of(item) != CheckState::kFree) continue;
+      switch (ResolveFree(item, region.filled, filled_bounds, *part, &report.checks)) {
         case Resolved::kFree:
           break;
         case Resolved::kBlocked:
@@ -258,6 +288,12 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
           reopen(item);
           break;
       }
+    }
+  } else {
+    const FilledGrid filled(region.filled, resolution_);
+    for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
+      if (state_of(item) != CheckState::kFree) continue;
+      if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
     }
   }
   // A blocked item stays blocked while its witness stays: it re-opens when the region frees part
