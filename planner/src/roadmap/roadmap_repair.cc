@@ -5,6 +5,7 @@
 // of its coarse cells.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -17,28 +18,55 @@
 namespace deformd::planner {
 namespace {
 
-// Whether `shape` at X_WO (its bounds, in O, grown by `margin`) may meet one of `boxes` (in W,
-// with bounds `all`): each test is of bounds that hold the shape, in W and then in O, so a false
-// answer is sure. The thin, tilted plates fill little of their bounds in W.
+// Whether `shape` at X_WO may meet one of `boxes` (in W, with bounds `all`), each grown by
+// `margin`: every test is of bounds that hold what it tests, so a false answer is sure. In turn:
+// the shape's bounds in W; then in O, against `all` in O (the thin, tilted plates fill little of
+// their bounds in W), against each box (when few), and triangle by triangle: a triangle whose
+// three vertices lie beyond one face of `all`'s bounds in O meets none, and one whose bounds in W,
+// grown by `margin`, are not `fine` (when given: a closer test of the boxes) neither. Only
+// triangles count: the checker tests them alone.
+template <typename Fine>
 bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vector<Box3>& boxes,
-             const Box3& all) {
+             const Box3& all, const Fine* fine) {
   if (shape.bounds.isEmpty()) return true;
   const Eigen::Vector3d grow = Eigen::Vector3d::Constant(margin);
   const Eigen::Vector3d centre = X_WO * shape.bounds.center();
   const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + grow;
   if (!Box3(centre - half, centre + half).intersects(all)) return false;
-  const Box3 grown_O(shape.bounds.min() - grow, shape.bounds.max() + grow);
   const Pose X_OW = X_WO.inverse(Eigen::Isometry);
-  auto meets_in_O = [&](const Box3& b) {
+  auto in_O = [&](const Box3& b) {
     const Eigen::Vector3d c = X_OW * b.center();
-    const Eigen::Vector3d h = X_OW.linear().cwiseAbs() * (b.sizes() / 2);
-    return Box3(c - h, c + h).intersects(grown_O);
+    const Eigen::Vector3d h = X_OW.linear().cwiseAbs() * (b.sizes() / 2) + grow;
+    return Box3(c - h, c + h);
   };
-  if (!meets_in_O(all)) return false;
+  const Box3 all_O = in_O(all);
+  if (!all_O.intersects(shape.bounds)) return false;
   constexpr std::size_t kFewBoxes = 256;  // beyond, the bounds of them all decide.
-  if (boxes.size() > kFewBoxes) return true;
-  for (const Box3& b : boxes) {
-    if (!b.isEmpty() && meets_in_O(b)) return true;
+  if (boxes.size() <= kFewBoxes) {
+    bool any = false;
+    for (std::size_t i = 0; !any && i < boxes.size(); ++i) {
+      any = !boxes[i].isEmpty() && in_O(boxes[i]).intersects(shape.bounds);
+    }
+    if (!any) return false;
+  }
+  if (shape.triangles.empty()) return true;
+  // Which faces of all_O each vertex lies beyond (Cohen-Sutherland outcodes).
+  thread_local std::vector<std::uint8_t> beyond;
+  beyond.resize(shape.vertices.size());
+  const Eigen::Vector3d lo = all_O.min(), hi = all_O.max();
+  for (std::size_t i = 0; i < beyond.size(); ++i) {
+    const Eigen::Vector3d& v = shape.vertices[i];
+    beyond[i] = static_cast<std::uint8_t>((v.x() < lo.x()) | (v.x() > hi.x()) << 1 |
+                                          (v.y() < lo.y()) << 2 | (v.y() > hi.y()) << 3 |
+                                          (v.z() < lo.z()) << 4 | (v.z() > hi.z()) << 5);
+  }
+  for (const auto& t : shape.triangles) {
+    if ((beyond[t[0]] & beyond[t[1]] & beyond[t[2]]) != 0) continue;
+    if (!fine) return true;
+    Box3 box(X_WO * shape.vertices[t[0]]);
+    box.extend(X_WO * shape.vertices[t[1]]);
+    box.extend(X_WO * shape.vertices[t[2]]);
+    if ((*fine)(Box3(box.min() - grow, box.max() + grow))) return true;
   }
   return false;
 }
@@ -201,13 +229,17 @@ void RoadmapPlanner::MarkBlocked(std::uint32_t item, std::size_t config) {
 // the others are not checked.
 RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item,
                                                      const std::vector<Box3>& filled,
-                                                     const Box3& filled_bounds,
+                                                     const FilledGrid& grid,
                                                      const CollisionChecker& part,
                                                      std::size_t* checks) {
   if (!ItemMotion(item)) return Resolved::kUnsure;
+  const auto fine = [&grid](const Box3& box) { return grid.Meets(box, true); };
   for (std::size_t i = 0; i < motion_.size(); ++i) {
     const MotionConfig& c = motion_[i];
-    if (!MayMeet(*c.shape, c.X_WO, check_step_, filled, filled_bounds)) continue;
+    if (!MayMeet(*c.shape, c.X_WO, check_step_, filled, grid.bounds(),
+                 grid.usable() ? &fine : nullptr)) {
+      continue;
+    }
     ++*checks;
     if (part.FindCollision(c.key, *c.shape, c.X_WO, &last_witness_)) {
       MarkBlocked(item, i);
@@ -271,29 +303,22 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // re-opens.
   const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
   const CollisionChecker* part = filled_part ? filled_part.get() : now;
-  if (part) {
-    Box3 filled_bounds;
-    for (const Box3& b : region.filled) {
-      if (!b.isEmpty()) filled_bounds.extend(b);
-    }
-    for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
-      if (state_of(item) != CheckState::kFree) continue;
-      switch (ResolveFree(item, region.filled, filled_bounds, *part, &report.checks)) {
-        case Resolved::kFree:
-          break;
-        case Resolved::kBlocked:
-          resolved(item);
-          break;
-        case Resolved::kUnsure:
-          reopen(item);
-          break;
-      }
-    }
-  } else {
-    const FilledGrid filled(region.filled, resolution_);
-    for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
-      if (state_of(item) != CheckState::kFree) continue;
+  const FilledGrid filled(region.filled, resolution_);
+  for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
+    if (state_of(item) != CheckState::kFree) continue;
+    if (!part) {
       if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
+      continue;
+    }
+    switch (ResolveFree(item, region.filled, filled, *part, &report.checks)) {
+      case Resolved::kFree:
+        break;
+      case Resolved::kBlocked:
+        resolved(item);
+        break;
+      case Resolved::kUnsure:
+        reopen(item);
+        break;
     }
   }
   // A blocked item stays blocked while its witness stays: it re-opens when the region frees part

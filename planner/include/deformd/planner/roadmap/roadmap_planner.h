@@ -240,11 +240,10 @@ class RoadmapPlanner {
   bool ItemMotion(std::uint32_t item);
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
-  // set) when a configuration whose bounds meet a `filled` box (in W, bounds `filled_bounds`)
-  // collides in `part`. *checks counts the configurations checked.
-  Resolved ResolveFree(std::uint32_t item, const std::vector<Box3>& filled,
-                       const Box3& filled_bounds, const CollisionChecker& part,
-                       std::size_t* checks);
+  // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
+  // in `part`. *checks counts the configurations checked.
+  Resolved ResolveFree(std::uint32_t item, const std::vector<Box3>& filled, const FilledGrid& grid,
+                       const CollisionChecker& part, std::size_t* checks);
   // Marks cell item `item` blocked by configuration `config` of motion_, whose check just
   // collided (last_witness_).
   void MarkBlocked(std::uint32_t item, std::size_t config);
