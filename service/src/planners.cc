@@ -349,7 +349,9 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
       object->roadmap = object->FreshRoadmap(world->resolution(), object->config.seed);
       object->roadmap->ApplyChange(world->changed_region());
     } else {
-      object->roadmap->ApplyChange(world->changed_region());  // DESIGN.md §5: only what it touches.
+      // DESIGN.md §5: only what it touches, decided against the new map where it can be.
+      object->roadmap->ApplyChange(world->changed_region(),
+                                   perception::WorldCollisionChecker(world, bvh_cache_));
       object->used = true;
     }
     object->saved_roadmap.reset();

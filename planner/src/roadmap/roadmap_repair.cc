@@ -23,8 +23,8 @@ namespace {
 // the shape's bounds in W; then in O, against `all` in O (the thin, tilted plates fill little of
 // their bounds in W), against each box (when few), and triangle by triangle: a triangle whose
 // three vertices lie beyond one face of `all`'s bounds in O meets none, and one whose bounds in W,
-// grown by `margin`, are not `fine` (when given: a closer test of the boxes) neither. Only
-// triangles count: the checker tests them alone.
+// grown by `margin`, are not `fine` (when given: a closer test of the boxes) neither; then the
+// samples that are not mesh vertices, each as a point (a checker may test them too).
 template <typename Fine>
 bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vector<Box3>& boxes,
              const Box3& all, const Fine* fine) {
@@ -49,7 +49,6 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
     }
     if (!any) return false;
   }
-  if (shape.triangles.empty()) return true;
   // Which faces of all_O each vertex lies beyond (Cohen-Sutherland outcodes).
   thread_local std::vector<std::uint8_t> beyond;
   beyond.resize(shape.vertices.size());
@@ -67,6 +66,14 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
     box.extend(X_WO * shape.vertices[t[1]]);
     box.extend(X_WO * shape.vertices[t[2]]);
     if ((*fine)(Box3(box.min() - grow, box.max() + grow))) return true;
+  }
+  // Samples that are the mesh's vertices (plates) lie in the triangles' bounds already.
+  if (!shape.triangles.empty() && SamplesAreVertices(shape)) return false;
+  for (const Eigen::Vector3d& v : shape.samples) {
+    if (!all_O.contains(v)) continue;
+    if (!fine) return true;
+    const Eigen::Vector3d w = X_WO * v;
+    if ((*fine)(Box3(w - grow, w + grow))) return true;
   }
   return false;
 }

@@ -262,6 +262,75 @@ TEST(RoadmapPlannerTest, AnObstacleAcrossThePathReopensOnlyWhatItTouchesAndRepai
   EXPECT_TRUE(Validate(again, clear).valid);
 }
 
+// Given the new map's checker, ApplyChange decides free items an obstacle now meets (blocked, or
+// still free) and re-checks re-opened blocked nodes instead of re-opening them: every state it
+// leaves is what a check from scratch on the new map says, and the repaired queries solve.
+TEST(RoadmapPlannerTest, ApplyChangeWithTheNewMapsCheckerDecidesWhatAChangeTouchesExactly) {
+  const BoxWorld world = UHoleWorld();
+  RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
+  const PlanResult first = planner.Plan(UHoleQuery(), world);
+  ASSERT_TRUE(first.solved()) << first.message;
+  const Eigen::Vector3d p = PointOnFirstMotion(first.path);
+  const Box3 obstacle(p - Eigen::Vector3d::Constant(0.01), p + Eigen::Vector3d::Constant(0.01));
+  ChangedRegion added;
+  const BoxWorld blocked = world.With(obstacle, &added);
+  ASSERT_FALSE(Validate(first, blocked).valid) << "the obstacle must lie across the old path";
+  auto expect_exact = [&](const CollisionChecker& now, const char* when) {
+    std::size_t compared = 0;
+    for (std::uint32_t n = 0; n < planner.num_nodes(); ++n) {
+      if (planner.nodes()[n].state == RoadmapPlanner::CheckState::kUnchecked) continue;
+      ++compared;
+      EXPECT_EQ(planner.nodes()[n].state, planner.CheckFromScratch(false, n, now))
+          << when << ": node " << n;
+    }
+    for (std::uint32_t e = 0; e < planner.num_edges(); ++e) {
+      if (planner.edges()[e].state == RoadmapPlanner::CheckState::kUnchecked) continue;
+      ++compared;
+      EXPECT_EQ(planner.edges()[e].state, planner.CheckFromScratch(true, e, now))
+          << when << ": edge " << e;
+    }
+    EXPECT_GT(compared, 0u) << when;
+  };
+  // A checker of another map version is refused, and the roadmap is left as it was.
+  ChangedRegion stale = added;
+  stale.to_version = added.to_version + 1;
+  try {
+    planner.ApplyChange(stale, blocked);
+    ADD_FAILURE() << "a checker of another version was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "the checker answers for map version 2, the change leads to version 3");
+  }
+  EXPECT_EQ(planner.map_version(), world.version());
+
+  const ChangeReport report = planner.ApplyChange(added, blocked);
+  EXPECT_FALSE(report.full_reset);
+  // Filled space re-opens nothing that was free: the obstacle's items are decided now.
+  EXPECT_EQ(report.nodes_marked + report.edges_marked, 0u);
+  EXPECT_GE(report.nodes_resolved + report.edges_resolved, 1u);
+  EXPECT_GE(report.checks, report.nodes_resolved + report.edges_resolved);
+  EXPECT_EQ(planner.map_version(), blocked.version());
+  expect_exact(blocked, "after the obstacle came");
+  PlanQuery repair = UHoleQuery();
+  repair.budget.max_collision_checks = 100000;
+  const PlanResult repaired = planner.Plan(repair, blocked);
+  ASSERT_TRUE(repaired.solved()) << repaired.message;
+  EXPECT_TRUE(Validate(repaired, blocked).valid);
+
+  ChangedRegion removed;
+  const BoxWorld clear = blocked.Without(blocked.boxes().size() - 1, &removed);
+  const ChangeReport back = planner.ApplyChange(removed, clear);
+  EXPECT_FALSE(back.full_reset);
+  // The items the obstacle blocked are blocked by it alone: re-opened nodes are checked again
+  // (free now), edges whose last colliding configuration is free now stay re-opened.
+  EXPECT_EQ(back.nodes_marked, 0u);
+  EXPECT_GE(back.nodes_resolved + back.edges_marked, 1u);
+  expect_exact(clear, "after the obstacle went");
+  const PlanResult again = planner.Plan(repair, clear);
+  ASSERT_TRUE(again.solved()) << again.message;
+  EXPECT_TRUE(Validate(again, clear).valid);
+  expect_exact(clear, "after the query");
+}
+
 TEST(RoadmapPlannerTest, TheSameQueryAgainReusesWhatTheFirstAdded) {
   const BoxWorld world = UHoleWorld();
   RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), UHoleOptions(), kResolution, 7);
