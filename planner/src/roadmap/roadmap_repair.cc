@@ -21,10 +21,11 @@ namespace {
 // Whether `shape` at X_WO may meet one of `boxes` (in W, with bounds `all`), each grown by
 // `margin`: every test is of bounds that hold what it tests, so a false answer is sure. In turn:
 // the shape's bounds in W; then in O, against `all` in O (the thin, tilted plates fill little of
-// their bounds in W), against each box (when few), and triangle by triangle: a triangle whose
-// three vertices lie beyond one face of `all`'s bounds in O meets none, and one whose bounds in W,
-// grown by `margin`, are not `fine` (when given: a closer test of the boxes) neither; then the
-// samples that are not mesh vertices, each as a point (a checker may test them too).
+// their bounds in W) and, without `fine`, against each box (when few); then triangle by triangle:
+// a triangle whose three vertices lie beyond one face of `all`'s bounds in O meets none, and one
+// whose bounds in W, grown by `margin`, are not `fine` (when given: a closer test of the boxes)
+// neither; then the samples that are not mesh vertices, each as a point (a checker may test them
+// too).
 template <typename Fine>
 bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vector<Box3>& boxes,
              const Box3& all, const Fine* fine) {
@@ -42,7 +43,7 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
   const Box3 all_O = in_O(all);
   if (!all_O.intersects(shape.bounds)) return false;
   constexpr std::size_t kFewBoxes = 256;  // beyond, the bounds of them all decide.
-  if (boxes.size() <= kFewBoxes) {
+  if (!fine && boxes.size() <= kFewBoxes) {  // `fine` tests them more closely below.
     bool any = false;
     for (std::size_t i = 0; !any && i < boxes.size(); ++i) {
       any = !boxes[i].isEmpty() && in_O(boxes[i]).intersects(shape.bounds);
@@ -241,9 +242,12 @@ RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item,
                                                      std::size_t* checks) {
   if (!ItemMotion(item)) return Resolved::kUnsure;
   const auto fine = [&grid](const Box3& box) { return grid.Meets(box, true); };
+  // Only the motion's configurations are checked (not the moves between them): their triangles'
+  // own bounds decide, grown by a hair far above rounding (the filled voxels are closed boxes).
+  const double hair = 1e-3 * resolution_;
   for (std::size_t i = 0; i < motion_.size(); ++i) {
     const MotionConfig& c = motion_[i];
-    if (!MayMeet(*c.shape, c.X_WO, check_step_, filled, grid.bounds(),
+    if (!MayMeet(*c.shape, c.X_WO, hair, filled, grid.bounds(),
                  grid.usable() ? &fine : nullptr)) {
       continue;
     }
