@@ -142,7 +142,9 @@ void ExpectRepairMatchesChecksFromScratch(const char* scenario, bool with_checke
   const perception::WorldCollisionChecker checker(world, cache);
   planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, 1);
   ASSERT_TRUE(planner.Plan(ScenarioQuery(s), checker).solved());
-  const std::string saved = ::testing::TempDir() + "/" + s.name + "-repair.roadmap";
+  // One file per variant: ctest runs them in parallel.
+  const std::string saved = ::testing::TempDir() + "/" + s.name +
+                            (with_checker ? "-repair-checker.roadmap" : "-repair.roadmap");
   planner.Save(saved);
   using State = planner::RoadmapPlanner::CheckState;
   // The shapes at the query's ends (the roadmap's nodes placed there), grown by 3 voxels.
