@@ -210,20 +210,27 @@ TEST_F(DeformationLibraryTest, StoresEveryEdgesWalkAndHandsItOutWithoutSolving) 
   EXPECT_NE(ErrorOf([&] { library_->Serialize(3); }).find("not 3"), std::string::npos);
 }
 
+// `lean` keeps no edge states: each of its edges, walked on demand from its end a (or b), must
+// give exactly the states `full` stored for the same edge.
+void ExpectWalksOnDemandEqualStored(const DeformationLibrary& lean, const DeformationLibrary& full,
+                                    bool from_a) {
+  ASSERT_EQ(lean.num_edges(), full.num_edges());
+  EquilibriumSolver solver(lean.model(), lean.build_options().solver);
+  for (std::size_t e = 0; e < lean.num_edges(); ++e) {
+    EXPECT_TRUE(lean.edges()[e].states.empty()) << "edge " << e;
+    std::vector<Eigen::VectorXd> walked, stored;
+    const DeformationId from = from_a ? lean.edges()[e].a : lean.edges()[e].b;
+    ASSERT_TRUE(lean.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &walked));
+    ASSERT_TRUE(full.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &stored));
+    EXPECT_EQ(walked, stored) << "edge " << e;
+  }
+}
+
 TEST_F(DeformationLibraryTest, BuildsWithoutEdgeStatesWhenAskedAndWalksThemOnDemand) {
   LibraryBuildOptions o = SmallOptions(1);
   o.keep_edge_states = false;
   const DeformationLibrary lean = BuildLibrary(model_, o);
-  ASSERT_EQ(lean.num_edges(), library_->num_edges());
-  EquilibriumSolver solver(*model_, lean.build_options().solver);
-  for (std::size_t e = 0; e < lean.num_edges(); ++e) {
-    EXPECT_TRUE(lean.edges()[e].states.empty()) << "edge " << e;
-    std::vector<Eigen::VectorXd> walked, stored;
-    const DeformationId from = lean.edges()[e].a;
-    ASSERT_TRUE(lean.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &walked));
-    ASSERT_TRUE(library_->EdgeStates(static_cast<std::uint32_t>(e), from, solver, &stored));
-    EXPECT_EQ(walked, stored) << "edge " << e;
-  }
+  ExpectWalksOnDemandEqualStored(lean, *library_, /*from_a=*/true);
   EXPECT_LT(lean.Serialize().size(), library_->Serialize().size());
 }
 
@@ -237,16 +244,7 @@ TEST_F(DeformationLibraryTest, DropEdgeStatesForgetsTheStoredWalksButNotTheEdges
   EXPECT_EQ(copy.edge_state_bytes(), expected);
   copy.DropEdgeStates();
   EXPECT_EQ(copy.edge_state_bytes(), 0u);
-  ASSERT_EQ(copy.num_edges(), library_->num_edges());
-  EquilibriumSolver solver(*model_, copy.build_options().solver);
-  for (std::size_t e = 0; e < copy.num_edges(); ++e) {
-    EXPECT_TRUE(copy.edges()[e].states.empty()) << "edge " << e;
-    std::vector<Eigen::VectorXd> walked, stored;
-    const DeformationId from = copy.edges()[e].b;
-    ASSERT_TRUE(copy.EdgeStates(static_cast<std::uint32_t>(e), from, solver, &walked));
-    ASSERT_TRUE(library_->EdgeStates(static_cast<std::uint32_t>(e), from, solver, &stored));
-    EXPECT_EQ(walked, stored) << "edge " << e;
-  }
+  ExpectWalksOnDemandEqualStored(copy, *library_, /*from_a=*/false);
 }
 
 TEST_F(DeformationLibraryTest, LoadsAVersion1FileWithoutEdgeStates) {
