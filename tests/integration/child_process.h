@@ -1,6 +1,6 @@
 // A child process for integration tests: spawned with posix_spawn, waited for by its pid, and
-// killed (only it, by pid) if the test ends before it does. Timeouts are a safety net, not a bound
-// the test asserts on.
+// ended (only it, by pid: SIGTERM, then SIGKILL) if the test ends before it does. Timeouts are a
+// safety net, not a bound the test asserts on.
 #pragma once
 
 #include <fcntl.h>
@@ -56,13 +56,26 @@ class ChildProcess {
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 
+  /// Ends a child still running (only it, by its pid): SIGCONT and SIGTERM first, SIGKILL only
+  /// after kGraceful. A Fast DDS process killed outright while it holds a shared-memory port's
+  /// lock leaves that port locked, and every later participant of its domain then hangs at start.
   ~ChildProcess() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGCONT);  // a stopped child cannot act on SIGTERM
+    ::kill(pid_, SIGTERM);
+    try {
+      if (Wait(kGraceful).has_value()) return;
+    } catch (const std::exception&) {
+      // waitpid failed: fall through to SIGKILL.
+    }
     if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);  // Only our own child, by its pid.
+      ::kill(pid_, SIGKILL);
       int status = 0;
       ::waitpid(pid_, &status, 0);
     }
   }
+
+  static constexpr std::chrono::milliseconds kGraceful{5000};
 
   pid_t pid() const { return pid_; }
 
