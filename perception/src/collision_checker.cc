@@ -61,7 +61,7 @@ ShapeBvhCache::ShapeBvhCache(std::size_t max_bytes)
 ShapeBvhCache::~ShapeBvhCache() = default;
 
 std::shared_ptr<const ShapeBvhCache::Entry> ShapeBvhCache::Get(std::uint64_t shape_key,
-                                                             const planner::Shape& shape) {
+                                                               const planner::Shape& shape) {
   Shard& shard = shards_[ShardOf(shape_key)];
   {
     std::shared_lock<std::shared_mutex> lock(shard.mutex);
@@ -82,14 +82,16 @@ std::shared_ptr<const ShapeBvhCache::Entry> ShapeBvhCache::Get(std::uint64_t sha
     triangles.emplace_back(t[0], t[1], t[2]);
     for (int i = 0; i < 3; ++i) entry->bounds_O.extend(shape.vertices[t[i]]);
   }
-  entry->bvh.beginModel(static_cast<int>(triangles.size()), static_cast<int>(shape.vertices.size()));
+  entry->bvh.beginModel(static_cast<int>(triangles.size()),
+                        static_cast<int>(shape.vertices.size()));
   entry->bvh.addSubModel(shape.vertices, triangles);
   entry->bvh.endModel();
   // BVHModel::memUsage returns a status in FCL 0.7, not bytes: count what the model holds.
-  entry->bytes = sizeof(Entry) +
-                 static_cast<std::size_t>(entry->bvh.getNumBVs()) * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
-                 triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
-                 shape.vertices.size() * sizeof(Eigen::Vector3d);
+  entry->bytes =
+      sizeof(Entry) +
+      static_cast<std::size_t>(entry->bvh.getNumBVs()) * sizeof(fcl::BVNode<fcl::OBBRSSd>) +
+      triangles.size() * (sizeof(fcl::Triangle) + sizeof(unsigned int)) +
+      shape.vertices.size() * sizeof(Eigen::Vector3d);
   entry->last_used.store(clock_.fetch_add(1, std::memory_order_relaxed));
   {
     std::unique_lock<std::shared_mutex> lock(shard.mutex);
@@ -284,7 +286,8 @@ class FilledPartChecker final : public planner::CollisionChecker {
   static std::unique_ptr<FilledPartChecker> Make(std::shared_ptr<const WorldSnapshot> world,
                                                  std::shared_ptr<ShapeBvhCache> cache,
                                                  const std::vector<planner::Box3>& filled) {
-    std::unique_ptr<FilledPartChecker> part(new FilledPartChecker(std::move(world), std::move(cache)));
+    std::unique_ptr<FilledPartChecker> part(
+        new FilledPartChecker(std::move(world), std::move(cache)));
     const WorldSnapshot::Geometry& geometry = part->world_->geometry();
     const double res = part->world_->resolution();
     const auto& all = geometry.grid;
@@ -295,7 +298,8 @@ class FilledPartChecker final : public planner::CollisionChecker {
         const double l = std::floor(b.min()[i] / res + hair) + kKeyOrigin;
         const double h = std::ceil(b.max()[i] / res - hair) - 1 + kKeyOrigin;
         (*lo)[i] = static_cast<int>(std::max(l, static_cast<double>(all.key_lo[i])));
-        (*hi)[i] = static_cast<int>(std::min(h, static_cast<double>(all.key_lo[i] + all.dims[i] - 1)));
+        (*hi)[i] =
+            static_cast<int>(std::min(h, static_cast<double>(all.key_lo[i] + all.dims[i] - 1)));
       }
       return ((*lo) <= (*hi)).all();
     };
@@ -321,13 +325,12 @@ class FilledPartChecker final : public planner::CollisionChecker {
         for (int z = lo[2]; z <= hi[2]; ++z) {
           for (int y = lo[1]; y <= hi[1]; ++y) {
             for (int x = lo[0]; x <= hi[0]; ++x) {
-              if (!all.Occupied(x, y, z)) continue;
-              const std::size_t i = grid.Index(x, y, z);
-              if ((grid.bits[i >> 6] >> (i & 63)) & 1u) continue;
-              grid.bits[i >> 6] |= std::uint64_t{1} << (i & 63);
+              if (!all.Occupied(x, y, z) || grid.Occupied(x, y, z)) continue;
+              grid.Set(x, y, z);
               const Eigen::Vector3d min =
                   (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
-              part->parts_.voxel_bounds.extend(planner::Box3(min, min + Eigen::Vector3d::Constant(res)));
+              part->parts_.voxel_bounds.extend(
+                  planner::Box3(min, min + Eigen::Vector3d::Constant(res)));
             }
           }
         }
@@ -352,15 +355,16 @@ class FilledPartChecker final : public planner::CollisionChecker {
     planner::Box3 witness;
     return FindCollision(shape_key, shape, X_WO, &witness);
   }
-  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
-                     planner::Box3* witness) const override {
+  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                     const planner::Pose& X_WO, planner::Box3* witness) const override {
     return Collide(parts_, world_->resolution(), *cache_, shape_key, shape, X_WO, witness);
   }
   double resolution() const override { return world_->resolution(); }
   std::uint64_t version() const override { return world_->version(); }
 
  private:
-  FilledPartChecker(std::shared_ptr<const WorldSnapshot> world, std::shared_ptr<ShapeBvhCache> cache)
+  FilledPartChecker(std::shared_ptr<const WorldSnapshot> world,
+                    std::shared_ptr<ShapeBvhCache> cache)
       : world_(std::move(world)), cache_(std::move(cache)) {}
 
   std::shared_ptr<const WorldSnapshot> world_;
@@ -373,8 +377,7 @@ class FilledPartChecker final : public planner::CollisionChecker {
 }  // namespace
 
 bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
-                                          const planner::Pose& X_WO,
-                                          planner::Box3* witness) const {
+                                          const planner::Pose& X_WO, planner::Box3* witness) const {
   const WorldSnapshot::Geometry& geometry = world_->geometry();
   CheckedParts parts;
   if (method_ == Method::kVoxelGrid && !geometry.grid.empty()) parts.grid = &geometry.grid;

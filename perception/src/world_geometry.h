@@ -6,6 +6,8 @@
 #include <fcl/geometry/shape/box.h>
 #include <fcl/math/bv/OBBRSS.h>
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -39,6 +41,11 @@ struct WorldSnapshot::Geometry {
     bool Occupied(int x, int y, int z) const {
       const std::size_t i = Index(x, y, z);
       return (bits[i >> 6] >> (i & 63)) & 1u;
+    }
+    // @pre the key lies in the box.
+    void Set(int x, int y, int z) {
+      const std::size_t i = Index(x, y, z);
+      bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     }
     std::size_t Index(int x, int y, int z) const {
       return (static_cast<std::size_t>(z - key_lo[2]) * static_cast<std::size_t>(dims[1]) +

@@ -85,7 +85,9 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
   const double r_vox = margin / res;
   const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
   const double r2 = r_vox * r_vox * (1 + 1e-12);
-  auto gap = [](int i, int a0, int n) { return i < a0 ? a0 - i - 1 : (i >= a0 + n ? i - a0 - n : 0); };
+  auto gap = [](int i, int a0, int n) {
+    return i < a0 ? a0 - i - 1 : (i >= a0 + n ? i - a0 - n : 0);
+  };
   // A pruned block of a hostile or huge map would make this loop run for ever: bound the work.
   double work = 0;
   ForEachBlock(intervals, [&](const Eigen::Array3i&, int level) {
@@ -136,8 +138,7 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
     for (int z = k[2]; z < k[2] + n; ++z) {
       for (int y = k[1]; y < k[1] + n; ++y) {
         for (int x = k[0]; x < k[0] + n; ++x) {
-          const std::size_t i = grid.Index(x, y, z);
-          grid.bits[i >> 6] |= std::uint64_t{1} << (i & 63);
+          grid.Set(x, y, z);
         }
       }
     }
@@ -147,7 +148,8 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
 
 void CheckOptions(const SnapshotOptions& options) {
   if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
-    throw std::invalid_argument("occupancy threshold " + std::to_string(options.occupancy_threshold) +
+    throw std::invalid_argument("occupancy threshold " +
+                                std::to_string(options.occupancy_threshold) +
                                 " out of range (0, 1)");
   }
   if (!(options.clearance_margin >= 0.0) || !std::isfinite(options.clearance_margin)) {
@@ -220,7 +222,8 @@ VoxelIntervals OneSided(const VoxelIntervals& a, const VoxelIntervals& b, bool a
       ib = 2 * j;
       if (ia >= na && ib >= nb) break;
     }
-    const std::uint64_t p = std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
+    const std::uint64_t p =
+        std::min(ia < na ? endpoint(a, ia) : kEnd, ib < nb ? endpoint(b, ib) : kEnd);
     if (ia < na && endpoint(a, ia) == p) in_a = !in_a, ++ia;
     if (ib < nb && endpoint(b, ib) == p) in_b = !in_b, ++ib;
     const bool x = (a_only && in_a && !in_b) || (b_only && in_b && !in_a);
@@ -338,8 +341,10 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
       std::vector<fcl::Triangle> triangles;
       triangles.reserve(mesh.mesh->triangles.size());
-      for (const Eigen::Vector3i& t : mesh.mesh->triangles) triangles.emplace_back(t[0], t[1], t[2]);
-      bvh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(mesh.mesh->vertices.size()));
+      for (const Eigen::Vector3i& t : mesh.mesh->triangles)
+        triangles.emplace_back(t[0], t[1], t[2]);
+      bvh->beginModel(static_cast<int>(triangles.size()),
+                      static_cast<int>(mesh.mesh->vertices.size()));
       bvh->addSubModel(mesh.mesh->vertices, triangles);
       bvh->endModel();
       Geometry::Obstacle o;
@@ -350,7 +355,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     }
   }
   snapshot->occupied_bounds_ = snapshot->map_bounds_;
-  for (const Geometry::Obstacle& o : geometry->obstacles) snapshot->occupied_bounds_.extend(o.bounds_W);
+  for (const Geometry::Obstacle& o : geometry->obstacles)
+    snapshot->occupied_bounds_.extend(o.bounds_W);
 
   // Changed region: leaf voxels whose occupancy flipped, plus the bounds of obstacles that came
   // or went.

@@ -31,6 +31,26 @@ using Clock = std::chrono::steady_clock;
 volatile std::sig_atomic_t interrupted = 0;
 extern "C" void Interrupt(int /*signal*/) { interrupted = 1; }
 
+// Catches SIGINT/SIGTERM for one watch and puts back what was there before.
+class InterruptScope {
+ public:
+  InterruptScope()
+      : previous_int_(std::signal(SIGINT, Interrupt)),
+        previous_term_(std::signal(SIGTERM, Interrupt)) {
+    interrupted = 0;
+  }
+  ~InterruptScope() {
+    std::signal(SIGINT, previous_int_);
+    std::signal(SIGTERM, previous_term_);
+  }
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+
+ private:
+  void (*previous_int_)(int);
+  void (*previous_term_)(int);
+};
+
 struct WatchOptions {
   DdsOptions dds;
   std::optional<int> count;
@@ -103,8 +123,7 @@ int RunWatch(const WatchOptions& o) {
                                     std::chrono::duration<double>(o.timeout_s));
   TrajectoryCapture capture;
   std::size_t reported = 0;
-  std::signal(SIGINT, Interrupt);
-  std::signal(SIGTERM, Interrupt);
+  const InterruptScope interrupt_scope;
   for (;;) {
     if (interrupted) break;
     if (!o.seconds && capture.finished() >= wanted) break;

@@ -557,7 +557,7 @@ bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from
   }
   const Deformation& A = deformations_[edge.a];
   const Deformation& B = deformations_[edge.b];
-  if (edge.states.size() + 1 == static_cast<std::size_t>(edge.steps)) {
+  if (edge.states_stored()) {
     states->clear();
     states->reserve(edge.states.size() + 2);
     states->push_back(A.x);
@@ -855,7 +855,7 @@ std::string DeformationLibrary::Serialize(std::uint32_t version) const {
     body.F64(e.max_step_displacement);
     body.F64(e.distance);
     if (version >= 2) {
-      const bool stored = e.states.size() + 1 == static_cast<std::size_t>(e.steps);
+      const bool stored = e.states_stored();
       body.U8(stored ? 1 : 0);
       if (stored) {
         for (const Eigen::VectorXd& x : e.states) {

@@ -44,6 +44,8 @@ struct DeformationEdge {
   double distance = 0.0;               // d_d(a, b), m.
   // The steps - 1 states strictly between a's and b's, from a to b; empty when not stored.
   std::vector<Eigen::VectorXd> states;
+  // Whether `states` holds the walk (an edge of one step has no state between its ends).
+  bool states_stored() const { return states.size() + 1 == static_cast<std::size_t>(steps); }
 };
 
 // Why the walk between two deformations was refused.
