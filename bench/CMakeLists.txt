@@ -6,6 +6,17 @@ deformd_target_defaults(mechanics_bench)
 
 # scenario_bench: deploy/scenarios/ side by side with the paper, an OMPL baseline and map changes.
 find_package(ompl REQUIRED)
+# OMPL's CMake config names Boost's shared libraries by path without depending on the packages that
+# ship them; a missing one would only show at link time, as a path to a file that is not there.
+foreach(ompl_lib IN LISTS OMPL_LIBRARIES)
+  if(IS_ABSOLUTE "${ompl_lib}" AND NOT EXISTS "${ompl_lib}")
+    get_filename_component(ompl_lib_name "${ompl_lib}" NAME_WE)
+    string(REGEX REPLACE "^lib" "" ompl_lib_name "${ompl_lib_name}")
+    string(REPLACE "_" "-" ompl_lib_pkg "${ompl_lib_name}")
+    message(FATAL_ERROR "OMPL needs ${ompl_lib}, which is not installed: install the Debian "
+                        "package lib${ompl_lib_pkg}-dev (deploy/bootstrap.sh does)")
+  endif()
+endforeach()
 find_package(Boost REQUIRED COMPONENTS filesystem system)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)

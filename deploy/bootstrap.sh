@@ -8,7 +8,8 @@ packages=(
   libeigen3-dev libfastrtps-dev fastddsgen fastdds-tools libfcl-dev liboctomap-dev octomap-tools
   libgtest-dev libbenchmark-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libnanoflann-dev libassimp-dev libcairo2-dev
-  libompl-dev libboost-filesystem-dev libboost-system-dev
+  libompl-dev libboost-filesystem-dev libboost-system-dev libboost-serialization-dev
+  cyclonedds-dev clang libclang-rt-14-dev openssl
 )
 
 missing=()
