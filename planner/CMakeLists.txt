@@ -7,6 +7,7 @@ add_library(deformd_planner
   src/roadmap/lifelong_search.cc
   src/roadmap/placement.cc
   src/roadmap/planned_path.cc
+  src/roadmap/roadmap_eviction.cc
   src/roadmap/roadmap_file.cc
   src/roadmap/roadmap_planner.cc
   src/roadmap/roadmap_repair.cc

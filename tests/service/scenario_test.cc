@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <random>
@@ -63,7 +64,10 @@ TEST_P(ShippedScenario, NeedsDeformation) {
   planner::RoadmapOptions rigid = s.roadmap;
   rigid.rigid = true;
   planner::RoadmapPlanner planner(*lib.library, s.bounds, rigid, s.resolution, s.seed);
-  const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+  planner::PlanQuery q = ScenarioQuery(s);
+  q.budget.max_new_nodes = q.budget.max_nodes;  // the checks are the budget it must spend.
+  q.budget.max_new_edges = std::numeric_limits<std::size_t>::max();
+  const planner::PlanResult r = planner.Plan(q, checker);
   EXPECT_EQ(r.status, planner::PlanStatus::kNoPath) << r.message;
   if (s.bounds.origin.min() == s.bounds.origin.max() && s.roadmap.placements_per_deformation == 1) {
     // The pipe's fixed end (§5.3) leaves a rigid pipe one configuration, its start: nothing to

@@ -56,6 +56,20 @@ void CellIndex::Clear(std::uint32_t item) {
   if (entries_ - live_ > std::max<std::size_t>(live_, 1u << 16)) Compact();
 }
 
+void CellIndex::Renumber(const std::vector<std::uint32_t>& item_to) {
+  std::vector<std::vector<CellKey>> cells;
+  live_ = 0;
+  for (std::uint32_t item = 0; item < cells_.size() && item < item_to.size(); ++item) {
+    const std::uint32_t to = item_to[item];
+    if (to == kNoItem || cells_[item].empty()) continue;
+    if (to >= cells.size()) cells.resize(to + 1);
+    live_ += cells_[item].size();
+    cells[to] = std::move(cells_[item]);
+  }
+  cells_ = std::move(cells);
+  Compact();
+}
+
 void CellIndex::Compact() {
   items_.clear();
   for (std::uint32_t item = 0; item < cells_.size(); ++item) {
@@ -72,6 +86,22 @@ std::size_t CellIndex::num_cells() const {
     });
   }
   return n;
+}
+
+std::size_t CellIndex::MemoryBytes() const {
+  // A hash node holds the key, the list and the next pointer; each heap block costs ~16 bytes.
+  constexpr std::size_t kBlock = 16;
+  std::size_t bytes = items_.bucket_count() * sizeof(void*);
+  for (const auto& [c, list] : items_) {
+    (void)c;
+    bytes += sizeof(std::pair<const CellKey, std::vector<std::uint32_t>>) + sizeof(void*) + kBlock;
+    bytes += list.capacity() * sizeof(std::uint32_t) + (list.capacity() > 0 ? kBlock : 0);
+  }
+  bytes += cells_.capacity() * sizeof(std::vector<CellKey>);
+  for (const auto& cells : cells_) {
+    bytes += cells.capacity() * sizeof(CellKey) + (cells.capacity() > 0 ? kBlock : 0);
+  }
+  return bytes;
 }
 
 const std::vector<CellKey>& CellIndex::cells_of(std::uint32_t item) const {

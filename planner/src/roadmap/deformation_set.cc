@@ -315,4 +315,47 @@ std::vector<std::uint32_t> DeformationSet::NearestLibraryByConstraint(const Eige
   return out;
 }
 
+namespace {
+
+constexpr std::size_t kBlock = 16;  // estimated allocator overhead of one heap block.
+
+std::size_t VectorBytes(const Eigen::VectorXd& v) {
+  return static_cast<std::size_t>(v.size()) * sizeof(double) + (v.size() > 0 ? kBlock : 0);
+}
+
+std::size_t ShapeBytes(const Shape& s) {
+  return (s.samples.capacity() + s.vertices.capacity()) * sizeof(Eigen::Vector3d) +
+         s.triangles.capacity() * sizeof(Eigen::Vector3i) + 3 * kBlock;
+}
+
+}  // namespace
+
+void DeformationSet::DropWalkedStates() {
+  for (DeformationPath& p : paths_) {
+    if (!p.prepared) continue;
+    if (p.valid) p.prepared = false;
+    p.m = {};
+    p.x = {};
+    p.shapes = {};
+    p.keys = {};
+  }
+}
+
+std::size_t DeformationSet::MemoryBytes() const {
+  std::size_t bytes = deformations_.capacity() * sizeof(RoadmapDeformation);
+  for (const RoadmapDeformation& d : deformations_) {
+    bytes += VectorBytes(d.m) + VectorBytes(d.x) + ShapeBytes(d.shape) +
+             d.paths.capacity() * sizeof(std::uint32_t) + kBlock;
+  }
+  bytes += paths_.capacity() * sizeof(DeformationPath);
+  for (const DeformationPath& p : paths_) {
+    for (const auto& m : p.m) bytes += VectorBytes(m);
+    for (const auto& x : p.x) bytes += VectorBytes(x);
+    for (const Shape& s : p.shapes) bytes += ShapeBytes(s);
+    bytes += (p.m.capacity() + p.x.capacity()) * sizeof(Eigen::VectorXd) +
+             p.shapes.capacity() * sizeof(Shape) + p.keys.capacity() * sizeof(std::uint64_t);
+  }
+  return bytes;
+}
+
 }  // namespace deformd::planner

@@ -230,4 +230,21 @@ std::optional<std::vector<std::uint32_t>> LifelongSearch::ShortestPath() {
   return path;
 }
 
+std::size_t LifelongSearch::MemoryBytes() const {
+  constexpr std::size_t kBlock = 16;
+  std::size_t bytes = adjacent_.capacity() * sizeof(std::vector<Arc>);
+  for (const auto& arcs : adjacent_) {
+    bytes += arcs.capacity() * sizeof(Arc) + (arcs.capacity() > 0 ? kBlock : 0);
+  }
+  bytes += edge_ends_.capacity() * sizeof(edge_ends_[0]);
+  bytes += node_blocked_.capacity() + edge_blocked_.capacity() + queued_.capacity();
+  bytes += (g_.capacity() + rhs_.capacity()) * sizeof(SearchCost);
+  bytes += (parent_edge_.capacity() + parent_node_.capacity()) * sizeof(std::uint32_t);
+  bytes += h_.capacity() * sizeof(double) + queued_key_.capacity() * sizeof(Key);
+  bytes += open_.size() * sizeof(Entry);
+  bytes += (pending_nodes_.capacity() + pending_edges_.capacity() + pending_new_edges_.capacity()) *
+           sizeof(std::uint32_t);
+  return bytes;
+}
+
 }  // namespace deformd::planner

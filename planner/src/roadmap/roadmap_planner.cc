@@ -35,6 +35,24 @@ const char* ToString(PlanStatus status) {
   return "unknown";
 }
 
+const char* ToString(BudgetLimit limit) {
+  switch (limit) {
+    case BudgetLimit::kNone:
+      return "none";
+    case BudgetLimit::kDeadline:
+      return "deadline";
+    case BudgetLimit::kNodeBudget:
+      return "node_budget";
+    case BudgetLimit::kEdgeBudget:
+      return "edge_budget";
+    case BudgetLimit::kRoadmapCap:
+      return "roadmap_cap";
+    case BudgetLimit::kCollisionChecks:
+      return "collision_check_budget";
+  }
+  return "unknown";
+}
+
 // A KD tree (nanoflann) over the R^6 placement coordinates of the nodes of one deformation.
 class RoadmapPlanner::PlacementIndex {
  public:
@@ -80,6 +98,9 @@ class RoadmapPlanner::PlacementIndex {
 };
 
 namespace {
+
+// How many recent queries' ends eviction keeps what lies near.
+constexpr std::size_t kRecentEnds = 32;
 
 // A query end's warm solve from the nearest library deformation: one that has not converged in
 // this many Newton iterations is not going to (the pipe's ran all 200 of the library's and failed,
@@ -409,6 +430,7 @@ double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::v
 std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
                                       std::vector<CellKey> cells) {
   const auto n = static_cast<std::uint32_t>(nodes_.size());
+  ++query_nodes_added_;
   Node node;
   node.deformation = deformation;
   node.X_WO = X_WO;
@@ -418,16 +440,26 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
   cells_->Set(CellItemOfNode(n), std::move(cells));
+  AddToPlacementIndex(n, deformation, X_WO);
+  return n;
+}
+
+void RoadmapPlanner::ClearPlacementIndex() {
+  for (auto& index : placement_index_) index = std::make_unique<PlacementIndex>();
+}
+
+void RoadmapPlanner::AddToPlacementIndex(std::uint32_t n, std::uint32_t deformation,
+                                         const Pose& X_WO) {
   while (placement_index_.size() <= deformation) {
     placement_index_.push_back(std::make_unique<PlacementIndex>());
   }
   placement_index_[deformation]->Add(n, PlacementCoordinates(X_WO, radius_));
-  return n;
 }
 
 std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via,
                                       std::int64_t path) {
   const auto e = static_cast<std::uint32_t>(edges_.size());
+  ++query_edges_added_;
   Edge edge;
   edge.a = a;
   edge.b = b;
@@ -508,10 +540,60 @@ std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
   return all;
 }
 
-bool RoadmapPlanner::OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const {
-  if (total_checks_ - checks_at_start >= budget.max_collision_checks) return true;
-  if (nodes_.size() >= budget.max_nodes) return true;
-  return PastDeadline(budget);
+BudgetLimit RoadmapPlanner::SearchLimit(const WorkBudget& budget,
+                                        std::size_t checks_at_start) const {
+  if (total_checks_ - checks_at_start >= budget.max_collision_checks) {
+    return BudgetLimit::kCollisionChecks;
+  }
+  return PastDeadline(budget) ? BudgetLimit::kDeadline : BudgetLimit::kNone;
+}
+
+BudgetLimit RoadmapPlanner::GrowthLimit(const WorkBudget& budget,
+                                        std::size_t checks_at_start) const {
+  const BudgetLimit limit = SearchLimit(budget, checks_at_start);
+  if (limit != BudgetLimit::kNone) return limit;
+  if (query_nodes_added_ >= budget.max_new_nodes) return BudgetLimit::kNodeBudget;
+  if (query_edges_added_ >= budget.max_new_edges) return BudgetLimit::kEdgeBudget;
+  if (nodes_.size() >= budget.max_nodes) return BudgetLimit::kRoadmapCap;
+  return BudgetLimit::kNone;
+}
+
+std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& budget,
+                                          std::size_t checks_at_start) const {
+  std::ostringstream why;
+  why << "no path: ";
+  switch (limit) {
+    case BudgetLimit::kDeadline:
+      why << "the deadline passed";
+      break;
+    case BudgetLimit::kNodeBudget:
+      why << "the request's node budget ran out (" << query_nodes_added_ << " nodes added, "
+          << "max_new_nodes " << budget.max_new_nodes << ")";
+      break;
+    case BudgetLimit::kEdgeBudget:
+      why << "the request's edge budget ran out (" << query_edges_added_ << " edges added, "
+          << "max_new_edges " << budget.max_new_edges << ")";
+      break;
+    case BudgetLimit::kRoadmapCap:
+      why << "the roadmap is at its cap with nothing left to evict (" << nodes_.size()
+          << " nodes, max_nodes " << budget.max_nodes;
+      if (budget.max_memory_bytes > 0) {
+        why << "; " << MemoryEstimate().total() / (1 << 20) << " MB, max "
+            << budget.max_memory_bytes / (1 << 20) << " MB";
+      }
+      why << ")";
+      break;
+    case BudgetLimit::kCollisionChecks:
+      why << "the collision-check budget ran out (" << total_checks_ - checks_at_start
+          << " checks, max_collision_checks " << budget.max_collision_checks << ")";
+      break;
+    case BudgetLimit::kNone:
+      why << "the roadmap holds none";
+      break;
+  }
+  why << "; roadmap " << nodes_.size() << " nodes, " << edges_.size() << " edges, kept for the "
+      << "next query";
+  return why.str();
 }
 
 bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
@@ -747,6 +829,10 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
         break;
       }
     }
+    // A free edge's deformation path may have been dropped to bound memory: walk it again.
+    if (edges_[via].path >= 0) {
+      deformations_.Prepare(static_cast<std::uint32_t>(edges_[via].path), solver_);
+    }
     const Edge& edge = edges_[via];
     AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
                  edge.path, edge.a != seq[i], &out);
@@ -863,6 +949,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   ++queries_;
   const std::size_t checks0 = total_checks_, map_checks0 = total_map_checks_;
   query_edge_checks_ = 0;
+  query_nodes_added_ = query_edges_added_ = query_evicted_ = 0;
   // Partial progress holds for one query's map only.
   for (std::uint32_t e : partly_checked_) {
     if (e < edges_.size()) edges_[e].verified = 0;
@@ -881,6 +968,10 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     checks_since = total_checks_;
   };
   auto finish = [&](PlanStatus status, std::string message) {
+    // Growth ends within the bounds: a round may pass them by its own size.
+    if (query_nodes_added_ > 0 || query_evicted_ > 0) {
+      query_evicted_ += EnforceLimits(query.budget.max_nodes, query.budget.max_memory_bytes);
+    }
     result.status = status;
     result.message = std::move(message);
     result.stats.nodes = nodes_.size();
@@ -889,6 +980,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     result.stats.collision_checks = total_checks_ - checks0;
     result.stats.map_checks = total_map_checks_ - map_checks0;
     result.stats.edges_checked = query_edge_checks_;
+    result.stats.nodes_evicted = query_evicted_;
     result.stats.distinct_deformations = result.path.distinct_deformations;
     result.stats.path_length = result.path.length;
     result.stats.seconds =
@@ -948,22 +1040,62 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     }
     return n;
   };
-  const std::uint32_t start = add_end(ds, query.start_X_WO);
-  const std::uint32_t goal = add_end(dg, query.goal_X_WO);
+  for (const Pose* X : {&query.start_X_WO, &query.goal_X_WO}) {
+    recent_ends_.push_back(X->translation());
+  }
+  if (recent_ends_.size() > kRecentEnds) {
+    recent_ends_.erase(recent_ends_.begin(),
+                       recent_ends_.end() - static_cast<std::ptrdiff_t>(kRecentEnds));
+  }
+  const auto ends_from = static_cast<std::uint32_t>(nodes_.size());
+  std::uint32_t start = add_end(ds, query.start_X_WO);
+  std::uint32_t goal = add_end(dg, query.goal_X_WO);
   if (!FindEdge(start, goal) && (dg == ds || PathBetween(ds, dg) >= 0)) {
     AddEdge(start, goal, {}, ds == dg ? -1 : PathBetween(ds, dg));
   }
+  // What eviction must keep: start, goal, then the nodes this query's ends added (which a failed
+  // query removes again).
+  std::vector<std::uint32_t> keep{start, goal};
+  for (auto n = ends_from; n < nodes_.size(); ++n) keep.push_back(n);
+  // The growth counts from here: the ends are not the query's growth.
+  query_nodes_added_ = query_edges_added_ = 0;
   add_stage(result.stats.query_ends, stage_t0, stage_checks0);
+  auto fail = [&](BudgetLimit limit) {
+    std::string message = BudgetMessage(limit, query.budget, checks0);
+    result.exhausted = limit;
+    result.stats.nodes_added = query_nodes_added_;
+    result.stats.edges_added = query_edges_added_;
+    std::vector<char> remove(nodes_.size(), 0);
+    for (std::size_t i = 2; i < keep.size(); ++i) {
+      if (keep[i] < remove.size() && nodes_[keep[i]].served == 0) remove[keep[i]] = 1;
+    }
+    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
+    return finish(PlanStatus::kNoPath, std::move(message));
+  };
 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path.
   components_valid_ = false;
   ResetSearch(start, goal);
+  BudgetLimit limit = BudgetLimit::kNone;
   while (true) {
     const auto edge_path = search_.ShortestPath();
     add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
-      if (OutOfWork(query.budget, checks0)) break;
+      limit = GrowthLimit(query.budget, checks0);
+      if (limit == BudgetLimit::kNone || limit == BudgetLimit::kRoadmapCap) {
+        // At the cap (or the memory bound): evict what served least, then grow.
+        const std::size_t evicted = query_evicted_;
+        if (!MakeRoom(query.budget, &keep)) {
+          limit = BudgetLimit::kRoadmapCap;
+          break;
+        }
+        start = keep[0];
+        goal = keep[1];
+        if (query_evicted_ != evicted) ResetSearch(start, goal);
+        limit = GrowthLimit(query.budget, checks0);
+      }
+      if (limit != BudgetLimit::kNone) break;
       BuildComponents();
       do {
         ++result.stats.growth_rounds;
@@ -1003,14 +1135,29 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     }
     add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
     if (ok) {
+      // The nodes a found path used are what eviction keeps longest.
+      std::uint32_t on = start;
+      nodes_[on].served = queries_;
+      for (std::uint32_t e : *edge_path) {
+        on = edges_[e].a == on ? edges_[e].b : edges_[e].a;
+        nodes_[on].served = queries_;
+      }
       result.path = BuildPath(start, *edge_path, checker, query.budget);
       add_stage(result.stats.shortcut, stage_t0, stage_checks0);
+      result.stats.nodes_added = query_nodes_added_;
+      result.stats.edges_added = query_edges_added_;
       return finish(PlanStatus::kSolved, "solved");
     }
-    if (late || OutOfWork(query.budget, checks0)) break;
+    // A blocked proposal sends the search back: only the deadline and the checks end it here
+    // (a roadmap at its cap may still hold a path).
+    if (late) {
+      limit = BudgetLimit::kDeadline;
+      break;
+    }
+    limit = SearchLimit(query.budget, checks0);
+    if (limit != BudgetLimit::kNone) break;
   }
-  return finish(PlanStatus::kNoPath,
-                "no path within the work budget (roadmap kept for the next query)");
+  return fail(limit);
 }
 
 }  // namespace deformd::planner

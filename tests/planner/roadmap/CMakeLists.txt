@@ -7,3 +7,6 @@ deformd_add_test(NAME planner_roadmap_test SOURCES roadmap_planner_test.cc
 # lifelong_search_test: the incremental search against Dijkstra on random graphs (well under 1 s).
 deformd_add_test(NAME planner_roadmap_lifelong_search_test SOURCES lifelong_search_test.cc
                  LIBS deformd::planner LABELS unit)
+# roadmap_budget_test: a failed request neither spoils the roadmap nor grows it past its bounds.
+deformd_add_test(NAME planner_roadmap_budget_test SOURCES roadmap_budget_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 600)

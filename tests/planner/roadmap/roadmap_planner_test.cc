@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 #include "box_world.h"
@@ -117,6 +118,8 @@ TEST(RoadmapPlannerTest, HeldRigidAtTheStartDeformationFindsNoPathWithTheSameBud
   RoadmapPlanner planner(PlateLibrary(), UHoleBounds(), rigid, kResolution, 7);
   PlanQuery q = UHoleQuery();
   q.budget.max_collision_checks = SolvedUHole().result.stats.collision_checks * 2;
+  q.budget.max_new_nodes = q.budget.max_nodes;  // the checks are the budget compared.
+  q.budget.max_new_edges = std::numeric_limits<std::size_t>::max();
   const PlanResult result = planner.Plan(q, world);
   EXPECT_EQ(result.status, PlanStatus::kNoPath) << result.message;
   EXPECT_GE(result.stats.collision_checks, q.budget.max_collision_checks);

@@ -26,12 +26,19 @@ class CellIndex {
   void Set(std::uint32_t item, std::vector<CellKey> cells);
   // Forgets every cell of `item`.
   void Clear(std::uint32_t item);
+  // Gives item i's cells to item_to[i], and forgets those of items that map to kNoItem or lie
+  // beyond item_to. @pre the targets are distinct.
+  static constexpr std::uint32_t kNoItem = 0xffffffffu;
+  void Renumber(const std::vector<std::uint32_t>& item_to);
   const std::vector<CellKey>& cells_of(std::uint32_t item) const;
 
   // Every item with a cell that overlaps one of `boxes`, sorted, each once.
   std::vector<std::uint32_t> ItemsTouching(const std::vector<Box3>& boxes) const;
 
   std::size_t num_cells() const;  // cells that hold at least one item. O(entries).
+  // Bytes the index holds (per-cell lists and per-item cells, allocator overhead estimated).
+  // O(cells + items).
+  std::size_t MemoryBytes() const;
 
  private:
   friend class CellCollector;

@@ -97,6 +97,14 @@ class DeformationSet {
   void RestoreLibraryPath(std::uint32_t p, std::vector<Eigen::VectorXd> m,
                           std::vector<Eigen::VectorXd> x);
 
+  // Bytes the deformations (states, shapes) and the walked paths hold: the roadmap's cache of
+  // what the library's edges and the queries' joins look like (allocator overhead estimated).
+  std::size_t MemoryBytes() const;
+
+  // Forgets the states and shapes of every walked path (Prepare walks a valid one again, to the
+  // same states, when an edge needs it); a path known invalid stays known so.
+  void DropWalkedStates();
+
   // Library deformations ordered by constraint distance to m (each parameter scaled by its range).
   std::vector<std::uint32_t> NearestLibraryByConstraint(const Eigen::VectorXd& m,
                                                         std::size_t count) const;

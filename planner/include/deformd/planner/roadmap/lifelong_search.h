@@ -61,6 +61,9 @@ class LifelongSearch {
   // start, or nullopt when there is none. @pre Reset was called.
   std::optional<std::vector<std::uint32_t>> ShortestPath();
 
+  // Bytes the graph and the search state hold (allocator overhead estimated).
+  std::size_t MemoryBytes() const;
+
   // How many nodes the searches since Reset expanded (a measure of their work).
   std::size_t expansions() const { return expansions_; }
 

@@ -48,11 +48,40 @@ struct RoadmapOptions {
   bool rigid = false;          // hold the object to the start deformation: no deformation at all.
 };
 
-// How much work one query may spend before it answers kNoPath. Work, not time, so results repeat.
+// How much work one query may spend before it answers kNoPath, and how much the roadmap may hold.
+// Work, not time, so results repeat. A request grows the roadmap by at most max_new_nodes nodes
+// and max_new_edges edges; at max_nodes (or max_memory_bytes) growth first evicts what served
+// least (nodes no found path used, far from recent queries), so no failed request can leave the
+// roadmap unable to answer a query it answered before.
 struct WorkBudget {
   std::size_t max_collision_checks = 200000;  // this query's checks.
-  std::size_t max_nodes = 100000;             // roadmap size beyond which it does not grow.
+  std::size_t max_nodes = 100000;             // the roadmap's cap.
+  std::size_t max_new_nodes = 5000;           // nodes this query's growth may add: 5 % of the cap.
+  std::size_t max_new_edges = 200000;         // edges this query's growth may add.
+  std::size_t max_memory_bytes = 0;           // MemoryEstimate().total() cap; 0: none.
   std::optional<std::chrono::steady_clock::time_point> deadline;  // optional wall-clock bound too.
+};
+
+// The bound of WorkBudget that stopped a query that found no path.
+enum class BudgetLimit {
+  kNone,
+  kDeadline,         // WorkBudget::deadline passed.
+  kNodeBudget,       // the query's growth added max_new_nodes nodes.
+  kEdgeBudget,       // the query's growth added max_new_edges edges.
+  kRoadmapCap,       // max_nodes or max_memory_bytes reached with nothing left to evict.
+  kCollisionChecks,  // the query spent max_collision_checks checks.
+};
+const char* ToString(BudgetLimit limit);
+
+// What a roadmap holds, in bytes (estimates, allocator overhead included).
+struct RoadmapMemory {
+  std::size_t nodes = 0;      // nodes, their edge lists and the placement index.
+  std::size_t edges = 0;      // edges and their via placements.
+  std::size_t cells = 0;      // the cell index.
+  std::size_t witnesses = 0;  // witnesses of blocked items.
+  std::size_t search = 0;     // the search graph and its state.
+  std::size_t caches = 0;     // deformation states, shapes and walked paths; half checks.
+  std::size_t total() const { return nodes + edges + cells + witnesses + search + caches; }
 };
 
 struct PlanQuery {
@@ -84,6 +113,8 @@ struct PlanStats {
   std::size_t map_checks = 0;        // this query's CollisionChecker::InCollision calls.
   std::size_t edges_checked = 0;     // this query's local-planner runs on roadmap edges.
   std::size_t growth_rounds = 0;     // this query's node generation + enhancement rounds.
+  std::size_t nodes_added = 0, edges_added = 0;  // by this query's growth.
+  std::size_t nodes_evicted = 0;                 // by this query, to make room.
   int distinct_deformations = 0;
   double path_length = 0.0;
   double seconds = 0.0;
@@ -97,6 +128,8 @@ struct PlanStats {
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kNoPath;
+  // kNoPath: which bound of the budget stopped it (the message says it with numbers).
+  BudgetLimit exhausted = BudgetLimit::kNone;
   std::string message;
   PlannedPath path;
   PlanStats stats;
@@ -128,6 +161,8 @@ class RoadmapPlanner {
     // as one check (as a checked placement was): its first check in that query is not counted
     // again. 0: none.
     std::uint32_t prepaid = 0;
+    // The last query (1, 2, ...) whose found path went through it; 0: none. Eviction keeps these.
+    std::uint32_t served = 0;
     std::vector<std::uint32_t> edges;
   };
 
@@ -196,6 +231,13 @@ class RoadmapPlanner {
   const RoadmapOptions& options() const { return options_; }
   double check_step() const { return check_step_; }
   const CellIndex& cells() const { return *cells_; }
+
+  // What the roadmap holds now, in bytes. O(nodes + edges + cells).
+  RoadmapMemory MemoryEstimate() const;
+  // Evicts what served least until the roadmap holds at most `max_nodes` nodes and, when
+  // max_memory_bytes > 0, at most that many bytes (as MemoryEstimate counts them); call before
+  // Save so that the file loads within the cap. @returns the nodes evicted.
+  std::size_t EnforceLimits(std::size_t max_nodes, std::size_t max_memory_bytes);
 
   // Writes nodes, edges, their check states and cells, the query deformations and the map version
   // to `path` safely (temporary file, checksum, rename). @throws std::runtime_error naming the
@@ -292,7 +334,30 @@ class RoadmapPlanner {
   void Connect(std::uint32_t n);
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
-  bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const;
+  // The bound that stops the query's search (deadline, checks), or kNone.
+  BudgetLimit SearchLimit(const WorkBudget& budget, std::size_t checks_at_start) const;
+  // The bound that stops the query's growth (those of SearchLimit, its node and edge budgets, the
+  // roadmap's cap), or kNone.
+  BudgetLimit GrowthLimit(const WorkBudget& budget, std::size_t checks_at_start) const;
+  bool OutOfWork(const WorkBudget& budget, std::size_t checks_at_start) const {
+    return GrowthLimit(budget, checks_at_start) != BudgetLimit::kNone;
+  }
+  std::string BudgetMessage(BudgetLimit limit, const WorkBudget& budget,
+                            std::size_t checks_at_start) const;
+  // Whether the roadmap is over budget.max_nodes, or its memory over budget.max_memory_bytes.
+  bool OverLimits(std::size_t max_nodes, std::size_t max_memory_bytes) const;
+  // Makes room for this query's growth when the roadmap is at its cap: evicts what served least,
+  // never the nodes in `keep` (renumbered in place). @returns false when nothing could go.
+  bool MakeRoom(const WorkBudget& budget, std::vector<std::uint32_t>* keep);
+  // Evicts up to `count` nodes, those that served least first: nodes no found path used before
+  // those that one did (longest ago first), farthest from the recent queries' ends first; never
+  // those in `keep` (renumbered in place). @returns the nodes evicted.
+  std::size_t EvictLeastServed(std::size_t count, std::vector<std::uint32_t>* keep);
+  // Removes the nodes with remove[n] set, their edges with them, and renumbers the rest in
+  // order; `keep` (node indices) is renumbered in place. The search must be Reset afterwards.
+  void RemoveNodes(const std::vector<char>& remove, std::vector<std::uint32_t>* keep);
+  void AddToPlacementIndex(std::uint32_t n, std::uint32_t deformation, const Pose& X_WO);
+  void ClearPlacementIndex();
   static bool PastDeadline(const WorkBudget& budget);
   // Starts the query's search between its start and goal nodes over the current states.
   void ResetSearch(std::uint32_t start, std::uint32_t goal);
@@ -353,6 +418,11 @@ class RoadmapPlanner {
   std::size_t total_checks_ = 0;
   std::size_t total_map_checks_ = 0;
   std::uint32_t queries_ = 0;  // Plan calls so far.
+  // This query's growth: nodes and edges added (AddNode, AddEdge), nodes evicted.
+  std::size_t query_nodes_added_ = 0, query_edges_added_ = 0, query_evicted_ = 0;
+  // Where the recent queries' ends were (origins of X_WO, W), newest last: eviction keeps what
+  // lies near them.
+  std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
   // Per cell item: the witness box of the collision that blocked it (empty when none is known).
