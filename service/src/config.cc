@@ -45,7 +45,8 @@ LogLevel ParseLogLevel(const Section& s, const std::string& key) {
 ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                          const std::string& base_dir, const WorkspaceBounds& workspace) {
   const Section s(node, name,
-                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library"});
+                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library",
+                   "budget", "max_memory_mb"});
   ObjectConfig o;
   o.id = s.String("id");
   if (!s.Has("object_file") && !s.Has("scenario")) {
@@ -94,6 +95,22 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
   o.library = Resolve(base_dir, s.String("library"));
   o.roadmap = s.Has("roadmap") ? Resolve(base_dir, s.String("roadmap")) : o.library + ".roadmap";
   o.build_missing_library = s.Bool("build_missing_library", false);
+  if (s.Has("budget")) {
+    const Section b(s.Get("budget"), s.Field("budget"),
+                    {"max_collision_checks", "max_nodes", "max_new_nodes", "max_new_edges"});
+    auto count = [&](const char* key, long long least, std::size_t* value) {
+      if (b.Has(key)) *value = static_cast<std::size_t>(b.Integer(key, 0, least, 1000000000));
+    };
+    count("max_collision_checks", 1, &o.budget.max_collision_checks);
+    count("max_nodes", 2, &o.budget.max_nodes);
+    count("max_new_nodes", 1, &o.budget.max_new_nodes);
+    count("max_new_edges", 1, &o.budget.max_new_edges);
+  }
+  const std::size_t memory_mb =
+      o.budget.max_memory_bytes > 0 ? o.budget.max_memory_bytes >> 20 : kDefaultMaxMemoryMb;
+  o.budget.max_memory_bytes = static_cast<std::size_t>(s.Integer(
+                                  "max_memory_mb", static_cast<long long>(memory_mb), 16, 1 << 20))
+                              << 20;
   return o;
 }
 

@@ -172,6 +172,12 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
     s.budget.max_collision_checks =
         static_cast<std::size_t>(Count(b, "max_collision_checks", 200000, 1));
     s.budget.max_nodes = static_cast<std::size_t>(Count(b, "max_nodes", 100000, 2));
+    s.budget.max_new_nodes = static_cast<std::size_t>(
+        Count(b, "max_new_nodes", static_cast<int>(s.budget.max_new_nodes), 1));
+    s.budget.max_new_edges = static_cast<std::size_t>(
+        Count(b, "max_new_edges", static_cast<int>(s.budget.max_new_edges), 1));
+    // 0 (the default): no memory bound offline; deformd serve gives each object one.
+    s.budget.max_memory_bytes = static_cast<std::size_t>(Count(b, "max_memory_mb", 0, 0)) << 20;
     b.Done();
   }
   s.limits.m_velocity = Eigen::VectorXd::Constant(nm, 0.05);

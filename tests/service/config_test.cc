@@ -96,8 +96,8 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
             "status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
-            "objects[0].colour: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+            "objects[0].colour: unknown field (expected one of budget, build_missing_library, id, "
+            "library, max_memory_mb, object_file, roadmap, scenario)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
@@ -117,9 +117,34 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
             "/deploy/objects/paper-steel-plate.yaml); leave object_file out");
   const std::string bad = Refusal(ConfigText("    object_file", "    scenario: ../scenarios/none.yaml"));
   EXPECT_EQ(bad.rfind("objects[0].scenario: scenario ", 0), 0u) << bad;
-  EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
-            "objects[0].library_x: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+  EXPECT_EQ(
+      Refusal(ConfigText("    object_file", "    library_x: 1")),
+      "objects[0].library_x: unknown field (expected one of budget, build_missing_library, id, "
+      "library, max_memory_mb, object_file, roadmap, scenario)");
+}
+
+TEST(ServiceConfig, ObjectBudgetAndMemoryBoundOverTheScenarios) {
+  const std::string scenario = "    scenario: ../scenarios/plate-u-hole.yaml";
+  ServiceConfig c = ParseServiceConfig(ConfigText("    object_file", scenario), kConfigDir);
+  EXPECT_EQ(c.objects[0].budget.max_new_nodes, planner::WorkBudget{}.max_new_nodes);
+  EXPECT_EQ(c.objects[0].budget.max_new_edges, planner::WorkBudget{}.max_new_edges);
+  EXPECT_EQ(c.objects[0].budget.max_memory_bytes, kDefaultMaxMemoryMb << 20);
+  c = ParseServiceConfig(
+      ConfigText("    object_file",
+                 scenario +
+                     "\n    max_memory_mb: 64\n    budget: {max_nodes: 9000, max_new_nodes: 300, "
+                     "max_new_edges: 7000}"),
+      kConfigDir);
+  EXPECT_EQ(c.objects[0].budget.max_collision_checks, 100000u);  // the scenario's
+  EXPECT_EQ(c.objects[0].budget.max_nodes, 9000u);
+  EXPECT_EQ(c.objects[0].budget.max_new_nodes, 300u);
+  EXPECT_EQ(c.objects[0].budget.max_new_edges, 7000u);
+  EXPECT_EQ(c.objects[0].budget.max_memory_bytes, std::size_t{64} << 20);
+  EXPECT_EQ(Refusal(ConfigText("    object_file", scenario + "\n    max_memory_mb: 4")),
+            "objects[0].max_memory_mb: must be an integer between 16 and 1048576, got 4");
+  EXPECT_EQ(Refusal(ConfigText("    object_file", scenario + "\n    budget: {max_new_node: 3}")),
+            "objects[0].budget.max_new_node: unknown field (expected one of max_collision_checks, "
+            "max_new_edges, max_new_nodes, max_nodes)");
 }
 
 TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {

@@ -21,6 +21,10 @@ namespace deformd::service {
 /// library build options, work budget, motion limits) come from the scenario file it names, so a
 /// plan over DDS in the scenario's map is the plan `deformctl plan-offline` makes; without a
 /// scenario they are the scenario defaults with placements anywhere in the service workspace.
+/// An object's memory bound unless its entry or its scenario gives one: two objects served with
+/// the default configuration stay well inside 512 MB.
+constexpr std::size_t kDefaultMaxMemoryMb = 128;
+
 struct ObjectConfig {
   /// The name clients use in Plan_Request.object_id.
   std::string id;
@@ -41,7 +45,10 @@ struct ObjectConfig {
   /// Seed of the roadmap's random placements (Plan_Request.seed may replace it on a fresh roadmap).
   std::uint64_t seed = 1;
   planner::LibraryBuildOptions library_options;
-  /// Collision checks and nodes one request may spend (its deadline bounds it too).
+  /// Collision checks one request may spend and the growth it may add, the roadmap's cap in
+  /// nodes, and its memory bound (max_memory_bytes, from max_memory_mb: the roadmap and its
+  /// caches, enforced by eviction); the request's deadline bounds it too. The scenario's, with
+  /// the object's `budget:` and `max_memory_mb` keys over them.
   planner::WorkBudget budget;
   /// Per-parameter velocity and acceleration limits before the request's scaling.
   planner::MotionLimits limits;

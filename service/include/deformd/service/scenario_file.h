@@ -34,7 +34,9 @@ struct Scenario {
   ScenarioEnd start, goal;
   planner::RoadmapOptions roadmap;
   planner::LibraryBuildOptions library;
-  planner::WorkBudget budget;  // max_collision_checks and max_nodes; no deadline.
+  // max_collision_checks, max_nodes (the roadmap's cap), max_new_nodes and max_new_edges (one
+  // query's growth), max_memory_mb; no deadline.
+  planner::WorkBudget budget;
   planner::MotionLimits limits;
   double sample_rate_hz = 50.0;
   std::uint64_t seed = 1;
