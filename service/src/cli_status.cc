@@ -33,7 +33,9 @@ nlohmann::json ToJson(const deformd::msg::ServiceStatus& s) {
                        {"library_deformations", o.library_deformations()},
                        {"library_edges", o.library_edges()},
                        {"roadmap_nodes", o.roadmap_nodes()},
-                       {"roadmap_edges", o.roadmap_edges()}});
+                       {"roadmap_edges", o.roadmap_edges()},
+                       {"memory_bytes", o.memory_bytes()},
+                       {"max_memory_bytes", o.max_memory_bytes()}});
   }
   return {{"version", s.version()},
           {"state", s.state()},

@@ -6,6 +6,7 @@
 #include <exception>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -112,11 +113,13 @@ std::string FieldOfRefusal(const std::string& end, const std::string& message) {
 }  // namespace
 
 struct Planners::Object {
-  Object(const ObjectConfig& c, planner::DeformationLibrary lib)
-      : config(c), library(std::move(lib)) {}
+  Object(const ObjectConfig& c, std::shared_ptr<const planner::DeformationLibrary> lib)
+      : config(c), shared_library(std::move(lib)), library(*shared_library) {}
 
   const ObjectConfig& config;
-  const planner::DeformationLibrary library;
+  // Shared by every object that names the same library file for the same object.
+  const std::shared_ptr<const planner::DeformationLibrary> shared_library;
+  const planner::DeformationLibrary& library;
   std::vector<std::string> parameter_names;
 
   std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
@@ -131,10 +134,16 @@ struct Planners::Object {
 
   // Mirrors for the heartbeat, written under `mutex`, read without it.
   std::atomic<std::uint32_t> roadmap_nodes{0}, roadmap_edges{0};
+  std::atomic<std::uint64_t> memory_bytes{0};
 
   void UpdateFigures() {
     roadmap_nodes = roadmap ? static_cast<std::uint32_t>(roadmap->num_nodes()) : 0;
     roadmap_edges = roadmap ? static_cast<std::uint32_t>(roadmap->num_edges()) : 0;
+  }
+  // O(roadmap): for the heartbeat, not after every plan.
+  void UpdateMemory() {
+    const planner::RoadmapPlanner* r = roadmap ? roadmap.get() : saved_roadmap.get();
+    memory_bytes = r != nullptr ? r->MemoryEstimate().total() : 0;
   }
 
   std::unique_ptr<planner::RoadmapPlanner> FreshRoadmap(double resolution, std::uint64_t seed) {
@@ -145,9 +154,24 @@ struct Planners::Object {
 
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
     : config_(config), bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+  // One library per file and object: a second object naming them shares the first's.
+  std::map<std::string, std::pair<std::string, std::shared_ptr<const planner::DeformationLibrary>>>
+      libraries;
   for (std::size_t i = 0; i < config.objects.size(); ++i) {
     const ObjectConfig& o = config.objects[i];
-    auto object = std::make_unique<Object>(o, ObtainObjectLibrary(o, i, log));
+    std::error_code canonical_ec;
+    const fs::path file = fs::weakly_canonical(o.library, canonical_ec);
+    const std::string key = (canonical_ec ? fs::path(o.library) : file).string() + "\n" +
+                            planner::MakeModel(o.spec)->ParameterText();
+    auto& [first, shared] = libraries[key];
+    if (shared) {
+      log << "deformd: object '" << o.id << "': library " << o.library << " shared with '" << first
+          << "'" << std::endl;
+    } else {
+      first = o.id;
+      shared = std::make_shared<const planner::DeformationLibrary>(ObtainObjectLibrary(o, i, log));
+    }
+    auto object = std::make_unique<Object>(o, shared);
     for (const auto& p : object->library.model().constraint_parameters()) {
       object->parameter_names.push_back(p.name);
     }
@@ -156,6 +180,8 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
       try {
         object->saved_roadmap =
             planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds, o.roadmap_options);
+        // A file saved under other bounds (or by an older deformd) loads within this one's.
+        object->saved_roadmap->EnforceLimits(o.budget.max_nodes, o.budget.max_memory_bytes);
         perception::DecodeResult map = perception::ReadOctomapFile(o.roadmap + ".bt");
         if (map.ok()) {
           object->saved_map = std::move(map.map);
@@ -172,6 +198,7 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
             << " not loaded, starting a new one: " << e.what() << std::endl;
       }
     }
+    object->UpdateMemory();
     objects_.push_back(std::move(object));
   }
 }
@@ -358,6 +385,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     object->saved_map.reset();
     object->world = world;
     object->UpdateFigures();
+    object->UpdateMemory();
   }
   std::lock_guard<std::mutex> lock(map_mutex_);
   map_figures_.has_map = true;
@@ -371,6 +399,9 @@ void Planners::SaveRoadmaps(std::ostream& log) {
     std::lock_guard<std::mutex> lock(object->mutex);
     if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
     try {
+      // What is saved loads within the cap and the memory bound.
+      object->roadmap->EnforceLimits(object->config.budget.max_nodes,
+                                     object->config.budget.max_memory_bytes);
       object->roadmap->Save(object->config.roadmap);
       planner::WriteFileAtomically(object->config.roadmap + ".bt",
                                    perception::EncodeOctomapBtFile(*object->world->map()));
@@ -399,8 +430,15 @@ std::vector<ObjectFigures> Planners::object_figures() const {
     f.object_id = o->config.id;
     f.library_deformations = static_cast<std::uint32_t>(o->library.num_deformations());
     f.library_edges = static_cast<std::uint32_t>(o->library.num_edges());
+    {
+      // Never waits for a plan: while one runs, the figure of the last heartbeat stands.
+      std::unique_lock<std::mutex> lock(o->mutex, std::try_to_lock);
+      if (lock.owns_lock()) o->UpdateMemory();
+    }
     f.roadmap_nodes = o->roadmap_nodes;
     f.roadmap_edges = o->roadmap_edges;
+    f.memory_bytes = o->memory_bytes;
+    f.max_memory_bytes = o->config.budget.max_memory_bytes;
     out.push_back(std::move(f));
   }
   return out;

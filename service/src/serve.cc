@@ -175,6 +175,8 @@ int Serve(const ServeOptions& given) {
         object.library_edges(o.library_edges);
         object.roadmap_nodes(o.roadmap_nodes);
         object.roadmap_edges(o.roadmap_edges);
+        object.memory_bytes(o.memory_bytes);
+        object.max_memory_bytes(o.max_memory_bytes);
         status.objects().push_back(object);
       }
       status.state(m.has_map ? "serving" : "serving; no map yet");
@@ -262,7 +264,8 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
     } else {
       out << "library " << o.library_deformations() << " deformations / " << o.library_edges()
           << " edges, roadmap " << o.roadmap_nodes() << " nodes / " << o.roadmap_edges()
-          << " edges\n";
+          << " edges, " << (o.memory_bytes() >> 20) << " of " << (o.max_memory_bytes() >> 20)
+          << " MB\n";
     }
   }
   out << "  queue           " << s.queue_depth() << " of " << s.queue_capacity() << "\n";

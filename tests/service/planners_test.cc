@@ -146,5 +146,49 @@ TEST(Planners, ARoadmapSavedAtStopIsLoadedByTheNextStart) {
   EXPECT_EQ(again.object_figures().at(0).roadmap_nodes, nodes);
 }
 
+// Two objects that name one library file for one object share one loaded library; each keeps
+// its own roadmap, budget and memory bound, and the heartbeat shows what each roadmap holds.
+TEST(Planners, ObjectsNamingOneLibraryShareItAndReportTheirMemory) {
+  Fixture f;
+  const ServiceConfig config = ParseServiceConfig(
+      "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
+      "objects:\n"
+      "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
+          f.library_path + ", roadmap: " + f.roadmap + "}\n" +
+          "  - {id: small, scenario: ../scenarios/plate-u-hole.yaml, library: " + f.library_path +
+          ", roadmap: " + f.roadmap + ".small, max_memory_mb: 32, budget: {max_new_nodes: 50}}\n" +
+          "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
+      DEFORMD_SOURCE_DIR "/deploy/config");
+  std::ostringstream log;
+  Planners planners(config, log);
+  EXPECT_NE(log.str().find("object 'small': library " + f.library_path + " shared with 'plate'"),
+            std::string::npos)
+      << log.str();
+  EXPECT_EQ(log.str().find("library " + f.library_path + " loaded"),
+            log.str().rfind("library " + f.library_path + " loaded"))
+      << "loaded twice: " << log.str();
+  ASSERT_TRUE(planners.UpdateMap(f.Map()).accepted);
+
+  ValidatedPlanRequest plate = f.Request();
+  plate.object = &config.objects[0];
+  EXPECT_EQ(planners.Plan(plate, Fixture::Now()).status, deformd::srv::SOLVED);
+  ValidatedPlanRequest small = f.Request();
+  small.object = &config.objects[1];
+  const PlanOutcome out = planners.Plan(small, Fixture::Now());
+  EXPECT_EQ(out.status, deformd::srv::NO_PATH) << out.message;
+  EXPECT_NE(
+      out.message.find("the request's node budget ran out (50 nodes added, max_new_nodes 50)"),
+      std::string::npos)
+      << out.message;
+
+  const std::vector<ObjectFigures> figures = planners.object_figures();
+  ASSERT_EQ(figures.size(), 2u);
+  EXPECT_EQ(figures[0].max_memory_bytes, std::uint64_t{kDefaultMaxMemoryMb} << 20);
+  EXPECT_EQ(figures[1].max_memory_bytes, std::uint64_t{32} << 20);
+  EXPECT_GT(figures[0].memory_bytes, figures[1].memory_bytes);  // the solved one grew more
+  EXPECT_GT(figures[1].memory_bytes, 0u);
+  EXPECT_LE(figures[1].memory_bytes, figures[1].max_memory_bytes);
+}
+
 }  // namespace
 }  // namespace deformd::service

@@ -6,3 +6,7 @@ uint32 library_edges
 # Nodes and edges of the object's roadmap in the current map.
 uint32 roadmap_nodes
 uint32 roadmap_edges
+# Bytes the roadmap and its caches hold (an estimate: nodes, edges, cell index, witnesses,
+# search, deformation caches), and the object's bound (max_memory_mb), kept by eviction.
+uint64 memory_bytes
+uint64 max_memory_bytes

@@ -31,6 +31,10 @@ struct ObjectFigures {
   std::uint32_t library_edges = 0;
   std::uint32_t roadmap_nodes = 0;
   std::uint32_t roadmap_edges = 0;
+  /// What the roadmap and its caches hold (RoadmapPlanner::MemoryEstimate), and the object's
+  /// bound (max_memory_mb), bytes.
+  std::uint64_t memory_bytes = 0;
+  std::uint64_t max_memory_bytes = 0;
 };
 
 /// The map in force, for the heartbeat.
@@ -45,8 +49,10 @@ struct MapFigures {
 class Planners {
  public:
   /// Loads every object's library, or builds it (progress on `log`) when the file is missing and
-  /// build_missing_library allows it, and loads the roadmap saved at the last stop (with the map it
-  /// was grown in) when it was saved for this library and these bounds. `config` must outlive this.
+  /// build_missing_library allows it (once for all the objects that name one file for one
+  /// object: a library is immutable, so they share it), and loads the roadmap saved at the last
+  /// stop (with the map it was grown in) when it was saved for this library and these bounds.
+  /// `config` must outlive this.
   /// @throws std::runtime_error naming the object and the file: a library that is missing and may
   /// not be built, or that does not load.
   Planners(const ServiceConfig& config, std::ostream& log);
