@@ -5,6 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
+#include <unordered_map>
+#include <vector>
 
 #include "deformd/planner/roadmap/roadmap_planner.h"
 
@@ -123,9 +126,13 @@ std::size_t RoadmapPlanner::EvictLeastServed(std::size_t count, std::vector<std:
       if (n < kept.size()) kept[n] = 1;
     }
   }
-  // Least served first: never on a found path, then on one longest ago; among equals the
-  // farthest from the recent queries' ends.
-  std::vector<std::tuple<std::uint32_t, double, std::uint32_t>> order;
+  // Least served first: never on a found path, then on one longest ago; among equals those
+  // known blocked, then unchecked, then free, each the farthest from the recent queries' ends
+  // first.
+  auto rank = [](CheckState s) {
+    return s == CheckState::kBlocked ? 0 : s == CheckState::kUnchecked ? 1 : 2;
+  };
+  std::vector<std::tuple<std::uint32_t, int, double, std::uint32_t>> order;
   order.reserve(nodes_.size());
   for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
     if (kept[n]) continue;
@@ -136,14 +143,14 @@ std::size_t RoadmapPlanner::EvictLeastServed(std::size_t count, std::vector<std:
         nearest = std::min(nearest, (nodes_[n].X_WO.translation() - p).norm());
       }
     }
-    order.emplace_back(nodes_[n].served, -nearest, n);
+    order.emplace_back(nodes_[n].served, rank(nodes_[n].state), -nearest, n);
   }
   count = std::min(count, order.size());
   if (count == 0) return 0;
   std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count - 1),
                    order.end());
   std::vector<char> remove(nodes_.size(), 0);
-  for (std::size_t i = 0; i < count; ++i) remove[std::get<2>(order[i])] = 1;
+  for (std::size_t i = 0; i < count; ++i) remove[std::get<3>(order[i])] = 1;
   RemoveNodes(remove, keep);
   return count;
 }

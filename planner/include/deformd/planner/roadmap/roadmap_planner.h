@@ -350,8 +350,9 @@ class RoadmapPlanner {
   // never the nodes in `keep` (renumbered in place). @returns false when nothing could go.
   bool MakeRoom(const WorkBudget& budget, std::vector<std::uint32_t>* keep);
   // Evicts up to `count` nodes, those that served least first: nodes no found path used before
-  // those that one did (longest ago first), farthest from the recent queries' ends first; never
-  // those in `keep` (renumbered in place). @returns the nodes evicted.
+  // those that one did (longest ago first); among equals blocked, then unchecked, then free
+  // ones, farthest from the recent queries' ends first; never those in `keep` (renumbered in
+  // place). @returns the nodes evicted.
   std::size_t EvictLeastServed(std::size_t count, std::vector<std::uint32_t>* keep);
   // Removes the nodes with remove[n] set, their edges with them, and renumbers the rest in
   // order; `keep` (node indices) is renumbered in place. The search must be Reset afterwards.
