@@ -50,3 +50,11 @@ target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/int
 target_compile_definitions(service_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET})
 deformd_target_defaults(service_bench)
+
+# serve_memory_bench: deformd's planning core serving the plate and the cable on a real scan
+# through requests of which a third cannot be solved; peak resident memory against 512 MB.
+add_executable(serve_memory_bench serve_memory_bench.cc)
+target_link_libraries(serve_memory_bench PRIVATE deformd::service deformd::perception
+  deformd::planner octomap CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(serve_memory_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+deformd_target_defaults(serve_memory_bench)
