@@ -190,5 +190,80 @@ TEST(Planners, ObjectsNamingOneLibraryShareItAndReportTheirMemory) {
   EXPECT_LE(figures[1].memory_bytes, figures[1].max_memory_bytes);
 }
 
+// The doorway world of the planner's roadmap_budget_test, as an OctoMap: two halves of a low room
+// joined by a doorway, and a sealed cell in the right half whose start cannot connect.
+octomap_msgs::msg::Octomap DoorwayMap() {
+  perception::Scene scene;
+  auto box = [&](Eigen::Vector3d lo, Eigen::Vector3d hi) {
+    perception::BoxObstacle b;
+    b.size = hi - lo;
+    b.X_WB.translation() = 0.5 * (lo + hi);
+    scene.boxes.push_back(b);
+  };
+  box({-0.02, -0.5, 0.0}, {0.02, -0.2, 0.4});
+  box({-0.02, 0.2, 0.0}, {0.02, 0.5, 0.4});
+  box({0.38, 0.18, 0.0}, {0.42, 0.5, 0.4});
+  box({0.42, 0.18, 0.0}, {1.0, 0.22, 0.4});
+  const std::string bytes =
+      perception::EncodeOctomapBinary(perception::RasteriseScene(scene, 0.02));
+  octomap_msgs::msg::Octomap m;
+  m.binary(true);
+  m.id("OcTree");
+  m.resolution(0.02);
+  m.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
+  return m;
+}
+
+// A solved request; one whose start cannot connect spends its node budget at the roadmap's cap;
+// the first one again solves, and still does after a save at stop and a load at the next start.
+TEST(Planners, ARequestThatCannotConnectLeavesAQueryThatSolvedSolving) {
+  Fixture f;
+  const std::string roadmap = f.roadmap + ".doorway";
+  std::filesystem::remove(roadmap);
+  const ServiceConfig config = ParseServiceConfig(
+      "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
+      "objects:\n"
+      "  - {id: plate, object_file: ../objects/paper-steel-plate.yaml, library: " +
+          f.library_path + ", roadmap: " + roadmap +
+          ", budget: {max_nodes: 1500, max_new_nodes: 1000}}\n" +
+          "workspace: {min: [-1, -0.5, 0.0], max: [1, 0.5, 0.4]}\n",
+      DEFORMD_SOURCE_DIR "/deploy/config");
+  auto request = [&](double start_x, double start_y) {
+    ValidatedPlanRequest r;
+    r.object = &config.objects[0];
+    r.start_constraint = r.goal_constraint = Eigen::VectorXd::Constant(1, 0.5);
+    r.X_WO_start =
+        planner::PoseFromXyzRpy(Eigen::Vector3d(start_x, start_y, 0.15), Eigen::Vector3d::Zero());
+    r.X_WO_goal =
+        planner::PoseFromXyzRpy(Eigen::Vector3d(0.1, -0.3, 0.15), Eigen::Vector3d::Zero());
+    r.deadline_s = 60.0;
+    r.stream_rate_hz = 50.0;
+    return r;
+  };
+  const ValidatedPlanRequest doorway = request(-0.8, 0.0), cell = request(0.45, 0.35);
+  {
+    std::ostringstream log;
+    Planners planners(config, log);
+    ASSERT_TRUE(planners.UpdateMap(DoorwayMap()).accepted);
+    PlanOutcome out = planners.Plan(doorway, Fixture::Now());
+    ASSERT_EQ(out.status, deformd::srv::SOLVED) << out.message;
+    out = planners.Plan(cell, Fixture::Now());
+    ASSERT_EQ(out.status, deformd::srv::NO_PATH) << out.message;
+    EXPECT_NE(out.message.find("node budget ran out (1000 nodes added"), std::string::npos)
+        << out.message;
+    EXPECT_LE(planners.object_figures().at(0).roadmap_nodes, 1500u);
+    out = planners.Plan(doorway, Fixture::Now());
+    EXPECT_EQ(out.status, deformd::srv::SOLVED) << out.message;
+    planners.SaveRoadmaps(log);
+  }
+  std::ostringstream log;
+  Planners again(config, log);
+  ASSERT_NE(log.str().find("roadmap " + roadmap + " loaded"), std::string::npos) << log.str();
+  ASSERT_TRUE(again.UpdateMap(DoorwayMap()).accepted);
+  EXPECT_LE(again.object_figures().at(0).roadmap_nodes, 1500u);
+  const PlanOutcome out = again.Plan(doorway, Fixture::Now());
+  EXPECT_EQ(out.status, deformd::srv::SOLVED) << out.message;
+}
+
 }  // namespace
 }  // namespace deformd::service
