@@ -465,14 +465,27 @@ DecodeResult ReadOctomapFile(const std::string& path, const DecodeLimits& limits
 }
 
 std::string EncodeOctomapBinary(const OccupancyMap& map) {
+  // writeBinaryData's bytes, without the "Writing N nodes to output stream..." it prints.
   std::ostringstream out;
-  map.octree().writeBinaryData(out);
+  if (map.octree().getRoot() != nullptr) {
+    map.octree().writeBinaryNode(out, map.octree().getRoot());
+  }
   return out.str();
 }
 
 std::string EncodeOctomapBtFile(const OccupancyMap& map) {
+  // writeBinaryConst's file, written here: the library's writeBinaryConst and writeBinaryData
+  // also print "Writing N nodes to output stream... done." on stderr, into the saver's log.
   std::ostringstream out;
-  map.octree().writeBinaryConst(out);
+  out << "# Octomap OcTree binary file\n"
+      << "# (feel free to add / change comments, but leave the first line as it is!)\n#\n"
+      << "id " << map.octree().getTreeType() << "\n"
+      << "size " << map.octree().size() << "\n"
+      << "res " << map.octree().getResolution() << "\n"
+      << "data\n";
+  if (map.octree().getRoot() != nullptr) {
+    map.octree().writeBinaryNode(out, map.octree().getRoot());
+  }
   return out.str();
 }
 
