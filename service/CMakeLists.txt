@@ -17,6 +17,7 @@ add_library(deformd_service
   src/cli_render.cc
   src/cli_watch.cc
   src/library_report.cc
+  src/log.cc
   src/object_file.cc
   src/scenario_file.cc
   src/scenario_run.cc
@@ -40,7 +41,7 @@ target_include_directories(deformd_service PUBLIC
 target_compile_definitions(deformd_service PUBLIC DEFORMD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(deformd_service
   PUBLIC deformd::idl deformd::perception deformd::planner fastrtps fastcdr
-  PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json PkgConfig::Cairo)
+  PRIVATE CLI11::CLI11 yaml-cpp nlohmann_json::nlohmann_json PkgConfig::Cairo spdlog::spdlog)
 deformd_library(deformd_service)
 # CLI11 is header-only: each file that builds a CLI::App compiles the same inline code again
 # (~20 s of -O3 each on a free core). The files that use it compile as two unity files, one per

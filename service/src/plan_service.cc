@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <iostream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -11,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "deformd/service/log.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -212,27 +212,29 @@ void PlanService::WriteLateReplies() {
 void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
                        const Plan_Response& reply, Clock::time_point received, SendCause cause) {
   if (cause != SendCause::kReaderMatched) {
-    std::cerr << "deformd: warning: the client " << identity.writer_guid()
-              << " has no reply reader on " << kPlanReplyTopic;
+    std::ostringstream line;
+    line << "deformd: the client " << identity.writer_guid() << " has no reply reader on "
+         << kPlanReplyTopic;
     switch (cause) {
       case SendCause::kWaitRanOut:
-        std::cerr << " after " << reply_reader_wait_.count() << " ms";
+        line << " after " << reply_reader_wait_.count() << " ms";
         break;
       case SendCause::kClosing:
-        std::cerr << " and the service is closing";
+        line << " and the service is closing";
         break;
       case SendCause::kQueueFull:
-        std::cerr << " and " << kLateReplyCapacity << " other replies are already waiting";
+        line << " and " << kLateReplyCapacity << " other replies are already waiting";
         break;
       case SendCause::kReaderMatched:
         break;
     }
-    std::cerr << "; its reply goes to whoever listens\n";
+    line << "; its reply goes to whoever listens";
+    Log(LogLevel::kWarning, line.str());
   }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
   if (!reply_writer_.Write(reply, params)) {
-    std::cerr << "deformd: warning: could not write a plan reply\n";
+    Log(LogLevel::kWarning, "deformd: could not write a plan reply");
     return;
   }
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - received).count();

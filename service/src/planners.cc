@@ -299,10 +299,11 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   return out;
 }
 
-perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
+MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto& data = m.data();
   const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
-  perception::WorldState::UpdateResult r =
+  MapUpdateResult r;
+  static_cast<perception::WorldState::UpdateResult&>(r) =
       world_.UpdateFromMessage(m.id(), m.resolution(), m.binary(), bytes);
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
@@ -315,6 +316,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     ++map_figures_.accepted;
   }
   const auto world = world_.current();
+  const auto repair_start = Clock::now();
   for (auto& object : objects_) {
     std::lock_guard<std::mutex> lock(object->mutex);
     if (object->saved_roadmap &&
@@ -359,6 +361,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     object->world = world;
     object->UpdateFigures();
   }
+  r.repair_seconds = SecondsSince(repair_start);
   std::lock_guard<std::mutex> lock(map_mutex_);
   map_figures_.has_map = true;
   map_figures_.version = world->version();
@@ -421,16 +424,19 @@ MapIntake::~MapIntake() {
 void MapIntake::Run() {
   while (auto received = reader_.queue().Pop()) {
     try {
-      const auto r = planners_.UpdateMap(received->data);
+      const MapUpdateResult r = planners_.UpdateMap(received->data);
+      std::ostringstream line;  // its own stream: the log's number format stays as it was.
       if (r.accepted) {
-        log_ << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
-             << received->data.resolution() << " m, " << received->data.data().size()
-             << " bytes; decoded in " << r.decode_seconds << " s, snapshot in " << r.build_seconds
-             << " s)" << std::endl;
+        line << "deformd: map version " << r.version << " accepted (" << received->data.id()
+             << ", " << received->data.resolution() << " m, " << received->data.data().size()
+             << " bytes): decoded in " << std::fixed << std::setprecision(4) << r.decode_seconds
+             << " s, snapshot in " << r.build_seconds << " s, roadmaps repaired in "
+             << r.repair_seconds << " s";
       } else {
-        log_ << "deformd: warning: map rejected, version " << r.version
-             << " stays in force: " << r.error << std::endl;
+        line << "deformd: warning: map rejected, version " << r.version
+             << " stays in force: " << r.error;
       }
+      log_ << line.str() << std::endl;
     } catch (const std::exception& e) {
       log_ << "deformd: warning: map update failed: " << e.what() << std::endl;
     }

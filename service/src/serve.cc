@@ -20,6 +20,7 @@
 #include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/log.h"
 #include "deformd/service/plan_service.h"
 #include "deformd/service/planners.h"
 #include "deformd/service/topics.h"
@@ -102,12 +103,15 @@ int Serve(const ServeOptions& given) {
     options.status_period_s = config->status_period_s;
   }
   ValidateServeOptions(options);
+  SetUpLog(config ? config->log_level : LogLevel::kInfo);
   LoadProfiles(options.profile);
   // Libraries load (or build) and saved roadmaps load before deformd joins the domain, so a
   // client that sees the service can plan at once (once a map arrives).
+  LogStream log;  // the main thread's; the map intake has its own.
+  LogStream map_log;
   std::unique_ptr<Planners> planners;
   if (config) {
-    planners = std::make_unique<Planners>(*config, std::cout);
+    planners = std::make_unique<Planners>(*config, log);
   }
 
   const auto start = Clock::now();
@@ -121,7 +125,7 @@ int Serve(const ServeOptions& given) {
   std::unique_ptr<TrajectoryStreamer> streamer;
   std::unique_ptr<PlanService> plan_service;
   if (config) {
-    map_intake = std::make_unique<MapIntake>(participant, *planners, std::cout);
+    map_intake = std::make_unique<MapIntake>(participant, *planners, map_log);
     streamer = std::make_unique<TrajectoryStreamer>(participant, *config);
     planners->SetStreamer(streamer.get());
     Planners* p = planners.get();
@@ -200,7 +204,7 @@ int Serve(const ServeOptions& given) {
       status.uptime_s(std::chrono::duration<double>(now - start).count());
       fill_figures();
       if (!status_writer.Write(status)) {
-        std::cerr << "deformd: warning: could not publish a heartbeat\n";
+        Log(LogLevel::kWarning, "deformd: could not publish a heartbeat");
       }
       ++heartbeats;
       while (next <= now) {
@@ -219,9 +223,9 @@ int Serve(const ServeOptions& given) {
 
   // Stop taking requests and answer every queued one, end the streams, stop taking maps, then
   // keep what the roadmaps learnt in this map for the next start.
-  std::cout << "deformd: stopping ("
-            << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
-            << "): answering queued requests" << std::endl;
+  log << "deformd: stopping ("
+      << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
+      << "): answering queued requests" << std::endl;
   plan_service.reset();
   if (planners) {
     planners->SetStreamer(nullptr);
@@ -229,7 +233,7 @@ int Serve(const ServeOptions& given) {
   streamer.reset();
   map_intake.reset();
   if (planners) {
-    planners->SaveRoadmaps(std::cout);
+    planners->SaveRoadmaps(log);
   }
   // A last heartbeat says we are going, so a watcher does not wait for a lease to expire.
   status.header().stamp(NowStamp());
@@ -237,7 +241,7 @@ int Serve(const ServeOptions& given) {
   status.uptime_s(std::chrono::duration<double>(Clock::now() - start).count());
   status_writer.Write(status);
   status_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
-  std::cout << "deformd: stopped after " << heartbeats << " heartbeats" << std::endl;
+  log << "deformd: stopped after " << heartbeats << " heartbeats" << std::endl;
   return 0;
 }
 

@@ -42,6 +42,12 @@ struct MapFigures {
   std::uint64_t accepted = 0, rejected = 0;
 };
 
+/// What one map update did: the decode and snapshot of perception's update, and the time the
+/// roadmaps took to be repaired by it (0 when the map was rejected).
+struct MapUpdateResult : perception::WorldState::UpdateResult {
+  double repair_seconds = 0.0;
+};
+
 class Planners {
  public:
   /// Loads every object's library, or builds it (progress on `log`) when the file is missing and
@@ -69,7 +75,7 @@ class Planners {
   /// Decodes one octomap_msgs/Octomap and, when it is valid, makes it the map in force and
   /// repairs every roadmap (ApplyChange by the changed region); when it is not, keeps the map in
   /// force and records why. One caller at a time (the map thread).
-  perception::WorldState::UpdateResult UpdateMap(const octomap_msgs::msg::Octomap& message);
+  MapUpdateResult UpdateMap(const octomap_msgs::msg::Octomap& message);
 
   /// Saves each roadmap used since it was loaded or made, and the map it holds checks for, to
   /// the object's roadmap file (and that file + ".bt"). Reports on `log`; a failed save is
