@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/library/branch_guess.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
 namespace deformd::service {
@@ -205,9 +206,14 @@ RenderReport RenderPath(const RenderScene& scene, const RenderOptions& options,
     if (report.shapes_from_samples) {
       w.points = s.p_WS;
     } else {
-      // Cold from the model's initial guess (which picks the buckled branch); a warm start from
-      // the flat start could stay on the flat, unstable equilibrium. Warm only when cold fails.
-      planner::EquilibriumResult r = solver->SolveCold(s.m);
+      // Cold from the initial guess of the sample's branch (a plate bowed up or down), or, when
+      // the sample names none, from the model's own (which picks the buckled branch); a warm
+      // start from the flat start could stay on the flat, unstable equilibrium. Warm only when
+      // cold fails.
+      const bool branch_known = s.branch >= 0 && s.branch < scene.model->num_branches();
+      planner::EquilibriumResult r =
+          branch_known ? solver->Solve(s.m, planner::BranchGuess(*scene.model, s.m, s.branch))
+                       : solver->SolveCold(s.m);
       if (!(r.converged() && r.stable) && x.size() > 0) {
         planner::EquilibriumResult warm = solver->Solve(s.m, x);
         if (warm.converged() && warm.stable) r = std::move(warm);

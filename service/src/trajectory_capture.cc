@@ -40,6 +40,7 @@ planner::TrajectorySample FromWire(const deformd::msg::TrajectorySample& w) {
   s.X_WO = FromWire(w.object_pose());
   s.X_WA1 = FromWire(w.grasp1_pose());
   s.X_WA2 = FromWire(w.grasp2_pose());
+  s.branch = w.branch();
   s.p_WS.reserve(w.shape_points().size());
   for (const auto& p : w.shape_points()) {
     s.p_WS.emplace_back(p.x(), p.y(), p.z());
@@ -62,12 +63,14 @@ json SampleJson(const planner::TrajectorySample& s) {
   for (const Eigen::Vector3d& p : s.p_WS) {
     points.push_back({p.x(), p.y(), p.z()});
   }
-  return {{"t", s.t},
-          {"m", std::vector<double>(s.m.data(), s.m.data() + s.m.size())},
-          {"X_WO", PoseJson(s.X_WO)},
-          {"X_WA1", PoseJson(s.X_WA1)},
-          {"X_WA2", PoseJson(s.X_WA2)},
-          {"p_WS", points}};
+  json j = {{"t", s.t},
+            {"m", std::vector<double>(s.m.data(), s.m.data() + s.m.size())},
+            {"X_WO", PoseJson(s.X_WO)},
+            {"X_WA1", PoseJson(s.X_WA1)},
+            {"X_WA2", PoseJson(s.X_WA2)},
+            {"p_WS", points}};
+  if (s.branch >= 0) j["branch"] = s.branch;
+  return j;
 }
 
 // Reading: every failure names the file and the place in it.
@@ -123,6 +126,13 @@ class PathReader {
     s.X_WO = Pose(Field(j, "X_WO", where), where + ".X_WO");
     s.X_WA1 = Pose(Field(j, "X_WA1", where), where + ".X_WA1");
     s.X_WA2 = Pose(Field(j, "X_WA2", where), where + ".X_WA2");
+    if (j.contains("branch")) {
+      const json& b = j.at("branch");
+      if (!b.is_number_integer() || b.get<int>() < 0 || b.get<int>() > 255) {
+        Fail(where + ".branch: expected a branch number from 0 to 255");
+      }
+      s.branch = b.get<int>();
+    }
     if (j.contains("p_WS")) {
       const json& points = j.at("p_WS");
       if (!points.is_array()) Fail(where + ".p_WS: expected an array of [x, y, z]");

@@ -51,6 +51,7 @@ deformd::msg::TrajectorySample ToWire(const planner::TrajectorySample& s) {
   w.object_pose(ToPose(s.X_WO));
   w.grasp1_pose(ToPose(s.X_WA1));
   w.grasp2_pose(ToPose(s.X_WA2));
+  w.branch(static_cast<std::uint8_t>(std::clamp(s.branch, 0, 255)));
   w.shape_points().reserve(s.p_WS.size());
   for (const Eigen::Vector3d& p : s.p_WS) {
     geometry_msgs::msg::Point point;

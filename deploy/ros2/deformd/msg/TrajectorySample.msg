@@ -11,3 +11,8 @@ geometry_msgs/Pose grasp1_pose
 geometry_msgs/Pose grasp2_pose
 # Optional: the deformed shape's surface samples, in W. Empty unless asked for.
 geometry_msgs/Point[] shape_points
+# The equilibrium branch the deformation is on, as the deformation library numbers its
+# branches: for a plate 0 bowed towards +z of O, 1 bowed towards -z (two stable shapes at one
+# m); always 0 for an object with one branch. Solve the shape at m from this branch to draw or
+# execute the right one.
+uint8 branch

@@ -53,6 +53,9 @@ struct TrajectorySample {
   Pose X_WA1 = Pose::Identity();      // X_WO · X_OA1.
   Pose X_WA2 = Pose::Identity();      // X_WO · X_OA2(m).
   std::vector<Eigen::Vector3d> p_WS;  // the shape's samples in W, when asked for.
+  // The equilibrium branch of the shape, numbered as Deformation::branch; -1 when not known
+  // (TimeParameterize does not look states up in a library).
+  int branch = -1;
 };
 
 // Times every segment with a trapezoidal velocity profile (rest to rest) under the limits and
