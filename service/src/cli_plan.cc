@@ -103,6 +103,8 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
                               {"trajectory_duration_s", reply->trajectory_duration_s()},
                               {"distinct_deformations", reply->distinct_deformations()},
                               {"trajectory_id", reply->trajectory_id()},
+                              {"validated", reply->validated()},
+                              {"min_clearance_m", reply->min_clearance_m()},
                               {"reply_latency_ms", latency_ms}};
     std::cout << j.dump(2) << "\n";
   } else {
@@ -111,7 +113,11 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
       std::cout << "  plan time " << reply->plan_time_s() << " s, map version "
                 << reply->map_version() << ", roadmap " << reply->roadmap_nodes() << " nodes / "
                 << reply->roadmap_edges() << " edges, trajectory " << reply->trajectory_duration_s()
-                << " s with " << reply->distinct_deformations() << " distinct deformations\n";
+                << " s with " << reply->distinct_deformations() << " distinct deformations\n"
+                << "  validated " << (reply->validated() ? "yes" : "no") << ", least clearance "
+                << reply->min_clearance_m() << " m\n";
+    } else if (reply->map_version() != 0) {
+      std::cout << "  map version " << reply->map_version() << "\n";
     }
     std::cout << "  reply latency " << latency_ms << " ms\n";
   }

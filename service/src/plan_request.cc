@@ -111,6 +111,8 @@ const char* PlanStatusName(deformd::srv::PlanStatus status) {
       return "BUSY";
     case deformd::srv::INTERNAL:
       return "INTERNAL";
+    case deformd::srv::VALIDATION_FAILED:
+      return "VALIDATION_FAILED";
   }
   return "UNKNOWN_STATUS";
 }

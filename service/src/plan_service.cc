@@ -48,6 +48,8 @@ Plan_Response FromOutcome(const PlanOutcome& o) {
   r.trajectory_duration_s(o.trajectory_duration_s);
   r.distinct_deformations(o.distinct_deformations);
   r.trajectory_id(o.trajectory_id);
+  r.validated(o.status == deformd::srv::SOLVED && o.validated);
+  r.min_clearance_m(r.validated() ? o.min_clearance_m : 0.0);
   return r;
 }
 

@@ -19,6 +19,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/service/plan_validation.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -271,13 +272,32 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       limits.placement_velocity *= request.velocity_scaling;
       limits.m_acceleration *= request.acceleration_scaling;
       limits.placement_acceleration *= request.acceleration_scaling;
-      std::vector<planner::TrajectorySample> samples = planner::TimeParameterize(
-          result.path, object.library.model(), limits, request.stream_rate_hz, false);
+      StreamedTrajectory streamed = PrepareStreamedTrajectory(result.path, object.library, limits,
+                                                              request.stream_rate_hz);
+      // DESIGN.md §8: the exact trajectory to stream, checked by the independent validator in
+      // the newest map in force (one accepted while this request planned included).
+      const auto newest = world_.current();
+      const perception::WorldCollisionChecker checker(newest, bvh_cache_);
+      const TrajectoryValidation validation =
+          ValidateStreamedTrajectory(streamed, object.library.model(), checker,
+                                     object.config.bounds.workspace, newest->clearance_margin());
+      ApplyValidation(validation, &out);
+      if (!validation.validated) {
+        if (newest->version() != out.map_version) {
+          out.message += " (validated in map version " + std::to_string(newest->version()) +
+                         ", planned in " + std::to_string(out.map_version) + ")";
+        }
+        break;
+      }
+      std::vector<planner::TrajectorySample>& samples = streamed.samples;
       out.status = deformd::srv::SOLVED;
       out.trajectory_duration_s = samples.empty() ? 0.0 : samples.back().t;
       summary << "solved: " << result.stats.distinct_deformations
               << " distinct deformations, path length " << result.path.length << " m, "
-              << samples.size() << " samples over " << out.trajectory_duration_s << " s";
+              << samples.size() << " samples over " << out.trajectory_duration_s
+              << " s; validated (" << validation.equilibria_solved << " equilibria, "
+              << validation.collision_checks << " collision checks in " << validation.seconds
+              << " s)";
       if (streamer_ != nullptr) {
         StreamRequest stream;
         stream.client = context.client;

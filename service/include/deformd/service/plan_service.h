@@ -38,6 +38,12 @@ struct PlanOutcome {
   double trajectory_duration_s = 0.0;
   std::uint32_t distinct_deformations = 0;
   std::uint64_t trajectory_id = 0;
+  /// The independent validator passed the trajectory streamed, and the least clearance it
+  /// established along it, m (0 when not validated).
+  bool validated = false;
+  double min_clearance_m = 0.0;
+  /// Wall time of that validation, s (part of plan_time_s).
+  double validation_time_s = 0.0;
 };
 
 /// Who asked and when, besides what: the request writer's GUID as text (a client's identity for

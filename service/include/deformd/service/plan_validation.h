@@ -1,0 +1,86 @@
+// The trajectory deformd is about to stream, checked before it goes out (DESIGN.md §8): the
+// time-parameterised samples cut back into segments the independent validator walks, so that what
+// is validated is exactly what is streamed; the equilibrium branch of every sample; and the one
+// place a validation becomes reply fields.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "deformd/planner/geometry.h"
+#include "deformd/planner/library/deformation_library.h"
+#include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/validation/path_validator.h"
+#include "deformd/planner/world.h"
+#include "deformd/service/plan_service.h"
+
+namespace deformd::service {
+
+/// A planned path as it will be streamed: its samples (branch filled), the path they sample, and
+/// which segment each sample lies on.
+struct StreamedTrajectory {
+  std::vector<planner::TrajectorySample> samples;
+  /// The planner's path; every sample is a configuration of it (ValidateStreamedTrajectory checks).
+  planner::PlannedPath path;
+  /// For each sample: the segment of `path` it lies on.
+  std::vector<std::size_t> sample_segment;
+  /// For each segment of `path`: the samples it runs between (first <= last).
+  std::vector<std::pair<std::size_t, std::size_t>> segment_samples;
+};
+
+/// Times `path` as planner::TimeParameterize does (the same samples) and finds each sample's
+/// segment. A sample's branch is that of the library deformation nearest its state (blended
+/// between the two planner states that bracket it, as the planner's own sampling blends them).
+/// @throws std::invalid_argument as TimeParameterize does.
+StreamedTrajectory PrepareStreamedTrajectory(const planner::PlannedPath& path,
+                                             const planner::DeformationLibrary& library,
+                                             const planner::MotionLimits& limits, double rate_hz);
+
+/// The equilibrium branch of state x, as `library` numbers branches: that of the library
+/// deformation whose state is nearest x; 0 for a model with one branch or an empty library.
+int BranchOf(const planner::DeformationLibrary& library, const Eigen::VectorXd& x);
+
+/// What the validator said about a streamed trajectory, in the words of a reply.
+struct TrajectoryValidation {
+  bool validated = false;
+  /// Which check failed: "collision", "workspace", "stability", "elastic limits",
+  /// "equilibrium", "branch continuity", "continuity" or "path"; empty when validated.
+  std::string failed_check;
+  /// Where it failed, in trajectory time and place; empty when validated.
+  std::string where;
+  /// The validator's reason, as it gave it.
+  std::string reason;
+  /// m, the least distance between the object's surface and anything occupied along the
+  /// trajectory that the validation establishes; 0 when not validated.
+  double min_clearance_m = 0.0;
+  std::size_t equilibria_solved = 0;
+  std::size_t collision_checks = 0;
+  double seconds = 0.0;  // wall time of the validation.
+};
+
+/// Turns the validator's report on `streamed` into a TrajectoryValidation: where a failure lies
+/// (segment to sample times and the object's place), which check failed, and the clearance.
+/// `established_clearance_m` is the clearance the checker's own test guarantees for a free
+/// configuration (its dilation of the occupied voxels), taken when the report measures none.
+TrajectoryValidation FromValidationReport(const planner::ValidationReport& report,
+                                          const StreamedTrajectory& streamed,
+                                          double established_clearance_m);
+
+/// Validates the trajectory that will be streamed: first that every sample is a configuration
+/// of the path (its m and X_WO on its segment, as the validator interpolates them, and its grasp
+/// frames those of m at X_WO), then the path itself with the independent validator
+/// (planner::ValidatePath: equilibria re-solved, stability, elastic limits, branch continuity,
+/// workspace and collision, at steps of at most half the map resolution) for `model` in the world
+/// of `checker`, every surface point inside `workspace`.
+TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
+                                                const planner::ElasticModel& model,
+                                                const planner::CollisionChecker& checker,
+                                                const planner::Box3& workspace,
+                                                double established_clearance_m);
+
+/// The one place a validation becomes reply fields: validated and min_clearance_m; when it
+/// failed, VALIDATION_FAILED, no trajectory, and the message says which check failed and where.
+void ApplyValidation(const TrajectoryValidation& validation, PlanOutcome* outcome);
+
+}  // namespace deformd::service

@@ -1,0 +1,265 @@
+#include "deformd/service/plan_validation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+#include "deformd/planner/roadmap/placement.h"
+
+namespace deformd::service {
+namespace {
+
+using planner::PathSegment;
+using planner::PathState;
+
+// Fraction of `m` along the straight line of `seg`'s constraints (0 at its front, 1 at its back).
+double FractionAlong(const PathSegment& seg, const Eigen::VectorXd& m) {
+  const Eigen::VectorXd dm = seg.states.back().m - seg.states.front().m;
+  const double len2 = dm.squaredNorm();
+  return len2 > 0.0 ? (m - seg.states.front().m).dot(dm) / len2 : 0.0;
+}
+
+// The planner's state at fraction s of a deformation segment: blended between the two states that
+// bracket s, as the planner's own sampling blends them (planner::TimeParameterize).
+Eigen::VectorXd BlendedState(const PathSegment& seg, double s) {
+  const bool moves = (seg.states.back().m - seg.states.front().m).squaredNorm() > 0.0;
+  std::size_t i = 0;
+  double si = 0.0, sj = 1.0;
+  for (std::size_t k = 0; k + 1 < seg.states.size(); ++k) {
+    i = k;
+    si = moves ? FractionAlong(seg, seg.states[k].m) : 0.0;
+    sj = moves ? FractionAlong(seg, seg.states[k + 1].m) : 1.0;
+    if (s <= sj) break;
+  }
+  const double w = sj > si ? std::clamp((s - si) / (sj - si), 0.0, 1.0) : 0.0;
+  return (1.0 - w) * seg.states[i].x + w * seg.states[i + 1].x;
+}
+
+std::string Fixed(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
+  return buffer;
+}
+
+// Which check a validator reason names (planner::ValidatePath's wording).
+std::string CheckOf(const std::string& reason) {
+  const std::pair<const char*, const char*> kChecks[] = {
+      {"collides", "collision"},
+      {"workspace", "workspace"},
+      {"unstable", "stability"},
+      {"elastic limit", "elastic limits"},
+      {"does not converge", "equilibrium"},
+      {"jumps", "branch continuity"},
+      {"another equilibrium branch", "branch continuity"},
+      {"not the planner's", "branch continuity"},
+      {"not an equilibrium", "branch continuity"},
+      {"does not start where", "continuity"},
+      {"changes the constraint", "continuity"},
+      {"moves the object", "continuity"},
+      {"clearance", "clearance"},
+      {"not on the validated path", "trajectory"},
+  };
+  for (const auto& [words, check] : kChecks) {
+    if (reason.find(words) != std::string::npos) return check;
+  }
+  return "path";
+}
+
+}  // namespace
+
+int BranchOf(const planner::DeformationLibrary& library, const Eigen::VectorXd& x) {
+  if (library.model().num_branches() <= 1) return 0;
+  double best = std::numeric_limits<double>::infinity();
+  int branch = 0;
+  for (const planner::Deformation& d : library.deformations()) {
+    if (d.x.size() != x.size()) continue;
+    const double d2 = (d.x - x).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      branch = d.branch;
+    }
+  }
+  return branch;
+}
+
+StreamedTrajectory PrepareStreamedTrajectory(const planner::PlannedPath& path,
+                                             const planner::DeformationLibrary& library,
+                                             const planner::MotionLimits& limits, double rate_hz) {
+  StreamedTrajectory out;
+  out.samples = planner::TimeParameterize(path, library.model(), limits, rate_hz, false);
+  out.path = path;
+  if (path.empty() || out.samples.empty()) return out;
+
+  // Each sample's segment, found as TimeParameterize finds it: by the segments' durations.
+  std::vector<double> ends;
+  double total = 0.0;
+  for (const PathSegment& seg : path.segments) {
+    planner::PlannedPath one;
+    one.segments.push_back(seg);
+    total += planner::PathDuration(one, limits);
+    ends.push_back(total);
+  }
+  out.sample_segment.resize(out.samples.size());
+  out.segment_samples.assign(path.segments.size(), {0, 0});
+  std::size_t g = 0;
+  std::size_t last_sample = 0;  // the latest sample of the segments before g.
+  std::vector<bool> seen(path.segments.size(), false);
+  for (std::size_t i = 0; i < out.samples.size(); ++i) {
+    while (g + 1 < ends.size() && out.samples[i].t > ends[g]) {
+      if (!seen[g]) out.segment_samples[g] = {last_sample, std::min(i, out.samples.size() - 1)};
+      ++g;
+    }
+    out.sample_segment[i] = g;
+    if (!seen[g]) out.segment_samples[g].first = i > 0 ? i - 1 : 0;
+    seen[g] = true;
+    out.segment_samples[g].second = i;
+    last_sample = i;
+  }
+  for (std::size_t k = g + 1; k < path.segments.size(); ++k) {
+    out.segment_samples[k] = {last_sample, last_sample};
+  }
+
+  // Branches: a rigid segment's state is its front's; a deformation sample's is blended between
+  // the planner's states that bracket it, as the planner's own sampling blends them.
+  std::vector<int> rigid_branch(path.segments.size(), -1);
+  for (std::size_t i = 0; i < out.samples.size(); ++i) {
+    const PathSegment& seg = path.segments[out.sample_segment[i]];
+    planner::TrajectorySample& sample = out.samples[i];
+    if (seg.kind == PathSegment::Kind::kRigid) {
+      int& b = rigid_branch[out.sample_segment[i]];
+      if (b < 0) b = BranchOf(library, seg.states.front().x);
+      sample.branch = b;
+    } else {
+      const double s = std::clamp(FractionAlong(seg, sample.m), 0.0, 1.0);
+      sample.branch = BranchOf(library, BlendedState(seg, s));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::string OffPath(const StreamedTrajectory& streamed, const planner::ElasticModel& model) {
+  // Every sample streamed must be a configuration of the validated path: a rigid segment's
+  // sample at its m on the placement interpolation the validator walks (InterpolatePlacement),
+  // a deformation segment's at its X_WO on its line of m; and the grasp frames it carries must
+  // be X_WO's and m's.
+  constexpr double kTolerance = 1e-9;
+  for (std::size_t i = 0; i < streamed.samples.size(); ++i) {
+    const planner::TrajectorySample& sample = streamed.samples[i];
+    const std::size_t g = streamed.sample_segment[i];
+    const PathSegment& seg = streamed.path.segments[g];
+    const PathState& a = seg.states.front();
+    const PathState& b = seg.states.back();
+    std::string why;
+    if (seg.kind == PathSegment::Kind::kRigid) {
+      const Eigen::Vector3d dp = b.X_WO.translation() - a.X_WO.translation();
+      const Eigen::AngleAxisd turn(a.X_WO.rotation().transpose() * b.X_WO.rotation());
+      double s = 0.0;
+      if (dp.squaredNorm() > 1e-18) {
+        s = (sample.X_WO.translation() - a.X_WO.translation()).dot(dp) / dp.squaredNorm();
+      } else if (std::abs(turn.angle()) > 1e-12) {
+        const Eigen::AngleAxisd part(a.X_WO.rotation().transpose() * sample.X_WO.rotation());
+        s = part.angle() * part.axis().dot(turn.axis()) / turn.angle();
+      }
+      const planner::Pose on = planner::InterpolatePlacement(a.X_WO, b.X_WO, s);
+      if ((sample.m - a.m).cwiseAbs().maxCoeff() > kTolerance) {
+        why = "its constraint is not its rigid segment's";
+      } else if ((on.matrix() - sample.X_WO.matrix()).cwiseAbs().maxCoeff() > 1e-7) {
+        why = "its placement is off its rigid segment's motion";
+      }
+    } else {
+      const double s = FractionAlong(seg, sample.m);
+      const Eigen::VectorXd on = (1.0 - s) * a.m + s * b.m;
+      if ((sample.X_WO.matrix() - a.X_WO.matrix()).cwiseAbs().maxCoeff() > kTolerance) {
+        why = "its placement is not its deformation segment's";
+      } else if (s < -1e-9 || s > 1.0 + 1e-9 || (on - sample.m).cwiseAbs().maxCoeff() > 1e-9) {
+        why = "its constraint is off its deformation segment's line";
+      }
+    }
+    if (why.empty()) {
+      const planner::GraspFrames grasp = model.ComputeGraspFrames(sample.m);
+      const planner::Pose X_WA1 = sample.X_WO * grasp.X_OA1;
+      const planner::Pose X_WA2 = sample.X_WO * grasp.X_OA2;
+      if ((X_WA1.matrix() - sample.X_WA1.matrix()).cwiseAbs().maxCoeff() > 1e-9 ||
+          (X_WA2.matrix() - sample.X_WA2.matrix()).cwiseAbs().maxCoeff() > 1e-9) {
+        why = "its grasp frames are not X_WO's and m's";
+      }
+    }
+    if (!why.empty()) {
+      return "segment " + std::to_string(g) + ": sample " + std::to_string(i) +
+             " is not on the validated path: " + why;
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+TrajectoryValidation FromValidationReport(const planner::ValidationReport& report,
+                                          const StreamedTrajectory& streamed,
+                                          double established_clearance_m) {
+  TrajectoryValidation v;
+  v.validated = report.valid;
+  v.reason = report.reason;
+  v.equilibria_solved = report.equilibria_solved;
+  v.collision_checks = report.collision_checks;
+  if (report.valid) {
+    v.min_clearance_m = established_clearance_m;
+    return v;
+  }
+  v.failed_check = CheckOf(report.reason);
+  // ValidatePath names the segment of the path it was given ("segment 12: ..."), or its start.
+  std::size_t segment = 0;
+  unsigned long parsed = 0;
+  if (std::sscanf(report.reason.c_str(), "segment %lu", &parsed) == 1) {
+    segment = static_cast<std::size_t>(parsed);
+  }
+  if (segment < streamed.segment_samples.size() && !streamed.samples.empty()) {
+    const auto [first, last] = streamed.segment_samples[segment];
+    const planner::TrajectorySample& a = streamed.samples[first];
+    const planner::TrajectorySample& b = streamed.samples[last];
+    const Eigen::Vector3d p = streamed.path.segments[segment].states.front().X_WO.translation();
+    std::ostringstream where;
+    where << "between t = " << Fixed(a.t, 3) << " s and " << Fixed(b.t, 3) << " s (samples "
+          << first << "-" << last << " of " << streamed.samples.size() << "), object at ("
+          << Fixed(p.x(), 3) << ", " << Fixed(p.y(), 3) << ", " << Fixed(p.z(), 3) << ") m";
+    v.where = where.str();
+  } else {
+    v.where = "on the path";
+  }
+  return v;
+}
+
+TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
+                                                const planner::ElasticModel& model,
+                                                const planner::CollisionChecker& checker,
+                                                const planner::Box3& workspace,
+                                                double established_clearance_m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  planner::ValidationReport report;
+  report.reason = OffPath(streamed, model);
+  if (report.reason.empty()) report = planner::ValidatePath(streamed.path, model, checker, workspace);
+  TrajectoryValidation v = FromValidationReport(report, streamed, established_clearance_m);
+  v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return v;
+}
+
+void ApplyValidation(const TrajectoryValidation& validation, PlanOutcome* outcome) {
+  outcome->validated = validation.validated;
+  outcome->min_clearance_m = validation.validated ? validation.min_clearance_m : 0.0;
+  outcome->validation_time_s = validation.seconds;
+  if (validation.validated) return;
+  outcome->status = deformd::srv::VALIDATION_FAILED;
+  outcome->trajectory_id = 0;
+  outcome->message = "the path found failed validation (" + validation.failed_check + ") " +
+                     validation.where + ": " + validation.reason + "; nothing was streamed";
+}
+
+}  // namespace deformd::service
