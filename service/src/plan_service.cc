@@ -53,6 +53,18 @@ Plan_Response FromOutcome(const PlanOutcome& o) {
   return r;
 }
 
+// One line per reply, so a user can find what deformd answered whom and in which map.
+void LogReply(const std::string& client, const std::string& object, const Plan_Response& r) {
+  std::ostringstream line;
+  line << "deformd: plan " << (object.empty() ? "" : "for '" + object + "' ") << "from " << client
+       << ": " << PlanStatusName(r.status());
+  if (!r.invalid_field().empty()) line << " (" << r.invalid_field() << ")";
+  line << " in map version " << r.map_version() << ": " << r.message();
+  const bool trouble = r.status() == deformd::srv::INTERNAL ||
+                       r.status() == deformd::srv::VALIDATION_FAILED;
+  Log(trouble ? LogLevel::kWarning : LogLevel::kInfo, line.str());
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) {
     return 0.0;
@@ -66,9 +78,11 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 PlanService::PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
-                         std::chrono::milliseconds reply_reader_wait)
+                         std::chrono::milliseconds reply_reader_wait,
+                         std::function<std::uint64_t()> map_version)
     : config_(config),
       plan_(std::move(plan)),
+      map_version_(std::move(map_version)),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
       reply_writer_(reply_topic_, kServiceQos),
@@ -123,7 +137,12 @@ void PlanService::Dispatch() {
     }
     auto checked = ValidatePlanRequest(received->data, config_);
     if (auto* refusal = std::get_if<RequestRefusal>(&checked)) {
-      Reply(received->sample_identity, FromRefusal(*refusal), now);
+      Plan_Response reply = FromRefusal(*refusal);
+      if (map_version_) reply.map_version(map_version_());
+      std::ostringstream client;
+      client << received->sample_identity.writer_guid();
+      LogReply(client.str(), received->data.object_id(), reply);
+      Reply(received->sample_identity, reply, now);
       continue;
     }
     auto& validated = std::get<ValidatedPlanRequest>(checked);
@@ -134,8 +153,10 @@ void PlanService::Dispatch() {
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
       busy.status(deformd::srv::BUSY);
+      if (map_version_) busy.map_version(map_version_());
       busy.message("deformd is busy: " + std::to_string(jobs_.capacity()) +
                    " requests are already waiting; try again later");
+      LogReply(client.str(), received->data.object_id(), busy);
       Reply(identity, busy, now);
     }
   }
@@ -156,7 +177,9 @@ void PlanService::Work() {
         outcome.message = std::string("planning failed: ") + e.what();
       }
     }
-    Reply(job->identity, FromOutcome(outcome), job->context.received);
+    const Plan_Response reply = FromOutcome(outcome);
+    LogReply(job->context.client, job->validated.object->id, reply);
+    Reply(job->identity, reply, job->context.received);
   }
 }
 

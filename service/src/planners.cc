@@ -110,6 +110,17 @@ std::string FieldOfRefusal(const std::string& end, const std::string& message) {
   return end + (pose ? "_pose" : "_constraint");
 }
 
+// A box in numbers, for messages: "[x0, x1] x [y0, y1] x [z0, z1] m".
+std::string BoxText(const planner::Box3& box) {
+  std::ostringstream out;
+  out << std::setprecision(6);
+  for (int i = 0; i < 3; ++i) {
+    out << (i > 0 ? " x [" : "[") << box.min()[i] << ", " << box.max()[i] << "]";
+  }
+  out << " m";
+  return out.str();
+}
+
 }  // namespace
 
 struct Planners::Object {
@@ -194,6 +205,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
     out.status = deformd::srv::INVALID_REQUEST;
     out.invalid_field = field;
     out.message = message;
+    if (out.map_version == 0) out.map_version = world_.current()->version();
     return out;
   };
 
@@ -252,7 +264,11 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
     case planner::PlanStatus::kInvalidGoal: {
       const std::string field = FieldOfRefusal(
           result.status == planner::PlanStatus::kInvalidStart ? "start" : "goal", result.message);
-      refuse(field, field + ": " + result.message);  // "goal_pose: goal the object is in ..."
+      std::string message = field + ": " + result.message;  // "goal_pose: goal the object ..."
+      if (result.message.find("workspace") != std::string::npos) {
+        message += " (the object's workspace is " + BoxText(object.config.bounds.workspace) + ")";
+      }
+      refuse(field, message);
       break;
     }
     case planner::PlanStatus::kNoPath:

@@ -133,23 +133,24 @@ int Serve(const ServeOptions& given) {
         participant, *config,
         [p](const ValidatedPlanRequest& request, const PlanContext& context) {
           return p->Plan(request, context);
-        });
+        },
+        kDefaultReplyReaderWait, [p] { return p->map_figures().version; });
   }
 
-  std::cout << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
-            << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
+  log << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
+      << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
   if (options.run_for_s > 0.0) {
-    std::cout << " for " << options.run_for_s << " s\n";
+    log << " for " << options.run_for_s << " s" << std::endl;
   } else {
-    std::cout << " until SIGINT or SIGTERM\n";
+    log << " until SIGINT or SIGTERM" << std::endl;
   }
   if (plan_service) {
-    std::cout << "deformd: maps on " << kOctomapTopic << "; plan requests on " << kPlanRequestTopic
-              << ", replies on " << kPlanReplyTopic << " (" << config->workers
-              << " workers, queue of " << config->request_queue << "); trajectories on "
-              << kTrajectoryTopic << " and " << kJointTrajectoryTopic << std::endl;
+    log << "deformd: maps on " << kOctomapTopic << "; plan requests on " << kPlanRequestTopic
+        << ", replies on " << kPlanReplyTopic << " (" << config->workers << " workers, queue of "
+        << config->request_queue << "); trajectories on " << kTrajectoryTopic << " and "
+        << kJointTrajectoryTopic << std::endl;
   } else {
-    std::cout << "deformd: no --config: heartbeat only, no planning" << std::endl;
+    log << "deformd: no --config: heartbeat only, no planning" << std::endl;
   }
 
   deformd::msg::ServiceStatus status;

@@ -87,8 +87,11 @@ class PlanService {
   /// `config` must outlive the service. `reply_reader_wait` bounds how long a reply waits for its
   /// requester's reply reader. @throws std::runtime_error when Fast DDS refuses, or
   /// std::invalid_argument for a negative wait.
+  /// `map_version`, when given, names the map in force in the replies the service refuses
+  /// itself (malformed requests, BUSY); thread-safe.
   PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
-              std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait);
+              std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait,
+              std::function<std::uint64_t()> map_version = {});
   /// Stops taking requests, answers every request already queued (replies still waiting for a
   /// reader are written at once), and joins the threads.
   ~PlanService();
@@ -130,6 +133,7 @@ class PlanService {
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
+  const std::function<std::uint64_t()> map_version_;
   Topic<deformd::srv::Plan_RequestPubSubType> request_topic_;
   Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic_;
   Writer<deformd::srv::Plan_ResponsePubSubType> reply_writer_;
