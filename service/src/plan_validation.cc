@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -200,11 +201,74 @@ std::string OffPath(const StreamedTrajectory& streamed, const planner::ElasticMo
   return {};
 }
 
+// Which samples of segment `g` a failure of it lies between: the segment cut at each of its
+// samples and validated again, as a path of its own (only when it failed: the cuts cost solves).
+// A deformation segment's cut states are blended as the planner's sampling blends them. Nothing
+// when the cut path passes or fails elsewhere than between two of the segment's samples.
+std::optional<std::pair<std::size_t, std::size_t>> LocateFailure(
+    const StreamedTrajectory& streamed, std::size_t g, const planner::ElasticModel& model,
+    const planner::CollisionChecker& checker, const planner::Box3& workspace) {
+  const PathSegment& seg = streamed.path.segments[g];
+  const bool rigid = seg.kind == PathSegment::Kind::kRigid;
+  struct At {
+    PathState state;
+    double s;
+    std::size_t sample;
+  };
+  std::vector<At> cuts;
+  const auto [before, after] = streamed.segment_samples[g];
+  cuts.push_back({seg.states.front(), 0.0, before});
+  for (std::size_t i = 0; i < streamed.samples.size(); ++i) {
+    if (streamed.sample_segment[i] != g) continue;
+    const planner::TrajectorySample& sample = streamed.samples[i];
+    At at{seg.states.front(), 0.0, i};
+    if (rigid) {
+      at.state.X_WO = sample.X_WO;
+      if ((at.state.X_WO.matrix() - cuts.back().state.X_WO.matrix()).isZero(1e-12)) continue;
+    } else {
+      at.s = std::clamp(FractionAlong(seg, sample.m), 0.0, 1.0);
+      if (at.s <= cuts.back().s + 1e-12 || at.s >= 1.0 - 1e-12) continue;
+      at.state.m = sample.m;
+      at.state.x = BlendedState(seg, at.s);
+    }
+    cuts.push_back(std::move(at));
+  }
+  cuts.push_back({seg.states.back(), 1.0, after});
+  planner::PlannedPath cut;
+  for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+    PathSegment sub;
+    sub.kind = seg.kind;
+    sub.states.push_back(cuts[c].state);
+    if (!rigid) {
+      for (std::size_t j = 1; j + 1 < seg.states.size(); ++j) {
+        const double sj = FractionAlong(seg, seg.states[j].m);
+        if (sj > cuts[c].s + 1e-12 && sj < cuts[c + 1].s - 1e-12) sub.states.push_back(seg.states[j]);
+      }
+    }
+    sub.states.push_back(cuts[c + 1].state);
+    cut.segments.push_back(std::move(sub));
+  }
+  const planner::ValidationReport report = planner::ValidatePath(cut, model, checker, workspace);
+  unsigned long k = 0;
+  if (report.valid || std::sscanf(report.reason.c_str(), "segment %lu", &k) != 1 ||
+      k + 1 >= cuts.size()) {
+    return std::nullopt;
+  }
+  return std::make_pair(cuts[k].sample, std::max(cuts[k].sample, cuts[k + 1].sample));
+}
+
+std::size_t SegmentOf(const std::string& reason) {
+  unsigned long parsed = 0;
+  return std::sscanf(reason.c_str(), "segment %lu", &parsed) == 1 ? static_cast<std::size_t>(parsed)
+                                                                  : 0;
+}
+
 }  // namespace
 
-TrajectoryValidation FromValidationReport(const planner::ValidationReport& report,
-                                          const StreamedTrajectory& streamed,
-                                          double established_clearance_m) {
+TrajectoryValidation FromValidationReport(
+    const planner::ValidationReport& report, const StreamedTrajectory& streamed,
+    double established_clearance_m,
+    const std::optional<std::pair<std::size_t, std::size_t>>& located) {
   TrajectoryValidation v;
   v.validated = report.valid;
   v.reason = report.reason;
@@ -216,16 +280,12 @@ TrajectoryValidation FromValidationReport(const planner::ValidationReport& repor
   }
   v.failed_check = CheckOf(report.reason);
   // ValidatePath names the segment of the path it was given ("segment 12: ..."), or its start.
-  std::size_t segment = 0;
-  unsigned long parsed = 0;
-  if (std::sscanf(report.reason.c_str(), "segment %lu", &parsed) == 1) {
-    segment = static_cast<std::size_t>(parsed);
-  }
+  const std::size_t segment = SegmentOf(report.reason);
   if (segment < streamed.segment_samples.size() && !streamed.samples.empty()) {
-    const auto [first, last] = streamed.segment_samples[segment];
+    const auto [first, last] = located ? *located : streamed.segment_samples[segment];
     const planner::TrajectorySample& a = streamed.samples[first];
     const planner::TrajectorySample& b = streamed.samples[last];
-    const Eigen::Vector3d p = streamed.path.segments[segment].states.front().X_WO.translation();
+    const Eigen::Vector3d p = a.X_WO.translation();
     std::ostringstream where;
     where << "between t = " << Fixed(a.t, 3) << " s and " << Fixed(b.t, 3) << " s (samples "
           << first << "-" << last << " of " << streamed.samples.size() << "), object at ("
@@ -246,7 +306,15 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
   planner::ValidationReport report;
   report.reason = OffPath(streamed, model);
   if (report.reason.empty()) report = planner::ValidatePath(streamed.path, model, checker, workspace);
-  TrajectoryValidation v = FromValidationReport(report, streamed, established_clearance_m);
+  std::optional<std::pair<std::size_t, std::size_t>> located;
+  const std::size_t segment = SegmentOf(report.reason);
+  if (!report.valid && report.reason.rfind("segment ", 0) == 0 &&
+      report.reason.find("not on the validated path") == std::string::npos &&
+      segment < streamed.path.segments.size()) {
+    located = LocateFailure(streamed, segment, model, checker, workspace);
+  }
+  TrajectoryValidation v =
+      FromValidationReport(report, streamed, established_clearance_m, located);
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return v;
 }

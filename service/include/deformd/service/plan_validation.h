@@ -5,6 +5,8 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -60,19 +62,22 @@ struct TrajectoryValidation {
 };
 
 /// Turns the validator's report on `streamed` into a TrajectoryValidation: where a failure lies
-/// (segment to sample times and the object's place), which check failed, and the clearance.
-/// `established_clearance_m` is the clearance the checker's own test guarantees for a free
-/// configuration (its dilation of the occupied voxels), taken when the report measures none.
-TrajectoryValidation FromValidationReport(const planner::ValidationReport& report,
-                                          const StreamedTrajectory& streamed,
-                                          double established_clearance_m);
+/// (the samples `located` names, else those its segment runs between: their times and the
+/// object's place), which check failed, and the clearance. `established_clearance_m` is the
+/// clearance the checker's own test guarantees for a free configuration (its dilation of the
+/// occupied voxels), taken when the report measures none.
+TrajectoryValidation FromValidationReport(
+    const planner::ValidationReport& report, const StreamedTrajectory& streamed,
+    double established_clearance_m,
+    const std::optional<std::pair<std::size_t, std::size_t>>& located = std::nullopt);
 
 /// Validates the trajectory that will be streamed: first that every sample is a configuration
 /// of the path (its m and X_WO on its segment, as the validator interpolates them, and its grasp
 /// frames those of m at X_WO), then the path itself with the independent validator
 /// (planner::ValidatePath: equilibria re-solved, stability, elastic limits, branch continuity,
 /// workspace and collision, at steps of at most half the map resolution) for `model` in the world
-/// of `checker`, every surface point inside `workspace`.
+/// of `checker`, every surface point inside `workspace`. A failure is located between two samples
+/// by validating its segment again, cut at its samples.
 TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
                                                 const planner::ElasticModel& model,
                                                 const planner::CollisionChecker& checker,
