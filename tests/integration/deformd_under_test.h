@@ -50,14 +50,15 @@ inline const nlohmann::json& OfflineReference() {
   return reference;
 }
 
-/// `deformd serve` as its own process, serving the plate-u-hole object as "plate" on `domain` with
-/// the profile FASTRTPS_DEFAULT_PROFILES_FILE names; stopped with SIGTERM by Stop().
+/// `deformd serve` as its own process, serving the plate-u-hole object as "plate" (with the
+/// settings of `scenario`, plate-u-hole's unless given) on `domain` with the profile
+/// FASTRTPS_DEFAULT_PROFILES_FILE names; stopped with SIGTERM by Stop().
 class DeformdUnderTest {
  public:
   /// Its files are Temp(name + "_<domain>..."): runs of one test under two profiles, side by
   /// side, do not share them.
   DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
-                   const std::string& roadmap = "")
+                   const std::string& roadmap = "", const std::string& scenario = kScenario)
       : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
@@ -73,7 +74,7 @@ class DeformdUnderTest {
     out << "dds: {domain_id: " << domain << ", profile: " << (profile ? profile : "") << "}\n"
         << "objects:\n"
         << "  - id: plate\n"
-        << "    scenario: " << kScenario << "\n"
+        << "    scenario: " << scenario << "\n"
         << "    library: " << library << "\n"
         << "    roadmap: " << roadmap_ << "\n"
         << "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"

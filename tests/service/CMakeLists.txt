@@ -58,6 +58,10 @@ deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
   LIBS deformd::service PkgConfig::Cairo LABELS unit)
 
 # Planners: the plate-u-hole library of the build tree's cache (tests/CMakeLists.txt).
+deformd_add_test(NAME service_plan_validation_test SOURCES plan_validation_test.cc
+  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
+target_compile_definitions(service_plan_validation_test PRIVATE
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
 target_compile_definitions(service_planners_test PRIVATE
