@@ -18,6 +18,7 @@
 #include "deformd/client.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/log.h"
 #include "deformd/service/topics.h"
 #include "deformd/srv/PlanPubSubTypes.h"
 #include "domain_ids.h"
@@ -170,9 +171,10 @@ TEST_F(PlanServiceTest, AReplyWrittenAtCloseSaysTheServiceWasClosingNotThatTheWa
   service.emplace(server, config, PlanFunction{}, std::chrono::minutes(5));
   Participant mute(domain(), "client without a reply reader");
   SendFromAMuteClient(*service, domain(), mute);
-  ::testing::internal::CaptureStderr();
+  SetUpLog();  // deformd's log: stdout, a line at a time
+  ::testing::internal::CaptureStdout();
   service.reset();  // writes the waiting reply at once
-  const std::string log = ::testing::internal::GetCapturedStderr();
+  const std::string log = ::testing::internal::GetCapturedStdout();
   EXPECT_NE(log.find("has no reply reader on " + std::string(kPlanReplyTopic) +
                      " and the service is closing; its reply goes to whoever listens"),
             std::string::npos)
@@ -185,13 +187,14 @@ TEST_F(PlanServiceTest, AReplyWhoseWaitRanOutSaysHowLongItWaited) {
   Participant server(domain(), "plan service");
   PlanService service(server, config, PlanFunction{}, milliseconds(50));
   Participant mute(domain(), "client without a reply reader");
-  ::testing::internal::CaptureStderr();
+  SetUpLog();  // deformd's log: stdout, a line at a time
+  ::testing::internal::CaptureStdout();
   SendFromAMuteClient(service, domain(), mute);
   const auto until = std::chrono::steady_clock::now() + kSafety;
   while (service.figures().replies_sent < 1 && std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(milliseconds(2));
   }
-  const std::string log = ::testing::internal::GetCapturedStderr();
+  const std::string log = ::testing::internal::GetCapturedStdout();
   EXPECT_EQ(service.figures().replies_sent, 1u);
   EXPECT_EQ(service.figures().replies_waiting_for_reader, 0u);
   EXPECT_NE(log.find("has no reply reader on " + std::string(kPlanReplyTopic) +
