@@ -1,5 +1,7 @@
 #include "deformd/service/plan_validation.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -303,6 +305,7 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
                                                 const planner::Box3& workspace,
                                                 double established_clearance_m) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuSeconds();
   planner::ValidationReport report;
   report.reason = OffPath(streamed, model);
   if (report.reason.empty()) report = planner::ValidatePath(streamed.path, model, checker, workspace);
@@ -316,7 +319,14 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
   TrajectoryValidation v =
       FromValidationReport(report, streamed, established_clearance_m, located);
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  v.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return v;
+}
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 void ApplyValidation(const TrajectoryValidation& validation, PlanOutcome* outcome) {

@@ -199,6 +199,7 @@ Planners::Object& Planners::ObjectFor(const ObjectConfig* config) {
 
 PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContext& context) {
   const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuSeconds();
   Object& object = ObjectFor(request.object);
   PlanOutcome out;
   auto refuse = [&](const std::string& field, const std::string& message) {
@@ -312,8 +313,9 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
               << " distinct deformations, path length " << result.path.length << " m, "
               << samples.size() << " samples over " << out.trajectory_duration_s
               << " s; validated (" << validation.equilibria_solved << " equilibria, "
-              << validation.collision_checks << " collision checks in " << validation.seconds
-              << " s)";
+              << validation.collision_checks << " collision checks) in " << validation.seconds
+              << " s, CPU " << validation.cpu_seconds << " s of the reply's "
+              << ThreadCpuSeconds() - cpu0 << " s";
       if (streamer_ != nullptr) {
         StreamRequest stream;
         stream.client = context.client;

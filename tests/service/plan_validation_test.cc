@@ -112,7 +112,10 @@ TEST(PlanValidation, ASolvedPlanIsValidatedAndSaysItsClearance) {
   EXPECT_GE(out.min_clearance_m, 0.0);
   EXPECT_GT(out.validation_time_s, 0.0);
   EXPECT_LE(out.validation_time_s, out.plan_time_s);
-  EXPECT_NE(out.message.find("; validated ("), std::string::npos) << out.message;
+  EXPECT_TRUE(std::regex_search(
+      out.message, std::regex("; validated \\([0-9]+ equilibria, [0-9]+ collision checks\\) in "
+                              "[0-9.e-]+ s, CPU [0-9.e-]+ s of the reply's [0-9.e-]+ s")))
+      << out.message;
 }
 
 TEST(PlanValidation, APathThroughTheWallIsRefusedAndNotStreamed) {

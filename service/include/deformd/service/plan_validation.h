@@ -58,7 +58,8 @@ struct TrajectoryValidation {
   double min_clearance_m = 0.0;
   std::size_t equilibria_solved = 0;
   std::size_t collision_checks = 0;
-  double seconds = 0.0;  // wall time of the validation.
+  double seconds = 0.0;      // wall time of the validation.
+  double cpu_seconds = 0.0;  // CPU time of the validation, on the thread that ran it.
 };
 
 /// Turns the validator's report on `streamed` into a TrajectoryValidation: where a failure lies
@@ -83,6 +84,9 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
                                                 const planner::CollisionChecker& checker,
                                                 const planner::Box3& workspace,
                                                 double established_clearance_m);
+
+/// CPU time (s) the calling thread has used so far.
+double ThreadCpuSeconds();
 
 /// The one place a validation becomes reply fields: validated and min_clearance_m; when it
 /// failed, VALIDATION_FAILED, no trajectory, and the message says which check failed and where.
