@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -318,9 +319,20 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
   }
   TrajectoryValidation v =
       FromValidationReport(report, streamed, established_clearance_m, located);
+  if (v.failed_check == "workspace") v.reason += " (its workspace is " + BoxText(workspace) + ")";
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   v.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return v;
+}
+
+std::string BoxText(const planner::Box3& box) {
+  std::ostringstream out;
+  out << std::setprecision(6);
+  for (int i = 0; i < 3; ++i) {
+    out << (i > 0 ? " x [" : "[") << box.min()[i] << ", " << box.max()[i] << "]";
+  }
+  out << " m";
+  return out.str();
 }
 
 double ThreadCpuSeconds() {

@@ -110,17 +110,6 @@ std::string FieldOfRefusal(const std::string& end, const std::string& message) {
   return end + (pose ? "_pose" : "_constraint");
 }
 
-// A box in numbers, for messages: "[x0, x1] x [y0, y1] x [z0, z1] m".
-std::string BoxText(const planner::Box3& box) {
-  std::ostringstream out;
-  out << std::setprecision(6);
-  for (int i = 0; i < 3; ++i) {
-    out << (i > 0 ? " x [" : "[") << box.min()[i] << ", " << box.max()[i] << "]";
-  }
-  out << " m";
-  return out.str();
-}
-
 }  // namespace
 
 struct Planners::Object {

@@ -2,7 +2,7 @@
 // path that a planner checking collisions coarsely drives through plate-u-hole's wall is refused
 // as VALIDATION_FAILED naming the check and the samples it lies between, with no trajectory; a
 // sample moved off its path is refused; every sample names the branch of the plate's bow;
-// refusals name the map version and the workspace box in numbers.
+// refusals and a path leaving the workspace name the map version and the workspace box in numbers.
 #include "deformd/service/plan_validation.h"
 
 #include <gtest/gtest.h>
@@ -286,6 +286,23 @@ TEST(PlanValidation, ACollisionIsLocatedBetweenTwoSamples) {
   EXPECT_EQ(last, first + 1) << v.where;
   EXPECT_GT(first, 0u) << "the start is free; the failure lies on the way: " << v.where;
   EXPECT_NE(v.where.find("between t = "), std::string::npos) << v.where;
+}
+
+TEST(PlanValidation, LeavingTheWorkspaceIsRefusedWithTheBoxInNumbers) {
+  Library lib;
+  planner::PlannedPath path = RigidPath(*lib.library, lib.Bent(0));
+  path.segments[0].states.back().X_WO.translation().y() = 0.35;  // the plate's far side at 0.45
+  const StreamedTrajectory streamed =
+      PrepareStreamedTrajectory(path, *lib.library, lib.Limits(), 50.0);
+  const perception::WorldCollisionChecker checker(lib.world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
+  const TrajectoryValidation v = ValidateStreamedTrajectory(
+      streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
+  EXPECT_FALSE(v.validated);
+  EXPECT_EQ(v.failed_check, "workspace");
+  EXPECT_EQ(v.reason,
+            "segment 0: the object leaves the workspace (its workspace is [-0.35, 0.35] x "
+            "[-0.37, 0.37] x [0, 0.2] m)");
 }
 
 }  // namespace

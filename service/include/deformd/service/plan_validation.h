@@ -77,13 +77,17 @@ TrajectoryValidation FromValidationReport(
 /// frames those of m at X_WO), then the path itself with the independent validator
 /// (planner::ValidatePath: equilibria re-solved, stability, elastic limits, branch continuity,
 /// workspace and collision, at steps of at most half the map resolution) for `model` in the world
-/// of `checker`, every surface point inside `workspace`. A failure is located between two samples
-/// by validating its segment again, cut at its samples.
+/// of `checker`, every surface point inside `workspace` (a workspace failure gives the box in
+/// numbers). A failure is located between two samples by validating its segment again, cut at
+/// its samples.
 TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
                                                 const planner::ElasticModel& model,
                                                 const planner::CollisionChecker& checker,
                                                 const planner::Box3& workspace,
                                                 double established_clearance_m);
+
+/// A box in numbers, for messages: "[x0, x1] x [y0, y1] x [z0, z1] m".
+std::string BoxText(const planner::Box3& box);
 
 /// CPU time (s) the calling thread has used so far.
 double ThreadCpuSeconds();
