@@ -35,6 +35,7 @@ ReceivedChunk Chunk(std::uint64_t id, std::uint32_t seq, int samples, bool final
     s.object_pose().position().x(0.01 * seq);
     s.grasp1_pose().orientation().w(1.0);
     s.grasp2_pose().orientation().w(1.0);
+    s.branch(static_cast<std::uint8_t>(seq % 2));
     geometry_msgs::msg::Point p;
     p.x(0.01 * seq);
     s.shape_points().push_back(p);
@@ -105,7 +106,7 @@ TEST(TrajectoryCapture, PercentileIsTheNearestRank) {
   EXPECT_EQ(Percentile({5}, 0.0), 5.0);
 }
 
-TEST(TrajectoryCapture, ACaptureFileReadsBackWithItsShapePoints) {
+TEST(TrajectoryCapture, ACaptureFileReadsBackWithItsShapePointsAndBranches) {
   TrajectoryCapture capture;
   for (std::uint32_t k = 0; k < 3; ++k) capture.Add(Chunk(4, k, 1, k == 2, milliseconds(10 * k)));
   capture.Add(Chunk(5, 0, 0, true, milliseconds(40)));  // Replaced before it began: no samples.
@@ -118,6 +119,8 @@ TEST(TrajectoryCapture, ACaptureFileReadsBackWithItsShapePoints) {
   EXPECT_DOUBLE_EQ(read.samples[2].X_WO.translation().x(), 0.02);
   ASSERT_EQ(read.samples[2].p_WS.size(), 1u);
   EXPECT_DOUBLE_EQ(read.samples[2].p_WS[0].x(), 0.02);
+  EXPECT_EQ(read.samples[1].branch, 1);  // a plate bowed towards -z, as it was streamed
+  EXPECT_EQ(read.samples[2].branch, 0);
   EXPECT_EQ(ReadPathFile(path, 4).samples.size(), 3u);
   try {
     ReadPathFile(path, 9);
