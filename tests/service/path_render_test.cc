@@ -1,6 +1,7 @@
 // deformctl render's drawing: a PNG of the size asked for, with ink in both the top and the side
-// view, from shape points in the samples or from shapes rebuilt with the object's model; bad input
-// is refused with a message saying what is wrong.
+// view, from shape points in the samples or from shapes rebuilt with the object's model (on the
+// branch each sample names: a plate bowed up or down); bad input is refused with a message saying
+// what is wrong.
 #include "deformd/service/path_render.h"
 
 #include <cairo.h>
@@ -118,6 +119,53 @@ TEST(PathRender, RebuildsShapesFromTheObjectModel) {
   // The plate is seen edge on from the side: an arch one stroke thick.
   EXPECT_GT(png.ink_left, 500);
   EXPECT_GT(png.ink_right, 100);
+}
+
+// The mean row of the ink in the side view (the right half, z up): larger is lower.
+double SideViewInkRow(const std::string& path) {
+  cairo_surface_t* s = cairo_image_surface_create_from_png(path.c_str());
+  double rows = 0.0, count = 0.0;
+  if (cairo_surface_status(s) == CAIRO_STATUS_SUCCESS) {
+    const int width = cairo_image_surface_get_width(s);
+    const int height = cairo_image_surface_get_height(s);
+    const int stride = cairo_image_surface_get_stride(s);
+    const unsigned char* data = cairo_image_surface_get_data(s);
+    for (int y = 40; y < height; ++y) {  // Below the titles.
+      const auto* row = reinterpret_cast<const std::uint32_t*>(data + y * stride);
+      for (int x = width / 2 + 1; x < width; ++x) {
+        if ((row[x] & 0xffffff) != 0xffffff) {
+          rows += y;
+          count += 1.0;
+        }
+      }
+    }
+  }
+  cairo_surface_destroy(s);
+  return count > 0.0 ? rows / count : 0.0;
+}
+
+TEST(PathRender, DrawsEachSampleOnTheBranchItNames) {
+  RenderScene scene;
+  scene.model = planner::MakeModel(
+      LoadObjectFile(DEFORMD_SOURCE_DIR "/deploy/objects/paper-steel-plate.yaml"));
+  scene.workspace =
+      planner::Box3(Eigen::Vector3d(-0.35, -0.37, -0.2), Eigen::Vector3d(0.35, 0.37, 0.3));
+  RenderOptions options;
+  options.width = 600;
+  options.height = 400;
+  options.snapshots = 3;
+  double row[2] = {0.0, 0.0};
+  for (int branch : {0, 1}) {
+    scene.samples = Path(false, 0.4);
+    for (auto& sample : scene.samples) sample.branch = branch;
+    const std::string out = ::testing::TempDir() + "branch" + std::to_string(branch) + ".png";
+    const RenderReport report = RenderPath(scene, options, out);
+    EXPECT_EQ(report.unconverged, 0);
+    row[branch] = SideViewInkRow(out);
+    EXPECT_GT(row[branch], 0.0);
+  }
+  // Bowed down, the arch hangs below the held edges: its ink lies lower in the side view.
+  EXPECT_GT(row[1], row[0] + 10.0) << "branch 0 at row " << row[0] << ", branch 1 at " << row[1];
 }
 
 TEST(PathRender, RefusesBadInputSayingWhatIsWrong) {
