@@ -23,8 +23,9 @@ spdlog::level::level_enum ToSpdlog(LogLevel level) {
 // The level a line written on a LogStream is at, and the line without the word that said it.
 LogLevel LevelOf(std::string* line) {
   static const std::string kPrefix = "deformd: ";
-  for (const auto& [word, level] : {std::pair<std::string, LogLevel>{"warning: ", LogLevel::kWarning},
-                                    std::pair<std::string, LogLevel>{"error: ", LogLevel::kError}}) {
+  for (const auto& [word, level] :
+       {std::pair<std::string, LogLevel>{"warning: ", LogLevel::kWarning},
+        std::pair<std::string, LogLevel>{"error: ", LogLevel::kError}}) {
     if (line->compare(0, kPrefix.size() + word.size(), kPrefix + word) == 0) {
       line->erase(kPrefix.size(), word.size());
       return level;

@@ -2,6 +2,7 @@
 
 #include <time.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,8 +12,6 @@
 #include <optional>
 #include <sstream>
 #include <utility>
-
-#include <Eigen/Geometry>
 
 #include "deformd/planner/roadmap/placement.h"
 
@@ -245,7 +244,8 @@ std::optional<std::pair<std::size_t, std::size_t>> LocateFailure(
     if (!rigid) {
       for (std::size_t j = 1; j + 1 < seg.states.size(); ++j) {
         const double sj = FractionAlong(seg, seg.states[j].m);
-        if (sj > cuts[c].s + 1e-12 && sj < cuts[c + 1].s - 1e-12) sub.states.push_back(seg.states[j]);
+        if (sj > cuts[c].s + 1e-12 && sj < cuts[c + 1].s - 1e-12)
+          sub.states.push_back(seg.states[j]);
       }
     }
     sub.states.push_back(cuts[c + 1].state);
@@ -309,7 +309,8 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
   const double cpu0 = ThreadCpuSeconds();
   planner::ValidationReport report;
   report.reason = OffPath(streamed, model);
-  if (report.reason.empty()) report = planner::ValidatePath(streamed.path, model, checker, workspace);
+  if (report.reason.empty())
+    report = planner::ValidatePath(streamed.path, model, checker, workspace);
   std::optional<std::pair<std::size_t, std::size_t>> located;
   const std::size_t segment = SegmentOf(report.reason);
   if (!report.valid && report.reason.rfind("segment ", 0) == 0 &&
@@ -317,8 +318,7 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
       segment < streamed.path.segments.size()) {
     located = LocateFailure(streamed, segment, model, checker, workspace);
   }
-  TrajectoryValidation v =
-      FromValidationReport(report, streamed, established_clearance_m, located);
+  TrajectoryValidation v = FromValidationReport(report, streamed, established_clearance_m, located);
   if (v.failed_check == "workspace") v.reason += " (its workspace is " + BoxText(workspace) + ")";
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   v.cpu_seconds = ThreadCpuSeconds() - cpu0;

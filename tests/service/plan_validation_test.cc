@@ -59,13 +59,13 @@ struct Fixture {
     roadmap = ::testing::TempDir() + name + ".roadmap";
     std::filesystem::remove(roadmap);
     std::filesystem::remove(roadmap + ".bt");
-    config = ParseServiceConfig("dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-                                "objects:\n"
-                                "  - {id: plate, scenario: " +
-                                    scenario_path + ", library: " + library_path +
-                                    ", roadmap: " + roadmap + "}\n" +
-                                    "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
-                                DEFORMD_SOURCE_DIR "/deploy/config");
+    config = ParseServiceConfig(
+        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
+        "objects:\n"
+        "  - {id: plate, scenario: " +
+            scenario_path + ", library: " + library_path + ", roadmap: " + roadmap + "}\n" +
+            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
+        DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
   octomap_msgs::msg::Octomap Map() const {
@@ -151,8 +151,9 @@ TEST(PlanValidation, RefusalsNameTheMapVersionAndTheWorkspaceBox) {
   PlanOutcome out = planners.Plan(outside, Fixture::Now());
   EXPECT_EQ(out.status, deformd::srv::INVALID_REQUEST) << out.message;
   EXPECT_EQ(out.invalid_field, "goal_pose");
-  EXPECT_NE(out.message.find("(the object's workspace is [-0.35, 0.35] x [-0.37, 0.37] x [0, 0.2] m)"),
-            std::string::npos)
+  EXPECT_NE(
+      out.message.find("(the object's workspace is [-0.35, 0.35] x [-0.37, 0.37] x [0, 0.2] m)"),
+      std::string::npos)
       << out.message;
   EXPECT_EQ(out.map_version, 1u);
 
@@ -181,8 +182,7 @@ planner::PlannedPath RigidPath(const planner::DeformationLibrary& library, std::
 
 // A world of `scene` rasterised at 0.01 m, as deformd receives its maps.
 std::shared_ptr<const perception::WorldSnapshot> World(const perception::Scene& scene) {
-  return perception::WorldSnapshot::Build(perception::RasteriseScene(scene, 0.01), {}, {},
-                                          nullptr);
+  return perception::WorldSnapshot::Build(perception::RasteriseScene(scene, 0.01), {}, {}, nullptr);
 }
 
 struct Library {
@@ -225,8 +225,8 @@ TEST(PlanValidation, EverySampleNamesTheBranchOfItsBow) {
     for (const planner::TrajectorySample& s : streamed.samples) {
       EXPECT_EQ(s.branch, branch) << "deformation " << id << ", t = " << s.t;
     }
-    const perception::WorldCollisionChecker checker(
-        lib.world, std::make_shared<perception::ShapeBvhCache>());
+    const perception::WorldCollisionChecker checker(lib.world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
     const TrajectoryValidation v = ValidateStreamedTrajectory(
         streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
     EXPECT_TRUE(v.validated) << v.reason;
@@ -242,8 +242,8 @@ TEST(PlanValidation, ASampleOffItsPathIsRefusedNamingIt) {
   streamed.samples[3].X_WO.translation().z() += 0.001;  // 1 mm above the validated motion
   const perception::WorldCollisionChecker checker(lib.world,
                                                   std::make_shared<perception::ShapeBvhCache>());
-  const TrajectoryValidation v = ValidateStreamedTrajectory(
-      streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
+  const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
+                                                            lib.scenario.bounds.workspace, 0.0);
   EXPECT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "trajectory");
   EXPECT_EQ(v.reason,
@@ -275,8 +275,8 @@ TEST(PlanValidation, ACollisionIsLocatedBetweenTwoSamples) {
   const auto world = World(post);
   const perception::WorldCollisionChecker checker(world,
                                                   std::make_shared<perception::ShapeBvhCache>());
-  const TrajectoryValidation v = ValidateStreamedTrajectory(
-      streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
+  const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
+                                                            lib.scenario.bounds.workspace, 0.0);
   ASSERT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "collision");
   std::smatch m;
@@ -296,8 +296,8 @@ TEST(PlanValidation, LeavingTheWorkspaceIsRefusedWithTheBoxInNumbers) {
       PrepareStreamedTrajectory(path, *lib.library, lib.Limits(), 50.0);
   const perception::WorldCollisionChecker checker(lib.world,
                                                   std::make_shared<perception::ShapeBvhCache>());
-  const TrajectoryValidation v = ValidateStreamedTrajectory(
-      streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
+  const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
+                                                            lib.scenario.bounds.workspace, 0.0);
   EXPECT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "workspace");
   EXPECT_EQ(v.reason,
