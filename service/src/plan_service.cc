@@ -60,8 +60,8 @@ void LogReply(const std::string& client, const std::string& object, const Plan_R
        << ": " << PlanStatusName(r.status());
   if (!r.invalid_field().empty()) line << " (" << r.invalid_field() << ")";
   line << " in map version " << r.map_version() << ": " << r.message();
-  const bool trouble = r.status() == deformd::srv::INTERNAL ||
-                       r.status() == deformd::srv::VALIDATION_FAILED;
+  const bool trouble =
+      r.status() == deformd::srv::INTERNAL || r.status() == deformd::srv::VALIDATION_FAILED;
   Log(trouble ? LogLevel::kWarning : LogLevel::kInfo, line.str());
 }
 

@@ -278,8 +278,8 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       limits.placement_velocity *= request.velocity_scaling;
       limits.m_acceleration *= request.acceleration_scaling;
       limits.placement_acceleration *= request.acceleration_scaling;
-      StreamedTrajectory streamed = PrepareStreamedTrajectory(result.path, object.library, limits,
-                                                              request.stream_rate_hz);
+      StreamedTrajectory streamed =
+          PrepareStreamedTrajectory(result.path, object.library, limits, request.stream_rate_hz);
       // DESIGN.md §8: the exact trajectory to stream, checked by the independent validator in
       // the newest map in force (one accepted while this request planned included).
       const auto newest = world_.current();
@@ -454,8 +454,8 @@ void MapIntake::Run() {
       const MapUpdateResult r = planners_.UpdateMap(received->data);
       std::ostringstream line;  // its own stream: the log's number format stays as it was.
       if (r.accepted) {
-        line << "deformd: map version " << r.version << " accepted (" << received->data.id()
-             << ", " << received->data.resolution() << " m, " << received->data.data().size()
+        line << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
+             << received->data.resolution() << " m, " << received->data.data().size()
              << " bytes): decoded in " << std::fixed << std::setprecision(4) << r.decode_seconds
              << " s, snapshot in " << r.build_seconds << " s, roadmaps repaired in "
              << r.repair_seconds << " s";

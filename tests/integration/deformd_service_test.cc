@@ -12,10 +12,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -158,8 +158,8 @@ TEST_F(DeformdService, OnlyValidatedPathsAreStreamedAndEveryLogLineHasTimeAndLev
   EXPECT_FALSE(refused->validated());
   EXPECT_EQ(refused->trajectory_id(), 0u);
   EXPECT_EQ(refused->map_version(), 1u);
-  EXPECT_EQ(refused->message().rfind("the path found failed validation (collision) between t = ", 0),
-            0u)
+  EXPECT_EQ(
+      refused->message().rfind("the path found failed validation (collision) between t = ", 0), 0u)
       << refused->message();
 
   // Within the first room: validated and streamed. The first chunk that reaches the subscriber
@@ -183,8 +183,9 @@ TEST_F(DeformdService, OnlyValidatedPathsAreStreamedAndEveryLogLineHasTimeAndLev
   const std::string log = deformd.Log();
   std::istringstream lines(log);
   std::string line;
-  const std::regex stamped("^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}\\.[0-9]{6}Z "
-                           "(info|warning|error) deformd[: ].*");
+  const std::regex stamped(
+      "^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}\\.[0-9]{6}Z "
+      "(info|warning|error) deformd[: ].*");
   std::size_t count = 0;
   while (std::getline(lines, line)) {
     ++count;
@@ -192,8 +193,9 @@ TEST_F(DeformdService, OnlyValidatedPathsAreStreamedAndEveryLogLineHasTimeAndLev
   }
   EXPECT_GT(count, 5u) << log;
   EXPECT_TRUE(std::regex_search(
-      log, std::regex("info deformd: map version 1 accepted \\(OcTree, 0\\.01 m, [0-9]+ bytes\\): "
-                      "decoded in [0-9.]+ s, snapshot in [0-9.]+ s, roadmaps repaired in [0-9.]+ s")))
+      log,
+      std::regex("info deformd: map version 1 accepted \\(OcTree, 0\\.01 m, [0-9]+ bytes\\): "
+                 "decoded in [0-9.]+ s, snapshot in [0-9.]+ s, roadmaps repaired in [0-9.]+ s")))
       << log;
   EXPECT_TRUE(std::regex_search(
       log, std::regex("warning deformd: plan for 'plate' from \\S+: VALIDATION_FAILED in map "
