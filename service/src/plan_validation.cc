@@ -50,23 +50,28 @@ std::string Fixed(double v, int digits) {
   return buffer;
 }
 
-// Which check a validator reason names (planner::ValidatePath's wording).
+// Which check a validator reason names (planner::ValidatePath's wording), in the words the
+// validator's own check names use.
 std::string CheckOf(const std::string& reason) {
   const std::pair<const char*, const char*> kChecks[] = {
+      {"not on the validated path", "trajectory"},
+      {"does not know", "unknown_space"},
       {"collides", "collision"},
+      {"comes within", "clearance"},
+      {"clearance", "clearance"},
       {"workspace", "workspace"},
       {"unstable", "stability"},
-      {"elastic limit", "elastic limits"},
+      {"elastic limit", "elastic_limit"},
       {"does not converge", "equilibrium"},
-      {"jumps", "branch continuity"},
-      {"another equilibrium branch", "branch continuity"},
-      {"not the planner's", "branch continuity"},
-      {"not an equilibrium", "branch continuity"},
+      {"not an equilibrium", "equilibrium"},
+      {"jumps", "branch"},
+      {"another equilibrium branch", "branch"},
+      {"not the planner's", "branch"},
       {"does not start where", "continuity"},
       {"changes the constraint", "continuity"},
       {"moves the object", "continuity"},
-      {"clearance", "clearance"},
-      {"not on the validated path", "trajectory"},
+      {"empty", "malformed"},
+      {"fewer than two states", "malformed"},
   };
   for (const auto& [words, check] : kChecks) {
     if (reason.find(words) != std::string::npos) return check;

@@ -46,8 +46,9 @@ int BranchOf(const planner::DeformationLibrary& library, const Eigen::VectorXd& 
 /// What the validator said about a streamed trajectory, in the words of a reply.
 struct TrajectoryValidation {
   bool validated = false;
-  /// Which check failed: "collision", "workspace", "stability", "elastic limits",
-  /// "equilibrium", "branch continuity", "continuity" or "path"; empty when validated.
+  /// Which check failed: "trajectory" (a sample off the path), or the validator's own:
+  /// "collision", "clearance", "unknown_space", "workspace", "stability", "elastic_limit",
+  /// "equilibrium", "branch", "continuity", "malformed"; empty when validated.
   std::string failed_check;
   /// Where it failed, in trajectory time and place; empty when validated.
   std::string where;
