@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
-#include <iostream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -11,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "deformd/service/log.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -48,7 +48,21 @@ Plan_Response FromOutcome(const PlanOutcome& o) {
   r.trajectory_duration_s(o.trajectory_duration_s);
   r.distinct_deformations(o.distinct_deformations);
   r.trajectory_id(o.trajectory_id);
+  r.validated(o.status == deformd::srv::SOLVED && o.validated);
+  r.min_clearance_m(r.validated() ? o.min_clearance_m : 0.0);
   return r;
+}
+
+// One line per reply, so a user can find what deformd answered whom and in which map.
+void LogReply(const std::string& client, const std::string& object, const Plan_Response& r) {
+  std::ostringstream line;
+  line << "deformd: plan " << (object.empty() ? "" : "for '" + object + "' ") << "from " << client
+       << ": " << PlanStatusName(r.status());
+  if (!r.invalid_field().empty()) line << " (" << r.invalid_field() << ")";
+  line << " in map version " << r.map_version() << ": " << r.message();
+  const bool trouble =
+      r.status() == deformd::srv::INTERNAL || r.status() == deformd::srv::VALIDATION_FAILED;
+  Log(trouble ? LogLevel::kWarning : LogLevel::kInfo, line.str());
 }
 
 double Percentile(std::vector<double> v, double q) {
@@ -64,9 +78,11 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 PlanService::PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
-                         std::chrono::milliseconds reply_reader_wait)
+                         std::chrono::milliseconds reply_reader_wait,
+                         std::function<std::uint64_t()> map_version)
     : config_(config),
       plan_(std::move(plan)),
+      map_version_(std::move(map_version)),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
       reply_writer_(reply_topic_, kServiceQos),
@@ -121,7 +137,12 @@ void PlanService::Dispatch() {
     }
     auto checked = ValidatePlanRequest(received->data, config_);
     if (auto* refusal = std::get_if<RequestRefusal>(&checked)) {
-      Reply(received->sample_identity, FromRefusal(*refusal), now);
+      Plan_Response reply = FromRefusal(*refusal);
+      if (map_version_) reply.map_version(map_version_());
+      std::ostringstream client;
+      client << received->sample_identity.writer_guid();
+      LogReply(client.str(), received->data.object_id(), reply);
+      Reply(received->sample_identity, reply, now);
       continue;
     }
     auto& validated = std::get<ValidatedPlanRequest>(checked);
@@ -132,8 +153,10 @@ void PlanService::Dispatch() {
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
       busy.status(deformd::srv::BUSY);
+      if (map_version_) busy.map_version(map_version_());
       busy.message("deformd is busy: " + std::to_string(jobs_.capacity()) +
                    " requests are already waiting; try again later");
+      LogReply(client.str(), received->data.object_id(), busy);
       Reply(identity, busy, now);
     }
   }
@@ -154,7 +177,9 @@ void PlanService::Work() {
         outcome.message = std::string("planning failed: ") + e.what();
       }
     }
-    Reply(job->identity, FromOutcome(outcome), job->context.received);
+    const Plan_Response reply = FromOutcome(outcome);
+    LogReply(job->context.client, job->validated.object->id, reply);
+    Reply(job->identity, reply, job->context.received);
   }
 }
 
@@ -212,27 +237,29 @@ void PlanService::WriteLateReplies() {
 void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
                        const Plan_Response& reply, Clock::time_point received, SendCause cause) {
   if (cause != SendCause::kReaderMatched) {
-    std::cerr << "deformd: warning: the client " << identity.writer_guid()
-              << " has no reply reader on " << kPlanReplyTopic;
+    std::ostringstream line;
+    line << "deformd: the client " << identity.writer_guid() << " has no reply reader on "
+         << kPlanReplyTopic;
     switch (cause) {
       case SendCause::kWaitRanOut:
-        std::cerr << " after " << reply_reader_wait_.count() << " ms";
+        line << " after " << reply_reader_wait_.count() << " ms";
         break;
       case SendCause::kClosing:
-        std::cerr << " and the service is closing";
+        line << " and the service is closing";
         break;
       case SendCause::kQueueFull:
-        std::cerr << " and " << kLateReplyCapacity << " other replies are already waiting";
+        line << " and " << kLateReplyCapacity << " other replies are already waiting";
         break;
       case SendCause::kReaderMatched:
         break;
     }
-    std::cerr << "; its reply goes to whoever listens\n";
+    line << "; its reply goes to whoever listens";
+    Log(LogLevel::kWarning, line.str());
   }
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
   if (!reply_writer_.Write(reply, params)) {
-    std::cerr << "deformd: warning: could not write a plan reply\n";
+    Log(LogLevel::kWarning, "deformd: could not write a plan reply");
     return;
   }
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - received).count();

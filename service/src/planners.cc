@@ -20,6 +20,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/service/plan_validation.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -214,12 +215,14 @@ Planners::Object& Planners::ObjectFor(const ObjectConfig* config) {
 
 PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContext& context) {
   const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuSeconds();
   Object& object = ObjectFor(request.object);
   PlanOutcome out;
   auto refuse = [&](const std::string& field, const std::string& message) {
     out.status = deformd::srv::INVALID_REQUEST;
     out.invalid_field = field;
     out.message = message;
+    if (out.map_version == 0) out.map_version = world_.current()->version();
     return out;
   };
 
@@ -278,7 +281,11 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
     case planner::PlanStatus::kInvalidGoal: {
       const std::string field = FieldOfRefusal(
           result.status == planner::PlanStatus::kInvalidStart ? "start" : "goal", result.message);
-      refuse(field, field + ": " + result.message);  // "goal_pose: goal the object is in ..."
+      std::string message = field + ": " + result.message;  // "goal_pose: goal the object ..."
+      if (result.message.find("workspace") != std::string::npos) {
+        message += " (the object's workspace is " + BoxText(object.config.bounds.workspace) + ")";
+      }
+      refuse(field, message);
       break;
     }
     case planner::PlanStatus::kNoPath:
@@ -298,13 +305,33 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       limits.placement_velocity *= request.velocity_scaling;
       limits.m_acceleration *= request.acceleration_scaling;
       limits.placement_acceleration *= request.acceleration_scaling;
-      std::vector<planner::TrajectorySample> samples = planner::TimeParameterize(
-          result.path, object.library.model(), limits, request.stream_rate_hz, false);
+      StreamedTrajectory streamed =
+          PrepareStreamedTrajectory(result.path, object.library, limits, request.stream_rate_hz);
+      // DESIGN.md §8: the exact trajectory to stream, checked by the independent validator in
+      // the newest map in force (one accepted while this request planned included).
+      const auto newest = world_.current();
+      const perception::WorldCollisionChecker checker(newest, bvh_cache_);
+      const TrajectoryValidation validation =
+          ValidateStreamedTrajectory(streamed, object.library.model(), checker,
+                                     object.config.bounds.workspace, newest->clearance_margin());
+      ApplyValidation(validation, &out);
+      if (!validation.validated) {
+        if (newest->version() != out.map_version) {
+          out.message += " (validated in map version " + std::to_string(newest->version()) +
+                         ", planned in " + std::to_string(out.map_version) + ")";
+        }
+        break;
+      }
+      std::vector<planner::TrajectorySample>& samples = streamed.samples;
       out.status = deformd::srv::SOLVED;
       out.trajectory_duration_s = samples.empty() ? 0.0 : samples.back().t;
       summary << "solved: " << result.stats.distinct_deformations
               << " distinct deformations, path length " << result.path.length << " m, "
-              << samples.size() << " samples over " << out.trajectory_duration_s << " s";
+              << samples.size() << " samples over " << out.trajectory_duration_s
+              << " s; validated (" << validation.equilibria_solved << " equilibria, "
+              << validation.collision_checks << " collision checks) in " << validation.seconds
+              << " s, CPU " << validation.cpu_seconds << " s of the reply's "
+              << ThreadCpuSeconds() - cpu0 << " s";
       if (streamer_ != nullptr) {
         StreamRequest stream;
         stream.client = context.client;
@@ -326,10 +353,11 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   return out;
 }
 
-perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
+MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto& data = m.data();
   const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
-  perception::WorldState::UpdateResult r =
+  MapUpdateResult r;
+  static_cast<perception::WorldState::UpdateResult&>(r) =
       world_.UpdateFromMessage(m.id(), m.resolution(), m.binary(), bytes);
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
@@ -342,6 +370,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     ++map_figures_.accepted;
   }
   const auto world = world_.current();
+  const auto repair_start = Clock::now();
   for (auto& object : objects_) {
     std::lock_guard<std::mutex> lock(object->mutex);
     if (object->saved_roadmap &&
@@ -387,6 +416,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     object->UpdateFigures();
     object->UpdateMemory();
   }
+  r.repair_seconds = SecondsSince(repair_start);
   std::lock_guard<std::mutex> lock(map_mutex_);
   map_figures_.has_map = true;
   map_figures_.version = world->version();
@@ -459,16 +489,19 @@ MapIntake::~MapIntake() {
 void MapIntake::Run() {
   while (auto received = reader_.queue().Pop()) {
     try {
-      const auto r = planners_.UpdateMap(received->data);
+      const MapUpdateResult r = planners_.UpdateMap(received->data);
+      std::ostringstream line;  // its own stream: the log's number format stays as it was.
       if (r.accepted) {
-        log_ << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
+        line << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
              << received->data.resolution() << " m, " << received->data.data().size()
-             << " bytes; decoded in " << r.decode_seconds << " s, snapshot in " << r.build_seconds
-             << " s)" << std::endl;
+             << " bytes): decoded in " << std::fixed << std::setprecision(4) << r.decode_seconds
+             << " s, snapshot in " << r.build_seconds << " s, roadmaps repaired in "
+             << r.repair_seconds << " s";
       } else {
-        log_ << "deformd: warning: map rejected, version " << r.version
-             << " stays in force: " << r.error << std::endl;
+        line << "deformd: warning: map rejected, version " << r.version
+             << " stays in force: " << r.error;
       }
+      log_ << line.str() << std::endl;
     } catch (const std::exception& e) {
       log_ << "deformd: warning: map update failed: " << e.what() << std::endl;
     }

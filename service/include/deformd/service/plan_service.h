@@ -38,6 +38,12 @@ struct PlanOutcome {
   double trajectory_duration_s = 0.0;
   std::uint32_t distinct_deformations = 0;
   std::uint64_t trajectory_id = 0;
+  /// The independent validator passed the trajectory streamed, and the least clearance it
+  /// established along it, m (0 when not validated).
+  bool validated = false;
+  double min_clearance_m = 0.0;
+  /// Wall time of that validation, s (part of plan_time_s).
+  double validation_time_s = 0.0;
 };
 
 /// Who asked and when, besides what: the request writer's GUID as text (a client's identity for
@@ -81,8 +87,11 @@ class PlanService {
   /// `config` must outlive the service. `reply_reader_wait` bounds how long a reply waits for its
   /// requester's reply reader. @throws std::runtime_error when Fast DDS refuses, or
   /// std::invalid_argument for a negative wait.
+  /// `map_version`, when given, names the map in force in the replies the service refuses
+  /// itself (malformed requests, BUSY); thread-safe.
   PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
-              std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait);
+              std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait,
+              std::function<std::uint64_t()> map_version = {});
   /// Stops taking requests, answers every request already queued (replies still waiting for a
   /// reader are written at once), and joins the threads.
   ~PlanService();
@@ -124,6 +133,7 @@ class PlanService {
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
+  const std::function<std::uint64_t()> map_version_;
   Topic<deformd::srv::Plan_RequestPubSubType> request_topic_;
   Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic_;
   Writer<deformd::srv::Plan_ResponsePubSubType> reply_writer_;
