@@ -26,6 +26,7 @@ add_library(deformd_service
   src/dds_profiles.cc
   src/plan_request.cc
   src/plan_service.cc
+  src/request_layout.cc
   src/planners.cc
   src/serve.cc
   src/path_render.cc

@@ -160,16 +160,88 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
 
 }  // namespace internal
 
+void DomainEvents::on_participant_discovery(dds::DomainParticipant* /*participant*/,
+                                            eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+    vendors_[info.info.m_guid.guidPrefix] = info.info.m_VendorId;
+  } else {
+    vendors_.erase(info.info.m_guid.guidPrefix);
+  }
+}
+
+void DomainEvents::on_offered_incompatible_qos(dds::DataWriter* writer,
+                                               const dds::OfferedIncompatibleQosStatus& status) {
+  incompatible_qos_.fetch_add(status.total_count_change);
+  std::fprintf(stderr,
+               "deformd: warning: a reader of %s does not match deformd's writer: its %s QoS is "
+               "incompatible with what deformd offers (%u such readers so far)\n",
+               writer->get_topic()->get_name().c_str(), QosPolicyName(status.last_policy_id).c_str(),
+               status.total_count);
+}
+
+void DomainEvents::on_requested_incompatible_qos(
+    dds::DataReader* reader, const dds::RequestedIncompatibleQosStatus& status) {
+  incompatible_qos_.fetch_add(status.total_count_change);
+  std::fprintf(stderr,
+               "deformd: warning: a writer of %s does not match deformd's reader: its %s QoS is "
+               "incompatible with what deformd requests (%u such writers so far)\n",
+               reader->get_topicdescription()->get_name().c_str(),
+               QosPolicyName(status.last_policy_id).c_str(), status.total_count);
+}
+
+std::optional<eprosima::fastrtps::rtps::VendorId_t> DomainEvents::VendorOf(
+    const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = vendors_.find(prefix);
+  if (it == vendors_.end()) {
+    return std::nullopt;
+  }
+  return it->second;
+}
+
+std::string QosPolicyName(dds::QosPolicyId_t id) {
+  switch (id) {
+    case dds::DURABILITY_QOS_POLICY_ID:
+      return "DURABILITY";
+    case dds::DEADLINE_QOS_POLICY_ID:
+      return "DEADLINE";
+    case dds::LATENCYBUDGET_QOS_POLICY_ID:
+      return "LATENCY_BUDGET";
+    case dds::OWNERSHIP_QOS_POLICY_ID:
+      return "OWNERSHIP";
+    case dds::LIVELINESS_QOS_POLICY_ID:
+      return "LIVELINESS";
+    case dds::RELIABILITY_QOS_POLICY_ID:
+      return "RELIABILITY";
+    case dds::DESTINATIONORDER_QOS_POLICY_ID:
+      return "DESTINATION_ORDER";
+    case dds::PRESENTATION_QOS_POLICY_ID:
+      return "PRESENTATION";
+    case dds::PARTITION_QOS_POLICY_ID:
+      return "PARTITION";
+    case dds::DATAREPRESENTATION_QOS_POLICY_ID:
+      return "DATA_REPRESENTATION";
+    case dds::DISABLEPOSITIVEACKS_QOS_POLICY_ID:
+      return "DISABLE_POSITIVE_ACKS";
+    default:
+      return "QoS policy " + std::to_string(static_cast<int>(id));
+  }
+}
+
 Participant::Participant(std::uint32_t domain_id, const std::string& name)
-    : domain_id_(domain_id) {
+    : events_(std::make_unique<DomainEvents>()), domain_id_(domain_id) {
   if (domain_id > kMaxDomainId) {
     throw std::runtime_error("DDS domain id " + std::to_string(domain_id) +
                              " is out of range: use 0.." + std::to_string(kMaxDomainId));
   }
   dds::DomainParticipantQos qos = DeformdParticipantQos();  // Throws without a deformd profile.
   qos.name(name);
+  // Incompatible QoS of any endpoint comes here (the endpoints' own listeners do not take it).
   participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<dds::DomainId_t>(domain_id), qos));
+      static_cast<dds::DomainId_t>(domain_id), qos, events_.get(),
+      dds::StatusMask::offered_incompatible_qos() << dds::StatusMask::requested_incompatible_qos()));
   if (!participant_) {
     throw std::runtime_error("Fast DDS could not create a participant on domain " +
                              std::to_string(domain_id) + " (see its error above)");

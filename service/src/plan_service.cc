@@ -67,6 +67,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
                          std::chrono::milliseconds reply_reader_wait)
     : config_(config),
       plan_(std::move(plan)),
+      domain_(participant.events()),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
       reply_writer_(reply_topic_, kServiceQos),
@@ -119,24 +120,59 @@ void PlanService::Dispatch() {
       std::lock_guard<std::mutex> lock(figures_mutex_);
       ++requests_received_;
     }
-    auto checked = ValidatePlanRequest(received->data, config_);
+    std::optional<DecodedPlanRequest> decoded = Decode(*received, now);
+    if (!decoded) {
+      continue;
+    }
+    const ReplyHeader header = decoded->header;
+    auto checked = ValidatePlanRequest(decoded->request, config_);
     if (auto* refusal = std::get_if<RequestRefusal>(&checked)) {
-      Reply(received->sample_identity, FromRefusal(*refusal), now);
+      Reply(received->sample_identity, FromRefusal(*refusal), now, header);
       continue;
     }
     auto& validated = std::get<ValidatedPlanRequest>(checked);
     std::ostringstream client;
     client << received->sample_identity.writer_guid();
-    Job job{std::move(validated), received->sample_identity, PlanContext{client.str(), now}};
+    Job job{std::move(validated), received->sample_identity, PlanContext{client.str(), now},
+            header};
     const auto identity = job.identity;
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
       busy.status(deformd::srv::BUSY);
       busy.message("deformd is busy: " + std::to_string(jobs_.capacity()) +
                    " requests are already waiting; try again later");
-      Reply(identity, busy, now);
+      Reply(identity, busy, now, header);
     }
   }
+}
+
+std::optional<DecodedPlanRequest> PlanService::Decode(
+    const Received<SerializedPlanRequest>& received, Clock::time_point now) {
+  const auto& writer = received.sample_identity.writer_guid();
+  const auto vendor = domain_.VendorOf(writer.guidPrefix);
+  const RequestLayout layout =
+      vendor ? LayoutOfVendor(*vendor) : RequestLayout::kSampleIdentity;
+  auto decoded = DecodePlanRequest(received.data.bytes, layout);
+  if (auto* ok = std::get_if<DecodedPlanRequest>(&decoded)) {
+    return std::move(*ok);
+  }
+  const auto& bad = std::get<UndecodableRequest>(decoded);
+  if (bad.header_malformed) {
+    std::cerr << "deformd: warning: refused a plan request from " << writer
+              << " unanswered: " << bad.why << "; a reply could not be matched by its client\n";
+    std::lock_guard<std::mutex> lock(figures_mutex_);
+    ++requests_bad_header_;
+    return std::nullopt;
+  }
+  {
+    std::lock_guard<std::mutex> lock(figures_mutex_);
+    ++requests_undecodable_;
+  }
+  Plan_Response r;
+  r.status(deformd::srv::INVALID_REQUEST);
+  r.message(bad.why);
+  Reply(received.sample_identity, r, now, bad.header);
+  return std::nullopt;
 }
 
 void PlanService::Work() {
@@ -154,15 +190,16 @@ void PlanService::Work() {
         outcome.message = std::string("planning failed: ") + e.what();
       }
     }
-    Reply(job->identity, FromOutcome(outcome), job->context.received);
+    Reply(job->identity, FromOutcome(outcome), job->context.received, job->header);
   }
 }
 
 void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
-                        const Plan_Response& reply, Clock::time_point received) {
+                        const Plan_Response& reply, Clock::time_point received,
+                        const ReplyHeader& header) {
   const auto& participant = identity.writer_guid().guidPrefix;
   if (reply_writer_.WaitForReaderOf(participant, std::chrono::milliseconds(0))) {
-    Send(identity, reply, received, SendCause::kReaderMatched);
+    Send(identity, reply, received, SendCause::kReaderMatched, header);
     return;
   }
   {
@@ -170,12 +207,12 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
     ++replies_waiting_;
   }
   if (!late_replies_.TryPush(
-          LateReply{identity, reply, received, Clock::now() + reply_reader_wait_})) {
+          LateReply{identity, reply, received, Clock::now() + reply_reader_wait_, header})) {
     {
       std::lock_guard<std::mutex> lock(figures_mutex_);
       --replies_waiting_;
     }
-    Send(identity, reply, received, SendCause::kQueueFull);
+    Send(identity, reply, received, SendCause::kQueueFull, header);
   }
 }
 
@@ -203,14 +240,16 @@ void PlanService::WriteLateReplies() {
       }
       Send(it->identity, it->reply, it->received,
            matched ? SendCause::kReaderMatched
-                   : (open ? SendCause::kWaitRanOut : SendCause::kClosing));
+                   : (open ? SendCause::kWaitRanOut : SendCause::kClosing),
+           it->header);
       it = waiting.erase(it);
     }
   }
 }
 
 void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
-                       const Plan_Response& reply, Clock::time_point received, SendCause cause) {
+                       const Plan_Response& reply, Clock::time_point received, SendCause cause,
+                       const ReplyHeader& header) {
   if (cause != SendCause::kReaderMatched) {
     std::cerr << "deformd: warning: the client " << identity.writer_guid()
               << " has no reply reader on " << kPlanReplyTopic;
@@ -229,9 +268,11 @@ void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
     }
     std::cerr << "; its reply goes to whoever listens\n";
   }
+  // The sample identity goes with either layout: rmw_fastrtps_cpp clients then pass over the
+  // replies in rmw_cyclonedds_cpp's layout, and those clients over the others, by their header.
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
-  if (!reply_writer_.Write(reply, params)) {
+  if (!reply_writer_.Write(PlanReplyOnWire{reply, header}, params)) {
     std::cerr << "deformd: warning: could not write a plan reply\n";
     return;
   }
@@ -256,6 +297,8 @@ PlanServiceFigures PlanService::figures() const {
     f.requests_received = requests_received_;
     f.replies_sent = replies_sent_;
     f.replies_waiting_for_reader = replies_waiting_;
+    f.requests_undecodable = requests_undecodable_;
+    f.requests_bad_header = requests_bad_header_;
     latencies = latencies_ms_;
   }
   f.latency_p50_ms = Percentile(latencies, 0.50);

@@ -160,7 +160,10 @@ int Serve(const ServeOptions& given) {
       status.replies_sent(f.replies_sent);
       status.latency_p50_ms(f.latency_p50_ms);
       status.latency_p99_ms(f.latency_p99_ms);
+      status.requests_undecodable(f.requests_undecodable);
+      status.requests_bad_header(f.requests_bad_header);
     }
+    status.incompatible_qos(participant.events().incompatible_qos());
     if (planners) {
       const MapFigures m = planners->map_figures();
       status.has_map(m.has_map);
@@ -270,6 +273,14 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
       << " answered\n";
   out << "  reply latency   p50 " << s.latency_p50_ms() << " ms, p99 " << s.latency_p99_ms()
       << " ms\n";
+  if (s.requests_undecodable() + s.requests_bad_header() > 0) {
+    out << "  refused         " << s.requests_undecodable() << " undecodable (answered), "
+        << s.requests_bad_header() << " with a malformed rmw_cyclonedds_cpp header (unanswered)\n";
+  }
+  if (s.incompatible_qos() > 0) {
+    out << "  incompatible    " << s.incompatible_qos()
+        << " remote endpoints' QoS (deformd's log names the policy)\n";
+  }
   return out.str();
 }
 

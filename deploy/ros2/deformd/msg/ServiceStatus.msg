@@ -23,3 +23,10 @@ uint64 replies_sent
 # Reply latency (request received to reply written) over recent requests, ms; 0 when none.
 float64 latency_p50_ms
 float64 latency_p99_ms
+# Plan requests whose bytes did not decode as a Plan_Request (each answered INVALID_REQUEST).
+uint64 requests_undecodable
+# Plan requests refused unanswered: their rmw_cyclonedds_cpp request header was malformed.
+uint64 requests_bad_header
+# Remote readers and writers whose QoS is incompatible with one of deformd's endpoints (each
+# logged with the policy that failed), since deformd started.
+uint64 incompatible_qos

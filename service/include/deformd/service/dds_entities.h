@@ -10,9 +10,12 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
+#include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -20,6 +23,7 @@
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -29,6 +33,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/VendorId_t.hpp>
 #include <fastdds/rtps/common/WriteParams.h>
 
 #include "deformd/service/bounded_queue.h"
@@ -123,6 +128,36 @@ template <typename Count>
 bool WaitUntilCount(Count count, int n, std::chrono::milliseconds timeout);
 }  // namespace internal
 
+/// What a participant hears about the rest of the domain: the DDS vendor of every remote
+/// participant (by GUID prefix, from its discovery data), and every endpoint of this participant
+/// whose QoS is incompatible with a remote one's (logged on stderr with the policy, and counted).
+/// Callbacks only record; they run on Fast DDS's threads.
+class DomainEvents : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  void on_offered_incompatible_qos(
+      eprosima::fastdds::dds::DataWriter* writer,
+      const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& status) override;
+  void on_requested_incompatible_qos(
+      eprosima::fastdds::dds::DataReader* reader,
+      const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override;
+
+  /// The vendor of the participant whose GUID prefix is `prefix`, if it has been discovered.
+  std::optional<eprosima::fastrtps::rtps::VendorId_t> VendorOf(
+      const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
+  /// Remote endpoints found incompatible with one of this participant's, since it started.
+  std::uint64_t incompatible_qos() const { return incompatible_qos_.load(); }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, eprosima::fastrtps::rtps::VendorId_t> vendors_;
+  std::atomic<std::uint64_t> incompatible_qos_{0};
+};
+
+/// The name of a QoS policy as DDS names it (e.g. "DURABILITY"), for messages.
+std::string QosPolicyName(eprosima::fastdds::dds::QosPolicyId_t id);
+
 /// A DomainParticipant made from the loaded deformd profile (see dds_profiles.h). Move-only.
 class Participant {
  public:
@@ -133,8 +168,10 @@ class Participant {
 
   eprosima::fastdds::dds::DomainParticipant& get() const { return *participant_; }
   std::uint32_t domain_id() const { return domain_id_; }
+  const DomainEvents& events() const { return *events_; }
 
  private:
+  std::unique_ptr<DomainEvents> events_;  // Outlives the participant that calls it.
   std::unique_ptr<eprosima::fastdds::dds::DomainParticipant, internal::ParticipantDeleter>
       participant_;
   std::uint32_t domain_id_;

@@ -4,7 +4,10 @@
 // dispatcher thread checks each request at the boundary and answers refusals at once, or queues it
 // for the workers; a full queue answers BUSY rather than growing; a pool of workers plans; a reply
 // whose requester's reply reader is not discovered yet waits on its own thread, so a client
-// without a reply reader never holds up anyone else's replies.
+// without a reply reader never holds up anyone else's replies. Requests come in the layout of
+// the client's middleware (request_layout.h) and each reply goes out in the layout its request
+// came in; a request that does not decode is answered INVALID_REQUEST when its layout lets the
+// reply reach the client, and otherwise logged and counted.
 #pragma once
 
 #include <chrono>
@@ -20,6 +23,7 @@
 #include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/plan_request.h"
+#include "deformd/service/request_layout.h"
 #include "deformd/srv/PlanPubSubTypes.h"
 
 namespace deformd::service {
@@ -70,6 +74,11 @@ struct PlanServiceFigures {
   std::uint64_t replies_sent = 0;
   /// Replies waiting for their requester's reply reader to be discovered.
   std::uint32_t replies_waiting_for_reader = 0;
+  /// Requests whose bytes did not decode as a Plan_Request (each answered INVALID_REQUEST).
+  std::uint64_t requests_undecodable = 0;
+  /// Requests refused unanswered: their rmw_cyclonedds_cpp request header was malformed, so no
+  /// reply could be matched by the client (each logged).
+  std::uint64_t requests_bad_header = 0;
   /// Request taken from the reader to reply written, over the last 256 requests, ms.
   double latency_p50_ms = 0.0;
   double latency_p99_ms = 0.0;
@@ -92,10 +101,14 @@ class PlanService {
   PlanServiceFigures figures() const;
 
  private:
+  /// The header a reply carries before it (the request's, in rmw_cyclonedds_cpp's layout).
+  using ReplyHeader = std::optional<CycloneRequestHeader>;
+
   struct Job {
     ValidatedPlanRequest validated;
     eprosima::fastrtps::rtps::SampleIdentity identity;
     PlanContext context;
+    ReplyHeader header;
   };
 
   /// A reply whose requester's reply reader is not matched yet.
@@ -104,6 +117,7 @@ class PlanService {
     deformd::srv::Plan_Response reply;
     std::chrono::steady_clock::time_point received;
     std::chrono::steady_clock::time_point give_up;
+    ReplyHeader header;
   };
 
   void Dispatch();
@@ -114,20 +128,25 @@ class PlanService {
   /// the late-reply thread (or, with that queue full, writes it at once with a warning).
   void Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity,
              const deformd::srv::Plan_Response& reply,
-             std::chrono::steady_clock::time_point received);
+             std::chrono::steady_clock::time_point received, const ReplyHeader& header);
+  /// Decodes a request in its writer's layout; answers or counts one that does not decode.
+  std::optional<DecodedPlanRequest> Decode(const Received<SerializedPlanRequest>& received,
+                                           std::chrono::steady_clock::time_point now);
   /// Why a reply is written: its requester's reply reader is matched, or it is written without
   /// one (the wait ran out, the service is closing, or the late-reply queue is full).
   enum class SendCause { kReaderMatched, kWaitRanOut, kClosing, kQueueFull };
   void Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
             const deformd::srv::Plan_Response& reply,
-            std::chrono::steady_clock::time_point received, SendCause cause);
+            std::chrono::steady_clock::time_point received, SendCause cause,
+            const ReplyHeader& header);
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
-  Topic<deformd::srv::Plan_RequestPubSubType> request_topic_;
-  Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic_;
-  Writer<deformd::srv::Plan_ResponsePubSubType> reply_writer_;
-  Reader<deformd::srv::Plan_RequestPubSubType> request_reader_;
+  const DomainEvents& domain_;  // The requesters' vendors, hence their layouts.
+  Topic<SerializedPlanRequestType> request_topic_;
+  Topic<PlanReplyOnWireType> reply_topic_;
+  Writer<PlanReplyOnWireType> reply_writer_;
+  Reader<SerializedPlanRequestType> request_reader_;
   BoundedQueue<Job> jobs_;
   const std::chrono::milliseconds reply_reader_wait_;
   BoundedQueue<LateReply> late_replies_;
@@ -136,6 +155,8 @@ class PlanService {
   std::uint64_t requests_received_ = 0;
   std::uint64_t replies_sent_ = 0;
   std::uint32_t replies_waiting_ = 0;
+  std::uint64_t requests_undecodable_ = 0;
+  std::uint64_t requests_bad_header_ = 0;
   std::vector<double> latencies_ms_;  // Ring of the last kLatencyWindow.
   std::size_t latency_next_ = 0;
 
