@@ -127,6 +127,10 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
   ApplyCommon(qos, writer_qos.reliability(), writer_qos.durability(), writer_qos.history());
   writer_qos.publish_mode().kind =
       qos.asynchronous ? dds::ASYNCHRONOUS_PUBLISH_MODE : dds::SYNCHRONOUS_PUBLISH_MODE;
+  if (qos.heartbeat_on_demand) {
+    // assert_liveliness of a MANUAL_BY_TOPIC writer sends a heartbeat to every matched reader.
+    writer_qos.liveliness().kind = dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+  }
   DataWriterPtr writer(
       publisher->create_datawriter(&topic, writer_qos, matched,
                                    matched ? dds::StatusMask::publication_matched()

@@ -70,7 +70,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
       domain_(participant.events()),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
-      reply_writer_(reply_topic_, kServiceQos),
+      reply_writer_(reply_topic_, kServiceReplyQos),
       request_reader_(request_topic_, kServiceQos, kIntakeCapacity, QueueOverflow::kRefuseNew),
       jobs_(config.request_queue),
       reply_reader_wait_(reply_reader_wait),
@@ -272,6 +272,7 @@ void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
   // replies in rmw_cyclonedds_cpp's layout, and those clients over the others, by their header.
   eprosima::fastrtps::rtps::WriteParams params;
   params.related_sample_identity(identity);
+  reply_writer_.SendHeartbeat();  // Before the reply: see kServiceReplyQos.
   if (!reply_writer_.Write(PlanReplyOnWire{reply, header}, params)) {
     std::cerr << "deformd: warning: could not write a plan reply\n";
     return;

@@ -36,6 +36,14 @@ struct TrajectoryStreamer::Impl : StreamSink {
     }
   }
   void SendJointTrajectory(const trajectory_msgs::msg::JointTrajectory& trajectory) override {
+    // A heartbeat first, so that no reader's first heartbeat comes after this trajectory. A
+    // volatile Cyclone DDS reader of another vendor's writer takes the first heartbeat it sees
+    // as its start: it treats every sample up to that heartbeat's last sequence number as gone,
+    // even one it already holds (in part) but has not yet delivered. Fast DDS sends a reader one
+    // heartbeat when it matches (lost when the reader's side has not yet matched the writer) and
+    // afterwards only while samples are unacknowledged, so a controller that subscribed since
+    // the last stream would otherwise see its first heartbeat after the trajectory and drop it.
+    joint_writer.SendHeartbeat();
     if (!joint_writer.Write(trajectory)) {
       write_failures.fetch_add(1, std::memory_order_relaxed);
     }

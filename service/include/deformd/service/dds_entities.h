@@ -51,6 +51,10 @@ struct EndpointQos {
   std::int32_t depth = 1;
   /// Writers only: send from Fast DDS's own thread (the safe mode for large fragmented samples).
   bool asynchronous = false;
+  /// Writers only: liveliness MANUAL_BY_TOPIC (lease infinite), so that Writer::SendHeartbeat can
+  /// send every matched reader a heartbeat whether or not it has anything to acknowledge.
+  /// Compatible with readers that ask for the default (AUTOMATIC).
+  bool heartbeat_on_demand = false;
 };
 
 /// What happens when a reader's queue is full: refuse the new sample (counted as refused) or make
@@ -223,6 +227,11 @@ class Writer {
   bool Write(const Data& sample, eprosima::fastrtps::rtps::WriteParams& params) {
     return writer_->write(const_cast<Data*>(&sample), params);
   }
+
+  /// Sends every matched reader a heartbeat now (with the writer's current first and last
+  /// sequence numbers). @pre made with EndpointQos::heartbeat_on_demand. @return false otherwise,
+  /// or when Fast DDS refuses.
+  bool SendHeartbeat() { return writer_->assert_liveliness() == ReturnOk(); }
 
   /// Waits until at least `n` readers are matched. Safety net only: returns false on `timeout`.
   bool WaitForReaders(int n, std::chrono::milliseconds timeout) const {

@@ -24,6 +24,10 @@ inline constexpr const char* kStatusTopic = "rt/deformd/status";
 inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
 /// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
+/// The same for the service's reply writer, with heartbeats on demand: each reply goes out right
+/// after a heartbeat, so a client's reply reader of another vendor, new since the last reply,
+/// does not take the reply for history (see kJointTrajectoryQos).
+inline constexpr EndpointQos kServiceReplyQos{true, false, 10, false, true};
 /// Trajectory streams: RELIABLE, VOLATILE, the last 4000 chunks (8 s at 500 Hz, 4 s at 1 kHz),
 /// within the writer's default resource_limits.max_samples (5000). Not KEEP_ALL: with keep-all, a
 /// matched controller that stops acknowledging fills the writer's history (max_samples), and every
@@ -35,7 +39,10 @@ inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false};
 /// default profile), written asynchronously since a long trajectory is far larger than one
 /// datagram. Not KEEP_ALL, for the reason above: a stopped ros2_control subscriber would pile up
 /// trajectories until max_samples and then hold up the start of every stream.
-inline constexpr EndpointQos kJointTrajectoryQos{true, false, 10, true};
+/// Heartbeats on demand: the streamer sends every reader one just before each trajectory, since
+/// a reader of another vendor may drop what arrives before its first heartbeat (see
+/// trajectory_streamer.cc). Liveliness MANUAL_BY_TOPIC for that, compatible with the default.
+inline constexpr EndpointQos kJointTrajectoryQos{true, false, 10, true, true};
 /// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
 inline constexpr EndpointQos kStatusQos{true, true, 1, false};
 
