@@ -50,3 +50,20 @@ deformd_add_test(NAME integration_stream_replace SOURCES stream_replace_test.cc
 target_compile_definitions(integration_stream_replace PRIVATE
   DEFORMD_STREAM_DRIVER="$<TARGET_FILE:stream_driver>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
 add_dependencies(integration_stream_replace stream_driver deformctl)
+
+# Another vendor: a Cyclone DDS peer (Debian's cyclonedds-dev, C API, hand-written descriptors: no
+# idlc) against deformd, Cyclone on UDP loopback; deformd on UDP, or on shared memory for Fast DDS
+# peers and UDP for the rest.
+find_package(CycloneDDS CONFIG REQUIRED)
+add_executable(cyclone_peer cyclone_peer_main.cc)
+target_link_libraries(cyclone_peer PRIVATE CycloneDDS::ddsc)
+deformd_target_defaults(cyclone_peer)
+deformd_test_program(cyclone_peer)
+
+deformd_add_test(NAME integration_cyclone_peer SOURCES cyclone_peer_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
+  PROFILES udp_loopback shm_udp_loopback EACH_TEST FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_cyclone_peer PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  CYCLONE_PEER_BIN="$<TARGET_FILE:cyclone_peer>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_cyclone_peer deformd deformctl cyclone_peer)

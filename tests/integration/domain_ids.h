@@ -3,6 +3,7 @@
 //   10-29  foundation (this issue): profiles, sockets, round trips, serve/status, the demo
 //   30-69  the service issue (plan requests, maps, streams, many clients)
 //   70-89  benchmarks
+//   90-99  ROS 2 cells: peers of another vendor (Cyclone DDS), ROS graph, QoS
 // deploy/demo.sh uses kDemo (20); keep the number there in step with this file.
 // Every id but kDemo is shifted by the CMake cache variable DEFORMD_TEST_DOMAIN_OFFSET (0 unless
 // set, e.g. `DEFORMD_TEST_DOMAIN_OFFSET=100 bash deploy/test.sh`), so that two checkouts can run
@@ -54,6 +55,11 @@ inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
 inline constexpr std::uint32_t kBenchPingPong = kDomainOffset + 81;
 inline constexpr std::uint32_t kBenchStreamer = kDomainOffset + 82;
 inline constexpr std::uint32_t kBenchPlainStream = kDomainOffset + 83;
+// 90-99: a ROS 2 cell, and peers of another vendor (Cyclone DDS).
+inline constexpr std::uint32_t kCycloneFirstTrajectoryUdp = kDomainOffset + 90;
+inline constexpr std::uint32_t kCycloneFirstTrajectoryShm = kDomainOffset + 91;
+inline constexpr std::uint32_t kCycloneRequestLayoutUdp = kDomainOffset + 92;
+inline constexpr std::uint32_t kCycloneRequestLayoutShm = kDomainOffset + 93;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = kDomainOffset + 29;
 
