@@ -134,11 +134,21 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
                      "log_level"});
   ServiceConfig c;
 
-  const Section dds(top.Get("dds"), "dds", {"domain_id", "profile"});
+  const Section dds(top.Get("dds"), "dds", {"domain_id", "profile", "map_durability"});
   c.domain_id = static_cast<std::uint32_t>(dds.Integer("domain_id", 0, 0, kMaxDomainId));
   c.profile = Resolve(base_dir, dds.String("profile"));
   if (!fs::is_regular_file(c.profile)) {
     Refuse("dds.profile", "no such file: " + c.profile);
+  }
+  const std::string durability = dds.String("map_durability", "transient_local");
+  if (durability == "transient_local") {
+    c.map_durability = MapDurability::kTransientLocal;
+  } else if (durability == "volatile") {
+    c.map_durability = MapDurability::kVolatile;
+  } else {
+    Refuse("dds.map_durability",
+           "must be transient_local (maps latched by their publisher, e.g. octomap_server with "
+           "latch: true) or volatile (latch: false), got '" + durability + "'");
   }
 
   const Section ws(top.Get("workspace"), "workspace", {"min", "max"});

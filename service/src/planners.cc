@@ -406,11 +406,12 @@ std::vector<ObjectFigures> Planners::object_figures() const {
   return out;
 }
 
-MapIntake::MapIntake(Participant& participant, Planners& planners, std::ostream& log)
+MapIntake::MapIntake(Participant& participant, Planners& planners, std::ostream& log,
+                     const EndpointQos& reader_qos)
     : planners_(planners),
       log_(log),
       topic_(participant, kOctomapTopic),
-      reader_(topic_, kOctomapQos, 1, QueueOverflow::kDropOldest),
+      reader_(topic_, reader_qos, 1, QueueOverflow::kDropOldest),
       thread_([this] { Run(); }) {}
 
 MapIntake::~MapIntake() {

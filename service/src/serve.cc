@@ -121,7 +121,8 @@ int Serve(const ServeOptions& given) {
   std::unique_ptr<TrajectoryStreamer> streamer;
   std::unique_ptr<PlanService> plan_service;
   if (config) {
-    map_intake = std::make_unique<MapIntake>(participant, *planners, std::cout);
+    map_intake = std::make_unique<MapIntake>(participant, *planners, std::cout,
+                                             OctomapReaderQos(config->map_durability));
     streamer = std::make_unique<TrajectoryStreamer>(participant, *config);
     planners->SetStreamer(streamer.get());
     Planners* p = planners.get();

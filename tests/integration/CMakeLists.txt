@@ -67,3 +67,11 @@ target_compile_definitions(integration_cyclone_peer PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   CYCLONE_PEER_BIN="$<TARGET_FILE:cyclone_peer>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_cyclone_peer deformd deformctl cyclone_peer)
+
+deformd_add_test(NAME integration_map_durability SOURCES map_durability_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_map_durability PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_map_durability deformd deformctl)

@@ -56,8 +56,9 @@ class DeformdUnderTest {
  public:
   /// Its files are Temp(name + "_<domain>..."): runs of one test under two profiles, side by
   /// side, do not share them.
+  /// `dds_extra`: more keys of the dds section (e.g. ", map_durability: volatile").
   DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
-                   const std::string& roadmap = "")
+                   const std::string& roadmap = "", const std::string& dds_extra = "")
       : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
@@ -70,7 +71,8 @@ class DeformdUnderTest {
       std::filesystem::remove(roadmap_ + ".bt");
     }
     std::ofstream out(config);
-    out << "dds: {domain_id: " << domain << ", profile: " << (profile ? profile : "") << "}\n"
+    out << "dds: {domain_id: " << domain << ", profile: " << (profile ? profile : "") << dds_extra
+        << "}\n"
         << "objects:\n"
         << "  - id: plate\n"
         << "    scenario: " << kScenario << "\n"

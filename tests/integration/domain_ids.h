@@ -60,6 +60,8 @@ inline constexpr std::uint32_t kCycloneFirstTrajectoryUdp = kDomainOffset + 90;
 inline constexpr std::uint32_t kCycloneFirstTrajectoryShm = kDomainOffset + 91;
 inline constexpr std::uint32_t kCycloneRequestLayoutUdp = kDomainOffset + 92;
 inline constexpr std::uint32_t kCycloneRequestLayoutShm = kDomainOffset + 93;
+inline constexpr std::uint32_t kUnlatchedMapUdp = kDomainOffset + 94;
+inline constexpr std::uint32_t kUnlatchedMapShm = kDomainOffset + 95;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = kDomainOffset + 29;
 

@@ -58,10 +58,17 @@ struct WorkspaceBounds {
 
 enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
+/// The durability of deformd's map reader: TRANSIENT_LOCAL gets a latched map at start and
+/// matches only latched writers (octomap_server with latch: true); VOLATILE matches every writer
+/// (octomap_server with latch: false) and gets only maps published after it matched.
+enum class MapDurability { kTransientLocal, kVolatile };
+
 struct ServiceConfig {
   std::uint32_t domain_id = 0;
   /// Fast DDS profile file, absolute.
   std::string profile;
+  /// dds.map_durability: transient_local (default) or volatile.
+  MapDurability map_durability = MapDurability::kTransientLocal;
   std::vector<ObjectConfig> objects;
   WorkspaceBounds workspace;
   /// Planner worker threads.

@@ -94,13 +94,14 @@ class Planners {
   std::chrono::steady_clock::time_point map_accepted_at_;
 };
 
-/// Subscribes rt/octomap_binary (RELIABLE, TRANSIENT_LOCAL, depth 1, as octomap_server publishes)
-/// and hands each map to Planners::UpdateMap on its own thread: the listener only queues, and
+/// Subscribes rt/octomap_binary (RELIABLE, depth 1, TRANSIENT_LOCAL or VOLATILE as configured:
+/// OctomapReaderQos) and hands each map to Planners::UpdateMap on its own thread: the listener only queues, and
 /// only the newest map waits (an older one still waiting is dropped). Reports each map on `log`.
 class MapIntake {
  public:
   /// `planners` and `log` must outlive this. @throws std::runtime_error when Fast DDS refuses.
-  MapIntake(Participant& participant, Planners& planners, std::ostream& log);
+  MapIntake(Participant& participant, Planners& planners, std::ostream& log,
+            const EndpointQos& reader_qos);
   /// Stops taking maps, finishes the one being built, and joins the thread.
   ~MapIntake();
   MapIntake(const MapIntake&) = delete;

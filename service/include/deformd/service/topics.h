@@ -2,6 +2,7 @@
 // rmw_fastrtps maps them) and the QoS each uses (DESIGN.md §7). Server and clients both use these.
 #pragma once
 
+#include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 
 namespace deformd::service {
@@ -22,6 +23,13 @@ inline constexpr const char* kStatusTopic = "rt/deformd/status";
 /// octomap_server's latched map: RELIABLE, TRANSIENT_LOCAL, depth 1. Asynchronous writes, since a
 /// map is far larger than one datagram.
 inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
+/// deformd's map reader: kOctomapQos with the configured durability (a VOLATILE reader matches
+/// both latched and unlatched writers; a TRANSIENT_LOCAL one only latched ones).
+inline constexpr EndpointQos OctomapReaderQos(MapDurability durability) {
+  EndpointQos qos = kOctomapQos;
+  qos.transient_local = durability == MapDurability::kTransientLocal;
+  return qos;
+}
 /// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
 /// The same for the service's reply writer, with heartbeats on demand: each reply goes out right
