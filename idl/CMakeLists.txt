@@ -57,6 +57,16 @@ deformd_idl(trajectory_msgs/msg/JointTrajectoryPoint DEPENDS builtin_interfaces/
 deformd_idl(trajectory_msgs/msg/JointTrajectory
   DEPENDS trajectory_msgs/msg/JointTrajectoryPoint builtin_interfaces/msg/Duration
           std_msgs/msg/Header builtin_interfaces/msg/Time)
+deformd_idl(geometry_msgs/msg/Vector3)
+deformd_idl(geometry_msgs/msg/Transform DEPENDS geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
+deformd_idl(geometry_msgs/msg/Twist DEPENDS geometry_msgs/msg/Vector3)
+deformd_idl(trajectory_msgs/msg/MultiDOFJointTrajectoryPoint
+  DEPENDS builtin_interfaces/msg/Duration geometry_msgs/msg/Transform geometry_msgs/msg/Twist
+          geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
+deformd_idl(trajectory_msgs/msg/MultiDOFJointTrajectory
+  DEPENDS trajectory_msgs/msg/MultiDOFJointTrajectoryPoint std_msgs/msg/Header
+          builtin_interfaces/msg/Time builtin_interfaces/msg/Duration geometry_msgs/msg/Transform
+          geometry_msgs/msg/Twist geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
 
 # deformd's own types (first version).
 deformd_idl(deformd/srv/Plan

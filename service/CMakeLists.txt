@@ -33,6 +33,7 @@ add_library(deformd_service
   src/trajectory_capture.cc
   src/trajectory_stream.cc
   src/trajectory_streamer.cc
+  src/actuator_trajectory.cc
   src/yaml_fields.cc
 )
 add_library(deformd::service ALIAS deformd_service)

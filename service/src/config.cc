@@ -1,5 +1,7 @@
 #include "deformd/service/config.h"
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -42,10 +44,107 @@ LogLevel ParseLogLevel(const Section& s, const std::string& key) {
   Refuse(s.Field(key), "must be one of debug, info, warning, error, got '" + v + "'");
 }
 
+// An absolute ROS 2 name: "/" and segments of letters, digits and underscores that do not start
+// with a digit, separated by single slashes.
+bool IsAbsoluteRos2Name(const std::string& ros_name) {
+  bool ok = ros_name.size() > 1 && ros_name.front() == '/' && ros_name.back() != '/';
+  char previous = '/';
+  for (std::size_t i = 1; ok && i < ros_name.size(); ++i) {
+    const char c = ros_name[i];
+    const bool starts_segment = previous == '/';
+    ok = (c == '/' && !starts_segment) || std::isalpha(static_cast<unsigned char>(c)) ||
+         c == '_' || (!starts_segment && std::isdigit(static_cast<unsigned char>(c)));
+    previous = c;
+  }
+  return ok;
+}
+
+// A ROS 2 topic name as a DDS one: "/a/b" -> "rt/a/b". @throws unless it is absolute.
+std::string TopicOfRos2Name(const std::string& field, const std::string& ros_name) {
+  if (!IsAbsoluteRos2Name(ros_name)) {
+    Refuse(field, "must be an absolute ROS 2 topic name such as /arm_controller/joint_trajectory "
+                  "(letters, digits and _ between slashes), got '" + ros_name + "'");
+  }
+  return "rt" + ros_name;
+}
+
+std::vector<std::string> Names(const Section& s, const std::string& key, std::size_t count) {
+  const YAML::Node n = s.Get(key);
+  if (!n.IsSequence() || n.size() != count) {
+    Refuse(s.Field(key), "must be a list of " + std::to_string(count) + " names");
+  }
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < count; ++i) {
+    std::string name;
+    try {
+      name = n[i].as<std::string>();
+    } catch (const YAML::Exception&) {
+    }
+    if (name.empty() || std::find(names.begin(), names.end(), name) != names.end()) {
+      Refuse(s.Field(key) + "[" + std::to_string(i) + "]",
+             name.empty() ? "must be a non-empty name" : "'" + name + "' is used twice");
+    }
+    names.push_back(name);
+  }
+  return names;
+}
+
+// `id` as one segment of a ROS 2 name: every character but letters, digits and _ becomes _
+// ("paper-steel-plate" -> "paper_steel_plate"), and one that starts with a digit gets a _ first.
+std::string Ros2Segment(const std::string& id) {
+  std::string segment = id;
+  for (char& c : segment) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  if (segment.empty() || std::isdigit(static_cast<unsigned char>(segment.front()))) {
+    segment.insert(segment.begin(), '_');
+  }
+  return segment;
+}
+
+ObjectRos2Outputs ParseRos2Outputs(const Section& object, const std::string& id,
+                                   std::size_t joints) {
+  ObjectRos2Outputs r;
+  const std::string base = "/deformd/" + Ros2Segment(id);
+  if (!object.Has("ros2")) {
+    r.joint_trajectory_topic = TopicOfRos2Name(object.Field("id"), base + "/joint_trajectory");
+    r.actuator_trajectory_topic =
+        TopicOfRos2Name(object.Field("id"), base + "/actuator_trajectory");
+    return r;
+  }
+  const Section s(object.Get("ros2"), object.Field("ros2"),
+                  {"joint_trajectory_topic", "actuator_trajectory_topic", "joint_names",
+                   "actuator_names", "stamp"});
+  r.joint_trajectory_topic =
+      TopicOfRos2Name(s.Field("joint_trajectory_topic"),
+                      s.String("joint_trajectory_topic", base + "/joint_trajectory"));
+  r.actuator_trajectory_topic =
+      TopicOfRos2Name(s.Field("actuator_trajectory_topic"),
+                      s.String("actuator_trajectory_topic", base + "/actuator_trajectory"));
+  if (r.joint_trajectory_topic == r.actuator_trajectory_topic) {
+    Refuse(s.Field("actuator_trajectory_topic"), "must differ from joint_trajectory_topic");
+  }
+  if (s.Has("joint_names")) {
+    r.joint_names = Names(s, "joint_names", joints);
+  }
+  if (s.Has("actuator_names")) {
+    const std::vector<std::string> names = Names(s, "actuator_names", 2);
+    r.actuator_names = {names[0], names[1]};
+  }
+  const std::string stamp = s.String("stamp", "planned_start");
+  if (stamp != "planned_start" && stamp != "zero") {
+    Refuse(s.Field("stamp"), "must be planned_start (the wall-clock time the trajectory starts) "
+                             "or zero (start on receipt), got '" + stamp + "'");
+  }
+  r.stamp_zero = stamp == "zero";
+  return r;
+}
+
 ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                          const std::string& base_dir, const WorkspaceBounds& workspace) {
   const Section s(node, name,
-                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library"});
+                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library",
+                   "ros2"});
   ObjectConfig o;
   o.id = s.String("id");
   if (!s.Has("object_file") && !s.Has("scenario")) {
@@ -94,6 +193,7 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
   o.library = Resolve(base_dir, s.String("library"));
   o.roadmap = s.Has("roadmap") ? Resolve(base_dir, s.String("roadmap")) : o.library + ".roadmap";
   o.build_missing_library = s.Bool("build_missing_library", false);
+  o.ros2 = ParseRos2Outputs(s, o.id, o.spec.constraints.size() + 6);
   return o;
 }
 
@@ -171,6 +271,17 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     ObjectConfig o = ParseObject(objects[i], name, base_dir, c.workspace);
     if (c.FindObject(o.id) != nullptr) {
       Refuse(name + ".id", "'" + o.id + "' is used twice");
+    }
+    for (const std::string* topic : {&o.ros2.joint_trajectory_topic, &o.ros2.actuator_trajectory_topic}) {
+      bool taken = *topic == "rt/deformd/joint_trajectory" || *topic == "rt/deformd/trajectory" ||
+                   *topic == "rt/deformd/status";
+      for (const ObjectConfig& other : c.objects) {
+        taken = taken || *topic == other.ros2.joint_trajectory_topic ||
+                *topic == other.ros2.actuator_trajectory_topic;
+      }
+      if (taken) {
+        Refuse(name + ".ros2", "topic " + topic->substr(2) + " is already used by deformd");
+      }
     }
     c.objects.push_back(std::move(o));
   }

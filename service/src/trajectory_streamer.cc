@@ -10,23 +10,60 @@
 #include <utility>
 
 #include "deformd/msg/TrajectoryChunkPubSubTypes.h"
+#include "deformd/service/actuator_trajectory.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_stream.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+#include "trajectory_msgs/msg/MultiDOFJointTrajectoryPubSubTypes.h"
 
 namespace deformd::service {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using JointTrajectoryType = trajectory_msgs::msg::JointTrajectoryPubSubType;
+using ActuatorTrajectoryType = trajectory_msgs::msg::MultiDOFJointTrajectoryPubSubType;
+
+// The writers of one object's own topics (ObjectRos2Outputs), with the QoS of
+// rt/deformd/joint_trajectory.
+struct ObjectWriters {
+  ObjectWriters(Participant& participant, const ObjectConfig& object)
+      : outputs(object.ros2),
+        joint_topic(participant, outputs.joint_trajectory_topic),
+        actuator_topic(participant, outputs.actuator_trajectory_topic),
+        joint_writer(joint_topic, kJointTrajectoryQos),
+        actuator_writer(actuator_topic, kJointTrajectoryQos) {}
+
+  const ObjectRos2Outputs outputs;
+  Topic<JointTrajectoryType> joint_topic;
+  Topic<ActuatorTrajectoryType> actuator_topic;
+  Writer<JointTrajectoryType> joint_writer;
+  Writer<ActuatorTrajectoryType> actuator_writer;
+};
+
+// One object's trajectories of one stream, built when it is queued.
+struct ObjectMessages {
+  ObjectWriters* writers = nullptr;
+  trajectory_msgs::msg::JointTrajectory joint;
+  trajectory_msgs::msg::MultiDOFJointTrajectory actuators;
+};
+
+struct Pending {
+  std::unique_ptr<PreparedStream> stream;
+  std::optional<ObjectMessages> object;
+};
 
 }  // namespace
 
 struct TrajectoryStreamer::Impl : StreamSink {
-  Impl(Participant& participant)
+  Impl(Participant& participant, const ServiceConfig& config)
       : chunk_topic(participant, kTrajectoryTopic),
         joint_topic(participant, kJointTrajectoryTopic),
         chunk_writer(chunk_topic, kTrajectoryQos),
-        joint_writer(joint_topic, kJointTrajectoryQos) {}
+        joint_writer(joint_topic, kJointTrajectoryQos) {
+    for (const ObjectConfig& object : config.objects) {
+      objects.emplace(object.id, std::make_unique<ObjectWriters>(participant, object));
+    }
+  }
 
   void SendChunk(const deformd::msg::TrajectoryChunk& chunk) override {
     // Counted before the write, so a controller that got a sample sees it in figures().
@@ -48,6 +85,18 @@ struct TrajectoryStreamer::Impl : StreamSink {
       write_failures.fetch_add(1, std::memory_order_relaxed);
     }
   }
+  // The object's own trajectories, right after the shared one (see SendJointTrajectory).
+  void SendObjectTrajectories(ObjectMessages& m) {
+    m.writers->joint_writer.SendHeartbeat();
+    if (!m.writers->joint_writer.Write(m.joint)) {
+      write_failures.fetch_add(1, std::memory_order_relaxed);
+    }
+    m.writers->actuator_writer.SendHeartbeat();
+    if (!m.writers->actuator_writer.Write(m.actuators)) {
+      write_failures.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+
   void Ended(const PreparedStream& stream, bool early) override {
     if (!early) {
       return;
@@ -64,7 +113,7 @@ struct TrajectoryStreamer::Impl : StreamSink {
   // The streaming thread: adopts new streams, sends what is due, sleeps to the next due time
   // (an absolute time on the steady clock) or until Start/StopAll/shutdown wakes it.
   void Run() {
-    std::vector<std::unique_ptr<PreparedStream>> adopted;
+    std::vector<Pending> adopted;
     std::unique_lock<std::mutex> lock(mutex);
     std::uint64_t stops_seen = stop_requests;
     for (;;) {
@@ -76,11 +125,14 @@ struct TrajectoryStreamer::Impl : StreamSink {
       if (stop || quit) {
         schedule.EndAll(*this);
       }
-      for (auto& stream : adopted) {
-        if (stream->cancelled) {
-          schedule.Cancel(*stream, *this);
+      for (Pending& p : adopted) {
+        if (p.stream->cancelled) {
+          schedule.Cancel(*p.stream, *this);
         } else {
-          schedule.Adopt(std::move(stream), *this);
+          schedule.Adopt(std::move(p.stream), *this);
+          if (p.object) {
+            SendObjectTrajectories(*p.object);
+          }
         }
       }
       replaced.store(schedule.replaced(), std::memory_order_relaxed);
@@ -110,6 +162,7 @@ struct TrajectoryStreamer::Impl : StreamSink {
   Topic<trajectory_msgs::msg::JointTrajectoryPubSubType> joint_topic;
   Writer<deformd::msg::TrajectoryChunkPubSubType> chunk_writer;
   Writer<trajectory_msgs::msg::JointTrajectoryPubSubType> joint_writer;
+  std::map<std::string, std::unique_ptr<ObjectWriters>> objects;  // By object id; fixed.
   std::atomic<std::uint64_t> write_failures{0};
   std::atomic<std::uint64_t> next_id{1};
 
@@ -117,7 +170,7 @@ struct TrajectoryStreamer::Impl : StreamSink {
 
   mutable std::mutex mutex;
   std::condition_variable wake;
-  std::vector<std::unique_ptr<PreparedStream>> pending;
+  std::vector<Pending> pending;
   std::uint64_t stop_requests = 0;
   bool shutdown = false;
   std::map<std::string, planner::TrajectorySample> last_end;
@@ -130,8 +183,8 @@ struct TrajectoryStreamer::Impl : StreamSink {
   std::thread thread;  // Last: started once everything it uses exists.
 };
 
-TrajectoryStreamer::TrajectoryStreamer(Participant& participant, const ServiceConfig& /*config*/)
-    : impl_(std::make_unique<Impl>(participant)) {
+TrajectoryStreamer::TrajectoryStreamer(Participant& participant, const ServiceConfig& config)
+    : impl_(std::make_unique<Impl>(participant, config)) {
   impl_->thread = std::thread([impl = impl_.get()] { impl->Run(); });
 }
 
@@ -160,11 +213,33 @@ void TrajectoryStreamer::Start(StreamRequest request) {
   const auto start =
       steady_now + std::chrono::duration_cast<Clock::duration>(request.start - wall_now);
   auto prepared = PrepareStream(request, start);  // Throws std::invalid_argument on a bad request.
+  Pending pending{std::move(prepared), std::nullopt};
+  if (auto it = impl_->objects.find(request.object_id); it != impl_->objects.end()) {
+    const ObjectRos2Outputs& outputs = it->second->outputs;
+    ObjectMessages m;
+    m.writers = it->second.get();
+    m.joint = pending.stream->joint_trajectory;
+    if (!outputs.joint_names.empty()) {
+      if (outputs.joint_names.size() != m.joint.joint_names().size()) {
+        throw std::invalid_argument("object '" + request.object_id + "': ros2.joint_names has " +
+                                    std::to_string(outputs.joint_names.size()) +
+                                    " names, its trajectory has " +
+                                    std::to_string(m.joint.joint_names().size()) + " joints");
+      }
+      m.joint.joint_names(outputs.joint_names);
+    }
+    if (outputs.stamp_zero) {
+      m.joint.header().stamp(builtin_interfaces::msg::Time());
+    }
+    m.actuators =
+        ActuatorTrajectory(request.samples, outputs.actuator_names, m.joint.header().stamp());
+    pending.object = std::move(m);
+  }
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     // Adopted in order: one that a later Start replaces before it began still goes out as its
     // final marker alone, so every trajectory id handed to a client appears on the wire.
-    impl_->pending.push_back(std::move(prepared));
+    impl_->pending.push_back(std::move(pending));
     impl_->last_end[request.client] = request.samples.back();
     impl_->latest_trajectory[request.client] = request.trajectory_id;
     ++impl_->started;
@@ -176,7 +251,7 @@ void TrajectoryStreamer::StopAll() {
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     for (auto& p : impl_->pending) {
-      p->cancelled = true;  // Started before the stop: ends at once with its final marker.
+      p.stream->cancelled = true;  // Started before the stop: ends at once with its final marker.
     }
     ++impl_->stop_requests;
   }

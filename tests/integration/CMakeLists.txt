@@ -75,3 +75,11 @@ target_compile_definitions(integration_map_durability PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_map_durability deformd deformctl)
+
+deformd_add_test(NAME integration_actuator_trajectory SOURCES actuator_trajectory_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_actuator_trajectory PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_actuator_trajectory deformd deformctl)

@@ -38,6 +38,8 @@ deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
 
 deformd_add_test(NAME service_config_test SOURCES config_test.cc
   LIBS deformd::service LABELS unit)
+deformd_add_test(NAME service_ros2_config_test SOURCES ros2_config_test.cc
+  LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
   LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc

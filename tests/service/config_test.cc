@@ -97,7 +97,7 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+            "library, object_file, roadmap, ros2, scenario)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
@@ -119,7 +119,7 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   EXPECT_EQ(bad.rfind("objects[0].scenario: scenario ", 0), 0u) << bad;
   EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
             "objects[0].library_x: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+            "library, object_file, roadmap, ros2, scenario)");
 }
 
 TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {

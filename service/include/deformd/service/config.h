@@ -21,6 +21,25 @@ namespace deformd::service {
 /// library build options, work budget, motion limits) come from the scenario file it names, so a
 /// plan over DDS in the scenario's map is the plan `deformctl plan-offline` makes; without a
 /// scenario they are the scenario defaults with placements anywhere in the service workspace.
+/// What a ROS 2 cell's controllers subscribe to for one object (its `ros2` section): the
+/// JointTrajectory of rt/deformd/joint_trajectory under the controller's own topic and joint
+/// names, and the two actuators' poses as a MultiDOFJointTrajectory.
+struct ObjectRos2Outputs {
+  /// DDS topic names: "rt" and the ROS 2 topic name (default /deformd/<id>/joint_trajectory and
+  /// /deformd/<id>/actuator_trajectory, with every character of the id but letters, digits and _
+  /// as _).
+  std::string joint_trajectory_topic;
+  std::string actuator_trajectory_topic;
+  /// The JointTrajectory's joint names, one per constraint parameter then six for X_WO (see
+  /// JointNames); empty: those of rt/deformd/joint_trajectory.
+  std::vector<std::string> joint_names;
+  /// The MultiDOFJointTrajectory's joint names: actuator 1, actuator 2.
+  std::array<std::string, 2> actuator_names{"actuator_1", "actuator_2"};
+  /// The header stamp: zero ("start on receipt", as joint_trajectory_controller reads it), or
+  /// the planned start in wall-clock time.
+  bool stamp_zero = false;
+};
+
 struct ObjectConfig {
   /// The name clients use in Plan_Request.object_id.
   std::string id;
@@ -45,6 +64,7 @@ struct ObjectConfig {
   planner::WorkBudget budget;
   /// Per-parameter velocity and acceleration limits before the request's scaling.
   planner::MotionLimits limits;
+  ObjectRos2Outputs ros2;
 };
 
 /// An axis-aligned box in the world frame W, m.

@@ -9,7 +9,11 @@
 // stream ended early (replaced, StopAll, destructor) gets one more chunk with no samples and
 // is_final. The JointTrajectory is sent whole, once, when a stream begins (what ros2_control's
 // joint_trajectory_controller expects: it replaces the one it runs); after StopAll a one-point
-// JointTrajectory stamped 0 ("now") holds the last sample sent.
+// JointTrajectory stamped 0 ("now") holds the last sample sent. Per configured object, the same
+// JointTrajectory (under the object's joint names and stamp) and the two actuators' poses as a
+// MultiDOFJointTrajectory (actuator_trajectory.h) go out right after it, on the topics of the
+// object's ros2 section, for the object's streams only. Each trajectory writer sends every reader
+// a heartbeat just before each trajectory (see kJointTrajectoryQos).
 #pragma once
 
 #include <chrono>
@@ -57,8 +61,9 @@ struct StreamerFigures {
 
 class TrajectoryStreamer {
  public:
-  /// Creates the two writers on `participant` and starts the streaming thread. `config` must
-  /// outlive the streamer. @throws std::runtime_error when Fast DDS refuses.
+  /// Creates the writers on `participant` (the two shared ones, two per object of `config`) and
+  /// starts the streaming thread. `config` must outlive the streamer. @throws std::runtime_error
+  /// when Fast DDS refuses.
   TrajectoryStreamer(Participant& participant, const ServiceConfig& config);
   /// Ends every stream in flight with its final marker and joins the thread.
   ~TrajectoryStreamer();
