@@ -68,6 +68,12 @@ deformd_idl(trajectory_msgs/msg/MultiDOFJointTrajectory
           builtin_interfaces/msg/Time builtin_interfaces/msg/Duration geometry_msgs/msg/Transform
           geometry_msgs/msg/Twist geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
 
+# rmw_dds_common (Humble): ros_discovery_info, which puts deformd in the ROS graph.
+deformd_idl(rmw_dds_common/msg/Gid)
+deformd_idl(rmw_dds_common/msg/NodeEntitiesInfo DEPENDS rmw_dds_common/msg/Gid)
+deformd_idl(rmw_dds_common/msg/ParticipantEntitiesInfo
+  DEPENDS rmw_dds_common/msg/Gid rmw_dds_common/msg/NodeEntitiesInfo)
+
 # deformd's own types (first version).
 deformd_idl(deformd/srv/Plan
   DEPENDS geometry_msgs/msg/Pose geometry_msgs/msg/Point geometry_msgs/msg/Quaternion)

@@ -27,6 +27,7 @@ add_library(deformd_service
   src/plan_request.cc
   src/plan_service.cc
   src/request_layout.cc
+  src/ros_graph.cc
   src/planners.cc
   src/serve.cc
   src/path_render.cc

@@ -231,7 +231,7 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   }
   const Section top(root, "",
                     {"dds", "objects", "workspace", "workers", "limits", "status_period_s",
-                     "log_level"});
+                     "log_level", "ros2"});
   ServiceConfig c;
 
   const Section dds(top.Get("dds"), "dds", {"domain_id", "profile", "map_durability"});
@@ -303,6 +303,21 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     c.max_deadline_s = lim.Number("max_deadline_s", 60.0, 0.001, 86400.0);
   }
   c.status_period_s = top.Number("status_period_s", 1.0, 0.01, 3600.0);
+  if (top.Has("ros2")) {
+    const Section ros2(top.Get("ros2"), "ros2", {"node_name", "node_namespace"});
+    c.ros2_node_name = ros2.String("node_name", c.ros2_node_name);
+    if (c.ros2_node_name.find('/') != std::string::npos ||
+        !IsAbsoluteRos2Name("/" + c.ros2_node_name)) {
+      Refuse(ros2.Field("node_name"), "must be a ROS 2 node name (letters, digits and _, not "
+                                      "starting with a digit), got '" + c.ros2_node_name + "'");
+    }
+    c.ros2_node_namespace = ros2.String("node_namespace", c.ros2_node_namespace);
+    if (c.ros2_node_namespace != "/" && !IsAbsoluteRos2Name(c.ros2_node_namespace)) {
+      Refuse(ros2.Field("node_namespace"),
+             "must be / or an absolute ROS 2 namespace such as /cell_1, got '" +
+                 c.ros2_node_namespace + "'");
+    }
+  }
   c.log_level = ParseLogLevel(top, "log_level");
   return c;
 }

@@ -57,6 +57,10 @@ void PublisherDeleter::operator()(dds::Publisher* publisher) const {
   CheckDeleted(participant->delete_publisher(publisher), "publisher");
 }
 void DataWriterDeleter::operator()(dds::DataWriter* writer) const {
+  if (const auto* events = dynamic_cast<const DomainEvents*>(
+          publisher->get_participant()->get_listener())) {
+    events->RemoveEndpoint(writer->guid());
+  }
   // Fast DDS 2.9 deletes a writer by releasing its samples in RTPSWriter::deinit without the
   // writer's lock, while the periodic heartbeat (armed as long as one reader has not acknowledged
   // everything: a stopped controller) walks the same history for holes to send as GAPs; a released
@@ -72,6 +76,10 @@ void SubscriberDeleter::operator()(dds::Subscriber* subscriber) const {
   CheckDeleted(participant->delete_subscriber(subscriber), "subscriber");
 }
 void DataReaderDeleter::operator()(dds::DataReader* reader) const {
+  if (const auto* events = dynamic_cast<const DomainEvents*>(
+          subscriber->get_participant()->get_listener())) {
+    events->RemoveEndpoint(reader->guid());
+  }
   CheckDeleted(subscriber->delete_datareader(reader), "data reader");
 }
 
@@ -139,6 +147,9 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
   if (!writer) {
     throw std::runtime_error("Fast DDS could not create a writer on " + topic.get_name());
   }
+  if (const auto* events = dynamic_cast<const DomainEvents*>(participant.get_listener())) {
+    events->AddEndpoint(writer->guid(), false);
+  }
   return {std::move(publisher), std::move(writer)};
 }
 
@@ -158,6 +169,9 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
       DataReaderDeleter{subscriber.get()});
   if (!reader) {
     throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
+  }
+  if (const auto* events = dynamic_cast<const DomainEvents*>(participant.get_listener())) {
+    events->AddEndpoint(reader->guid(), true);
   }
   return {std::move(subscriber), std::move(reader)};
 }
@@ -205,6 +219,24 @@ std::optional<eprosima::fastrtps::rtps::VendorId_t> DomainEvents::VendorOf(
   return it->second;
 }
 
+DomainEvents::Endpoints DomainEvents::endpoints() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return endpoints_;
+}
+
+void DomainEvents::AddEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid,
+                               bool is_reader) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  (is_reader ? endpoints_.readers : endpoints_.writers).push_back(guid);
+}
+
+void DomainEvents::RemoveEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto* list : {&endpoints_.readers, &endpoints_.writers}) {
+    list->erase(std::remove(list->begin(), list->end(), guid), list->end());
+  }
+}
+
 std::string QosPolicyName(dds::QosPolicyId_t id) {
   switch (id) {
     case dds::DURABILITY_QOS_POLICY_ID:
@@ -242,6 +274,9 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name)
   }
   dds::DomainParticipantQos qos = DeformdParticipantQos();  // Throws without a deformd profile.
   qos.name(name);
+  // As rmw_fastrtps_cpp: ROS 2 tools read a participant's security enclave from its user data.
+  const std::string enclave = "enclave=/;";
+  qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
   // Incompatible QoS of any endpoint comes here (the endpoints' own listeners do not take it).
   participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
       static_cast<dds::DomainId_t>(domain_id), qos, events_.get(),

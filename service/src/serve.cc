@@ -22,6 +22,7 @@
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/plan_service.h"
 #include "deformd/service/planners.h"
+#include "deformd/service/ros_graph.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_streamer.h"
 #include "deformd/service/version.h"
@@ -131,6 +132,12 @@ int Serve(const ServeOptions& given) {
         [p](const ValidatedPlanRequest& request, const PlanContext& context) {
           return p->Plan(request, context);
         });
+  }
+  // Last, once every endpoint exists: ros_discovery_info lists them.
+  RosGraph graph(participant, config ? config->ros2_node_namespace : "/",
+                 config ? config->ros2_node_name : "deformd");
+  if (!graph.Publish()) {
+    std::cerr << "deformd: warning: could not publish " << kRosDiscoveryInfoTopic << "\n";
   }
 
   std::cout << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id

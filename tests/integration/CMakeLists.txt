@@ -83,3 +83,11 @@ target_compile_definitions(integration_actuator_trajectory PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_actuator_trajectory deformd deformctl)
+
+deformd_add_test(NAME integration_ros_graph SOURCES ros_graph_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_ros_graph PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_ros_graph deformd deformctl)

@@ -57,10 +57,11 @@ class DeformdUnderTest {
   /// Its files are Temp(name + "_<domain>..."): runs of one test under two profiles, side by
   /// side, do not share them.
   /// `dds_extra`: more keys of the dds section (e.g. ", map_durability: volatile");
-  /// `object_extra`: more lines of the object's entry (indented by 4).
+  /// `object_extra`: more lines of the object's entry (indented by 4); `top_extra`: more
+  /// top-level lines.
   DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
                    const std::string& roadmap = "", const std::string& dds_extra = "",
-                   const std::string& object_extra = "")
+                   const std::string& object_extra = "", const std::string& top_extra = "")
       : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
@@ -83,7 +84,8 @@ class DeformdUnderTest {
         << object_extra
         << "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
         << "workers: " << workers << "\n"
-        << "status_period_s: 0.1\n";
+        << "status_period_s: 0.1\n"
+        << top_extra;
     out.close();
     process_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{DEFORMD_BIN, "serve", "--config", config}, log_);

@@ -64,6 +64,8 @@ inline constexpr std::uint32_t kUnlatchedMapUdp = kDomainOffset + 94;
 inline constexpr std::uint32_t kUnlatchedMapShm = kDomainOffset + 95;
 inline constexpr std::uint32_t kActuatorTrajectoryUdp = kDomainOffset + 96;
 inline constexpr std::uint32_t kActuatorTrajectoryShm = kDomainOffset + 97;
+inline constexpr std::uint32_t kRosGraphUdp = kDomainOffset + 98;
+inline constexpr std::uint32_t kRosGraphShm = kDomainOffset + 99;
 /// Nothing ever serves here: for tests of what clients say when no deformd answers.
 inline constexpr std::uint32_t kNobodyServes = kDomainOffset + 29;
 

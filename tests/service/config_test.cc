@@ -94,7 +94,7 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
             "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
-            "status_period_s, workers, workspace)");
+            "ros2, status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of build_missing_library, id, "
             "library, object_file, roadmap, ros2, scenario)");

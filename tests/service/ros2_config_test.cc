@@ -1,6 +1,6 @@
-// The configuration keys of a ROS 2 cell: dds.map_durability and each object's ros2 section
-// (topics, joint and actuator names, stamp); defaults, and each wrong value refused with its field
-// and what is wrong.
+// The configuration keys of a ROS 2 cell: dds.map_durability, each object's ros2 section (topics,
+// joint and actuator names, stamp) and the top-level ros2 node name and namespace; defaults, and
+// each wrong value refused with its field and what is wrong.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -37,6 +37,8 @@ std::string Refusal(const std::string& text) {
 TEST(Ros2Config, DefaultsAreLatchedMapsAndTopicsUnderTheObjectsName) {
   const ServiceConfig c = ParseServiceConfig(Config("", ""), kConfigDir);
   EXPECT_EQ(c.map_durability, MapDurability::kTransientLocal);
+  EXPECT_EQ(c.ros2_node_name, "deformd");
+  EXPECT_EQ(c.ros2_node_namespace, "/");
   const ObjectRos2Outputs& r = c.objects[0].ros2;
   EXPECT_EQ(r.joint_trajectory_topic, "rt/deformd/plate/joint_trajectory");
   EXPECT_EQ(r.actuator_trajectory_topic, "rt/deformd/plate/actuator_trajectory");
@@ -60,9 +62,12 @@ TEST(Ros2Config, ReadsEveryKey) {
              "      actuator_trajectory_topic: /arms/follow\n"
              "      joint_names: [gap, x, y, z, rx, ry, rz]\n"
              "      actuator_names: [left, right]\n"
-             "      stamp: zero\n"),
+             "      stamp: zero\n",
+             "ros2: {node_name: cell_planner, node_namespace: /cell_1}\n"),
       kConfigDir);
   EXPECT_EQ(c.map_durability, MapDurability::kVolatile);
+  EXPECT_EQ(c.ros2_node_name, "cell_planner");
+  EXPECT_EQ(c.ros2_node_namespace, "/cell_1");
   const ObjectRos2Outputs& r = c.objects[0].ros2;
   EXPECT_EQ(r.joint_trajectory_topic, "rt/plate_controller/joint_trajectory");
   EXPECT_EQ(r.actuator_trajectory_topic, "rt/arms/follow");
@@ -88,6 +93,12 @@ TEST(Ros2Config, RefusesWhatIsWrongNamingTheField) {
             "starts) or zero (start on receipt), got 'now'");
   EXPECT_EQ(Refusal(Config("", "    ros2: {actuator_trajectory_topic: /deformd/joint_trajectory}\n")),
             "objects[0].ros2: topic /deformd/joint_trajectory is already used by deformd");
+  EXPECT_EQ(Refusal(Config("", "", "ros2: {node_name: 9lives}\n")),
+            "ros2.node_name: must be a ROS 2 node name (letters, digits and _, not starting with a "
+            "digit), got '9lives'");
+  EXPECT_EQ(Refusal(Config("", "", "ros2: {node_namespace: cell}\n")),
+            "ros2.node_namespace: must be / or an absolute ROS 2 namespace such as /cell_1, got "
+            "'cell'");
 }
 
 }  // namespace

@@ -102,6 +102,9 @@ struct ServiceConfig {
   double max_deadline_s = 60.0;
   /// Time between two heartbeats on rt/deformd/status, s.
   double status_period_s = 1.0;
+  /// ros2.node_name, ros2.node_namespace: deformd's node in the ROS graph (ros_discovery_info).
+  std::string ros2_node_name = "deformd";
+  std::string ros2_node_namespace = "/";
   LogLevel log_level = LogLevel::kInfo;
 
   /// The object called `id`, or nullptr.

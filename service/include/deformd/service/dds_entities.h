@@ -153,8 +153,20 @@ class DomainEvents : public eprosima::fastdds::dds::DomainParticipantListener {
   /// Remote endpoints found incompatible with one of this participant's, since it started.
   std::uint64_t incompatible_qos() const { return incompatible_qos_.load(); }
 
+  /// The readers and writers this participant has (what ros_discovery_info lists).
+  struct Endpoints {
+    std::vector<eprosima::fastrtps::rtps::GUID_t> readers;
+    std::vector<eprosima::fastrtps::rtps::GUID_t> writers;
+  };
+  Endpoints endpoints() const;
+  /// Kept by MakeWriter / MakeReader and the deleters, which reach this through the participant's
+  /// (const) listener: bookkeeping only, hence const.
+  void AddEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid, bool is_reader) const;
+  void RemoveEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid) const;
+
  private:
   mutable std::mutex mutex_;
+  mutable Endpoints endpoints_;
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, eprosima::fastrtps::rtps::VendorId_t> vendors_;
   std::atomic<std::uint64_t> incompatible_qos_{0};
 };
