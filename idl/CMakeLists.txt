@@ -57,6 +57,22 @@ deformd_idl(trajectory_msgs/msg/JointTrajectoryPoint DEPENDS builtin_interfaces/
 deformd_idl(trajectory_msgs/msg/JointTrajectory
   DEPENDS trajectory_msgs/msg/JointTrajectoryPoint builtin_interfaces/msg/Duration
           std_msgs/msg/Header builtin_interfaces/msg/Time)
+deformd_idl(geometry_msgs/msg/Vector3)
+deformd_idl(geometry_msgs/msg/Transform DEPENDS geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
+deformd_idl(geometry_msgs/msg/Twist DEPENDS geometry_msgs/msg/Vector3)
+deformd_idl(trajectory_msgs/msg/MultiDOFJointTrajectoryPoint
+  DEPENDS builtin_interfaces/msg/Duration geometry_msgs/msg/Transform geometry_msgs/msg/Twist
+          geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
+deformd_idl(trajectory_msgs/msg/MultiDOFJointTrajectory
+  DEPENDS trajectory_msgs/msg/MultiDOFJointTrajectoryPoint std_msgs/msg/Header
+          builtin_interfaces/msg/Time builtin_interfaces/msg/Duration geometry_msgs/msg/Transform
+          geometry_msgs/msg/Twist geometry_msgs/msg/Vector3 geometry_msgs/msg/Quaternion)
+
+# rmw_dds_common (Humble): ros_discovery_info, which puts deformd in the ROS graph.
+deformd_idl(rmw_dds_common/msg/Gid)
+deformd_idl(rmw_dds_common/msg/NodeEntitiesInfo DEPENDS rmw_dds_common/msg/Gid)
+deformd_idl(rmw_dds_common/msg/ParticipantEntitiesInfo
+  DEPENDS rmw_dds_common/msg/Gid rmw_dds_common/msg/NodeEntitiesInfo)
 
 # deformd's own types (first version).
 deformd_idl(deformd/srv/Plan

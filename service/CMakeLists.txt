@@ -28,12 +28,15 @@ add_library(deformd_service
   src/plan_request.cc
   src/plan_service.cc
   src/plan_validation.cc
+  src/request_layout.cc
+  src/ros_graph.cc
   src/planners.cc
   src/serve.cc
   src/path_render.cc
   src/trajectory_capture.cc
   src/trajectory_stream.cc
   src/trajectory_streamer.cc
+  src/actuator_trajectory.cc
   src/yaml_fields.cc
 )
 add_library(deformd::service ALIAS deformd_service)

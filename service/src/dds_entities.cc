@@ -57,6 +57,10 @@ void PublisherDeleter::operator()(dds::Publisher* publisher) const {
   CheckDeleted(participant->delete_publisher(publisher), "publisher");
 }
 void DataWriterDeleter::operator()(dds::DataWriter* writer) const {
+  if (const auto* events = dynamic_cast<const DomainEvents*>(
+          publisher->get_participant()->get_listener())) {
+    events->RemoveEndpoint(writer->guid());
+  }
   // Fast DDS 2.9 deletes a writer by releasing its samples in RTPSWriter::deinit without the
   // writer's lock, while the periodic heartbeat (armed as long as one reader has not acknowledged
   // everything: a stopped controller) walks the same history for holes to send as GAPs; a released
@@ -72,6 +76,10 @@ void SubscriberDeleter::operator()(dds::Subscriber* subscriber) const {
   CheckDeleted(participant->delete_subscriber(subscriber), "subscriber");
 }
 void DataReaderDeleter::operator()(dds::DataReader* reader) const {
+  if (const auto* events = dynamic_cast<const DomainEvents*>(
+          subscriber->get_participant()->get_listener())) {
+    events->RemoveEndpoint(reader->guid());
+  }
   CheckDeleted(subscriber->delete_datareader(reader), "data reader");
 }
 
@@ -127,6 +135,10 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
   ApplyCommon(qos, writer_qos.reliability(), writer_qos.durability(), writer_qos.history());
   writer_qos.publish_mode().kind =
       qos.asynchronous ? dds::ASYNCHRONOUS_PUBLISH_MODE : dds::SYNCHRONOUS_PUBLISH_MODE;
+  if (qos.heartbeat_on_demand) {
+    // assert_liveliness of a MANUAL_BY_TOPIC writer sends a heartbeat to every matched reader.
+    writer_qos.liveliness().kind = dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+  }
   DataWriterPtr writer(
       publisher->create_datawriter(&topic, writer_qos, matched,
                                    matched ? dds::StatusMask::publication_matched()
@@ -134,6 +146,9 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
       DataWriterDeleter{publisher.get()});
   if (!writer) {
     throw std::runtime_error("Fast DDS could not create a writer on " + topic.get_name());
+  }
+  if (const auto* events = dynamic_cast<const DomainEvents*>(participant.get_listener())) {
+    events->AddEndpoint(writer->guid(), false);
   }
   return {std::move(publisher), std::move(writer)};
 }
@@ -155,21 +170,117 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
   if (!reader) {
     throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
   }
+  if (const auto* events = dynamic_cast<const DomainEvents*>(participant.get_listener())) {
+    events->AddEndpoint(reader->guid(), true);
+  }
   return {std::move(subscriber), std::move(reader)};
 }
 
 }  // namespace internal
 
+void DomainEvents::on_participant_discovery(dds::DomainParticipant* /*participant*/,
+                                            eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+    vendors_[info.info.m_guid.guidPrefix] = info.info.m_VendorId;
+  } else {
+    vendors_.erase(info.info.m_guid.guidPrefix);
+  }
+}
+
+void DomainEvents::on_offered_incompatible_qos(dds::DataWriter* writer,
+                                               const dds::OfferedIncompatibleQosStatus& status) {
+  incompatible_qos_.fetch_add(status.total_count_change);
+  std::fprintf(stderr,
+               "deformd: warning: a reader of %s does not match deformd's writer: its %s QoS is "
+               "incompatible with what deformd offers (%u such readers so far)\n",
+               writer->get_topic()->get_name().c_str(), QosPolicyName(status.last_policy_id).c_str(),
+               status.total_count);
+}
+
+void DomainEvents::on_requested_incompatible_qos(
+    dds::DataReader* reader, const dds::RequestedIncompatibleQosStatus& status) {
+  incompatible_qos_.fetch_add(status.total_count_change);
+  std::fprintf(stderr,
+               "deformd: warning: a writer of %s does not match deformd's reader: its %s QoS is "
+               "incompatible with what deformd requests (%u such writers so far)\n",
+               reader->get_topicdescription()->get_name().c_str(),
+               QosPolicyName(status.last_policy_id).c_str(), status.total_count);
+}
+
+std::optional<eprosima::fastrtps::rtps::VendorId_t> DomainEvents::VendorOf(
+    const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = vendors_.find(prefix);
+  if (it == vendors_.end()) {
+    return std::nullopt;
+  }
+  return it->second;
+}
+
+DomainEvents::Endpoints DomainEvents::endpoints() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return endpoints_;
+}
+
+void DomainEvents::AddEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid,
+                               bool is_reader) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  (is_reader ? endpoints_.readers : endpoints_.writers).push_back(guid);
+}
+
+void DomainEvents::RemoveEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto* list : {&endpoints_.readers, &endpoints_.writers}) {
+    list->erase(std::remove(list->begin(), list->end(), guid), list->end());
+  }
+}
+
+std::string QosPolicyName(dds::QosPolicyId_t id) {
+  switch (id) {
+    case dds::DURABILITY_QOS_POLICY_ID:
+      return "DURABILITY";
+    case dds::DEADLINE_QOS_POLICY_ID:
+      return "DEADLINE";
+    case dds::LATENCYBUDGET_QOS_POLICY_ID:
+      return "LATENCY_BUDGET";
+    case dds::OWNERSHIP_QOS_POLICY_ID:
+      return "OWNERSHIP";
+    case dds::LIVELINESS_QOS_POLICY_ID:
+      return "LIVELINESS";
+    case dds::RELIABILITY_QOS_POLICY_ID:
+      return "RELIABILITY";
+    case dds::DESTINATIONORDER_QOS_POLICY_ID:
+      return "DESTINATION_ORDER";
+    case dds::PRESENTATION_QOS_POLICY_ID:
+      return "PRESENTATION";
+    case dds::PARTITION_QOS_POLICY_ID:
+      return "PARTITION";
+    case dds::DATAREPRESENTATION_QOS_POLICY_ID:
+      return "DATA_REPRESENTATION";
+    case dds::DISABLEPOSITIVEACKS_QOS_POLICY_ID:
+      return "DISABLE_POSITIVE_ACKS";
+    default:
+      return "QoS policy " + std::to_string(static_cast<int>(id));
+  }
+}
+
 Participant::Participant(std::uint32_t domain_id, const std::string& name)
-    : domain_id_(domain_id) {
+    : events_(std::make_unique<DomainEvents>()), domain_id_(domain_id) {
   if (domain_id > kMaxDomainId) {
     throw std::runtime_error("DDS domain id " + std::to_string(domain_id) +
                              " is out of range: use 0.." + std::to_string(kMaxDomainId));
   }
   dds::DomainParticipantQos qos = DeformdParticipantQos();  // Throws without a deformd profile.
   qos.name(name);
+  // As rmw_fastrtps_cpp: ROS 2 tools read a participant's security enclave from its user data.
+  const std::string enclave = "enclave=/;";
+  qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
+  // Incompatible QoS of any endpoint comes here (the endpoints' own listeners do not take it).
   participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
-      static_cast<dds::DomainId_t>(domain_id), qos));
+      static_cast<dds::DomainId_t>(domain_id), qos, events_.get(),
+      dds::StatusMask::offered_incompatible_qos() << dds::StatusMask::requested_incompatible_qos()));
   if (!participant_) {
     throw std::runtime_error("Fast DDS could not create a participant on domain " +
                              std::to_string(domain_id) + " (see its error above)");

@@ -23,6 +23,7 @@
 #include "deformd/service/log.h"
 #include "deformd/service/plan_service.h"
 #include "deformd/service/planners.h"
+#include "deformd/service/ros_graph.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_streamer.h"
 #include "deformd/service/version.h"
@@ -125,7 +126,8 @@ int Serve(const ServeOptions& given) {
   std::unique_ptr<TrajectoryStreamer> streamer;
   std::unique_ptr<PlanService> plan_service;
   if (config) {
-    map_intake = std::make_unique<MapIntake>(participant, *planners, map_log);
+    map_intake = std::make_unique<MapIntake>(participant, *planners, map_log,
+                                             OctomapReaderQos(config->map_durability));
     streamer = std::make_unique<TrajectoryStreamer>(participant, *config);
     planners->SetStreamer(streamer.get());
     Planners* p = planners.get();
@@ -135,6 +137,12 @@ int Serve(const ServeOptions& given) {
           return p->Plan(request, context);
         },
         kDefaultReplyReaderWait, [p] { return p->map_figures().version; });
+  }
+  // Last, once every endpoint exists: ros_discovery_info lists them.
+  RosGraph graph(participant, config ? config->ros2_node_namespace : "/",
+                 config ? config->ros2_node_name : "deformd");
+  if (!graph.Publish()) {
+    Log(LogLevel::kWarning, std::string("deformd: could not publish ") + kRosDiscoveryInfoTopic);
   }
 
   log << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
@@ -165,7 +173,10 @@ int Serve(const ServeOptions& given) {
       status.replies_sent(f.replies_sent);
       status.latency_p50_ms(f.latency_p50_ms);
       status.latency_p99_ms(f.latency_p99_ms);
+      status.requests_undecodable(f.requests_undecodable);
+      status.requests_bad_header(f.requests_bad_header);
     }
+    status.incompatible_qos(participant.events().incompatible_qos());
     if (planners) {
       const MapFigures m = planners->map_figures();
       status.has_map(m.has_map);
@@ -278,6 +289,14 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
       << " answered\n";
   out << "  reply latency   p50 " << s.latency_p50_ms() << " ms, p99 " << s.latency_p99_ms()
       << " ms\n";
+  if (s.requests_undecodable() + s.requests_bad_header() > 0) {
+    out << "  refused         " << s.requests_undecodable() << " undecodable (answered), "
+        << s.requests_bad_header() << " with a malformed rmw_cyclonedds_cpp header (unanswered)\n";
+  }
+  if (s.incompatible_qos() > 0) {
+    out << "  incompatible    " << s.incompatible_qos()
+        << " remote endpoints' QoS (deformd's log names the policy)\n";
+  }
   return out.str();
 }
 

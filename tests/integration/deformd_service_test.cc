@@ -142,7 +142,7 @@ std::string CoarselyCheckedScenario() {
 
 TEST_F(DeformdService, OnlyValidatedPathsAreStreamedAndEveryLogLineHasTimeAndLevel) {
   const std::uint32_t domain = kServiceValidation;
-  DeformdUnderTest deformd(domain, "validation", 1, "", CoarselyCheckedScenario());
+  DeformdUnderTest deformd(domain, "validation", 1, "", "", "", "", CoarselyCheckedScenario());
   service::Client client("", domain);
   client.SubscribeTrajectory();
   ASSERT_TRUE(client.WaitForService(kSafety));

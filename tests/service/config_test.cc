@@ -94,10 +94,10 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
             "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
-            "status_period_s, workers, workspace)");
+            "ros2, status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of budget, build_missing_library, id, "
-            "library, max_memory_mb, object_file, roadmap, scenario)");
+            "library, max_memory_mb, object_file, roadmap, ros2, scenario)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
@@ -120,7 +120,7 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   EXPECT_EQ(
       Refusal(ConfigText("    object_file", "    library_x: 1")),
       "objects[0].library_x: unknown field (expected one of budget, build_missing_library, id, "
-      "library, max_memory_mb, object_file, roadmap, scenario)");
+      "library, max_memory_mb, object_file, roadmap, ros2, scenario)");
 }
 
 TEST(ServiceConfig, ObjectBudgetAndMemoryBoundOverTheScenarios) {

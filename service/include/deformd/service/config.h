@@ -24,6 +24,24 @@ namespace deformd::service {
 /// An object's memory bound unless its entry or its scenario gives one: two objects served with
 /// the default configuration stay well inside 512 MB.
 constexpr std::size_t kDefaultMaxMemoryMb = 128;
+/// What a ROS 2 cell's controllers subscribe to for one object (its `ros2` section): the
+/// JointTrajectory of rt/deformd/joint_trajectory under the controller's own topic and joint
+/// names, and the two actuators' poses as a MultiDOFJointTrajectory.
+struct ObjectRos2Outputs {
+  /// DDS topic names: "rt" and the ROS 2 topic name (default /deformd/<id>/joint_trajectory and
+  /// /deformd/<id>/actuator_trajectory, with every character of the id but letters, digits and _
+  /// as _).
+  std::string joint_trajectory_topic;
+  std::string actuator_trajectory_topic;
+  /// The JointTrajectory's joint names, one per constraint parameter then six for X_WO (see
+  /// JointNames); empty: those of rt/deformd/joint_trajectory.
+  std::vector<std::string> joint_names;
+  /// The MultiDOFJointTrajectory's joint names: actuator 1, actuator 2.
+  std::array<std::string, 2> actuator_names{"actuator_1", "actuator_2"};
+  /// The header stamp: zero ("start on receipt", as joint_trajectory_controller reads it), or
+  /// the planned start in wall-clock time.
+  bool stamp_zero = false;
+};
 
 struct ObjectConfig {
   /// The name clients use in Plan_Request.object_id.
@@ -52,6 +70,7 @@ struct ObjectConfig {
   planner::WorkBudget budget;
   /// Per-parameter velocity and acceleration limits before the request's scaling.
   planner::MotionLimits limits;
+  ObjectRos2Outputs ros2;
 };
 
 /// An axis-aligned box in the world frame W, m.
@@ -65,10 +84,17 @@ struct WorkspaceBounds {
 
 enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
+/// The durability of deformd's map reader: TRANSIENT_LOCAL gets a latched map at start and
+/// matches only latched writers (octomap_server with latch: true); VOLATILE matches every writer
+/// (octomap_server with latch: false) and gets only maps published after it matched.
+enum class MapDurability { kTransientLocal, kVolatile };
+
 struct ServiceConfig {
   std::uint32_t domain_id = 0;
   /// Fast DDS profile file, absolute.
   std::string profile;
+  /// dds.map_durability: transient_local (default) or volatile.
+  MapDurability map_durability = MapDurability::kTransientLocal;
   std::vector<ObjectConfig> objects;
   WorkspaceBounds workspace;
   /// Planner worker threads.
@@ -82,6 +108,9 @@ struct ServiceConfig {
   double max_deadline_s = 60.0;
   /// Time between two heartbeats on rt/deformd/status, s.
   double status_period_s = 1.0;
+  /// ros2.node_name, ros2.node_namespace: deformd's node in the ROS graph (ros_discovery_info).
+  std::string ros2_node_name = "deformd";
+  std::string ros2_node_namespace = "/";
   LogLevel log_level = LogLevel::kInfo;
 
   /// The object called `id`, or nullptr.
