@@ -5,6 +5,7 @@ add_library(deformd_perception
   src/scene.cc
   src/world_snapshot.cc
   src/collision_checker.cc
+  src/triangle_distance.cc
 )
 add_library(deformd::perception ALIAS deformd_perception)
 target_include_directories(deformd_perception PUBLIC

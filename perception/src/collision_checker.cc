@@ -1,6 +1,8 @@
 #include "deformd/perception/collision_checker.h"
 
 #include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+#include <octomap/OcTree.h>
 
 #include <cmath>
 #include <limits>
@@ -11,6 +13,7 @@
 #include <unordered_map>
 
 #include "raster.h"
+#include "triangle_distance.h"
 #include "voxel_triangle_solver.h"
 #include "world_geometry.h"
 
@@ -158,9 +161,11 @@ constexpr int kKeyOrigin = 32768;  // OctoMap's key of the cell at coordinate 0.
 // The first voxel of `grid` (in leaf keys) that the triangle (a, b, c) in W meets, in *key; false
 // when it meets none. Visits the voxels of the triangle's bounds (grown by a hair, so a triangle on
 // a voxel face visits both sides) and tests each occupied one exactly.
+// With `outside_is_obstacle`, a triangle reaching beyond the grid's box on an axis has a vertex
+// there, in a voxel that is an obstacle: *key is that voxel.
 bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double resolution,
-                       const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                       Eigen::Array3i* key) {
+                       bool outside_is_obstacle, const Eigen::Vector3d& a,
+                       const Eigen::Vector3d& b, const Eigen::Vector3d& c, Eigen::Array3i* key) {
   const double inv = 1.0 / resolution;
   const double hair = 1e-9 * resolution;
   const Eigen::Array3d lo_W = a.array().min(b.array()).min(c.array()) - hair;
@@ -170,6 +175,16 @@ bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double re
     const double l = std::floor(lo_W[i] * inv) + kKeyOrigin;
     const double h = std::floor(hi_W[i] * inv) + kKeyOrigin;
     const double g0 = grid.key_lo[i], g1 = grid.key_lo[i] + grid.dims[i] - 1;
+    if (outside_is_obstacle && (l < g0 || h > g1)) {
+      const Eigen::Vector3d* vertex = &a;
+      for (const Eigen::Vector3d* v : {&a, &b, &c}) {
+        if ((l < g0 && (*v)[i] < (*vertex)[i]) || (l >= g0 && (*v)[i] > (*vertex)[i])) vertex = v;
+      }
+      for (int j = 0; j < 3; ++j) {
+        (*key)[j] = static_cast<int>(std::floor((*vertex)[j] * inv)) + kKeyOrigin;
+      }
+      return true;
+    }
     if (h < g0 || l > g1) return false;
     lo[i] = static_cast<int>(std::max(l, g0));
     hi[i] = static_cast<int>(std::min(h, g1));
@@ -205,6 +220,7 @@ struct CheckedParts {
   planner::Box3 voxel_bounds;  // in W, of the occupied voxels checked.
   planner::Box3 bounds;        // in W, of everything checked.
   const std::vector<WorldSnapshot::Geometry::Obstacle>* obstacles = nullptr;
+  bool outside_is_obstacle = false;  // beyond the grid's box (an empty grid: everywhere).
 };
 
 // FindCollision against `parts` (see WorldCollisionChecker::FindCollision).
@@ -241,6 +257,7 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     entry = cache.Get(shape_key, shape);
     bounds_W = internal::TransformedBounds(entry->bounds_O, X_WO);
   }
+  if (by_grid && parts.outside_is_obstacle && parts.grid->empty()) return true;  // nothing known
   if (!bounds_W.intersects(parts.bounds)) return false;  // quick reject
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
@@ -249,7 +266,8 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     if (!parts.grid->empty() && bounds_W.intersects(parts.voxel_bounds)) {
       Eigen::Array3i key;
       for (const Eigen::Vector3i& t : shape.triangles) {
-        if (TriangleMeetsGrid(*parts.grid, resolution, p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
+        if (TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle, p_W[t[0]],
+                              p_W[t[1]], p_W[t[2]], &key)) {
           const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
           *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
           return true;
@@ -380,7 +398,10 @@ bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner
                                           const planner::Pose& X_WO, planner::Box3* witness) const {
   const WorldSnapshot::Geometry& geometry = world_->geometry();
   CheckedParts parts;
-  if (method_ == Method::kVoxelGrid && !geometry.grid.empty()) parts.grid = &geometry.grid;
+  if ((method_ == Method::kVoxelGrid && !geometry.grid.empty()) || geometry.outside_is_obstacle) {
+    parts.grid = &geometry.grid;
+  }
+  parts.outside_is_obstacle = geometry.outside_is_obstacle;
   parts.octree = geometry.fcl_octree.get();
   parts.voxel_bounds = world_->map_occupied_bounds();
   parts.bounds = world_->occupied_bounds();
@@ -396,7 +417,157 @@ std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
       (geometry.fcl_octree && (method_ != Method::kVoxelGrid || geometry.grid.empty()))) {
     return nullptr;
   }
+  if (geometry.outside_is_obstacle) {
+    // The part holds grid voxels only: a filled box beyond the grid's box is not in it.
+    if (geometry.grid.empty()) return nullptr;
+    const double res = world_->resolution();
+    const Eigen::Vector3d lo = (geometry.grid.key_lo - kKeyOrigin).cast<double>().matrix() * res;
+    const planner::Box3 box(
+        lo, lo + geometry.grid.dims.cast<double>().matrix() * res);
+    for (const planner::Box3& b : region.filled) {
+      if (!b.isEmpty() && !box.contains(b)) return nullptr;
+    }
+  }
   return FilledPartChecker::Make(world_, cache_, region.filled);
+}
+
+bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const planner::Shape& shape,
+                                             const planner::Pose& X_WO, double max_distance,
+                                             planner::ObstacleProximity* out) const {
+  using Kind = planner::ObstacleProximity::Kind;
+  *out = planner::ObstacleProximity();
+  const WorldSnapshot::Geometry& geometry = world_->geometry();
+  const auto& grid = geometry.undilated();
+  // A map the grid does not cover is not measured (FCL's octree traversal answers it).
+  if (!geometry.outside_is_obstacle && grid.empty() && world_->num_occupied_voxels() > 0) {
+    return false;
+  }
+  internal::CheckTriangles(shape, "shape " + std::to_string(shape_key));
+  if (!X_WO.matrix().allFinite() || !(max_distance >= 0.0)) return false;
+  thread_local std::vector<Eigen::Vector3d> p_W;
+  thread_local std::vector<planner::Box3> tri_bounds;
+  p_W.resize(shape.vertices.size());
+  for (std::size_t i = 0; i < p_W.size(); ++i) p_W[i] = X_WO * shape.vertices[i];
+  tri_bounds.resize(shape.triangles.size());
+  planner::Box3 bounds_W;
+  for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+    const Eigen::Vector3i& t = shape.triangles[k];
+    tri_bounds[k].setEmpty();
+    for (int i = 0; i < 3; ++i) tri_bounds[k].extend(p_W[t[i]]);
+    bounds_W.extend(tri_bounds[k]);
+  }
+  double best = max_distance;
+  auto consider = [&](double d, Kind kind, const Eigen::Vector3d& p) {
+    if (d < best || (d == 0.0 && out->kind == Kind::kNone)) {
+      best = d;
+      out->kind = kind;
+      out->distance = d;
+      out->p_W = p;
+    }
+  };
+  const double res = world_->resolution();
+  if (res > 0 && (!grid.empty() || geometry.outside_is_obstacle)) {
+    const double inv = 1.0 / res;
+    Eigen::Array3i lo, hi;
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = static_cast<int>(std::floor((bounds_W.min()[i] - max_distance) * inv)) + kKeyOrigin;
+      hi[i] = static_cast<int>(std::floor((bounds_W.max()[i] + max_distance) * inv)) + kKeyOrigin;
+    }
+    const bool inside =
+        !grid.empty() && grid.Contains(lo[0], lo[1], lo[2]) && grid.Contains(hi[0], hi[1], hi[2]);
+    if (geometry.outside_is_obstacle && grid.empty()) {
+      consider(0.0, Kind::kUnknown, X_WO.translation());  // the map knows nothing.
+    } else {
+      // Beyond the grid's box: obstacles when unknown is, else nothing. The grid's own border
+      // voxels are then obstacles too (the box is grown past the known leaves), so the search
+      // stays within the box and one voxel beyond it.
+      if (!inside && geometry.outside_is_obstacle) {
+        lo = lo.max(grid.key_lo - 1);
+        hi = hi.min(grid.key_lo + grid.dims);
+      } else {
+        lo = lo.max(grid.key_lo);
+        hi = hi.min(grid.key_lo + grid.dims - 1);
+      }
+      const Eigen::Vector3d shape_lo = bounds_W.min(), shape_hi = bounds_W.max();
+      Eigen::Array3i nearest_key = Eigen::Array3i::Constant(-1);
+      bool nearest_set = false;
+      for (int z = lo[2]; z <= hi[2]; ++z) {
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+          for (int x = lo[0]; x <= hi[0]; ++x) {
+            const bool in = grid.Contains(x, y, z);
+            if (in ? !grid.Occupied(x, y, z) : !geometry.outside_is_obstacle) continue;
+            const Eigen::Vector3d v_lo =
+                (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
+            const Eigen::Vector3d v_hi = v_lo + Eigen::Vector3d::Constant(res);
+            if (internal::BoxBoxDistance(shape_lo, shape_hi, v_lo, v_hi) >= best) continue;
+            for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+              if (internal::BoxBoxDistance(tri_bounds[k].min(), tri_bounds[k].max(), v_lo, v_hi) >=
+                  best) {
+                continue;
+              }
+              const Eigen::Vector3i& t = shape.triangles[k];
+              const double d = internal::TriangleBoxDistance(p_W[t[0]], p_W[t[1]], p_W[t[2]],
+                                                             v_lo, v_hi);
+              if (d < best || (d == 0.0 && !nearest_set)) {
+                best = d;
+                nearest_key = Eigen::Array3i(x, y, z);
+                nearest_set = true;
+              }
+            }
+          }
+        }
+      }
+      if (nearest_set) {
+        // Occupied, or space the map does not know (no node, or beyond the grid's box).
+        Kind kind = geometry.outside_is_obstacle ? Kind::kUnknown : Kind::kStatic;
+        if (world_->map() && grid.Contains(nearest_key[0], nearest_key[1], nearest_key[2])) {
+          const octomap::OcTree& tree = world_->map()->octree();
+          const octomap::OcTreeNode* node = tree.search(octomap::OcTreeKey(
+              static_cast<octomap::key_type>(nearest_key[0]),
+              static_cast<octomap::key_type>(nearest_key[1]),
+              static_cast<octomap::key_type>(nearest_key[2])));
+          if (node && node->getLogOdds() >= octomap::logodds(world_->occupancy_threshold())) {
+            kind = Kind::kOccupied;
+          } else if (node) {
+            kind = Kind::kStatic;  // a voxel the map has free, set by a mesh's surface.
+          }
+        }
+        out->kind = kind;
+        out->distance = best;
+        out->p_W = ((nearest_key - kKeyOrigin).cast<double>() + 0.5).matrix() * res;
+      }
+    }
+  }
+  // Static obstacles, as given (the snapshot holds boxes grown by the margin): boxes exactly, in
+  // their frame; meshes checked as meshes through FCL's distance against the shape's BVH.
+  const Scene& scene = world_->obstacles();
+  for (const BoxObstacle& box : scene.boxes) {
+    const Eigen::Vector3d half = box.size / 2;
+    planner::Box3 grown = internal::TransformedBounds(planner::Box3(-half, half), box.X_WB);
+    grown.min().array() -= best;
+    grown.max().array() += best;
+    if (!grown.intersects(bounds_W)) continue;
+    const planner::Pose X_BW = box.X_WB.inverse();
+    for (const Eigen::Vector3i& t : shape.triangles) {
+      const double d = internal::TriangleBoxDistance(X_BW * p_W[t[0]], X_BW * p_W[t[1]],
+                                                     X_BW * p_W[t[2]], -half, half);
+      consider(d, Kind::kStatic, box.X_WB.translation());
+    }
+  }
+  const std::size_t first_mesh = scene.boxes.size();
+  for (std::size_t i = first_mesh; i < geometry.obstacles.size(); ++i) {
+    const WorldSnapshot::Geometry::Obstacle& o = geometry.obstacles[i];
+    planner::Box3 grown = o.bounds_W;
+    grown.min().array() -= best;
+    grown.max().array() += best;
+    if (!grown.intersects(bounds_W)) continue;
+    const std::shared_ptr<const ShapeBvhCache::Entry> entry = cache_->Get(shape_key, shape);
+    fcl::DistanceRequestd request(/*enable_nearest_points=*/true);
+    fcl::DistanceResultd result;
+    const double d = fcl::distance(o.geometry.get(), o.X_WG, &entry->bvh, X_WO, request, result);
+    consider(std::max(0.0, d), Kind::kStatic, result.nearest_points[0]);
+  }
+  return true;
 }
 
 }  // namespace deformd::perception

@@ -47,6 +47,15 @@ struct WorldSnapshot::Geometry {
       const std::size_t i = Index(x, y, z);
       bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     }
+    // @pre the key lies in the box.
+    void Clear(int x, int y, int z) {
+      const std::size_t i = Index(x, y, z);
+      bits[i >> 6] &= ~(std::uint64_t{1} << (i & 63));
+    }
+    bool Contains(int x, int y, int z) const {
+      return x >= key_lo[0] && y >= key_lo[1] && z >= key_lo[2] && x < key_lo[0] + dims[0] &&
+             y < key_lo[1] + dims[1] && z < key_lo[2] + dims[2];
+    }
     std::size_t Index(int x, int y, int z) const {
       return (static_cast<std::size_t>(z - key_lo[2]) * static_cast<std::size_t>(dims[1]) +
               static_cast<std::size_t>(y - key_lo[1])) *
@@ -55,6 +64,14 @@ struct WorldSnapshot::Geometry {
     }
   };
   VoxelGrid grid;
+  // Every voxel beyond `grid`'s key box is an obstacle (unknown space counted as occupied); with
+  // an empty grid, everything is.
+  bool outside_is_obstacle = false;
+  // The obstacle voxels before dilation, for measuring distances; empty when `raw_is_grid` (no
+  // dilation) or when the map has no grid (then nothing is measured).
+  VoxelGrid raw_grid;
+  bool raw_is_grid = true;
+  const VoxelGrid& undilated() const { return raw_is_grid ? grid : raw_grid; }
 };
 
 }  // namespace deformd::perception

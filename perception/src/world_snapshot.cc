@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 
@@ -146,6 +147,212 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
   return grid;
 }
 
+// Collects the leaves of `tree` as occupied and free intervals (Morton order, merged).
+void CollectLeaves(const octomap::OcTree& tree, const octomap::OcTreeNode* node, int depth,
+                   std::uint64_t code, float threshold, VoxelIntervals& occupied,
+                   VoxelIntervals& free) {
+  if (!tree.nodeHasChildren(node)) {
+    VoxelIntervals& out = node->getLogOdds() < threshold ? free : occupied;
+    const std::uint64_t length = BlockLength(kDepth - depth);
+    if (!out.empty() && out.back().second == code) {
+      out.back().second += length;
+    } else {
+      out.emplace_back(code, code + length);
+    }
+    return;
+  }
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    CollectLeaves(tree, tree.getNodeChild(node, i), depth + 1,
+                  code | (std::uint64_t{i} << (3 * (kDepth - 1 - depth))), threshold, occupied,
+                  free);
+  }
+}
+
+// The set voxels of `grid` as Morton intervals: the aligned cubes that meet the grid's box,
+// visited in Morton order.
+void GridIntervals(const WorldSnapshot::Geometry::VoxelGrid& grid, int level,
+                   const Eigen::Array3i& corner, std::uint64_t code, VoxelIntervals& out) {
+  const int n = 1 << level;
+  if (((corner + (n - 1)) < grid.key_lo).any() || (corner >= grid.key_lo + grid.dims).any()) {
+    return;
+  }
+  if (level == 0) {
+    if (!grid.Occupied(corner[0], corner[1], corner[2])) return;
+    if (!out.empty() && out.back().second == code) {
+      ++out.back().second;
+    } else {
+      out.emplace_back(code, code + 1);
+    }
+    return;
+  }
+  const int h = n / 2;
+  for (unsigned i = 0; i < 8; ++i) {
+    const Eigen::Array3i child = corner + Eigen::Array3i((i & 1u) * h, ((i >> 1) & 1u) * h,
+                                                         ((i >> 2) & 1u) * h);
+    GridIntervals(grid, level - 1, child, code | (std::uint64_t{i} << (3 * (level - 1))), out);
+  }
+}
+
+// Every voxel of the grid's box that comes within r_vox voxels of a set voxel (the distance
+// between the two cubes, as Dilate measures it), beyond the box everything being set when
+// `outside_set`. Separable: the least squared gap over x, then y, then z, each a window of
+// ceil(r_vox) voxels either side. O(voxels * r).
+WorldSnapshot::Geometry::VoxelGrid DilateGrid(const WorldSnapshot::Geometry::VoxelGrid& raw,
+                                              double r_vox, bool outside_set) {
+  using Grid = WorldSnapshot::Geometry::VoxelGrid;
+  const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
+  const float r2 = static_cast<float>(r_vox * r_vox * (1 + 1e-6));
+  const int nx = raw.dims[0], ny = raw.dims[1], nz = raw.dims[2];
+  const std::size_t n = static_cast<std::size_t>(nx) * ny * nz;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  auto gap2 = [](int d) {
+    const int g = std::abs(d) - 1;
+    return g > 0 ? static_cast<float>(g * g) : 0.0f;
+  };
+  auto at = [&](int x, int y, int z) {
+    return (static_cast<std::size_t>(z) * ny + y) * nx + x;
+  };
+  std::vector<float> a(n), b(n);
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r; ++d) {
+          const int xx = x + d;
+          const bool set = xx < 0 || xx >= nx
+                               ? outside_set
+                               : raw.Occupied(raw.key_lo[0] + xx, raw.key_lo[1] + y,
+                                              raw.key_lo[2] + z);
+          if (set) best = std::min(best, gap2(d));
+        }
+        a[at(x, y, z)] = best;
+      }
+    }
+  }
+  const float beyond = outside_set ? 0.0f : kInf;
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r; ++d) {
+          const int yy = y + d;
+          best = std::min(best, gap2(d) + (yy < 0 || yy >= ny ? beyond : a[at(x, yy, z)]));
+        }
+        b[at(x, y, z)] = best;
+      }
+    }
+  }
+  Grid out;
+  out.key_lo = raw.key_lo;
+  out.dims = raw.dims;
+  out.bits.assign((n + 63) / 64, 0u);
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r && best > r2; ++d) {
+          const int zz = z + d;
+          best = std::min(best, gap2(d) + (zz < 0 || zz >= nz ? beyond : b[at(x, y, zz)]));
+        }
+        if (best <= r2) out.Set(raw.key_lo[0] + x, raw.key_lo[1] + y, raw.key_lo[2] + z);
+      }
+    }
+  }
+  return out;
+}
+
+// The union of two interval sets.
+VoxelIntervals Union(VoxelIntervals a, const VoxelIntervals& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  std::sort(a.begin(), a.end());
+  VoxelIntervals out;
+  for (const auto& iv : a) {
+    if (!out.empty() && iv.first <= out.back().second) {
+      out.back().second = std::max(out.back().second, iv.second);
+    } else {
+      out.push_back(iv);
+    }
+  }
+  return out;
+}
+
+// Unknown space as obstacle: the grid over the known leaves' key box grown by the margin and a
+// voxel, every voxel set but the free leaves' (and the mesh surfaces set), then dilated.
+void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
+                            const SnapshotOptions& options, bool meshes_as_voxels,
+                            WorldSnapshot::Geometry& geometry, VoxelIntervals& voxels) {
+  using Grid = WorldSnapshot::Geometry::VoxelGrid;
+  geometry.outside_is_obstacle = true;
+  const octomap::OcTree& tree = map.octree();
+  const double res = tree.getResolution();
+  VoxelIntervals occupied, free;
+  if (tree.getRoot()) {
+    CollectLeaves(tree, tree.getRoot(), 0, 0, octomap::logodds(options.occupancy_threshold),
+                  occupied, free);
+  }
+  if (occupied.empty() && free.empty()) return;  // nothing known: everything is an obstacle.
+  Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+  Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
+  auto extend = [&](const Eigen::Array3i& key, int level) {
+    lo = lo.min(key);
+    hi = hi.max(key + (1 << level) - 1);
+  };
+  ForEachBlock(occupied, extend);
+  ForEachBlock(free, extend);
+  const double r_vox = options.clearance_margin / res;
+  const int grow = static_cast<int>(std::ceil(r_vox - 1e-9)) + 1;
+  lo = (lo - grow).max(0);
+  hi = (hi + grow).min(65535);
+  const Eigen::Array3i dims = hi - lo + 1;
+  if (dims.cast<double>().prod() > Grid::kMaxVoxels) {
+    throw std::runtime_error(
+        "with unknown space counted as occupied, the map's known bounds (grown by the clearance "
+        "margin) span " +
+        std::to_string(static_cast<std::uint64_t>(dims.cast<double>().prod())) +
+        " voxels, more than the limit of " +
+        std::to_string(static_cast<std::uint64_t>(Grid::kMaxVoxels)) +
+        "; use a coarser map or unknown_space: free");
+  }
+  Grid raw;
+  raw.key_lo = lo;
+  raw.dims = dims;
+  raw.bits.assign((static_cast<std::size_t>(dims.cast<double>().prod()) + 63) / 64, ~0ull);
+  ForEachBlock(free, [&](const Eigen::Array3i& k, int level) {
+    const int n = 1 << level;
+    for (int z = k[2]; z < k[2] + n; ++z) {
+      for (int y = k[1]; y < k[1] + n; ++y) {
+        for (int x = k[0]; x < k[0] + n; ++x) raw.Clear(x, y, z);
+      }
+    }
+  });
+  if (meshes_as_voxels) {
+    octomap::OcTree surface(res);
+    for (const MeshObstacle& mesh : obstacles.meshes) {
+      internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
+    }
+    surface.updateInnerOccupancy();
+    ForEachBlock(TreeIntervals(surface, 0.5), [&](const Eigen::Array3i& k, int level) {
+      const int n = 1 << level;
+      for (int z = k[2]; z < k[2] + n; ++z) {
+        for (int y = k[1]; y < k[1] + n; ++y) {
+          for (int x = k[0]; x < k[0] + n; ++x) {
+            if (raw.Contains(x, y, z)) raw.Set(x, y, z);
+          }
+        }
+      }
+    });
+  }
+  if (options.clearance_margin > 0) {
+    geometry.grid = DilateGrid(raw, r_vox, /*outside_set=*/true);
+    geometry.raw_grid = std::move(raw);
+    geometry.raw_is_grid = false;
+  } else {
+    geometry.grid = std::move(raw);
+  }
+  GridIntervals(geometry.grid, kDepth, Eigen::Array3i::Zero(), 0, voxels);
+}
+
 void CheckOptions(const SnapshotOptions& options) {
   if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
     throw std::invalid_argument("occupancy threshold " +
@@ -155,6 +362,11 @@ void CheckOptions(const SnapshotOptions& options) {
   if (!(options.clearance_margin >= 0.0) || !std::isfinite(options.clearance_margin)) {
     throw std::invalid_argument("clearance margin " + std::to_string(options.clearance_margin) +
                                 " m must be a finite distance >= 0");
+  }
+  if (!(options.clearance >= 0.0) || options.clearance > options.clearance_margin) {
+    throw std::invalid_argument("clearance " + std::to_string(options.clearance) +
+                                " m must be in [0, the clearance margin " +
+                                std::to_string(options.clearance_margin) + " m]");
   }
 }
 
@@ -263,7 +475,9 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Empty(const SnapshotOptions&
   CheckOptions(options);
   std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
   snapshot->options_ = options;
-  snapshot->geometry_ = std::make_unique<Geometry>();
+  auto geometry = std::make_unique<Geometry>();
+  geometry->outside_is_obstacle = options.unknown_is_occupied;
+  snapshot->geometry_ = std::move(geometry);
   return snapshot;
 }
 
@@ -288,9 +502,22 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   const double margin = options.clearance_margin;
   const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
 
-  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin.
-  if (map || meshes_as_voxels) {
+  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin;
+  // with unknown space as obstacle, the grid of everything the map does not know free.
+  if (options.unknown_is_occupied) {
+    geometry->outside_is_obstacle = true;
+    if (map) {
+      snapshot->resolution_ = map->resolution();
+      geometry->octree = map->shared_octree();
+      BuildUnknownAsObstacle(*map, obstacles, options, meshes_as_voxels, *geometry,
+                             snapshot->voxels_);
+    }
+    // Beyond the grid everything is an obstacle: no quick reject by bounds.
+    const Eigen::Vector3d far = Eigen::Vector3d::Constant(1e9);
+    snapshot->map_bounds_ = planner::Box3(-far, far);
+  } else if (map || meshes_as_voxels) {
     snapshot->resolution_ = map ? map->resolution() : margin;
+    VoxelIntervals raw;
     if (margin == 0) {
       geometry->octree = map->shared_octree();
       snapshot->voxels_ = TreeIntervals(*geometry->octree, options.occupancy_threshold);
@@ -299,8 +526,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       const float occupied = std::max(dilated->getClampingThresMaxLog(),
                                       octomap::logodds(options.occupancy_threshold));
       if (map) {
-        Dilate(TreeIntervals(map->octree(), options.occupancy_threshold), margin, occupied,
-               *dilated);
+        raw = TreeIntervals(map->octree(), options.occupancy_threshold);
+        Dilate(raw, margin, occupied, *dilated);
       }
       if (meshes_as_voxels) {
         octomap::OcTree surface(snapshot->resolution_);
@@ -308,7 +535,9 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
           internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
         }
         surface.updateInnerOccupancy();
-        Dilate(TreeIntervals(surface, 0.5), margin, occupied, *dilated);
+        const VoxelIntervals surface_voxels = TreeIntervals(surface, 0.5);
+        Dilate(surface_voxels, margin, occupied, *dilated);
+        raw = Union(std::move(raw), surface_voxels);
       }
       dilated->updateInnerOccupancy();
       dilated->prune();
@@ -324,6 +553,10 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
     });
     geometry->grid = BuildGrid(snapshot->voxels_);
+    if (margin > 0) {
+      geometry->raw_grid = BuildGrid(raw);
+      geometry->raw_is_grid = false;
+    }
   }
 
   // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they
@@ -374,6 +607,34 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     changed.freed = IntervalsToBoxes(before, before_res);
     changed.filled = IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_);
   }
+  // Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside
+  // the other changed too (re-opened both ways: a superset of what changed is safe).
+  if (geometry->outside_is_obstacle || (previous && previous->geometry_->outside_is_obstacle)) {
+    using Grid = Geometry::VoxelGrid;
+    auto box_of = [](const Grid& g, double res) {
+      planner::Box3 b;
+      if (!g.empty()) {
+        b = BlockBox(g.key_lo, 0, res);
+        b.extend(BlockBox(g.key_lo + g.dims - 1, 0, res));
+      }
+      return b;
+    };
+    static const Grid kNoGrid;
+    const Grid& then_grid = previous ? previous->geometry_->grid : kNoGrid;
+    const planner::Box3 then_box = box_of(then_grid, before_res);
+    const planner::Box3 now_box = box_of(geometry->grid, snapshot->resolution_);
+    const bool same = previous && previous->geometry_->outside_is_obstacle &&
+                      geometry->outside_is_obstacle && before_res == snapshot->resolution_ &&
+                      (then_grid.key_lo == geometry->grid.key_lo).all() &&
+                      (then_grid.dims == geometry->grid.dims).all();
+    if (!same) {
+      for (const planner::Box3& b : {then_box, now_box}) {
+        if (b.isEmpty()) continue;
+        changed.filled.push_back(b);
+        changed.freed.push_back(b);
+      }
+    }
+  }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
   const std::vector<ObstacleKey> then =
       previous ? ObstacleKeys(previous->obstacles_, previous->options_.clearance_margin)
@@ -401,32 +662,45 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
 }
 
 WorldState::WorldState(SnapshotOptions options, DecodeLimits limits)
-    : options_(options), limits_(limits), current_(WorldSnapshot::Empty(options)) {}
+    : WorldState(std::vector<SnapshotOptions>{options}, limits) {}
 
-std::shared_ptr<const WorldSnapshot> WorldState::current() const {
+WorldState::WorldState(std::vector<SnapshotOptions> variants, DecodeLimits limits)
+    : options_(std::move(variants)), limits_(limits) {
+  if (options_.empty()) throw std::invalid_argument("a world state needs at least one variant");
+  for (const SnapshotOptions& o : options_) current_.push_back(WorldSnapshot::Empty(o));
+}
+
+std::shared_ptr<const WorldSnapshot> WorldState::current(std::size_t variant) const {
   std::lock_guard<std::mutex> lock(current_mutex_);
-  return current_;
+  return current_.at(variant);
 }
 
 WorldState::UpdateResult WorldState::Publish(std::optional<OccupancyMap> map,
                                              std::optional<Scene> obstacles,
                                              double decode_seconds) {
   std::lock_guard<std::mutex> lock(update_mutex_);
-  const std::shared_ptr<const WorldSnapshot> previous = current();
+  std::vector<std::shared_ptr<const WorldSnapshot>> previous;
+  {
+    std::lock_guard<std::mutex> read(current_mutex_);
+    previous = current_;
+  }
   UpdateResult result;
   result.decode_seconds = decode_seconds;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    std::shared_ptr<const WorldSnapshot> next = WorldSnapshot::Build(
-        map ? std::move(map) : previous->map(),
-        obstacles ? std::move(*obstacles) : previous->obstacles(), options_, previous.get());
+    std::vector<std::shared_ptr<const WorldSnapshot>> next;
+    for (std::size_t i = 0; i < options_.size(); ++i) {
+      next.push_back(WorldSnapshot::Build(map ? map : previous[i]->map(),
+                                          obstacles ? *obstacles : previous[i]->obstacles(),
+                                          options_[i], previous[i].get()));
+    }
     result.accepted = true;
-    result.version = next->version();
+    result.version = next.front()->version();
     std::lock_guard<std::mutex> swap(current_mutex_);
     current_ = std::move(next);
   } catch (const std::exception& e) {
     result.error = e.what();
-    result.version = previous->version();
+    result.version = previous.front()->version();
   }
   result.build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

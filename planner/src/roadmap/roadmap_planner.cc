@@ -798,6 +798,52 @@ std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
   return n;
 }
 
+namespace {
+
+std::string FormatPoint(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out << "(" << p.x() << ", " << p.y() << ", " << p.z() << ")";
+  return out.str();
+}
+
+}  // namespace
+
+// Why a query end the checker calls blocked is refused: what it comes nearest and how near, as
+// the checker measures it (its clearance, unknown space).
+std::string RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& shape,
+                                               const Pose& X_WO,
+                                               const CollisionChecker& checker) const {
+  const double clearance = checker.clearance();
+  ObstacleProximity near;
+  const double reach = clearance + checker.motion_step() + 2.0 * resolution_;
+  if (!checker.MeasureProximity(key, shape, X_WO, reach, &near) ||
+      near.kind == ObstacleProximity::Kind::kNone) {
+    return "the object is in collision with the world there";
+  }
+  std::ostringstream why;
+  const char* what = near.kind == ObstacleProximity::Kind::kUnknown ? "the unobserved voxel"
+                     : near.kind == ObstacleProximity::Kind::kOccupied ? "the occupied voxel"
+                                                                       : "the obstacle";
+  const std::string where = FormatPoint(near.p_W);
+  if (near.kind == ObstacleProximity::Kind::kUnknown) {
+    why << "the object is in space the map does not know (unknown space counts as occupied): it "
+        << (near.distance == 0.0 ? "reaches " : "comes within " + std::to_string(near.distance) +
+                                                     " m of ")
+        << what << " centred at " << where << " m in W";
+  } else if (near.distance == 0.0) {
+    why << "the object is in collision with the world there: it meets " << what << " centred at "
+        << where << " m in W";
+  } else if (near.distance < clearance) {
+    why << "the object comes " << near.distance << " m from " << what << " centred at " << where
+        << " m in W, closer than the clearance of " << clearance << " m";
+  } else {
+    why << "the object comes " << near.distance << " m from " << what << " centred at " << where
+        << " m in W: less than the clearance of " << clearance << " m plus the check step of "
+        << checker.motion_step() / 2 << " m that every planned motion keeps";
+  }
+  return why.str();
+}
+
 std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                                           const CollisionChecker& checker,
                                           std::uint32_t* deformation) {
@@ -823,7 +869,7 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
       case Placed::kOutside:
         return "the object leaves the workspace bounds there";
       case Placed::kCollides:
-        return "the object is in collision with the world there";
+        return DescribeBlockedEnd(def.shape_key, def.shape, X_WO, checker);
       case Placed::kFree:
         break;
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -46,42 +47,106 @@ class Walker {
         report_(report),
         max_move_(options.max_move > 0.0 ? options.max_move : 0.5 * checker.resolution()),
         tolerance_(options.shape_tolerance > 0.0 ? options.shape_tolerance : max_move_),
-        max_halvings_(options.max_halvings) {}
+        max_halvings_(options.max_halvings),
+        clearance_(options.clearance >= 0.0 ? options.clearance : checker.clearance()),
+        reach_(clearance_ + 2.0 * max_move_ + 2.0 * checker.resolution()) {
+    report_->clearance_m = clearance_;
+    report_->min_clearance_m = std::numeric_limits<double>::infinity();
+  }
 
-  bool Fail(std::size_t segment, const std::string& why) {
+  // Records the failure of `check` at `fraction` of segment `segment`, the object at X_WO.
+  bool Fail(std::size_t segment, ValidationCheck check, const std::string& why,
+            double fraction = 0.0, const Pose& X_WO = Pose::Identity()) {
     std::ostringstream out;
     out << "segment " << segment << ": " << why;
     report_->valid = false;
+    report_->failed = check;
     report_->reason = out.str();
+    report_->segment = segment;
+    report_->segment_fraction = fraction;
+    report_->X_WO = X_WO;
     return false;
   }
 
-  // Is the equilibrium x at m acceptable (Definitions 3 and 4)? Fills *why when not.
-  bool Acceptable(const EquilibriumResult& r, std::string* why) {
+  // Is the equilibrium x at m acceptable (Definitions 3 and 4)? Fills *why and *check when not.
+  bool Acceptable(const EquilibriumResult& r, std::string* why, ValidationCheck* check) {
     ++report_->equilibria_solved;
-    if (!r.converged()) *why = "the equilibrium does not converge";
-    else if (!r.stable) *why = "the equilibrium is unstable";
-    else if (!r.admissible()) *why = "the equilibrium is beyond the elastic limit";
-    else return true;
+    if (!r.converged()) {
+      *why = "the equilibrium does not converge";
+      *check = ValidationCheck::kEquilibrium;
+    } else if (!r.stable) {
+      *why = "the equilibrium is unstable";
+      *check = ValidationCheck::kStability;
+    } else if (!r.admissible()) {
+      std::ostringstream out;
+      out << "the equilibrium is beyond the elastic limit (largest |e| " << r.strains.max_stretch
+          << " against " << r.strains.stretch_limit << ", largest curvature "
+          << r.strains.max_curvature << " 1/m against " << r.strains.curvature_limit << ")";
+      *why = out.str();
+      *check = ValidationCheck::kElasticLimit;
+    } else {
+      return true;
+    }
     return false;
   }
 
-  bool Placed(const Shape& shape, const Pose& X_WO, std::string* why) {
+  // Workspace and clearance of the shape at X_WO, `move` (m) the largest surface move since the
+  // previous checked state (0 for the first): fills *why and *check when it fails.
+  bool Placed(const Shape& shape, const Pose& X_WO, double move, std::string* why,
+              ValidationCheck* check) {
     ++report_->collision_checks;
-    for (const auto& p : shape.vertices) {
-      if (!workspace_.contains(X_WO * p)) {
-        *why = "the object leaves the workspace";
+    auto inside = [&](const std::vector<Eigen::Vector3d>& points) {
+      for (const auto& p : points) {
+        const Eigen::Vector3d p_W = X_WO * p;
+        if (!workspace_.contains(p_W)) {
+          std::ostringstream out;
+          out << "the object leaves the workspace [" << workspace_.min().transpose() << "] - ["
+              << workspace_.max().transpose() << "] m at (" << p_W.transpose() << ") m";
+          *why = out.str();
+          *check = ValidationCheck::kWorkspace;
+          return false;
+        }
+      }
+      return true;
+    };
+    if (!inside(shape.vertices) || !inside(shape.samples)) return false;
+    ObstacleProximity near;
+    if (!checker_.MeasureProximity(FreshKey(), shape, X_WO, reach_, &near)) {
+      report_->min_clearance_m = 0.0;  // contact only: nothing measured.
+      if (checker_.InCollision(FreshKey(), shape, X_WO)) {
+        *why = "the object collides with the world";
+        *check = ValidationCheck::kCollision;
         return false;
       }
+      return true;
     }
-    for (const auto& p : shape.samples) {
-      if (!workspace_.contains(X_WO * p)) {
-        *why = "the object leaves the workspace";
-        return false;
+    const double d = near.distance;
+    // Between the previous state and this one no point comes nearer than (d_prev + d - move) / 2.
+    const double between =
+        std::isfinite(previous_distance_) && std::isfinite(d) && move > 0.0
+            ? 0.5 * (previous_distance_ + d - move)
+            : std::min(previous_distance_, d);
+    const double least = std::min(d, between);
+    previous_distance_ = d;
+    report_->min_clearance_m = std::min(report_->min_clearance_m, least);
+    const bool unknown = near.kind == ObstacleProximity::Kind::kUnknown;
+    if (d == 0.0 || least < clearance_) {
+      report_->p_W_obstacle = near.p_W;
+      std::ostringstream out;
+      if (unknown) {
+        out << "the object comes within " << least << " m of space the map does not know (the "
+            << "voxel centred at (" << near.p_W.transpose() << ") m), less than the clearance of "
+            << clearance_ << " m";
+        *check = ValidationCheck::kUnknownSpace;
+      } else if (d == 0.0) {
+        out << "the object collides with the world at (" << near.p_W.transpose() << ") m";
+        *check = ValidationCheck::kCollision;
+      } else {
+        out << "the object comes within " << least << " m of the obstacle at ("
+            << near.p_W.transpose() << ") m, less than the clearance of " << clearance_ << " m";
+        *check = ValidationCheck::kClearance;
       }
-    }
-    if (checker_.InCollision(FreshKey(), shape, X_WO)) {
-      *why = "the object collides with the world";
+      *why = out.str();
       return false;
     }
     return true;
@@ -89,15 +154,21 @@ class Walker {
 
   bool Start(const PathState& s) {
     std::string why;
+    ValidationCheck check = ValidationCheck::kNone;
     const EquilibriumResult r = solver_.Solve(s.m, s.x);
-    if (!Acceptable(r, &why)) return Fail(0, "start: " + why);
+    if (!Acceptable(r, &why, &check)) return Fail(0, check, "start: " + why, 0.0, s.X_WO);
     x_ = r.x;
     m_ = s.m;
     shape_ = model_.ComputeShape(x_);
     const double gap = LargestMove(shape_, model_.ComputeShape(s.x));
     report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
-    if (gap > tolerance_) return Fail(0, "start: the path's state is not an equilibrium at its m");
-    if (!Placed(shape_, s.X_WO, &why)) return Fail(0, "start: " + why);
+    if (gap > tolerance_) {
+      return Fail(0, ValidationCheck::kEquilibrium,
+                  "start: the path's state is not an equilibrium at its m", 0.0, s.X_WO);
+    }
+    if (!Placed(shape_, s.X_WO, 0.0, &why, &check)) {
+      return Fail(0, check, "start: " + why, 0.0, s.X_WO);
+    }
     X_ = s.X_WO;
     return true;
   }
@@ -108,7 +179,8 @@ class Walker {
     const PathState& a = seg.states.front();
     const PathState& b = seg.states.back();
     if ((a.m - m_).norm() > 1e-9 || (b.m - a.m).norm() > 1e-9) {
-      return Fail(index, "a rigid segment changes the constraint values");
+      return Fail(index, ValidationCheck::kContinuity,
+                  "a rigid segment changes the constraint values", 0.0, a.X_WO);
     }
     if (!Continues(index, a)) return false;
     const Eigen::Matrix3d R = a.X_WO.rotation().transpose() * b.X_WO.rotation();
@@ -118,12 +190,13 @@ class Walker {
     const int n = std::max(1, static_cast<int>(std::ceil(bound / max_move_)));
     report_->largest_move = std::max(report_->largest_move, bound / n);
     std::string why;
+    ValidationCheck check = ValidationCheck::kNone;
     for (int i = 1; i <= n; ++i) {
       const double s = static_cast<double>(i) / n;
       Pose X = Pose::Identity();
       X.linear() = a.X_WO.rotation() * Eigen::AngleAxisd(s * turn.angle(), turn.axis()).matrix();
       X.translation() = a.X_WO.translation() + s * dp;
-      if (!Placed(shape_, X, &why)) return Fail(index, why);
+      if (!Placed(shape_, X, bound / n, &why, &check)) return Fail(index, check, why, s, X);
     }
     X_ = b.X_WO;
     return true;
@@ -137,7 +210,8 @@ class Walker {
     const PathState& b = seg.states.back();
     if (!Continues(index, a)) return false;
     if (!(b.X_WO.matrix() - a.X_WO.matrix()).isZero(1e-9)) {
-      return Fail(index, "a deformation segment moves the object");
+      return Fail(index, ValidationCheck::kContinuity, "a deformation segment moves the object",
+                  0.0, a.X_WO);
     }
     const Eigen::VectorXd m0 = a.m, m1 = b.m;
     // Warm starts blend the planner's two states that bracket s (the re-solved shapes must still
@@ -156,6 +230,7 @@ class Walker {
     double ds = 1.0 / static_cast<double>(std::max<std::size_t>(1, seg.states.size() - 1));
     Eigen::VectorXd x_prev = x_;
     std::string why;
+    ValidationCheck check = ValidationCheck::kNone;
     while (s < 1.0) {
       ds = std::min(ds, 1.0 - s);
       int halvings = 0;
@@ -163,25 +238,32 @@ class Walker {
         const double s_next = std::min(1.0, s + ds);
         const Eigen::VectorXd m = (1.0 - s_next) * m0 + s_next * m1;
         const EquilibriumResult r = solver_.Solve(m, guess_at(s_next));
-        bool ok = Acceptable(r, &why);
+        bool ok = Acceptable(r, &why, &check);
         Shape next;
         double move = 0.0;
         if (ok) {
           next = model_.ComputeShape(r.x);
           move = LargestMove(shape_, next);
           ok = move <= max_move_;
-          if (!ok) why = "the shape jumps (another equilibrium branch)";
+          if (!ok) {
+            why = "the shape jumps (another equilibrium branch)";
+            check = ValidationCheck::kBranch;
+          }
         }
         if (ok) {
           report_->largest_move = std::max(report_->largest_move, move);
-          if (!Placed(next, a.X_WO, &why)) return Fail(index, why);
+          if (!Placed(next, a.X_WO, move, &why, &check)) {
+            return Fail(index, check, why, s_next, a.X_WO);
+          }
           x_prev = r.x;
           s = s_next;
           shape_ = std::move(next);
           if (move < 0.25 * max_move_) ds *= 1.5;
           break;
         }
-        if (++halvings > max_halvings_ || ds < 1e-9) return Fail(index, why);
+        if (++halvings > max_halvings_ || ds < 1e-9) {
+          return Fail(index, check, why, s_next, a.X_WO);
+        }
         ds *= 0.5;
       }
     }
@@ -190,7 +272,8 @@ class Walker {
     const double gap = LargestMove(shape_, model_.ComputeShape(b.x));
     report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
     if (gap > tolerance_) {
-      return Fail(index, "the re-solved shape at the segment's end is not the planner's");
+      return Fail(index, ValidationCheck::kBranch,
+                  "the re-solved shape at the segment's end is not the planner's", 1.0, b.X_WO);
     }
     return true;
   }
@@ -198,11 +281,15 @@ class Walker {
  private:
   bool Continues(std::size_t index, const PathState& a) {
     if ((a.m - m_).norm() > 1e-9 || !(a.X_WO.matrix() - X_.matrix()).isZero(1e-9)) {
-      return Fail(index, "the segment does not start where the previous one ended");
+      return Fail(index, ValidationCheck::kContinuity,
+                  "the segment does not start where the previous one ended", 0.0, a.X_WO);
     }
     const double gap = LargestMove(shape_, model_.ComputeShape(a.x));
     report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
-    if (gap > tolerance_) return Fail(index, "the segment starts on another equilibrium branch");
+    if (gap > tolerance_) {
+      return Fail(index, ValidationCheck::kBranch,
+                  "the segment starts on another equilibrium branch", 0.0, a.X_WO);
+    }
     return true;
   }
 
@@ -213,6 +300,8 @@ class Walker {
   ValidationReport* report_;
   double max_move_, tolerance_;
   int max_halvings_;
+  double clearance_, reach_;
+  double previous_distance_ = std::numeric_limits<double>::infinity();
   Eigen::VectorXd x_, m_;
   Shape shape_;
   Pose X_ = Pose::Identity();
@@ -220,16 +309,36 @@ class Walker {
 
 }  // namespace
 
+const char* ToString(ValidationCheck check) {
+  switch (check) {
+    case ValidationCheck::kNone: return "none";
+    case ValidationCheck::kMalformed: return "malformed";
+    case ValidationCheck::kEquilibrium: return "equilibrium";
+    case ValidationCheck::kStability: return "stability";
+    case ValidationCheck::kElasticLimit: return "elastic_limit";
+    case ValidationCheck::kBranch: return "branch";
+    case ValidationCheck::kContinuity: return "continuity";
+    case ValidationCheck::kWorkspace: return "workspace";
+    case ValidationCheck::kCollision: return "collision";
+    case ValidationCheck::kClearance: return "clearance";
+    case ValidationCheck::kUnknownSpace: return "unknown_space";
+  }
+  return "?";
+}
+
 ValidationReport ValidatePath(const PlannedPath& path, const ElasticModel& model,
                               const CollisionChecker& checker, const Box3& workspace,
                               const ValidationOptions& options) {
   ValidationReport report;
   if (path.empty()) {
+    report.failed = ValidationCheck::kMalformed;
     report.reason = "the path is empty";
     return report;
   }
   for (std::size_t i = 0; i < path.segments.size(); ++i) {
     if (path.segments[i].states.size() < 2) {
+      report.failed = ValidationCheck::kMalformed;
+      report.segment = i;
       report.reason = "segment " + std::to_string(i) + " has fewer than two states";
       return report;
     }

@@ -77,7 +77,9 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
                    const planner::Pose& X_WO) const override;
 
   // InCollision with a witness: the occupied voxel a triangle meets (kVoxelGrid), or the bounds
-  // of the static obstacle it meets; empty when FCL's octree traversal found the voxel.
+  // of the static obstacle it meets; empty when FCL's octree traversal found the voxel. Under
+  // unknown_is_occupied the voxel grid answers whatever the method (a voxel beyond the grid's box
+  // is an obstacle: the witness is the one holding a vertex there).
   bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
                      planner::Box3* witness) const override;
 
@@ -88,6 +90,19 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
   std::unique_ptr<planner::CollisionChecker> FilledPart(
       const planner::ChangedRegion& region) const override;
 
+  // The least distance between the shape's triangles and the snapshot's obstacles before
+  // dilation: occupied voxels, unknown ones (unknown_is_occupied: inside the grid's box the
+  // voxels the map does not know free, beyond it everything), boxes and meshes (through FCL).
+  // Exact for voxels and boxes. false (nothing measured) for a map the voxel grid does not cover.
+  // @throws std::invalid_argument for a shape FindCollision refuses.
+  bool MeasureProximity(std::uint64_t shape_key, const planner::Shape& shape,
+                        const planner::Pose& X_WO, double max_distance,
+                        planner::ObstacleProximity* out) const override;
+
+  double clearance() const override { return world_->clearance(); }
+  double motion_step() const override {
+    return 2.0 * (world_->clearance_margin() - world_->clearance());
+  }
   double resolution() const override { return world_->resolution(); }
   std::uint64_t version() const override { return world_->version(); }
   const WorldSnapshot& world() const { return *world_; }

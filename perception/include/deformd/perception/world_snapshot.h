@@ -25,6 +25,15 @@ struct SnapshotOptions {
   // against the snapshot is a check with clearance. Mesh obstacles are rasterised into the voxel
   // map before dilation when the margin is positive.
   double clearance_margin = 0.0;
+  // m, in [0, clearance_margin]: the least distance to anything occupied that a motion keeps when
+  // its checked configurations are free in this snapshot and its surface points move at most
+  // 2 (clearance_margin - clearance) between two checks (a point on the way is within half a
+  // step of a checked position). What the checker reports as its clearance().
+  double clearance = 0.0;
+  // Space the map does not know (no node in the OctoMap, or outside the bounds of its nodes) is an
+  // obstacle, dilated as occupied voxels are. Needs the voxel grid: a map whose known bounds,
+  // grown by the margin, span more than 2^27 voxels is refused.
+  bool unknown_is_occupied = false;
 };
 
 // Occupied leaf voxels as half-open intervals of Morton codes at leaf depth 16 (the order in which
@@ -40,6 +49,8 @@ class WorldSnapshot {
   double resolution() const { return resolution_; }  // leaf size of the map, m (0 without map).
   double occupancy_threshold() const { return options_.occupancy_threshold; }
   double clearance_margin() const { return options_.clearance_margin; }
+  double clearance() const { return options_.clearance; }
+  bool unknown_is_occupied() const { return options_.unknown_is_occupied; }
   const SnapshotOptions& options() const { return options_; }
   // The map as decoded, before dilation; empty when the snapshot has no map.
   const std::optional<OccupancyMap>& map() const { return map_; }
@@ -49,7 +60,9 @@ class WorldSnapshot {
   // Bounds in W of everything that can collide (dilated voxels and obstacles); empty if none.
   const planner::Box3& occupied_bounds() const { return occupied_bounds_; }
   const planner::Box3& map_occupied_bounds() const { return map_bounds_; }
-  // Occupied leaf voxels of the map the checker uses (after threshold and dilation).
+  // Occupied leaf voxels of the map the checker uses (after threshold and dilation); with
+  // unknown_is_occupied, the obstacle voxels within the grid's key box (everything beyond it is
+  // an obstacle too).
   const VoxelIntervals& occupied_voxels() const { return voxels_; }
   std::uint64_t num_occupied_voxels() const;
   const Geometry& geometry() const { return *geometry_; }
@@ -106,9 +119,15 @@ class WorldState {
  public:
   // @throws std::invalid_argument when the options are out of range.
   explicit WorldState(SnapshotOptions options = {}, DecodeLimits limits = {});
+  // One snapshot per entry of `variants` (e.g. one per distinct clearance in use) from each map,
+  // decoded once; an update is accepted only when every variant builds.
+  // @throws std::invalid_argument when `variants` is empty or an entry is out of range.
+  WorldState(std::vector<SnapshotOptions> variants, DecodeLimits limits);
 
-  // The snapshot in force: version 0, empty, until the first map or obstacle set is accepted.
-  std::shared_ptr<const WorldSnapshot> current() const;
+  // The snapshot in force of variant `variant` (0 for the single-options constructor): version
+  // 0, empty, until the first map or obstacle set is accepted. @pre variant < num_variants().
+  std::shared_ptr<const WorldSnapshot> current(std::size_t variant = 0) const;
+  std::size_t num_variants() const { return options_.size(); }
 
   // Outcome of an update: the version in force afterwards, and why an update was refused.
   struct UpdateResult {
@@ -136,11 +155,11 @@ class WorldState {
   UpdateResult Publish(std::optional<OccupancyMap> map, std::optional<Scene> obstacles,
                        double decode_seconds);
 
-  const SnapshotOptions options_;
+  const std::vector<SnapshotOptions> options_;
   const DecodeLimits limits_;
   std::mutex update_mutex_;           // one build at a time
   mutable std::mutex current_mutex_;  // guards current_ only for the pointer swap
-  std::shared_ptr<const WorldSnapshot> current_;
+  std::vector<std::shared_ptr<const WorldSnapshot>> current_;
 };
 
 }  // namespace deformd::perception

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -11,6 +12,23 @@
 namespace deformd::planner {
 
 struct ChangedRegion;
+
+// What lies nearest a placed shape: the least distance between the shape's surface (its
+// triangles) and the world's obstacles as the map has them, before any dilation.
+struct ObstacleProximity {
+  enum class Kind {
+    kNone,      // nothing within the distance searched.
+    kOccupied,  // an occupied voxel of the map.
+    kUnknown,   // a voxel the map does not know (never observed, or outside its bounds), counted
+                // as an obstacle.
+    kStatic,    // a static obstacle (box or mesh).
+  };
+  Kind kind = Kind::kNone;
+  // m, >= 0: 0 when the shape meets the obstacle; +inf with kNone.
+  double distance = std::numeric_limits<double>::infinity();
+  // In W: the centre of the nearest voxel, or the nearest point of a static obstacle.
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+};
 
 // Answers "is this shape, placed at X_WO, in collision with the world?" for one immutable world
 // snapshot. Implementations are safe to call from several planner threads at once.
@@ -46,6 +64,25 @@ class CollisionChecker {
     (void)region;
     return nullptr;
   }
+
+  // Measures how near the shape at X_WO comes to the world's obstacles (occupied voxels, unknown
+  // voxels when the world counts them as obstacles, static obstacles), exactly and before the
+  // dilation by clearance that InCollision answers with; searches up to `max_distance` (m) and
+  // reports kNone beyond it. @returns false (this default) when the implementation cannot
+  // measure. @pre out != nullptr.
+  virtual bool MeasureProximity(std::uint64_t shape_key, const Shape& shape, const Pose& X_WO,
+                                double max_distance, ObstacleProximity* out) const {
+    (void)shape_key, (void)shape, (void)X_WO, (void)max_distance;
+    *out = ObstacleProximity();
+    return false;
+  }
+
+  // The least distance (m) to anything occupied that a shape InCollision calls free keeps, at
+  // every configuration of a motion whose surface points move at most `motion_step()` between
+  // two checks. 0 (this default): the checker answers contact only.
+  virtual double clearance() const { return 0.0; }
+  // m: the largest surface move between two checks that clearance() holds for; 0 = any.
+  virtual double motion_step() const { return 0.0; }
 
   // The size (m) of the smallest feature the world resolves: the map's leaf size.
   virtual double resolution() const = 0;

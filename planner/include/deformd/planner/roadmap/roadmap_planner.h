@@ -215,6 +215,8 @@ class RoadmapPlanner {
   class PlacementIndex;
 
   void ResetAll();
+  std::string DescribeBlockedEnd(std::uint64_t key, const Shape& shape, const Pose& X_WO,
+                                 const CollisionChecker& checker) const;
   std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                             const CollisionChecker& checker, std::uint32_t* deformation);
   enum class Placed { kFree, kCollides, kOutside };
