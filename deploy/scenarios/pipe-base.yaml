@@ -12,6 +12,9 @@ description: move the free end of a pipe fixed to a base over a post (paper Fig.
 object: ../objects/paper-pipe.yaml
 map:
   resolution: 0.01
+# m: the scene is drawn to the voxel (passages a voxel or two wider than the object), so the
+# default clearance of one voxel (0.01 m) plus the check step would close them: 2 mm here.
+clearance: 0.002
 workspace:
   min: [-0.01, -0.3, 0.0]
   max: [1.05, 0.3, 0.6]

@@ -9,6 +9,9 @@ description: lower the bent plate into an open box and straighten it into two hi
 object: ../objects/paper-steel-plate.yaml
 map:
   resolution: 0.01
+# m: the scene is drawn to the voxel (passages a voxel or two wider than the object), so the
+# default clearance of one voxel (0.01 m) plus the check step would close them: 2 mm here.
+clearance: 0.002
 workspace:
   min: [-0.36, -0.2, 0.0]
   max: [0.36, 0.2, 0.5]

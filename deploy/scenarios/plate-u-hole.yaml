@@ -12,6 +12,9 @@ description: bend the steel plate through a U-shaped hole between two low rooms 
 object: ../objects/paper-steel-plate.yaml
 map:
   resolution: 0.01      # m, leaf size of the OctoMap the obstacles are rasterised into
+# m: the scene is drawn to the voxel (passages a voxel or two wider than the object), so the
+# default clearance of one voxel (0.01 m) plus the check step would close them: 2 mm here.
+clearance: 0.002
 workspace:              # every point of the plate stays inside (m, W)
   min: [-0.35, -0.37, 0.0]
   max: [0.35, 0.37, 0.2]

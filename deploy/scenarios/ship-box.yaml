@@ -14,6 +14,9 @@ description: bow the spline plate into a box of a ship assembly, under its ledge
 object: ../objects/paper-spline-plate.yaml
 map:
   resolution: 0.01
+# m: the scene is drawn to the voxel (passages a voxel or two wider than the object), so the
+# default clearance of one voxel (0.01 m) plus the check step would close them: 2 mm here.
+clearance: 0.002
 workspace:
   min: [-0.27, -0.14, 0.0]
   max: [0.27, 0.14, 0.35]

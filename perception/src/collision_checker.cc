@@ -208,6 +208,58 @@ bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double re
   return false;
 }
 
+// Whether triangle (a, b, c) in W comes within `margin` (m, > 0) of a set voxel of `grid` (or,
+// with `outside_is_obstacle`, of the space beyond its box): exactly, by the triangle-cube
+// distance. *key is that voxel.
+bool TriangleNearGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double resolution,
+                      bool outside_is_obstacle, double margin, const Eigen::Vector3d& a,
+                      const Eigen::Vector3d& b, const Eigen::Vector3d& c, Eigen::Array3i* key) {
+  const double inv = 1.0 / resolution;
+  const Eigen::Vector3d tri_lo = a.cwiseMin(b).cwiseMin(c), tri_hi = a.cwiseMax(b).cwiseMax(c);
+  if (outside_is_obstacle) {
+    // Beyond the box on an axis: the vertex nearest that face decides.
+    const Eigen::Vector3d box_lo =
+        (grid.key_lo - kKeyOrigin).cast<double>().matrix() * resolution;
+    const Eigen::Vector3d box_hi = box_lo + grid.dims.cast<double>().matrix() * resolution;
+    for (int i = 0; i < 3; ++i) {
+      const bool below = tri_lo[i] - box_lo[i] <= margin, above = box_hi[i] - tri_hi[i] <= margin;
+      if (!below && !above) continue;
+      const Eigen::Vector3d& v = below ? (a[i] == tri_lo[i] ? a : b[i] == tri_lo[i] ? b : c)
+                                       : (a[i] == tri_hi[i] ? a : b[i] == tri_hi[i] ? b : c);
+      for (int j = 0; j < 3; ++j) (*key)[j] = static_cast<int>(std::floor(v[j] * inv)) + kKeyOrigin;
+      (*key)[i] = below ? std::min((*key)[i], grid.key_lo[i] - 1)
+                        : std::max((*key)[i], grid.key_lo[i] + grid.dims[i]);
+      return true;
+    }
+  }
+  if (grid.empty()) return false;
+  Eigen::Array3i lo, hi;
+  for (int i = 0; i < 3; ++i) {
+    const double l = std::floor((tri_lo[i] - margin) * inv) + kKeyOrigin;
+    const double h = std::floor((tri_hi[i] + margin) * inv) + kKeyOrigin;
+    const double g0 = grid.key_lo[i], g1 = grid.key_lo[i] + grid.dims[i] - 1;
+    if (h < g0 || l > g1) return false;
+    lo[i] = static_cast<int>(std::max(l, g0));
+    hi[i] = static_cast<int>(std::min(h, g1));
+  }
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        if (!grid.Occupied(x, y, z)) continue;
+        const Eigen::Vector3d v_lo =
+            (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * resolution;
+        const Eigen::Vector3d v_hi = v_lo + Eigen::Vector3d::Constant(resolution);
+        if (internal::BoxBoxDistance(tri_lo, tri_hi, v_lo, v_hi) > margin) continue;
+        if (internal::TriangleBoxDistance(a, b, c, v_lo, v_hi) <= margin) {
+          *key = Eigen::Array3i(x, y, z);
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 namespace {
@@ -221,6 +273,9 @@ struct CheckedParts {
   planner::Box3 bounds;        // in W, of everything checked.
   const std::vector<WorldSnapshot::Geometry::Obstacle>* obstacles = nullptr;
   bool outside_is_obstacle = false;  // beyond the grid's box (an empty grid: everywhere).
+  // When set, voxels are tested exactly at `exact_margin` against this undilated grid.
+  const WorldSnapshot::Geometry::VoxelGrid* raw = nullptr;
+  double exact_margin = 0.0;
 };
 
 // FindCollision against `parts` (see WorldCollisionChecker::FindCollision).
@@ -262,7 +317,17 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;
-  if (by_grid) {
+  if (by_grid && parts.raw) {
+    Eigen::Array3i key;
+    for (const Eigen::Vector3i& t : shape.triangles) {
+      if (TriangleNearGrid(*parts.raw, resolution, parts.outside_is_obstacle, parts.exact_margin,
+                           p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
+        const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
+        *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
+        return true;
+      }
+    }
+  } else if (by_grid) {
     if (!parts.grid->empty() && bounds_W.intersects(parts.voxel_bounds)) {
       Eigen::Array3i key;
       for (const Eigen::Vector3i& t : shape.triangles) {
@@ -402,6 +467,10 @@ bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner
     parts.grid = &geometry.grid;
   }
   parts.outside_is_obstacle = geometry.outside_is_obstacle;
+  if (parts.grid && geometry.exact_margin > 0) {
+    parts.raw = &geometry.undilated();
+    parts.exact_margin = geometry.exact_margin;
+  }
   parts.octree = geometry.fcl_octree.get();
   parts.voxel_bounds = world_->map_occupied_bounds();
   parts.bounds = world_->occupied_bounds();
@@ -417,6 +486,7 @@ std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
       (geometry.fcl_octree && (method_ != Method::kVoxelGrid || geometry.grid.empty()))) {
     return nullptr;
   }
+  if (geometry.exact_margin > 0) return nullptr;  // the part's test would differ from the world's.
   if (geometry.outside_is_obstacle) {
     // The part holds grid voxels only: a filled box beyond the grid's box is not in it.
     if (geometry.grid.empty()) return nullptr;

@@ -160,7 +160,8 @@ planner::Shape LoadMesh(const std::string& path, double scale) {
   return shape;
 }
 
-OccupancyMap RasteriseScene(const Scene& scene, double resolution, std::size_t max_voxels) {
+OccupancyMap RasteriseScene(const Scene& scene, double resolution, const planner::Box3& known,
+                            std::size_t max_voxels) {
   if (!(resolution >= 1e-4 && resolution <= 100.0)) {
     throw std::invalid_argument("rasteriser resolution " + std::to_string(resolution) +
                                 " m out of range [0.0001, 100]");
@@ -177,6 +178,21 @@ OccupancyMap RasteriseScene(const Scene& scene, double resolution, std::size_t m
   auto tree = std::make_shared<octomap::OcTree>(resolution);
   for (const BoxObstacle& box : scene.boxes) internal::RasteriseBox(box, 0.0, max_voxels, *tree);
   for (const MeshObstacle& mesh : scene.meshes) internal::RasteriseMesh(mesh, max_voxels, *tree);
+  if (!known.isEmpty()) {
+    Eigen::Array3i lo, hi;
+    internal::KeyRange(*tree, known, max_voxels, lo, hi);
+    const float free = tree->getClampingThresMinLog();
+    for (int z = lo[2]; z <= hi[2]; ++z) {
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const octomap::OcTreeKey key(static_cast<octomap::key_type>(x),
+                                       static_cast<octomap::key_type>(y),
+                                       static_cast<octomap::key_type>(z));
+          if (tree->search(key) == nullptr) tree->setNodeValue(key, free, /*lazy_eval=*/true);
+        }
+      }
+    }
+  }
   tree->updateInnerOccupancy();
   tree->prune();
   return OccupancyMap(std::move(tree), "OcTree");

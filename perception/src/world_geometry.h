@@ -71,6 +71,9 @@ struct WorldSnapshot::Geometry {
   // dilation) or when the map has no grid (then nothing is measured).
   VoxelGrid raw_grid;
   bool raw_is_grid = true;
+  // m: when > 0, the checker tests the triangles against `raw_grid` at this distance exactly
+  // (a triangle within it of a voxel collides) instead of against the dilated `grid`.
+  double exact_margin = 0.0;
   const VoxelGrid& undilated() const { return raw_is_grid ? grid : raw_grid; }
 };
 

@@ -280,7 +280,7 @@ VoxelIntervals Union(VoxelIntervals a, const VoxelIntervals& b) {
 // Unknown space as obstacle: the grid over the known leaves' key box grown by the margin and a
 // voxel, every voxel set but the free leaves' (and the mesh surfaces set), then dilated.
 void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
-                            const SnapshotOptions& options, bool meshes_as_voxels,
+                            const SnapshotOptions& options, double margin, bool meshes_as_voxels,
                             WorldSnapshot::Geometry& geometry, VoxelIntervals& voxels) {
   using Grid = WorldSnapshot::Geometry::VoxelGrid;
   geometry.outside_is_obstacle = true;
@@ -300,7 +300,7 @@ void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
   };
   ForEachBlock(occupied, extend);
   ForEachBlock(free, extend);
-  const double r_vox = options.clearance_margin / res;
+  const double r_vox = margin / res;
   const int grow = static_cast<int>(std::ceil(r_vox - 1e-9)) + 1;
   lo = (lo - grow).max(0);
   hi = (hi + grow).min(65535);
@@ -343,10 +343,11 @@ void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
       }
     });
   }
-  if (options.clearance_margin > 0) {
+  if (margin > 0) {
     geometry.grid = DilateGrid(raw, r_vox, /*outside_set=*/true);
     geometry.raw_grid = std::move(raw);
     geometry.raw_is_grid = false;
+    geometry.exact_margin = margin;
   } else {
     geometry.grid = std::move(raw);
   }
@@ -363,10 +364,15 @@ void CheckOptions(const SnapshotOptions& options) {
     throw std::invalid_argument("clearance margin " + std::to_string(options.clearance_margin) +
                                 " m must be a finite distance >= 0");
   }
-  if (!(options.clearance >= 0.0) || options.clearance > options.clearance_margin) {
-    throw std::invalid_argument("clearance " + std::to_string(options.clearance) +
-                                " m must be in [0, the clearance margin " +
-                                std::to_string(options.clearance_margin) + " m]");
+  if (!(options.clearance >= 0.0) || options.clearance > options.clearance_margin ||
+      !(options.clearance_voxels >= 0.0) ||
+      !(options.clearance_margin_voxels >= options.clearance_voxels) ||
+      !std::isfinite(options.clearance_margin_voxels)) {
+    throw std::invalid_argument("clearance " + std::to_string(options.clearance) + " m + " +
+                                std::to_string(options.clearance_voxels) +
+                                " voxels must be >= 0 and at most the clearance margin " +
+                                std::to_string(options.clearance_margin) + " m + " +
+                                std::to_string(options.clearance_margin_voxels) + " voxels");
   }
 }
 
@@ -475,6 +481,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Empty(const SnapshotOptions&
   CheckOptions(options);
   std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
   snapshot->options_ = options;
+  snapshot->margin_ = options.clearance_margin;
+  snapshot->clearance_ = options.clearance;
   auto geometry = std::make_unique<Geometry>();
   geometry->outside_is_obstacle = options.unknown_is_occupied;
   snapshot->geometry_ = std::move(geometry);
@@ -499,7 +507,11 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   snapshot->version_ = previous ? previous->version_ + 1 : 1;
   snapshot->options_ = options;
   auto geometry = std::make_unique<Geometry>();
-  const double margin = options.clearance_margin;
+  // Per-voxel parts follow the map in force (without one, nothing is voxelised by them).
+  const double voxel = map ? map->resolution() : 0.0;
+  const double margin = options.clearance_margin + options.clearance_margin_voxels * voxel;
+  snapshot->margin_ = margin;
+  snapshot->clearance_ = options.clearance + options.clearance_voxels * voxel;
   const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
 
   // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin;
@@ -509,8 +521,12 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     if (map) {
       snapshot->resolution_ = map->resolution();
       geometry->octree = map->shared_octree();
-      BuildUnknownAsObstacle(*map, obstacles, options, meshes_as_voxels, *geometry,
+      BuildUnknownAsObstacle(*map, obstacles, options, margin, meshes_as_voxels, *geometry,
                              snapshot->voxels_);
+      if (geometry->exact_margin > 0) {
+        GridIntervals(geometry->raw_grid, kDepth, Eigen::Array3i::Zero(), 0,
+                      snapshot->raw_voxels_);
+      }
     }
     // Beyond the grid everything is an obstacle: no quick reject by bounds.
     const Eigen::Vector3d far = Eigen::Vector3d::Constant(1e9);
@@ -556,6 +572,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     if (margin > 0) {
       geometry->raw_grid = BuildGrid(raw);
       geometry->raw_is_grid = false;
+      if (!geometry->raw_grid.empty() || raw.empty()) geometry->exact_margin = margin;
+      snapshot->raw_voxels_ = std::move(raw);
     }
   }
 
@@ -597,15 +615,31 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   changed.from_version = previous ? previous->version_ : 0;
   changed.to_version = snapshot->version_;
   static const VoxelIntervals kNone;
-  const VoxelIntervals& before = previous ? previous->voxels_ : kNone;
+  // Under an exact margin the checker tests the undilated voxels: what changed is theirs, and
+  // a filled voxel reaches every shape within the margin of it (its box grows by the margin).
+  const VoxelIntervals& now_voxels =
+      geometry->exact_margin > 0 ? snapshot->raw_voxels_ : snapshot->voxels_;
+  const VoxelIntervals& before =
+      !previous ? kNone
+                : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_
+                                                          : previous->voxels_);
   const double before_res = previous ? previous->resolution_ : 0.0;
-  if (before.empty() || snapshot->voxels_.empty() || before_res == snapshot->resolution_) {
+  const bool same_test = !previous || (previous->geometry_->exact_margin > 0) ==
+                                          (geometry->exact_margin > 0);
+  if (same_test &&
+      (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
     const double res = before.empty() ? snapshot->resolution_ : before_res;
-    changed.filled = IntervalsToBoxes(Difference(snapshot->voxels_, before), res);
-    changed.freed = IntervalsToBoxes(Difference(before, snapshot->voxels_), res);
-  } else {  // a new grid: the old map's voxels went, the new map's came
+    changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
+    changed.freed = IntervalsToBoxes(Difference(before, now_voxels), res);
+  } else {  // a new grid or test: the old map's voxels went, the new map's came
     changed.freed = IntervalsToBoxes(before, before_res);
-    changed.filled = IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_);
+    changed.filled = IntervalsToBoxes(now_voxels, snapshot->resolution_);
+  }
+  if (geometry->exact_margin > 0) {
+    for (planner::Box3& b : changed.filled) {
+      b.min().array() -= geometry->exact_margin;
+      b.max().array() += geometry->exact_margin;
+    }
   }
   // Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside
   // the other changed too (re-opened both ways: a superset of what changed is safe).
@@ -637,7 +671,7 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
   const std::vector<ObstacleKey> then =
-      previous ? ObstacleKeys(previous->obstacles_, previous->options_.clearance_margin)
+      previous ? ObstacleKeys(previous->obstacles_, previous->margin_)
                : std::vector<ObstacleKey>();
   auto contains = [](const std::vector<ObstacleKey>& v, const ObstacleKey& k) {
     for (const ObstacleKey& o : v) {

@@ -27,6 +27,7 @@ struct PlanOfflineArgs {
   std::string library;
   std::optional<std::uint64_t> seed;
   std::optional<double> deadline_ms;
+  std::optional<double> clearance;
   bool validate = false;
   bool rigid = false;
   bool json = false;
@@ -79,6 +80,16 @@ void WritePath(const std::string& path, const std::vector<planner::TrajectorySam
 
 int RunPlanOffline(const PlanOfflineArgs& args) {
   Scenario scenario = LoadScenario(args.scenario);
+  if (!scenario.has_query) {
+    throw std::runtime_error("scenario " + args.scenario +
+                             " names no start and goal (it is for serving only): nothing to plan");
+  }
+  if (args.clearance) {
+    if (!(*args.clearance >= 0.0) || *args.clearance > 10.0) {
+      throw std::runtime_error("--clearance must be between 0 and 10 m");
+    }
+    scenario.clearance = *args.clearance;
+  }
   if (args.seed) scenario.seed = *args.seed;
   ScenarioLibrary lib =
       ObtainLibrary(scenario, args.library.empty() ? std::nullopt : std::optional(args.library));
@@ -131,7 +142,10 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
         {"duration", samples.empty() ? 0.0 : samples.back().t}};
     if (validation) {
       j["validation"] = {{"valid", validation->valid},
+                         {"failed_check", planner::ToString(validation->failed)},
                          {"reason", validation->reason},
+                         {"min_clearance_m", validation->min_clearance_m},
+                         {"clearance_m", validation->clearance_m},
                          {"equilibria_solved", validation->equilibria_solved},
                          {"collision_checks", validation->collision_checks}};
     }
@@ -155,8 +169,13 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
                 << (samples.empty() ? 0.0 : samples.back().t) << " s\n";
     }
     if (validation) {
-      std::cout << "validation: " << (validation->valid ? "valid" : "INVALID: " + validation->reason)
-                << "\n";
+      std::cout << "validation: "
+                << (validation->valid
+                        ? "valid"
+                        : std::string("INVALID (") + planner::ToString(validation->failed) +
+                              "): " + validation->reason)
+                << ", least clearance " << validation->min_clearance_m << " m (bound "
+                << validation->clearance_m << " m)\n";
     }
     if (!args.out.empty() && result.solved()) std::cout << "written: " << args.out << "\n";
   }
@@ -182,6 +201,8 @@ void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", args->seed, "Random seed of the roadmap (default: the scenario's)");
   cmd->add_option("--deadline-ms", args->deadline_ms,
                   "Wall-clock bound on planning, in ms, besides the scenario's work budget");
+  cmd->add_option("--clearance", args->clearance,
+                  "Least distance (m) to anything occupied, replacing the scenario's clearance");
   cmd->add_flag("--validate", args->validate,
                 "Check the path with the independent validator (exit 3 when it fails)");
   cmd->add_flag("--rigid", args->rigid,

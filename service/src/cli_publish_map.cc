@@ -22,6 +22,7 @@
 #include "deformd/service/cli.h"
 #include "deformd/service/dds_options.h"
 #include "deformd/service/scenario_file.h"
+#include "deformd/service/scenario_run.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -72,8 +73,7 @@ octomap_msgs::msg::Octomap MessageFromFile(const std::string& path) {
 
 octomap_msgs::msg::Octomap MessageFromScenario(const std::string& path) {
   const Scenario scenario = LoadScenario(path);
-  const perception::OccupancyMap map =
-      perception::RasteriseScene(scenario.obstacles, scenario.resolution);
+  const perception::OccupancyMap map = ScenarioMap(scenario);
   octomap_msgs::msg::Octomap m;
   m.resolution(map.resolution());
   m.binary(true);

@@ -45,7 +45,8 @@ LogLevel ParseLogLevel(const Section& s, const std::string& key) {
 ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                          const std::string& base_dir, const WorkspaceBounds& workspace) {
   const Section s(node, name,
-                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library"});
+                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library",
+                   "clearance", "unknown_space"});
   ObjectConfig o;
   o.id = s.String("id");
   if (!s.Has("object_file") && !s.Has("scenario")) {
@@ -67,6 +68,8 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
     o.library_options = sc.library;
     o.budget = sc.budget;
     o.limits = sc.limits;
+    o.clearance = sc.clearance;
+    o.unknown_is_occupied = sc.unknown_is_occupied;
   }
   if (s.Has("object_file")) {
     const std::string file = Resolve(base_dir, s.String("object_file"));
@@ -94,6 +97,14 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
   o.library = Resolve(base_dir, s.String("library"));
   o.roadmap = s.Has("roadmap") ? Resolve(base_dir, s.String("roadmap")) : o.library + ".roadmap";
   o.build_missing_library = s.Bool("build_missing_library", false);
+  if (s.Has("clearance")) o.clearance = s.Number("clearance", 0.0, 0.0, 10.0);
+  if (s.Has("unknown_space")) {
+    const std::string v = s.String("unknown_space");
+    if (v != "occupied" && v != "free") {
+      Refuse(s.Field("unknown_space"), "must be occupied or free, got '" + v + "'");
+    }
+    o.unknown_is_occupied = v == "occupied";
+  }
   return o;
 }
 

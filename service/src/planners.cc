@@ -19,6 +19,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/service/scenario_run.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -105,7 +106,9 @@ planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size
 std::string FieldOfRefusal(const std::string& end, const std::string& message) {
   const bool pose = message.find("collision") != std::string::npos ||
                     message.find("workspace") != std::string::npos ||
-                    message.find("pose") != std::string::npos;
+                    message.find("pose") != std::string::npos ||
+                    message.find("clearance") != std::string::npos ||
+                    message.find("does not know") != std::string::npos;
   return end + (pose ? "_pose" : "_constraint");
 }
 
@@ -118,6 +121,7 @@ struct Planners::Object {
   const ObjectConfig& config;
   const planner::DeformationLibrary library;
   std::vector<std::string> parameter_names;
+  std::size_t variant = 0;  // which of the world state's snapshots holds this object's clearance.
 
   std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
   std::unique_ptr<planner::RoadmapPlanner> roadmap;  // made at the first map.
@@ -143,11 +147,37 @@ struct Planners::Object {
   }
 };
 
+namespace {
+
+// Each object's world: its clearance and unknown space (one snapshot per distinct setting).
+perception::SnapshotOptions ObjectWorldOptions(const ObjectConfig& o) {
+  return ClearanceOptions(o.clearance, o.unknown_is_occupied, o.roadmap_options.check_step);
+}
+
+std::vector<perception::SnapshotOptions> WorldVariants(const ServiceConfig& config) {
+  std::vector<perception::SnapshotOptions> variants;
+  for (const ObjectConfig& o : config.objects) {
+    const perception::SnapshotOptions options = ObjectWorldOptions(o);
+    if (std::find(variants.begin(), variants.end(), options) == variants.end()) {
+      variants.push_back(options);
+    }
+  }
+  if (variants.empty()) variants.emplace_back();
+  return variants;
+}
+
+}  // namespace
+
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
-    : config_(config), bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+    : config_(config),
+      world_(WorldVariants(config), perception::DecodeLimits{}),
+      bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+  const std::vector<perception::SnapshotOptions> variants = WorldVariants(config);
   for (std::size_t i = 0; i < config.objects.size(); ++i) {
     const ObjectConfig& o = config.objects[i];
     auto object = std::make_unique<Object>(o, ObtainObjectLibrary(o, i, log));
+    object->variant = static_cast<std::size_t>(
+        std::find(variants.begin(), variants.end(), ObjectWorldOptions(o)) - variants.begin());
     for (const auto& p : object->library.model().constraint_parameters()) {
       object->parameter_names.push_back(p.name);
     }
@@ -314,8 +344,8 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
     map_figures_.last_error.clear();
     ++map_figures_.accepted;
   }
-  const auto world = world_.current();
   for (auto& object : objects_) {
+    const auto world = world_.current(object->variant);
     std::lock_guard<std::mutex> lock(object->mutex);
     if (object->saved_roadmap &&
         std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
@@ -361,7 +391,7 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
   }
   std::lock_guard<std::mutex> lock(map_mutex_);
   map_figures_.has_map = true;
-  map_figures_.version = world->version();
+  map_figures_.version = world_.current()->version();
   map_accepted_at_ = Clock::now();
   return r;
 }

@@ -1,5 +1,6 @@
 #include "deformd/service/scenario_file.h"
 
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 #include <utility>
@@ -77,8 +78,29 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
 
   {
     const Section map = top.Map("map");
-    s.resolution = map.Positive("resolution", 0.0);
+    if (map.Has("file")) {
+      s.map_file = (folder / map.String("file")).lexically_normal().string();
+      perception::DecodeResult decoded = perception::ReadOctomapFile(s.map_file);
+      if (!decoded.ok()) Refuse(map.Field("file"), decoded.error);
+      s.resolution = decoded.map->resolution();
+      if (map.Has("resolution") &&
+          std::abs(map.Positive("resolution", 0.0) - s.resolution) > 1e-9 * s.resolution) {
+        Refuse(map.Field("resolution"), "the map file's resolution is " +
+                                            std::to_string(s.resolution) + " m; leave it out");
+      }
+      s.map = std::move(decoded.map);
+    } else {
+      s.resolution = map.Positive("resolution", 0.0);
+    }
     map.Done();
+  }
+  if (top.Has("clearance")) s.clearance = top.Number("clearance", 0.0, 0.0, 10.0);
+  if (top.Has("unknown_space")) {
+    const std::string v = top.String("unknown_space");
+    if (v != "occupied" && v != "free") {
+      Refuse(top.Field("unknown_space"), "must be occupied or free, got '" + v + "'");
+    }
+    s.unknown_is_occupied = v == "occupied";
   }
   if (top.Has("obstacles")) {
     const Section obstacles = top.Map("obstacles");
@@ -142,8 +164,12 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
     }
     p.Done();
   }
-  s.start = ReadEnd(top.Map("start"), nm);
-  s.goal = ReadEnd(top.Map("goal"), nm);
+  // A scenario for serving only names no query; one that names a start names a goal too.
+  s.has_query = top.Has("start") || top.Has("goal");
+  if (s.has_query) {
+    s.start = ReadEnd(top.Map("start"), nm);
+    s.goal = ReadEnd(top.Map("goal"), nm);
+  }
   if (top.Has("planner")) {
     const Section p = top.Map("planner");
     planner::RoadmapOptions& r = s.roadmap;

@@ -105,15 +105,54 @@ ScenarioLibrary ObtainLibrary(const Scenario& scenario,
   return out;
 }
 
-std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
-    const Scenario& scenario, const perception::Scene& extra,
-    const perception::WorldSnapshot* previous) {
+perception::SnapshotOptions ClearanceOptions(std::optional<double> clearance,
+                                             bool unknown_is_occupied, double check_step) {
+  perception::SnapshotOptions o;
+  o.unknown_is_occupied = unknown_is_occupied;
+  if (clearance) {
+    o.clearance = *clearance;
+  } else {
+    o.clearance_voxels = 1.0;
+  }
+  o.clearance_margin = o.clearance;
+  o.clearance_margin_voxels = o.clearance_voxels;
+  if (check_step > 0.0) {
+    o.clearance_margin += check_step;
+  } else {
+    o.clearance_margin_voxels += 0.5;
+  }
+  return o;
+}
+
+perception::OccupancyMap ScenarioMap(const Scenario& scenario, const perception::Scene& extra) {
+  if (scenario.map) return *scenario.map;
   perception::Scene scene = scenario.obstacles;
   scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
   scene.meshes.insert(scene.meshes.end(), extra.meshes.begin(), extra.meshes.end());
-  perception::OccupancyMap map = perception::RasteriseScene(scene, scenario.resolution);
-  return perception::WorldSnapshot::Build(std::move(map), perception::Scene{},
-                                          perception::SnapshotOptions{}, previous);
+  const perception::SnapshotOptions options =
+      ClearanceOptions(scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
+  const double res = scenario.resolution;
+  const double reach = options.clearance_margin + options.clearance_margin_voxels * res + 2 * res;
+  planner::Box3 known = scenario.bounds.workspace;
+  known.min().array() -= reach;
+  known.max().array() += reach;
+  return perception::RasteriseScene(scene, res, known);
+}
+
+std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
+    const Scenario& scenario, const perception::Scene& extra,
+    const perception::WorldSnapshot* previous) {
+  const perception::SnapshotOptions options =
+      ClearanceOptions(scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
+  if (scenario.map) {
+    // A scan: the scenario's boxes and meshes are static obstacles beside it.
+    perception::Scene scene = scenario.obstacles;
+    scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
+    scene.meshes.insert(scene.meshes.end(), extra.meshes.begin(), extra.meshes.end());
+    return perception::WorldSnapshot::Build(*scenario.map, std::move(scene), options, previous);
+  }
+  return perception::WorldSnapshot::Build(ScenarioMap(scenario, extra), perception::Scene{},
+                                          options, previous);
 }
 
 planner::PlanQuery ScenarioQuery(const Scenario& scenario) {

@@ -25,6 +25,7 @@
 #include "deformd/perception/scene.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/scenario_file.h"
+#include "deformd/service/scenario_run.h"
 
 namespace deformd::testing {
 
@@ -145,14 +146,11 @@ inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0) {
   return r;
 }
 
-/// The scenario's obstacles (and `extra`) rasterised at its resolution, as an octomap_msgs binary
-/// map: what `deformctl publish-map --scenario` sends.
+/// The scenario's obstacles (and `extra`) rasterised at its resolution with the space around its
+/// workspace free, as an octomap_msgs binary map: what `deformctl publish-map --scenario` sends.
 inline octomap_msgs::msg::Octomap ScenarioMap(const perception::Scene& extra = {}) {
   const service::Scenario s = service::LoadScenario(kScenario);
-  perception::Scene scene = s.obstacles;
-  scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
-  const std::string bytes =
-      perception::EncodeOctomapBinary(perception::RasteriseScene(scene, s.resolution));
+  const std::string bytes = perception::EncodeOctomapBinary(service::ScenarioMap(s, extra));
   octomap_msgs::msg::Octomap m;
   m.header().frame_id("map");
   m.binary(true);

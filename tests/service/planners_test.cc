@@ -41,8 +41,7 @@ struct Fixture {
   }
 
   octomap_msgs::msg::Octomap Map() const {
-    const std::string bytes = perception::EncodeOctomapBinary(
-        perception::RasteriseScene(scenario.obstacles, scenario.resolution));
+    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario));
     octomap_msgs::msg::Octomap m;
     m.binary(true);
     m.id("OcTree");

@@ -38,12 +38,14 @@ struct Scene {
 planner::Shape LoadMesh(const std::string& path, double scale = 1.0);
 
 // Rasterises `scene` into an OctoMap OcTree (id "OcTree") of leaf size `resolution` (m): every
-// leaf voxel that intersects a box or a mesh triangle is occupied, nothing else is known. Boxes
-// are solid; a mesh contributes the voxels its surface passes through.
+// leaf voxel that intersects a box or a mesh triangle is occupied, every other voxel that meets
+// `known` (W; empty: none) is free, as a sensor that saw that box marks it, and nothing else is
+// known. Boxes are solid; a mesh contributes the voxels its surface passes through.
 // @throws std::invalid_argument when resolution is not in [1e-4, 100] m, a box size is negative
 // or not finite, or a mesh is null; std::runtime_error when the scene spans more voxels than
 // `max_voxels` (a guard against a mistyped resolution).
 OccupancyMap RasteriseScene(const Scene& scene, double resolution,
+                            const planner::Box3& known = planner::Box3(),
                             std::size_t max_voxels = std::size_t{50'000'000});
 
 }  // namespace deformd::perception

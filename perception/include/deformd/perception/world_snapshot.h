@@ -34,6 +34,17 @@ struct SnapshotOptions {
   // obstacle, dilated as occupied voxels are. Needs the voxel grid: a map whose known bounds,
   // grown by the margin, span more than 2^27 voxels is refused.
   bool unknown_is_occupied = false;
+  // Added to clearance_margin and clearance, in voxels of the map (so "one voxel" follows the
+  // map in force), >= 0.
+  double clearance_margin_voxels = 0.0;
+  double clearance_voxels = 0.0;
+  bool operator==(const SnapshotOptions& o) const {
+    return occupancy_threshold == o.occupancy_threshold &&
+           clearance_margin == o.clearance_margin && clearance == o.clearance &&
+           unknown_is_occupied == o.unknown_is_occupied &&
+           clearance_margin_voxels == o.clearance_margin_voxels &&
+           clearance_voxels == o.clearance_voxels;
+  }
 };
 
 // Occupied leaf voxels as half-open intervals of Morton codes at leaf depth 16 (the order in which
@@ -48,8 +59,9 @@ class WorldSnapshot {
   std::uint64_t version() const { return version_; }
   double resolution() const { return resolution_; }  // leaf size of the map, m (0 without map).
   double occupancy_threshold() const { return options_.occupancy_threshold; }
-  double clearance_margin() const { return options_.clearance_margin; }
-  double clearance() const { return options_.clearance; }
+  // m, in force for this snapshot's map (the options' metres plus their voxels).
+  double clearance_margin() const { return margin_; }
+  double clearance() const { return clearance_; }
   bool unknown_is_occupied() const { return options_.unknown_is_occupied; }
   const SnapshotOptions& options() const { return options_; }
   // The map as decoded, before dilation; empty when the snapshot has no map.
@@ -90,6 +102,7 @@ class WorldSnapshot {
 
   std::uint64_t version_ = 0;
   double resolution_ = 0.0;
+  double margin_ = 0.0, clearance_ = 0.0;
   SnapshotOptions options_;
   std::optional<OccupancyMap> map_;
   Scene obstacles_;
@@ -97,6 +110,7 @@ class WorldSnapshot {
   planner::Box3 occupied_bounds_;
   planner::Box3 map_bounds_;
   VoxelIntervals voxels_;
+  VoxelIntervals raw_voxels_;  // before dilation, when the checker tests them at the margin.
   std::unique_ptr<const Geometry> geometry_;
 };
 

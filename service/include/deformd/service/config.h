@@ -7,6 +7,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,11 @@ struct ObjectConfig {
   planner::WorkBudget budget;
   /// Per-parameter velocity and acceleration limits before the request's scaling.
   planner::MotionLimits limits;
+  /// m: the least distance between the object's surface and anything occupied that a plan may
+  /// come to; unset: one voxel of the map in force.
+  std::optional<double> clearance;
+  /// Space the map does not know (never observed, or outside its bounds) is an obstacle.
+  bool unknown_is_occupied = true;
 };
 
 /// An axis-aligned box in the world frame W, m.

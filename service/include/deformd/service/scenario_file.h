@@ -1,14 +1,17 @@
 // Planning scenarios on disk (deploy/scenarios/*.yaml): the object, the obstacles (boxes and
-// meshes, rasterised to an OctoMap at a stated resolution), the workspace, the start and the goal,
-// and the planner's settings, as the paper's experiments (§5) describe them.
+// meshes, rasterised to an OctoMap at a stated resolution, or an OctoMap file such as a real
+// scan), the clearance, the workspace, the start and the goal, and the planner's settings, as the
+// paper's experiments (§5) describe them.
 #pragma once
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
 
+#include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
@@ -29,7 +32,17 @@ struct Scenario {
   std::string object_file;  // the object file, resolved against the scenario's folder.
   planner::ObjectSpec object;
   double resolution = 0.0;  // m, leaf size of the OctoMap the obstacles are rasterised into.
+  // A map read from an OctoMap file (`map: {file: x.bt}`) instead of rasterised obstacles; its
+  // resolution is `resolution`. Boxes and meshes, when given too, are added as static obstacles.
+  std::optional<perception::OccupancyMap> map;
+  std::string map_file;
   perception::Scene obstacles;
+  // m: the least distance to anything occupied a plan keeps; unset: one voxel of the map.
+  std::optional<double> clearance;
+  // Space the map does not know is an obstacle (`unknown_space: occupied`, the default).
+  bool unknown_is_occupied = true;
+  // False for a scenario used only for serving (no start and goal given).
+  bool has_query = true;
   planner::PlacementBounds bounds;
   ScenarioEnd start, goal;
   planner::RoadmapOptions roadmap;

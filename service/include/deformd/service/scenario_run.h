@@ -32,8 +32,22 @@ std::string LibraryCacheFolder();
 // options when it loads, else built now and saved to the cache.
 ScenarioLibrary ObtainLibrary(const Scenario& scenario, const std::optional<std::string>& library_path);
 
-// The scenario's obstacles rasterised into an OctoMap at its resolution, as a world snapshot
-// (version 1), optionally with `extra` boxes added to the scene.
+// The snapshot options that make a checker keep `clearance` (m; unset: one voxel of the map) at
+// every configuration of motions checked at steps of `check_step` (m; 0: half a voxel, the
+// roadmap's default): occupied voxels dilated by clearance plus one step, so that the validator's
+// bound between two checked states, (d_i + d_j - step) / 2, holds the clearance too.
+perception::SnapshotOptions ClearanceOptions(std::optional<double> clearance,
+                                             bool unknown_is_occupied, double check_step);
+
+// The scenario's map: its OctoMap file, or its obstacles (and `extra`) rasterised at its
+// resolution with the space around the workspace (as far as its clearance reaches, and a voxel)
+// marked free, as a sensor marks what it sees. What deformctl publish-map --scenario sends.
+perception::OccupancyMap ScenarioMap(const Scenario& scenario, const perception::Scene& extra = {});
+
+// The scenario's map as a world snapshot (version 1) with its clearance and unknown space: its
+// OctoMap file, or its obstacles rasterised into an OctoMap at its resolution with the space
+// around the workspace marked free (as a sensor marks what it sees), optionally with `extra`
+// boxes added to the scene.
 std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
     const Scenario& scenario, const perception::Scene& extra = {},
     const perception::WorldSnapshot* previous = nullptr);
