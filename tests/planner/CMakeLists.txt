@@ -2,3 +2,4 @@ deformd_add_test(NAME planner_geometry_test SOURCES geometry_test.cc LIBS deform
 add_subdirectory(library)
 add_subdirectory(mechanics)
 add_subdirectory(roadmap)
+add_subdirectory(validation)
