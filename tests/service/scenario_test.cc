@@ -306,6 +306,48 @@ int RunPlanOffline(const std::string& scenario, std::string* err) {
   return WEXITSTATUS(status);
 }
 
+// The steel plate on the real scan geb079: corridor to room through a doorway, solved and
+// validated with the default clearance (one voxel, 0.08 m) and with 0.05 m, the measured least
+// clearance at least the bound; a goal in space the sensor never observed is refused as such.
+TEST(ScenarioTest, Geb079PlatePassesTheDoorwayWithClearanceAndRefusesUnobservedGoals) {
+  Scenario s = LoadScenario(Scenarios() + "geb079-plate.yaml");
+  ASSERT_TRUE(s.map.has_value());
+  EXPECT_DOUBLE_EQ(s.resolution, 0.08);
+  const ScenarioLibrary& lib = Library(s);
+  for (const double clearance : {0.08, 0.05}) {
+    s.clearance = clearance;
+    const auto world = BuildScenarioWorld(s);
+    EXPECT_DOUBLE_EQ(world->clearance(), clearance);
+    const perception::WorldCollisionChecker checker(world,
+                                                    std::make_shared<perception::ShapeBvhCache>());
+    planner::RoadmapPlanner planner(*lib.library, s.bounds, s.roadmap, s.resolution, s.seed);
+    const planner::PlanResult r = planner.Plan(ScenarioQuery(s), checker);
+    ASSERT_TRUE(r.solved()) << "clearance " << clearance << ": " << r.message;
+    const planner::ValidationReport v =
+        planner::ValidatePath(r.path, lib.library->model(), checker, s.bounds.workspace);
+    EXPECT_TRUE(v.valid) << v.reason;
+    EXPECT_EQ(v.clearance_m, clearance);
+    EXPECT_GE(v.min_clearance_m, clearance);
+    // The path passes the doorway's wall (y in [-1.6, -1.28]).
+    EXPECT_GT(r.path.front().X_WO.translation().y(), -1.28);
+    EXPECT_LT(r.path.back().X_WO.translation().y(), -1.6);
+  }
+  // Behind the room's east wall, at (3.9, -2.65, 0.7): no ray ever reached it.
+  s.clearance.reset();
+  Scenario wide = s;
+  wide.bounds.workspace.max().x() = 4.2;
+  const auto world = BuildScenarioWorld(wide);
+  const perception::WorldCollisionChecker checker(world,
+                                                  std::make_shared<perception::ShapeBvhCache>());
+  planner::RoadmapPlanner planner(*lib.library, wide.bounds, wide.roadmap, wide.resolution, 1);
+  planner::PlanQuery q = ScenarioQuery(wide);
+  q.goal_X_WO.translation() = Eigen::Vector3d(3.9, -2.65, 0.7);
+  const planner::PlanResult r = planner.Plan(q, checker);
+  EXPECT_EQ(r.status, planner::PlanStatus::kInvalidGoal) << r.message;
+  EXPECT_NE(r.message.find("goal the object is in space the map does not know"), std::string::npos)
+      << r.message;
+}
+
 TEST(ScenarioTest, PlanOfflineRefusesBadStartsAndGoalsWithTheirOwnMessage) {
   Library(LoadScenario(Scenarios() + "plate-u-hole.yaml"));  // the cache the command reuses.
   std::string err;
@@ -313,7 +355,10 @@ TEST(ScenarioTest, PlanOfflineRefusesBadStartsAndGoalsWithTheirOwnMessage) {
                                         "start: {m: [0.5], xyz: [-0.25, -0.05, 0.1]"),
                            &err),
             1);
-  EXPECT_EQ(err, "deformctl: error: start the object is in collision with the world there\n");
+  EXPECT_NE(err.find("deformctl: error: start the object is in collision with the world there: it "
+                     "meets the occupied voxel centred at ("),
+            std::string::npos)
+      << err;
   EXPECT_EQ(RunPlanOffline(WriteVariant("too-bent", "goal: {m: [0.5]", "goal: {m: [0.351]"), &err),
             1);
   EXPECT_NE(err.find("deformctl: error: goal its equilibrium is beyond the elastic limit"),
