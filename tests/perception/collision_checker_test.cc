@@ -194,14 +194,11 @@ TEST(CollisionChecker, ChecksStaticBoxesAndMeshes) {
   EXPECT_TRUE(checker.InCollision(1, plate, X));  // across the cube's x = 1 face
 }
 
-// The checker's voxel grid against FCL's octree traversal on the real map and on its dilation, at
-// poses across the map and poses through occupied voxels: the same answer everywhere, and every
-// witness an occupied voxel (by OctoMap) that the shape meets.
+// The checker's voxel grid against FCL's octree traversal on the real map, at poses across the
+// map and poses through occupied voxels: the same answer everywhere, and every witness an
+// occupied voxel (by OctoMap) that the shape meets.
 TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
-  SnapshotOptions dilated;
-  dilated.clearance_margin = 0.1;
-  for (const auto& world : {Geb079World(), WorldSnapshot::Build(Geb079World()->map(), {}, dilated,
-                                                                nullptr)}) {
+  for (const auto& world : {Geb079World()}) {
     auto cache = std::make_shared<ShapeBvhCache>();
     const WorldCollisionChecker grid(world, cache, WorldCollisionChecker::Method::kVoxelGrid);
     const WorldCollisionChecker fcl(world, cache, WorldCollisionChecker::Method::kFclOctree);
@@ -249,6 +246,133 @@ TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
     EXPECT_GT(frees, 500);
     EXPECT_EQ(grid.InCollision(1, plate, X_far()), false);
   }
+}
+
+// Under a margin the grid checks the undilated voxels at the margin's distance: a shape collides
+// exactly when its measured distance is at most the margin, the witness an occupied voxel of the
+// map; and FCL's traversal of the dilated octree calls every such shape colliding too (dilating by
+// whole voxels never under-approximates the distance).
+TEST(CollisionChecker, MarginCheckIsTheExactDistanceAndDilationIsNeverLess) {
+  SnapshotOptions options;
+  options.clearance_margin = 0.1;
+  options.clearance = 0.06;
+  const auto world = WorldSnapshot::Build(Geb079World()->map(), {}, options, nullptr);
+  auto cache = std::make_shared<ShapeBvhCache>();
+  const WorldCollisionChecker grid(world, cache, WorldCollisionChecker::Method::kVoxelGrid);
+  const WorldCollisionChecker fcl(world, cache, WorldCollisionChecker::Method::kFclOctree);
+  EXPECT_DOUBLE_EQ(grid.clearance(), 0.06);
+  EXPECT_DOUBLE_EQ(grid.motion_step(), 0.08);
+  const octomap::OcTree& tree = world->map()->octree();
+  const planner::Shape plate = CurvedPlate(0.3, 0.2, 0.6, 12, 9);
+  std::vector<octomap::point3d> centres;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
+  }
+  std::mt19937_64 rng(5);
+  int near = 0, clear = 0, dilation_only = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const octomap::point3d c = centres[rng() % centres.size()];
+    planner::Pose X = RandomPose(rng, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    X.translation() = Eigen::Vector3d(c.x(), c.y(), c.z()) + 0.5 * Eigen::Vector3d::Random();
+    planner::Box3 witness;
+    const bool hit = grid.FindCollision(1, plate, X, &witness);
+    planner::ObstacleProximity p;
+    ASSERT_TRUE(grid.MeasureProximity(1, plate, X, 0.3, &p));
+    ASSERT_EQ(hit, p.distance <= 0.1) << "pose " << i << ": distance " << p.distance;
+    if (hit) {
+      ASSERT_FALSE(witness.isEmpty());
+      const octomap::OcTreeNode* node =
+          tree.search(witness.center().x(), witness.center().y(), witness.center().z());
+      ASSERT_TRUE(node != nullptr && tree.isNodeOccupied(node));
+      EXPECT_TRUE(fcl.InCollision(1, plate, X)) << "pose " << i << ": the dilation misses it";
+      EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kOccupied);
+    } else if (fcl.InCollision(1, plate, X)) {
+      ++dilation_only;
+    }
+    (hit ? near : clear) += 1;
+  }
+  std::cout << near << " within the margin, " << clear << " beyond it, " << dilation_only
+            << " of those blocked by the dilated octree\n";
+  EXPECT_GT(near, 200);
+  EXPECT_GT(clear, 200);
+}
+
+// The measured distance between a triangle and one occupied voxel (the cube [0, 0.1]^3), across
+// a face, an edge and a corner, and 0 through it.
+TEST(CollisionChecker, MeasuresTheExactDistanceToAVoxel) {
+  auto tree = std::make_shared<octomap::OcTree>(0.1);
+  tree->updateNode(octomap::point3d(0.05f, 0.05f, 0.05f), true);
+  const auto world = WorldSnapshot::Build(OccupancyMap(tree, "OcTree"), {}, {}, nullptr);
+  const WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+  planner::Shape tri;
+  tri.vertices = {{0, 0, 0}, {0.01, 0, 0}, {0, 0.01, 0}};
+  tri.triangles = {{0, 1, 2}};
+  tri.samples = tri.vertices;
+  tri.UpdateBounds();
+  auto distance = [&](const Eigen::Vector3d& at) {
+    planner::Pose X = planner::Pose::Identity();
+    X.translation() = at;
+    planner::ObstacleProximity p;
+    EXPECT_TRUE(checker.MeasureProximity(2, tri, X, 1.0, &p));
+    return p.distance;
+  };
+  EXPECT_NEAR(distance({0.02, 0.02, 0.13}), 0.03, 1e-12);                   // above the top face
+  EXPECT_NEAR(distance({-0.04, 0.05, -0.03}), std::hypot(0.03, 0.03), 1e-12);  // past an edge
+  EXPECT_NEAR(distance({0.13, 0.13, 0.13}), std::sqrt(3 * 0.03 * 0.03), 1e-12);  // a corner
+  EXPECT_EQ(distance({0.05, 0.05, 0.05}), 0.0);                              // inside
+  planner::Pose X = planner::Pose::Identity();
+  X.translation() = Eigen::Vector3d(0.5, 0.5, 0.5);
+  planner::ObstacleProximity p;
+  ASSERT_TRUE(checker.MeasureProximity(2, tri, X, 0.1, &p));
+  EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kNone);  // nothing within 0.1 m
+}
+
+// Unknown space as obstacle: a map that knows a free box (and one occupied voxel in it) blocks a
+// shape that reaches out of the box or beyond the map, names what it comes nearest as unknown,
+// and, told unknown is free, lets both through.
+TEST(CollisionChecker, UnknownSpaceIsAnObstacleWhenConfigured) {
+  Scene scene;
+  BoxObstacle pillar;
+  pillar.size = Eigen::Vector3d(0.1, 0.1, 0.1);
+  pillar.X_WB.translation() = Eigen::Vector3d(0.85, 0.5, 0.5);
+  scene.boxes.push_back(pillar);
+  const OccupancyMap map = RasteriseScene(
+      scene, 0.1, planner::Box3(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()));
+  planner::Shape tri;
+  tri.vertices = {{0, 0, 0}, {0.2, 0, 0}, {0, 0.2, 0}};
+  tri.triangles = {{0, 1, 2}};
+  tri.samples = tri.vertices;
+  tri.UpdateBounds();
+  auto at = [](double x, double y, double z) {
+    planner::Pose X = planner::Pose::Identity();
+    X.translation() = Eigen::Vector3d(x, y, z);
+    return X;
+  };
+  SnapshotOptions unknown;
+  unknown.unknown_is_occupied = true;
+  const auto blocked = WorldSnapshot::Build(map, {}, unknown, nullptr);
+  const auto open = WorldSnapshot::Build(map, {}, {}, nullptr);
+  auto cache = std::make_shared<ShapeBvhCache>();
+  for (const auto method :
+       {WorldCollisionChecker::Method::kVoxelGrid, WorldCollisionChecker::Method::kFclOctree}) {
+    const WorldCollisionChecker u(blocked, cache, method), f(open, cache, method);
+    EXPECT_FALSE(u.InCollision(3, tri, at(0.3, 0.3, 0.5)));  // inside the known box
+    EXPECT_TRUE(u.InCollision(3, tri, at(1.0, 0.1, 0.5)));   // reaching out of it
+    EXPECT_TRUE(u.InCollision(3, tri, at(5.0, 5.0, 5.0)));   // far beyond the map
+    EXPECT_TRUE(u.InCollision(3, tri, at(0.7, 0.45, 0.5)));  // the pillar
+    EXPECT_FALSE(f.InCollision(3, tri, at(1.0, 0.1, 0.5)));
+    EXPECT_FALSE(f.InCollision(3, tri, at(5.0, 5.0, 5.0)));
+  }
+  const WorldCollisionChecker u(blocked, cache);
+  planner::ObstacleProximity p;
+  ASSERT_TRUE(u.MeasureProximity(3, tri, at(1.0, 0.1, 0.5), 0.5, &p));
+  EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kUnknown);
+  EXPECT_EQ(p.distance, 0.0);
+  // Nearer the pillar (under 0.16 m) than the unknown space beyond the box (0.35 m).
+  ASSERT_TRUE(u.MeasureProximity(3, tri, at(0.45, 0.35, 0.5), 0.5, &p));
+  EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kOccupied);
+  EXPECT_GT(p.distance, 0.0);
+  EXPECT_LT(p.distance, 0.16);
 }
 
 // FilledPart after a map change (voxels filled and freed around occupied voxels, and a new box

@@ -77,6 +77,20 @@ TEST(Scene, RasterisesBoxesAndMeshSurfaces) {
   box.X_WB.translation() = Eigen::Vector3d(0.1, 0.05, 0.05);
   scene.boxes.push_back(box);
   const OccupancyMap boxes = RasteriseScene(scene, 0.05);
+  // Told what it saw, the rasteriser marks the rest of that box free, as a sensor would.
+  {
+    const planner::Box3 seen(Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1));
+    const OccupancyMap known = RasteriseScene(scene, 0.05, seen);
+    const MapStats with = ComputeMapStats(known), without = ComputeMapStats(boxes);
+    EXPECT_EQ(with.num_occupied_leaves > 0, true);
+    EXPECT_NEAR(with.occupied_volume, without.occupied_volume, 1e-9);
+    EXPECT_EQ(without.num_free_leaves, 0u);
+    EXPECT_GT(with.num_free_leaves, 0u);
+    const octomap::OcTreeNode* far = known.octree().search(0.9, -0.9, 0.9);
+    ASSERT_NE(far, nullptr);
+    EXPECT_FALSE(known.octree().isNodeOccupied(far));
+    EXPECT_EQ(known.octree().search(1.5, 1.5, 1.5), nullptr);  // beyond: unknown
+  }
   MapStats stats = ComputeMapStats(boxes);
   EXPECT_NEAR(stats.occupied_volume, 16 * 0.05 * 0.05 * 0.05, 1e-12);
   EXPECT_LT(stats.occupied_bounds.min().norm(), 1e-6);  // OctoMap keeps coordinates as float

@@ -248,6 +248,32 @@ TEST(WorldSnapshot, RejectsBadOptions) {
   EXPECT_THROW(WorldSnapshot::Build(std::nullopt, {}, negative, nullptr), std::invalid_argument);
 }
 
+// One decode, one snapshot per variant: each with its own clearance (metres and voxels of the
+// map in force) and unknown space, all of one version.
+TEST(WorldState, BuildsOneSnapshotPerVariant) {
+  SnapshotOptions one_voxel;
+  one_voxel.clearance_voxels = 1.0;
+  one_voxel.clearance_margin_voxels = 1.5;
+  one_voxel.unknown_is_occupied = true;
+  SnapshotOptions metres;
+  metres.clearance = 0.05;
+  metres.clearance_margin = 0.09;
+  WorldState state({one_voxel, metres}, {});
+  ASSERT_EQ(state.num_variants(), 2u);
+  const WorldState::UpdateResult r = state.UpdateMap(Geb079());
+  ASSERT_TRUE(r.accepted) << r.error;
+  const auto a = state.current(0), b = state.current(1);
+  EXPECT_EQ(a->version(), b->version());
+  EXPECT_DOUBLE_EQ(a->clearance(), 0.08);
+  EXPECT_DOUBLE_EQ(a->clearance_margin(), 0.12);
+  EXPECT_TRUE(a->unknown_is_occupied());
+  EXPECT_DOUBLE_EQ(b->clearance(), 0.05);
+  EXPECT_DOUBLE_EQ(b->clearance_margin(), 0.09);
+  EXPECT_FALSE(b->unknown_is_occupied());
+  // Unknown space counted: far more obstacle voxels than the map's occupied leaves.
+  EXPECT_GT(a->num_occupied_voxels(), 2 * b->num_occupied_voxels());
+}
+
 TEST(WorldState, VersionsIncreaseAndFailuresKeepTheSnapshot) {
   WorldState state;
   EXPECT_EQ(state.current()->version(), 0u);

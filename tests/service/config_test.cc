@@ -96,8 +96,8 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
             "status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
-            "objects[0].colour: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+            "objects[0].colour: unknown field (expected one of build_missing_library, clearance, "
+            "id, library, object_file, roadmap, scenario, unknown_space)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
@@ -117,9 +117,22 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
             "/deploy/objects/paper-steel-plate.yaml); leave object_file out");
   const std::string bad = Refusal(ConfigText("    object_file", "    scenario: ../scenarios/none.yaml"));
   EXPECT_EQ(bad.rfind("objects[0].scenario: scenario ", 0), 0u) << bad;
+  // Clearance and unknown space: the scenario's (2 mm, occupied), replaced by the object's own.
+  ASSERT_EQ(c.objects.size(), 1u);
+  EXPECT_EQ(c.objects[0].clearance, std::optional<double>(0.002));
+  EXPECT_TRUE(c.objects[0].unknown_is_occupied);
+  const ServiceConfig own = ParseServiceConfig(
+      ConfigText("    library", "    library: /tmp/plate.dlib\n    clearance: 0.05\n"
+                                "    unknown_space: free"),
+      kConfigDir);
+  EXPECT_EQ(own.objects[0].clearance, std::optional<double>(0.05));
+  EXPECT_FALSE(own.objects[0].unknown_is_occupied);
+  EXPECT_EQ(Refusal(ConfigText("    library", "    library: /tmp/plate.dlib\n"
+                                             "    unknown_space: maybe")),
+            "objects[0].unknown_space: must be occupied or free, got 'maybe'");
   EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
-            "objects[0].library_x: unknown field (expected one of build_missing_library, id, "
-            "library, object_file, roadmap, scenario)");
+            "objects[0].library_x: unknown field (expected one of build_missing_library, clearance, "
+            "id, library, object_file, roadmap, scenario, unknown_space)");
 }
 
 TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {
