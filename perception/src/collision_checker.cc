@@ -318,8 +318,16 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;
   if (by_grid && parts.raw) {
+    // A triangle within the margin of a voxel meets a voxel of the dilated grid (the one holding
+    // its nearest point lies within the margin of that voxel): the grid's cheap test first, the
+    // exact distance only for the triangles it cannot clear.
     Eigen::Array3i key;
+    const bool dilated = !parts.grid->empty() || parts.outside_is_obstacle;
     for (const Eigen::Vector3i& t : shape.triangles) {
+      if (dilated && !TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle,
+                                        p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
+        continue;
+      }
       if (TriangleNearGrid(*parts.raw, resolution, parts.outside_is_obstacle, parts.exact_margin,
                            p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
         const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
@@ -463,7 +471,9 @@ bool WorldCollisionChecker::FindCollision(std::uint64_t shape_key, const planner
                                           const planner::Pose& X_WO, planner::Box3* witness) const {
   const WorldSnapshot::Geometry& geometry = world_->geometry();
   CheckedParts parts;
-  if ((method_ == Method::kVoxelGrid && !geometry.grid.empty()) || geometry.outside_is_obstacle) {
+  // Unknown space and an exact margin are the grid's alone: it answers them whatever the method.
+  if ((method_ == Method::kVoxelGrid && !geometry.grid.empty()) || geometry.outside_is_obstacle ||
+      geometry.exact_margin > 0) {
     parts.grid = &geometry.grid;
   }
   parts.outside_is_obstacle = geometry.outside_is_obstacle;

@@ -120,7 +120,8 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
 
 // The voxel bit grid of `intervals` (leaf keys), or an empty one when the intervals are empty or
 // their key box spans more than VoxelGrid::kMaxVoxels.
-WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
+// `grow` voxels are added on every side (within the key range).
+WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals, int grow = 0) {
   WorldSnapshot::Geometry::VoxelGrid grid;
   if (intervals.empty()) return grid;
   Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
@@ -129,6 +130,8 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
     lo = lo.min(key);
     hi = hi.max(key + (1 << level) - 1);
   });
+  lo = (lo - grow).max(0);
+  hi = (hi + grow).min(65535);
   const Eigen::Array3i dims = hi - lo + 1;
   if (dims.cast<double>().prod() > WorldSnapshot::Geometry::VoxelGrid::kMaxVoxels) return grid;
   grid.key_lo = lo;
@@ -538,29 +541,44 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       geometry->octree = map->shared_octree();
       snapshot->voxels_ = TreeIntervals(*geometry->octree, options.occupancy_threshold);
     } else {
-      auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
-      const float occupied = std::max(dilated->getClampingThresMaxLog(),
-                                      octomap::logodds(options.occupancy_threshold));
-      if (map) {
-        raw = TreeIntervals(map->octree(), options.occupancy_threshold);
-        Dilate(raw, margin, occupied, *dilated);
-      }
+      if (map) raw = TreeIntervals(map->octree(), options.occupancy_threshold);
       if (meshes_as_voxels) {
         octomap::OcTree surface(snapshot->resolution_);
         for (const MeshObstacle& mesh : obstacles.meshes) {
           internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
         }
         surface.updateInnerOccupancy();
-        const VoxelIntervals surface_voxels = TreeIntervals(surface, 0.5);
-        Dilate(surface_voxels, margin, occupied, *dilated);
-        raw = Union(std::move(raw), surface_voxels);
+        raw = Union(std::move(raw), TreeIntervals(surface, 0.5));
       }
-      dilated->updateInnerOccupancy();
-      dilated->prune();
-      snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
-      geometry->octree = std::move(dilated);
+      // Dilated on the voxel grid grown by the margin (O(voxels)); through the octree, voxel by
+      // voxel, only for a map the grid cannot hold.
+      const double r_vox = margin / snapshot->resolution_;
+      Geometry::VoxelGrid raw_grid =
+          BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
+      if (!raw_grid.empty() || raw.empty()) {
+        if (!raw_grid.empty()) {
+          geometry->grid = DilateGrid(raw_grid, r_vox, /*outside_set=*/false);
+          GridIntervals(geometry->grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->voxels_);
+        }
+        geometry->raw_grid = std::move(raw_grid);
+        geometry->raw_is_grid = false;
+        geometry->exact_margin = margin;
+        geometry->octree = map ? map->shared_octree() : nullptr;
+      } else {
+        auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
+        const float occupied = std::max(dilated->getClampingThresMaxLog(),
+                                        octomap::logodds(options.occupancy_threshold));
+        Dilate(raw, margin, occupied, *dilated);
+        dilated->updateInnerOccupancy();
+        dilated->prune();
+        snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
+        geometry->octree = std::move(dilated);
+        geometry->raw_is_grid = false;  // no undilated grid: nothing is measured.
+      }
     }
-    if (!snapshot->voxels_.empty()) {
+    // FCL's traversal: of the map itself without a margin, of the dilated octree when the grid
+    // could not hold the map (under a margin the grid answers exactly otherwise).
+    if (!snapshot->voxels_.empty() && geometry->octree && geometry->exact_margin == 0) {
       auto fcl_octree = std::make_shared<fcl::OcTreed>(geometry->octree);
       fcl_octree->setOccupancyThres(options.occupancy_threshold);
       geometry->fcl_octree = std::move(fcl_octree);
@@ -568,13 +586,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     ForEachBlock(snapshot->voxels_, [&](const Eigen::Array3i& key, int level) {
       snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
     });
-    geometry->grid = BuildGrid(snapshot->voxels_);
-    if (margin > 0) {
-      geometry->raw_grid = BuildGrid(raw);
-      geometry->raw_is_grid = false;
-      if (!geometry->raw_grid.empty() || raw.empty()) geometry->exact_margin = margin;
-      snapshot->raw_voxels_ = std::move(raw);
-    }
+    if (geometry->exact_margin == 0) geometry->grid = BuildGrid(snapshot->voxels_);
+    if (margin > 0) snapshot->raw_voxels_ = std::move(raw);
   }
 
   // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they
@@ -626,7 +639,17 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   const double before_res = previous ? previous->resolution_ : 0.0;
   const bool same_test = !previous || (previous->geometry_->exact_margin > 0) ==
                                           (geometry->exact_margin > 0);
-  if (same_test &&
+  // Unknown space as obstacle, and the grid's box new or moved: the boxes below say it all (the
+  // voxels, counting unknown space, would be millions of boxes).
+  const bool new_domain =
+      geometry->outside_is_obstacle &&
+      (!previous || !previous->geometry_->outside_is_obstacle ||
+       before_res != snapshot->resolution_ ||
+       (previous->geometry_->grid.key_lo != geometry->grid.key_lo).any() ||
+       (previous->geometry_->grid.dims != geometry->grid.dims).any());
+  if (new_domain) {
+    // filled and freed: the old and new grid boxes, added below.
+  } else if (same_test &&
       (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
     const double res = before.empty() ? snapshot->resolution_ : before_res;
     changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
@@ -634,12 +657,6 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   } else {  // a new grid or test: the old map's voxels went, the new map's came
     changed.freed = IntervalsToBoxes(before, before_res);
     changed.filled = IntervalsToBoxes(now_voxels, snapshot->resolution_);
-  }
-  if (geometry->exact_margin > 0) {
-    for (planner::Box3& b : changed.filled) {
-      b.min().array() -= geometry->exact_margin;
-      b.max().array() += geometry->exact_margin;
-    }
   }
   // Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside
   // the other changed too (re-opened both ways: a superset of what changed is safe).
@@ -667,6 +684,16 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
         changed.filled.push_back(b);
         changed.freed.push_back(b);
       }
+      if (previous && !previous->geometry_->outside_is_obstacle) {
+        const std::vector<planner::Box3> gone = IntervalsToBoxes(before, before_res);
+        changed.freed.insert(changed.freed.end(), gone.begin(), gone.end());
+      }
+    }
+  }
+  if (geometry->exact_margin > 0) {
+    for (planner::Box3& b : changed.filled) {
+      b.min().array() -= geometry->exact_margin;
+      b.max().array() += geometry->exact_margin;
     }
   }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);

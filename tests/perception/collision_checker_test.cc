@@ -250,8 +250,8 @@ TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
 
 // Under a margin the grid checks the undilated voxels at the margin's distance: a shape collides
 // exactly when its measured distance is at most the margin, the witness an occupied voxel of the
-// map; and FCL's traversal of the dilated octree calls every such shape colliding too (dilating by
-// whole voxels never under-approximates the distance).
+// map; and the snapshot's dilated voxels hold every point within the margin of an occupied voxel
+// (dilating by whole voxels never under-approximates the distance, though it blocks more).
 TEST(CollisionChecker, MarginCheckIsTheExactDistanceAndDilationIsNeverLess) {
   SnapshotOptions options;
   options.clearance_margin = 0.1;
@@ -259,7 +259,6 @@ TEST(CollisionChecker, MarginCheckIsTheExactDistanceAndDilationIsNeverLess) {
   const auto world = WorldSnapshot::Build(Geb079World()->map(), {}, options, nullptr);
   auto cache = std::make_shared<ShapeBvhCache>();
   const WorldCollisionChecker grid(world, cache, WorldCollisionChecker::Method::kVoxelGrid);
-  const WorldCollisionChecker fcl(world, cache, WorldCollisionChecker::Method::kFclOctree);
   EXPECT_DOUBLE_EQ(grid.clearance(), 0.06);
   EXPECT_DOUBLE_EQ(grid.motion_step(), 0.08);
   const octomap::OcTree& tree = world->map()->octree();
@@ -268,8 +267,24 @@ TEST(CollisionChecker, MarginCheckIsTheExactDistanceAndDilationIsNeverLess) {
   for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
     if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
   }
+  auto dilated = [&](const Eigen::Vector3d& p) {
+    const octomap::OcTreeKey k = tree.coordToKey(p.x(), p.y(), p.z());
+    std::uint64_t m = 0;
+    for (int b = 0; b < 16; ++b) {
+      for (int a = 0; a < 3; ++a) m |= std::uint64_t{(k[a] >> b) & 1u} << (3 * b + a);
+    }
+    for (const auto& [lo, hi] : world->occupied_voxels()) {
+      if (m >= lo && m < hi) return true;
+    }
+    return false;
+  };
+  planner::Shape dot;  // a point, as a triangle of three equal vertices
+  dot.vertices = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  dot.triangles = {{0, 1, 2}};
+  dot.samples = dot.vertices;
+  dot.UpdateBounds();
   std::mt19937_64 rng(5);
-  int near = 0, clear = 0, dilation_only = 0;
+  int near = 0, clear = 0, points_near = 0, points_dilated_beyond = 0;
   for (int i = 0; i < 1500; ++i) {
     const octomap::point3d c = centres[rng() % centres.size()];
     planner::Pose X = RandomPose(rng, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
@@ -284,17 +299,26 @@ TEST(CollisionChecker, MarginCheckIsTheExactDistanceAndDilationIsNeverLess) {
       const octomap::OcTreeNode* node =
           tree.search(witness.center().x(), witness.center().y(), witness.center().z());
       ASSERT_TRUE(node != nullptr && tree.isNodeOccupied(node));
-      EXPECT_TRUE(fcl.InCollision(1, plate, X)) << "pose " << i << ": the dilation misses it";
       EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kOccupied);
-    } else if (fcl.InCollision(1, plate, X)) {
-      ++dilation_only;
     }
     (hit ? near : clear) += 1;
+    // A point near the voxel: within the margin, its voxel is dilated.
+    planner::Pose P = planner::Pose::Identity();
+    P.translation() = Eigen::Vector3d(c.x(), c.y(), c.z()) + 0.15 * Eigen::Vector3d::Random();
+    ASSERT_TRUE(grid.MeasureProximity(2, dot, P, 0.3, &p));
+    if (p.distance <= 0.1) {
+      ++points_near;
+      EXPECT_TRUE(dilated(P.translation())) << "point " << i << ": the dilation misses it";
+    } else if (dilated(P.translation())) {
+      ++points_dilated_beyond;
+    }
   }
-  std::cout << near << " within the margin, " << clear << " beyond it, " << dilation_only
-            << " of those blocked by the dilated octree\n";
+  std::cout << near << " plates within the margin, " << clear << " beyond it; " << points_near
+            << " points within it, " << points_dilated_beyond
+            << " beyond it that the dilation blocks too\n";
   EXPECT_GT(near, 200);
   EXPECT_GT(clear, 200);
+  EXPECT_GT(points_near, 200);
 }
 
 // The measured distance between a triangle and one occupied voxel (the cube [0, 0.1]^3), across

@@ -105,7 +105,11 @@ TEST(Planners, RefusalsNameTheFieldAndAnExhaustedDeadlineIsDeadline) {
   PlanOutcome out = planners.Plan(in_wall, Fixture::Now());
   EXPECT_EQ(out.status, deformd::srv::INVALID_REQUEST) << out.message;
   EXPECT_EQ(out.invalid_field, "goal_pose");
-  EXPECT_EQ(out.message, "goal_pose: goal the object is in collision with the world there");
+  EXPECT_EQ(out.message.rfind("goal_pose: goal the object is in collision with the world there: "
+                              "it meets the occupied voxel centred at (",
+                              0),
+            0u)
+      << out.message;
   EXPECT_EQ(out.map_version, 1u);
 
   ValidatedPlanRequest from_last = f.Request();

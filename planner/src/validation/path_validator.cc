@@ -49,7 +49,7 @@ class Walker {
         tolerance_(options.shape_tolerance > 0.0 ? options.shape_tolerance : max_move_),
         max_halvings_(options.max_halvings),
         clearance_(options.clearance >= 0.0 ? options.clearance : checker.clearance()),
-        reach_(clearance_ + 2.0 * max_move_ + 2.0 * checker.resolution()) {
+        reach_(clearance_ + max_move_ + 0.5 * checker.resolution()) {
     report_->clearance_m = clearance_;
     report_->min_clearance_m = std::numeric_limits<double>::infinity();
   }
@@ -120,7 +120,8 @@ class Walker {
       }
       return true;
     }
-    const double d = near.distance;
+    // Nothing within reach: at least reach away, which keeps every bound below a lower bound.
+    const double d = std::min(near.distance, reach_);
     // Between the previous state and this one no point comes nearer than (d_prev + d - move) / 2.
     const double between =
         std::isfinite(previous_distance_) && std::isfinite(d) && move > 0.0

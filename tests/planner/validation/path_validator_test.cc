@@ -111,8 +111,9 @@ TEST_F(PathValidator, AcceptsAGoodPathAndMeasuresItsClearance) {
   ASSERT_TRUE(r.valid) << r.reason;
   EXPECT_EQ(r.failed, ValidationCheck::kNone);
   // The square's far edge reaches x = 0.3 at the end; the wall starts at 0.4. The search reaches
-  // clearance + 2 max_move + 2 resolution = 0.035 m only: nothing within it.
-  EXPECT_GT(r.min_clearance_m, 0.03);
+  // clearance + max_move + resolution / 2 = 0.01 m only: nothing within it, every state counts as
+  // 0.01 m away, and between two of them 5 mm apart the bound is 0.01 - 0.005 / 2.
+  EXPECT_NEAR(r.min_clearance_m, 0.0075, 1e-12);
   EXPECT_DOUBLE_EQ(r.clearance_m, 0.0);
 }
 
@@ -122,7 +123,7 @@ TEST_F(PathValidator, MeasuresTheLeastClearanceNearAWall) {
   // Slides to 0.02 m from the wall (the square's far edge at x = 0.38).
   p.segments.push_back(Rigid(State(0.45, Q(0.45, +1), At(0.0, 0.0, 0.2)), At(0.28, 0.0, 0.2)));
   ValidationOptions o;
-  o.clearance = 0.01;
+  o.clearance = 0.015;  // searched to 0.025 m
   const ValidationReport r = Validate(p, w, o);
   ASSERT_TRUE(r.valid) << r.reason;
   EXPECT_NEAR(r.min_clearance_m, 0.02, 1e-9);

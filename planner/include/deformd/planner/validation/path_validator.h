@@ -55,8 +55,9 @@ struct ValidationReport {
   Eigen::Vector3d p_W_obstacle = Eigen::Vector3d::Zero();
   // m: the least distance to the world's obstacles over the whole motion, a lower bound from the
   // checked states (between two of them, distance d_i and d_j and surface move s, no point comes
-  // nearer than (d_i + d_j - s) / 2); +inf when nothing lies within the distance searched
-  // (clearance + 2 max_move + 2 resolution), 0 with a checker that cannot measure.
+  // nearer than (d_i + d_j - s) / 2); at most the distance searched (clearance + max_move +
+  // resolution / 2: a state with nothing within it counts as that far), 0 with a checker that
+  // cannot measure.
   double min_clearance_m = 0.0;
   double clearance_m = 0.0;  // the bound checked.
   std::size_t equilibria_solved = 0;
