@@ -322,7 +322,8 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     // its nearest point lies within the margin of that voxel): the grid's cheap test first, the
     // exact distance only for the triangles it cannot clear.
     Eigen::Array3i key;
-    const bool dilated = !parts.grid->empty() || parts.outside_is_obstacle;
+    const bool dilated =
+        parts.grid != parts.raw && (!parts.grid->empty() || parts.outside_is_obstacle);
     for (const Eigen::Vector3i& t : shape.triangles) {
       if (dilated && !TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle,
                                         p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
@@ -381,7 +382,9 @@ class FilledPartChecker final : public planner::CollisionChecker {
         new FilledPartChecker(std::move(world), std::move(cache)));
     const WorldSnapshot::Geometry& geometry = part->world_->geometry();
     const double res = part->world_->resolution();
-    const auto& all = geometry.grid;
+    // Under an exact margin the part holds undilated voxels, tested at the margin as the world's.
+    const bool exact = geometry.exact_margin > 0;
+    const auto& all = exact ? geometry.undilated() : geometry.grid;
     // Keys of the voxels a box's interior meets, clipped to the world's grid.
     auto keys = [&](const planner::Box3& b, Eigen::Array3i* lo, Eigen::Array3i* hi) {
       const double hair = 1e-6;
@@ -436,6 +439,14 @@ class FilledPartChecker final : public planner::CollisionChecker {
     }
     part->parts_.grid = &grid;
     part->parts_.obstacles = &part->obstacles_;
+    if (exact) {
+      part->parts_.raw = &grid;  // the same grid: no dilated test before the exact one.
+      part->parts_.exact_margin = geometry.exact_margin;
+      if (!part->parts_.voxel_bounds.isEmpty()) {
+        part->parts_.voxel_bounds.min().array() -= geometry.exact_margin;
+        part->parts_.voxel_bounds.max().array() += geometry.exact_margin;
+      }
+    }
     part->parts_.bounds = part->parts_.voxel_bounds;
     for (const auto& o : part->obstacles_) part->parts_.bounds.extend(o.bounds_W);
     return part;
@@ -496,14 +507,16 @@ std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
       (geometry.fcl_octree && (method_ != Method::kVoxelGrid || geometry.grid.empty()))) {
     return nullptr;
   }
-  if (geometry.exact_margin > 0) return nullptr;  // the part's test would differ from the world's.
   if (geometry.outside_is_obstacle) {
     // The part holds grid voxels only: a filled box beyond the grid's box is not in it.
     if (geometry.grid.empty()) return nullptr;
     const double res = world_->resolution();
     const Eigen::Vector3d lo = (geometry.grid.key_lo - kKeyOrigin).cast<double>().matrix() * res;
-    const planner::Box3 box(
-        lo, lo + geometry.grid.dims.cast<double>().matrix() * res);
+    // Filled boxes are grown by an exact margin: so is the box they are held to.
+    const double grow = geometry.exact_margin + 1e-9 * res;
+    const planner::Box3 box(lo - Eigen::Vector3d::Constant(grow),
+                            lo + geometry.grid.dims.cast<double>().matrix() * res +
+                                Eigen::Vector3d::Constant(grow));
     for (const planner::Box3& b : region.filled) {
       if (!b.isEmpty() && !box.contains(b)) return nullptr;
     }

@@ -280,6 +280,28 @@ VoxelIntervals Union(VoxelIntervals a, const VoxelIntervals& b) {
   return out;
 }
 
+// The part of box a outside box b, as at most six boxes.
+std::vector<planner::Box3> BoxMinus(planner::Box3 a, const planner::Box3& b) {
+  if (a.isEmpty()) return {};
+  if (!a.intersects(b)) return {a};
+  std::vector<planner::Box3> out;
+  for (int i = 0; i < 3; ++i) {
+    if (a.min()[i] < b.min()[i]) {
+      planner::Box3 piece = a;
+      piece.max()[i] = b.min()[i];
+      out.push_back(piece);
+      a.min()[i] = b.min()[i];
+    }
+    if (a.max()[i] > b.max()[i]) {
+      planner::Box3 piece = a;
+      piece.min()[i] = b.max()[i];
+      out.push_back(piece);
+      a.max()[i] = b.max()[i];
+    }
+  }
+  return out;
+}
+
 // Unknown space as obstacle: the grid over the known leaves' key box grown by the margin and a
 // voxel, every voxel set but the free leaves' (and the mesh surfaces set), then dilated.
 void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
@@ -644,9 +666,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   const bool new_domain =
       geometry->outside_is_obstacle &&
       (!previous || !previous->geometry_->outside_is_obstacle ||
-       before_res != snapshot->resolution_ ||
-       (previous->geometry_->grid.key_lo != geometry->grid.key_lo).any() ||
-       (previous->geometry_->grid.dims != geometry->grid.dims).any());
+       before_res != snapshot->resolution_ || previous->geometry_->grid.empty() ||
+       geometry->grid.empty());
   if (new_domain) {
     // filled and freed: the old and new grid boxes, added below.
   } else if (same_test &&
@@ -678,7 +699,15 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
                       geometry->outside_is_obstacle && before_res == snapshot->resolution_ &&
                       (then_grid.key_lo == geometry->grid.key_lo).all() &&
                       (then_grid.dims == geometry->grid.dims).all();
-    if (!same) {
+    if (!same && !new_domain) {
+      // The grid's box moved: inside both, the voxels' difference above; inside one box only,
+      // beyond the other, anything may have changed.
+      std::vector<planner::Box3> slabs = BoxMinus(then_box, now_box);
+      const std::vector<planner::Box3> more = BoxMinus(now_box, then_box);
+      slabs.insert(slabs.end(), more.begin(), more.end());
+      changed.filled.insert(changed.filled.end(), slabs.begin(), slabs.end());
+      changed.freed.insert(changed.freed.end(), slabs.begin(), slabs.end());
+    } else if (!same) {
       for (const planner::Box3& b : {then_box, now_box}) {
         if (b.isEmpty()) continue;
         changed.filled.push_back(b);

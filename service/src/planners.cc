@@ -356,18 +356,18 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
       region.from_version = object->roadmap->map_version();
       region.to_version = world->version();
       if (object->saved_map) {
+        // The change from the saved map to this one, as a snapshot of this map built after one of
+        // the saved map reports it (sided, under this object's clearance and unknown space): a
+        // free item re-opens only where voxels filled, a blocked one only where its witness was
+        // freed.
         const auto saved =
             perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
-        // Sided, as a snapshot's own changed region: a free item re-opens only where voxels
-        // filled, a blocked one only where its witness was freed.
-        region.filled = perception::IntervalsToBoxes(
-            perception::Difference(world->occupied_voxels(), saved->occupied_voxels()),
-            world->resolution());
-        region.freed = perception::IntervalsToBoxes(
-            perception::Difference(saved->occupied_voxels(), world->occupied_voxels()),
-            world->resolution());
-        region.boxes = region.filled;
-        region.boxes.insert(region.boxes.end(), region.freed.begin(), region.freed.end());
+        const auto again =
+            perception::WorldSnapshot::Build(world->map(), {}, world->options(), saved.get());
+        const planner::ChangedRegion& diff = again->changed_region();
+        region.filled = diff.filled;
+        region.freed = diff.freed;
+        region.boxes = diff.boxes;
         region.sided = true;
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.

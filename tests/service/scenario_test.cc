@@ -211,10 +211,12 @@ void ExpectRepairMatchesChecksFromScratch(const char* scenario, bool with_checke
   std::cout << compared << " states compared, " << reopened << " items re-opened, " << resolved
             << " resolved against the new map, " << blocked_kept << " blocked and " << free_kept
             << " free edges compared\n";
-  EXPECT_GT(reopened, 0u);
   if (with_checker) {
+    // Decided against the new map: under a clearance, a freed voxel seldom frees a blocked item
+    // (others stay within the margin), so every item the change touches may be resolved at once.
     EXPECT_GT(resolved, 0u);
   } else {
+    EXPECT_GT(reopened, 0u);
     EXPECT_EQ(resolved, 0u);
   }
   EXPECT_GT(blocked_kept, 0u);

@@ -83,7 +83,8 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
   bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
                      planner::Box3* witness) const override;
 
-  // For a sided region into this snapshot's version, with the voxel grid (or no voxels at all):
+  // For a sided region into this snapshot's version, with the voxel grid (or no voxels at all;
+  // under an exact margin, its undilated voxels tested at the margin):
   // a checker of the grid's voxels whose interior a filled box's interior meets and of the static
   // obstacles whose bounds meet a filled box, by the same tests. nullptr otherwise, or when the
   // filled boxes span more than 2^24 voxels.
