@@ -164,8 +164,8 @@ constexpr int kKeyOrigin = 32768;  // OctoMap's key of the cell at coordinate 0.
 // With `outside_is_obstacle`, a triangle reaching beyond the grid's box on an axis has a vertex
 // there, in a voxel that is an obstacle: *key is that voxel.
 bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double resolution,
-                       bool outside_is_obstacle, const Eigen::Vector3d& a,
-                       const Eigen::Vector3d& b, const Eigen::Vector3d& c, Eigen::Array3i* key) {
+                       bool outside_is_obstacle, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                       const Eigen::Vector3d& c, Eigen::Array3i* key) {
   const double inv = 1.0 / resolution;
   const double hair = 1e-9 * resolution;
   const Eigen::Array3d lo_W = a.array().min(b.array()).min(c.array()) - hair;
@@ -218,14 +218,17 @@ bool TriangleNearGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double res
   const Eigen::Vector3d tri_lo = a.cwiseMin(b).cwiseMin(c), tri_hi = a.cwiseMax(b).cwiseMax(c);
   if (outside_is_obstacle) {
     // Beyond the box on an axis: the vertex nearest that face decides.
-    const Eigen::Vector3d box_lo =
-        (grid.key_lo - kKeyOrigin).cast<double>().matrix() * resolution;
+    const Eigen::Vector3d box_lo = (grid.key_lo - kKeyOrigin).cast<double>().matrix() * resolution;
     const Eigen::Vector3d box_hi = box_lo + grid.dims.cast<double>().matrix() * resolution;
     for (int i = 0; i < 3; ++i) {
       const bool below = tri_lo[i] - box_lo[i] <= margin, above = box_hi[i] - tri_hi[i] <= margin;
       if (!below && !above) continue;
-      const Eigen::Vector3d& v = below ? (a[i] == tri_lo[i] ? a : b[i] == tri_lo[i] ? b : c)
-                                       : (a[i] == tri_hi[i] ? a : b[i] == tri_hi[i] ? b : c);
+      const Eigen::Vector3d& v = below ? (a[i] == tri_lo[i]   ? a
+                                          : b[i] == tri_lo[i] ? b
+                                                              : c)
+                                       : (a[i] == tri_hi[i]   ? a
+                                          : b[i] == tri_hi[i] ? b
+                                                              : c);
       for (int j = 0; j < 3; ++j) (*key)[j] = static_cast<int>(std::floor(v[j] * inv)) + kKeyOrigin;
       (*key)[i] = below ? std::min((*key)[i], grid.key_lo[i] - 1)
                         : std::max((*key)[i], grid.key_lo[i] + grid.dims[i]);
@@ -514,9 +517,9 @@ std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
     const Eigen::Vector3d lo = (geometry.grid.key_lo - kKeyOrigin).cast<double>().matrix() * res;
     // Filled boxes are grown by an exact margin: so is the box they are held to.
     const double grow = geometry.exact_margin + 1e-9 * res;
-    const planner::Box3 box(lo - Eigen::Vector3d::Constant(grow),
-                            lo + geometry.grid.dims.cast<double>().matrix() * res +
-                                Eigen::Vector3d::Constant(grow));
+    const planner::Box3 box(
+        lo - Eigen::Vector3d::Constant(grow),
+        lo + geometry.grid.dims.cast<double>().matrix() * res + Eigen::Vector3d::Constant(grow));
     for (const planner::Box3& b : region.filled) {
       if (!b.isEmpty() && !box.contains(b)) return nullptr;
     }
@@ -599,8 +602,8 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
                 continue;
               }
               const Eigen::Vector3i& t = shape.triangles[k];
-              const double d = internal::TriangleBoxDistance(p_W[t[0]], p_W[t[1]], p_W[t[2]],
-                                                             v_lo, v_hi);
+              const double d =
+                  internal::TriangleBoxDistance(p_W[t[0]], p_W[t[1]], p_W[t[2]], v_lo, v_hi);
               if (d < best || (d == 0.0 && !nearest_set)) {
                 best = d;
                 nearest_key = Eigen::Array3i(x, y, z);
@@ -615,10 +618,10 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
         Kind kind = geometry.outside_is_obstacle ? Kind::kUnknown : Kind::kStatic;
         if (world_->map() && grid.Contains(nearest_key[0], nearest_key[1], nearest_key[2])) {
           const octomap::OcTree& tree = world_->map()->octree();
-          const octomap::OcTreeNode* node = tree.search(octomap::OcTreeKey(
-              static_cast<octomap::key_type>(nearest_key[0]),
-              static_cast<octomap::key_type>(nearest_key[1]),
-              static_cast<octomap::key_type>(nearest_key[2])));
+          const octomap::OcTreeNode* node =
+              tree.search(octomap::OcTreeKey(static_cast<octomap::key_type>(nearest_key[0]),
+                                             static_cast<octomap::key_type>(nearest_key[1]),
+                                             static_cast<octomap::key_type>(nearest_key[2])));
           if (node && node->getLogOdds() >= octomap::logodds(world_->occupancy_threshold())) {
             kind = Kind::kOccupied;
           } else if (node) {

@@ -81,11 +81,12 @@ double TriangleBoxDistance(const Vector3d& a, const Vector3d& b, const Vector3d&
                            const Vector3d& lo, const Vector3d& hi) {
   const Vector3d centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
   if (planner::TriangleMeetsCentredBox(a - centre, b - centre, c - centre, half)) return 0.0;
-  double d2 = std::min({PointBoxDistance2(a, lo, hi), PointBoxDistance2(b, lo, hi),
-                        PointBoxDistance2(c, lo, hi)});
+  double d2 = std::min(
+      {PointBoxDistance2(a, lo, hi), PointBoxDistance2(b, lo, hi), PointBoxDistance2(c, lo, hi)});
   Vector3d corners[8];
   for (int i = 0; i < 8; ++i) {
-    corners[i] = Vector3d(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+    corners[i] =
+        Vector3d(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
     d2 = std::min(d2, (ClosestPointOnTriangle(corners[i], a, b, c) - corners[i]).squaredNorm());
   }
   const Vector3d* tri[3] = {&a, &b, &c};
@@ -94,8 +95,8 @@ double TriangleBoxDistance(const Vector3d& a, const Vector3d& b, const Vector3d&
       const int j = i | (1 << axis);
       if (j == i) continue;  // each box edge once: from the corner with the axis bit clear.
       for (int k = 0; k < 3; ++k) {
-        d2 = std::min(d2, SegmentSegmentDistance2(*tri[k], *tri[(k + 1) % 3], corners[i],
-                                                  corners[j]));
+        d2 = std::min(d2,
+                      SegmentSegmentDistance2(*tri[k], *tri[(k + 1) % 3], corners[i], corners[j]));
       }
     }
   }

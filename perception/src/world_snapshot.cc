@@ -2,9 +2,9 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <limits>
 #include <stdexcept>
 
@@ -191,8 +191,8 @@ void GridIntervals(const WorldSnapshot::Geometry::VoxelGrid& grid, int level,
   }
   const int h = n / 2;
   for (unsigned i = 0; i < 8; ++i) {
-    const Eigen::Array3i child = corner + Eigen::Array3i((i & 1u) * h, ((i >> 1) & 1u) * h,
-                                                         ((i >> 2) & 1u) * h);
+    const Eigen::Array3i child =
+        corner + Eigen::Array3i((i & 1u) * h, ((i >> 1) & 1u) * h, ((i >> 2) & 1u) * h);
     GridIntervals(grid, level - 1, child, code | (std::uint64_t{i} << (3 * (level - 1))), out);
   }
 }
@@ -213,9 +213,7 @@ WorldSnapshot::Geometry::VoxelGrid DilateGrid(const WorldSnapshot::Geometry::Vox
     const int g = std::abs(d) - 1;
     return g > 0 ? static_cast<float>(g * g) : 0.0f;
   };
-  auto at = [&](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * ny + y) * nx + x;
-  };
+  auto at = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * ny + y) * nx + x; };
   std::vector<float> a(n), b(n);
   for (int z = 0; z < nz; ++z) {
     for (int y = 0; y < ny; ++y) {
@@ -223,10 +221,9 @@ WorldSnapshot::Geometry::VoxelGrid DilateGrid(const WorldSnapshot::Geometry::Vox
         float best = kInf;
         for (int d = -r; d <= r; ++d) {
           const int xx = x + d;
-          const bool set = xx < 0 || xx >= nx
-                               ? outside_set
-                               : raw.Occupied(raw.key_lo[0] + xx, raw.key_lo[1] + y,
-                                              raw.key_lo[2] + z);
+          const bool set = xx < 0 || xx >= nx ? outside_set
+                                              : raw.Occupied(raw.key_lo[0] + xx, raw.key_lo[1] + y,
+                                                             raw.key_lo[2] + z);
           if (set) best = std::min(best, gap2(d));
         }
         a[at(x, y, z)] = best;
@@ -549,8 +546,7 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       BuildUnknownAsObstacle(*map, obstacles, options, margin, meshes_as_voxels, *geometry,
                              snapshot->voxels_);
       if (geometry->exact_margin > 0) {
-        GridIntervals(geometry->raw_grid, kDepth, Eigen::Array3i::Zero(), 0,
-                      snapshot->raw_voxels_);
+        GridIntervals(geometry->raw_grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->raw_voxels_);
       }
     }
     // Beyond the grid everything is an obstacle: no quick reject by bounds.
@@ -575,8 +571,7 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
       // Dilated on the voxel grid grown by the margin (O(voxels)); through the octree, voxel by
       // voxel, only for a map the grid cannot hold.
       const double r_vox = margin / snapshot->resolution_;
-      Geometry::VoxelGrid raw_grid =
-          BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
+      Geometry::VoxelGrid raw_grid = BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
       if (!raw_grid.empty() || raw.empty()) {
         if (!raw_grid.empty()) {
           geometry->grid = DilateGrid(raw_grid, r_vox, /*outside_set=*/false);
@@ -655,23 +650,22 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   const VoxelIntervals& now_voxels =
       geometry->exact_margin > 0 ? snapshot->raw_voxels_ : snapshot->voxels_;
   const VoxelIntervals& before =
-      !previous ? kNone
-                : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_
-                                                          : previous->voxels_);
+      !previous
+          ? kNone
+          : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_ : previous->voxels_);
   const double before_res = previous ? previous->resolution_ : 0.0;
-  const bool same_test = !previous || (previous->geometry_->exact_margin > 0) ==
-                                          (geometry->exact_margin > 0);
+  const bool same_test =
+      !previous || (previous->geometry_->exact_margin > 0) == (geometry->exact_margin > 0);
   // Unknown space as obstacle, and the grid's box new or moved: the boxes below say it all (the
   // voxels, counting unknown space, would be millions of boxes).
-  const bool new_domain =
-      geometry->outside_is_obstacle &&
-      (!previous || !previous->geometry_->outside_is_obstacle ||
-       before_res != snapshot->resolution_ || previous->geometry_->grid.empty() ||
-       geometry->grid.empty());
+  const bool new_domain = geometry->outside_is_obstacle &&
+                          (!previous || !previous->geometry_->outside_is_obstacle ||
+                           before_res != snapshot->resolution_ ||
+                           previous->geometry_->grid.empty() || geometry->grid.empty());
   if (new_domain) {
     // filled and freed: the old and new grid boxes, added below.
   } else if (same_test &&
-      (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
+             (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
     const double res = before.empty() ? snapshot->resolution_ : before_res;
     changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
     changed.freed = IntervalsToBoxes(Difference(before, now_voxels), res);
@@ -727,8 +721,7 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
   const std::vector<ObstacleKey> then =
-      previous ? ObstacleKeys(previous->obstacles_, previous->margin_)
-               : std::vector<ObstacleKey>();
+      previous ? ObstacleKeys(previous->obstacles_, previous->margin_) : std::vector<ObstacleKey>();
   auto contains = [](const std::vector<ObstacleKey>& v, const ObstacleKey& k) {
     for (const ObstacleKey& o : v) {
       if (o == k) return true;

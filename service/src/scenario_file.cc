@@ -85,8 +85,8 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
       s.resolution = decoded.map->resolution();
       if (map.Has("resolution") &&
           std::abs(map.Positive("resolution", 0.0) - s.resolution) > 1e-9 * s.resolution) {
-        Refuse(map.Field("resolution"), "the map file's resolution is " +
-                                            std::to_string(s.resolution) + " m; leave it out");
+        Refuse(map.Field("resolution"),
+               "the map file's resolution is " + std::to_string(s.resolution) + " m; leave it out");
       }
       s.map = std::move(decoded.map);
     } else {

@@ -129,8 +129,8 @@ perception::OccupancyMap ScenarioMap(const Scenario& scenario, const perception:
   perception::Scene scene = scenario.obstacles;
   scene.boxes.insert(scene.boxes.end(), extra.boxes.begin(), extra.boxes.end());
   scene.meshes.insert(scene.meshes.end(), extra.meshes.begin(), extra.meshes.end());
-  const perception::SnapshotOptions options =
-      ClearanceOptions(scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
+  const perception::SnapshotOptions options = ClearanceOptions(
+      scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
   const double res = scenario.resolution;
   const double reach = options.clearance_margin + options.clearance_margin_voxels * res + 2 * res;
   planner::Box3 known = scenario.bounds.workspace;
@@ -142,8 +142,8 @@ perception::OccupancyMap ScenarioMap(const Scenario& scenario, const perception:
 std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
     const Scenario& scenario, const perception::Scene& extra,
     const perception::WorldSnapshot* previous) {
-  const perception::SnapshotOptions options =
-      ClearanceOptions(scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
+  const perception::SnapshotOptions options = ClearanceOptions(
+      scenario.clearance, scenario.unknown_is_occupied, scenario.roadmap.check_step);
   if (scenario.map) {
     // A scan: the scenario's boxes and meshes are static obstacles beside it.
     perception::Scene scene = scenario.obstacles;

@@ -340,10 +340,10 @@ TEST(CollisionChecker, MeasuresTheExactDistanceToAVoxel) {
     EXPECT_TRUE(checker.MeasureProximity(2, tri, X, 1.0, &p));
     return p.distance;
   };
-  EXPECT_NEAR(distance({0.02, 0.02, 0.13}), 0.03, 1e-12);                   // above the top face
+  EXPECT_NEAR(distance({0.02, 0.02, 0.13}), 0.03, 1e-12);                      // above the top face
   EXPECT_NEAR(distance({-0.04, 0.05, -0.03}), std::hypot(0.03, 0.03), 1e-12);  // past an edge
   EXPECT_NEAR(distance({0.13, 0.13, 0.13}), std::sqrt(3 * 0.03 * 0.03), 1e-12);  // a corner
-  EXPECT_EQ(distance({0.05, 0.05, 0.05}), 0.0);                              // inside
+  EXPECT_EQ(distance({0.05, 0.05, 0.05}), 0.0);                                  // inside
   planner::Pose X = planner::Pose::Identity();
   X.translation() = Eigen::Vector3d(0.5, 0.5, 0.5);
   planner::ObstacleProximity p;
@@ -360,8 +360,8 @@ TEST(CollisionChecker, UnknownSpaceIsAnObstacleWhenConfigured) {
   pillar.size = Eigen::Vector3d(0.1, 0.1, 0.1);
   pillar.X_WB.translation() = Eigen::Vector3d(0.85, 0.5, 0.5);
   scene.boxes.push_back(pillar);
-  const OccupancyMap map = RasteriseScene(
-      scene, 0.1, planner::Box3(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()));
+  const OccupancyMap map =
+      RasteriseScene(scene, 0.1, planner::Box3(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()));
   planner::Shape tri;
   tri.vertices = {{0, 0, 0}, {0.2, 0, 0}, {0, 0.2, 0}};
   tri.triangles = {{0, 1, 2}};

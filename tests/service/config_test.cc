@@ -121,18 +121,21 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   ASSERT_EQ(c.objects.size(), 1u);
   EXPECT_EQ(c.objects[0].clearance, std::optional<double>(0.002));
   EXPECT_TRUE(c.objects[0].unknown_is_occupied);
-  const ServiceConfig own = ParseServiceConfig(
-      ConfigText("    library", "    library: /tmp/plate.dlib\n    clearance: 0.05\n"
-                                "    unknown_space: free"),
-      kConfigDir);
+  const ServiceConfig own =
+      ParseServiceConfig(ConfigText("    library",
+                                    "    library: /tmp/plate.dlib\n    clearance: 0.05\n"
+                                    "    unknown_space: free"),
+                         kConfigDir);
   EXPECT_EQ(own.objects[0].clearance, std::optional<double>(0.05));
   EXPECT_FALSE(own.objects[0].unknown_is_occupied);
-  EXPECT_EQ(Refusal(ConfigText("    library", "    library: /tmp/plate.dlib\n"
-                                             "    unknown_space: maybe")),
+  EXPECT_EQ(Refusal(ConfigText("    library",
+                               "    library: /tmp/plate.dlib\n"
+                               "    unknown_space: maybe")),
             "objects[0].unknown_space: must be occupied or free, got 'maybe'");
-  EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
-            "objects[0].library_x: unknown field (expected one of build_missing_library, clearance, "
-            "id, library, object_file, roadmap, scenario, unknown_space)");
+  EXPECT_EQ(
+      Refusal(ConfigText("    object_file", "    library_x: 1")),
+      "objects[0].library_x: unknown field (expected one of build_missing_library, clearance, "
+      "id, library, object_file, roadmap, scenario, unknown_space)");
 }
 
 TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {

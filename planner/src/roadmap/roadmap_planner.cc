@@ -821,14 +821,14 @@ std::string RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& s
     return "the object is in collision with the world there";
   }
   std::ostringstream why;
-  const char* what = near.kind == ObstacleProximity::Kind::kUnknown ? "the unobserved voxel"
+  const char* what = near.kind == ObstacleProximity::Kind::kUnknown    ? "the unobserved voxel"
                      : near.kind == ObstacleProximity::Kind::kOccupied ? "the occupied voxel"
                                                                        : "the obstacle";
   const std::string where = FormatPoint(near.p_W);
   if (near.kind == ObstacleProximity::Kind::kUnknown) {
     why << "the object is in space the map does not know (unknown space counts as occupied): it "
-        << (near.distance == 0.0 ? "reaches " : "comes within " + std::to_string(near.distance) +
-                                                     " m of ")
+        << (near.distance == 0.0 ? "reaches "
+                                 : "comes within " + std::to_string(near.distance) + " m of ")
         << what << " centred at " << where << " m in W";
   } else if (near.distance == 0.0) {
     why << "the object is in collision with the world there: it meets " << what << " centred at "

@@ -123,10 +123,9 @@ class Walker {
     // Nothing within reach: at least reach away, which keeps every bound below a lower bound.
     const double d = std::min(near.distance, reach_);
     // Between the previous state and this one no point comes nearer than (d_prev + d - move) / 2.
-    const double between =
-        std::isfinite(previous_distance_) && std::isfinite(d) && move > 0.0
-            ? 0.5 * (previous_distance_ + d - move)
-            : std::min(previous_distance_, d);
+    const double between = std::isfinite(previous_distance_) && std::isfinite(d) && move > 0.0
+                               ? 0.5 * (previous_distance_ + d - move)
+                               : std::min(previous_distance_, d);
     const double least = std::min(d, between);
     previous_distance_ = d;
     report_->min_clearance_m = std::min(report_->min_clearance_m, least);
@@ -312,17 +311,28 @@ class Walker {
 
 const char* ToString(ValidationCheck check) {
   switch (check) {
-    case ValidationCheck::kNone: return "none";
-    case ValidationCheck::kMalformed: return "malformed";
-    case ValidationCheck::kEquilibrium: return "equilibrium";
-    case ValidationCheck::kStability: return "stability";
-    case ValidationCheck::kElasticLimit: return "elastic_limit";
-    case ValidationCheck::kBranch: return "branch";
-    case ValidationCheck::kContinuity: return "continuity";
-    case ValidationCheck::kWorkspace: return "workspace";
-    case ValidationCheck::kCollision: return "collision";
-    case ValidationCheck::kClearance: return "clearance";
-    case ValidationCheck::kUnknownSpace: return "unknown_space";
+    case ValidationCheck::kNone:
+      return "none";
+    case ValidationCheck::kMalformed:
+      return "malformed";
+    case ValidationCheck::kEquilibrium:
+      return "equilibrium";
+    case ValidationCheck::kStability:
+      return "stability";
+    case ValidationCheck::kElasticLimit:
+      return "elastic_limit";
+    case ValidationCheck::kBranch:
+      return "branch";
+    case ValidationCheck::kContinuity:
+      return "continuity";
+    case ValidationCheck::kWorkspace:
+      return "workspace";
+    case ValidationCheck::kCollision:
+      return "collision";
+    case ValidationCheck::kClearance:
+      return "clearance";
+    case ValidationCheck::kUnknownSpace:
+      return "unknown_space";
   }
   return "?";
 }

@@ -2,6 +2,8 @@
 // a one-coordinate buckling model (two equilibrium branches below m_c, an unstable straight
 // state, an elastic limit) placed in voxel worlds built by perception (occupied and unknown
 // space, measured clearance).
+#include "deformd/planner/validation/path_validator.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +15,6 @@
 #include "deformd/perception/scene.h"
 #include "deformd/perception/world_snapshot.h"
 #include "deformd/planner/roadmap/placement.h"
-#include "deformd/planner/validation/path_validator.h"
 
 namespace deformd::planner {
 namespace {
@@ -34,7 +35,9 @@ constexpr double kResolution = 0.01;
 Eigen::VectorXd M(double m) { return Eigen::VectorXd::Constant(1, m); }
 Eigen::VectorXd X(double m, double q) { return Eigen::Vector2d(m, q); }
 // The buckled equilibrium on the upper (+1) or lower (-1) branch, m < m_c.
-double Q(double m, int branch) { return branch * std::sqrt(testing::SnapThroughModel::kCritical - m); }
+double Q(double m, int branch) {
+  return branch * std::sqrt(testing::SnapThroughModel::kCritical - m);
+}
 
 Pose At(double x, double y, double z) {
   return PoseFromXyzRpy(Eigen::Vector3d(x, y, z), Eigen::Vector3d::Zero());

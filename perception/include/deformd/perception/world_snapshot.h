@@ -39,9 +39,8 @@ struct SnapshotOptions {
   double clearance_margin_voxels = 0.0;
   double clearance_voxels = 0.0;
   bool operator==(const SnapshotOptions& o) const {
-    return occupancy_threshold == o.occupancy_threshold &&
-           clearance_margin == o.clearance_margin && clearance == o.clearance &&
-           unknown_is_occupied == o.unknown_is_occupied &&
+    return occupancy_threshold == o.occupancy_threshold && clearance_margin == o.clearance_margin &&
+           clearance == o.clearance && unknown_is_occupied == o.unknown_is_occupied &&
            clearance_margin_voxels == o.clearance_margin_voxels &&
            clearance_voxels == o.clearance_voxels;
   }

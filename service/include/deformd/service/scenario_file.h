@@ -4,12 +4,11 @@
 // paper's experiments (§5) describe them.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
