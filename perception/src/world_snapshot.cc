@@ -2,6 +2,7 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -119,7 +120,8 @@ void Dilate(const VoxelIntervals& intervals, double margin, float log_odds, octo
 
 // The voxel bit grid of `intervals` (leaf keys), or an empty one when the intervals are empty or
 // their key box spans more than VoxelGrid::kMaxVoxels.
-WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
+// `grow` voxels are added on every side (within the key range).
+WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals, int grow = 0) {
   WorldSnapshot::Geometry::VoxelGrid grid;
   if (intervals.empty()) return grid;
   Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
@@ -128,6 +130,8 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
     lo = lo.min(key);
     hi = hi.max(key + (1 << level) - 1);
   });
+  lo = (lo - grow).max(0);
+  hi = (hi + grow).min(65535);
   const Eigen::Array3i dims = hi - lo + 1;
   if (dims.cast<double>().prod() > WorldSnapshot::Geometry::VoxelGrid::kMaxVoxels) return grid;
   grid.key_lo = lo;
@@ -146,6 +150,232 @@ WorldSnapshot::Geometry::VoxelGrid BuildGrid(const VoxelIntervals& intervals) {
   return grid;
 }
 
+// Collects the leaves of `tree` as occupied and free intervals (Morton order, merged).
+void CollectLeaves(const octomap::OcTree& tree, const octomap::OcTreeNode* node, int depth,
+                   std::uint64_t code, float threshold, VoxelIntervals& occupied,
+                   VoxelIntervals& free) {
+  if (!tree.nodeHasChildren(node)) {
+    VoxelIntervals& out = node->getLogOdds() < threshold ? free : occupied;
+    const std::uint64_t length = BlockLength(kDepth - depth);
+    if (!out.empty() && out.back().second == code) {
+      out.back().second += length;
+    } else {
+      out.emplace_back(code, code + length);
+    }
+    return;
+  }
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    CollectLeaves(tree, tree.getNodeChild(node, i), depth + 1,
+                  code | (std::uint64_t{i} << (3 * (kDepth - 1 - depth))), threshold, occupied,
+                  free);
+  }
+}
+
+// The set voxels of `grid` as Morton intervals: the aligned cubes that meet the grid's box,
+// visited in Morton order.
+void GridIntervals(const WorldSnapshot::Geometry::VoxelGrid& grid, int level,
+                   const Eigen::Array3i& corner, std::uint64_t code, VoxelIntervals& out) {
+  const int n = 1 << level;
+  if (((corner + (n - 1)) < grid.key_lo).any() || (corner >= grid.key_lo + grid.dims).any()) {
+    return;
+  }
+  if (level == 0) {
+    if (!grid.Occupied(corner[0], corner[1], corner[2])) return;
+    if (!out.empty() && out.back().second == code) {
+      ++out.back().second;
+    } else {
+      out.emplace_back(code, code + 1);
+    }
+    return;
+  }
+  const int h = n / 2;
+  for (unsigned i = 0; i < 8; ++i) {
+    const Eigen::Array3i child =
+        corner + Eigen::Array3i((i & 1u) * h, ((i >> 1) & 1u) * h, ((i >> 2) & 1u) * h);
+    GridIntervals(grid, level - 1, child, code | (std::uint64_t{i} << (3 * (level - 1))), out);
+  }
+}
+
+// Every voxel of the grid's box that comes within r_vox voxels of a set voxel (the distance
+// between the two cubes, as Dilate measures it), beyond the box everything being set when
+// `outside_set`. Separable: the least squared gap over x, then y, then z, each a window of
+// ceil(r_vox) voxels either side. O(voxels * r).
+WorldSnapshot::Geometry::VoxelGrid DilateGrid(const WorldSnapshot::Geometry::VoxelGrid& raw,
+                                              double r_vox, bool outside_set) {
+  using Grid = WorldSnapshot::Geometry::VoxelGrid;
+  const int r = static_cast<int>(std::ceil(r_vox - 1e-9));
+  const float r2 = static_cast<float>(r_vox * r_vox * (1 + 1e-6));
+  const int nx = raw.dims[0], ny = raw.dims[1], nz = raw.dims[2];
+  const std::size_t n = static_cast<std::size_t>(nx) * ny * nz;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  auto gap2 = [](int d) {
+    const int g = std::abs(d) - 1;
+    return g > 0 ? static_cast<float>(g * g) : 0.0f;
+  };
+  auto at = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * ny + y) * nx + x; };
+  std::vector<float> a(n), b(n);
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r; ++d) {
+          const int xx = x + d;
+          const bool set = xx < 0 || xx >= nx ? outside_set
+                                              : raw.Occupied(raw.key_lo[0] + xx, raw.key_lo[1] + y,
+                                                             raw.key_lo[2] + z);
+          if (set) best = std::min(best, gap2(d));
+        }
+        a[at(x, y, z)] = best;
+      }
+    }
+  }
+  const float beyond = outside_set ? 0.0f : kInf;
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r; ++d) {
+          const int yy = y + d;
+          best = std::min(best, gap2(d) + (yy < 0 || yy >= ny ? beyond : a[at(x, yy, z)]));
+        }
+        b[at(x, y, z)] = best;
+      }
+    }
+  }
+  Grid out;
+  out.key_lo = raw.key_lo;
+  out.dims = raw.dims;
+  out.bits.assign((n + 63) / 64, 0u);
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        float best = kInf;
+        for (int d = -r; d <= r && best > r2; ++d) {
+          const int zz = z + d;
+          best = std::min(best, gap2(d) + (zz < 0 || zz >= nz ? beyond : b[at(x, y, zz)]));
+        }
+        if (best <= r2) out.Set(raw.key_lo[0] + x, raw.key_lo[1] + y, raw.key_lo[2] + z);
+      }
+    }
+  }
+  return out;
+}
+
+// The union of two interval sets.
+VoxelIntervals Union(VoxelIntervals a, const VoxelIntervals& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  std::sort(a.begin(), a.end());
+  VoxelIntervals out;
+  for (const auto& iv : a) {
+    if (!out.empty() && iv.first <= out.back().second) {
+      out.back().second = std::max(out.back().second, iv.second);
+    } else {
+      out.push_back(iv);
+    }
+  }
+  return out;
+}
+
+// The part of box a outside box b, as at most six boxes.
+std::vector<planner::Box3> BoxMinus(planner::Box3 a, const planner::Box3& b) {
+  if (a.isEmpty()) return {};
+  if (!a.intersects(b)) return {a};
+  std::vector<planner::Box3> out;
+  for (int i = 0; i < 3; ++i) {
+    if (a.min()[i] < b.min()[i]) {
+      planner::Box3 piece = a;
+      piece.max()[i] = b.min()[i];
+      out.push_back(piece);
+      a.min()[i] = b.min()[i];
+    }
+    if (a.max()[i] > b.max()[i]) {
+      planner::Box3 piece = a;
+      piece.min()[i] = b.max()[i];
+      out.push_back(piece);
+      a.max()[i] = b.max()[i];
+    }
+  }
+  return out;
+}
+
+// Unknown space as obstacle: the grid over the known leaves' key box grown by the margin and a
+// voxel, every voxel set but the free leaves' (and the mesh surfaces set), then dilated.
+void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
+                            const SnapshotOptions& options, double margin, bool meshes_as_voxels,
+                            WorldSnapshot::Geometry& geometry, VoxelIntervals& voxels) {
+  using Grid = WorldSnapshot::Geometry::VoxelGrid;
+  geometry.outside_is_obstacle = true;
+  const octomap::OcTree& tree = map.octree();
+  const double res = tree.getResolution();
+  VoxelIntervals occupied, free;
+  if (tree.getRoot()) {
+    CollectLeaves(tree, tree.getRoot(), 0, 0, octomap::logodds(options.occupancy_threshold),
+                  occupied, free);
+  }
+  if (occupied.empty() && free.empty()) return;  // nothing known: everything is an obstacle.
+  Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+  Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
+  auto extend = [&](const Eigen::Array3i& key, int level) {
+    lo = lo.min(key);
+    hi = hi.max(key + (1 << level) - 1);
+  };
+  ForEachBlock(occupied, extend);
+  ForEachBlock(free, extend);
+  const double r_vox = margin / res;
+  const int grow = static_cast<int>(std::ceil(r_vox - 1e-9)) + 1;
+  lo = (lo - grow).max(0);
+  hi = (hi + grow).min(65535);
+  const Eigen::Array3i dims = hi - lo + 1;
+  if (dims.cast<double>().prod() > Grid::kMaxVoxels) {
+    throw std::runtime_error(
+        "with unknown space counted as occupied, the map's known bounds (grown by the clearance "
+        "margin) span " +
+        std::to_string(static_cast<std::uint64_t>(dims.cast<double>().prod())) +
+        " voxels, more than the limit of " +
+        std::to_string(static_cast<std::uint64_t>(Grid::kMaxVoxels)) +
+        "; use a coarser map or unknown_space: free");
+  }
+  Grid raw;
+  raw.key_lo = lo;
+  raw.dims = dims;
+  raw.bits.assign((static_cast<std::size_t>(dims.cast<double>().prod()) + 63) / 64, ~0ull);
+  ForEachBlock(free, [&](const Eigen::Array3i& k, int level) {
+    const int n = 1 << level;
+    for (int z = k[2]; z < k[2] + n; ++z) {
+      for (int y = k[1]; y < k[1] + n; ++y) {
+        for (int x = k[0]; x < k[0] + n; ++x) raw.Clear(x, y, z);
+      }
+    }
+  });
+  if (meshes_as_voxels) {
+    octomap::OcTree surface(res);
+    for (const MeshObstacle& mesh : obstacles.meshes) {
+      internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
+    }
+    surface.updateInnerOccupancy();
+    ForEachBlock(TreeIntervals(surface, 0.5), [&](const Eigen::Array3i& k, int level) {
+      const int n = 1 << level;
+      for (int z = k[2]; z < k[2] + n; ++z) {
+        for (int y = k[1]; y < k[1] + n; ++y) {
+          for (int x = k[0]; x < k[0] + n; ++x) {
+            if (raw.Contains(x, y, z)) raw.Set(x, y, z);
+          }
+        }
+      }
+    });
+  }
+  if (margin > 0) {
+    geometry.grid = DilateGrid(raw, r_vox, /*outside_set=*/true);
+    geometry.raw_grid = std::move(raw);
+    geometry.raw_is_grid = false;
+    geometry.exact_margin = margin;
+  } else {
+    geometry.grid = std::move(raw);
+  }
+  GridIntervals(geometry.grid, kDepth, Eigen::Array3i::Zero(), 0, voxels);
+}
+
 void CheckOptions(const SnapshotOptions& options) {
   if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
     throw std::invalid_argument("occupancy threshold " +
@@ -155,6 +385,16 @@ void CheckOptions(const SnapshotOptions& options) {
   if (!(options.clearance_margin >= 0.0) || !std::isfinite(options.clearance_margin)) {
     throw std::invalid_argument("clearance margin " + std::to_string(options.clearance_margin) +
                                 " m must be a finite distance >= 0");
+  }
+  if (!(options.clearance >= 0.0) || options.clearance > options.clearance_margin ||
+      !(options.clearance_voxels >= 0.0) ||
+      !(options.clearance_margin_voxels >= options.clearance_voxels) ||
+      !std::isfinite(options.clearance_margin_voxels)) {
+    throw std::invalid_argument("clearance " + std::to_string(options.clearance) + " m + " +
+                                std::to_string(options.clearance_voxels) +
+                                " voxels must be >= 0 and at most the clearance margin " +
+                                std::to_string(options.clearance_margin) + " m + " +
+                                std::to_string(options.clearance_margin_voxels) + " voxels");
   }
 }
 
@@ -263,7 +503,11 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Empty(const SnapshotOptions&
   CheckOptions(options);
   std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
   snapshot->options_ = options;
-  snapshot->geometry_ = std::make_unique<Geometry>();
+  snapshot->margin_ = options.clearance_margin;
+  snapshot->clearance_ = options.clearance;
+  auto geometry = std::make_unique<Geometry>();
+  geometry->outside_is_obstacle = options.unknown_is_occupied;
+  snapshot->geometry_ = std::move(geometry);
   return snapshot;
 }
 
@@ -285,37 +529,73 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   snapshot->version_ = previous ? previous->version_ + 1 : 1;
   snapshot->options_ = options;
   auto geometry = std::make_unique<Geometry>();
-  const double margin = options.clearance_margin;
+  // Per-voxel parts follow the map in force (without one, nothing is voxelised by them).
+  const double voxel = map ? map->resolution() : 0.0;
+  const double margin = options.clearance_margin + options.clearance_margin_voxels * voxel;
+  snapshot->margin_ = margin;
+  snapshot->clearance_ = options.clearance + options.clearance_voxels * voxel;
   const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
 
-  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin.
-  if (map || meshes_as_voxels) {
+  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin;
+  // with unknown space as obstacle, the grid of everything the map does not know free.
+  if (options.unknown_is_occupied) {
+    geometry->outside_is_obstacle = true;
+    if (map) {
+      snapshot->resolution_ = map->resolution();
+      geometry->octree = map->shared_octree();
+      BuildUnknownAsObstacle(*map, obstacles, options, margin, meshes_as_voxels, *geometry,
+                             snapshot->voxels_);
+      if (geometry->exact_margin > 0) {
+        GridIntervals(geometry->raw_grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->raw_voxels_);
+      }
+    }
+    // Beyond the grid everything is an obstacle: no quick reject by bounds.
+    const Eigen::Vector3d far = Eigen::Vector3d::Constant(1e9);
+    snapshot->map_bounds_ = planner::Box3(-far, far);
+  } else if (map || meshes_as_voxels) {
     snapshot->resolution_ = map ? map->resolution() : margin;
+    VoxelIntervals raw;
     if (margin == 0) {
       geometry->octree = map->shared_octree();
       snapshot->voxels_ = TreeIntervals(*geometry->octree, options.occupancy_threshold);
     } else {
-      auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
-      const float occupied = std::max(dilated->getClampingThresMaxLog(),
-                                      octomap::logodds(options.occupancy_threshold));
-      if (map) {
-        Dilate(TreeIntervals(map->octree(), options.occupancy_threshold), margin, occupied,
-               *dilated);
-      }
+      if (map) raw = TreeIntervals(map->octree(), options.occupancy_threshold);
       if (meshes_as_voxels) {
         octomap::OcTree surface(snapshot->resolution_);
         for (const MeshObstacle& mesh : obstacles.meshes) {
           internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
         }
         surface.updateInnerOccupancy();
-        Dilate(TreeIntervals(surface, 0.5), margin, occupied, *dilated);
+        raw = Union(std::move(raw), TreeIntervals(surface, 0.5));
       }
-      dilated->updateInnerOccupancy();
-      dilated->prune();
-      snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
-      geometry->octree = std::move(dilated);
+      // Dilated on the voxel grid grown by the margin (O(voxels)); through the octree, voxel by
+      // voxel, only for a map the grid cannot hold.
+      const double r_vox = margin / snapshot->resolution_;
+      Geometry::VoxelGrid raw_grid = BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
+      if (!raw_grid.empty() || raw.empty()) {
+        if (!raw_grid.empty()) {
+          geometry->grid = DilateGrid(raw_grid, r_vox, /*outside_set=*/false);
+          GridIntervals(geometry->grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->voxels_);
+        }
+        geometry->raw_grid = std::move(raw_grid);
+        geometry->raw_is_grid = false;
+        geometry->exact_margin = margin;
+        geometry->octree = map ? map->shared_octree() : nullptr;
+      } else {
+        auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
+        const float occupied = std::max(dilated->getClampingThresMaxLog(),
+                                        octomap::logodds(options.occupancy_threshold));
+        Dilate(raw, margin, occupied, *dilated);
+        dilated->updateInnerOccupancy();
+        dilated->prune();
+        snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
+        geometry->octree = std::move(dilated);
+        geometry->raw_is_grid = false;  // no undilated grid: nothing is measured.
+      }
     }
-    if (!snapshot->voxels_.empty()) {
+    // FCL's traversal: of the map itself without a margin, of the dilated octree when the grid
+    // could not hold the map (under a margin the grid answers exactly otherwise).
+    if (!snapshot->voxels_.empty() && geometry->octree && geometry->exact_margin == 0) {
       auto fcl_octree = std::make_shared<fcl::OcTreed>(geometry->octree);
       fcl_octree->setOccupancyThres(options.occupancy_threshold);
       geometry->fcl_octree = std::move(fcl_octree);
@@ -323,7 +603,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     ForEachBlock(snapshot->voxels_, [&](const Eigen::Array3i& key, int level) {
       snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
     });
-    geometry->grid = BuildGrid(snapshot->voxels_);
+    if (geometry->exact_margin == 0) geometry->grid = BuildGrid(snapshot->voxels_);
+    if (margin > 0) snapshot->raw_voxels_ = std::move(raw);
   }
 
   // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they
@@ -364,20 +645,83 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   changed.from_version = previous ? previous->version_ : 0;
   changed.to_version = snapshot->version_;
   static const VoxelIntervals kNone;
-  const VoxelIntervals& before = previous ? previous->voxels_ : kNone;
+  // Under an exact margin the checker tests the undilated voxels: what changed is theirs, and
+  // a filled voxel reaches every shape within the margin of it (its box grows by the margin).
+  const VoxelIntervals& now_voxels =
+      geometry->exact_margin > 0 ? snapshot->raw_voxels_ : snapshot->voxels_;
+  const VoxelIntervals& before =
+      !previous
+          ? kNone
+          : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_ : previous->voxels_);
   const double before_res = previous ? previous->resolution_ : 0.0;
-  if (before.empty() || snapshot->voxels_.empty() || before_res == snapshot->resolution_) {
+  const bool same_test =
+      !previous || (previous->geometry_->exact_margin > 0) == (geometry->exact_margin > 0);
+  // Unknown space as obstacle, and the grid's box new or moved: the boxes below say it all (the
+  // voxels, counting unknown space, would be millions of boxes).
+  const bool new_domain = geometry->outside_is_obstacle &&
+                          (!previous || !previous->geometry_->outside_is_obstacle ||
+                           before_res != snapshot->resolution_ ||
+                           previous->geometry_->grid.empty() || geometry->grid.empty());
+  if (new_domain) {
+    // filled and freed: the old and new grid boxes, added below.
+  } else if (same_test &&
+             (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
     const double res = before.empty() ? snapshot->resolution_ : before_res;
-    changed.filled = IntervalsToBoxes(Difference(snapshot->voxels_, before), res);
-    changed.freed = IntervalsToBoxes(Difference(before, snapshot->voxels_), res);
-  } else {  // a new grid: the old map's voxels went, the new map's came
+    changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
+    changed.freed = IntervalsToBoxes(Difference(before, now_voxels), res);
+  } else {  // a new grid or test: the old map's voxels went, the new map's came
     changed.freed = IntervalsToBoxes(before, before_res);
-    changed.filled = IntervalsToBoxes(snapshot->voxels_, snapshot->resolution_);
+    changed.filled = IntervalsToBoxes(now_voxels, snapshot->resolution_);
+  }
+  // Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside
+  // the other changed too (re-opened both ways: a superset of what changed is safe).
+  if (geometry->outside_is_obstacle || (previous && previous->geometry_->outside_is_obstacle)) {
+    using Grid = Geometry::VoxelGrid;
+    auto box_of = [](const Grid& g, double res) {
+      planner::Box3 b;
+      if (!g.empty()) {
+        b = BlockBox(g.key_lo, 0, res);
+        b.extend(BlockBox(g.key_lo + g.dims - 1, 0, res));
+      }
+      return b;
+    };
+    static const Grid kNoGrid;
+    const Grid& then_grid = previous ? previous->geometry_->grid : kNoGrid;
+    const planner::Box3 then_box = box_of(then_grid, before_res);
+    const planner::Box3 now_box = box_of(geometry->grid, snapshot->resolution_);
+    const bool same = previous && previous->geometry_->outside_is_obstacle &&
+                      geometry->outside_is_obstacle && before_res == snapshot->resolution_ &&
+                      (then_grid.key_lo == geometry->grid.key_lo).all() &&
+                      (then_grid.dims == geometry->grid.dims).all();
+    if (!same && !new_domain) {
+      // The grid's box moved: inside both, the voxels' difference above; inside one box only,
+      // beyond the other, anything may have changed.
+      std::vector<planner::Box3> slabs = BoxMinus(then_box, now_box);
+      const std::vector<planner::Box3> more = BoxMinus(now_box, then_box);
+      slabs.insert(slabs.end(), more.begin(), more.end());
+      changed.filled.insert(changed.filled.end(), slabs.begin(), slabs.end());
+      changed.freed.insert(changed.freed.end(), slabs.begin(), slabs.end());
+    } else if (!same) {
+      for (const planner::Box3& b : {then_box, now_box}) {
+        if (b.isEmpty()) continue;
+        changed.filled.push_back(b);
+        changed.freed.push_back(b);
+      }
+      if (previous && !previous->geometry_->outside_is_obstacle) {
+        const std::vector<planner::Box3> gone = IntervalsToBoxes(before, before_res);
+        changed.freed.insert(changed.freed.end(), gone.begin(), gone.end());
+      }
+    }
+  }
+  if (geometry->exact_margin > 0) {
+    for (planner::Box3& b : changed.filled) {
+      b.min().array() -= geometry->exact_margin;
+      b.max().array() += geometry->exact_margin;
+    }
   }
   const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
   const std::vector<ObstacleKey> then =
-      previous ? ObstacleKeys(previous->obstacles_, previous->options_.clearance_margin)
-               : std::vector<ObstacleKey>();
+      previous ? ObstacleKeys(previous->obstacles_, previous->margin_) : std::vector<ObstacleKey>();
   auto contains = [](const std::vector<ObstacleKey>& v, const ObstacleKey& k) {
     for (const ObstacleKey& o : v) {
       if (o == k) return true;
@@ -401,32 +745,45 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
 }
 
 WorldState::WorldState(SnapshotOptions options, DecodeLimits limits)
-    : options_(options), limits_(limits), current_(WorldSnapshot::Empty(options)) {}
+    : WorldState(std::vector<SnapshotOptions>{options}, limits) {}
 
-std::shared_ptr<const WorldSnapshot> WorldState::current() const {
+WorldState::WorldState(std::vector<SnapshotOptions> variants, DecodeLimits limits)
+    : options_(std::move(variants)), limits_(limits) {
+  if (options_.empty()) throw std::invalid_argument("a world state needs at least one variant");
+  for (const SnapshotOptions& o : options_) current_.push_back(WorldSnapshot::Empty(o));
+}
+
+std::shared_ptr<const WorldSnapshot> WorldState::current(std::size_t variant) const {
   std::lock_guard<std::mutex> lock(current_mutex_);
-  return current_;
+  return current_.at(variant);
 }
 
 WorldState::UpdateResult WorldState::Publish(std::optional<OccupancyMap> map,
                                              std::optional<Scene> obstacles,
                                              double decode_seconds) {
   std::lock_guard<std::mutex> lock(update_mutex_);
-  const std::shared_ptr<const WorldSnapshot> previous = current();
+  std::vector<std::shared_ptr<const WorldSnapshot>> previous;
+  {
+    std::lock_guard<std::mutex> read(current_mutex_);
+    previous = current_;
+  }
   UpdateResult result;
   result.decode_seconds = decode_seconds;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    std::shared_ptr<const WorldSnapshot> next = WorldSnapshot::Build(
-        map ? std::move(map) : previous->map(),
-        obstacles ? std::move(*obstacles) : previous->obstacles(), options_, previous.get());
+    std::vector<std::shared_ptr<const WorldSnapshot>> next;
+    for (std::size_t i = 0; i < options_.size(); ++i) {
+      next.push_back(WorldSnapshot::Build(map ? map : previous[i]->map(),
+                                          obstacles ? *obstacles : previous[i]->obstacles(),
+                                          options_[i], previous[i].get()));
+    }
     result.accepted = true;
-    result.version = next->version();
+    result.version = next.front()->version();
     std::lock_guard<std::mutex> swap(current_mutex_);
     current_ = std::move(next);
   } catch (const std::exception& e) {
     result.error = e.what();
-    result.version = previous->version();
+    result.version = previous.front()->version();
   }
   result.build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -144,7 +144,7 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                          const std::string& base_dir, const WorkspaceBounds& workspace) {
   const Section s(node, name,
                   {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library",
-                   "budget", "max_memory_mb", "ros2"});
+                   "budget", "max_memory_mb", "ros2", "clearance", "unknown_space"});
   ObjectConfig o;
   o.id = s.String("id");
   if (!s.Has("object_file") && !s.Has("scenario")) {
@@ -166,6 +166,8 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
     o.library_options = sc.library;
     o.budget = sc.budget;
     o.limits = sc.limits;
+    o.clearance = sc.clearance;
+    o.unknown_is_occupied = sc.unknown_is_occupied;
   }
   if (s.Has("object_file")) {
     const std::string file = Resolve(base_dir, s.String("object_file"));
@@ -210,6 +212,14 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                                   "max_memory_mb", static_cast<long long>(memory_mb), 16, 1 << 20))
                               << 20;
   o.ros2 = ParseRos2Outputs(s, o.id, o.spec.constraints.size() + 6);
+  if (s.Has("clearance")) o.clearance = s.Number("clearance", 0.0, 0.0, 10.0);
+  if (s.Has("unknown_space")) {
+    const std::string v = s.String("unknown_space");
+    if (v != "occupied" && v != "free") {
+      Refuse(s.Field("unknown_space"), "must be occupied or free, got '" + v + "'");
+    }
+    o.unknown_is_occupied = v == "occupied";
+  }
   return o;
 }
 

@@ -52,32 +52,6 @@ std::string Fixed(double v, int digits) {
 
 // Which check a validator reason names (planner::ValidatePath's wording), in the words the
 // validator's own check names use.
-std::string CheckOf(const std::string& reason) {
-  const std::pair<const char*, const char*> kChecks[] = {
-      {"not on the validated path", "trajectory"},
-      {"does not know", "unknown_space"},
-      {"collides", "collision"},
-      {"comes within", "clearance"},
-      {"clearance", "clearance"},
-      {"workspace", "workspace"},
-      {"unstable", "stability"},
-      {"elastic limit", "elastic_limit"},
-      {"does not converge", "equilibrium"},
-      {"not an equilibrium", "equilibrium"},
-      {"jumps", "branch"},
-      {"another equilibrium branch", "branch"},
-      {"not the planner's", "branch"},
-      {"does not start where", "continuity"},
-      {"changes the constraint", "continuity"},
-      {"moves the object", "continuity"},
-      {"empty", "malformed"},
-      {"fewer than two states", "malformed"},
-  };
-  for (const auto& [words, check] : kChecks) {
-    if (reason.find(words) != std::string::npos) return check;
-  }
-  return "path";
-}
 
 }  // namespace
 
@@ -275,7 +249,6 @@ std::size_t SegmentOf(const std::string& reason) {
 
 TrajectoryValidation FromValidationReport(
     const planner::ValidationReport& report, const StreamedTrajectory& streamed,
-    double established_clearance_m,
     const std::optional<std::pair<std::size_t, std::size_t>>& located) {
   TrajectoryValidation v;
   v.validated = report.valid;
@@ -283,12 +256,13 @@ TrajectoryValidation FromValidationReport(
   v.equilibria_solved = report.equilibria_solved;
   v.collision_checks = report.collision_checks;
   if (report.valid) {
-    v.min_clearance_m = established_clearance_m;
+    v.min_clearance_m = report.min_clearance_m;
     return v;
   }
-  v.failed_check = CheckOf(report.reason);
-  // ValidatePath names the segment of the path it was given ("segment 12: ..."), or its start.
-  const std::size_t segment = SegmentOf(report.reason);
+  // kNone on a failed report: a sample off the path (OffPath), before the validator ran.
+  v.failed_check =
+      report.failed == planner::ValidationCheck::kNone ? "trajectory" : ToString(report.failed);
+  const std::size_t segment = report.segment;
   if (segment < streamed.segment_samples.size() && !streamed.samples.empty()) {
     const auto [first, last] = located ? *located : streamed.segment_samples[segment];
     const planner::TrajectorySample& a = streamed.samples[first];
@@ -308,22 +282,23 @@ TrajectoryValidation FromValidationReport(
 TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
                                                 const planner::ElasticModel& model,
                                                 const planner::CollisionChecker& checker,
-                                                const planner::Box3& workspace,
-                                                double established_clearance_m) {
+                                                const planner::Box3& workspace) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = ThreadCpuSeconds();
   planner::ValidationReport report;
   report.reason = OffPath(streamed, model);
-  if (report.reason.empty())
+  if (report.reason.empty()) {
     report = planner::ValidatePath(streamed.path, model, checker, workspace);
-  std::optional<std::pair<std::size_t, std::size_t>> located;
-  const std::size_t segment = SegmentOf(report.reason);
-  if (!report.valid && report.reason.rfind("segment ", 0) == 0 &&
-      report.reason.find("not on the validated path") == std::string::npos &&
-      segment < streamed.path.segments.size()) {
-    located = LocateFailure(streamed, segment, model, checker, workspace);
+  } else {
+    report.segment = SegmentOf(report.reason);
   }
-  TrajectoryValidation v = FromValidationReport(report, streamed, established_clearance_m, located);
+  std::optional<std::pair<std::size_t, std::size_t>> located;
+  if (!report.valid && report.failed != planner::ValidationCheck::kNone &&
+      report.failed != planner::ValidationCheck::kMalformed &&
+      report.segment < streamed.path.segments.size()) {
+    located = LocateFailure(streamed, report.segment, model, checker, workspace);
+  }
+  TrajectoryValidation v = FromValidationReport(report, streamed, located);
   if (v.failed_check == "workspace") v.reason += " (its workspace is " + BoxText(workspace) + ")";
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   v.cpu_seconds = ThreadCpuSeconds() - cpu0;

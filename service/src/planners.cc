@@ -21,6 +21,7 @@
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/service/plan_validation.h"
+#include "deformd/service/scenario_run.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {
@@ -107,7 +108,9 @@ planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size
 std::string FieldOfRefusal(const std::string& end, const std::string& message) {
   const bool pose = message.find("collision") != std::string::npos ||
                     message.find("workspace") != std::string::npos ||
-                    message.find("pose") != std::string::npos;
+                    message.find("pose") != std::string::npos ||
+                    message.find("clearance") != std::string::npos ||
+                    message.find("does not know") != std::string::npos;
   return end + (pose ? "_pose" : "_constraint");
 }
 
@@ -122,6 +125,7 @@ struct Planners::Object {
   const std::shared_ptr<const planner::DeformationLibrary> shared_library;
   const planner::DeformationLibrary& library;
   std::vector<std::string> parameter_names;
+  std::size_t variant = 0;  // which of the world state's snapshots holds this object's clearance.
 
   std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
   std::unique_ptr<planner::RoadmapPlanner> roadmap;  // made at the first map.
@@ -153,8 +157,32 @@ struct Planners::Object {
   }
 };
 
+namespace {
+
+// Each object's world: its clearance and unknown space (one snapshot per distinct setting).
+perception::SnapshotOptions ObjectWorldOptions(const ObjectConfig& o) {
+  return ClearanceOptions(o.clearance, o.unknown_is_occupied, o.roadmap_options.check_step);
+}
+
+std::vector<perception::SnapshotOptions> WorldVariants(const ServiceConfig& config) {
+  std::vector<perception::SnapshotOptions> variants;
+  for (const ObjectConfig& o : config.objects) {
+    const perception::SnapshotOptions options = ObjectWorldOptions(o);
+    if (std::find(variants.begin(), variants.end(), options) == variants.end()) {
+      variants.push_back(options);
+    }
+  }
+  if (variants.empty()) variants.emplace_back();
+  return variants;
+}
+
+}  // namespace
+
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
-    : config_(config), bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+    : config_(config),
+      world_(WorldVariants(config), perception::DecodeLimits{}),
+      bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+  const std::vector<perception::SnapshotOptions> variants = WorldVariants(config);
   // One library per file and object: a second object naming them shares the first's.
   std::map<std::string, std::pair<std::string, std::shared_ptr<const planner::DeformationLibrary>>>
       libraries;
@@ -173,6 +201,8 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
       shared = std::make_shared<const planner::DeformationLibrary>(ObtainObjectLibrary(o, i, log));
     }
     auto object = std::make_unique<Object>(o, shared);
+    object->variant = static_cast<std::size_t>(
+        std::find(variants.begin(), variants.end(), ObjectWorldOptions(o)) - variants.begin());
     for (const auto& p : object->library.model().constraint_parameters()) {
       object->parameter_names.push_back(p.name);
     }
@@ -309,11 +339,10 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
           PrepareStreamedTrajectory(result.path, object.library, limits, request.stream_rate_hz);
       // DESIGN.md §8: the exact trajectory to stream, checked by the independent validator in
       // the newest map in force (one accepted while this request planned included).
-      const auto newest = world_.current();
+      const auto newest = world_.current(object.variant);
       const perception::WorldCollisionChecker checker(newest, bvh_cache_);
-      const TrajectoryValidation validation =
-          ValidateStreamedTrajectory(streamed, object.library.model(), checker,
-                                     object.config.bounds.workspace, newest->clearance_margin());
+      const TrajectoryValidation validation = ValidateStreamedTrajectory(
+          streamed, object.library.model(), checker, object.config.bounds.workspace);
       ApplyValidation(validation, &out);
       if (!validation.validated) {
         if (newest->version() != out.map_version) {
@@ -369,9 +398,9 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
     map_figures_.last_error.clear();
     ++map_figures_.accepted;
   }
-  const auto world = world_.current();
   const auto repair_start = Clock::now();
   for (auto& object : objects_) {
+    const auto world = world_.current(object->variant);
     std::lock_guard<std::mutex> lock(object->mutex);
     if (object->saved_roadmap &&
         std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
@@ -382,18 +411,18 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       region.from_version = object->roadmap->map_version();
       region.to_version = world->version();
       if (object->saved_map) {
+        // The change from the saved map to this one, as a snapshot of this map built after one of
+        // the saved map reports it (sided, under this object's clearance and unknown space): a
+        // free item re-opens only where voxels filled, a blocked one only where its witness was
+        // freed.
         const auto saved =
             perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
-        // Sided, as a snapshot's own changed region: a free item re-opens only where voxels
-        // filled, a blocked one only where its witness was freed.
-        region.filled = perception::IntervalsToBoxes(
-            perception::Difference(world->occupied_voxels(), saved->occupied_voxels()),
-            world->resolution());
-        region.freed = perception::IntervalsToBoxes(
-            perception::Difference(saved->occupied_voxels(), world->occupied_voxels()),
-            world->resolution());
-        region.boxes = region.filled;
-        region.boxes.insert(region.boxes.end(), region.freed.begin(), region.freed.end());
+        const auto again =
+            perception::WorldSnapshot::Build(world->map(), {}, world->options(), saved.get());
+        const planner::ChangedRegion& diff = again->changed_region();
+        region.filled = diff.filled;
+        region.freed = diff.freed;
+        region.boxes = diff.boxes;
         region.sided = true;
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
@@ -419,7 +448,7 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   r.repair_seconds = SecondsSince(repair_start);
   std::lock_guard<std::mutex> lock(map_mutex_);
   map_figures_.has_map = true;
-  map_figures_.version = world->version();
+  map_figures_.version = world_.current()->version();
   map_accepted_at_ = Clock::now();
   return r;
 }

@@ -69,8 +69,7 @@ struct Fixture {
   }
 
   octomap_msgs::msg::Octomap Map() const {
-    const std::string bytes = perception::EncodeOctomapBinary(
-        perception::RasteriseScene(scenario.obstacles, scenario.resolution));
+    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario));
     octomap_msgs::msg::Octomap m;
     m.binary(true);
     m.id("OcTree");
@@ -108,8 +107,9 @@ TEST(PlanValidation, ASolvedPlanIsValidatedAndSaysItsClearance) {
   const PlanOutcome out = planners.Plan(f.Request(), Fixture::Now());
   ASSERT_EQ(out.status, deformd::srv::SOLVED) << out.message;
   EXPECT_TRUE(out.validated);
-  // The checker's own test guarantees the snapshot's clearance margin (0 with no clearance set).
-  EXPECT_GE(out.min_clearance_m, 0.0);
+  // The scenario's clearance, kept along the whole streamed path as the validator measured it.
+  ASSERT_TRUE(f.config.objects[0].clearance.has_value());
+  EXPECT_GE(out.min_clearance_m, *f.config.objects[0].clearance);
   EXPECT_GT(out.validation_time_s, 0.0);
   EXPECT_LE(out.validation_time_s, out.plan_time_s);
   EXPECT_TRUE(std::regex_search(
@@ -228,7 +228,7 @@ TEST(PlanValidation, EverySampleNamesTheBranchOfItsBow) {
     const perception::WorldCollisionChecker checker(lib.world,
                                                     std::make_shared<perception::ShapeBvhCache>());
     const TrajectoryValidation v = ValidateStreamedTrajectory(
-        streamed, lib.library->model(), checker, lib.scenario.bounds.workspace, 0.0);
+        streamed, lib.library->model(), checker, lib.scenario.bounds.workspace);
     EXPECT_TRUE(v.validated) << v.reason;
     EXPECT_TRUE(v.failed_check.empty());
   }
@@ -243,7 +243,7 @@ TEST(PlanValidation, ASampleOffItsPathIsRefusedNamingIt) {
   const perception::WorldCollisionChecker checker(lib.world,
                                                   std::make_shared<perception::ShapeBvhCache>());
   const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
-                                                            lib.scenario.bounds.workspace, 0.0);
+                                                            lib.scenario.bounds.workspace);
   EXPECT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "trajectory");
   EXPECT_EQ(v.reason,
@@ -276,7 +276,7 @@ TEST(PlanValidation, ACollisionIsLocatedBetweenTwoSamples) {
   const perception::WorldCollisionChecker checker(world,
                                                   std::make_shared<perception::ShapeBvhCache>());
   const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
-                                                            lib.scenario.bounds.workspace, 0.0);
+                                                            lib.scenario.bounds.workspace);
   ASSERT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "collision");
   std::smatch m;
@@ -297,7 +297,7 @@ TEST(PlanValidation, LeavingTheWorkspaceIsRefusedWithTheBoxInNumbers) {
   const perception::WorldCollisionChecker checker(lib.world,
                                                   std::make_shared<perception::ShapeBvhCache>());
   const TrajectoryValidation v = ValidateStreamedTrajectory(streamed, lib.library->model(), checker,
-                                                            lib.scenario.bounds.workspace, 0.0);
+                                                            lib.scenario.bounds.workspace);
   EXPECT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "workspace");
   EXPECT_EQ(v.reason,

@@ -41,8 +41,7 @@ struct Fixture {
   }
 
   octomap_msgs::msg::Octomap Map() const {
-    const std::string bytes = perception::EncodeOctomapBinary(
-        perception::RasteriseScene(scenario.obstacles, scenario.resolution));
+    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario));
     octomap_msgs::msg::Octomap m;
     m.binary(true);
     m.id("OcTree");
@@ -106,7 +105,11 @@ TEST(Planners, RefusalsNameTheFieldAndAnExhaustedDeadlineIsDeadline) {
   PlanOutcome out = planners.Plan(in_wall, Fixture::Now());
   EXPECT_EQ(out.status, deformd::srv::INVALID_REQUEST) << out.message;
   EXPECT_EQ(out.invalid_field, "goal_pose");
-  EXPECT_EQ(out.message, "goal_pose: goal the object is in collision with the world there");
+  EXPECT_EQ(out.message.rfind("goal_pose: goal the object is in collision with the world there: "
+                              "it meets the occupied voxel centred at (",
+                              0),
+            0u)
+      << out.message;
   EXPECT_EQ(out.map_version, 1u);
 
   ValidatedPlanRequest from_last = f.Request();

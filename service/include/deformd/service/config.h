@@ -7,6 +7,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,11 @@ struct ObjectConfig {
   /// Per-parameter velocity and acceleration limits before the request's scaling.
   planner::MotionLimits limits;
   ObjectRos2Outputs ros2;
+  /// m: the least distance between the object's surface and anything occupied that a plan may
+  /// come to; unset: one voxel of the map in force.
+  std::optional<double> clearance;
+  /// Space the map does not know (never observed, or outside its bounds) is an obstacle.
+  bool unknown_is_occupied = true;
 };
 
 /// An axis-aligned box in the world frame W, m.

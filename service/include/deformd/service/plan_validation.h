@@ -65,12 +65,9 @@ struct TrajectoryValidation {
 
 /// Turns the validator's report on `streamed` into a TrajectoryValidation: where a failure lies
 /// (the samples `located` names, else those its segment runs between: their times and the
-/// object's place), which check failed, and the clearance. `established_clearance_m` is the
-/// clearance the checker's own test guarantees for a free configuration (its dilation of the
-/// occupied voxels), taken when the report measures none.
+/// object's place), which check failed, and the least clearance the validator measured.
 TrajectoryValidation FromValidationReport(
     const planner::ValidationReport& report, const StreamedTrajectory& streamed,
-    double established_clearance_m,
     const std::optional<std::pair<std::size_t, std::size_t>>& located = std::nullopt);
 
 /// Validates the trajectory that will be streamed: first that every sample is a configuration
@@ -84,8 +81,7 @@ TrajectoryValidation FromValidationReport(
 TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
                                                 const planner::ElasticModel& model,
                                                 const planner::CollisionChecker& checker,
-                                                const planner::Box3& workspace,
-                                                double established_clearance_m);
+                                                const planner::Box3& workspace);
 
 /// A box in numbers, for messages: "[x0, x1] x [y0, y1] x [z0, z1] m".
 std::string BoxText(const planner::Box3& box);
