@@ -16,6 +16,27 @@ CellKey Pack(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
   return (b(ix) << 42) | (b(iy) << 21) | b(iz);
 }
 
+Eigen::Array3i Unpack(CellKey key) {
+  constexpr CellKey kMask = (CellKey{1} << 21) - 1;
+  return Eigen::Array3i(static_cast<int>(static_cast<std::int64_t>((key >> 42) & kMask) - kOffset),
+                        static_cast<int>(static_cast<std::int64_t>((key >> 21) & kMask) - kOffset),
+                        static_cast<int>(static_cast<std::int64_t>(key & kMask) - kOffset));
+}
+
+// The cell coordinates a box spans, clamped to the key range (NaN-safe: an empty range then).
+bool CellRange(const Box3& box, double cell_size, Eigen::Array3i* lo, Eigen::Array3i* hi) {
+  if (box.isEmpty()) return false;
+  const Eigen::Array3d a = (box.min().array() / cell_size).floor();
+  const Eigen::Array3d b = (box.max().array() / cell_size).floor();
+  constexpr double kLo = -static_cast<double>(kOffset), kHi = static_cast<double>(kOffset - 1);
+  for (int i = 0; i < 3; ++i) {
+    if (std::isnan(a[i]) || std::isnan(b[i])) return false;
+    (*lo)[i] = static_cast<int>(std::clamp(a[i], kLo, kHi));
+    (*hi)[i] = static_cast<int>(std::clamp(b[i], kLo, kHi));
+  }
+  return ((*lo) <= (*hi)).all();
+}
+
 }  // namespace
 
 CellIndex::CellIndex(double cell_size) : cell_size_(cell_size) {
@@ -23,16 +44,11 @@ CellIndex::CellIndex(double cell_size) : cell_size_(cell_size) {
 }
 
 void CellIndex::CellsOfBox(const Box3& box, std::vector<CellKey>* cells) const {
-  if (box.isEmpty()) return;
-  const Eigen::Vector3d lo = (box.min() / cell_size_).array().floor();
-  const Eigen::Vector3d hi = (box.max() / cell_size_).array().floor();
-  for (auto ix = static_cast<std::int64_t>(lo.x()); ix <= static_cast<std::int64_t>(hi.x()); ++ix) {
-    for (auto iy = static_cast<std::int64_t>(lo.y()); iy <= static_cast<std::int64_t>(hi.y());
-         ++iy) {
-      for (auto iz = static_cast<std::int64_t>(lo.z()); iz <= static_cast<std::int64_t>(hi.z());
-           ++iz) {
-        cells->push_back(Pack(ix, iy, iz));
-      }
+  Eigen::Array3i lo, hi;
+  if (!CellRange(box, cell_size_, &lo, &hi)) return;
+  for (std::int64_t ix = lo.x(); ix <= hi.x(); ++ix) {
+    for (std::int64_t iy = lo.y(); iy <= hi.y(); ++iy) {
+      for (std::int64_t iz = lo.z(); iz <= hi.z(); ++iz) cells->push_back(Pack(ix, iy, iz));
     }
   }
 }
@@ -41,7 +57,16 @@ void CellIndex::Set(std::uint32_t item, std::vector<CellKey> cells) {
   Clear(item);
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-  for (CellKey c : cells) items_[c].push_back(item);
+  for (CellKey c : cells) {
+    items_[c].push_back(item);
+    const Eigen::Array3i p = Unpack(c);
+    if ((lo_ > hi_).any()) {
+      lo_ = hi_ = p;
+    } else {
+      lo_ = lo_.min(p);
+      hi_ = hi_.max(p);
+    }
+  }
   entries_ += cells.size();
   live_ += cells.size();
   cells_[item] = std::move(cells);
@@ -81,7 +106,37 @@ const std::vector<CellKey>& CellIndex::cells_of(std::uint32_t item) const {
 
 std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& boxes) const {
   std::vector<CellKey> cells;
-  for (const Box3& b : boxes) CellsOfBox(b, &cells);
+  if ((lo_ > hi_).any()) return {};
+  // Boxes spanning more cells than the index holds: each recorded cell is tested against them.
+  std::vector<std::pair<Eigen::Array3i, Eigen::Array3i>> large;
+  for (const Box3& b : boxes) {
+    Eigen::Array3i lo, hi;
+    if (!CellRange(b, cell_size_, &lo, &hi)) continue;
+    lo = lo.max(lo_);
+    hi = hi.min(hi_);
+    if ((lo > hi).any()) continue;
+    const double span = (hi - lo + 1).cast<double>().prod();
+    if (span > static_cast<double>(items_.size())) {
+      large.emplace_back(lo, hi);
+      continue;
+    }
+    for (std::int64_t ix = lo.x(); ix <= hi.x(); ++ix) {
+      for (std::int64_t iy = lo.y(); iy <= hi.y(); ++iy) {
+        for (std::int64_t iz = lo.z(); iz <= hi.z(); ++iz) cells.push_back(Pack(ix, iy, iz));
+      }
+    }
+  }
+  if (!large.empty()) {
+    for (const auto& [c, list] : items_) {
+      const Eigen::Array3i p = Unpack(c);
+      for (const auto& [lo, hi] : large) {
+        if ((p >= lo).all() && (p <= hi).all()) {
+          cells.push_back(c);
+          break;
+        }
+      }
+    }
+  }
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   std::vector<std::uint32_t> out;

@@ -157,10 +157,18 @@ class RoadmapPlanner::FilledGrid {
   bool usable_ = false;
 };
 
+// The witness's cells where it can meet the shape: a witness (an obstacle's box, a large pruned
+// voxel) may be far larger than the shape, and only the part that meets the shape's bounds can
+// free it.
 std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose& X_WO) {
-  if (last_witness_.isEmpty()) return CellsOf(shape, X_WO);
+  if (last_witness_.isEmpty() || shape.bounds.isEmpty()) return CellsOf(shape, X_WO);
+  const Eigen::Vector3d centre = X_WO * shape.bounds.center();
+  const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) +
+                               Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
+  const Box3 near = last_witness_.intersection(Box3(centre - half, centre + half));
+  if (near.isEmpty()) return CellsOf(shape, X_WO);
   std::vector<CellKey> cells;
-  cells_->CellsOfBox(last_witness_, &cells);
+  cells_->CellsOfBox(near, &cells);
   return cells;
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <random>
 
 #include "deformd/planner/roadmap/cell_index.h"
@@ -45,6 +46,29 @@ TEST(CellIndexTest, ItemsTouchingReturnsExactlyTheItemsWithAnOverlappingCell) {
   index.Clear(3);
   EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}).empty());
   EXPECT_THROW(CellIndex(0.0), std::invalid_argument);
+}
+
+// The 655 m cube of a map whose root has 8 occupied children spans 4e12 cells of 0.04 m: the
+// answer comes from the index's own few cells, and boxes partly inside the index's extent are
+// clipped to it.
+TEST(CellIndexTest, ItemsTouchingAHugeBoxCostsWhatTheIndexHolds) {
+  CellIndex index(0.04);
+  std::vector<CellKey> a, b;
+  index.CellsOfBox(Box3(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(0.1, 0.1, 0.1)), &a);
+  index.CellsOfBox(Box3(Eigen::Vector3d(1.0, 1.0, 1.0), Eigen::Vector3d(1.05, 1.05, 1.05)), &b);
+  index.Set(0, a);
+  index.Set(1, b);
+  const double half = 0.01 * (1 << 15);
+  const Box3 cube(Eigen::Vector3d::Constant(-half), Eigen::Vector3d::Constant(half));
+  EXPECT_EQ(index.ItemsTouching({cube}), (std::vector<std::uint32_t>{0, 1}));
+  // Beyond the key range, and reaching into the index from far away.
+  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(-1e9), Eigen::Vector3d::Constant(0.05))}),
+            std::vector<std::uint32_t>{0});
+  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(1.02), Eigen::Vector3d::Constant(1e300))}),
+            std::vector<std::uint32_t>{1});
+  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Constant(0.6))}).empty());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(nan), Eigen::Vector3d::Constant(1.0))}).empty());
 }
 
 TEST(CellCollectorTest, GathersEachCellOnceInsideAndOutsideItsGrid) {

@@ -20,6 +20,7 @@ class CellIndex {
   double cell_size() const { return cell_size_; }
 
   // Appends to *cells the keys of every cell that overlaps `box` (in W). Not deduplicated.
+  // @pre the box spans few cells: its keys are made one by one (see ItemsTouching for any box).
   void CellsOfBox(const Box3& box, std::vector<CellKey>* cells) const;
 
   // Replaces the cells recorded for `item` by `cells` (sorted and deduplicated here).
@@ -28,7 +29,9 @@ class CellIndex {
   void Clear(std::uint32_t item);
   const std::vector<CellKey>& cells_of(std::uint32_t item) const;
 
-  // Every item with a cell that overlaps one of `boxes`, sorted, each once.
+  // Every item with a cell that overlaps one of `boxes`, sorted, each once. The work is bounded by
+  // the index's own extent, never by a box's size: a box is clipped to the cells ever recorded,
+  // and one spanning more cells than the index holds is answered by a scan of the index.
   std::vector<std::uint32_t> ItemsTouching(const std::vector<Box3>& boxes) const;
 
   std::size_t num_cells() const;  // cells that hold at least one item. O(entries).
@@ -44,6 +47,8 @@ class CellIndex {
   std::vector<std::vector<CellKey>> cells_;  // per item, sorted: the truth.
   std::size_t entries_ = 0;                  // in items_, stale ones included.
   std::size_t live_ = 0;                     // sum of cells_[i].size().
+  // Bounds of every cell ever recorded, in cell coordinates (empty while lo > hi).
+  Eigen::Array3i lo_ = Eigen::Array3i::Constant(1), hi_ = Eigen::Array3i::Constant(0);
 };
 
 // Gathers the cells of many boxes (every configuration along one motion) without duplicates, with
