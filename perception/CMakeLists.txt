@@ -2,6 +2,7 @@
 find_package(assimp REQUIRED)
 add_library(deformd_perception
   src/octomap_decoder.cc
+  src/map_intake.cc
   src/scene.cc
   src/world_snapshot.cc
   src/collision_checker.cc

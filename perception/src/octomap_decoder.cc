@@ -37,6 +37,13 @@ std::string Num(double v) {
   return s.str();
 }
 
+std::string Megabytes(std::size_t bytes) {
+  std::ostringstream s;
+  s.precision(bytes < (std::size_t{10} << 20) ? 2 : 0);
+  s << std::fixed << static_cast<double>(bytes) / (1 << 20) << " MB";
+  return s.str();
+}
+
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -77,6 +84,7 @@ std::string UnknownIdMessage(std::string_view id) {
 struct Walk {
   std::string error;
   std::size_t num_nodes = 0;
+  std::size_t num_inner = 0;  // nodes with children
 };
 
 // Per byte of the binary encoding (4 children of 2 bits): how many children exist, and which have
@@ -169,6 +177,13 @@ Walk WalkBinary(std::string_view data, int max_depth, std::size_t max_nodes, std
       w.error = "the tree holds more than the limit of " + std::to_string(max_nodes) + " nodes";
       return -1;
     }
+    if ((b0 | b1) == 0) {  // the root, without children (checked above for deeper nodes)
+      w.error =
+          "the tree is its root node alone, whose occupancy a binary OctoMap does not carry (it "
+          "keeps each node's state in its parent): the map says nothing";
+      return -1;
+    }
+    ++w.num_inner;
     pos += 2;
     return static_cast<int>(inner);
   });
@@ -211,6 +226,7 @@ Walk WalkFull(std::string_view data, std::size_t value_bytes, int max_depth, std
       out->append(data.data() + pos, sizeof(float));
       out->push_back(static_cast<char>(children));
     }
+    if (children != 0) ++w.num_inner;
     if (++w.num_nodes > max_nodes) {
       w.error = "the tree holds more than the limit of " + std::to_string(max_nodes) + " nodes";
       return -1;
@@ -271,6 +287,12 @@ DecodeResult DecodeChecked(std::string_view id, double resolution, bool binary,
     return fail("header claims " + std::to_string(*expected_nodes) + " nodes but the data holds " +
                 std::to_string(walk.num_nodes));
   }
+  result.estimated_tree_bytes = EstimateTreeBytes(walk.num_inner, walk.num_nodes - walk.num_inner);
+  if (result.estimated_tree_bytes > limits.max_tree_bytes) {
+    return fail("decoding the map would take about " + Megabytes(result.estimated_tree_bytes) +
+                " (" + std::to_string(walk.num_nodes) + " nodes), over the limit of " +
+                Megabytes(limits.max_tree_bytes));
+  }
 
   // The stream is known good: hand it to the OctoMap library.
   auto tree = std::make_shared<octomap::OcTree>(resolution);
@@ -302,6 +324,13 @@ std::string_view Trim(std::string_view s) {
 }
 
 }  // namespace
+
+std::size_t EstimateTreeBytes(std::size_t inner, std::size_t leaves) {
+  constexpr std::size_t kChunk = 16;  // malloc's header and rounding per allocation
+  constexpr std::size_t kNode = sizeof(octomap::OcTreeNode) + kChunk;
+  constexpr std::size_t kChildren = 8 * sizeof(void*) + kChunk;
+  return sizeof(octomap::OcTree) + (inner + leaves) * kNode + inner * kChildren;
+}
 
 OccupancyMap::OccupancyMap(std::shared_ptr<const octomap::OcTree> tree, std::string id)
     : tree_(std::move(tree)), id_(std::move(id)) {

@@ -19,3 +19,5 @@ if(TARGET deformctl)
       $<TARGET_FILE:deformctl> ${PROJECT_SOURCE_DIR}/../shared/data/octomap/spherical_scan.graph)
   set_tests_properties(deformctl_map_info_rejects_bad_file PROPERTIES LABELS unit)
 endif()
+deformd_add_test(NAME map_intake_test SOURCES map_intake_test.cc
+  LIBS deformd::perception octomap LABELS unit)
