@@ -52,11 +52,12 @@ class FileDescriptor {
 // that cannot be removed stays.
 constexpr double kStaleTempSeconds = 60.0;
 
-void RemoveStaleTemporaries(const std::string& folder, const std::string& name,
-                            const std::string& own) {
+int RemoveStaleTemporaries(const std::string& folder, const std::string& name,
+                           const std::string& own, double min_age_s = kStaleTempSeconds) {
   const std::string prefix = "." + name + ".tmp-";
   DIR* dir = ::opendir(folder.c_str());
-  if (dir == nullptr) return;
+  if (dir == nullptr) return 0;
+  int removed = 0;
   const std::time_t now = std::time(nullptr);
   while (const dirent* entry = ::readdir(dir)) {
     const std::string file = entry->d_name;
@@ -65,9 +66,10 @@ void RemoveStaleTemporaries(const std::string& folder, const std::string& name,
     const std::string full = folder + "/" + file;
     struct stat info {};
     if (full == own || ::lstat(full.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) continue;
-    if (std::difftime(now, info.st_mtime) >= kStaleTempSeconds) ::unlink(full.c_str());
+    if (std::difftime(now, info.st_mtime) >= min_age_s && ::unlink(full.c_str()) == 0) ++removed;
   }
   ::closedir(dir);
+  return removed;
 }
 
 }  // namespace
@@ -109,6 +111,13 @@ void WriteFileAtomically(const std::string& path, std::string_view bytes, WriteF
   if (dir.get() < 0 || ::fsync(dir.get()) != 0) {
     throw std::runtime_error(SystemError("wrote the file but cannot flush its folder", folder));
   }
+}
+
+int RemoveTemporaryFiles(const std::string& path) {
+  if (path.empty()) return 0;
+  const std::string name = path.substr(path.find_last_of('/') + 1);
+  if (name.empty()) return 0;
+  return RemoveStaleTemporaries(FolderOf(path), name, std::string(), -1e18);
 }
 
 std::string ReadWholeFile(const std::string& path) {

@@ -18,8 +18,10 @@ using library_detail::ByteWriter;
 
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
 // 2 adds the walked library deformation paths, 3 the witnesses of blocked items (older files still
-// load, without them: their blocked items re-open when a freed box meets their cells).
-constexpr std::uint32_t kVersion = 3;
+// load, without them: their blocked items re-open when a freed box meets their cells), 4 the map
+// the roadmap was checked in, with its hash, so that the two are written in one atomic rename
+// (a file before 4 loads without a map: every check is then redone).
+constexpr std::uint32_t kVersion = 4;
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -47,7 +49,7 @@ Box3 ReadBox(ByteReader& r) {
 
 }  // namespace
 
-void RoadmapPlanner::Save(const std::string& path) const {
+void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   ByteWriter body;
   body.U64(LibraryFingerprint(library_));
   WriteBox(body, bounds_.workspace);
@@ -149,6 +151,9 @@ void RoadmapPlanner::Save(const std::string& path) const {
     body.U32(item);
     WriteBox(body, witness_.at(item));
   }
+  // The map the checks above hold for (opaque here: the caller's encoding), and its hash.
+  body.U64(HashBytes(map));
+  body.Text(map);
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);
   file.U32(kVersion);
@@ -161,16 +166,26 @@ void RoadmapPlanner::Save(const std::string& path) const {
 std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
                                                      const DeformationLibrary& library,
                                                      const PlacementBounds& bounds,
-                                                     const RoadmapOptions& options) {
-  const std::string bytes = ReadWholeFile(path);
+                                                     const RoadmapOptions& options,
+                                                     std::string* map) {
+  return Parse(ReadWholeFile(path), path, library, bounds, options, map);
+}
+
+std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
+                                                      const std::string& path,
+                                                      const DeformationLibrary& library,
+                                                      const PlacementBounds& bounds,
+                                                      const RoadmapOptions& options,
+                                                      std::string* map) {
+  if (map) map->clear();
   auto fail = [&](const std::string& why) {
     return std::runtime_error("roadmap " + path + ": " + why);
   };
-  if (bytes.size() < sizeof kMagic || bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
+  if (bytes.size() < sizeof kMagic || bytes.substr(0, sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
     throw fail("not a deformd roadmap file");
   }
   try {
-    ByteReader head(std::string_view(bytes).substr(sizeof kMagic));
+    ByteReader head(bytes.substr(sizeof kMagic));
     const std::uint32_t version = head.U32();
     if (version < 1 || version > kVersion) {
       throw fail("format version " + std::to_string(version) + ", this deformd reads " +
@@ -178,7 +193,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
     }
     const std::uint64_t length = head.U64();
     const std::uint64_t checksum = head.U64();
-    const std::string_view body = std::string_view(bytes).substr(sizeof kMagic + head.position());
+    const std::string_view body = bytes.substr(sizeof kMagic + head.position());
     if (body.size() != length)
       throw fail("truncated (" + std::to_string(body.size()) + " of " + std::to_string(length) +
                  " body bytes)");
@@ -286,6 +301,12 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
         if (witness.isEmpty()) throw fail("a witness box is empty");
         planner->SetWitness(item, witness);
       }
+    }
+    if (version >= 4) {
+      const std::uint64_t hash = r.U64();
+      std::string saved = r.Text();
+      if (HashBytes(saved) != hash) throw fail("its map does not match the map's hash");
+      if (map) *map = std::move(saved);
     }
     if (r.remaining() != 0) throw fail("trailing bytes after the roadmap");
     return planner;

@@ -22,6 +22,11 @@ enum class WriteFault {
 void WriteFileAtomically(const std::string& path, std::string_view bytes,
                          WriteFault fault = WriteFault::kNone);
 
+// Removes every temporary file that a write of `path` left behind when its process was killed
+// before the rename, whatever its age: for a start, when no write of `path` can be in progress.
+// @returns how many were removed. Best effort: a file that cannot be removed stays.
+int RemoveTemporaryFiles(const std::string& path);
+
 // The whole content of `path`. @throws std::runtime_error naming the path and the reason.
 std::string ReadWholeFile(const std::string& path);
 

@@ -12,6 +12,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -197,16 +198,26 @@ class RoadmapPlanner {
   double check_step() const { return check_step_; }
   const CellIndex& cells() const { return *cells_; }
 
-  // Writes nodes, edges, their check states and cells, the query deformations and the map version
-  // to `path` safely (temporary file, checksum, rename). @throws std::runtime_error naming the
+  // Writes nodes, edges, their check states and cells, the query deformations, the map version
+  // and `map` (the encoded map the checks hold for, with its hash) to `path` safely (temporary
+  // file, checksum, rename): roadmap and map are one file. @throws std::runtime_error naming the
   // cause.
-  void Save(const std::string& path) const;
-  // Loads a roadmap saved for the same library and bounds. @throws std::runtime_error when the file
-  // is truncated, corrupt, of another format version, or for another library.
+  void Save(const std::string& path, std::string_view map = {}) const;
+  // Loads a roadmap saved for the same library and bounds, and into *map (when given) the map
+  // saved with it (empty for a file without one). @throws std::runtime_error when the file is
+  // truncated, corrupt, of another format version, for another library, or when its map does not
+  // match the hash saved with it.
   static std::unique_ptr<RoadmapPlanner> Load(const std::string& path,
                                               const DeformationLibrary& library,
                                               const PlacementBounds& bounds,
-                                              const RoadmapOptions& options);
+                                              const RoadmapOptions& options,
+                                              std::string* map = nullptr);
+  // The same from the bytes of a roadmap file; `path` only names the source in messages.
+  static std::unique_ptr<RoadmapPlanner> Parse(std::string_view bytes, const std::string& path,
+                                               const DeformationLibrary& library,
+                                               const PlacementBounds& bounds,
+                                               const RoadmapOptions& options,
+                                               std::string* map = nullptr);
 
   double map_resolution() const { return resolution_; }
   std::uint64_t seed() const { return seed_; }
