@@ -130,8 +130,8 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     Refuse("yaml", e.what());
   }
   const Section top(root, "",
-                    {"dds", "objects", "workspace", "workers", "limits", "status_period_s",
-                     "log_level"});
+                    {"dds", "objects", "workspace", "workers", "limits", "map_limits",
+                     "status_period_s", "log_level"});
   ServiceConfig c;
 
   const Section dds(top.Get("dds"), "dds", {"domain_id", "profile"});
@@ -180,6 +180,21 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
                                               Shown(c.max_stream_rate_hz) + ")");
     }
     c.max_deadline_s = lim.Number("max_deadline_s", 60.0, 0.001, 86400.0);
+  }
+  if (top.Has("map_limits")) {
+    const Section ml(top.Get("map_limits"), "map_limits",
+                     {"max_message_mb", "max_memory_mb", "max_nodes", "max_occupied_leaves",
+                      "max_occupied_volume_m3", "workspace_margin_m"});
+    MapLimits& m = c.map_limits;
+    m.max_message_bytes =
+        static_cast<std::size_t>(ml.Integer("max_message_mb", 64, 1, 4096)) << 20;
+    m.max_memory_bytes = static_cast<std::size_t>(ml.Integer("max_memory_mb", 160, 1, 65536))
+                         << 20;
+    m.max_nodes = static_cast<std::size_t>(ml.Integer("max_nodes", 4000000, 1, 1000000000));
+    m.max_occupied_leaves =
+        static_cast<std::size_t>(ml.Integer("max_occupied_leaves", 2000000, 1, 1000000000));
+    m.max_occupied_volume_m3 = ml.Number("max_occupied_volume_m3", 1000.0, 1e-9, 1e12);
+    m.workspace_margin_m = ml.Number("workspace_margin_m", 0.25, 0.0, 100.0);
   }
   c.status_period_s = top.Number("status_period_s", 1.0, 0.01, 3600.0);
   c.log_level = ParseLogLevel(top, "log_level");

@@ -143,35 +143,63 @@ struct Planners::Object {
   }
 };
 
+namespace {
+
+// Where occupied space matters: the service workspace and every object's placement workspace
+// (an object lies inside its own), grown by the configured margin.
+perception::MapAdmission MapAdmissionOf(const ServiceConfig& c) {
+  perception::MapAdmission a;
+  const WorkspaceBounds& w = c.workspace;
+  a.workspace = planner::Box3(Eigen::Vector3d(w.min[0], w.min[1], w.min[2]),
+                              Eigen::Vector3d(w.max[0], w.max[1], w.max[2]));
+  for (const ObjectConfig& o : c.objects) {
+    if (!o.bounds.workspace.isEmpty()) a.workspace.extend(o.bounds.workspace);
+  }
+  const MapLimits& m = c.map_limits;
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(m.workspace_margin_m);
+  a.workspace = planner::Box3(a.workspace.min() - grow, a.workspace.max() + grow);
+  a.decode.max_bytes = m.max_message_bytes;
+  a.decode.max_tree_bytes = m.max_memory_bytes;
+  a.cost.max_memory_bytes = m.max_memory_bytes;
+  a.cost.max_nodes = m.max_nodes;
+  a.cost.max_occupied_leaves = m.max_occupied_leaves;
+  a.cost.max_occupied_volume = m.max_occupied_volume_m3;
+  return a;
+}
+
+// The limit each refusal names, in the configuration's words.
+std::string WithConfigKey(const std::string& error) {
+  if (error.find(" nodes") != std::string::npos && error.find("clipped") != std::string::npos) {
+    return error + " (map_limits.max_nodes)";
+  }
+  if (error.find("occupied leaves") != std::string::npos) {
+    return error + " (map_limits.max_occupied_leaves)";
+  }
+  if (error.find("m^3, over the limit") != std::string::npos) {
+    return error + " (map_limits.max_occupied_volume_m3)";
+  }
+  if (error.find("would take about") != std::string::npos) {
+    return error + " (map_limits.max_memory_mb)";
+  }
+  if (error.find("bytes is over the limit") != std::string::npos) {
+    return error + " (map_limits.max_message_mb)";
+  }
+  return error;
+}
+
+}  // namespace
+
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
-    : config_(config), bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
+    : config_(config),
+      admission_(MapAdmissionOf(config)),
+      bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
   for (std::size_t i = 0; i < config.objects.size(); ++i) {
     const ObjectConfig& o = config.objects[i];
     auto object = std::make_unique<Object>(o, ObtainObjectLibrary(o, i, log));
     for (const auto& p : object->library.model().constraint_parameters()) {
       object->parameter_names.push_back(p.name);
     }
-    std::error_code ec;
-    if (fs::exists(o.roadmap, ec)) {
-      try {
-        object->saved_roadmap =
-            planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds, o.roadmap_options);
-        perception::DecodeResult map = perception::ReadOctomapFile(o.roadmap + ".bt");
-        if (map.ok()) {
-          object->saved_map = std::move(map.map);
-        }
-        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap << " loaded ("
-            << object->saved_roadmap->num_nodes() << " nodes, "
-            << object->saved_roadmap->num_edges() << " edges; "
-            << (object->saved_map ? "its checks stand where the next map is unchanged"
-                                  : "its map is missing, so every check is redone")
-            << ")" << std::endl;
-      } catch (const std::exception& e) {
-        object->saved_roadmap.reset();
-        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap
-            << " not loaded, starting a new one: " << e.what() << std::endl;
-      }
-    }
+    LoadSavedRoadmap(*object, log);
     objects_.push_back(std::move(object));
   }
 }
@@ -302,10 +330,20 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
 perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto& data = m.data();
   const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
-  perception::WorldState::UpdateResult r =
-      world_.UpdateFromMessage(m.id(), m.resolution(), m.binary(), bytes);
+  perception::AdmittedMap admitted =
+      perception::AdmitMessage(m.id(), m.resolution(), m.binary(), bytes, admission_);
+  perception::WorldState::UpdateResult r;
+  if (admitted.ok()) {
+    r = world_.UpdateMap(std::move(*admitted.map));
+    admitted.map.reset();
+  } else {
+    r.error = "map refused: " + WithConfigKey(admitted.error);
+    r.version = world_.current()->version();
+  }
+  r.decode_seconds = admitted.decode_seconds;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
+    map_figures_.cost = admitted.cost;
     if (!r.accepted) {
       map_figures_.last_error = r.error;
       ++map_figures_.rejected;
@@ -316,14 +354,16 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
   }
   const auto world = world_.current();
   for (auto& object : objects_) {
-    std::lock_guard<std::mutex> lock(object->mutex);
+    // A roadmap not yet in use (saved at the last stop, or fresh) is repaired before its object's
+    // lock is taken; the lock then guards the swap, or the repair of the roadmap in use alone.
+    std::unique_ptr<planner::RoadmapPlanner> next;
     if (object->saved_roadmap &&
         std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
       // The roadmap saved at the last stop: re-open what differs from the map it was saved with
       // (everything, when that map is missing).
-      object->roadmap = std::move(object->saved_roadmap);
+      next = std::move(object->saved_roadmap);
       planner::ChangedRegion region;
-      region.from_version = object->roadmap->map_version();
+      region.from_version = next->map_version();
       region.to_version = world->version();
       if (object->saved_map) {
         const auto saved =
@@ -342,20 +382,30 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
       }
-      object->roadmap->ApplyChange(region);
-    } else if (!object->roadmap ||
-               std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9) {
-      // First map, or one of another resolution: a roadmap of its own.
-      object->roadmap = object->FreshRoadmap(world->resolution(), object->config.seed);
-      object->roadmap->ApplyChange(world->changed_region());
+      next->ApplyChange(region);
+    } else {
+      const bool fresh = [&] {
+        std::lock_guard<std::mutex> lock(object->mutex);
+        return !object->roadmap ||
+               std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9;
+      }();
+      if (fresh) {
+        // First map, or one of another resolution: a roadmap of its own.
+        next = object->FreshRoadmap(world->resolution(), object->config.seed);
+        next->ApplyChange(world->changed_region());
+      }
+    }
+    object->saved_roadmap.reset();
+    object->saved_map.reset();
+    std::lock_guard<std::mutex> lock(object->mutex);
+    if (next) {
+      object->roadmap = std::move(next);
     } else {
       // DESIGN.md §5: only what it touches, decided against the new map where it can be.
       object->roadmap->ApplyChange(world->changed_region(),
                                    perception::WorldCollisionChecker(world, bvh_cache_));
       object->used = true;
     }
-    object->saved_roadmap.reset();
-    object->saved_map.reset();
     object->world = world;
     object->UpdateFigures();
   }
@@ -366,14 +416,56 @@ perception::WorldState::UpdateResult Planners::UpdateMap(const octomap_msgs::msg
   return r;
 }
 
+void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
+  const ObjectConfig& o = object.config;
+  for (const std::string& path : {o.roadmap, o.library}) {
+    if (const int n = planner::RemoveTemporaryFiles(path); n > 0) {
+      log << "deformd: object '" << o.id << "': removed " << n
+          << " temporary file(s) of " << path << " left by a write that did not finish"
+          << std::endl;
+    }
+  }
+  std::error_code ec;
+  if (!fs::exists(o.roadmap, ec)) return;
+  try {
+    std::string map;
+    object.saved_roadmap =
+        planner::RoadmapPlanner::Load(o.roadmap, object.library, o.bounds, o.roadmap_options, &map);
+    std::string why;
+    if (map.empty()) {
+      why = "its file carries no map (saved by an older deformd), so every check is redone";
+    } else {
+      perception::AdmittedMap saved = perception::AdmitSavedMap(map, admission_);
+      if (saved.ok()) {
+        object.saved_map = std::move(saved.map);
+      } else {
+        why = "the map saved with it is refused (" + WithConfigKey(saved.error) +
+              "), so every check is redone";
+      }
+    }
+    log << "deformd: " << (why.empty() ? "" : "warning: ") << "object '" << o.id << "': roadmap "
+        << o.roadmap << " loaded (" << object.saved_roadmap->num_nodes() << " nodes, "
+        << object.saved_roadmap->num_edges() << " edges; "
+        << (why.empty() ? "its checks stand where the next map is unchanged" : why) << ")"
+        << std::endl;
+  } catch (const std::exception& e) {
+    object.saved_roadmap.reset();
+    object.saved_map.reset();
+    log << "deformd: warning: object '" << o.id << "': roadmap " << o.roadmap
+        << " not loaded, starting a new one: " << e.what() << std::endl;
+  }
+}
+
 void Planners::SaveRoadmaps(std::ostream& log) {
   for (auto& object : objects_) {
     std::lock_guard<std::mutex> lock(object->mutex);
     if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
     try {
-      object->roadmap->Save(object->config.roadmap);
-      planner::WriteFileAtomically(object->config.roadmap + ".bt",
-                                   perception::EncodeOctomapBtFile(*object->world->map()));
+      object->roadmap->Save(object->config.roadmap,
+                            perception::EncodeSavedMap(*object->world->map()));
+      // The map file an older deformd wrote beside the roadmap: the roadmap file holds it now.
+      std::error_code ec;
+      fs::remove(object->config.roadmap + ".bt", ec);
       log << "deformd: object '" << object->config.id << "': roadmap saved to "
           << object->config.roadmap << " (" << object->roadmap->num_nodes() << " nodes, "
           << object->roadmap->num_edges() << " edges, map version " << object->world->version()

@@ -62,3 +62,9 @@ deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
 target_compile_definitions(service_planners_test PRIVATE
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+
+# Hostile maps through Planners::UpdateMap after a roadmap is grown in the plate-u-hole map.
+deformd_add_test(NAME service_hostile_map_test SOURCES hostile_map_test.cc
+  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
+target_compile_definitions(service_hostile_map_test PRIVATE
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")

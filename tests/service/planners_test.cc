@@ -136,11 +136,14 @@ TEST(Planners, ARoadmapSavedAtStopIsLoadedByTheNextStart) {
         std::string::npos)
         << log.str();
   }
-  EXPECT_TRUE(std::filesystem::exists(f.roadmap + ".bt"));
+  // One file: the roadmap and the map it was checked in.
+  EXPECT_FALSE(std::filesystem::exists(f.roadmap + ".bt"));
   std::ostringstream log;
   Planners again(f.config, log);
   EXPECT_NE(log.str().find("roadmap " + f.roadmap + " loaded (" + std::to_string(nodes) + " nodes"),
             std::string::npos)
+      << log.str();
+  EXPECT_NE(log.str().find("its checks stand where the next map is unchanged"), std::string::npos)
       << log.str();
   ASSERT_TRUE(again.UpdateMap(f.Map()).accepted);
   EXPECT_EQ(again.object_figures().at(0).roadmap_nodes, nodes);

@@ -56,6 +56,20 @@ struct WorkspaceBounds {
   }
 };
 
+/// What one map may cost (`map_limits:`), each bound after the map is clipped to the workspace
+/// the objects can reach; defaults sized for a daemon of 512 MB, which holds two maps while the
+/// next one is taken in.
+struct MapLimits {
+  std::size_t max_message_bytes = std::size_t{64} << 20;  // map_limits.max_message_mb
+  std::size_t max_memory_bytes = std::size_t{160} << 20;  // map_limits.max_memory_mb
+  std::size_t max_nodes = 4'000'000;                      // map_limits.max_nodes
+  std::size_t max_occupied_leaves = 2'000'000;            // map_limits.max_occupied_leaves
+  double max_occupied_volume_m3 = 1000.0;                 // map_limits.max_occupied_volume_m3
+  /// m: what is clipped is the union of `workspace` and every object's placement workspace,
+  /// grown by this on every side (clearance, check steps).
+  double workspace_margin_m = 0.25;                       // map_limits.workspace_margin_m
+};
+
 enum class LogLevel { kDebug, kInfo, kWarning, kError };
 
 struct ServiceConfig {
@@ -73,6 +87,7 @@ struct ServiceConfig {
   double max_stream_rate_hz = 1000.0;
   /// Largest accepted Plan_Request.deadline_s, s.
   double max_deadline_s = 60.0;
+  MapLimits map_limits;
   /// Time between two heartbeats on rt/deformd/status, s.
   double status_period_s = 1.0;
   LogLevel log_level = LogLevel::kInfo;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "deformd/perception/collision_checker.h"
+#include "deformd/perception/map_intake.h"
 #include "deformd/perception/world_snapshot.h"
 #include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
@@ -40,6 +41,7 @@ struct MapFigures {
   double age_s = 0.0;         // since the map in force was accepted.
   std::string last_error;     // why the last OctoMap was rejected; empty when it was accepted.
   std::uint64_t accepted = 0, rejected = 0;
+  perception::MapCost cost;  // of the last map taken in, accepted or not.
 };
 
 class Planners {
@@ -66,13 +68,15 @@ class Planners {
   /// for one object take turns, requests for different objects run side by side.
   PlanOutcome Plan(const ValidatedPlanRequest& request, const PlanContext& context);
 
-  /// Decodes one octomap_msgs/Octomap and, when it is valid, makes it the map in force and
-  /// repairs every roadmap (ApplyChange by the changed region); when it is not, keeps the map in
-  /// force and records why. One caller at a time (the map thread).
+  /// Decodes one octomap_msgs/Octomap, clips its occupied space to the workspace the objects can
+  /// reach and bounds what it costs (config map_limits); when it is valid and within them, makes
+  /// it the map in force and repairs every roadmap (ApplyChange by the changed region, each under
+  /// its object's lock for the repair alone); when it is not, keeps the map in force and records
+  /// why. One caller at a time (the map thread).
   perception::WorldState::UpdateResult UpdateMap(const octomap_msgs::msg::Octomap& message);
 
-  /// Saves each roadmap used since it was loaded or made, and the map it holds checks for, to
-  /// the object's roadmap file (and that file + ".bt"). Reports on `log`; a failed save is
+  /// Saves each roadmap used since it was loaded or made, with the map it holds checks for, to
+  /// the object's roadmap file (one file, one atomic rename). Reports on `log`; a failed save is
   /// reported and skipped. Call when no request is planning.
   void SaveRoadmaps(std::ostream& log);
 
@@ -82,8 +86,12 @@ class Planners {
  private:
   struct Object;
   Object& ObjectFor(const ObjectConfig* config);
+  // Removes what killed writes left of the object's files, and loads its saved roadmap with the
+  // map it was saved with (taken in as any map); reports on `log`.
+  void LoadSavedRoadmap(Object& object, std::ostream& log);
 
   const ServiceConfig& config_;
+  perception::MapAdmission admission_;  // before objects_: the saved maps are taken in by it.
   std::vector<std::unique_ptr<Object>> objects_;
   perception::WorldState world_;
   std::shared_ptr<perception::ShapeBvhCache> bvh_cache_;
