@@ -68,3 +68,10 @@ deformd_add_test(NAME service_hostile_map_test SOURCES hostile_map_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
 target_compile_definitions(service_hostile_map_test PRIVATE
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+
+# SIGKILL at 50 points of a roadmap save, 25 of a map update and 25 of a library build, each
+# followed by a restart (`ctest -L crash`).
+deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
+  LIBS deformd::service LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
+target_compile_definitions(service_crash_safety_test PRIVATE
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
