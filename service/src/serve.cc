@@ -3,9 +3,11 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
@@ -15,6 +17,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
 #include "deformd/service/config.h"
@@ -107,7 +110,29 @@ int Serve(const ServeOptions& given) {
   // client that sees the service can plan at once (once a map arrives).
   std::unique_ptr<Planners> planners;
   if (config) {
-    planners = std::make_unique<Planners>(*config, std::cout);
+    // A library build can take minutes: a stop signal meanwhile ends the process at once. Nothing
+    // is lost: a library is saved whole by one rename after its build, and what a killed save
+    // left behind is removed at the next start.
+    std::atomic<bool> loaded{false};
+    std::thread watch([&loaded] {
+      while (!loaded) {
+        if (const int sig = WaitForStopSignal(std::chrono::milliseconds(100)); sig != 0) {
+          std::cout << "deformd: stopping (" << strsignal(sig)
+                    << ") while loading the objects: nothing is kept of what was under way"
+                    << std::endl;
+          std::_Exit(0);
+        }
+      }
+    });
+    try {
+      planners = std::make_unique<Planners>(*config, std::cout);
+    } catch (...) {
+      loaded = true;
+      watch.join();
+      throw;
+    }
+    loaded = true;
+    watch.join();
   }
 
   const auto start = Clock::now();
