@@ -18,8 +18,8 @@ objects:                               # what clients may name in Plan_Request.o
     scenario: ../scenarios/plate-u-hole.yaml  # its object: ../objects/paper-steel-plate.yaml
     library: ../../var/paper-steel-plate.dlib
     build_missing_library: true        # false: refuse to start when the library file is missing
-    # The roadmap grown in the current map is saved here at SIGINT/SIGTERM (with the map, as
-    # FILE.bt) and loaded at the next start; only what differs from that map is checked again.
+    # The roadmap grown in the current map is saved here at SIGINT/SIGTERM (with that map, in the
+    # same file) and loaded at the next start; only what differs from that map is checked again.
     roadmap: ../../var/paper-steel-plate.roadmap
   - id: paper-spline-plate             # the §5.2 plate (constraint xi1, xi3, theta); ~1 s to build
     scenario: ../scenarios/ship-box.yaml  # its object: ../objects/paper-spline-plate.yaml
@@ -45,6 +45,17 @@ limits:
   min_stream_rate_hz: 1.0              # accepted Plan_Request.stream_rate_hz
   max_stream_rate_hz: 1000.0
   max_deadline_s: 30.0                 # largest accepted Plan_Request.deadline_s
+
+map_limits:                            # what one OctoMap may cost, after it is clipped to the
+                                       # workspace and the objects' placement workspaces (grown
+                                       # by workspace_margin_m); over a limit it is refused by
+                                       # name and the map in force stays. Sized for 512 MB.
+  max_message_mb: 64                   # encoded size of a map message
+  max_memory_mb: 160                   # decode + clipped map + snapshot, estimated beforehand
+  max_nodes: 4000000                   # nodes of the clipped map
+  max_occupied_leaves: 2000000         # occupied leaves of the clipped, pruned map
+  max_occupied_volume_m3: 1000.0       # occupied volume of the clipped map
+  workspace_margin_m: 0.25             # growth of the clip box (clearance, check steps)
 
 status_period_s: 1.0                   # heartbeat on rt/deformd/status
 log_level: info                        # debug, info, warning or error

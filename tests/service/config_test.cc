@@ -93,14 +93,35 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
   EXPECT_EQ(Refusal(ConfigText("  profile", "  profile: ../fastdds/none.xml")),
             "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
-            "log_levl: unknown field (expected one of dds, limits, log_level, objects, "
-            "status_period_s, workers, workspace)");
+            "log_levl: unknown field (expected one of dds, limits, log_level, map_limits, "
+            "objects, status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of build_missing_library, id, "
             "library, object_file, roadmap, scenario)");
   const std::string missing = Refusal(
       ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
+}
+
+TEST(ServiceConfig, MapLimitsAreReadAndCheckedByName) {
+  EXPECT_EQ(ParseServiceConfig(ConfigText(), kConfigDir).map_limits.max_memory_bytes,
+            std::size_t{160} << 20);
+  const ServiceConfig c = ParseServiceConfig(
+      ConfigText("log_level", "log_level: info\nmap_limits: {max_memory_mb: 96, max_nodes: 10, "
+                              "max_occupied_leaves: 5, max_occupied_volume_m3: 2.5, "
+                              "max_message_mb: 8, workspace_margin_m: 0}"),
+      kConfigDir);
+  EXPECT_EQ(c.map_limits.max_memory_bytes, std::size_t{96} << 20);
+  EXPECT_EQ(c.map_limits.max_message_bytes, std::size_t{8} << 20);
+  EXPECT_EQ(c.map_limits.max_nodes, 10u);
+  EXPECT_EQ(c.map_limits.max_occupied_leaves, 5u);
+  EXPECT_DOUBLE_EQ(c.map_limits.max_occupied_volume_m3, 2.5);
+  EXPECT_DOUBLE_EQ(c.map_limits.workspace_margin_m, 0.0);
+  EXPECT_EQ(Refusal(ConfigText("log_level", "log_level: info\nmap_limits: {max_memory_mb: 0}")),
+            "map_limits.max_memory_mb: must be an integer between 1 and 65536, got 0");
+  EXPECT_EQ(Refusal(ConfigText("log_level", "log_level: info\nmap_limits: {max_bytes: 1}")),
+            "map_limits.max_bytes: unknown field (expected one of max_memory_mb, max_message_mb, "
+            "max_nodes, max_occupied_leaves, max_occupied_volume_m3, workspace_margin_m)");
 }
 
 TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
