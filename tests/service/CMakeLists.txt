@@ -75,3 +75,12 @@ deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
   LIBS deformd::service LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
 target_compile_definitions(service_crash_safety_test PRIVATE
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+
+# SIGTERM during a library build ends deformd at once with nothing kept.
+if(TARGET deformd)
+  deformd_test_program(deformd)
+  add_test(NAME service_stop_while_loading
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stop_while_loading.sh $<TARGET_FILE:deformd>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stop_while_loading)
+  set_tests_properties(service_stop_while_loading PROPERTIES LABELS unit TIMEOUT 120)
+endif()
