@@ -17,6 +17,19 @@ std::string Shown(double v) {
   return out.str();
 }
 
+// A client's text as a reply may echo it: at most kEchoBytes, printable ASCII (others as '?'),
+// with the length said when cut, so a 1 MB object_id costs a reply 100 bytes.
+constexpr std::size_t kEchoBytes = 64;
+std::string Echoed(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size() && i < kEchoBytes; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    out.push_back(c >= 0x20 && c < 0x7f ? static_cast<char>(c) : '?');
+  }
+  if (text.size() > kEchoBytes) out += "... (" + std::to_string(text.size()) + " bytes)";
+  return out;
+}
+
 RequestRefusal Invalid(const std::string& field, const std::string& what) {
   return {deformd::srv::INVALID_REQUEST, field, field + ": " + what};
 }
@@ -127,7 +140,7 @@ std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(const Pla
       served += (served.empty() ? "" : ", ") + o.id;
     }
     return RequestRefusal{deformd::srv::UNKNOWN_OBJECT, "object_id",
-                          "object_id: unknown object '" + r.object_id() +
+                          "object_id: unknown object '" + Echoed(r.object_id()) +
                               "'; this deformd serves: " + served};
   }
   ValidatedPlanRequest v;

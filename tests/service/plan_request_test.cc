@@ -92,6 +92,17 @@ TEST(PlanRequest, UnknownObjectIsUnknownObject) {
   EXPECT_EQ(f.message, "object_id: unknown object 'spoon'; this deformd serves: plate");
 }
 
+TEST(PlanRequest, AnEchoedObjectIdIsBounded) {
+  auto r = Good();
+  r.object_id(std::string(1 << 20, 'x'));
+  const RequestRefusal f = Refused(r);
+  EXPECT_EQ(f.status, deformd::srv::UNKNOWN_OBJECT);
+  EXPECT_EQ(f.message, "object_id: unknown object '" + std::string(64, 'x') +
+                           "... (1048576 bytes)'; this deformd serves: plate");
+  r.object_id(std::string("a\nb\x01\xff", 5));
+  EXPECT_EQ(Refused(r).message, "object_id: unknown object 'a?b?" "?'; this deformd serves: plate");
+}
+
 TEST(PlanRequest, ZeroOrHugeRateIsRefused) {
   auto r = Good();
   r.stream_rate_hz(0.0);
