@@ -223,10 +223,27 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
     std::istringstream rng(r.Text());
     rng >> planner->rng_;
     planner->map_version_ = map_version;
+    // Every state is of the library's model, finite: shapes are computed from them.
+    const auto nc = static_cast<Eigen::Index>(library.model().num_constraints());
+    const auto nx = static_cast<Eigen::Index>(library.model().num_coordinates());
+    auto state = [&](Eigen::Index size, const char* what) {
+      Eigen::VectorXd v = r.Vector();
+      if (v.size() != size || !v.allFinite()) {
+        throw fail(std::string("a saved ") + what + " has " + std::to_string(v.size()) +
+                   " values (the model has " + std::to_string(size) + ") or one not finite");
+      }
+      return v;
+    };
+    auto check_state = [&](std::uint8_t v) {
+      if (v > static_cast<std::uint8_t>(CheckState::kBlocked)) {
+        throw fail("a check state of " + std::to_string(v) + " (0 to 2 are known)");
+      }
+      return static_cast<CheckState>(v);
+    };
     const std::uint64_t nq = r.Count(8);
     for (std::uint64_t i = 0; i < nq; ++i) {
-      const Eigen::VectorXd m = r.Vector();
-      const Eigen::VectorXd x = r.Vector();
+      const Eigen::VectorXd m = state(nc, "constraint");
+      const Eigen::VectorXd x = state(nx, "deformation");
       planner->deformations_.AddQueryDeformation(m, x);
     }
     const std::size_t nd = planner->deformations_.size();
@@ -237,8 +254,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
       const std::uint64_t n = r.Count(16);
       std::vector<Eigen::VectorXd> ms, xs;
       for (std::uint64_t k = 0; k < n; ++k) {
-        ms.push_back(r.Vector());
-        xs.push_back(r.Vector());
+        ms.push_back(state(nc, "constraint"));
+        xs.push_back(state(nx, "deformation"));
       }
       planner->deformations_.RestoreQueryPath(a, b, std::move(ms), std::move(xs));
     }
@@ -247,23 +264,27 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
       const std::uint32_t d = r.U32();
       if (d >= nd) throw fail("a node names a missing deformation");
       const Pose X = r.Isometry();
-      const auto state = static_cast<CheckState>(r.U8());
+      if (!X.matrix().allFinite()) throw fail("a node's placement is not finite");
+      const CheckState node_state = check_state(r.U8());
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
-      planner->AddNode(d, X, state, std::move(cells));
+      planner->AddNode(d, X, node_state, std::move(cells));
     }
     const std::uint64_t ne = r.Count(8);
     for (std::uint64_t i = 0; i < ne; ++i) {
       const std::uint32_t a = r.U32(), b = r.U32();
       const std::int64_t p = static_cast<std::int64_t>(r.U64()) - 1;
-      if (a >= nn || b >= nn ||
+      if (a >= nn || b >= nn || p < -1 ||
           p >= static_cast<std::int64_t>(planner->deformations_.num_paths())) {
         throw fail("an edge names a missing node or deformation path");
       }
       std::vector<Pose> via(r.Count(96));
-      for (Pose& X : via) X = r.Isometry();
+      for (Pose& X : via) {
+        X = r.Isometry();
+        if (!X.matrix().allFinite()) throw fail("an edge's placement is not finite");
+      }
       const std::uint32_t e = planner->AddEdge(a, b, std::move(via), p);
-      planner->edges_[e].state = static_cast<CheckState>(r.U8());
+      planner->edges_[e].state = check_state(r.U8());
       planner->edges_[e].broken = r.U8() != 0;
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
@@ -278,8 +299,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
         if (n < 2) throw fail("a walked path has fewer than two states");
         std::vector<Eigen::VectorXd> ms, xs;
         for (std::uint64_t k = 0; k < n; ++k) {
-          ms.push_back(r.Vector());
-          xs.push_back(r.Vector());
+          ms.push_back(state(nc, "constraint"));
+          xs.push_back(state(nx, "deformation"));
         }
         planner->deformations_.RestoreLibraryPath(p, std::move(ms), std::move(xs));
       }
