@@ -91,7 +91,9 @@ void CellIndex::Compact() {
 
 std::size_t CellIndex::num_cells() const {
   std::size_t n = 0;
-  for (const auto& [c, list] : items_) {
+  for (const auto& entry : items_) {
+    const CellKey c = entry.first;
+    const auto& list = entry.second;
     n += std::any_of(list.begin(), list.end(), [&](std::uint32_t item) {
       return std::binary_search(cells_[item].begin(), cells_[item].end(), c);
     });

@@ -482,8 +482,9 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
   for (const auto& [dist, m, path] : candidates) {
     (void)dist;
     if (made >= k) break;
-    const bool exists = std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(),
-                                    [&](auto e) { return edges_[e].a == m || edges_[e].b == m; });
+    const bool exists =
+        std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(),
+                    [&, m = m](auto e) { return edges_[e].a == m || edges_[e].b == m; });
     if (exists) continue;
     AddEdge(n, m, {}, path);
     ++made;
