@@ -13,6 +13,7 @@ endif()
 option(DEFORMD_SANITIZE "Build our code with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DEFORMD_UNIT_ONLY "Build only planner/ and perception/ with their unit tests (no DDS)" OFF)
 option(DEFORMD_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(DEFORMD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; with DEFORMD_SANITIZE)" OFF)
 # Added to every DDS domain id of the tests and benchmarks (tests/integration/domain_ids.h), so two
 # checkouts can run their tests on one machine at the same time without seeing each other.
 set(DEFORMD_TEST_DOMAIN_OFFSET 0 CACHE STRING
@@ -53,6 +54,9 @@ if(NOT DEFORMD_UNIT_ONLY)
   add_subdirectory(service)
 endif()
 add_subdirectory(tests)
+if(DEFORMD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(DEFORMD_BUILD_BENCH AND NOT DEFORMD_UNIT_ONLY)
   add_subdirectory(bench)
 endif()

@@ -9,6 +9,10 @@ function(deformd_target_defaults target)
                                              -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
+  if(DEFORMD_FUZZ)  # coverage for libFuzzer in every target; the fuzz targets add its main
+    # GCC-only pragmas in our sources are no error under clang.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link -Wno-unknown-warning-option)
+  endif()
 endfunction()
 
 # Libraries get the sanitizer flags on their link interface too, so every executable that links

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The README's second command: install what is missing, build, run every test through ctest
 # (output of failing tests shown), then build the unit tests of planner/ and perception/ with
-# AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g1, build-asan/) and run them too.
+# AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g1, build-asan/) and run them too, then
+# build the libFuzzer targets with clang (build-fuzz/) and run each for DEFORMD_FUZZ_SECONDS
+# (default 20 s; 0 skips the stage).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
@@ -21,3 +23,14 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan -L unit --output-on-failure --no-tests=error -j"$(nproc)"
+
+fuzz_seconds="${DEFORMD_FUZZ_SECONDS:-20}"
+if [[ $fuzz_seconds -gt 0 ]]; then
+  echo "== fuzz targets under AddressSanitizer + UndefinedBehaviorSanitizer, ${fuzz_seconds} s each =="
+  cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DDEFORMD_SANITIZE=ON -DDEFORMD_FUZZ=ON -DDEFORMD_BUILD_BENCH=OFF \
+    -DDEFORMD_FUZZ_SECONDS="$fuzz_seconds" >/dev/null
+  cmake --build build-fuzz -j"$(nproc)" --target deformd_fuzz
+  ctest --test-dir build-fuzz -L fuzz --output-on-failure --no-tests=error -j"$(nproc)"
+fi
