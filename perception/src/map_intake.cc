@@ -216,8 +216,21 @@ OccupancyMap EmptyMap(double resolution) {
   return OccupancyMap(std::make_shared<octomap::OcTree>(resolution), "OcTree");
 }
 
+// Under AddressSanitizer the heap is not glibc's: mallinfo2 would not count it.
+#if defined(__SANITIZE_ADDRESS__)
+#define DEFORMD_HEAP_IS_GLIBC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DEFORMD_HEAP_IS_GLIBC 0
+#endif
+#endif
+#ifndef DEFORMD_HEAP_IS_GLIBC
+#define DEFORMD_HEAP_IS_GLIBC 1
+#endif
+
 std::size_t HeapBytesInUse() {
-#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
+#if DEFORMD_HEAP_IS_GLIBC && defined(__GLIBC__) && \
+    (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
   return mallinfo2().uordblks;
 #else
   return 0;
