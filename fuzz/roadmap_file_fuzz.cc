@@ -22,6 +22,12 @@ constexpr std::size_t kHeader = 8 + 4 + 8 + 8;  // magic, version, length, check
 
 }  // namespace
 
+// The library is built before the first input, outside the per-input timeout.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  Objects();
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   std::string bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
