@@ -145,6 +145,15 @@ struct Planners::Object {
 
 namespace {
 
+// A map's cost for the log: what the clipped map holds and the memory it takes.
+std::string Cost(const perception::MapCost& c) {
+  std::ostringstream out;
+  out << c.occupied_leaves << " occupied leaves (" << c.occupied_volume << " m^3), " << c.nodes
+      << " nodes, about " << (c.estimated_bytes >> 20) << " MB";
+  if (c.measured_bytes != 0) out << " (measured " << (c.measured_bytes >> 20) << " MB)";
+  return out.str();
+}
+
 // Where occupied space matters: the service workspace and every object's placement workspace
 // (an object lies inside its own), grown by the configured margin.
 perception::MapAdmission MapAdmissionOf(const ServiceConfig& c) {
@@ -517,8 +526,10 @@ void MapIntake::Run() {
       if (r.accepted) {
         log_ << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
              << received->data.resolution() << " m, " << received->data.data().size()
-             << " bytes; decoded in " << r.decode_seconds << " s, snapshot in " << r.build_seconds
-             << " s)" << std::endl;
+             << " bytes; decoded and clipped in " << r.decode_seconds << " s, snapshot in "
+             << r.build_seconds
+             << " s; clipped to the workspace: " << Cost(planners_.map_figures().cost) << ")"
+             << std::endl;
       } else {
         log_ << "deformd: warning: map rejected, version " << r.version
              << " stays in force: " << r.error << std::endl;
