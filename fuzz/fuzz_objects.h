@@ -59,7 +59,8 @@ inline std::string MakeRoadmapFile(const FuzzObjects& f, const std::string& path
   planner::ChangedRegion all;
   all.from_version = 0;
   all.to_version = 1;
-  all.boxes.push_back(planner::Box3(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.3)));
+  all.boxes.push_back(
+      planner::Box3(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.3)));
   roadmap.ApplyChange(all);
   planner::PlanQuery q;
   q.start_m = f.library->deformations().front().m;

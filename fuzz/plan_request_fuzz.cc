@@ -20,7 +20,8 @@ ServiceConfig MakeConfig() {
   ServiceConfig c;
   c.workspace.min = {-1.0, -1.0, 0.0};
   c.workspace.max = {1.0, 1.0, 1.5};
-  for (const auto& spec : {deformd::planner::PaperSteelPlate(), deformd::planner::PaperSplinePlate()}) {
+  for (const auto& spec :
+       {deformd::planner::PaperSteelPlate(), deformd::planner::PaperSplinePlate()}) {
     ObjectConfig o;
     o.id = spec.name.empty() ? "plate" : spec.name;
     o.spec = spec;
@@ -98,8 +99,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   r.seed(in.ConsumeIntegral<std::uint64_t>());
   const auto v = deformd::service::ValidatePlanRequest(r, config);
   if (const auto* ok = std::get_if<deformd::service::ValidatedPlanRequest>(&v)) {
-    if (!std::isfinite(ok->deadline_s) || !(ok->deadline_s > 0) || !ok->X_WO_goal.matrix().allFinite() ||
-        !ok->goal_constraint.allFinite() || !(ok->velocity_scaling > 0 && ok->velocity_scaling <= 1)) {
+    if (!std::isfinite(ok->deadline_s) || !(ok->deadline_s > 0) ||
+        !ok->X_WO_goal.matrix().allFinite() || !ok->goal_constraint.allFinite() ||
+        !(ok->velocity_scaling > 0 && ok->velocity_scaling <= 1)) {
       __builtin_trap();
     }
   } else {

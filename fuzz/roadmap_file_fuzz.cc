@@ -39,8 +39,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto& f = Objects();
   try {
     std::string map;
-    const auto roadmap =
-        deformd::planner::RoadmapPlanner::Parse(bytes, "fuzz", *f.library, f.bounds, f.options, &map);
+    const auto roadmap = deformd::planner::RoadmapPlanner::Parse(bytes, "fuzz", *f.library,
+                                                                 f.bounds, f.options, &map);
     (void)roadmap->num_nodes();
   } catch (const std::runtime_error&) {
   } catch (const std::invalid_argument&) {

@@ -4,8 +4,8 @@
 #include <octomap/OcTree.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <sstream>
 
@@ -198,9 +198,9 @@ AdmittedMap Admit(DecodeResult decoded, const MapAdmission& admission, std::size
     out.decode_seconds = SecondsSince(t0);
     return out;
   }
-  AdmittedMap out = ClipToWorkspace(*decoded.map, admission.workspace,
-                                    admission.occupancy_threshold, Boundary(admission.workspace),
-                                    admission.cost, decoded.estimated_tree_bytes);
+  AdmittedMap out =
+      ClipToWorkspace(*decoded.map, admission.workspace, admission.occupancy_threshold,
+                      Boundary(admission.workspace), admission.cost, decoded.estimated_tree_bytes);
   decoded.map.reset();  // the unclipped tree goes before anything downstream sees the map
   const std::size_t heap_after = HeapBytesInUse();
   if (out.ok() && heap_before != 0 && heap_after > heap_before) {
@@ -270,10 +270,9 @@ AdmittedMap ClipToWorkspace(const OccupancyMap& map, const planner::Box3& worksp
   const std::size_t snapshot = tree + out.cost.occupied_leaves * 64;
   out.cost.estimated_bytes = decode_bytes + tree + snapshot;
   if (out.cost.estimated_bytes > limits.max_memory_bytes) {
-    out.error = "the map would take about " + Megabytes(out.cost.estimated_bytes) +
-                " (decode " + Megabytes(decode_bytes) + ", clipped map " + Megabytes(tree) +
-                ", snapshot " + Megabytes(snapshot) + "), over the limit of " +
-                Megabytes(limits.max_memory_bytes);
+    out.error = "the map would take about " + Megabytes(out.cost.estimated_bytes) + " (decode " +
+                Megabytes(decode_bytes) + ", clipped map " + Megabytes(tree) + ", snapshot " +
+                Megabytes(snapshot) + "), over the limit of " + Megabytes(limits.max_memory_bytes);
     return out;
   }
   if (!any) {
@@ -295,8 +294,8 @@ AdmittedMap ClipToWorkspace(const OccupancyMap& map, const planner::Box3& worksp
   return out;
 }
 
-AdmittedMap AdmitMessage(std::string_view id, double resolution, bool binary,
-                         std::string_view data, const MapAdmission& admission) {
+AdmittedMap AdmitMessage(std::string_view id, double resolution, bool binary, std::string_view data,
+                         const MapAdmission& admission) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t heap = HeapBytesInUse();
   DecodeLimits decode = admission.decode;
@@ -333,8 +332,8 @@ AdmittedMap AdmitSavedMap(std::string_view bytes, const MapAdmission& admission)
   if (end == text.c_str() || std::string_view(end) != "\n" ||
       !(res >= admission.decode.min_resolution && res <= admission.decode.max_resolution)) {
     out.error = "an empty saved map with a resolution out of range [" +
-                Num(admission.decode.min_resolution) + ", " +
-                Num(admission.decode.max_resolution) + "]";
+                Num(admission.decode.min_resolution) + ", " + Num(admission.decode.max_resolution) +
+                "]";
     return out;
   }
   out.map.emplace(EmptyMap(res));

@@ -429,9 +429,8 @@ void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
   const ObjectConfig& o = object.config;
   for (const std::string& path : {o.roadmap, o.library}) {
     if (const int n = planner::RemoveTemporaryFiles(path); n > 0) {
-      log << "deformd: object '" << o.id << "': removed " << n
-          << " temporary file(s) of " << path << " left by a write that did not finish"
-          << std::endl;
+      log << "deformd: object '" << o.id << "': removed " << n << " temporary file(s) of " << path
+          << " left by a write that did not finish" << std::endl;
     }
   }
   std::error_code ec;

@@ -79,7 +79,7 @@ TEST(MapIntake, RefusesARootWithoutChildren) {
 std::string FarBlock() {
   std::string s;
   for (int i = 0; i < 4; ++i) s += std::string("\x03\x00", 2);  // child 0 has children
-  s += std::string("\x02\x00", 2);                               // child 0 occupied
+  s += std::string("\x02\x00", 2);                              // child 0 occupied
   return s;
 }
 
@@ -180,8 +180,10 @@ TEST(MapIntake, Geb079ClippedToARoomKeepsItsVoxelsThere) {
   const octomap::OcTree& tree = whole.map->octree();
   for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
     const octomap::point3d c = it.getCoordinate();
-    const Eigen::Vector3d centre(c.x(), c.y(), c.z()), half = Eigen::Vector3d::Constant(it.getSize() / 2);
-    if (tree.isNodeOccupied(*it) && a.workspace.contains(planner::Box3(centre - half, centre + half))) {
+    const Eigen::Vector3d centre(c.x(), c.y(), c.z()),
+        half = Eigen::Vector3d::Constant(it.getSize() / 2);
+    if (tree.isNodeOccupied(*it) &&
+        a.workspace.contains(planner::Box3(centre - half, centre + half))) {
       ++inside;
       const octomap::OcTreeNode* n = m.map->octree().search(c);
       ASSERT_NE(n, nullptr) << c << " size " << it.getSize() << " depth " << it.getDepth();

@@ -5,11 +5,10 @@
 //
 // The process to kill is a fork() of this one, made while it holds no lock and runs no thread,
 // so a kill costs no start-up: the child saves (or updates, or builds) and ends.
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <chrono>
 #include <filesystem>
@@ -166,8 +165,8 @@ std::string ExpectConsistentRestart(const Fixture& f, const std::string& what) {
   EXPECT_TRUE(again.UpdateMap(f.Map(true)).accepted) << what;
   const PlanOutcome out = again.Plan(f.Request(0.15), Fixture::Now());
   EXPECT_NE(out.status, deformd::srv::SOLVED)
-      << what << ": planned across the sealed wall from checks of another map; start log: "
-      << log.str();
+      << what
+      << ": planned across the sealed wall from checks of another map; start log: " << log.str();
   return log.str();
 }
 

@@ -171,17 +171,15 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
   return Parse(ReadWholeFile(path), path, library, bounds, options, map);
 }
 
-std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(std::string_view bytes,
-                                                      const std::string& path,
-                                                      const DeformationLibrary& library,
-                                                      const PlacementBounds& bounds,
-                                                      const RoadmapOptions& options,
-                                                      std::string* map) {
+std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
+    std::string_view bytes, const std::string& path, const DeformationLibrary& library,
+    const PlacementBounds& bounds, const RoadmapOptions& options, std::string* map) {
   if (map) map->clear();
   auto fail = [&](const std::string& why) {
     return std::runtime_error("roadmap " + path + ": " + why);
   };
-  if (bytes.size() < sizeof kMagic || bytes.substr(0, sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
+  if (bytes.size() < sizeof kMagic ||
+      bytes.substr(0, sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
     throw fail("not a deformd roadmap file");
   }
   try {

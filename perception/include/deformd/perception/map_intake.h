@@ -65,8 +65,8 @@ AdmittedMap ClipToWorkspace(const OccupancyMap& map, const planner::Box3& worksp
 
 // Decodes an octomap_msgs/Octomap payload (DecodeOctomapMessage) and clips it (ClipToWorkspace,
 // leaves kept whole within a twentieth of the workspace's smallest side of its boundary).
-AdmittedMap AdmitMessage(std::string_view id, double resolution, bool binary,
-                         std::string_view data, const MapAdmission& admission);
+AdmittedMap AdmitMessage(std::string_view id, double resolution, bool binary, std::string_view data,
+                         const MapAdmission& admission);
 // The same for the contents of a `.bt` / `.ot` file.
 AdmittedMap AdmitFile(std::string_view bytes, const MapAdmission& admission);
 
