@@ -176,11 +176,63 @@ std::vector<perception::SnapshotOptions> WorldVariants(const ServiceConfig& conf
   return variants;
 }
 
+// A map's cost for the log: what the clipped map holds and the memory it takes.
+std::string Cost(const perception::MapCost& c) {
+  std::ostringstream out;
+  out << c.occupied_leaves << " occupied leaves (" << c.occupied_volume << " m^3), " << c.nodes
+      << " nodes, about " << (c.estimated_bytes >> 20) << " MB";
+  if (c.measured_bytes != 0) out << " (measured " << (c.measured_bytes >> 20) << " MB)";
+  return out.str();
+}
+
+// Where occupied space matters: the service workspace and every object's placement workspace
+// (an object lies inside its own), grown by the configured margin.
+perception::MapAdmission MapAdmissionOf(const ServiceConfig& c) {
+  perception::MapAdmission a;
+  const WorkspaceBounds& w = c.workspace;
+  a.workspace = planner::Box3(Eigen::Vector3d(w.min[0], w.min[1], w.min[2]),
+                              Eigen::Vector3d(w.max[0], w.max[1], w.max[2]));
+  for (const ObjectConfig& o : c.objects) {
+    if (!o.bounds.workspace.isEmpty()) a.workspace.extend(o.bounds.workspace);
+  }
+  const MapLimits& m = c.map_limits;
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(m.workspace_margin_m);
+  a.workspace = planner::Box3(a.workspace.min() - grow, a.workspace.max() + grow);
+  a.decode.max_bytes = m.max_message_bytes;
+  a.decode.max_tree_bytes = m.max_memory_bytes;
+  a.cost.max_memory_bytes = m.max_memory_bytes;
+  a.cost.max_nodes = m.max_nodes;
+  a.cost.max_occupied_leaves = m.max_occupied_leaves;
+  a.cost.max_occupied_volume = m.max_occupied_volume_m3;
+  return a;
+}
+
+// The limit each refusal names, in the configuration's words.
+std::string WithConfigKey(const std::string& error) {
+  if (error.find(" nodes") != std::string::npos && error.find("clipped") != std::string::npos) {
+    return error + " (map_limits.max_nodes)";
+  }
+  if (error.find("occupied leaves") != std::string::npos) {
+    return error + " (map_limits.max_occupied_leaves)";
+  }
+  if (error.find("m^3, over the limit") != std::string::npos) {
+    return error + " (map_limits.max_occupied_volume_m3)";
+  }
+  if (error.find("would take about") != std::string::npos) {
+    return error + " (map_limits.max_memory_mb)";
+  }
+  if (error.find("bytes is over the limit") != std::string::npos) {
+    return error + " (map_limits.max_message_mb)";
+  }
+  return error;
+}
+
 }  // namespace
 
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
     : config_(config),
       world_(WorldVariants(config), perception::DecodeLimits{}),
+      admission_(MapAdmissionOf(config)),
       bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
   const std::vector<perception::SnapshotOptions> variants = WorldVariants(config);
   // One library per file and object: a second object naming them shares the first's.
@@ -206,29 +258,7 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
     for (const auto& p : object->library.model().constraint_parameters()) {
       object->parameter_names.push_back(p.name);
     }
-    std::error_code ec;
-    if (fs::exists(o.roadmap, ec)) {
-      try {
-        object->saved_roadmap =
-            planner::RoadmapPlanner::Load(o.roadmap, object->library, o.bounds, o.roadmap_options);
-        // A file saved under other bounds (or by an older deformd) loads within this one's.
-        object->saved_roadmap->EnforceLimits(o.budget.max_nodes, o.budget.max_memory_bytes);
-        perception::DecodeResult map = perception::ReadOctomapFile(o.roadmap + ".bt");
-        if (map.ok()) {
-          object->saved_map = std::move(map.map);
-        }
-        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap << " loaded ("
-            << object->saved_roadmap->num_nodes() << " nodes, "
-            << object->saved_roadmap->num_edges() << " edges; "
-            << (object->saved_map ? "its checks stand where the next map is unchanged"
-                                  : "its map is missing, so every check is redone")
-            << ")" << std::endl;
-      } catch (const std::exception& e) {
-        object->saved_roadmap.reset();
-        log << "deformd: object '" << o.id << "': roadmap " << o.roadmap
-            << " not loaded, starting a new one: " << e.what() << std::endl;
-      }
-    }
+    LoadSavedRoadmap(*object, log);
     object->UpdateMemory();
     objects_.push_back(std::move(object));
   }
@@ -385,11 +415,21 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
 MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto& data = m.data();
   const std::string_view bytes(reinterpret_cast<const char*>(data.data()), data.size());
+  perception::AdmittedMap admitted =
+      perception::AdmitMessage(m.id(), m.resolution(), m.binary(), bytes, admission_);
   MapUpdateResult r;
-  static_cast<perception::WorldState::UpdateResult&>(r) =
-      world_.UpdateFromMessage(m.id(), m.resolution(), m.binary(), bytes);
+  if (admitted.ok()) {
+    static_cast<perception::WorldState::UpdateResult&>(r) =
+        world_.UpdateMap(std::move(*admitted.map));
+    admitted.map.reset();
+  } else {
+    r.error = "map refused: " + WithConfigKey(admitted.error);
+    r.version = world_.current()->version();
+  }
+  r.decode_seconds = admitted.decode_seconds;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
+    map_figures_.cost = admitted.cost;
     if (!r.accepted) {
       map_figures_.last_error = r.error;
       ++map_figures_.rejected;
@@ -401,14 +441,16 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   const auto repair_start = Clock::now();
   for (auto& object : objects_) {
     const auto world = world_.current(object->variant);
-    std::lock_guard<std::mutex> lock(object->mutex);
+    // A roadmap not yet in use (saved at the last stop, or fresh) is repaired before its object's
+    // lock is taken; the lock then guards the swap, or the repair of the roadmap in use alone.
+    std::unique_ptr<planner::RoadmapPlanner> next;
     if (object->saved_roadmap &&
         std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
       // The roadmap saved at the last stop: re-open what differs from the map it was saved with
       // (everything, when that map is missing).
-      object->roadmap = std::move(object->saved_roadmap);
+      next = std::move(object->saved_roadmap);
       planner::ChangedRegion region;
-      region.from_version = object->roadmap->map_version();
+      region.from_version = next->map_version();
       region.to_version = world->version();
       if (object->saved_map) {
         // The change from the saved map to this one, as a snapshot of this map built after one of
@@ -427,20 +469,30 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
       }
-      object->roadmap->ApplyChange(region);
-    } else if (!object->roadmap ||
-               std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9) {
-      // First map, or one of another resolution: a roadmap of its own.
-      object->roadmap = object->FreshRoadmap(world->resolution(), object->config.seed);
-      object->roadmap->ApplyChange(world->changed_region());
+      next->ApplyChange(region);
+    } else {
+      const bool fresh = [&] {
+        std::lock_guard<std::mutex> lock(object->mutex);
+        return !object->roadmap ||
+               std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9;
+      }();
+      if (fresh) {
+        // First map, or one of another resolution: a roadmap of its own.
+        next = object->FreshRoadmap(world->resolution(), object->config.seed);
+        next->ApplyChange(world->changed_region());
+      }
+    }
+    object->saved_roadmap.reset();
+    object->saved_map.reset();
+    std::lock_guard<std::mutex> lock(object->mutex);
+    if (next) {
+      object->roadmap = std::move(next);
     } else {
       // DESIGN.md §5: only what it touches, decided against the new map where it can be.
       object->roadmap->ApplyChange(world->changed_region(),
                                    perception::WorldCollisionChecker(world, bvh_cache_));
       object->used = true;
     }
-    object->saved_roadmap.reset();
-    object->saved_map.reset();
     object->world = world;
     object->UpdateFigures();
     object->UpdateMemory();
@@ -453,6 +505,47 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   return r;
 }
 
+void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
+  const ObjectConfig& o = object.config;
+  for (const std::string& path : {o.roadmap, o.library}) {
+    if (const int n = planner::RemoveTemporaryFiles(path); n > 0) {
+      log << "deformd: object '" << o.id << "': removed " << n << " temporary file(s) of " << path
+          << " left by a write that did not finish" << std::endl;
+    }
+  }
+  std::error_code ec;
+  if (!fs::exists(o.roadmap, ec)) return;
+  try {
+    std::string map;
+    object.saved_roadmap =
+        planner::RoadmapPlanner::Load(o.roadmap, object.library, o.bounds, o.roadmap_options, &map);
+    // A file saved under other bounds (or by an older deformd) loads within this one's.
+    object.saved_roadmap->EnforceLimits(o.budget.max_nodes, o.budget.max_memory_bytes);
+    std::string why;
+    if (map.empty()) {
+      why = "its file carries no map (saved by an older deformd), so every check is redone";
+    } else {
+      perception::AdmittedMap saved = perception::AdmitSavedMap(map, admission_);
+      if (saved.ok()) {
+        object.saved_map = std::move(saved.map);
+      } else {
+        why = "the map saved with it is refused (" + WithConfigKey(saved.error) +
+              "), so every check is redone";
+      }
+    }
+    log << "deformd: " << (why.empty() ? "" : "warning: ") << "object '" << o.id << "': roadmap "
+        << o.roadmap << " loaded (" << object.saved_roadmap->num_nodes() << " nodes, "
+        << object.saved_roadmap->num_edges() << " edges; "
+        << (why.empty() ? "its checks stand where the next map is unchanged" : why) << ")"
+        << std::endl;
+  } catch (const std::exception& e) {
+    object.saved_roadmap.reset();
+    object.saved_map.reset();
+    log << "deformd: warning: object '" << o.id << "': roadmap " << o.roadmap
+        << " not loaded, starting a new one: " << e.what() << std::endl;
+  }
+}
+
 void Planners::SaveRoadmaps(std::ostream& log) {
   for (auto& object : objects_) {
     std::lock_guard<std::mutex> lock(object->mutex);
@@ -461,9 +554,11 @@ void Planners::SaveRoadmaps(std::ostream& log) {
       // What is saved loads within the cap and the memory bound.
       object->roadmap->EnforceLimits(object->config.budget.max_nodes,
                                      object->config.budget.max_memory_bytes);
-      object->roadmap->Save(object->config.roadmap);
-      planner::WriteFileAtomically(object->config.roadmap + ".bt",
-                                   perception::EncodeOctomapBtFile(*object->world->map()));
+      object->roadmap->Save(object->config.roadmap,
+                            perception::EncodeSavedMap(*object->world->map()));
+      // The map file an older deformd wrote beside the roadmap: the roadmap file holds it now.
+      std::error_code ec;
+      fs::remove(object->config.roadmap + ".bt", ec);
       log << "deformd: object '" << object->config.id << "': roadmap saved to "
           << object->config.roadmap << " (" << object->roadmap->num_nodes() << " nodes, "
           << object->roadmap->num_edges() << " edges, map version " << object->world->version()
@@ -524,9 +619,10 @@ void MapIntake::Run() {
       if (r.accepted) {
         line << "deformd: map version " << r.version << " accepted (" << received->data.id() << ", "
              << received->data.resolution() << " m, " << received->data.data().size()
-             << " bytes): decoded in " << std::fixed << std::setprecision(4) << r.decode_seconds
-             << " s, snapshot in " << r.build_seconds << " s, roadmaps repaired in "
-             << r.repair_seconds << " s";
+             << " bytes; decoded and clipped in " << std::fixed << std::setprecision(4)
+             << r.decode_seconds << " s, snapshot in " << r.build_seconds
+             << " s, roadmaps repaired in " << r.repair_seconds
+             << " s; clipped to the workspace: " << Cost(planners_.map_figures().cost) << ")";
       } else {
         line << "deformd: warning: map rejected, version " << r.version
              << " stays in force: " << r.error;

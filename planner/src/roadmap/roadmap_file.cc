@@ -18,8 +18,10 @@ using library_detail::ByteWriter;
 
 constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
 // 2 adds the walked library deformation paths, 3 the witnesses of blocked items (older files still
-// load, without them: their blocked items re-open when a freed box meets their cells).
-constexpr std::uint32_t kVersion = 3;
+// load, without them: their blocked items re-open when a freed box meets their cells), 4 the map
+// the roadmap was checked in, with its hash, so that the two are written in one atomic rename
+// (a file before 4 loads without a map: every check is then redone).
+constexpr std::uint32_t kVersion = 4;
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -47,7 +49,7 @@ Box3 ReadBox(ByteReader& r) {
 
 }  // namespace
 
-void RoadmapPlanner::Save(const std::string& path) const {
+void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   ByteWriter body;
   body.U64(LibraryFingerprint(library_));
   WriteBox(body, bounds_.workspace);
@@ -149,6 +151,9 @@ void RoadmapPlanner::Save(const std::string& path) const {
     body.U32(item);
     WriteBox(body, witness_.at(item));
   }
+  // The map the checks above hold for (opaque here: the caller's encoding), and its hash.
+  body.U64(HashBytes(map));
+  body.Text(map);
   ByteWriter file;
   file.bytes().append(kMagic, sizeof kMagic);
   file.U32(kVersion);
@@ -161,16 +166,24 @@ void RoadmapPlanner::Save(const std::string& path) const {
 std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
                                                      const DeformationLibrary& library,
                                                      const PlacementBounds& bounds,
-                                                     const RoadmapOptions& options) {
-  const std::string bytes = ReadWholeFile(path);
+                                                     const RoadmapOptions& options,
+                                                     std::string* map) {
+  return Parse(ReadWholeFile(path), path, library, bounds, options, map);
+}
+
+std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
+    std::string_view bytes, const std::string& path, const DeformationLibrary& library,
+    const PlacementBounds& bounds, const RoadmapOptions& options, std::string* map) {
+  if (map) map->clear();
   auto fail = [&](const std::string& why) {
     return std::runtime_error("roadmap " + path + ": " + why);
   };
-  if (bytes.size() < sizeof kMagic || bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
+  if (bytes.size() < sizeof kMagic ||
+      bytes.substr(0, sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
     throw fail("not a deformd roadmap file");
   }
   try {
-    ByteReader head(std::string_view(bytes).substr(sizeof kMagic));
+    ByteReader head(bytes.substr(sizeof kMagic));
     const std::uint32_t version = head.U32();
     if (version < 1 || version > kVersion) {
       throw fail("format version " + std::to_string(version) + ", this deformd reads " +
@@ -178,7 +191,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
     }
     const std::uint64_t length = head.U64();
     const std::uint64_t checksum = head.U64();
-    const std::string_view body = std::string_view(bytes).substr(sizeof kMagic + head.position());
+    const std::string_view body = bytes.substr(sizeof kMagic + head.position());
     if (body.size() != length)
       throw fail("truncated (" + std::to_string(body.size()) + " of " + std::to_string(length) +
                  " body bytes)");
@@ -208,10 +221,27 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
     std::istringstream rng(r.Text());
     rng >> planner->rng_;
     planner->map_version_ = map_version;
+    // Every state is of the library's model, finite: shapes are computed from them.
+    const auto nc = static_cast<Eigen::Index>(library.model().num_constraints());
+    const auto nx = static_cast<Eigen::Index>(library.model().num_coordinates());
+    auto state = [&](Eigen::Index size, const char* what) {
+      Eigen::VectorXd v = r.Vector();
+      if (v.size() != size || !v.allFinite()) {
+        throw fail(std::string("a saved ") + what + " has " + std::to_string(v.size()) +
+                   " values (the model has " + std::to_string(size) + ") or one not finite");
+      }
+      return v;
+    };
+    auto check_state = [&](std::uint8_t v) {
+      if (v > static_cast<std::uint8_t>(CheckState::kBlocked)) {
+        throw fail("a check state of " + std::to_string(v) + " (0 to 2 are known)");
+      }
+      return static_cast<CheckState>(v);
+    };
     const std::uint64_t nq = r.Count(8);
     for (std::uint64_t i = 0; i < nq; ++i) {
-      const Eigen::VectorXd m = r.Vector();
-      const Eigen::VectorXd x = r.Vector();
+      const Eigen::VectorXd m = state(nc, "constraint");
+      const Eigen::VectorXd x = state(nx, "deformation");
       planner->deformations_.AddQueryDeformation(m, x);
     }
     const std::size_t nd = planner->deformations_.size();
@@ -222,8 +252,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
       const std::uint64_t n = r.Count(16);
       std::vector<Eigen::VectorXd> ms, xs;
       for (std::uint64_t k = 0; k < n; ++k) {
-        ms.push_back(r.Vector());
-        xs.push_back(r.Vector());
+        ms.push_back(state(nc, "constraint"));
+        xs.push_back(state(nx, "deformation"));
       }
       planner->deformations_.RestoreQueryPath(a, b, std::move(ms), std::move(xs));
     }
@@ -232,23 +262,27 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
       const std::uint32_t d = r.U32();
       if (d >= nd) throw fail("a node names a missing deformation");
       const Pose X = r.Isometry();
-      const auto state = static_cast<CheckState>(r.U8());
+      if (!X.matrix().allFinite()) throw fail("a node's placement is not finite");
+      const CheckState node_state = check_state(r.U8());
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
-      planner->AddNode(d, X, state, std::move(cells));
+      planner->AddNode(d, X, node_state, std::move(cells));
     }
     const std::uint64_t ne = r.Count(8);
     for (std::uint64_t i = 0; i < ne; ++i) {
       const std::uint32_t a = r.U32(), b = r.U32();
       const std::int64_t p = static_cast<std::int64_t>(r.U64()) - 1;
-      if (a >= nn || b >= nn ||
+      if (a >= nn || b >= nn || p < -1 ||
           p >= static_cast<std::int64_t>(planner->deformations_.num_paths())) {
         throw fail("an edge names a missing node or deformation path");
       }
       std::vector<Pose> via(r.Count(96));
-      for (Pose& X : via) X = r.Isometry();
+      for (Pose& X : via) {
+        X = r.Isometry();
+        if (!X.matrix().allFinite()) throw fail("an edge's placement is not finite");
+      }
       const std::uint32_t e = planner->AddEdge(a, b, std::move(via), p);
-      planner->edges_[e].state = static_cast<CheckState>(r.U8());
+      planner->edges_[e].state = check_state(r.U8());
       planner->edges_[e].broken = r.U8() != 0;
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
@@ -263,8 +297,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
         if (n < 2) throw fail("a walked path has fewer than two states");
         std::vector<Eigen::VectorXd> ms, xs;
         for (std::uint64_t k = 0; k < n; ++k) {
-          ms.push_back(r.Vector());
-          xs.push_back(r.Vector());
+          ms.push_back(state(nc, "constraint"));
+          xs.push_back(state(nx, "deformation"));
         }
         planner->deformations_.RestoreLibraryPath(p, std::move(ms), std::move(xs));
       }
@@ -286,6 +320,12 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
         if (witness.isEmpty()) throw fail("a witness box is empty");
         planner->SetWitness(item, witness);
       }
+    }
+    if (version >= 4) {
+      const std::uint64_t hash = r.U64();
+      std::string saved = r.Text();
+      if (HashBytes(saved) != hash) throw fail("its map does not match the map's hash");
+      if (map) *map = std::move(saved);
     }
     if (r.remaining() != 0) throw fail("trailing bytes after the roadmap");
     return planner;
