@@ -49,7 +49,7 @@ add_executable(perception_bench perception_bench.cc)
 target_link_libraries(perception_bench PRIVATE deformd::perception octomap benchmark::benchmark)
 target_include_directories(perception_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/perception)
 target_compile_definitions(perception_bench PRIVATE
-  DEFORMD_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  DEFORMD_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 deformd_target_defaults(perception_bench)
 
 # service_bench: reply latency and 500 Hz streaming jitter over DDS beside plain Fast DDS

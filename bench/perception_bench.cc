@@ -19,7 +19,7 @@ namespace {
 
 const std::string& Geb079Bytes() {
   static const std::string bytes = [] {
-    std::ifstream in(DEFORMD_SHARED_DIR "/data/octomap/geb079.bt", std::ios::binary);
+    std::ifstream in(DEFORMD_DATA_DIR "/octomap/geb079.bt", std::ios::binary);
     std::ostringstream s;
     s << in.rdbuf();
     if (s.str().empty()) throw std::runtime_error("cannot read geb079.bt");

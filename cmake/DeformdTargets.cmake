@@ -50,7 +50,7 @@ function(deformd_add_test)
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${T_NAME} PRIVATE
     DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    DEFORMD_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    DEFORMD_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
     DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)

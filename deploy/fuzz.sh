@@ -16,7 +16,6 @@ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DDEFORMD_BUILD_BENCH=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target deformd_fuzz
 geb079=data/octomap/geb079.bt
-[[ -f $geb079 ]] || geb079=../shared/data/octomap/geb079.bt
 build-fuzz/fuzz/deformd_fuzz_seeds build-fuzz/fuzz-corpus "$geb079"
 mkdir -p build-fuzz/crashes
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -7,7 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
                       "-DCMAKE_CXX_COMPILER=clang++-14")
 endif()
 set(DEFORMD_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz test runs its target")
-set(DEFORMD_GEB079 ${PROJECT_SOURCE_DIR}/../shared/data/octomap/geb079.bt CACHE FILEPATH
+set(DEFORMD_GEB079 ${PROJECT_SOURCE_DIR}/data/octomap/geb079.bt CACHE FILEPATH
     "The OctoMap file of the decoder's seed corpus")
 if(EXISTS ${PROJECT_SOURCE_DIR}/data/octomap/geb079.bt)
   set(DEFORMD_GEB079 ${PROJECT_SOURCE_DIR}/data/octomap/geb079.bt CACHE FILEPATH "" FORCE)

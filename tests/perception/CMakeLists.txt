@@ -11,12 +11,12 @@ deformd_add_test(NAME scene_test SOURCES scene_test.cc
 # deformctl map-info on the real map and on a file that is not an OctoMap (exit 1, message).
 if(TARGET deformctl)
   add_test(NAME deformctl_map_info_geb079
-    COMMAND deformctl map-info ${PROJECT_SOURCE_DIR}/../shared/data/octomap/geb079.bt --json)
+    COMMAND deformctl map-info ${PROJECT_SOURCE_DIR}/data/octomap/geb079.bt --json)
   set_tests_properties(deformctl_map_info_geb079 PROPERTIES LABELS unit
     PASS_REGULAR_EXPRESSION "\"num_occupied_leaves\": 143729")
   add_test(NAME deformctl_map_info_rejects_bad_file
     COMMAND sh -c "out=$(\"$0\" map-info \"$1\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'deformctl: error: .*not an OctoMap file'"
-      $<TARGET_FILE:deformctl> ${PROJECT_SOURCE_DIR}/../shared/data/octomap/spherical_scan.graph)
+      $<TARGET_FILE:deformctl> ${PROJECT_SOURCE_DIR}/data/octomap/spherical_scan.graph)
   set_tests_properties(deformctl_map_info_rejects_bad_file PROPERTIES LABELS unit)
 endif()
 deformd_add_test(NAME map_intake_test SOURCES map_intake_test.cc

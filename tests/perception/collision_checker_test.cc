@@ -17,7 +17,7 @@ namespace {
 
 using testing::CurvedPlate;
 
-const std::string kGeb079 = DEFORMD_SHARED_DIR "/data/octomap/geb079.bt";
+const std::string kGeb079 = DEFORMD_DATA_DIR "/octomap/geb079.bt";
 
 std::shared_ptr<const WorldSnapshot> Geb079World() {
   static const std::shared_ptr<const WorldSnapshot> world = [] {

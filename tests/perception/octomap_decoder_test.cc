@@ -20,7 +20,7 @@
 namespace deformd::perception {
 namespace {
 
-const std::string kGeb079 = DEFORMD_SHARED_DIR "/data/octomap/geb079.bt";
+const std::string kGeb079 = DEFORMD_DATA_DIR "/octomap/geb079.bt";
 
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
