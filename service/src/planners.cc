@@ -231,8 +231,8 @@ std::string WithConfigKey(const std::string& error) {
 
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
     : config_(config),
-      world_(WorldVariants(config), perception::DecodeLimits{}),
       admission_(MapAdmissionOf(config)),
+      world_(WorldVariants(config), perception::DecodeLimits{}),
       bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
   const std::vector<perception::SnapshotOptions> variants = WorldVariants(config);
   // One library per file and object: a second object naming them shares the first's.

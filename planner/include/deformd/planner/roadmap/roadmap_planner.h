@@ -57,8 +57,10 @@ struct RoadmapOptions {
 struct WorkBudget {
   std::size_t max_collision_checks = 200000;  // this query's checks.
   std::size_t max_nodes = 100000;             // the roadmap's cap.
-  std::size_t max_new_nodes = 5000;           // nodes this query's growth may add: 5 % of the cap.
-  std::size_t max_new_edges = 200000;         // edges this query's growth may add.
+  // What one query's growth may add: a fifth of the cap, enough for the first query of a cold
+  // roadmap through the shipped scenarios' narrow passages under their clearance.
+  std::size_t max_new_nodes = 20000;
+  std::size_t max_new_edges = 500000;
   std::size_t max_memory_bytes = 0;           // MemoryEstimate().total() cap; 0: none.
   std::optional<std::chrono::steady_clock::time_point> deadline;  // optional wall-clock bound too.
 };
