@@ -299,7 +299,6 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
     located = LocateFailure(streamed, report.segment, model, checker, workspace);
   }
   TrajectoryValidation v = FromValidationReport(report, streamed, located);
-  if (v.failed_check == "workspace") v.reason += " (its workspace is " + BoxText(workspace) + ")";
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   v.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return v;

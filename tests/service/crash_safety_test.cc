@@ -55,15 +55,15 @@ struct Fixture {
   }
 
   octomap_msgs::msg::Octomap Map(bool sealed) const {
-    perception::Scene scene = scenario.obstacles;
+    perception::Scene wall;
     if (sealed) {  // the dividing wall without its U-hole
-      perception::BoxObstacle wall;
-      wall.size = Eigen::Vector3d(0.70, 0.02, 0.2);
-      wall.X_WB.translation() = Eigen::Vector3d(0.0, 0.0, 0.1);
-      scene.boxes.push_back(wall);
+      perception::BoxObstacle box;
+      box.size = Eigen::Vector3d(0.70, 0.02, 0.2);
+      box.X_WB.translation() = Eigen::Vector3d(0.0, 0.0, 0.1);
+      wall.boxes.push_back(box);
     }
-    const std::string bytes =
-        perception::EncodeOctomapBinary(perception::RasteriseScene(scene, scenario.resolution));
+    // Free space marked around the workspace, as a sensor marks what it sees.
+    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario, wall));
     octomap_msgs::msg::Octomap m;
     m.binary(true);
     m.id("OcTree");

@@ -23,7 +23,7 @@ namespace {
 const std::string kScenario = DEFORMD_SOURCE_DIR "/deploy/scenarios/plate-u-hole.yaml";
 
 struct Fixture {
-  explicit Fixture(const std::string& extra_config = "") {
+  explicit Fixture(const std::string& extra_config = "", const std::string& object_extra = "") {
     setenv("DEFORMD_CACHE_DIR", DEFORMD_TEST_CACHE_DIR, 1);
     scenario = LoadScenario(kScenario);
     library_path = ObtainLibrary(scenario, std::nullopt).path;
@@ -33,7 +33,7 @@ struct Fixture {
         "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
         "objects:\n"
         "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
-            library_path + ", roadmap: " + roadmap + "}\n" +
+            library_path + ", roadmap: " + roadmap + object_extra + "}\n" +
             "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + extra_config,
         DEFORMD_SOURCE_DIR "/deploy/config");
   }
@@ -48,9 +48,7 @@ struct Fixture {
   }
 
   octomap_msgs::msg::Octomap Map() const {
-    return Message(perception::EncodeOctomapBinary(
-                       perception::RasteriseScene(scenario.obstacles, scenario.resolution)),
-                   scenario.resolution);
+    return Message(perception::EncodeOctomapBinary(ScenarioMap(scenario)), scenario.resolution);
   }
 
   ValidatedPlanRequest Request(double deadline_s) const {
@@ -169,7 +167,9 @@ TEST(HostileMap, ARootAloneIsRefusedAndThePreviousMapStays) {
 }
 
 TEST(HostileMap, ABlockFarOutsideTheWorkspaceIsClippedAway) {
-  Fixture f;
+  // The far block's map knows nothing near the workspace: with unknown space an obstacle no plan
+  // could pass there, so this object counts it free to show the roadmap untouched by the block.
+  Fixture f("", ", unknown_space: free");
   std::ostringstream log;
   auto planners = f.Grown(log);
   const auto r = planners->UpdateMap(Fixture::Message(FarBlock(), 0.01));

@@ -118,26 +118,40 @@ TEST(PlanValidation, ASolvedPlanIsValidatedAndSaysItsClearance) {
       << out.message;
 }
 
-TEST(PlanValidation, APathThroughTheWallIsRefusedAndNotStreamed) {
-  // Checked at its ends only, a local path crosses the wall between the rooms: the planner
-  // returns it, the validator (steps of half a voxel) finds the wall.
-  Fixture f("through_wall", 1.0);
+TEST(PlanValidation, ACoarseCheckStepWidensTheMarginSoNoMotionSkipsAWall) {
+  // Collision checks 0.2 m apart along a motion: every check keeps clearance plus that step, so
+  // the planner cannot return a path that crosses a wall between two checks. The start, 0.07 m
+  // from a wall, is refused naming the step.
+  Fixture f("coarse_step", 0.2);
   std::ostringstream log;
   Planners planners(f.config, log);
   ASSERT_TRUE(planners.UpdateMap(f.Map()).accepted);
   const PlanOutcome out = planners.Plan(f.Request(), Fixture::Now());
-  EXPECT_EQ(out.status, deformd::srv::VALIDATION_FAILED) << out.message;
+  EXPECT_EQ(out.status, deformd::srv::INVALID_REQUEST) << out.message;
+  EXPECT_EQ(out.invalid_field, "start_pose");
+  EXPECT_NE(out.message.find("plus the check step of 0.2 m"), std::string::npos) << out.message;
+  EXPECT_EQ(out.trajectory_id, 0u);
+}
+
+TEST(PlanValidation, AFailedValidationBecomesAReplyThatStreamsNothing) {
+  TrajectoryValidation v;
+  v.validated = false;
+  v.failed_check = "collision";
+  v.where = "between t = 1.000 s and 1.020 s (samples 50-51 of 120), object at (0, 0, 0.1) m";
+  v.reason = "segment 3: the object collides with the world";
+  v.min_clearance_m = 0.004;
+  PlanOutcome out;
+  out.status = deformd::srv::SOLVED;
+  out.trajectory_id = 7;
+  ApplyValidation(v, &out);
+  EXPECT_EQ(out.status, deformd::srv::VALIDATION_FAILED);
   EXPECT_FALSE(out.validated);
   EXPECT_EQ(out.min_clearance_m, 0.0);
   EXPECT_EQ(out.trajectory_id, 0u);
-  EXPECT_EQ(out.trajectory_duration_s, 0.0);
-  EXPECT_EQ(out.map_version, 1u);
-  EXPECT_TRUE(std::regex_search(
-      out.message,
-      std::regex("^the path found failed validation \\(collision\\) between t = [0-9.]+ s and "
-                 "[0-9.]+ s \\(samples [0-9]+-[0-9]+ of [0-9]+\\), object at \\(.+\\) m: "
-                 "segment [0-9]+: the object collides with the world; nothing was streamed$")))
-      << out.message;
+  EXPECT_EQ(out.message,
+            "the path found failed validation (collision) between t = 1.000 s and 1.020 s "
+            "(samples 50-51 of 120), object at (0, 0, 0.1) m: segment 3: the object collides "
+            "with the world; nothing was streamed");
 }
 
 TEST(PlanValidation, RefusalsNameTheMapVersionAndTheWorkspaceBox) {
@@ -301,8 +315,8 @@ TEST(PlanValidation, LeavingTheWorkspaceIsRefusedWithTheBoxInNumbers) {
   EXPECT_FALSE(v.validated);
   EXPECT_EQ(v.failed_check, "workspace");
   EXPECT_EQ(v.reason,
-            "segment 0: the object leaves the workspace (its workspace is [-0.35, 0.35] x "
-            "[-0.37, 0.37] x [0, 0.2] m)");
+            "segment 0: the object leaves the workspace [-0.35 -0.37     0] - [0.35 0.37  0.2] m "
+            "at (-0.25 0.375  0.03) m");
 }
 
 }  // namespace

@@ -210,8 +210,10 @@ octomap_msgs::msg::Octomap DoorwayMap() {
   box({-0.02, 0.2, 0.0}, {0.02, 0.5, 0.4});
   box({0.38, 0.18, 0.0}, {0.42, 0.5, 0.4});
   box({0.42, 0.18, 0.0}, {1.0, 0.22, 0.4});
+  // The room seen whole, as a sensor marks what it sees: free where nothing is.
+  const planner::Box3 seen(Eigen::Vector3d(-1.2, -0.7, -0.1), Eigen::Vector3d(1.2, 0.7, 0.6));
   const std::string bytes =
-      perception::EncodeOctomapBinary(perception::RasteriseScene(scene, 0.02));
+      perception::EncodeOctomapBinary(perception::RasteriseScene(scene, 0.02, seen));
   octomap_msgs::msg::Octomap m;
   m.binary(true);
   m.id("OcTree");
@@ -246,7 +248,7 @@ TEST(Planners, ARequestThatCannotConnectLeavesAQueryThatSolvedSolving) {
     r.stream_rate_hz = 50.0;
     return r;
   };
-  const ValidatedPlanRequest doorway = request(-0.8, 0.0), cell = request(0.45, 0.35);
+  const ValidatedPlanRequest doorway = request(-0.8, 0.0), cell = request(0.45, 0.37);
   {
     std::ostringstream log;
     Planners planners(config, log);
