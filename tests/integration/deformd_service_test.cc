@@ -84,13 +84,17 @@ void PublishScenarioWithDeformctl(std::uint32_t domain) {
   ASSERT_EQ(p.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
 }
 
+constexpr const char* kUnboundedMemory = "    max_memory_mb: 4096\n";
+
 TEST_F(DeformdService, PlanOverDdsEqualsPlanOfflineAndTheSavedRoadmapIsLoadedAtRestart) {
   const std::uint32_t domain = kServiceMatchesPlanOffline;
   const nlohmann::json& offline = OfflineReference();
   std::string roadmap;
   std::size_t saved_nodes = 0;
   {
-    DeformdUnderTest deformd(domain, "matches_offline");
+    // plan-offline bounds no memory: the service's object may take what that roadmap takes, so
+    // that no eviction makes the two roadmaps differ.
+    DeformdUnderTest deformd(domain, "matches_offline", 2, "", "", kUnboundedMemory);
     roadmap = deformd.roadmap();
     PublishScenarioWithDeformctl(domain);
     const nlohmann::json dds = PlanWithDeformctl(domain, "matches_offline_plan");
@@ -112,7 +116,7 @@ TEST_F(DeformdService, PlanOverDdsEqualsPlanOfflineAndTheSavedRoadmapIsLoadedAtR
     saved_nodes = std::stoul(m[1]);
   }
   // The next start loads that roadmap (with the map it was grown in) and plans on it.
-  DeformdUnderTest again(domain, "matches_offline_again", 2, roadmap);
+  DeformdUnderTest again(domain, "matches_offline_again", 2, roadmap, "", kUnboundedMemory);
   PublishScenarioWithDeformctl(domain);
   const nlohmann::json warm = PlanWithDeformctl(domain, "matches_offline_warm");
   EXPECT_EQ(warm.value("status", ""), "SOLVED") << warm.dump();

@@ -248,7 +248,7 @@ TEST(Planners, ARequestThatCannotConnectLeavesAQueryThatSolvedSolving) {
     r.stream_rate_hz = 50.0;
     return r;
   };
-  const ValidatedPlanRequest doorway = request(-0.8, 0.0), cell = request(0.45, 0.37);
+  const ValidatedPlanRequest doorway = request(-0.8, 0.0), cell = request(0.48, 0.37);
   {
     std::ostringstream log;
     Planners planners(config, log);
