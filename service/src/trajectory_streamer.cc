@@ -68,6 +68,11 @@ struct TrajectoryStreamer::Impl : StreamSink {
   void SendChunk(const deformd::msg::TrajectoryChunk& chunk) override {
     // Counted before the write, so a controller that got a sample sees it in figures().
     samples_sent.fetch_add(chunk.samples().size(), std::memory_order_relaxed);
+    if (chunk.sequence_number() == 0) {
+      // A stream's first chunk: a heartbeat before it, for the reason in SendJointTrajectory (a
+      // reader new since the last stream would otherwise drop this stream's first chunks).
+      chunk_writer.SendHeartbeat();
+    }
     if (!chunk_writer.Write(chunk)) {
       write_failures.fetch_add(1, std::memory_order_relaxed);
     }

@@ -42,7 +42,9 @@ inline constexpr EndpointQos kServiceReplyQos{true, false, 10, false, true};
 /// write then blocks for Fast DDS's max_blocking_time and fails, starving every client's stream;
 /// with keep last, writes never wait, and such a controller, once it goes on, gets the chunks still
 /// kept (the final marker among them) and a gap in the chunks' sequence numbers for the rest.
-inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false};
+/// Heartbeats on demand: the streamer sends every reader one just before a stream's first chunk,
+/// for the reason given at kJointTrajectoryQos.
+inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false, true};
 /// The whole JointTrajectory, sent once per stream: RELIABLE, VOLATILE, the last 10 (ROS 2's
 /// default profile), written asynchronously since a long trajectory is far larger than one
 /// datagram. Not KEEP_ALL, for the reason above: a stopped ros2_control subscriber would pile up

@@ -13,7 +13,8 @@
 // JointTrajectory (under the object's joint names and stamp) and the two actuators' poses as a
 // MultiDOFJointTrajectory (actuator_trajectory.h) go out right after it, on the topics of the
 // object's ros2 section, for the object's streams only. Each trajectory writer sends every reader
-// a heartbeat just before each trajectory (see kJointTrajectoryQos).
+// a heartbeat just before each trajectory, and the chunk writer one before each stream's first
+// chunk (see kJointTrajectoryQos).
 #pragma once
 
 #include <chrono>
