@@ -2,7 +2,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
@@ -105,6 +107,30 @@ std::vector<Eigen::VectorXd> JointVelocities(const std::vector<Eigen::VectorXd>&
 
 }  // namespace
 
+std::string TrajectoryFrameId(const std::string& object_id, std::uint64_t trajectory_id) {
+  return "deformd/" + object_id + "/trajectory/" + std::to_string(trajectory_id);
+}
+
+std::optional<std::uint64_t> TrajectoryIdOfFrameId(const std::string& frame_id) {
+  static const std::string kPrefix = "deformd/";
+  static const std::string kMiddle = "/trajectory/";
+  const std::size_t middle = frame_id.rfind(kMiddle);
+  if (frame_id.rfind(kPrefix, 0) != 0 || middle == std::string::npos || middle < kPrefix.size()) {
+    return std::nullopt;
+  }
+  const std::string digits = frame_id.substr(middle + kMiddle.size());
+  if (digits.empty() || digits.size() > 20 ||
+      digits.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  errno = 0;
+  const unsigned long long id = std::strtoull(digits.c_str(), nullptr, 10);
+  if (errno == ERANGE) {
+    return std::nullopt;
+  }
+  return static_cast<std::uint64_t>(id);
+}
+
 std::size_t SamplesPerChunk(double rate_hz) {
   return static_cast<std::size_t>(std::max(1.0, std::ceil(rate_hz / kMaxChunkRateHz - 1e-9)));
 }
@@ -178,6 +204,8 @@ std::unique_ptr<PreparedStream> PrepareStream(const StreamRequest& request,
   }
   const std::vector<Eigen::VectorXd> v = JointVelocities(q, request.samples);
   out->joint_trajectory.header(header);
+  out->joint_trajectory.header().frame_id(
+      TrajectoryFrameId(request.object_id, request.trajectory_id));
   out->joint_trajectory.joint_names(JointNames(request.parameter_names));
   out->joint_trajectory.points().reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -189,7 +217,7 @@ std::unique_ptr<PreparedStream> PrepareStream(const StreamRequest& request,
   }
 
   // Stamp 0 means "now" to joint_trajectory_controller: go to the last sample sent and stay.
-  out->hold.header().frame_id(kWorldFrame);
+  out->hold.header().frame_id(out->joint_trajectory.header().frame_id());
   out->hold.joint_names(out->joint_trajectory.joint_names());
   trajectory_msgs::msg::JointTrajectoryPoint hold_point;
   hold_point.positions().assign(q.front().size(), 0.0);

@@ -84,6 +84,9 @@ TEST(ActuatorTrajectory, ObjectTopicsCarryTheModelsGripFramesAndTheConfiguredNam
   EXPECT_EQ(jt.header().stamp().nanosec(), 0u);
   EXPECT_EQ(mt.header().stamp().sec(), 0);
   EXPECT_EQ(mt.header().frame_id(), "world");
+  // Which request: the reply's trajectory id, in the JointTrajectory's frame_id.
+  EXPECT_EQ(jt.header().frame_id(),
+            "deformd/plate/trajectory/" + std::to_string(reply->trajectory_id()));
   EXPECT_EQ(mt.joint_names(), (std::vector<std::string>{"left_gripper", "right_gripper"}));
   ASSERT_EQ(mt.points().size(), jt.points().size());
   ASSERT_GT(jt.points().size(), 1u);

@@ -424,7 +424,8 @@ int Plan(dds_entity_t participant, const Options& o) {
           if (info[0].valid_data) {
             const auto* points = reinterpret_cast<const CJointTrajectoryPoint*>(t->points._buffer);
             const auto* names = reinterpret_cast<char* const*>(t->joint_names._buffer);
-            std::cout << "trajectory_points=" << t->points._length << "\ntrajectory_joints=";
+            std::cout << "trajectory_frame_id=" << t->header.frame_id
+                      << "\ntrajectory_points=" << t->points._length << "\ntrajectory_joints=";
             for (std::uint32_t i = 0; i < t->joint_names._length; ++i) {
               std::cout << (i ? "," : "") << names[i];
             }

@@ -141,6 +141,9 @@ TEST(CyclonePeer, MapAcceptedAndFreshReaderGetsTheFirstTrajectoryWhole) {
   const auto& last = sent->data.points().back().time_from_start();
   ASSERT_EQ(plan.out.at("trajectory_received"), "1") << plan.text << "\n" << deformd.Log();
   EXPECT_EQ(plan.out.at("trajectory_points"), std::to_string(sent->data.points().size()));
+  // The trajectory says which request it answers: the reply's trajectory id.
+  EXPECT_EQ(plan.out.at("trajectory_frame_id"),
+            "deformd/" + r.object_id() + "/trajectory/" + plan.out.at("reply_trajectory_id"));
   EXPECT_EQ(plan.out.at("trajectory_last_time_ns"),
             std::to_string(static_cast<std::int64_t>(last.sec()) * 1000000000 + last.nanosec()));
   EXPECT_EQ(deformd.Stop(), std::optional<int>(0)) << deformd.Log();

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -101,6 +102,24 @@ TEST(TrajectoryStream, HeaderIsStampedAtThePlannedStartInTheWorldFrame) {
   }
   EXPECT_EQ(s->joint_trajectory.header().stamp().sec(), 1700000000);
   EXPECT_EQ(s->joint_trajectory.header().stamp().nanosec(), 250000000u);
+}
+
+TEST(TrajectoryStream, JointTrajectoryFrameIdNamesTheObjectAndTheTrajectory) {
+  auto s = PrepareStream(MakeRequest("a", 42, 3, 100.0), Clock::now());
+  EXPECT_EQ(s->joint_trajectory.header().frame_id(), "deformd/plate/trajectory/42");
+  EXPECT_EQ(s->hold.header().frame_id(), "deformd/plate/trajectory/42");
+  EXPECT_EQ(TrajectoryIdOfFrameId(s->joint_trajectory.header().frame_id()),
+            std::optional<std::uint64_t>(42));
+}
+
+TEST(TrajectoryStream, TrajectoryIdIsReadBackOnlyFromTheFrameIdsDeformdMakes) {
+  EXPECT_EQ(TrajectoryIdOfFrameId(TrajectoryFrameId("a/b", 18446744073709551615ull)),
+            std::optional<std::uint64_t>(18446744073709551615ull));
+  EXPECT_EQ(TrajectoryIdOfFrameId("world"), std::nullopt);
+  EXPECT_EQ(TrajectoryIdOfFrameId("deformd/plate/trajectory/"), std::nullopt);
+  EXPECT_EQ(TrajectoryIdOfFrameId("deformd/plate/trajectory/4x"), std::nullopt);
+  EXPECT_EQ(TrajectoryIdOfFrameId("deformd/plate/trajectory/18446744073709551616"), std::nullopt);
+  EXPECT_EQ(TrajectoryIdOfFrameId("other/plate/trajectory/4"), std::nullopt);
 }
 
 TEST(TrajectoryStream, JointNamesAreTheParametersThenThePoseAndRotationVector) {

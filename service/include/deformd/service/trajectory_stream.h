@@ -27,8 +27,15 @@ struct StreamRequest;
 /// rest arrive ahead of their time and the writes stay at 1 kHz.
 inline constexpr double kMaxChunkRateHz = 1000.0;
 
-/// The header frame_id of every trajectory message: the world frame W.
+/// The header frame_id of the chunks and of the MultiDOFJointTrajectory: the world frame W.
 inline constexpr const char* kWorldFrame = "world";
+
+/// The header frame_id of a JointTrajectory, which names its trajectory instead of a frame
+/// (joint positions have none; joint_trajectory_controller reads only the stamp):
+/// "deformd/<object_id>/trajectory/<trajectory_id>", the id the plan reply gave.
+std::string TrajectoryFrameId(const std::string& object_id, std::uint64_t trajectory_id);
+/// The trajectory id in a frame_id made by TrajectoryFrameId; nullopt for any other text.
+std::optional<std::uint64_t> TrajectoryIdOfFrameId(const std::string& frame_id);
 
 /// Samples per TrajectoryChunk at `rate_hz` (see kMaxChunkRateHz). @pre rate_hz > 0.
 std::size_t SamplesPerChunk(double rate_hz);
