@@ -42,6 +42,7 @@ workers: 2                             # planner threads
 
 limits:
   request_queue: 16                    # waiting requests; one more is answered BUSY
+  max_streams: 8                       # clients streaming (or planning) at once; one more: BUSY
   min_stream_rate_hz: 1.0              # accepted Plan_Request.stream_rate_hz
   max_stream_rate_hz: 1000.0
   max_deadline_s: 30.0                 # largest accepted Plan_Request.deadline_s

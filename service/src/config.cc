@@ -316,9 +316,10 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
 
   if (top.Has("limits")) {
     const Section lim(top.Get("limits"), "limits",
-                      {"request_queue", "min_stream_rate_hz", "max_stream_rate_hz",
+                      {"request_queue", "max_streams", "min_stream_rate_hz", "max_stream_rate_hz",
                        "max_deadline_s"});
     c.request_queue = static_cast<std::size_t>(lim.Integer("request_queue", 16, 1, 10000));
+    c.max_streams = static_cast<std::size_t>(lim.Integer("max_streams", 8, 1, 1000));
     c.min_stream_rate_hz = lim.Number("min_stream_rate_hz", 1.0, 0.001, 100000.0);
     c.max_stream_rate_hz = lim.Number("max_stream_rate_hz", 1000.0, 0.001, 100000.0);
     if (c.min_stream_rate_hz > c.max_stream_rate_hz) {

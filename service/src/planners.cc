@@ -311,6 +311,20 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
                                                std::chrono::duration<double>(request.deadline_s));
   query.budget.deadline = deadline;
 
+  // A place for the stream before any planning: a request over limits.max_streams costs nothing.
+  const std::optional<StreamSlot> slot =
+      streamer_ != nullptr ? streamer_->Reserve(context.client) : std::optional<StreamSlot>();
+  if (streamer_ != nullptr && !slot) {
+    out.status = deformd::srv::BUSY;
+    out.message =
+        "deformd is busy: all limits.max_streams = " + std::to_string(streamer_->max_streams()) +
+        " places for a stream are taken by other clients' trajectories, streaming or "
+        "being planned; try again when one ends";
+    out.map_version = world_.current()->version();
+    out.plan_time_s = SecondsSince(t0);
+    return out;
+  }
+
   planner::PlanResult result;
   {
     std::lock_guard<std::mutex> lock(object.mutex);

@@ -60,6 +60,7 @@ struct TrajectoryStreamer::Impl : StreamSink {
         joint_topic(participant, kJointTrajectoryTopic),
         chunk_writer(chunk_topic, kTrajectoryQos),
         joint_writer(joint_topic, kJointTrajectoryQos) {
+    max_streams = config.max_streams;
     for (const ObjectConfig& object : config.objects) {
       objects.emplace(object.id, std::make_unique<ObjectWriters>(participant, object));
     }
@@ -103,12 +104,16 @@ struct TrajectoryStreamer::Impl : StreamSink {
   }
 
   void Ended(const PreparedStream& stream, bool early) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    // Every stream Start queued ends here exactly once (finished, replaced, stopped, cancelled).
+    if (auto a = active.find(stream.client); a != active.end() && --a->second == 0) {
+      active.erase(a);
+    }
     if (!early) {
       return;
     }
     // Stopped (not replaced): the controller holds the last sample it got, so that is where the
     // client's last trajectory ended. A replaced stream's client already has a newer end.
-    std::lock_guard<std::mutex> lock(mutex);
     auto it = latest_trajectory.find(stream.client);
     if (it != latest_trajectory.end() && it->second == stream.trajectory_id) {
       last_end[stream.client] = stream.last_sent();
@@ -180,6 +185,11 @@ struct TrajectoryStreamer::Impl : StreamSink {
   bool shutdown = false;
   std::map<std::string, planner::TrajectorySample> last_end;
   std::map<std::string, std::uint64_t> latest_trajectory;
+  // Per client: streams queued and not yet ended, and places held by requests that plan.
+  std::map<std::string, std::uint32_t> active;
+  std::map<std::string, std::uint32_t> reserved;
+  std::size_t max_streams = 0;
+  std::uint64_t refused = 0;
   std::uint64_t started = 0;
   std::atomic<std::uint64_t> replaced{0};
   std::atomic<std::uint64_t> samples_sent{0};
@@ -247,10 +257,48 @@ void TrajectoryStreamer::Start(StreamRequest request) {
     impl_->pending.push_back(std::move(pending));
     impl_->last_end[request.client] = request.samples.back();
     impl_->latest_trajectory[request.client] = request.trajectory_id;
+    ++impl_->active[request.client];
     ++impl_->started;
   }
   impl_->wake.notify_all();
 }
+
+StreamSlot::StreamSlot(TrajectoryStreamer* streamer, std::string client)
+    : streamer_(streamer), client_(std::move(client)) {}
+
+StreamSlot::StreamSlot(StreamSlot&& other) noexcept
+    : streamer_(std::exchange(other.streamer_, nullptr)), client_(std::move(other.client_)) {}
+
+StreamSlot::~StreamSlot() {
+  if (streamer_ != nullptr) {
+    streamer_->Release(client_);
+  }
+}
+
+std::optional<StreamSlot> TrajectoryStreamer::Reserve(const std::string& client) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  if (impl_->active.count(client) == 0 && impl_->reserved.count(client) == 0) {
+    std::size_t holders = impl_->active.size();
+    for (const auto& [holder, n] : impl_->reserved) {
+      holders += impl_->active.count(holder) == 0 ? 1 : 0;
+    }
+    if (holders >= impl_->max_streams) {
+      ++impl_->refused;
+      return std::nullopt;
+    }
+  }
+  ++impl_->reserved[client];
+  return StreamSlot(this, client);
+}
+
+void TrajectoryStreamer::Release(const std::string& client) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  if (auto it = impl_->reserved.find(client); it != impl_->reserved.end() && --it->second == 0) {
+    impl_->reserved.erase(it);
+  }
+}
+
+std::size_t TrajectoryStreamer::max_streams() const { return impl_->max_streams; }
 
 void TrajectoryStreamer::StopAll() {
   {
@@ -280,6 +328,7 @@ StreamerFigures TrajectoryStreamer::figures() const {
   f.streams_replaced = impl_->replaced.load(std::memory_order_relaxed);
   f.samples_sent = impl_->samples_sent.load(std::memory_order_relaxed);
   f.streams_in_flight = impl_->in_flight;
+  f.streams_refused = impl_->refused;
   f.write_failures = impl_->write_failures.load(std::memory_order_relaxed);
   return f;
 }

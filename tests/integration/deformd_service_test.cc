@@ -209,6 +209,40 @@ TEST_F(DeformdService, CorruptOctomapIsRejectedAndTheNextPlanUsesThePreviousMap)
       << deformd.Log();
 }
 
+TEST_F(DeformdService, ARequestOverMaxStreamsIsAnsweredBusyBeforeItIsPlanned) {
+  const std::uint32_t domain = kStreamCap;
+  DeformdUnderTest deformd(domain, "stream_cap", 2, "", "", "", "limits: {max_streams: 1}\n");
+  service::Client first("", domain);
+  service::Client second("", domain);
+  ASSERT_TRUE(first.WaitForService(kSafety));
+  ASSERT_TRUE(second.WaitForService(kSafety));
+  ASSERT_TRUE(first.PublishMap(ScenarioMap(), 1, kSafety));
+  ASSERT_TRUE(WaitForStatusWhere(first, [](const auto& s) { return s.has_map(); }));
+
+  // A slow trajectory, so that it is still streaming when the second client asks.
+  deformd::srv::Plan_Request slow = ScenarioRequest(30.0);
+  slow.velocity_scaling(0.05);
+  slow.acceleration_scaling(0.05);
+  const auto streaming = first.Plan(slow, kSafety);
+  ASSERT_TRUE(streaming.has_value());
+  ASSERT_EQ(streaming->status(), deformd::srv::SOLVED) << streaming->message();
+
+  const auto refused = second.Plan(ScenarioRequest(30.0), kSafety);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->status(), deformd::srv::BUSY) << refused->message();
+  EXPECT_EQ(refused->message(),
+            "deformd is busy: all limits.max_streams = 1 places for a stream are taken by other "
+            "clients' trajectories, streaming or being planned; try again when one ends");
+  EXPECT_EQ(refused->trajectory_id(), 0u);
+  EXPECT_EQ(refused->roadmap_nodes(), 0u);  // Refused before the roadmap was searched.
+
+  // The client that holds the place may replace its own stream.
+  const auto replacing = first.Plan(ScenarioRequest(30.0), kSafety);
+  ASSERT_TRUE(replacing.has_value());
+  EXPECT_EQ(replacing->status(), deformd::srv::SOLVED) << replacing->message();
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0)) << deformd.Log();
+}
+
 TEST_F(DeformdService, FiveClientProcessesSendFiftyRequestsAndGetFiftyRepliesEachTheirOwn) {
   const std::uint32_t domain = kServiceManyClients;
   DeformdUnderTest deformd(domain, "many_clients");

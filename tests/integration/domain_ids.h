@@ -51,6 +51,7 @@ inline constexpr std::uint32_t kWatchUdp = kDomainOffset + 64;
 inline constexpr std::uint32_t kWatchShm = kDomainOffset + 65;
 inline constexpr std::uint32_t kStalledControllerUdp = kDomainOffset + 66;
 inline constexpr std::uint32_t kStalledControllerShm = kDomainOffset + 67;
+inline constexpr std::uint32_t kStreamCap = kDomainOffset + 68;
 // 80-83: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams).
 inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
 inline constexpr std::uint32_t kBenchPingPong = kDomainOffset + 81;

@@ -74,6 +74,7 @@ TEST(ServiceConfig, ShippedDefaultLoads) {
   EXPECT_TRUE(c.objects[1].build_missing_library);
   EXPECT_EQ(c.workers, 2);
   EXPECT_EQ(c.request_queue, 16u);
+  EXPECT_EQ(c.max_streams, 8u);
   EXPECT_EQ(LogLevelName(c.log_level), std::string("info"));
 }
 
@@ -84,6 +85,8 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "dds.domain_id: must be an integer between 0 and 232, got 300");
   EXPECT_EQ(Refusal(ConfigText("  request_queue", "  request_queue: 0")),
             "limits.request_queue: must be an integer between 1 and 10000, got 0");
+  EXPECT_EQ(Refusal(ConfigText("  request_queue", "  max_streams: 0")),
+            "limits.max_streams: must be an integer between 1 and 1000, got 0");
   EXPECT_EQ(Refusal(ConfigText("workers", "workers: two")),
             "workers: must be an integer between 1 and 256");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_level: loud")),

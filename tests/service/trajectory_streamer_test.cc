@@ -9,6 +9,7 @@
 #include <chrono>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "deformd/client.h"
@@ -154,6 +155,44 @@ TEST_F(TrajectoryStreamerTest, Ros2ControllersGetTheWholeJointTrajectoryOnce) {
   const auto stamp = std::chrono::seconds(jt.header().stamp().sec()) +
                      std::chrono::nanoseconds(jt.header().stamp().nanosec());
   EXPECT_EQ(std::chrono::duration_cast<std::chrono::nanoseconds>(start.time_since_epoch()), stamp);
+}
+
+TEST_F(TrajectoryStreamerTest, PlacesForStreamsAreBoundedByMaxStreamsPerClient) {
+  ServiceConfig config = Config();
+  config.max_streams = 2;
+  Participant server(domain(), "streamer");
+  TrajectoryStreamer streamer(server, config);
+  EXPECT_EQ(streamer.max_streams(), 2u);
+  {
+    auto a = streamer.Reserve("a");
+    auto b = streamer.Reserve("b");
+    ASSERT_TRUE(a.has_value());
+    ASSERT_TRUE(b.has_value());
+    EXPECT_FALSE(streamer.Reserve("c").has_value());
+    EXPECT_TRUE(streamer.Reserve("a").has_value());  // Its next stream replaces its own.
+    b.reset();
+    EXPECT_TRUE(streamer.Reserve("c").has_value());
+  }
+  EXPECT_EQ(streamer.figures().streams_refused, 1u);
+
+  // A stream in flight holds its client's place after the reservation is given back.
+  {
+    auto a = streamer.Reserve("a");
+    ASSERT_TRUE(a.has_value());
+    streamer.Start(Request("a", streamer.NextId(), 2000, 100.0, std::chrono::system_clock::now()));
+  }
+  auto b = streamer.Reserve("b");
+  ASSERT_TRUE(b.has_value());
+  EXPECT_FALSE(streamer.Reserve("c").has_value());
+  // Once it ends, the place is free again.
+  streamer.StopAll();
+  bool granted = false;
+  const auto until = std::chrono::steady_clock::now() + kSafety;
+  while (!granted && std::chrono::steady_clock::now() < until) {
+    granted = streamer.Reserve("c").has_value();
+    if (!granted) std::this_thread::sleep_for(milliseconds(5));
+  }
+  EXPECT_TRUE(granted);
 }
 
 TEST_F(TrajectoryStreamerTest, RefusesARequestWithoutSamplesOrRate) {

@@ -121,6 +121,10 @@ struct ServiceConfig {
   int workers = 1;
   /// Requests that may wait for a worker; one more is answered BUSY.
   std::size_t request_queue = 16;
+  /// limits.max_streams: clients that may have a trajectory in flight (or planning toward one) at
+  /// once; a request from one more is answered BUSY before it is planned. A stream's prepared
+  /// messages cost tens of MB at 1 kHz, so the default keeps 8 within the 512 MB bound.
+  std::size_t max_streams = 8;
   /// Accepted Plan_Request.stream_rate_hz, Hz.
   double min_stream_rate_hz = 1.0;
   double max_stream_rate_hz = 1000.0;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -55,9 +56,30 @@ struct StreamerFigures {
   std::uint64_t streams_replaced = 0;
   std::uint64_t samples_sent = 0;
   std::uint32_t streams_in_flight = 0;
+  /// Places refused by Reserve (limits.max_streams): requests answered BUSY.
+  std::uint64_t streams_refused = 0;
   /// Writes Fast DDS refused or gave up on (a full history blocking past max_blocking_time): each
   /// is a chunk or JointTrajectory that no controller got.
   std::uint64_t write_failures = 0;
+};
+
+class TrajectoryStreamer;
+
+/// A place held for one client's stream (limits.max_streams) while its request plans; given
+/// back when it goes out of scope. A stream started meanwhile keeps the place for as long as it
+/// is in flight. Movable, not copyable.
+class StreamSlot {
+ public:
+  StreamSlot(StreamSlot&& other) noexcept;
+  StreamSlot& operator=(StreamSlot&&) = delete;
+  StreamSlot(const StreamSlot&) = delete;
+  ~StreamSlot();
+
+ private:
+  friend class TrajectoryStreamer;
+  StreamSlot(TrajectoryStreamer* streamer, std::string client);
+  TrajectoryStreamer* streamer_;
+  std::string client_;
 };
 
 class TrajectoryStreamer {
@@ -77,6 +99,14 @@ class TrajectoryStreamer {
   /// Thread-safe. @throws std::invalid_argument when the request has no samples, a rate <= 0, or
   /// samples whose constraint size differs from parameter_names.
   void Start(StreamRequest request);
+  /// Takes a place for a stream of `client` before its request is planned, so that a request
+  /// over limits.max_streams is answered BUSY before it costs planning time and memory. Granted
+  /// when the client already has a stream in flight or a place held (its next stream replaces
+  /// that one), otherwise only while fewer than max_streams() clients have either. Thread-safe.
+  /// @return nullopt when every place is taken.
+  std::optional<StreamSlot> Reserve(const std::string& client);
+  /// limits.max_streams: the most clients with a stream in flight or a place held at once.
+  std::size_t max_streams() const;
   /// Ends every stream in flight with its final marker; later Start calls still work.
   void StopAll();
   /// The last sample of the last trajectory given for `client` (where it ends), if any: the start
@@ -92,6 +122,9 @@ class TrajectoryStreamer {
   bool WaitForJointTrajectorySubscribers(int n, std::chrono::milliseconds timeout) const;
 
  private:
+  friend class StreamSlot;
+  void Release(const std::string& client);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
