@@ -1,8 +1,8 @@
 // A DDS peer of another vendor, Eclipse Cyclone DDS (Debian's cyclonedds-dev, its C API), that
 // talks to deformd the way ROS 2 nodes on rmw_cyclonedds_cpp do: it publishes an OctoMap on
-// rt/octomap_binary, reads rt/deformd/joint_trajectory with a reader made just before it asks for
-// a plan, and sends plan requests in rmw_cyclonedds_cpp's layout (a 16-byte request header, the
-// client's guid and sequence number, before the request; the reply echoes it).
+// rt/octomap_binary, reads rt/deformd/joint_trajectory and rt/deformd/trajectory with readers made
+// just before it asks for a plan, and sends plan requests in rmw_cyclonedds_cpp's layout (a 16-byte
+// request header, the client's guid and sequence number, before the request; the reply echoes it).
 //
 // No IDL compiler: the types are hand-written topic descriptors (XCDR1, final structs, nested
 // structs flattened) that match the IDL under idl/ field for field. Runs only with CYCLONEDDS_URI
@@ -90,6 +90,25 @@ struct CJointTrajectory {
   dds_sequence_t joint_names;  // string
   dds_sequence_t points;       // CJointTrajectoryPoint
 };
+struct CPoint {  // geometry_msgs/Point
+  double x, y, z;
+};
+struct CTrajectorySample {  // deformd/msg/TrajectorySample
+  double time_from_start_s;
+  dds_sequence_t constraint;  // double
+  CPose object_pose, grasp1_pose, grasp2_pose;
+  dds_sequence_t shape_points;  // CPoint
+  std::uint8_t branch;
+};
+struct CTrajectoryChunk {  // deformd/msg/TrajectoryChunk
+  CHeader header;
+  char* object_id;
+  std::uint64_t trajectory_id;
+  std::uint32_t sequence_number;
+  bool is_final;
+  double rate_hz;
+  dds_sequence_t samples;  // CTrajectorySample
+};
 /// A request cut short: `words` uint32 of payload and nothing else, for the malformed-header test.
 struct CShortRequest {
   std::uint32_t words[4];
@@ -154,6 +173,30 @@ const std::uint32_t kJointTrajectoryOps[] = {
     // end of JointTrajectoryPoint
     DDS_OP_RTS};
 
+constexpr std::uint32_t kU8 = DDS_OP_ADR | DDS_OP_TYPE_1BY;
+constexpr std::uint32_t kPointOpsLength2 = 7;  // geometry_msgs/Point: 3 doubles and RTS
+constexpr std::uint32_t kSampleOpsLength = 60;
+const std::uint32_t kTrajectoryChunkOps[] = {
+    kI32, OFF(CTrajectoryChunk, header.stamp.sec), kU32, OFF(CTrajectoryChunk, header.stamp.nanosec),
+    kStr, OFF(CTrajectoryChunk, header.frame_id), kStr, OFF(CTrajectoryChunk, object_id),
+    kU64, OFF(CTrajectoryChunk, trajectory_id), kU32, OFF(CTrajectoryChunk, sequence_number),
+    kBool, OFF(CTrajectoryChunk, is_final), kF64, OFF(CTrajectoryChunk, rate_hz),
+    kSeqStruct, OFF(CTrajectoryChunk, samples), sizeof(CTrajectorySample),
+    ((4u + kSampleOpsLength) << 16) + 4u,
+    // TrajectorySample
+    kF64, OFF(CTrajectorySample, time_from_start_s),
+    kSeqF64, OFF(CTrajectorySample, constraint),
+    POSE_OPS(CTrajectorySample, object_pose), POSE_OPS(CTrajectorySample, grasp1_pose),
+    POSE_OPS(CTrajectorySample, grasp2_pose),
+    kSeqStruct, OFF(CTrajectorySample, shape_points), sizeof(CPoint),
+    ((4u + kPointOpsLength2) << 16) + 4u,
+    kF64, OFF(CPoint, x), kF64, OFF(CPoint, y), kF64, OFF(CPoint, z), DDS_OP_RTS,
+    kU8, OFF(CTrajectorySample, branch), DDS_OP_RTS,
+    // end of TrajectorySample
+    DDS_OP_RTS};
+static_assert(sizeof(kTrajectoryChunkOps) / sizeof(std::uint32_t) == 16 + 4 + kSampleOpsLength + 1,
+              "TrajectorySample's ops are kSampleOpsLength words long");
+
 const std::uint32_t kShortRequestOps[][9] = {
     {kU32, 0, DDS_OP_RTS},
     {kU32, 0, kU32, 4, DDS_OP_RTS},
@@ -175,6 +218,8 @@ const dds_topic_descriptor_t kPlanRequestType =
     Descriptor(sizeof(CPlanRequest), "deformd::srv::dds_::Plan_Request_", kPlanRequestOps);
 const dds_topic_descriptor_t kPlanResponseType =
     Descriptor(sizeof(CPlanResponse), "deformd::srv::dds_::Plan_Response_", kPlanResponseOps);
+const dds_topic_descriptor_t kTrajectoryChunkType = Descriptor(
+    sizeof(CTrajectoryChunk), "deformd::msg::dds_::TrajectoryChunk_", kTrajectoryChunkOps);
 const dds_topic_descriptor_t kJointTrajectoryType = Descriptor(
     sizeof(CJointTrajectory), "trajectory_msgs::msg::dds_::JointTrajectory_", kJointTrajectoryOps);
 
@@ -342,7 +387,7 @@ int PublishMap(dds_entity_t participant, const Options& o) {
 
 /// Waits for the reply whose header is `header`; prints it. @return false when none came.
 bool AwaitReply(dds_entity_t reply_reader, const CRequestHeader& header,
-                std::chrono::milliseconds timeout) {
+                std::chrono::milliseconds timeout, std::uint64_t* trajectory_id = nullptr) {
   bool got = false;
   WaitFor(
       [&] {
@@ -356,6 +401,7 @@ bool AwaitReply(dds_entity_t reply_reader, const CRequestHeader& header,
                       << "\nreply_invalid_field=" << r->invalid_field
                       << "\nreply_trajectory_id=" << r->trajectory_id
                       << "\nreply_trajectory_duration_s=" << r->trajectory_duration_s << std::endl;
+            if (trajectory_id != nullptr) *trajectory_id = r->trajectory_id;
             got = true;
           } else if (info[0].valid_data) {
             std::cout << "reply_other_header=" << r->header.guid << ":" << r->header.seq
@@ -377,18 +423,56 @@ void AwaitService(dds_entity_t request_writer, dds_entity_t reply_reader) {
   }
 }
 
+/// Reads the chunks of trajectory `id` until its final one (or `timeout`); prints how many came,
+/// the first sequence number, whether they were 0, 1, 2, ... without a gap, and whether the final
+/// one came.
+void ReadChunks(dds_entity_t chunk_reader, std::uint64_t id, std::chrono::milliseconds timeout) {
+  std::uint32_t count = 0;
+  std::int64_t first = -1;
+  std::int64_t previous = -1;
+  bool in_order = true;
+  bool final_seen = false;
+  std::uint32_t samples_total = 0;
+  WaitFor(
+      [&] {
+        void* samples[1] = {nullptr};
+        dds_sample_info_t info[1];
+        while (!final_seen && dds_take(chunk_reader, samples, info, 1, 1) > 0) {
+          const auto* c = static_cast<const CTrajectoryChunk*>(samples[0]);
+          if (info[0].valid_data && c->trajectory_id == id) {
+            if (first < 0) first = c->sequence_number;
+            in_order = in_order && static_cast<std::int64_t>(c->sequence_number) == previous + 1;
+            previous = c->sequence_number;
+            ++count;
+            samples_total += c->samples._length;
+            final_seen = c->is_final;
+          }
+          dds_return_loan(chunk_reader, samples, 1);
+        }
+        return final_seen;
+      },
+      timeout);
+  std::cout << "chunks_received=" << count << "\nchunks_first_sequence=" << first
+            << "\nchunks_in_order_from_zero=" << (in_order && first == 0)
+            << "\nchunks_samples=" << samples_total << "\nchunks_final=" << final_seen << std::endl;
+}
+
 /// plan --object= --start= --start-pose= --goal= --goal-pose= --deadline= --rate= --seed=
 /// [--seq=]: makes a fresh reader of rt/deformd/joint_trajectory, asks for the plan in
 /// rmw_cyclonedds_cpp's layout, prints the reply and the first JointTrajectory that arrives.
 int Plan(dds_entity_t participant, const Options& o) {
   const dds_entity_t trajectory_reader = MakeReader(
       participant, kJointTrajectoryType, "rt/deformd/joint_trajectory", false, 10);
+  // deformd's own chunks, as fresh as the JointTrajectory reader; deep enough to keep a stream.
+  const dds_entity_t chunk_reader =
+      MakeReader(participant, kTrajectoryChunkType, "rt/deformd/trajectory", false, 100000);
   const dds_entity_t request_writer =
       MakeWriter(participant, kPlanRequestType, "rq/deformd/planRequest", false, 10);
   const dds_entity_t reply_reader =
       MakeReader(participant, kPlanResponseType, "rr/deformd/planReply", false, 10);
-  if (!WaitFor([&] { return ReaderMatched(trajectory_reader); }, std::chrono::seconds(30))) {
-    Fail("no writer of rt/deformd/joint_trajectory", 2);
+  if (!WaitFor([&] { return ReaderMatched(trajectory_reader) && ReaderMatched(chunk_reader); },
+               std::chrono::seconds(30))) {
+    Fail("no writer of rt/deformd/joint_trajectory or rt/deformd/trajectory", 2);
   }
   AwaitService(request_writer, reply_reader);
 
@@ -410,7 +494,8 @@ int Plan(dds_entity_t participant, const Options& o) {
   request.acceleration_scaling = 1.0;
   request.seed = std::stoull(o.Get("seed", "0"));
   Check(dds_write(request_writer, &request), "write rq/deformd/planRequest");
-  if (!AwaitReply(reply_reader, request.header, std::chrono::seconds(120))) {
+  std::uint64_t reply_trajectory_id = 0;
+  if (!AwaitReply(reply_reader, request.header, std::chrono::seconds(120), &reply_trajectory_id)) {
     Fail("no reply to the plan request", 2);
   }
 
@@ -444,6 +529,8 @@ int Plan(dds_entity_t participant, const Options& o) {
       },
       std::chrono::milliseconds(std::stoi(o.Get("trajectory-wait-ms", "10000"))));
   std::cout << "trajectory_received=" << got << std::endl;
+  ReadChunks(chunk_reader, reply_trajectory_id,
+             std::chrono::milliseconds(std::stoi(o.Get("chunk-wait-ms", "60000"))));
   return 0;
 }
 

@@ -1,9 +1,11 @@
 // deformd against a peer of another vendor (tests/integration/cyclone_peer_main.cc, Eclipse Cyclone
 // DDS on UDP loopback, deploy/cyclonedds/loopback.xml), as ROS 2 nodes on rmw_cyclonedds_cpp meet
-// it: a Cyclone-published map is accepted; a Cyclone reader of rt/deformd/joint_trajectory made
-// just before the plan request (deformd having streamed to others before) receives the first
-// trajectory whole (the same points as a Fast DDS reader that was there all along); a request in rmw_cyclonedds_cpp's layout gets a reply whose
-// header echoes the request's; a request too short for that header is refused and counted.
+// it: a Cyclone-published map is accepted; Cyclone readers of rt/deformd/joint_trajectory and
+// rt/deformd/trajectory made just before the plan request (deformd having streamed to others
+// before) receive the first trajectory whole (the same points as a Fast DDS reader that was there
+// all along, and every chunk from the first); a request in rmw_cyclonedds_cpp's layout gets a
+// reply whose header echoes the request's; a request too short for that header is refused and
+// counted.
 // ctest runs it with deformd on udp_loopback.xml and on shm_udp_loopback.xml.
 #include <gtest/gtest.h>
 #include <stdlib.h>
@@ -141,6 +143,10 @@ TEST(CyclonePeer, MapAcceptedAndFreshReaderGetsTheFirstTrajectoryWhole) {
   const auto& last = sent->data.points().back().time_from_start();
   ASSERT_EQ(plan.out.at("trajectory_received"), "1") << plan.text << "\n" << deformd.Log();
   EXPECT_EQ(plan.out.at("trajectory_points"), std::to_string(sent->data.points().size()));
+  // deformd's own chunks, read as fresh: the whole stream from its first chunk.
+  EXPECT_EQ(plan.out.at("chunks_in_order_from_zero"), "1") << plan.text;
+  EXPECT_EQ(plan.out.at("chunks_final"), "1") << plan.text;
+  EXPECT_EQ(plan.out.at("chunks_samples"), std::to_string(sent->data.points().size()));
   // The trajectory says which request it answers: the reply's trajectory id.
   EXPECT_EQ(plan.out.at("trajectory_frame_id"),
             "deformd/" + r.object_id() + "/trajectory/" + plan.out.at("reply_trajectory_id"));
