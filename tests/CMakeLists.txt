@@ -9,6 +9,13 @@ if(NOT DEFORMD_UNIT_ONLY)
     COMMAND deformctl plan-offline --scenario ${PROJECT_SOURCE_DIR}/deploy/scenarios/plate-u-hole.yaml)
   set_tests_properties(plate_u_hole_library PROPERTIES FIXTURES_SETUP plate_u_hole_library
     ENVIRONMENT "DEFORMD_CACHE_DIR=${DEFORMD_TEST_CACHE_DIR}" LABELS integration TIMEOUT 300)
+  # The steel plate on the real scan geb079 solved and validated offline, which also puts its
+  # library (the same file as plate-u-hole's when their library options agree) into the cache.
+  add_test(NAME geb079_plate_library
+    COMMAND deformctl plan-offline --scenario ${PROJECT_SOURCE_DIR}/deploy/scenarios/geb079-plate.yaml
+      --validate)
+  set_tests_properties(geb079_plate_library PROPERTIES FIXTURES_SETUP geb079_plate_library
+    ENVIRONMENT "DEFORMD_CACHE_DIR=${DEFORMD_TEST_CACHE_DIR}" LABELS integration TIMEOUT 300)
   deformd_test_program(deformctl)
   add_subdirectory(service)
   add_subdirectory(integration)

@@ -39,6 +39,16 @@ target_compile_definitions(integration_deformd_service PRIVATE
   PLAN_CLIENT_BIN="$<TARGET_FILE:plan_client>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_deformd_service deformd deformctl plan_client)
 
+# The steel plate on the real scan geb079 over DDS, with the library its fixture
+# (tests/CMakeLists.txt) put into the build tree's cache.
+deformd_add_test(NAME integration_geb079_plate SOURCES geb079_plate_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
+  FIXTURES geb079_plate_library)
+target_compile_definitions(integration_geb079_plate PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_geb079_plate deformd deformctl)
+
 # Streaming: a streamer driven without the planner (stream_driver), watched from other processes.
 add_executable(stream_driver stream_driver_main.cc)
 target_link_libraries(stream_driver PRIVATE deformd::service)

@@ -60,16 +60,20 @@ class DeformdUnderTest {
   /// side, do not share them.
   /// `dds_extra`: more keys of the dds section (e.g. ", map_durability: volatile");
   /// `object_extra`: more lines of the object's entry (indented by 4); `top_extra`: more
-  /// top-level lines.
+  /// top-level lines; `given_library`: the library file (plate-u-hole's from OfflineReference()
+  /// unless given); `workspace`: the service's workspace (plate-u-hole's room by default).
   DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
                    const std::string& roadmap = "", const std::string& dds_extra = "",
                    const std::string& object_extra = "", const std::string& top_extra = "",
-                   const std::string& scenario = kScenario)
+                   const std::string& scenario = kScenario, const std::string& given_library = "",
+                   const std::string& workspace = "{min: [-1, -1, 0], max: [1, 1, 1.5]}")
       : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
     EXPECT_NE(profile, nullptr);
-    const std::string library = OfflineReference().value("/library/path"_json_pointer, "");
+    const std::string library =
+        !given_library.empty() ? given_library
+                               : OfflineReference().value("/library/path"_json_pointer, "");
     const std::string config = Temp(name + "_deformd.yaml");
     roadmap_ = roadmap.empty() ? Temp(name + ".roadmap") : roadmap;
     if (roadmap.empty()) {
@@ -85,7 +89,7 @@ class DeformdUnderTest {
         << "    library: " << library << "\n"
         << "    roadmap: " << roadmap_ << "\n"
         << object_extra
-        << "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n"
+        << "workspace: " << workspace << "\n"
         << "workers: " << workers << "\n"
         << "status_period_s: 0.1\n"
         << top_extra;
@@ -126,9 +130,11 @@ std::optional<deformd::msg::ServiceStatus> WaitForStatusWhere(service::Client& c
   return last;
 }
 
-/// A plan request from the scenario's start to its goal (start_pose/goal_pose from the file).
-inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0) {
-  const service::Scenario s = service::LoadScenario(kScenario);
+/// A plan request from the start to the goal of `scenario` (plate-u-hole's unless given):
+/// start_pose/goal_pose from the file.
+inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0,
+                                                  const std::string& scenario = kScenario) {
+  const service::Scenario s = service::LoadScenario(scenario);
   auto pose = [](const planner::Pose& X) {
     geometry_msgs::msg::Pose p;
     p.position().x(X.translation().x());

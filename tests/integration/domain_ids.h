@@ -42,6 +42,8 @@ inline constexpr std::uint32_t kServiceMapWhilePlanning = kDomainOffset + 33;
 inline constexpr std::uint32_t kServiceMalformedUdp = kDomainOffset + 34;
 inline constexpr std::uint32_t kServiceMalformedShm = kDomainOffset + 35;
 inline constexpr std::uint32_t kServiceValidation = kDomainOffset + 36;
+inline constexpr std::uint32_t kGeb079PlateUdp = kDomainOffset + 37;
+inline constexpr std::uint32_t kGeb079PlateShm = kDomainOffset + 38;
 // 60-69: trajectory streaming (the stream part of the service issue).
 inline constexpr std::uint32_t kTrajectoryStreamerUdp = kDomainOffset + 60;
 inline constexpr std::uint32_t kTrajectoryStreamerShm = kDomainOffset + 61;
