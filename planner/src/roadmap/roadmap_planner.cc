@@ -130,6 +130,13 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
   if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
   if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");
   if (bounds.origin.isEmpty()) throw std::invalid_argument("placement origin bounds are empty");
+  for (const Box3& b : bounds.origin_boxes) {
+    if (b.isEmpty() || !bounds.origin.contains(b)) {
+      throw std::invalid_argument(
+          "placement origin bounds: a box is empty or outside the box covering them (set the "
+          "boxes with SetOriginBoxes)");
+    }
+  }
   if ((bounds.rpy_max.array() < bounds.rpy_min.array()).any()) {
     throw std::invalid_argument("orientation bounds: a maximum is below its minimum");
   }
@@ -523,12 +530,63 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
   }
 }
 
+void PlacementBounds::SetOriginBoxes(std::vector<Box3> boxes) {
+  origin = Box3();
+  for (const Box3& b : boxes) origin.extend(b);
+  origin_boxes = std::move(boxes);
+}
+
+std::vector<Box3> PlacementBounds::OriginBoxes() const {
+  return origin_boxes.empty() ? std::vector<Box3>{origin} : origin_boxes;
+}
+
+bool PlacementBounds::ContainsOrigin(const Eigen::Vector3d& p) const {
+  if (origin_boxes.empty()) return origin.contains(p);
+  for (const Box3& b : origin_boxes) {
+    if (b.contains(p)) return true;
+  }
+  return false;
+}
+
+Eigen::Vector3d PlacementBounds::SampleOrigin(std::mt19937_64& rng) const {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Box3* box = &origin;
+  if (origin_boxes.size() == 1) box = &origin_boxes.front();
+  if (origin_boxes.size() > 1) {
+    double total = 0.0;
+    for (const Box3& b : origin_boxes) total += b.volume();
+    const bool by_count = !(total > 0.0);
+    double pick = unit(rng) * (by_count ? static_cast<double>(origin_boxes.size()) : total);
+    box = &origin_boxes.back();
+    for (const Box3& b : origin_boxes) {
+      pick -= by_count ? 1.0 : b.volume();
+      if (pick < 0.0) {
+        box = &b;
+        break;
+      }
+    }
+  }
+  Eigen::Vector3d xyz;
+  for (int i = 0; i < 3; ++i) {
+    xyz[i] = box->min()[i] + unit(rng) * (box->max()[i] - box->min()[i]);
+  }
+  return xyz;
+}
+
 Pose RoadmapPlanner::SamplePlacement() {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   Eigen::Vector3d xyz, rpy;
+  if (bounds_.origin_boxes.size() > 1) {
+    xyz = bounds_.SampleOrigin(rng_);
+    for (int i = 0; i < 3; ++i) {
+      rpy[i] = bounds_.rpy_min[i] + unit(rng_) * (bounds_.rpy_max[i] - bounds_.rpy_min[i]);
+    }
+    return PoseFromXyzRpy(xyz, rpy);
+  }
+  // One box: origin and orientation draws interleaved per axis, as roadmaps were always grown.
+  const Box3& box = bounds_.origin_boxes.empty() ? bounds_.origin : bounds_.origin_boxes.front();
   for (int i = 0; i < 3; ++i) {
-    xyz[i] =
-        bounds_.origin.min()[i] + unit(rng_) * (bounds_.origin.max()[i] - bounds_.origin.min()[i]);
+    xyz[i] = box.min()[i] + unit(rng_) * (box.max()[i] - box.min()[i]);
     rpy[i] = bounds_.rpy_min[i] + unit(rng_) * (bounds_.rpy_max[i] - bounds_.rpy_min[i]);
   }
   return PoseFromXyzRpy(xyz, rpy);

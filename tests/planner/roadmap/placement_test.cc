@@ -7,9 +7,83 @@
 #include <random>
 
 #include "deformd/planner/roadmap/cell_index.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
 
 namespace deformd::planner {
 namespace {
+
+// Origins in a corridor (volume 1 m^3) and a room (3 m^3) that do not touch: every draw is in one
+// of them, the room's share of the draws is its share of the volume, and a point of the covering
+// box in neither is not an origin.
+TEST(PlacementTest, OriginBoxesAreDrawnByVolumeAndAPointInNoneIsOutside) {
+  PlacementBounds b;
+  const Box3 corridor(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0.5, 0.5));
+  const Box3 room(Eigen::Vector3d(1, -3, 0), Eigen::Vector3d(3, -1.5, 1));
+  b.SetOriginBoxes({corridor, room});
+  EXPECT_TRUE(b.origin.isApprox(Box3(Eigen::Vector3d(0, -3, 0), Eigen::Vector3d(4, 0.5, 1))));
+  ASSERT_EQ(b.OriginBoxes().size(), 2u);
+  EXPECT_TRUE(b.ContainsOrigin(Eigen::Vector3d(0.5, 0.25, 0.25)));  // the corridor
+  EXPECT_TRUE(b.ContainsOrigin(Eigen::Vector3d(2, -2, 0.75)));      // the room
+  EXPECT_FALSE(b.ContainsOrigin(Eigen::Vector3d(0.5, -2, 0.25)));   // covered, in neither
+  EXPECT_FALSE(b.ContainsOrigin(Eigen::Vector3d(2, 0.25, 0.75)));   // above the corridor
+  EXPECT_TRUE(b.origin.contains(Eigen::Vector3d(0.5, -2, 0.25)));
+
+  std::mt19937_64 rng(7);
+  const int n = 40000;
+  int in_room = 0;
+  Box3 seen_corridor, seen_room;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = b.SampleOrigin(rng);
+    ASSERT_TRUE(b.ContainsOrigin(p)) << p.transpose();
+    if (room.contains(p)) {
+      ++in_room;
+      seen_room.extend(p);
+    } else {
+      seen_corridor.extend(p);
+    }
+  }
+  // Binomial(40000, 0.75): standard deviation 0.0022 of the share.
+  EXPECT_NEAR(static_cast<double>(in_room) / n, 0.75, 0.01);
+  // Each box is drawn over the whole of it.
+  EXPECT_GT(seen_corridor.volume(), 0.95 * corridor.volume());
+  EXPECT_GT(seen_room.volume(), 0.95 * room.volume());
+}
+
+// One box, given as `origin` or as a list of one: the same draws as min + u (max - min) per axis.
+TEST(PlacementTest, OneOriginBoxDrawsAsTheSingleBoxAlwaysDid) {
+  const Box3 box(Eigen::Vector3d(-1, 0, 2), Eigen::Vector3d(1, 0.5, 2));  // flat in z
+  PlacementBounds single;
+  single.origin = box;
+  PlacementBounds listed;
+  listed.SetOriginBoxes({box});
+  EXPECT_TRUE(listed.origin.isApprox(box));
+  std::mt19937_64 a(3), b(3), c(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 100; ++i) {
+    Eigen::Vector3d expected;
+    for (int k = 0; k < 3; ++k)
+      expected[k] = box.min()[k] + unit(c) * (box.max()[k] - box.min()[k]);
+    EXPECT_EQ(single.SampleOrigin(a), expected);
+    EXPECT_EQ(listed.SampleOrigin(b), expected);
+  }
+  EXPECT_TRUE(single.ContainsOrigin(Eigen::Vector3d(0, 0.25, 2)));
+  EXPECT_FALSE(single.ContainsOrigin(Eigen::Vector3d(0, 0.25, 2.01)));
+}
+
+// Boxes of no volume (two points): each drawn alike.
+TEST(PlacementTest, OriginBoxesOfNoVolumeAreDrawnAlike) {
+  PlacementBounds b;
+  const Eigen::Vector3d p(1, 2, 3), q(-1, 0, 0.5);
+  b.SetOriginBoxes({Box3(p, p), Box3(q, q)});
+  std::mt19937_64 rng(11);
+  int at_p = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d o = b.SampleOrigin(rng);
+    ASSERT_TRUE(o == p || o == q) << o.transpose();
+    at_p += o == p;
+  }
+  EXPECT_NEAR(at_p / 2000.0, 0.5, 0.05);
+}
 
 TEST(PlacementTest, RigidMotionBoundHoldsForEveryPointAndStep) {
   std::mt19937_64 rng(5);

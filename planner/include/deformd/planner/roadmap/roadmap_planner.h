@@ -28,12 +28,26 @@
 namespace deformd::planner {
 
 // Where placements may be: every surface point stays inside `workspace`; node generation draws
-// O's origin uniformly in `origin` and roll-pitch-yaw uniformly in [rpy_min, rpy_max] (rad).
+// O's origin uniformly in `origin` (or, when `origin_boxes` is given, uniformly in their union:
+// a box with probability proportional to its volume) and roll-pitch-yaw uniformly in
+// [rpy_min, rpy_max] (rad).
 struct PlacementBounds {
   Box3 workspace;
-  Box3 origin;
+  Box3 origin;                     // the box of origins; with origin_boxes, the one covering them.
+  std::vector<Box3> origin_boxes;  // several boxes of origins (e.g. a corridor and a room).
   Eigen::Vector3d rpy_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d rpy_max = Eigen::Vector3d::Zero();
+
+  // Origins in the union of `boxes`; `origin` becomes the box covering them.
+  void SetOriginBoxes(std::vector<Box3> boxes);
+  // The boxes origins are drawn in: origin_boxes, or `origin` alone.
+  std::vector<Box3> OriginBoxes() const;
+  // True when `p` (W) is in any of OriginBoxes().
+  bool ContainsOrigin(const Eigen::Vector3d& p) const;
+  // An origin drawn uniformly in the union of OriginBoxes() (boxes that overlap weigh their
+  // common part twice); boxes of no volume (points, planes) are drawn alike when all are so.
+  // One box draws exactly as Box3's min + u · (max - min) per axis, three uniform draws.
+  Eigen::Vector3d SampleOrigin(std::mt19937_64& rng) const;
 };
 
 struct RoadmapOptions {
