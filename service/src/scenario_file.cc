@@ -152,7 +152,19 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
   }
   {
     const Section p = top.Map("placements");
-    {
+    if (p.Has("origin") && p.Get("origin").IsSequence()) {
+      // A list of boxes (e.g. a corridor and a room): origins in their union.
+      const YAML::Node list = p.Get("origin");
+      if (list.size() == 0)
+        Refuse("placements.origin", "expected a box or a list of boxes, got []");
+      std::vector<planner::Box3> boxes;
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const Section o(list[i], "placements.origin[" + std::to_string(i) + "]");
+        boxes.push_back(ReadBox(o, /*may_be_a_point=*/true));
+        o.Done();
+      }
+      s.bounds.SetOriginBoxes(std::move(boxes));
+    } else {
       const Section o = p.Map("origin");
       s.bounds.origin = ReadBox(o, /*may_be_a_point=*/true);
       o.Done();

@@ -312,6 +312,43 @@ int RunPlanOffline(const std::string& scenario, std::string* err) {
   return WEXITSTATUS(status);
 }
 
+// Placement origins as a list of boxes (e.g. a corridor and a room): origins in their union, the
+// covering box theirs; the single-box form unchanged; an empty list or a bad box refused naming it.
+TEST(ScenarioTest, PlacementOriginMayBeAListOfBoxes) {
+  const std::string one = "origin: {min: [-0.3, -0.25, 0.0], max: [-0.1, 0.25, 0.12]}";
+  const Scenario single = LoadScenario(Scenarios() + "plate-u-hole.yaml");
+  EXPECT_TRUE(single.bounds.origin_boxes.empty());
+  EXPECT_TRUE(single.bounds.origin.isApprox(
+      planner::Box3(Eigen::Vector3d(-0.3, -0.25, 0.0), Eigen::Vector3d(-0.1, 0.25, 0.12))));
+  const Scenario two = LoadScenario(
+      WriteVariant("origin-list", one,
+                   "origin:\n    - {min: [-0.3, -0.25, 0.0], max: [-0.1, -0.05, 0.12]}\n"
+                   "    - {min: [-0.3, 0.05, 0.02], max: [-0.2, 0.25, 0.1]}"));
+  ASSERT_EQ(two.bounds.origin_boxes.size(), 2u);
+  EXPECT_TRUE(two.bounds.origin_boxes[1].isApprox(
+      planner::Box3(Eigen::Vector3d(-0.3, 0.05, 0.02), Eigen::Vector3d(-0.2, 0.25, 0.1))));
+  EXPECT_TRUE(two.bounds.origin.isApprox(
+      planner::Box3(Eigen::Vector3d(-0.3, -0.25, 0.0), Eigen::Vector3d(-0.1, 0.25, 0.12))));
+  EXPECT_TRUE(two.bounds.ContainsOrigin(Eigen::Vector3d(-0.2, -0.1, 0.06)));
+  EXPECT_TRUE(two.bounds.ContainsOrigin(Eigen::Vector3d(-0.25, 0.1, 0.06)));
+  EXPECT_FALSE(two.bounds.ContainsOrigin(Eigen::Vector3d(-0.2, 0.0, 0.06)));   // between them
+  EXPECT_FALSE(two.bounds.ContainsOrigin(Eigen::Vector3d(-0.15, 0.1, 0.06)));  // covered only
+  EXPECT_EQ(Refusal(WriteVariant("origin-empty-list", one, "origin: []")),
+            "scenario " + ::testing::TempDir() +
+                "/origin-empty-list.yaml: field 'placements.origin': expected a box or a list of "
+                "boxes, got []");
+  EXPECT_EQ(Refusal(WriteVariant("origin-list-inverted", one,
+                                 "origin: [{min: [-0.3, -0.25, 0.0], max: [-0.1, -0.05, 0.12]}, "
+                                 "{min: [-0.3, 0.3, 0.0], max: [-0.1, 0.25, 0.12]}]")),
+            "scenario " + ::testing::TempDir() +
+                "/origin-list-inverted.yaml: field 'placements.origin[1].max': a max is below its "
+                "min");
+  EXPECT_EQ(Refusal(WriteVariant("origin-list-misspelt", one,
+                                 "origin: [{min: [-0.3, -0.25, 0.0], maks: [-0.1, -0.05, 0.12]}]")),
+            "scenario " + ::testing::TempDir() +
+                "/origin-list-misspelt.yaml: field 'placements.origin[0].max': missing");
+}
+
 // The steel plate on the real scan geb079: corridor to room through a doorway, solved and
 // validated with the default clearance (one voxel, 0.08 m) and with 0.05 m, the measured least
 // clearance at least the bound; a goal in space the sensor never observed is refused as such.
