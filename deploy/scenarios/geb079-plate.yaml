@@ -14,8 +14,10 @@ unknown_space: occupied
 workspace:              # the corridor near the doorway and the room behind it (m, W)
   min: [2.3, -2.7, 0.45]
   max: [3.5, -0.3, 0.95]
-placements:             # O on the plate's first held edge; upright
-  origin: {min: [2.80, -2.6, 0.65], max: [2.92, -0.9, 0.75]}
+placements:             # O on the plate's first held edge, the plate 0.5 m on in +y; upright
+  origin:               # a box per region, origins drawn in their union
+    - {min: [2.40, -1.15, 0.65], max: [3.30, -0.95, 0.75]}  # the corridor before the doorway
+    - {min: [2.60, -2.35, 0.65], max: [3.00, -1.15, 0.75]}  # through the doorway into the room
   rpy_min: [1.5707963267948966, 0, 1.5707963267948966]
   rpy_max: [1.5707963267948966, 0, 1.5707963267948966]
 start: {m: [0.5], xyz: [2.86, -1.0, 0.7], rpy: [1.5707963267948966, 0, 1.5707963267948966]}
