@@ -20,8 +20,9 @@ constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
 // 2 adds the walked library deformation paths, 3 the witnesses of blocked items (older files still
 // load, without them: their blocked items re-open when a freed box meets their cells), 4 the map
 // the roadmap was checked in, with its hash, so that the two are written in one atomic rename
-// (a file before 4 loads without a map: every check is then redone).
-constexpr std::uint32_t kVersion = 4;
+// (a file before 4 loads without a map: every check is then redone), 5 before the map the
+// placement origin boxes when there are several (a file before 5 was grown in one box).
+constexpr std::uint32_t kVersion = 5;
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -151,6 +152,8 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     body.U32(item);
     WriteBox(body, witness_.at(item));
   }
+  body.U64(bounds_.origin_boxes.size());
+  for (const Box3& b : bounds_.origin_boxes) WriteBox(body, b);
   // The map the checks above hold for (opaque here: the caller's encoding), and its hash.
   body.U64(HashBytes(map));
   body.Text(map);
@@ -321,6 +324,19 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
         planner->SetWitness(item, witness);
       }
     }
+    std::vector<Box3> origin_boxes;
+    if (version >= 5) {
+      const std::uint64_t nboxes = r.Count(48);
+      for (std::uint64_t i = 0; i < nboxes; ++i) origin_boxes.push_back(ReadBox(r));
+    }
+    // One box, listed or not, is the covering box compared above.
+    const std::vector<Box3>& given = bounds.origin_boxes;
+    const bool one_box = origin_boxes.size() <= 1 && given.size() <= 1;
+    bool same = origin_boxes.size() == given.size();
+    for (std::size_t i = 0; same && i < given.size(); ++i) {
+      same = origin_boxes[i].isApprox(given[i]);
+    }
+    if (!one_box && !same) throw fail("made for other placement bounds");
     if (version >= 4) {
       const std::uint64_t hash = r.U64();
       std::string saved = r.Text();

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -117,6 +118,52 @@ TEST(RoadmapBudgetTest, AQueryThatSolvedSolvesAgainAfterOneThatCannotConnect) {
   const PlanResult reloaded =
       loaded->Plan(ThroughTheDoorway(), DoorwayWorld(planner.map_version()));
   EXPECT_TRUE(reloaded.solved()) << reloaded.message;
+}
+
+// Origins in two boxes, the left half and the part of the right half south of y = 0.1 (so their
+// covering box is DoorwayBounds()'s): every node is in one of them, the doorway is passed, and a
+// saved roadmap loads with those boxes only, not with others of the same covering box.
+TEST(RoadmapBudgetTest, OriginBoxesHoldEveryNodeAndASavedRoadmapKeepsThem) {
+  const BoxWorld world = DoorwayWorld();
+  PlacementBounds two = DoorwayBounds();
+  two.SetOriginBoxes({Box3(Eigen::Vector3d(-1.0, -0.4, 0.05), Eigen::Vector3d(0.0, 0.4, 0.15)),
+                      Box3(Eigen::Vector3d(0.0, -0.4, 0.05), Eigen::Vector3d(0.5, 0.1, 0.15))});
+  ASSERT_TRUE(two.origin.isApprox(DoorwayBounds().origin));
+  RoadmapOptions options = DoorwayOptions();
+  options.enhancement_nodes = 0;  // random walks leave the sampled placements.
+  RoadmapPlanner planner(SmallPlateLibrary(), two, options, kResolution, 3);
+  const PlanResult r = planner.Plan(ThroughTheDoorway(), world);
+  ASSERT_TRUE(r.solved()) << r.message;
+  // Enough sampled nodes that one box covering both would have put some in neither (1 in 8 of
+  // its area is in neither).
+  ASSERT_GT(planner.num_nodes(), 40u);
+  for (const RoadmapPlanner::Node& n : planner.nodes()) {
+    EXPECT_TRUE(two.ContainsOrigin(n.X_WO.translation())) << n.X_WO.translation().transpose();
+  }
+
+  const std::string path = ::testing::TempDir() + "/origin_boxes.roadmap";
+  planner.Save(path);
+  auto loaded = RoadmapPlanner::Load(path, SmallPlateLibrary(), two, options);
+  EXPECT_EQ(loaded->num_nodes(), planner.num_nodes());
+  EXPECT_EQ(loaded->bounds().origin_boxes.size(), 2u);
+  PlacementBounds other = two;
+  other.SetOriginBoxes({two.origin_boxes[0],
+                        Box3(Eigen::Vector3d(0.0, -0.1, 0.05), Eigen::Vector3d(0.5, 0.4, 0.15))});
+  ASSERT_TRUE(other.origin.isApprox(two.origin));
+  try {
+    RoadmapPlanner::Load(path, SmallPlateLibrary(), other, options);
+    ADD_FAILURE() << "a roadmap grown in other origin boxes was loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("made for other placement bounds"), std::string::npos)
+        << e.what();
+  }
+  try {
+    RoadmapPlanner::Load(path, SmallPlateLibrary(), DoorwayBounds(), options);
+    ADD_FAILURE() << "a roadmap grown in two origin boxes was loaded for their covering box";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("made for other placement bounds"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(RoadmapBudgetTest, NamesTheBudgetThatRanOutWithItsNumbers) {
