@@ -71,9 +71,9 @@ class DeformdUnderTest {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
     EXPECT_NE(profile, nullptr);
-    const std::string library =
-        !given_library.empty() ? given_library
-                               : OfflineReference().value("/library/path"_json_pointer, "");
+    const std::string library = !given_library.empty()
+                                    ? given_library
+                                    : OfflineReference().value("/library/path"_json_pointer, "");
     const std::string config = Temp(name + "_deformd.yaml");
     roadmap_ = roadmap.empty() ? Temp(name + ".roadmap") : roadmap;
     if (roadmap.empty()) {
