@@ -1,6 +1,11 @@
 # perception unit tests
 deformd_add_test(NAME octomap_decoder_test SOURCES octomap_decoder_test.cc
   LIBS deformd::perception octomap LABELS unit)
+# GCC 12's SLP vectorizer (on at -O2) drops the float rounding of point3d's x and y in the
+# reference's loop (a centre of -7.96f less 0.04 comes out -8 exactly, not -8.0000000381 as at
+# -O1, with -fno-tree-slp-vectorize or with clang), so the reference would disagree with OctoMap.
+set_source_files_properties(octomap_decoder_test.cc PROPERTIES
+  COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-fno-tree-slp-vectorize>)
 deformd_add_test(NAME world_snapshot_test SOURCES world_snapshot_test.cc
   LIBS deformd::perception octomap LABELS unit)
 deformd_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc allocation_counter.cc

@@ -49,13 +49,16 @@ MapStats ReferenceStats(const octomap::OcTree& tree) {
 void ExpectSameStats(const MapStats& a, const MapStats& b) {
   EXPECT_EQ(a.num_occupied_leaves, b.num_occupied_leaves);
   EXPECT_NEAR(a.occupied_volume, b.occupied_volume, 1e-9 * b.occupied_volume);
-  // OctoMap's coordinates are single precision (point3d): a bound is a float centre less a
-  // double half size, so two builds may round it apart by a few float ulps (4e-8 m at 8 m).
-  constexpr double kFloatBounds = 1e-6;
-  EXPECT_TRUE(a.occupied_bounds.min().isApprox(b.occupied_bounds.min(), kFloatBounds))
-      << a.occupied_bounds.min().transpose() << " vs " << b.occupied_bounds.min().transpose();
-  EXPECT_TRUE(a.occupied_bounds.max().isApprox(b.occupied_bounds.max(), kFloatBounds))
-      << a.occupied_bounds.max().transpose() << " vs " << b.occupied_bounds.max().transpose();
+  // A bound is OctoMap's single-precision centre (point3d) less a double half size: both sides
+  // compute it the same way, so they agree to rounding of the sum alone.
+  constexpr double kBounds = 1e-9;
+  const Eigen::IOFormat exact(17);
+  EXPECT_TRUE(a.occupied_bounds.min().isApprox(b.occupied_bounds.min(), kBounds))
+      << a.occupied_bounds.min().transpose().format(exact) << " vs "
+      << b.occupied_bounds.min().transpose().format(exact);
+  EXPECT_TRUE(a.occupied_bounds.max().isApprox(b.occupied_bounds.max(), kBounds))
+      << a.occupied_bounds.max().transpose().format(exact) << " vs "
+      << b.occupied_bounds.max().transpose().format(exact);
 }
 
 TEST(OctomapDecoder, DecodesGeb079AsOctomapDoes) {
