@@ -1,33 +1,25 @@
 #include "deformd/service/actuator_trajectory.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 
-#include <Eigen/Geometry>
-
 #include "deformd/service/trajectory_stream.h"
+#include "ros_geometry.h"
 
 namespace deformd::service {
 namespace {
 
 geometry_msgs::msg::Transform ToTransform(const planner::Pose& X) {
   geometry_msgs::msg::Transform t;
-  t.translation().x(X.translation().x());
-  t.translation().y(X.translation().y());
-  t.translation().z(X.translation().z());
-  const Eigen::Quaterniond q(X.rotation());
-  t.rotation().x(q.x());
-  t.rotation().y(q.y());
-  t.rotation().z(q.z());
-  t.rotation().w(q.w());
+  SetXyz(t.translation(), X.translation());
+  SetRotation(t.rotation(), X.rotation());
   return t;
 }
 
 geometry_msgs::msg::Vector3 ToVector3(const Eigen::Vector3d& v) {
   geometry_msgs::msg::Vector3 out;
-  out.x(v.x());
-  out.y(v.y());
-  out.z(v.z());
+  SetXyz(out, v);
   return out;
 }
 
@@ -55,8 +47,8 @@ builtin_interfaces::msg::Duration ToDuration(double seconds) {
 }  // namespace
 
 trajectory_msgs::msg::MultiDOFJointTrajectory ActuatorTrajectory(
-    const std::vector<planner::TrajectorySample>& samples,
-    const std::array<std::string, 2>& names, const builtin_interfaces::msg::Time& stamp) {
+    const std::vector<planner::TrajectorySample>& samples, const std::array<std::string, 2>& names,
+    const builtin_interfaces::msg::Time& stamp) {
   trajectory_msgs::msg::MultiDOFJointTrajectory out;
   out.header().stamp(stamp);
   out.header().frame_id(kWorldFrame);

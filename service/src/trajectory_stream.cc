@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "deformd/service/trajectory_streamer.h"
+#include "ros_geometry.h"
 
 namespace deformd::service {
 namespace {
@@ -35,14 +36,8 @@ builtin_interfaces::msg::Duration ToDuration(double seconds) {
 
 geometry_msgs::msg::Pose ToPose(const planner::Pose& X) {
   geometry_msgs::msg::Pose pose;
-  pose.position().x(X.translation().x());
-  pose.position().y(X.translation().y());
-  pose.position().z(X.translation().z());
-  const Eigen::Quaterniond q(X.rotation());
-  pose.orientation().x(q.x());
-  pose.orientation().y(q.y());
-  pose.orientation().z(q.z());
-  pose.orientation().w(q.w());
+  SetXyz(pose.position(), X.translation());
+  SetRotation(pose.orientation(), X.rotation());
   return pose;
 }
 
@@ -57,9 +52,7 @@ deformd::msg::TrajectorySample ToWire(const planner::TrajectorySample& s) {
   w.shape_points().reserve(s.p_WS.size());
   for (const Eigen::Vector3d& p : s.p_WS) {
     geometry_msgs::msg::Point point;
-    point.x(p.x());
-    point.y(p.y());
-    point.z(p.z());
+    SetXyz(point, p);
     w.shape_points().push_back(point);
   }
   return w;
