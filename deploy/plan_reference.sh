@@ -6,6 +6,7 @@
 # code that must not change behaviour (a refactor) leaves every line identical.
 #   bash deploy/plan_reference.sh record DIR    # before the change (DIR/reference.tsv)
 #   bash deploy/plan_reference.sh compare DIR   # after it: exit 1 and the differing lines if any
+# docs/plan_reference/ holds a recording (reference.commit names the commit it was made at).
 # Uses build/service/deformctl (bash deploy/build.sh deformctl) and its library cache. SEEDS
 # (environment, default "1 2 3 4 5 6 7 8 9 10") and SCENARIOS (default deploy/scenarios/*.yaml)
 # narrow the run.
