@@ -30,6 +30,7 @@ add_library(deformd_service
   src/plan_validation.cc
   src/request_layout.cc
   src/ros_graph.cc
+  src/security.cc
   src/planners.cc
   src/serve.cc
   src/path_render.cc

@@ -22,9 +22,10 @@ milliseconds Left(Clock::time_point until) {
   return left.count() > 0 ? left : milliseconds(0);
 }
 
-Participant MakeParticipant(const std::string& profile, std::uint32_t domain_id) {
+Participant MakeParticipant(const std::string& profile, std::uint32_t domain_id,
+                            const SecurityOptions& security) {
   LoadProfiles(profile);
-  return Participant(domain_id, "deformd client");
+  return Participant(domain_id, "deformd client", security);
 }
 
 }  // namespace
@@ -32,8 +33,8 @@ Participant MakeParticipant(const std::string& profile, std::uint32_t domain_id)
 // Members in creation order; C++ destroys them in reverse, endpoints before topics before the
 // participant. The map writer is made on first use.
 struct Client::Impl {
-  Impl(const std::string& profile, std::uint32_t domain_id)
-      : participant(MakeParticipant(profile, domain_id)),
+  Impl(const std::string& profile, std::uint32_t domain_id, const SecurityOptions& security)
+      : participant(MakeParticipant(profile, domain_id, security)),
         request_topic(participant, kPlanRequestTopic),
         reply_topic(participant, kPlanReplyTopic),
         status_topic(participant, kStatusTopic),
@@ -63,8 +64,9 @@ struct Client::Impl {
   }
 };
 
-Client::Client(const std::string& profile, std::uint32_t domain_id)
-    : impl_(std::make_unique<Impl>(profile, domain_id)) {}
+Client::Client(const std::string& profile, std::uint32_t domain_id,
+               const SecurityOptions& security)
+    : impl_(std::make_unique<Impl>(profile, domain_id, security)) {}
 Client::~Client() = default;
 Client::Client(Client&&) noexcept = default;
 Client& Client::operator=(Client&&) noexcept = default;

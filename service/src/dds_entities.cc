@@ -266,7 +266,8 @@ std::string QosPolicyName(dds::QosPolicyId_t id) {
   }
 }
 
-Participant::Participant(std::uint32_t domain_id, const std::string& name)
+Participant::Participant(std::uint32_t domain_id, const std::string& name,
+                         const SecurityOptions& security)
     : events_(std::make_unique<DomainEvents>()), domain_id_(domain_id) {
   if (domain_id > kMaxDomainId) {
     throw std::runtime_error("DDS domain id " + std::to_string(domain_id) +
@@ -274,16 +275,22 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name)
   }
   dds::DomainParticipantQos qos = DeformdParticipantQos();  // Throws without a deformd profile.
   qos.name(name);
+  const bool secured = ApplySecurity(security, qos);
   // As rmw_fastrtps_cpp: ROS 2 tools read a participant's security enclave from its user data.
-  const std::string enclave = "enclave=/;";
+  const std::string enclave = EnclaveUserData(security);
   qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
   // Incompatible QoS of any endpoint comes here (the endpoints' own listeners do not take it).
   participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
       static_cast<dds::DomainId_t>(domain_id), qos, events_.get(),
       dds::StatusMask::offered_incompatible_qos() << dds::StatusMask::requested_incompatible_qos()));
   if (!participant_) {
-    throw std::runtime_error("Fast DDS could not create a participant on domain " +
-                             std::to_string(domain_id) + " (see its error above)");
+    throw std::runtime_error(
+        "Fast DDS could not create a participant on domain " + std::to_string(domain_id) +
+        (secured ? " with DDS Security from enclave " + security.enclave + " of keystore " +
+                       security.keystore +
+                       " (see its error above: are the certificate and key a pair signed by the "
+                       "identity CA, and governance and permissions signed by the permissions CA?)"
+                 : std::string(" (see its error above)")));
   }
 }
 

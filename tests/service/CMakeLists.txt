@@ -90,3 +90,7 @@ if(TARGET deformd)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stop_while_loading)
   set_tests_properties(service_stop_while_loading PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# DDS Security settings from a keystore deploy/keystore.sh makes at test time.
+deformd_add_test(NAME service_security_test SOURCES security_test.cc
+  LIBS deformd::service LABELS unit)

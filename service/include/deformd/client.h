@@ -12,6 +12,7 @@
 
 #include "deformd/msg/ServiceStatus.h"
 #include "deformd/msg/TrajectoryChunk.h"
+#include "deformd/service/security.h"
 #include "deformd/srv/Plan.h"
 #include "octomap_msgs/msg/Octomap.h"
 
@@ -27,10 +28,13 @@ struct ReceivedChunk {
 /// One client of one deformd. Not thread-safe: use it from one thread at a time. Move-only.
 class Client {
  public:
-  /// Joins `domain_id` with the profile file `profile` (empty: FASTRTPS_DEFAULT_PROFILES_FILE).
+  /// Joins `domain_id` with the profile file `profile` (empty: FASTRTPS_DEFAULT_PROFILES_FILE),
+  /// with DDS Security from `security`'s enclave when it names a keystore (what the enclave's
+  /// permissions deny, e.g. PublishMap for a client enclave, fails).
   /// @throws std::runtime_error when no deformd profile can be loaded, the domain id is out of
-  ///   range, or Fast DDS refuses.
-  Client(const std::string& profile, std::uint32_t domain_id);
+  ///   range, the enclave is incomplete, or Fast DDS refuses.
+  Client(const std::string& profile, std::uint32_t domain_id,
+         const SecurityOptions& security = SecurityOptions());
   ~Client();
   Client(Client&&) noexcept;
   Client& operator=(Client&&) noexcept;
@@ -67,6 +71,8 @@ class Client {
   /// Publishes `map` on rt/octomap_binary (RELIABLE, TRANSIENT_LOCAL, depth 1) once `readers`
   /// subscribers are matched, and waits until they acknowledged it.
   /// @return false when fewer readers appeared or acknowledged within `timeout`.
+  /// @throws std::runtime_error when Fast DDS refuses the map writer (under DDS Security: the
+  ///   enclave may not publish maps).
   bool PublishMap(const octomap_msgs::msg::Octomap& map, int readers,
                   std::chrono::milliseconds timeout);
 

@@ -37,6 +37,7 @@
 #include <fastdds/rtps/common/WriteParams.h>
 
 #include "deformd/service/bounded_queue.h"
+#include "deformd/service/security.h"
 
 namespace deformd::service {
 
@@ -177,10 +178,13 @@ std::string QosPolicyName(eprosima::fastdds::dds::QosPolicyId_t id);
 /// A DomainParticipant made from the loaded deformd profile (see dds_profiles.h). Move-only.
 class Participant {
  public:
-  /// Creates a participant on `domain_id` named `name` (shown by discovery tools).
+  /// Creates a participant on `domain_id` named `name` (shown by discovery tools), with DDS
+  /// Security from `security`'s enclave when it names a keystore.
   /// @pre A deformd profile is loaded (LoadProfiles). @throws std::runtime_error when no deformd
-  ///   profile is loaded (saying how to load one), when domain_id > 232, or when Fast DDS refuses.
-  Participant(std::uint32_t domain_id, const std::string& name);
+  ///   profile is loaded (saying how to load one), when domain_id > 232, when the enclave is
+  ///   incomplete (see ApplySecurity), or when Fast DDS refuses.
+  Participant(std::uint32_t domain_id, const std::string& name,
+              const SecurityOptions& security = SecurityOptions());
 
   eprosima::fastdds::dds::DomainParticipant& get() const { return *participant_; }
   std::uint32_t domain_id() const { return domain_id_; }
