@@ -76,7 +76,7 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
   r.seed(o.seed);
 
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id, o.dds.security);
   if (!client.WaitForService(timeout)) {
     std::ostringstream what;
     what << "no deformd plan service on DDS domain " << o.dds.domain_id << " within "

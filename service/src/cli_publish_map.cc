@@ -100,7 +100,7 @@ void RunPublishMap(const PublishMapOptions& o, int& exit_code) {
   map.header().stamp().sec(static_cast<std::int32_t>(ns / 1000000000));
   map.header().stamp().nanosec(static_cast<std::uint32_t>(ns % 1000000000));
 
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id, o.dds.security);
   const auto t0 = std::chrono::steady_clock::now();
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
   if (!client.PublishMap(map, o.readers, timeout)) {

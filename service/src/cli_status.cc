@@ -58,7 +58,7 @@ void RunStatus(const StatusOptions& options) {
     throw std::runtime_error("--timeout must be between 0 and 600 seconds");
   }
   LoadProfiles(options.dds.profile);
-  Participant participant(options.dds.domain_id, "deformctl status");
+  Participant participant(options.dds.domain_id, "deformctl status", options.dds.security);
   Topic<deformd::msg::ServiceStatusPubSubType> topic(participant, kStatusTopic);
   Reader<deformd::msg::ServiceStatusPubSubType> reader(topic, kStatusQos, 4,
                                                        QueueOverflow::kDropOldest);

@@ -111,7 +111,7 @@ int RunWatch(const WatchOptions& o) {
   if (!std::isfinite(o.timeout_s) || o.timeout_s <= 0.0 || o.timeout_s > 3600.0) {
     throw std::runtime_error("--timeout must be between 0 and 3600 seconds");
   }
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id, o.dds.security);
   client.SubscribeTrajectory();
   const int wanted = o.count.value_or(1);
   const auto begin = Clock::now();

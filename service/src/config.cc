@@ -257,7 +257,7 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   }
   const Section top(root, "",
                     {"dds", "objects", "workspace", "workers", "limits", "map_limits",
-                     "status_period_s", "log_level", "ros2"});
+                     "status_period_s", "log_level", "ros2", "security"});
   ServiceConfig c;
 
   const Section dds(top.Get("dds"), "dds", {"domain_id", "profile", "map_durability"});
@@ -361,6 +361,19 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     }
   }
   c.log_level = ParseLogLevel(top, "log_level");
+  if (top.Has("security")) {
+    const Section sec(top.Get("security"), "security", {"enclave", "keystore", "strict"});
+    c.security.keystore = Resolve(base_dir, sec.String("keystore"));
+    c.security.enclave = sec.String("enclave", "/deformd");
+    c.security.strict = sec.Bool("strict", true);
+    try {
+      FindEnclaveFiles(c.security.keystore, c.security.enclave);
+    } catch (const std::runtime_error& e) {
+      if (c.security.strict) {
+        Refuse("security", e.what());
+      }
+    }
+  }
   return c;
 }
 

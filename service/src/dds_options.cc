@@ -18,6 +18,15 @@ void AddDdsOptions(CLI::App& cmd, DdsOptions& options) {
                  "Default: $ROS_DOMAIN_ID, else 0")
       ->envname("ROS_DOMAIN_ID")
       ->check(CLI::Range(0u, kMaxDomainId));
+  cmd.add_option("--keystore", options.security.keystore,
+                 "DDS Security keystore (the layout of `ros2 security create_keystore`; "
+                 "deploy/keystore.sh makes one): authenticate, check permissions and encrypt with "
+                 "the --enclave's certificate. Default: no DDS Security")
+      ->check(CLI::ExistingDirectory);
+  cmd.add_option("--enclave", options.security.enclave,
+                 "The keystore's enclave to use, e.g. /client: its files are in "
+                 "KEYSTORE/enclaves/client/")
+      ->needs("--keystore");
 }
 
 }  // namespace deformd::service

@@ -105,6 +105,11 @@ int Serve(const ServeOptions& given) {
     options.profile = config->profile;
     options.domain_id = config->domain_id;
     options.status_period_s = config->status_period_s;
+    if (options.security.enabled()) {
+      throw std::runtime_error("--keystore and --enclave do not go with --config: set them in the "
+                               "configuration's security section");
+    }
+    options.security = config->security;
   }
   ValidateServeOptions(options);
   SetUpLog(config ? config->log_level : LogLevel::kInfo);
@@ -141,7 +146,11 @@ int Serve(const ServeOptions& given) {
   }
 
   const auto start = Clock::now();
-  Participant participant(options.domain_id, "deformd");
+  Participant participant(options.domain_id, "deformd", options.security);
+  if (options.security.enabled()) {
+    log << "deformd: DDS Security from enclave " << options.security.enclave << " of keystore "
+        << options.security.keystore << std::endl;
+  }
   Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
   Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, kStatusQos);
   // Declared after the participant and destroyed before it, in reverse order: the plan service

@@ -24,8 +24,8 @@ int main(int argc, char** argv) {
       "plan requests on rq/deformd/planRequest");
   cmd->add_option("--config", serve.config,
                   "Service configuration (YAML, e.g. deploy/config/deformd.yaml): DDS domain and "
-                  "profile, objects, workspace, workers, limits. Replaces --profile, --domain and "
-                  "--status-period, and serves plan requests")
+                  "profile, objects, workspace, workers, limits, security. Replaces --profile, "
+                  "--domain, --keystore, --enclave and --status-period, and serves plan requests")
       ->check(CLI::ExistingFile);
   deformd::service::AddDdsOptions(*cmd, dds);
   cmd->add_option("--run-for", serve.run_for_s,
@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   cmd->callback([&] {
     serve.profile = dds.profile;
     serve.domain_id = dds.domain_id;
+    serve.security = dds.security;
     exit_code = deformd::service::Serve(serve);
   });
 

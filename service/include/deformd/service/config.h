@@ -15,6 +15,7 @@
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/service/security.h"
 
 namespace deformd::service {
 
@@ -137,6 +138,9 @@ struct ServiceConfig {
   std::string ros2_node_name = "deformd";
   std::string ros2_node_namespace = "/";
   LogLevel log_level = LogLevel::kInfo;
+  /// security: {keystore, enclave, strict}: DDS Security from the enclave (default /deformd) of a
+  /// keystore; absent: security off. The enclave's files are checked at load when strict.
+  SecurityOptions security;
 
   /// The object called `id`, or nullptr.
   const ObjectConfig* FindObject(const std::string& id) const;

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "deformd/service/security.h"
+
 namespace CLI {
 class App;
 }
@@ -16,10 +18,13 @@ struct DdsOptions {
   std::string profile;
   /// DDS domain id, 0..232 (ROS_DOMAIN_ID when set).
   std::uint32_t domain_id = 0;
+  /// DDS Security: keystore and enclave (--keystore, --enclave); off without a keystore.
+  SecurityOptions security;
 };
 
-/// Adds --profile (default $FASTRTPS_DEFAULT_PROFILES_FILE) and --domain (default $ROS_DOMAIN_ID,
-/// else 0) to `cmd`, with help text and range checks.
+/// Adds --profile (default $FASTRTPS_DEFAULT_PROFILES_FILE), --domain (default $ROS_DOMAIN_ID,
+/// else 0), --keystore and --enclave (DDS Security, off by default) to `cmd`, with help text and
+/// checks.
 void AddDdsOptions(CLI::App& cmd, DdsOptions& options);
 
 }  // namespace deformd::service

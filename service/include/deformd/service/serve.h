@@ -8,6 +8,7 @@
 #include <string>
 
 #include "deformd/msg/ServiceStatus.h"
+#include "deformd/service/security.h"
 
 namespace deformd::service {
 
@@ -19,6 +20,8 @@ struct ServeOptions {
   /// Fast DDS profile file (deploy/fastdds/*.xml); empty: FASTRTPS_DEFAULT_PROFILES_FILE.
   std::string profile;
   std::uint32_t domain_id = 0;
+  /// DDS Security (--keystore, --enclave); with a configuration, its security section instead.
+  SecurityOptions security;
   /// Stop by itself after this long, s; 0: run until SIGINT or SIGTERM.
   double run_for_s = 0.0;
   /// Time between two heartbeats, s.
