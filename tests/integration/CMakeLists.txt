@@ -101,3 +101,12 @@ target_compile_definitions(integration_ros_graph PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_ros_graph deformd deformctl)
+
+# DDS Security: deformd and its clients with a keystore deploy/keystore.sh makes at test time.
+deformd_add_test(NAME integration_security SOURCES security_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
+  EACH_TEST FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_security PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_security deformd deformctl)

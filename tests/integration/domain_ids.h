@@ -44,6 +44,10 @@ inline constexpr std::uint32_t kServiceMalformedShm = kDomainOffset + 35;
 inline constexpr std::uint32_t kServiceValidation = kDomainOffset + 36;
 inline constexpr std::uint32_t kGeb079PlateUdp = kDomainOffset + 37;
 inline constexpr std::uint32_t kGeb079PlateShm = kDomainOffset + 38;
+// 40-44: deformd under DDS Security.
+inline constexpr std::uint32_t kSecurityAuthenticatedPlan = kDomainOffset + 40;
+inline constexpr std::uint32_t kSecurityUnauthenticatedPeer = kDomainOffset + 41;
+inline constexpr std::uint32_t kSecurityMapPermission = kDomainOffset + 42;
 // 60-69: trajectory streaming (the stream part of the service issue).
 inline constexpr std::uint32_t kTrajectoryStreamerUdp = kDomainOffset + 60;
 inline constexpr std::uint32_t kTrajectoryStreamerShm = kDomainOffset + 61;
@@ -54,11 +58,13 @@ inline constexpr std::uint32_t kWatchShm = kDomainOffset + 65;
 inline constexpr std::uint32_t kStalledControllerUdp = kDomainOffset + 66;
 inline constexpr std::uint32_t kStalledControllerShm = kDomainOffset + 67;
 inline constexpr std::uint32_t kStreamCap = kDomainOffset + 68;
-// 80-83: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams).
+// 80-84: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams, reply latency
+// under DDS Security).
 inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
 inline constexpr std::uint32_t kBenchPingPong = kDomainOffset + 81;
 inline constexpr std::uint32_t kBenchStreamer = kDomainOffset + 82;
 inline constexpr std::uint32_t kBenchPlainStream = kDomainOffset + 83;
+inline constexpr std::uint32_t kBenchReplyLatencySecure = kDomainOffset + 84;
 // 90-99: a ROS 2 cell, and peers of another vendor (Cyclone DDS).
 inline constexpr std::uint32_t kCycloneFirstTrajectoryUdp = kDomainOffset + 90;
 inline constexpr std::uint32_t kCycloneFirstTrajectoryShm = kDomainOffset + 91;
