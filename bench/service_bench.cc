@@ -1,13 +1,14 @@
 // service_bench: what deformd's DDS layer adds, each figure beside a plain Fast DDS ping-pong of
 // the same message measured in the same run (DESIGN.md §7):
 //   reply latency beyond planning time: a Client asks a PlanService whose PlanFunction returns at
-//     once; the round trip is all transport, checks, queues and threads (p50, p99);
+//     once; the round trip is all transport, checks, queues and threads (p50, p99); and the same
+//     under DDS Security, with a keystore deploy/keystore.sh makes for the run;
 //   streaming jitter at 500 Hz: a TrajectoryStreamer streams one sample per chunk; a controller
 //     measures each arrival against its schedule (header stamp + time_from_start), beside a plain
 //     writer that sleeps to the same schedule and writes the same chunk.
 // A plain program with a table (distributions, not Google Benchmark's means). Short and bounded:
 //   service_bench [--profile FILE] [--requests N] [--stream-seconds S] [--json]
-// Loopback profiles only (deploy/fastdds/); domains 80-83 (tests/integration/domain_ids.h).
+// Loopback profiles only (deploy/fastdds/); domains 80-84 (tests/integration/domain_ids.h).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -28,6 +29,7 @@
 #include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/log.h"
 #include "deformd/service/plan_service.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_capture.h"
@@ -88,17 +90,26 @@ deformd::srv::Plan_Request BenchRequest() {
   return r;
 }
 
-// Reply latency through PlanService and Client, the planner returning at once.
-std::vector<double> ReplyLatency(int requests) {
+// Reply latency through PlanService and Client, the planner returning at once; under DDS
+// Security when `keystore` is given (deformd in its /deformd enclave, the client in /client).
+std::vector<double> ReplyLatency(int requests, const std::string& keystore = "") {
   const ServiceConfig config = BenchConfig();
-  Participant server(testing::kBenchReplyLatency, "bench plan service");
+  SecurityOptions server_security, client_security;
+  if (!keystore.empty()) {
+    server_security.keystore = client_security.keystore = keystore;
+    server_security.enclave = "/deformd";
+    client_security.enclave = "/client";
+  }
+  const std::uint32_t domain =
+      keystore.empty() ? testing::kBenchReplyLatency : testing::kBenchReplyLatencySecure;
+  Participant server(domain, "bench plan service", server_security);
   PlanService service(server, config, [](const ValidatedPlanRequest&, const PlanContext&) {
     PlanOutcome o;
     o.status = deformd::srv::SOLVED;
     o.message = "solved";
     return o;
   });
-  Client client("", testing::kBenchReplyLatency);
+  Client client("", domain, client_security);
   if (!client.WaitForService(kSafety)) throw std::runtime_error("no plan service matched");
   const auto request = BenchRequest();
   for (int i = 0; i < 20; ++i) client.Plan(request, kSafety);  // Warm-up.
@@ -307,9 +318,14 @@ namespace deformd::service {
 namespace {
 
 // One figure, measured in this process; its JSON on stdout.
-nlohmann::json RunPart(const std::string& part, int requests, double stream_seconds) {
+nlohmann::json RunPart(const std::string& part, int requests, double stream_seconds,
+                       const std::string& keystore) {
   if (part == "reply") {
     return Json(Summarise(ReplyLatency(requests)));
+  }
+  if (part == "reply-secure") {
+    if (keystore.empty()) throw std::runtime_error("--part reply-secure needs --keystore");
+    return Json(Summarise(ReplyLatency(requests, keystore)));
   }
   if (part == "plan-ping-pong") {
     deformd::srv::Plan_Response response;
@@ -356,6 +372,7 @@ int main(int argc, char** argv) {
   double stream_seconds = 2.0;
   bool json = false;
   std::string part;
+  std::string keystore;
   app.add_option("--profile", profile,
                  "Fast DDS profile (deploy/fastdds/udp_loopback.xml or shm.xml); default "
                  "$FASTRTPS_DEFAULT_PROFILES_FILE");
@@ -365,22 +382,39 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 60.0));
   app.add_flag("--json", json, "Print the figures as JSON");
   app.add_option("--part", part,
-                 "Measure one figure in this process and print its JSON (reply, plan-ping-pong, "
-                 "chunk-ping-pong, streamer, plain-stream); without it every part runs in a "
-                 "process of its own, one after the other");
+                 "Measure one figure in this process and print its JSON (reply, reply-secure, "
+                 "plan-ping-pong, chunk-ping-pong, streamer, plain-stream); without it every part "
+                 "runs in a process of its own, one after the other");
+  app.add_option("--keystore", keystore,
+                 "With --part reply-secure: a keystore with enclaves /deformd and /client "
+                 "(without --part, one is made by deploy/keystore.sh in /tmp)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (!part.empty()) {
+      SetUpLog(LogLevel::kWarning);  // Stdout carries the part's JSON only.
       LoadProfiles(profile);
-      std::cout << RunPart(part, requests, stream_seconds).dump() << "\n";
+      std::cout << RunPart(part, requests, stream_seconds, keystore).dump() << "\n";
       return 0;
     }
     // A fresh process per figure: each starts with no participants, so discovery over the
     // loopback profile's initial peers (the first participant ids of a domain) always finds them.
     nlohmann::json figures;
     const std::string scratch = "/tmp/service_bench_" + std::to_string(::getpid());
-    for (const char* p :
-         {"reply", "plan-ping-pong", "chunk-ping-pong", "streamer", "plain-stream"}) {
+    keystore = scratch + "_keystore";
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"create", keystore},
+          std::vector<std::string>{"enclave", keystore, "/deformd", "deformd"},
+          std::vector<std::string>{"enclave", keystore, "/client", "client"}}) {
+      std::vector<std::string> argv = {"/bin/bash", DEFORMD_SOURCE_DIR "/deploy/keystore.sh"};
+      argv.insert(argv.end(), args.begin(), args.end());
+      deformd::testing::ChildProcess make(argv, scratch + ".out", scratch + ".err");
+      if (make.Wait(std::chrono::seconds(60)) != 0) {
+        throw std::runtime_error("deploy/keystore.sh failed: " +
+                                 deformd::testing::ReadFile(scratch + ".err"));
+      }
+    }
+    for (const char* p : {"reply", "reply-secure", "plan-ping-pong", "chunk-ping-pong",
+                          "streamer", "plain-stream"}) {
       std::vector<std::string> args = {"/proc/self/exe",
                                        "--part",
                                        p,
@@ -391,6 +425,10 @@ int main(int argc, char** argv) {
       if (!profile.empty()) {
         args.push_back("--profile");
         args.push_back(profile);
+      }
+      if (std::string(p) == "reply-secure") {
+        args.push_back("--keystore");
+        args.push_back(keystore);
       }
       args[0] = std::filesystem::read_symlink("/proc/self/exe").string();
       deformd::testing::ChildProcess child(args, scratch + ".out", scratch + ".err");
@@ -403,6 +441,7 @@ int main(int argc, char** argv) {
     }
     std::remove((scratch + ".out").c_str());
     std::remove((scratch + ".err").c_str());
+    std::filesystem::remove_all(keystore);
     const auto request = BenchRequest();
     deformd::srv::Plan_Response response;
     response.status(deformd::srv::SOLVED);
@@ -425,6 +464,8 @@ int main(int argc, char** argv) {
     Row("reply round trip, planner returns at once (" + std::to_string(request_bytes) + " B / " +
             std::to_string(response_bytes) + " B)",
         FromJson(figures["reply"]));
+    Row("  the same with DDS Security on (PKI-DH, permissions, AES-GCM)",
+        FromJson(figures["reply-secure"]));
     Row("  plain Fast DDS ping-pong, same request/reply types",
         FromJson(figures["plan-ping-pong"]));
     Row("stream at 500 Hz: arrival after schedule, TrajectoryStreamer",
