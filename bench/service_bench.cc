@@ -413,8 +413,8 @@ int main(int argc, char** argv) {
                                  deformd::testing::ReadFile(scratch + ".err"));
       }
     }
-    for (const char* p : {"reply", "reply-secure", "plan-ping-pong", "chunk-ping-pong",
-                          "streamer", "plain-stream"}) {
+    for (const char* p : {"reply", "reply-secure", "plan-ping-pong", "chunk-ping-pong", "streamer",
+                          "plain-stream"}) {
       std::vector<std::string> args = {"/proc/self/exe",
                                        "--part",
                                        p,

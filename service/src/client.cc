@@ -64,8 +64,7 @@ struct Client::Impl {
   }
 };
 
-Client::Client(const std::string& profile, std::uint32_t domain_id,
-               const SecurityOptions& security)
+Client::Client(const std::string& profile, std::uint32_t domain_id, const SecurityOptions& security)
     : impl_(std::make_unique<Impl>(profile, domain_id, security)) {}
 Client::~Client() = default;
 Client::Client(Client&&) noexcept = default;

@@ -61,9 +61,10 @@ std::string Checked(const fs::path& dir, const char* file, const char* what) {
 
 EnclaveFiles FindEnclaveFiles(const std::string& keystore, const std::string& enclave) {
   if (!IsEnclaveName(enclave)) {
-    throw std::runtime_error("the enclave must be an absolute ROS 2 name such as /deformd "
-                             "or /cell/client (letters, digits, '_'), got '" +
-                             enclave + "'");
+    throw std::runtime_error(
+        "the enclave must be an absolute ROS 2 name such as /deformd "
+        "or /cell/client (letters, digits, '_'), got '" +
+        enclave + "'");
   }
   std::error_code ec;
   if (keystore.empty() || !fs::is_directory(keystore, ec)) {
@@ -77,8 +78,9 @@ EnclaveFiles FindEnclaveFiles(const std::string& keystore, const std::string& en
                              "; make one with deploy/keystore.sh enclave)");
   }
   EnclaveFiles files;
-  files.identity_ca = Checked(dir, "identity_ca.cert.pem",
-                              "the identity CA's certificate, which signs every peer's certificate");
+  files.identity_ca =
+      Checked(dir, "identity_ca.cert.pem",
+              "the identity CA's certificate, which signs every peer's certificate");
   files.certificate = Checked(dir, "cert.pem", "this enclave's identity certificate");
   files.private_key = Checked(dir, "key.pem", "this enclave's private key");
   files.permissions_ca = Checked(dir, "permissions_ca.cert.pem",
@@ -101,8 +103,10 @@ bool ApplySecurity(const SecurityOptions& security,
     if (security.strict) {
       throw std::runtime_error(std::string("DDS Security: ") + e.what());
     }
-    std::fprintf(stderr, "deformd: warning: DDS Security: %s; running WITHOUT DDS Security (not "
-                         "strict)\n", e.what());
+    std::fprintf(stderr,
+                 "deformd: warning: DDS Security: %s; running WITHOUT DDS Security (not "
+                 "strict)\n",
+                 e.what());
     return false;
   }
   // As rmw_fastrtps_shared_cpp's apply_security_options.

@@ -106,8 +106,9 @@ int Serve(const ServeOptions& given) {
     options.domain_id = config->domain_id;
     options.status_period_s = config->status_period_s;
     if (options.security.enabled()) {
-      throw std::runtime_error("--keystore and --enclave do not go with --config: set them in the "
-                               "configuration's security section");
+      throw std::runtime_error(
+          "--keystore and --enclave do not go with --config: set them in the "
+          "configuration's security section");
     }
     options.security = config->security;
   }

@@ -112,7 +112,8 @@ bool WaitForLogText(const DeformdUnderTest& deformd, const std::string& text) {
 void PublishScenarioMap(service::Client& mapper) {
   ASSERT_TRUE(mapper.WaitForService(kSafety));
   ASSERT_TRUE(mapper.PublishMap(ScenarioMap(), 1, kSafety));
-  const auto status = WaitForStatusWhere(mapper, [](const auto& s) { return s.map_version() == 1; });
+  const auto status =
+      WaitForStatusWhere(mapper, [](const auto& s) { return s.map_version() == 1; });
   ASSERT_TRUE(status.has_value());
   ASSERT_EQ(status->map_version(), 1u);
 }
@@ -144,9 +145,9 @@ TEST_F(DeformdSecurity, AuthenticatedClientPlans) {
                       out);
   EXPECT_EQ(status.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
   EXPECT_NE(ReadFile(out).find("\"map_version\": 1"), std::string::npos) << ReadFile(out);
-  ChildProcess plain({DEFORMCTL_BIN, "status", "--domain", std::to_string(domain), "--timeout",
-                      "2"},
-                     out + ".plain", out + ".plain.err");
+  ChildProcess plain(
+      {DEFORMCTL_BIN, "status", "--domain", std::to_string(domain), "--timeout", "2"},
+      out + ".plain", out + ".plain.err");
   EXPECT_EQ(plain.Wait(kSafety), std::optional<int>(1));
   EXPECT_NE(ReadFile(out + ".plain.err").find("no deformd heartbeat"), std::string::npos)
       << ReadFile(out + ".plain.err");
@@ -164,7 +165,8 @@ TEST_F(DeformdSecurity, PeerWithoutCertificateCannotPublishAMapNorForgeAReply) {
   // A plain Fast DDS participant on the domain, with the endpoints a forger needs: a latched map
   // writer (its map blocks the start), a reply writer and a request reader.
   service::Participant plain(domain, "participant without a certificate");
-  service::Topic<octomap_msgs::msg::OctomapPubSubType> plain_map_topic(plain, service::kOctomapTopic);
+  service::Topic<octomap_msgs::msg::OctomapPubSubType> plain_map_topic(plain,
+                                                                       service::kOctomapTopic);
   service::Writer<octomap_msgs::msg::OctomapPubSubType> plain_map(plain_map_topic,
                                                                   service::kOctomapQos);
   ASSERT_TRUE(plain_map.Write(MapBlockingTheStart()));

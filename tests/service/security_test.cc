@@ -26,8 +26,8 @@ namespace fs = std::filesystem;
 const std::string kConfigDir = DEFORMD_SOURCE_DIR "/deploy/config";
 
 int RunKeystoreScript(const std::string& args) {
-  const std::string command = "/bin/bash " DEFORMD_SOURCE_DIR "/deploy/keystore.sh " + args +
-                              " >/dev/null 2>&1";
+  const std::string command =
+      "/bin/bash " DEFORMD_SOURCE_DIR "/deploy/keystore.sh " + args + " >/dev/null 2>&1";
   return std::system(command.c_str());
 }
 
@@ -94,8 +94,9 @@ TEST(Security, MissingFileIsNamedWithWhatItIs) {
       << MessageOf([&] { FindEnclaveFiles(ks, "/deformd"); });
   // A link whose target is gone (the keystore's governance) is named as the enclave's file.
   fs::remove(ks + "/enclaves/governance.p7s");
-  EXPECT_NE(MessageOf([&] { FindEnclaveFiles(ks, "/cell/arm"); })
-                .find("no governance.p7s (the signed domain governance)"),
+  EXPECT_NE(MessageOf([&] {
+              FindEnclaveFiles(ks, "/cell/arm");
+            }).find("no governance.p7s (the signed domain governance)"),
             std::string::npos)
       << MessageOf([&] { FindEnclaveFiles(ks, "/cell/arm"); });
   EXPECT_NE(MessageOf([&] { FindEnclaveFiles(ks, "/nobody"); }).find("has no enclave /nobody"),
@@ -118,8 +119,9 @@ TEST(Security, MissingFileIsNamedWithWhatItIs) {
 
 TEST(Security, EnclaveNameMustBeAnAbsoluteRos2Name) {
   for (const char* bad : {"deformd", "/../private", "/a//b", "/a/", "/1a", "/a-b", ""}) {
-    EXPECT_NE(MessageOf([&] { FindEnclaveFiles(Keystore(), bad); })
-                  .find("the enclave must be an absolute ROS 2 name"),
+    EXPECT_NE(MessageOf([&] {
+                FindEnclaveFiles(Keystore(), bad);
+              }).find("the enclave must be an absolute ROS 2 name"),
               std::string::npos)
         << bad;
   }
@@ -149,9 +151,9 @@ TEST(Security, ConfigSectionIsReadAndCheckedAtLoad) {
   EXPECT_TRUE(on.security.strict);
   EXPECT_EQ(on.security.keystore, Keystore());
   EXPECT_EQ(MessageOf([&] {
-              ParseServiceConfig(Config("security: {keystore: " + Keystore() +
-                                        ", enclave: /nobody}\n"),
-                                 kConfigDir);
+              ParseServiceConfig(
+                  Config("security: {keystore: " + Keystore() + ", enclave: /nobody}\n"),
+                  kConfigDir);
             }).rfind("security: keystore ", 0),
             0u);
   EXPECT_NE(MessageOf([&] {
