@@ -130,24 +130,42 @@ class DeformdSecurity : public ::testing::Test {
 TEST_F(DeformdSecurity, AuthenticatedClientPlans) {
   const std::uint32_t domain = kSecurityAuthenticatedPlan;
   DeformdUnderTest deformd(domain, "security_plan", 2, "", "", "", SecuritySection());
+  const std::string d = std::to_string(domain);
+  const std::string out = Temp("security_plan_" + d);
+
+  // deformctl publish-map as the cell, deformctl plan and the client library as clients.
   service::Client cell("", domain, Enclave("/cell"));
-  PublishScenarioMap(cell);
+  ASSERT_TRUE(cell.WaitForService(kSafety));
+  ChildProcess publish({DEFORMCTL_BIN, "publish-map", "--domain", d, "--keystore", Keystore(),
+                        "--enclave", "/cell", "--scenario", kScenario, "--timeout", "60"},
+                       out + ".publish", out + ".publish.err");
+  ASSERT_EQ(publish.Wait(kSafety), std::optional<int>(0)) << ReadFile(out + ".publish.err");
+  const auto in_force =
+      WaitForStatusWhere(cell, [](const auto& s) { return s.map_version() == 1; });
+  ASSERT_TRUE(in_force.has_value());
+  ASSERT_EQ(in_force->map_version(), 1u);
   const auto reply = cell.Plan(ScenarioRequest(), kSafety);
   ASSERT_TRUE(reply.has_value());
   EXPECT_EQ(reply->status(), deformd::srv::SOLVED) << reply->message();
   EXPECT_EQ(reply->map_version(), 1u);
+  ChildProcess plan({DEFORMCTL_BIN, "plan", "--domain", d, "--keystore", Keystore(), "--enclave",
+                     "/client", "--object", "plate", "--start", "0.5",
+                     "--start-pose=-0.25,-0.2,0.1", "--goal", "0.5", "--goal-pose=-0.25,0.2,0.1",
+                     "--deadline", "30", "--timeout", "60", "--json"},
+                    out + ".plan", out + ".plan.err");
+  EXPECT_EQ(plan.Wait(kSafety), std::optional<int>(0)) << ReadFile(out + ".plan.err");
+  EXPECT_NE(ReadFile(out + ".plan").find("\"status\": \"SOLVED\""), std::string::npos)
+      << ReadFile(out + ".plan");
 
   // deformctl with the same keystore and a client enclave reads the heartbeat; without one it
   // finds no deformd.
-  const std::string out = Temp("security_status_" + std::to_string(domain) + ".json");
-  ChildProcess status({DEFORMCTL_BIN, "status", "--domain", std::to_string(domain), "--keystore",
-                       Keystore(), "--enclave", "/client", "--json"},
+  ChildProcess status({DEFORMCTL_BIN, "status", "--domain", d, "--keystore", Keystore(),
+                       "--enclave", "/client", "--json"},
                       out);
   EXPECT_EQ(status.Wait(kSafety), std::optional<int>(0)) << ReadFile(out);
   EXPECT_NE(ReadFile(out).find("\"map_version\": 1"), std::string::npos) << ReadFile(out);
-  ChildProcess plain(
-      {DEFORMCTL_BIN, "status", "--domain", std::to_string(domain), "--timeout", "2"},
-      out + ".plain", out + ".plain.err");
+  ChildProcess plain({DEFORMCTL_BIN, "status", "--domain", d, "--timeout", "2"}, out + ".plain",
+                     out + ".plain.err");
   EXPECT_EQ(plain.Wait(kSafety), std::optional<int>(1));
   EXPECT_NE(ReadFile(out + ".plain.err").find("no deformd heartbeat"), std::string::npos)
       << ReadFile(out + ".plain.err");
