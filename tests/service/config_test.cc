@@ -97,7 +97,7 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
             "log_levl: unknown field (expected one of dds, limits, log_level, map_limits, "
-            "objects, ros2, status_period_s, workers, workspace)");
+            "objects, ros2, security, status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of budget, build_missing_library, "
             "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
