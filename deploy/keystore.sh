@@ -29,7 +29,7 @@
 set -euo pipefail
 
 usage() {
-  sed -n '9,11p' "$0" | sed 's/^# \{0,1\}//' >&2
+  sed -n '10,12p' "$0" | sed 's/^# \{0,1\}//' >&2
   exit 2
 }
 die() {
