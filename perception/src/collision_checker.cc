@@ -587,16 +587,71 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
       const Eigen::Vector3d shape_lo = bounds_W.min(), shape_hi = bounds_W.max();
       Eigen::Array3i nearest_key = Eigen::Array3i::Constant(-1);
       bool nearest_set = false;
-      for (int z = lo[2]; z <= hi[2]; ++z) {
+      // The triangles that may come within max_distance of a voxel, bucketed by cells of
+      // kCell^3 voxels over the searched keys: a triangle is listed in every cell that its
+      // bounds, grown by max_distance and a voxel either side, meet, so a voxel's cell lists
+      // every triangle whose bounds come within max_distance of it (the others are skipped
+      // unread, as the bounds test below would skip them).
+      constexpr int kCell = 4;
+      const Eigen::Array3i cells = ((hi - lo).max(-1) + kCell) / kCell;
+      thread_local std::vector<std::uint32_t> cell_start, cell_fill, cell_triangles;
+      auto cell_range = [&](std::size_t k, Eigen::Array3i* c_lo, Eigen::Array3i* c_hi) {
+        for (int i = 0; i < 3; ++i) {
+          const int k_lo =
+              static_cast<int>(std::floor((tri_bounds[k].min()[i] - max_distance) * inv)) - 1;
+          const int k_hi =
+              static_cast<int>(std::floor((tri_bounds[k].max()[i] + max_distance) * inv)) + 1;
+          (*c_lo)[i] = (std::max(k_lo + kKeyOrigin, lo[i]) - lo[i]) / kCell;
+          (*c_hi)[i] = (std::min(k_hi + kKeyOrigin, hi[i]) - lo[i]);
+          if ((*c_hi)[i] < 0) return false;
+          (*c_hi)[i] /= kCell;
+          if ((*c_lo)[i] > (*c_hi)[i]) return false;
+        }
+        return true;
+      };
+      const std::size_t num_cells =
+          (cells > 0).all() ? static_cast<std::size_t>(cells.cast<std::size_t>().prod()) : 0;
+      cell_start.assign(num_cells + 1, 0);
+      auto cell_index = [&](int cx, int cy, int cz) {
+        return (static_cast<std::size_t>(cz) * cells[1] + cy) * cells[0] + cx;
+      };
+      Eigen::Array3i c_lo, c_hi;
+      for (int pass = 0; pass < 2 && num_cells > 0; ++pass) {
+        if (pass == 1) {
+          for (std::size_t c = 0; c < num_cells; ++c) cell_start[c + 1] += cell_start[c];
+          cell_triangles.resize(cell_start[num_cells]);
+          cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
+        }
+        for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+          if (!cell_range(k, &c_lo, &c_hi)) continue;
+          for (int cz = c_lo[2]; cz <= c_hi[2]; ++cz) {
+            for (int cy = c_lo[1]; cy <= c_hi[1]; ++cy) {
+              for (int cx = c_lo[0]; cx <= c_hi[0]; ++cx) {
+                const std::size_t c = cell_index(cx, cy, cz);
+                if (pass == 0) {
+                  ++cell_start[c + 1];
+                } else {
+                  cell_triangles[cell_fill[c]++] = static_cast<std::uint32_t>(k);
+                }
+              }
+            }
+          }
+        }
+      }
+      for (int z = lo[2]; z <= hi[2] && num_cells > 0; ++z) {
         for (int y = lo[1]; y <= hi[1]; ++y) {
           for (int x = lo[0]; x <= hi[0]; ++x) {
+            const std::size_t c =
+                cell_index((x - lo[0]) / kCell, (y - lo[1]) / kCell, (z - lo[2]) / kCell);
+            if (cell_start[c] == cell_start[c + 1]) continue;
             const bool in = grid.Contains(x, y, z);
             if (in ? !grid.Occupied(x, y, z) : !geometry.outside_is_obstacle) continue;
             const Eigen::Vector3d v_lo =
                 (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
             const Eigen::Vector3d v_hi = v_lo + Eigen::Vector3d::Constant(res);
             if (internal::BoxBoxDistance(shape_lo, shape_hi, v_lo, v_hi) >= best) continue;
-            for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+            for (std::uint32_t i = cell_start[c]; i < cell_start[c + 1]; ++i) {
+              const std::size_t k = cell_triangles[i];
               if (internal::BoxBoxDistance(tri_bounds[k].min(), tri_bounds[k].max(), v_lo, v_hi) >=
                   best) {
                 continue;

@@ -71,12 +71,6 @@ double PointBoxDistance2(const Vector3d& p, const Vector3d& lo, const Vector3d& 
 
 }  // namespace
 
-double BoxBoxDistance(const Vector3d& lo1, const Vector3d& hi1, const Vector3d& lo2,
-                      const Vector3d& hi2) {
-  const Vector3d gap = (lo2 - hi1).cwiseMax(lo1 - hi2).cwiseMax(Vector3d::Zero());
-  return gap.norm();
-}
-
 double TriangleBoxDistance(const Vector3d& a, const Vector3d& b, const Vector3d& c,
                            const Vector3d& lo, const Vector3d& hi) {
   const Vector3d centre = 0.5 * (lo + hi), half = 0.5 * (hi - lo);

@@ -14,8 +14,12 @@ double TriangleBoxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                            const Eigen::Vector3d& c, const Eigen::Vector3d& lo,
                            const Eigen::Vector3d& hi);
 
-// Distance between the boxes [lo1, hi1] and [lo2, hi2]; 0 when they meet.
-double BoxBoxDistance(const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1,
-                      const Eigen::Vector3d& lo2, const Eigen::Vector3d& hi2);
+// Distance between the boxes [lo1, hi1] and [lo2, hi2]; 0 when they meet. Inline: the clearance
+// search calls it for every triangle near every voxel.
+inline double BoxBoxDistance(const Eigen::Vector3d& lo1, const Eigen::Vector3d& hi1,
+                             const Eigen::Vector3d& lo2, const Eigen::Vector3d& hi2) {
+  const Eigen::Vector3d gap = (lo2 - hi1).cwiseMax(lo1 - hi2).cwiseMax(Eigen::Vector3d::Zero());
+  return gap.norm();
+}
 
 }  // namespace deformd::perception::internal
