@@ -226,16 +226,28 @@ class Walker {
       const double w = at[k + 1] > at[k] ? std::clamp((s - at[k]) / (at[k + 1] - at[k]), 0.0, 1.0) : 1.0;
       return Eigen::VectorXd((1.0 - w) * seg.states[k].x + w * seg.states[k + 1].x);
     };
+    // Steps land on the planner's states where the surface moves at most max_move between
+    // them: there the warm start is the planner's state itself, which the solver verifies (its
+    // gradient within tolerance, its Hessian factorised for stability) in place of a search.
+    // Where they lie farther apart the step is halved and the states between are solved anew.
+    auto next_state = [&](double from) {
+      double next = 1.0;
+      for (double a : at) {
+        if (a > from + 1e-12 && a < next) next = a;
+      }
+      return next;
+    };
     double s = 0.0;
-    double ds = 1.0 / static_cast<double>(std::max<std::size_t>(1, seg.states.size() - 1));
+    double ds = 1.0;  // the step the walk may take; clipped to the next planner state.
     Eigen::VectorXd x_prev = x_;
     std::string why;
     ValidationCheck check = ValidationCheck::kNone;
     while (s < 1.0) {
       ds = std::min(ds, 1.0 - s);
       int halvings = 0;
+      double step = std::min(ds, next_state(s) - s);
       while (true) {
-        const double s_next = std::min(1.0, s + ds);
+        const double s_next = std::min(1.0, s + step);
         const Eigen::VectorXd m = (1.0 - s_next) * m0 + s_next * m1;
         const EquilibriumResult r = solver_.Solve(m, guess_at(s_next));
         bool ok = Acceptable(r, &why, &check);
@@ -261,10 +273,11 @@ class Walker {
           if (move < 0.25 * max_move_) ds *= 1.5;
           break;
         }
-        if (++halvings > max_halvings_ || ds < 1e-9) {
+        if (++halvings > max_halvings_ || step < 1e-9) {
           return Fail(index, check, why, s_next, a.X_WO);
         }
-        ds *= 0.5;
+        step *= 0.5;
+        ds = step;
       }
     }
     x_ = x_prev;
