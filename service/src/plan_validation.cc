@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iomanip>
 #include <limits>
 #include <optional>
@@ -299,6 +300,145 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
     located = LocateFailure(streamed, report.segment, model, checker, workspace);
   }
   TrajectoryValidation v = FromValidationReport(report, streamed, located);
+  v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  v.cpu_seconds = ThreadCpuSeconds() - cpu0;
+  return v;
+}
+
+namespace {
+
+// Bit for bit: -0 and 0 differ, a NaN equals the same NaN.
+bool SameBits(const double* a, const double* b, Eigen::Index n) {
+  return n == 0 || std::memcmp(a, b, static_cast<std::size_t>(n) * sizeof(double)) == 0;
+}
+bool SameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return a.size() == b.size() && SameBits(a.data(), b.data(), a.size());
+}
+bool SameBits(const planner::Pose& a, const planner::Pose& b) {
+  return SameBits(a.matrix().data(), b.matrix().data(), 16);
+}
+
+bool SameTrajectory(const StreamedTrajectory& a, const StreamedTrajectory& b) {
+  if (a.samples.size() != b.samples.size() || a.path.segments.size() != b.path.segments.size() ||
+      a.sample_segment != b.sample_segment || a.segment_samples != b.segment_samples) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.samples.size(); ++i) {
+    const planner::TrajectorySample& p = a.samples[i];
+    const planner::TrajectorySample& q = b.samples[i];
+    if (!SameBits(&p.t, &q.t, 1) || p.branch != q.branch || !SameBits(p.m, q.m) ||
+        !SameBits(p.X_WO, q.X_WO) || !SameBits(p.X_WA1, q.X_WA1) || !SameBits(p.X_WA2, q.X_WA2) ||
+        p.p_WS.size() != q.p_WS.size()) {
+      return false;
+    }
+    for (std::size_t k = 0; k < p.p_WS.size(); ++k) {
+      if (!SameBits(p.p_WS[k].data(), q.p_WS[k].data(), 3)) return false;
+    }
+  }
+  for (std::size_t g = 0; g < a.path.segments.size(); ++g) {
+    const PathSegment& p = a.path.segments[g];
+    const PathSegment& q = b.path.segments[g];
+    if (p.kind != q.kind || p.states.size() != q.states.size()) return false;
+    for (std::size_t k = 0; k < p.states.size(); ++k) {
+      if (!SameBits(p.states[k].m, q.states[k].m) || !SameBits(p.states[k].x, q.states[k].x) ||
+          !SameBits(p.states[k].X_WO, q.states[k].X_WO)) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+std::size_t TrajectoryBytes(const StreamedTrajectory& t) {
+  std::size_t bytes = sizeof(t);
+  for (const planner::TrajectorySample& s : t.samples) {
+    bytes += sizeof(s) + sizeof(double) * static_cast<std::size_t>(s.m.size()) +
+             sizeof(Eigen::Vector3d) * s.p_WS.size();
+  }
+  for (const PathSegment& seg : t.path.segments) {
+    for (const PathState& st : seg.states) {
+      bytes += sizeof(st) + sizeof(double) * static_cast<std::size_t>(st.m.size() + st.x.size());
+    }
+  }
+  return bytes + sizeof(std::size_t) * t.sample_segment.size() +
+         sizeof(std::pair<std::size_t, std::size_t>) * t.segment_samples.size();
+}
+
+}  // namespace
+
+ValidationCache::ValidationCache(std::size_t max_entries, std::size_t max_bytes)
+    : max_entries_(max_entries), max_bytes_(max_bytes) {}
+
+std::optional<TrajectoryValidation> ValidationCache::Find(const StreamedTrajectory& streamed,
+                                                          const std::shared_ptr<const void>& world,
+                                                          const planner::Box3& workspace) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+    const std::shared_ptr<const void> held = it->world.lock();
+    if (!held || held != world || !SameBits(it->workspace.min().data(), workspace.min().data(), 3) ||
+        !SameBits(it->workspace.max().data(), workspace.max().data(), 3) ||
+        !SameTrajectory(it->trajectory, streamed)) {
+      continue;
+    }
+    entries_.splice(entries_.begin(), entries_, it);
+    return entries_.front().verdict;
+  }
+  return std::nullopt;
+}
+
+void ValidationCache::Store(const StreamedTrajectory& streamed,
+                            const std::shared_ptr<const void>& world,
+                            const planner::Box3& workspace, const TrajectoryValidation& verdict) {
+  if (!verdict.validated || !world || max_entries_ == 0) return;
+  const std::size_t bytes = TrajectoryBytes(streamed);
+  if (bytes > max_bytes_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  // Entries whose snapshot is gone can never match again.
+  for (auto it = entries_.begin(); it != entries_.end();) {
+    if (it->world.expired()) {
+      bytes_ -= it->bytes;
+      it = entries_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  while (!entries_.empty() && (entries_.size() >= max_entries_ || bytes_ + bytes > max_bytes_)) {
+    bytes_ -= entries_.back().bytes;
+    entries_.pop_back();
+  }
+  entries_.push_front(Entry{world, workspace, streamed, verdict, bytes});
+  bytes_ += bytes;
+}
+
+std::size_t ValidationCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entries_.size();
+}
+
+std::size_t ValidationCache::bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return bytes_;
+}
+
+TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
+                                                const planner::ElasticModel& model,
+                                                const planner::CollisionChecker& checker,
+                                                const planner::Box3& workspace,
+                                                const std::shared_ptr<const void>& world,
+                                                ValidationCache* cache) {
+  if (cache == nullptr) return ValidateStreamedTrajectory(streamed, model, checker, workspace);
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuSeconds();
+  if (std::optional<TrajectoryValidation> kept = cache->Find(streamed, world, workspace)) {
+    kept->reused = true;
+    kept->equilibria_solved = 0;
+    kept->collision_checks = 0;
+    kept->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    kept->cpu_seconds = ThreadCpuSeconds() - cpu0;
+    return *kept;
+  }
+  TrajectoryValidation v = ValidateStreamedTrajectory(streamed, model, checker, workspace);
+  cache->Store(streamed, world, workspace, v);
   v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   v.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return v;

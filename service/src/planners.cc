@@ -136,6 +136,9 @@ struct Planners::Object {
   std::unique_ptr<planner::RoadmapPlanner> saved_roadmap;
   std::optional<perception::OccupancyMap> saved_map;
   bool used = false;  // planned or repaired since loaded or made: worth saving.
+  // Verdicts of the trajectories streamed lately, by snapshot: a reply that streams one of them
+  // again in the same snapshot reuses its verdict (its own lock: validation runs unlocked).
+  ValidationCache validation_cache;
 
   // Mirrors for the heartbeat, written under `mutex`, read without it.
   std::atomic<std::uint32_t> roadmap_nodes{0}, roadmap_edges{0};
@@ -385,8 +388,9 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       // the newest map in force (one accepted while this request planned included).
       const auto newest = world_.current(object.variant);
       const perception::WorldCollisionChecker checker(newest, bvh_cache_);
-      const TrajectoryValidation validation = ValidateStreamedTrajectory(
-          streamed, object.library.model(), checker, object.config.bounds.workspace);
+      const TrajectoryValidation validation =
+          ValidateStreamedTrajectory(streamed, object.library.model(), checker,
+                                     object.config.bounds.workspace, newest, &object.validation_cache);
       ApplyValidation(validation, &out);
       if (!validation.validated) {
         if (newest->version() != out.map_version) {
@@ -405,6 +409,10 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
               << validation.collision_checks << " collision checks) in " << validation.seconds
               << " s, CPU " << validation.cpu_seconds << " s of the reply's "
               << ThreadCpuSeconds() - cpu0 << " s";
+      if (validation.reused) {
+        summary << " (the verdict of this same trajectory, validated before in map version "
+                << newest->version() << ")";
+      }
       if (streamer_ != nullptr) {
         StreamRequest stream;
         stream.client = context.client;

@@ -2,7 +2,8 @@
 // path that a planner checking collisions coarsely drives through plate-u-hole's wall is refused
 // as VALIDATION_FAILED naming the check and the samples it lies between, with no trajectory; a
 // sample moved off its path is refused; every sample names the branch of the plate's bow;
-// refusals and a path leaving the workspace name the map version and the workspace box in numbers.
+// refusals and a path leaving the workspace name the map version and the workspace box in numbers;
+// a verdict is reused only for the bit-identical trajectory in the same snapshot and workspace.
 #include "deformd/service/plan_validation.h"
 
 #include <gtest/gtest.h>
@@ -317,6 +318,82 @@ TEST(PlanValidation, LeavingTheWorkspaceIsRefusedWithTheBoxInNumbers) {
   EXPECT_EQ(v.reason,
             "segment 0: the object leaves the workspace [-0.35 -0.37     0] - [0.35 0.37  0.2] m "
             "at (-0.25 0.375  0.03) m");
+}
+
+TEST(PlanValidation, AVerdictIsReusedOnlyForTheSameTrajectoryInTheSameSnapshot) {
+  Library lib;
+  const StreamedTrajectory streamed = PrepareStreamedTrajectory(
+      RigidPath(*lib.library, lib.Bent(0)), *lib.library, lib.Limits(), 50.0);
+  const auto bvh = std::make_shared<perception::ShapeBvhCache>();
+  const perception::WorldCollisionChecker checker(lib.world, bvh);
+  const planner::Box3& workspace = lib.scenario.bounds.workspace;
+  ValidationCache cache;
+
+  const TrajectoryValidation first = ValidateStreamedTrajectory(
+      streamed, lib.library->model(), checker, workspace, lib.world, &cache);
+  ASSERT_TRUE(first.validated) << first.reason;
+  EXPECT_FALSE(first.reused);
+  EXPECT_GT(first.collision_checks, 0u);
+  EXPECT_EQ(cache.size(), 1u);
+
+  const TrajectoryValidation again = ValidateStreamedTrajectory(
+      streamed, lib.library->model(), checker, workspace, lib.world, &cache);
+  EXPECT_TRUE(again.validated);
+  EXPECT_TRUE(again.reused);
+  EXPECT_EQ(again.collision_checks, 0u);
+  EXPECT_EQ(again.min_clearance_m, first.min_clearance_m);
+
+  // One bit of one planner state differs: validated anew.
+  StreamedTrajectory other = streamed;
+  double& coordinate = other.path.segments[0].states[1].x[0];
+  coordinate = std::nextafter(coordinate, 1.0);
+  const TrajectoryValidation changed = ValidateStreamedTrajectory(
+      other, lib.library->model(), checker, workspace, lib.world, &cache);
+  EXPECT_FALSE(changed.reused);
+  EXPECT_GT(changed.collision_checks, 0u);
+
+  // Another workspace: validated anew.
+  planner::Box3 wider = workspace;
+  wider.max().x() += 0.01;
+  EXPECT_FALSE(ValidateStreamedTrajectory(streamed, lib.library->model(), checker, wider, lib.world,
+                                          &cache)
+                   .reused);
+
+  // A snapshot of the same scene built anew is another snapshot: validated anew, and the post
+  // added there is found.
+  perception::Scene post;
+  perception::BoxObstacle box;
+  box.size = Eigen::Vector3d(0.02, 0.01, 0.2);
+  box.X_WB.translation() = Eigen::Vector3d(-0.05, -0.1, 0.1);
+  post.boxes.push_back(box);
+  const auto blocked = World(post);
+  const perception::WorldCollisionChecker blocked_checker(blocked, bvh);
+  const TrajectoryValidation there = ValidateStreamedTrajectory(
+      streamed, lib.library->model(), blocked_checker, workspace, blocked, &cache);
+  EXPECT_FALSE(there.reused);
+  EXPECT_FALSE(there.validated);
+  EXPECT_EQ(there.failed_check, "collision");
+  // A failed verdict is not kept: asked again, it is validated again.
+  EXPECT_FALSE(ValidateStreamedTrajectory(streamed, lib.library->model(), blocked_checker,
+                                          workspace, blocked, &cache)
+                   .reused);
+
+  // Once its snapshot is gone an entry never matches (nor a new snapshot at the same address).
+  ValidationCache own;
+  {
+    const auto gone = World({});
+    const perception::WorldCollisionChecker gone_checker(gone, bvh);
+    ASSERT_TRUE(ValidateStreamedTrajectory(streamed, lib.library->model(), gone_checker, workspace,
+                                           gone, &own)
+                    .validated);
+    EXPECT_EQ(own.size(), 1u);
+  }
+  const auto fresh = World({});
+  const perception::WorldCollisionChecker fresh_checker(fresh, bvh);
+  EXPECT_FALSE(ValidateStreamedTrajectory(streamed, lib.library->model(), fresh_checker, workspace,
+                                          fresh, &own)
+                   .reused);
+  EXPECT_EQ(own.size(), 1u);  // the gone snapshot's entry dropped, the fresh one's kept.
 }
 
 }  // namespace

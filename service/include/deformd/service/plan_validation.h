@@ -5,6 +5,9 @@
 #pragma once
 
 #include <cstddef>
+#include <list>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
@@ -59,6 +62,10 @@ struct TrajectoryValidation {
   double min_clearance_m = 0.0;
   std::size_t equilibria_solved = 0;
   std::size_t collision_checks = 0;
+  /// The verdict of a validation of this very trajectory in the same snapshot and workspace,
+  /// found in a ValidationCache (equilibria_solved and collision_checks are then 0: this
+  /// validation solved and checked nothing).
+  bool reused = false;
   double seconds = 0.0;      // wall time of the validation.
   double cpu_seconds = 0.0;  // CPU time of the validation, on the thread that ran it.
 };
@@ -82,6 +89,54 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
                                                 const planner::ElasticModel& model,
                                                 const planner::CollisionChecker& checker,
                                                 const planner::Box3& workspace);
+
+/// Verdicts of trajectories that passed validation, each with the exact trajectory it was given
+/// for (every sample and every planner state, compared bit for bit), the snapshot it was
+/// validated in (held weakly: an entry whose snapshot is gone never matches) and the workspace.
+/// The validation is a deterministic function of exactly these and of the object's model, which
+/// is one per cache, so a trajectory found here would pass again with the same figures. Failed
+/// validations are not kept. Least recently used entries go first, past `max_entries` or
+/// `max_bytes` of trajectories. Thread-safe.
+class ValidationCache {
+ public:
+  explicit ValidationCache(std::size_t max_entries = 4, std::size_t max_bytes = std::size_t{16}
+                                                                                << 20);
+
+  /// The verdict given for `streamed` in `world` within `workspace`, if one is kept.
+  std::optional<TrajectoryValidation> Find(const StreamedTrajectory& streamed,
+                                           const std::shared_ptr<const void>& world,
+                                           const planner::Box3& workspace);
+  /// Keeps `verdict` (ignored unless validated) for `streamed` in `world` within `workspace`.
+  void Store(const StreamedTrajectory& streamed, const std::shared_ptr<const void>& world,
+             const planner::Box3& workspace, const TrajectoryValidation& verdict);
+
+  std::size_t size() const;
+  std::size_t bytes() const;  // of the trajectories kept.
+
+ private:
+  struct Entry {
+    std::weak_ptr<const void> world;
+    planner::Box3 workspace;
+    StreamedTrajectory trajectory;
+    TrajectoryValidation verdict;
+    std::size_t bytes = 0;
+  };
+  const std::size_t max_entries_, max_bytes_;
+  mutable std::mutex mutex_;
+  std::list<Entry> entries_;  // most recently used first.
+  std::size_t bytes_ = 0;
+};
+
+/// ValidateStreamedTrajectory for the object whose verdicts `cache` keeps, in the snapshot
+/// `world` that `checker` answers for: a trajectory bit-identical to one validated in that same
+/// snapshot and workspace gets that verdict again (reused), any other is validated and, when it
+/// passes, kept. @pre checker answers for world.
+TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& streamed,
+                                                const planner::ElasticModel& model,
+                                                const planner::CollisionChecker& checker,
+                                                const planner::Box3& workspace,
+                                                const std::shared_ptr<const void>& world,
+                                                ValidationCache* cache);
 
 /// A box in numbers, for messages: "[x0, x1] x [y0, y1] x [z0, z1] m".
 std::string BoxText(const planner::Box3& box);
