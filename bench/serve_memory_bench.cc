@@ -36,6 +36,7 @@
 #include "deformd/service/object_file.h"
 #include "deformd/service/plan_request.h"
 #include "deformd/service/planners.h"
+#include "deformd/service/scenario_run.h"
 
 namespace deformd::service {
 namespace {
@@ -143,9 +144,11 @@ struct Request {
 // solvable goal within 3 m of its start, an unsolvable one in the crate.
 class RequestMaker {
  public:
-  RequestMaker(const perception::OccupancyMap& map, const Box3& scan, const Box3& workspace,
-               const Box3& crate)
-      : world_(perception::WorldSnapshot::Build(map, {}, {}, nullptr)),
+  // `options`: the served objects' own (their clearance and unknown space), so that a start or
+  // goal found free here is one deformd accepts.
+  RequestMaker(const perception::OccupancyMap& map, const perception::SnapshotOptions& options,
+               const Box3& scan, const Box3& workspace, const Box3& crate)
+      : world_(perception::WorldSnapshot::Build(map, {}, options, nullptr)),
         checker_(world_, std::make_shared<perception::ShapeBvhCache>(std::size_t{32} << 20)),
         scan_(scan),
         workspace_(workspace),
@@ -273,14 +276,22 @@ int Run(const Options& o) {
     Planners builder(config, log);
   }
   {
-    RequestMaker maker(map, bounds, workspace, crate);
+    const ObjectConfig& plate = config.objects[0];
+    const ObjectConfig& cable = config.objects[1];
+    const perception::SnapshotOptions options = ClearanceOptions(
+        plate.clearance, plate.unknown_is_occupied, plate.roadmap_options.check_step);
+    if (!(ClearanceOptions(cable.clearance, cable.unknown_is_occupied,
+                           cable.roadmap_options.check_step) == options)) {
+      throw std::logic_error("the plate and the cable are served in different worlds");
+    }
+    RequestMaker maker(map, options, bounds, workspace, crate);
     std::mt19937_64 rng(1);
     const int per = (o.requests + 1) / 2;
-    std::vector<Request> plate = maker.Make(config.objects[0], per, rng);
-    std::vector<Request> cable = maker.Make(config.objects[1], o.requests - per, rng);
+    std::vector<Request> plates = maker.Make(plate, per, rng);
+    std::vector<Request> cables = maker.Make(cable, o.requests - per, rng);
     for (int i = 0; i < o.requests; ++i) {
-      requests.push_back(i % 2 == 0 ? plate[static_cast<std::size_t>(i / 2)]
-                                    : cable[static_cast<std::size_t>(i / 2)]);
+      requests.push_back(i % 2 == 0 ? plates[static_cast<std::size_t>(i / 2)]
+                                    : cables[static_cast<std::size_t>(i / 2)]);
     }
   }
   const double mb_requests = StatusMb("VmHWM");
@@ -336,6 +347,7 @@ int Run(const Options& o) {
   struct Tally {
     int solved = 0, no_path = 0, deadline = 0, invalid = 0, other = 0;
     double seconds = 0.0;
+    std::string first_refusal;  // the first reply that was not SOLVED, for the reader.
   };
   std::map<std::string, Tally> tally;  // "<object> solvable|crate"
   std::vector<nlohmann::json> rows;
@@ -357,6 +369,7 @@ int Run(const Options& o) {
     const PlanOutcome out = planners.Plan(q, {"serve_memory_bench", Clock::now()});
     Tally& t = tally[r.object->id + (r.solvable ? " near" : " crate")];
     t.seconds += out.plan_time_s;
+    if (out.status != deformd::srv::SOLVED && t.first_refusal.empty()) t.first_refusal = out.message;
     switch (out.status) {
       case deformd::srv::SOLVED:
         ++t.solved;
@@ -394,15 +407,18 @@ int Run(const Options& o) {
   std::cout << "\n| requests | solved | no path | deadline | invalid | plan time s |\n"
                "|---|---|---|---|---|---|\n";
   nlohmann::json outcomes = nlohmann::json::object();
+  std::ostringstream refusals;
   for (const auto& [what, t] : tally) {
     std::cout << "| " << what << " | " << t.solved << " | " << t.no_path << " | " << t.deadline
               << " | " << t.invalid << " | " << std::setprecision(1) << t.seconds << " |\n";
+    if (!t.first_refusal.empty()) refusals << "- " << what << ": " << t.first_refusal << "\n";
     outcomes[what] = {{"solved", t.solved},
                       {"no_path", t.no_path},
                       {"deadline", t.deadline},
                       {"invalid", t.invalid},
                       {"seconds", t.seconds}};
   }
+  if (!refusals.str().empty()) std::cout << "\nFirst reply not solved, by kind:\n" << refusals.str();
   std::cout << std::setprecision(0) << "\nVmHWM: " << mb_start << " MB at start, " << mb_requests
             << " MB after making the requests, " << mb_loaded << " MB with both libraries, "
             << mb_map << " MB with the map, " << hwm << " MB at the end (" << total_s
