@@ -543,15 +543,23 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
   thread_local std::vector<Eigen::Vector3d> p_W;
   thread_local std::vector<planner::Box3> tri_bounds;
   p_W.resize(shape.vertices.size());
-  for (std::size_t i = 0; i < p_W.size(); ++i) p_W[i] = X_WO * shape.vertices[i];
-  tri_bounds.resize(shape.triangles.size());
+  // The vertices' bounds hold every triangle's (CheckTriangles: a shape has triangles).
   planner::Box3 bounds_W;
-  for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
-    const Eigen::Vector3i& t = shape.triangles[k];
-    tri_bounds[k].setEmpty();
-    for (int i = 0; i < 3; ++i) tri_bounds[k].extend(p_W[t[i]]);
-    bounds_W.extend(tri_bounds[k]);
+  for (std::size_t i = 0; i < p_W.size(); ++i) {
+    p_W[i] = X_WO * shape.vertices[i];
+    bounds_W.extend(p_W[i]);
   }
+  // Each triangle's bounds in W, once a voxel near the shape needs them.
+  bool triangles_bounded = false;
+  auto bound_triangles = [&] {
+    triangles_bounded = true;
+    tri_bounds.resize(shape.triangles.size());
+    for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+      const Eigen::Vector3i& t = shape.triangles[k];
+      tri_bounds[k].setEmpty();
+      for (int i = 0; i < 3; ++i) tri_bounds[k].extend(p_W[t[i]]);
+    }
+  };
   double best = max_distance;
   auto consider = [&](double d, Kind kind, const Eigen::Vector3d& p) {
     if (d < best || (d == 0.0 && out->kind == Kind::kNone)) {
@@ -611,45 +619,51 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
       };
       const std::size_t num_cells =
           (cells > 0).all() ? static_cast<std::size_t>(cells.cast<std::size_t>().prod()) : 0;
-      cell_start.assign(num_cells + 1, 0);
       auto cell_index = [&](int cx, int cy, int cz) {
         return (static_cast<std::size_t>(cz) * cells[1] + cy) * cells[0] + cx;
       };
-      Eigen::Array3i c_lo, c_hi;
-      for (int pass = 0; pass < 2 && num_cells > 0; ++pass) {
-        if (pass == 1) {
-          for (std::size_t c = 0; c < num_cells; ++c) cell_start[c + 1] += cell_start[c];
-          cell_triangles.resize(cell_start[num_cells]);
-          cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
-        }
-        for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
-          if (!cell_range(k, &c_lo, &c_hi)) continue;
-          for (int cz = c_lo[2]; cz <= c_hi[2]; ++cz) {
-            for (int cy = c_lo[1]; cy <= c_hi[1]; ++cy) {
-              for (int cx = c_lo[0]; cx <= c_hi[0]; ++cx) {
-                const std::size_t c = cell_index(cx, cy, cz);
-                if (pass == 0) {
-                  ++cell_start[c + 1];
-                } else {
-                  cell_triangles[cell_fill[c]++] = static_cast<std::uint32_t>(k);
+      // Built at the first occupied voxel near the shape: most states have none.
+      bool bucketed = false;
+      auto bucket = [&] {
+        bucketed = true;
+        if (!triangles_bounded) bound_triangles();
+        cell_start.assign(num_cells + 1, 0);
+        Eigen::Array3i c_lo, c_hi;
+        for (int pass = 0; pass < 2; ++pass) {
+          if (pass == 1) {
+            for (std::size_t c = 0; c < num_cells; ++c) cell_start[c + 1] += cell_start[c];
+            cell_triangles.resize(cell_start[num_cells]);
+            cell_fill.assign(cell_start.begin(), cell_start.end() - 1);
+          }
+          for (std::size_t k = 0; k < shape.triangles.size(); ++k) {
+            if (!cell_range(k, &c_lo, &c_hi)) continue;
+            for (int cz = c_lo[2]; cz <= c_hi[2]; ++cz) {
+              for (int cy = c_lo[1]; cy <= c_hi[1]; ++cy) {
+                for (int cx = c_lo[0]; cx <= c_hi[0]; ++cx) {
+                  const std::size_t c = cell_index(cx, cy, cz);
+                  if (pass == 0) {
+                    ++cell_start[c + 1];
+                  } else {
+                    cell_triangles[cell_fill[c]++] = static_cast<std::uint32_t>(k);
+                  }
                 }
               }
             }
           }
         }
-      }
+      };
       for (int z = lo[2]; z <= hi[2] && num_cells > 0; ++z) {
         for (int y = lo[1]; y <= hi[1]; ++y) {
           for (int x = lo[0]; x <= hi[0]; ++x) {
-            const std::size_t c =
-                cell_index((x - lo[0]) / kCell, (y - lo[1]) / kCell, (z - lo[2]) / kCell);
-            if (cell_start[c] == cell_start[c + 1]) continue;
             const bool in = grid.Contains(x, y, z);
             if (in ? !grid.Occupied(x, y, z) : !geometry.outside_is_obstacle) continue;
             const Eigen::Vector3d v_lo =
                 (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
             const Eigen::Vector3d v_hi = v_lo + Eigen::Vector3d::Constant(res);
             if (internal::BoxBoxDistance(shape_lo, shape_hi, v_lo, v_hi) >= best) continue;
+            if (!bucketed) bucket();
+            const std::size_t c =
+                cell_index((x - lo[0]) / kCell, (y - lo[1]) / kCell, (z - lo[2]) / kCell);
             for (std::uint32_t i = cell_start[c]; i < cell_start[c + 1]; ++i) {
               const std::size_t k = cell_triangles[i];
               if (internal::BoxBoxDistance(tri_bounds[k].min(), tri_bounds[k].max(), v_lo, v_hi) >=
