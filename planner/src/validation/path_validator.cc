@@ -109,7 +109,20 @@ class Walker {
       }
       return true;
     };
-    if (!inside(shape.vertices) || !inside(shape.samples)) return false;
+    // Every point lies in the box of the shape's points, so when the box's eight corners at X_WO
+    // lie inside the workspace, a convex box, with a hair to spare, so do the points; otherwise
+    // point by point, which names the first point outside.
+    Box3 local;
+    for (const auto& p : shape.vertices) local.extend(p);
+    for (const auto& p : shape.samples) local.extend(p);
+    bool corners_inside = !local.isEmpty();
+    const double hair = 1e-9 * std::max(1.0, workspace_.sizes().maxCoeff());
+    for (int c = 0; c < 8 && corners_inside; ++c) {
+      const Eigen::Vector3d corner_W = X_WO * local.corner(static_cast<Box3::CornerType>(c));
+      corners_inside = (corner_W.array() >= workspace_.min().array() + hair).all() &&
+                       (corner_W.array() <= workspace_.max().array() - hair).all();
+    }
+    if (!corners_inside && (!inside(shape.vertices) || !inside(shape.samples))) return false;
     ObstacleProximity near;
     if (!checker_.MeasureProximity(FreshKey(), shape, X_WO, reach_, &near)) {
       report_->min_clearance_m = 0.0;  // contact only: nothing measured.
