@@ -369,7 +369,9 @@ int Run(const Options& o) {
     const PlanOutcome out = planners.Plan(q, {"serve_memory_bench", Clock::now()});
     Tally& t = tally[r.object->id + (r.solvable ? " near" : " crate")];
     t.seconds += out.plan_time_s;
-    if (out.status != deformd::srv::SOLVED && t.first_refusal.empty()) t.first_refusal = out.message;
+    if (out.status != deformd::srv::SOLVED && t.first_refusal.empty()) {
+      t.first_refusal = out.message;
+    }
     switch (out.status) {
       case deformd::srv::SOLVED:
         ++t.solved;
@@ -418,7 +420,9 @@ int Run(const Options& o) {
                       {"invalid", t.invalid},
                       {"seconds", t.seconds}};
   }
-  if (!refusals.str().empty()) std::cout << "\nFirst reply not solved, by kind:\n" << refusals.str();
+  if (!refusals.str().empty()) {
+    std::cout << "\nFirst reply not solved, by kind:\n" << refusals.str();
+  }
   std::cout << std::setprecision(0) << "\nVmHWM: " << mb_start << " MB at start, " << mb_requests
             << " MB after making the requests, " << mb_loaded << " MB with both libraries, "
             << mb_map << " MB with the map, " << hwm << " MB at the end (" << total_s

@@ -375,7 +375,8 @@ std::optional<TrajectoryValidation> ValidationCache::Find(const StreamedTrajecto
   std::lock_guard<std::mutex> lock(mutex_);
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
     const std::shared_ptr<const void> held = it->world.lock();
-    if (!held || held != world || !SameBits(it->workspace.min().data(), workspace.min().data(), 3) ||
+    if (!held || held != world ||
+        !SameBits(it->workspace.min().data(), workspace.min().data(), 3) ||
         !SameBits(it->workspace.max().data(), workspace.max().data(), 3) ||
         !SameTrajectory(it->trajectory, streamed)) {
       continue;

@@ -388,9 +388,9 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       // the newest map in force (one accepted while this request planned included).
       const auto newest = world_.current(object.variant);
       const perception::WorldCollisionChecker checker(newest, bvh_cache_);
-      const TrajectoryValidation validation =
-          ValidateStreamedTrajectory(streamed, object.library.model(), checker,
-                                     object.config.bounds.workspace, newest, &object.validation_cache);
+      const TrajectoryValidation validation = ValidateStreamedTrajectory(
+          streamed, object.library.model(), checker, object.config.bounds.workspace, newest,
+          &object.validation_cache);
       ApplyValidation(validation, &out);
       if (!validation.validated) {
         if (newest->version() != out.map_version) {

@@ -355,9 +355,9 @@ TEST(PlanValidation, AVerdictIsReusedOnlyForTheSameTrajectoryInTheSameSnapshot) 
   // Another workspace: validated anew.
   planner::Box3 wider = workspace;
   wider.max().x() += 0.01;
-  EXPECT_FALSE(ValidateStreamedTrajectory(streamed, lib.library->model(), checker, wider, lib.world,
-                                          &cache)
-                   .reused);
+  EXPECT_FALSE(
+      ValidateStreamedTrajectory(streamed, lib.library->model(), checker, wider, lib.world, &cache)
+          .reused);
 
   // A snapshot of the same scene built anew is another snapshot: validated anew, and the post
   // added there is found.

@@ -99,8 +99,8 @@ TrajectoryValidation ValidateStreamedTrajectory(const StreamedTrajectory& stream
 /// `max_bytes` of trajectories. Thread-safe.
 class ValidationCache {
  public:
-  explicit ValidationCache(std::size_t max_entries = 4, std::size_t max_bytes = std::size_t{16}
-                                                                                << 20);
+  explicit ValidationCache(std::size_t max_entries = 4,
+                           std::size_t max_bytes = std::size_t{16} << 20);
 
   /// The verdict given for `streamed` in `world` within `workspace`, if one is kept.
   std::optional<TrajectoryValidation> Find(const StreamedTrajectory& streamed,
