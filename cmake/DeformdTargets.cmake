@@ -70,8 +70,13 @@ function(deformd_add_test)
     set(variants ${T_NAME})
     set(environments "")
   endif()
+  # gtest's TempDir() in this build tree, not /tmp: two checkouts running their tests at once
+  # (DEFORMD_TEST_DOMAIN_OFFSET) then never share a test's files.
+  set(temp_dir ${CMAKE_BINARY_DIR}/test-tmp)
+  file(MAKE_DIRECTORY ${temp_dir})
   foreach(variant environment IN ZIP_LISTS variants environments)
-    set(properties LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+    set(properties LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+      ENVIRONMENT_MODIFICATION "TEST_TMPDIR=set:${temp_dir}/")
     if(environment)
       list(APPEND properties ENVIRONMENT "${environment}")
     endif()
