@@ -16,6 +16,7 @@
 #include "deformd/service/planners.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "hostile_maps.h"
 
 namespace deformd::service {
 namespace {
@@ -39,12 +40,7 @@ struct Fixture {
   }
 
   static octomap_msgs::msg::Octomap Message(const std::string& bytes, double resolution) {
-    octomap_msgs::msg::Octomap m;
-    m.binary(true);
-    m.id("OcTree");
-    m.resolution(resolution);
-    m.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
-    return m;
+    return testing::BinaryMapMessage(bytes, resolution);
   }
 
   octomap_msgs::msg::Octomap Map() const {
@@ -81,49 +77,11 @@ struct Fixture {
   ServiceConfig config;
 };
 
-// Five records, each the first child of the previous: one occupied 20.48 m cube (2^11 leaves of
-// 0.01 m) at the tree's far corner, 327 m from the workspace.
-std::string FarBlock() {
-  std::string s;
-  for (int i = 0; i < 4; ++i) s += std::string("\x03\x00", 2);
-  return s + std::string("\x02\x00", 2);
-}
-
-// 49,493,961 nodes, all free, in 12.4 MB: levels 0..7 complete, then 3.79 million of the depth-8
-// nodes split into 8 free leaves.
-std::string FortyNineMillionFreeNodes() {
-  std::string s;
-  std::size_t left = 3'790'000;
-  struct Gen {
-    std::string& s;
-    std::size_t& left;
-    void Node(int depth) {
-      if (depth == 7) {
-        unsigned codes = 0;
-        int split = 0;
-        for (unsigned i = 0; i < 8; ++i) {
-          const bool inner = left > 0;
-          if (inner) --left, ++split;
-          codes |= (inner ? 3u : 1u) << (2 * i);
-        }
-        s += static_cast<char>(codes & 0xFF);
-        s += static_cast<char>(codes >> 8);
-        for (int i = 0; i < split; ++i) s += std::string("\x55\x55", 2);
-        return;
-      }
-      s += std::string("\xFF\xFF", 2);
-      for (int i = 0; i < 8; ++i) Node(depth + 1);
-    }
-  };
-  Gen{s, left}.Node(0);
-  return s;
-}
-
 TEST(HostileMap, EightOccupiedRootChildrenAreClippedAndTheRepairStaysSmall) {
   Fixture f;
   std::ostringstream log;
   auto planners = f.Grown(log);
-  const auto r = planners->UpdateMap(Fixture::Message(std::string("\xAA\xAA", 2), 0.01));
+  const auto r = planners->UpdateMap(Fixture::Message(testing::EightOccupiedRootChildren(), 0.01));
   ASSERT_TRUE(r.accepted) << r.error;
   const MapFigures m = planners->map_figures();
   // The service workspace grown by 0.25 m: 2.5 x 2.5 x 2 m.
@@ -144,7 +102,7 @@ TEST(HostileMap, OverTheVolumeLimitTheClippedMapIsRefusedNamingTheKey) {
   std::ostringstream log;
   auto planners = f.Grown(log);
   const std::uint64_t version = planners->map_figures().version;
-  const auto r = planners->UpdateMap(Fixture::Message(std::string("\xAA\xAA", 2), 0.01));
+  const auto r = planners->UpdateMap(Fixture::Message(testing::EightOccupiedRootChildren(), 0.01));
   ASSERT_FALSE(r.accepted);
   EXPECT_NE(r.error.find("m^3, over the limit of 2 m^3 (map_limits.max_occupied_volume_m3)"),
             std::string::npos)
@@ -158,7 +116,7 @@ TEST(HostileMap, ARootAloneIsRefusedAndThePreviousMapStays) {
   std::ostringstream log;
   auto planners = f.Grown(log);
   const std::uint64_t version = planners->map_figures().version;
-  const auto r = planners->UpdateMap(Fixture::Message(std::string(2, '\0'), 0.01));
+  const auto r = planners->UpdateMap(Fixture::Message(testing::RootAlone(), 0.01));
   ASSERT_FALSE(r.accepted);
   EXPECT_NE(r.error.find("the tree is its root node alone"), std::string::npos) << r.error;
   EXPECT_EQ(planners->map_figures().version, version);
@@ -172,7 +130,7 @@ TEST(HostileMap, ABlockFarOutsideTheWorkspaceIsClippedAway) {
   Fixture f("", ", unknown_space: free");
   std::ostringstream log;
   auto planners = f.Grown(log);
-  const auto r = planners->UpdateMap(Fixture::Message(FarBlock(), 0.01));
+  const auto r = planners->UpdateMap(Fixture::Message(testing::FarBlock(), 0.01));
   ASSERT_TRUE(r.accepted) << r.error;
   EXPECT_EQ(planners->map_figures().cost.occupied_leaves, 0u);
   EXPECT_EQ(planners->map_figures().cost.occupied_volume, 0.0);
@@ -185,7 +143,7 @@ TEST(HostileMap, FortyNineMillionFreeNodesAreRefusedBeforeTheyAreDecoded) {
   std::ostringstream log;
   auto planners = f.Grown(log);
   const std::uint64_t version = planners->map_figures().version;
-  const std::string data = FortyNineMillionFreeNodes();
+  const std::string data = testing::FortyNineMillionFreeNodes();
   ASSERT_NEAR(static_cast<double>(data.size()), 12.4e6, 0.1e6);
   const std::size_t heap = perception::HeapBytesInUse();
   const auto r = planners->UpdateMap(Fixture::Message(data, 0.05));
