@@ -127,7 +127,9 @@ struct Planners::Object {
   std::vector<std::string> parameter_names;
   std::size_t variant = 0;  // which of the world state's snapshots holds this object's clearance.
 
-  std::mutex mutex;  // RoadmapPlanner is not thread-safe: one plan or repair at a time.
+  // RoadmapPlanner is not thread-safe: one plan or repair at a time. Timed, so that a request
+  // waits for it no longer than its own deadline.
+  std::timed_mutex mutex;
   std::unique_ptr<planner::RoadmapPlanner> roadmap;  // made at the first map.
   std::shared_ptr<const perception::WorldSnapshot>
       world;  // the snapshot the roadmap is repaired for.
@@ -327,7 +329,20 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
 
   planner::PlanResult result;
   {
-    std::lock_guard<std::mutex> lock(object.mutex);
+    std::unique_lock<std::timed_mutex> lock(object.mutex, deadline);
+    if (!lock.owns_lock()) {
+      // Another plan or a map's repair held the roadmap all along: the deadline is kept, and the
+      // worker is free for requests that need no roadmap.
+      out.status = deformd::srv::DEADLINE;
+      std::ostringstream message;
+      message << "no path within the deadline of " << request.deadline_s << " s: object '"
+              << object.config.id
+              << "' was busy with another plan or a map update until the deadline";
+      out.message = message.str();
+      out.map_version = world_.current()->version();
+      out.plan_time_s = SecondsSince(t0);
+      return out;
+    }
     if (!object.world || object.world->version() == 0 || !object.roadmap) {
       out.status = deformd::srv::NO_MAP;
       out.message =
@@ -486,7 +501,7 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       next->ApplyChange(region);
     } else {
       const bool fresh = [&] {
-        std::lock_guard<std::mutex> lock(object->mutex);
+        std::lock_guard<std::timed_mutex> lock(object->mutex);
         return !object->roadmap ||
                std::abs(object->roadmap->map_resolution() - world->resolution()) > 1e-9;
       }();
@@ -498,7 +513,7 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
     }
     object->saved_roadmap.reset();
     object->saved_map.reset();
-    std::lock_guard<std::mutex> lock(object->mutex);
+    std::lock_guard<std::timed_mutex> lock(object->mutex);
     if (next) {
       object->roadmap = std::move(next);
     } else {
@@ -562,7 +577,7 @@ void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
 
 void Planners::SaveRoadmaps(std::ostream& log) {
   for (auto& object : objects_) {
-    std::lock_guard<std::mutex> lock(object->mutex);
+    std::lock_guard<std::timed_mutex> lock(object->mutex);
     if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
     try {
       // What is saved loads within the cap and the memory bound.
@@ -600,7 +615,7 @@ std::vector<ObjectFigures> Planners::object_figures() const {
     f.library_edges = static_cast<std::uint32_t>(o->library.num_edges());
     {
       // Never waits for a plan: while one runs, the figure of the last heartbeat stands.
-      std::unique_lock<std::mutex> lock(o->mutex, std::try_to_lock);
+      std::unique_lock<std::timed_mutex> lock(o->mutex, std::try_to_lock);
       if (lock.owns_lock()) o->UpdateMemory();
     }
     f.roadmap_nodes = o->roadmap_nodes;

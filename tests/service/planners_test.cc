@@ -1,15 +1,18 @@
 // The planning behind the plan service, in one process without DDS: NO_MAP before the first map,
 // a corrupt map rejected with the previous one kept, a goal in the wall refused naming goal_pose,
 // start_from_last_trajectory without a streamed trajectory refused naming it, a deadline that runs
-// out answered DEADLINE, and a roadmap saved at stop loaded by the next start.
+// out answered DEADLINE, a request whose object another plan holds until its deadline answered
+// DEADLINE then, and a roadmap saved at stop loaded by the next start.
 #include "deformd/service/planners.h"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "deformd/perception/octomap_decoder.h"
@@ -271,6 +274,46 @@ TEST(Planners, ARequestThatCannotConnectLeavesAQueryThatSolvedSolving) {
   EXPECT_LE(again.object_figures().at(0).roadmap_nodes, 1500u);
   const PlanOutcome out = again.Plan(doorway, Fixture::Now());
   EXPECT_EQ(out.status, deformd::srv::SOLVED) << out.message;
+}
+
+TEST(Planners, ARequestWhoseObjectIsBusyUntilItsDeadlineIsAnsweredDeadlineAtOnce) {
+  Fixture f;
+  std::ostringstream log;
+  Planners planners(f.config, log);
+  // The U-shaped opening closed: the scenario's request searches until its deadline.
+  perception::Scene closed;
+  perception::BoxObstacle wall;
+  wall.size = Eigen::Vector3d(0.7, 0.02, 0.2);
+  wall.X_WB.translation() = Eigen::Vector3d(0.0, 0.0, 0.1);
+  closed.boxes.push_back(wall);
+  const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(f.scenario, closed));
+  octomap_msgs::msg::Octomap map = f.Map();
+  map.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
+  ASSERT_TRUE(planners.UpdateMap(map).accepted);
+
+  std::atomic<bool> long_done{false};
+  PlanOutcome long_out;
+  std::thread long_plan([&] {
+    long_out = planners.Plan(f.Request(5.0), Fixture::Now());
+    long_done = true;
+  });
+  // Short requests until one finds the roadmap taken (the first may take it before the long one).
+  PlanOutcome out;
+  bool busy = false;
+  while (!busy && !long_done) {
+    out = planners.Plan(f.Request(0.2), Fixture::Now());
+    busy = out.message.find("was busy") != std::string::npos;
+  }
+  const bool long_still_planning = !long_done;
+  long_plan.join();
+  EXPECT_TRUE(long_still_planning) << long_out.message;
+  EXPECT_EQ(out.status, deformd::srv::DEADLINE) << out.message;
+  EXPECT_EQ(out.message,
+            "no path within the deadline of 0.2 s: object 'plate' was busy with another plan or a "
+            "map update until the deadline");
+  EXPECT_EQ(out.map_version, 1u);
+  EXPECT_EQ(out.roadmap_nodes, 0u);  // it never reached the roadmap
+  EXPECT_NE(long_out.status, deformd::srv::SOLVED) << long_out.message;
 }
 
 }  // namespace
