@@ -69,3 +69,25 @@ target_link_libraries(serve_memory_bench PRIVATE deformd::service deformd::perce
   deformd::planner octomap CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(serve_memory_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 deformd_target_defaults(serve_memory_bench)
+
+# soak_bench: deformd as a child process for a bounded time (20 min by default) under 5 clients
+# and a map every 2 s, a tenth of them hostile: lost replies, crashes, resident memory over time.
+add_executable(soak_bench soak_bench.cc)
+target_link_libraries(soak_bench PRIVATE deformd::service deformd::perception deformd::planner
+  octomap CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_include_directories(soak_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration
+  ${PROJECT_SOURCE_DIR}/tests/service)
+target_compile_definitions(soak_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET} DEFORMD_BIN="$<TARGET_FILE:deformd>")
+add_dependencies(soak_bench deformd)
+deformd_target_defaults(soak_bench)
+deformd_test_program(soak_bench)  # Its short run is a test.
+# 20 s of it with a map every second, every other one hostile (so each hostile map goes at least
+# once): passes when no reply is missing 60 s past its deadline (a safety net, not a bound),
+# deformd never died, answered the scenario's request at the end and exited 0 on SIGTERM.
+add_test(NAME soak_bench_smoke
+  COMMAND soak_bench --minutes 0.34 --map-period-s 1 --hostile-every 2 --margin-s 60 --warmup-s 5)
+set_tests_properties(soak_bench_smoke PROPERTIES LABELS "integration" TIMEOUT 300
+  FIXTURES_REQUIRED plate_u_hole_library
+  ENVIRONMENT "DEFORMD_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache"
+  PASS_REGULAR_EXPRESSION "PASS: no lost reply, no crash, answering at the end")

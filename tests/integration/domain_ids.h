@@ -59,6 +59,8 @@ inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
 inline constexpr std::uint32_t kBenchPingPong = kDomainOffset + 81;
 inline constexpr std::uint32_t kBenchStreamer = kDomainOffset + 82;
 inline constexpr std::uint32_t kBenchPlainStream = kDomainOffset + 83;
+// 84: bench/soak_bench (deformd under clients and maps for a bounded time), its smoke test.
+inline constexpr std::uint32_t kSoakBench = kDomainOffset + 84;
 // 90-99: a ROS 2 cell, and peers of another vendor (Cyclone DDS).
 inline constexpr std::uint32_t kCycloneFirstTrajectoryUdp = kDomainOffset + 90;
 inline constexpr std::uint32_t kCycloneFirstTrajectoryShm = kDomainOffset + 91;
