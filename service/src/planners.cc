@@ -1,5 +1,7 @@
 #include "deformd/service/planners.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -660,6 +662,10 @@ void MapIntake::Run() {
     } catch (const std::exception& e) {
       log_ << "deformd: warning: map update failed: " << e.what() << std::endl;
     }
+    // The decode, the clipped tree and the snapshot it replaced are freed by now, but glibc keeps
+    // freed pages in each thread's arena: without this, resident memory climbs with every large
+    // map (and every plan's scratch between them) while the heap in use stays flat.
+    malloc_trim(0);
   }
 }
 
