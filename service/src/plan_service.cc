@@ -27,6 +27,12 @@ constexpr std::size_t kIntakeCapacity = 1024;
 constexpr std::size_t kLateReplyCapacity = 256;
 // How often replies that wait for their requester's reply reader look again.
 constexpr std::chrono::milliseconds kLateSlice{5};
+// How long, at most, replies still wait for their requesters' reply readers once the service
+// closes (so a stop stays well within a second).
+constexpr std::chrono::milliseconds kClosingReaderWait{500};
+// A standby remembers this many of the primary's latest replies, and looks at them this often.
+constexpr std::size_t kAnsweredWindow = 1024;
+constexpr std::chrono::milliseconds kStandbySlice{10};
 
 Plan_Response FromRefusal(const RequestRefusal& refusal) {
   Plan_Response r;
@@ -113,6 +119,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
 PlanService::~PlanService() { StopThreads(); }
 
 void PlanService::StopThreads() {
+  stopping_ = true;  // What is queued is refused, what runs ends at its next deadline check.
   request_reader_.queue().Close();  // The dispatcher drains what was taken, then ends.
   if (dispatcher_.joinable()) {
     dispatcher_.join();
@@ -154,8 +161,8 @@ void PlanService::Dispatch() {
     auto& validated = std::get<ValidatedPlanRequest>(checked);
     std::ostringstream client;
     client << received->sample_identity.writer_guid();
-    Job job{std::move(validated), received->sample_identity, PlanContext{client.str(), now},
-            header};
+    Job job{std::move(validated), received->sample_identity,
+            PlanContext{client.str(), now, &stopping_}, header};
     const auto identity = job.identity;
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
@@ -203,7 +210,11 @@ std::optional<DecodedPlanRequest> PlanService::Decode(
 void PlanService::Work() {
   while (auto job = jobs_.Pop()) {
     PlanOutcome outcome;
-    if (!plan_) {
+    if (stopping_) {
+      outcome.status = deformd::srv::BUSY;
+      outcome.message = kStoppingMessage;
+      if (map_version_) outcome.map_version = map_version_();
+    } else if (!plan_) {
       outcome.status = deformd::srv::INTERNAL;
       outcome.message = kPlanningNotAvailable;
     } else {
@@ -246,18 +257,23 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
 void PlanService::WriteLateReplies() {
   // Every waiting reply is looked at on each round, so one requester that never listens holds up
   // no other: a reply goes out within a slice of its reader being matched, or at its give_up time.
+  // Once the service closes, a reply still waits a little (kClosingReaderWait) for its reader:
+  // the requests refused at a stop are the newest, whose requesters are the least discovered.
   std::vector<LateReply> waiting;
   bool open = true;
+  std::optional<Clock::time_point> closing_until;
   while (open || !waiting.empty()) {
     std::optional<LateReply> next =
         waiting.empty() ? late_replies_.Pop() : late_replies_.PopFor(kLateSlice);
     for (; next; next = late_replies_.TryPop()) waiting.push_back(std::move(*next));
     open = !late_replies_.closed();
     const auto now = Clock::now();
+    if (!open && !closing_until) closing_until = now + kClosingReaderWait;
     for (auto it = waiting.begin(); it != waiting.end();) {
       const bool matched = reply_writer_.WaitForReaderOf(it->identity.writer_guid().guidPrefix,
                                                          std::chrono::milliseconds(0));
-      if (!matched && open && now < it->give_up) {
+      const bool may_wait = open || now < *closing_until;
+      if (!matched && may_wait && now < it->give_up) {
         ++it;
         continue;
       }

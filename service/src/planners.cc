@@ -33,6 +33,10 @@ using Clock = std::chrono::steady_clock;
 // Shape BVHs of every object share one cache; bounded well inside the 512 MB the daemon may use.
 constexpr std::size_t kBvhCacheBytes = std::size_t{96} << 20;
 
+bool Stopping(const PlanContext& context) {
+  return context.stopping != nullptr && context.stopping->load();
+}
+
 double SecondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -310,6 +314,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   const auto deadline = context.received + std::chrono::duration_cast<Clock::duration>(
                                                std::chrono::duration<double>(request.deadline_s));
   query.budget.deadline = deadline;
+  query.budget.cancelled = context.stopping;
 
   // A place for the stream before any planning: a request over limits.max_streams costs nothing.
   const std::optional<StreamSlot> slot =
@@ -363,7 +368,10 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       break;
     }
     case planner::PlanStatus::kNoPath:
-      if (Clock::now() >= deadline) {
+      if (Stopping(context)) {
+        out.status = deformd::srv::BUSY;
+        summary << kStoppingMessage;
+      } else if (Clock::now() >= deadline) {
         out.status = deformd::srv::DEADLINE;
         summary << "no path within the deadline of " << request.deadline_s
                 << " s (the roadmap grown so far is kept for the next request)";
@@ -374,6 +382,11 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       out.message = summary.str();
       break;
     case planner::PlanStatus::kSolved: {
+      if (Stopping(context)) {  // Nothing is streamed by a deformd that is stopping.
+        out.status = deformd::srv::BUSY;
+        out.message = kStoppingMessage;
+        break;
+      }
       planner::MotionLimits limits = object.config.limits;
       limits.m_velocity *= request.velocity_scaling;
       limits.placement_velocity *= request.velocity_scaling;

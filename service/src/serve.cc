@@ -260,11 +260,11 @@ int Serve(const ServeOptions& given) {
     }
   }
 
-  // Stop taking requests and answer every queued one, end the streams, stop taking maps, then
-  // keep what the roadmaps learnt in this map for the next start.
+  // Stop taking requests, refuse every queued one and cancel the running ones, end the streams,
+  // stop taking maps, then keep what the roadmaps learnt in this map for the next start.
   log << "deformd: stopping ("
       << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
-      << "): answering queued requests" << std::endl;
+      << "): refusing queued requests, cancelling running plans" << std::endl;
   plan_service.reset();
   if (planners) {
     planners->SetStreamer(nullptr);

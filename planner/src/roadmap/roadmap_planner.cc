@@ -656,6 +656,9 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
 }
 
 bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
+  if (budget.cancelled != nullptr && budget.cancelled->load(std::memory_order_relaxed)) {
+    return true;
+  }
   return budget.deadline && std::chrono::steady_clock::now() >= *budget.deadline;
 }
 

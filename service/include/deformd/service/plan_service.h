@@ -10,6 +10,7 @@
 // reply reach the client, and otherwise logged and counted.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -56,7 +57,14 @@ struct PlanOutcome {
 struct PlanContext {
   std::string client;
   std::chrono::steady_clock::time_point received;
+  /// True once the service is stopping: planning ends at its next deadline check, and nothing is
+  /// streamed. Null: never.
+  const std::atomic<bool>* stopping = nullptr;
 };
+
+inline constexpr const char* kStoppingMessage =
+    "deformd is stopping: this request was not planned; send it again to a deformd that serves "
+    "(a standby takes over once this one's liveliness lease has passed)";
 
 /// The planning itself, from a request that passed the boundary checks to its outcome. Called on
 /// worker threads, several at once: it must be thread-safe. When empty, every valid request is
@@ -101,8 +109,9 @@ class PlanService {
   PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
               std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait,
               std::function<std::uint64_t()> map_version = {});
-  /// Stops taking requests, answers every request already queued (replies still waiting for a
-  /// reader are written at once), and joins the threads.
+  /// Stops taking requests, answers every request already queued BUSY with kStoppingMessage,
+  /// cancels the plans running (each answered at its next deadline check), writes the replies
+  /// still waiting for a reader at once, and joins the threads.
   ~PlanService();
   PlanService(const PlanService&) = delete;
   PlanService& operator=(const PlanService&) = delete;
@@ -151,6 +160,7 @@ class PlanService {
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
+  std::atomic<bool> stopping_{false};
   const std::function<std::uint64_t()> map_version_;
   const DomainEvents& domain_;  // The requesters' vendors, hence their layouts.
   Topic<SerializedPlanRequestType> request_topic_;

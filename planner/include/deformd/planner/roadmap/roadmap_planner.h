@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -77,6 +78,8 @@ struct WorkBudget {
   std::size_t max_new_edges = 500000;
   std::size_t max_memory_bytes = 0;           // MemoryEstimate().total() cap; 0: none.
   std::optional<std::chrono::steady_clock::time_point> deadline;  // optional wall-clock bound too.
+  // When set and true, the query ends at its next deadline check, as if the deadline passed.
+  const std::atomic<bool>* cancelled = nullptr;
 };
 
 // The bound of WorkBudget that stopped a query that found no path.
