@@ -4,6 +4,7 @@
 dds:
   domain_id: 20                        # ROS_DOMAIN_ID of the ROS 2 nodes to talk to (0..232)
   profile: ../fastdds/udp_loopback.xml # or ../fastdds/shm.xml; never Fast DDS's builtin defaults
+  liveliness_lease_s: 1.0              # deformd's writers' lease: how soon a lost deformd is noticed
 
 objects:                               # what clients may name in Plan_Request.object_id
   # An object's planning settings come from the scenario file it names: placement bounds (where
@@ -60,3 +61,12 @@ map_limits:                            # what one OctoMap may cost, after it is 
 
 status_period_s: 1.0                   # heartbeat on rt/deformd/status
 log_level: info                        # debug, info, warning or error
+
+# A primary and a standby serving the same objects (README: "A second deformd"): with a role the
+# reply and trajectory writers use EXCLUSIVE ownership, and clients must ask for it
+# (deformctl --exclusive-ownership); ROS 2 nodes, which read SHARED, then do not match. Without
+# this section deformd refuses to start beside another deformd serving one of its objects.
+# ha:
+#   role: primary                      # primary or standby
+#   ownership_strength: 100            # default 100 for a primary, 10 for a standby
+#   peer_wait_s: 4.0                   # listen for another deformd; default status_period_s + 3

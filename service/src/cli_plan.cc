@@ -76,7 +76,8 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
   r.seed(o.seed);
 
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id,
+                ClientQos{o.dds.exclusive_ownership, o.dds.liveliness_lease_s});
   if (!client.WaitForService(timeout)) {
     std::ostringstream what;
     what << "no deformd plan service on DDS domain " << o.dds.domain_id << " within "
@@ -132,6 +133,7 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
       "plan", "Ask a running deformd for a plan (rq/deformd/planRequest) and print its reply; exit 0 "
               "only when SOLVED");
   AddDdsOptions(*cmd, o->dds);
+  AddClientQosOptions(*cmd, o->dds);
   cmd->add_option("--object", o->object, "Object to plan for, as deformd's configuration names it")
       ->required();
   cmd->add_option("--start", o->start,

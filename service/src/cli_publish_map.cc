@@ -100,7 +100,8 @@ void RunPublishMap(const PublishMapOptions& o, int& exit_code) {
   map.header().stamp().sec(static_cast<std::int32_t>(ns / 1000000000));
   map.header().stamp().nanosec(static_cast<std::uint32_t>(ns % 1000000000));
 
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id,
+                ClientQos{o.dds.exclusive_ownership, o.dds.liveliness_lease_s});
   const auto t0 = std::chrono::steady_clock::now();
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
   if (!client.PublishMap(map, o.readers, timeout)) {
@@ -136,6 +137,7 @@ void AddPublishMapCommand(CLI::App& app, int& exit_code) {
       "Publish an OctoMap on rt/octomap_binary (as octomap_server does) from a .bt/.ot file or a "
       "scenario's obstacles, and wait until deformd acknowledged it");
   AddDdsOptions(*cmd, o->dds);
+  AddClientQosOptions(*cmd, o->dds);
   cmd->add_option("FILE", o->file, "OctoMap file: .bt is sent as binary data, .ot as full data");
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (deploy/scenarios/*.yaml): its obstacles rasterised at its "

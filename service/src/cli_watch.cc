@@ -111,7 +111,8 @@ int RunWatch(const WatchOptions& o) {
   if (!std::isfinite(o.timeout_s) || o.timeout_s <= 0.0 || o.timeout_s > 3600.0) {
     throw std::runtime_error("--timeout must be between 0 and 3600 seconds");
   }
-  Client client(o.dds.profile, o.dds.domain_id);
+  Client client(o.dds.profile, o.dds.domain_id,
+                ClientQos{o.dds.exclusive_ownership, o.dds.liveliness_lease_s});
   client.SubscribeTrajectory();
   const int wanted = o.count.value_or(1);
   const auto begin = Clock::now();
@@ -123,9 +124,24 @@ int RunWatch(const WatchOptions& o) {
                                     std::chrono::duration<double>(o.timeout_s));
   TrajectoryCapture capture;
   std::size_t reported = 0;
+  bool heard = false;
+  std::uint64_t lost_reported = 0;
   const InterruptScope interrupt_scope;
   for (;;) {
     if (interrupted) break;
+    // deformd's heartbeat, and its loss: a deformd whose writers miss their liveliness lease
+    // (killed, hung, cut off) is reported at once, by the reader's liveliness event.
+    if (!heard && client.WaitForStatus(std::chrono::milliseconds(0))) {
+      heard = true;
+      if (!o.json) std::cout << "deformd heard on DDS domain " << o.dds.domain_id << "\n" << std::flush;
+    }
+    if (const std::uint64_t lost = client.services_lost(); lost > lost_reported) {
+      lost_reported = lost;
+      std::ostringstream what;
+      what << "deformd lost: " << client.last_service_lost()
+           << " said nothing within its liveliness lease (" << o.dds.liveliness_lease_s << " s)";
+      (o.json ? std::cerr : std::cout) << what.str() << "\n" << std::flush;
+    }
     if (!o.seconds && capture.finished() >= wanted) break;
     const auto now = Clock::now();
     if (until && now >= *until) break;
@@ -152,7 +168,8 @@ int RunWatch(const WatchOptions& o) {
     nlohmann::json list = nlohmann::json::array();
     for (const auto& t : all) list.push_back(ToJson(t));
     nlohmann::json doc = {{"trajectories", list},
-                          {"chunks_refused", client.trajectory_chunks_refused()}};
+                          {"chunks_refused", client.trajectory_chunks_refused()},
+                          {"deformd_lost", client.services_lost()}};
     if (!o.out.empty()) doc["out"] = o.out;
     std::cout << doc.dump(2) << "\n";
   } else {
@@ -176,6 +193,7 @@ void AddWatchCommand(CLI::App& app, int& exit_code) {
       "the samples received, their measured rate, sequence gaps and the final marker; SIGINT or "
       "SIGTERM ends the watch and reports what arrived");
   AddDdsOptions(*cmd, options->dds);
+  AddClientQosOptions(*cmd, options->dds);
   auto* count = cmd->add_option("--count", options->count,
                                 "Stop once this many trajectories have ended with their final "
                                 "marker (default 1)");

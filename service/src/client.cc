@@ -1,5 +1,7 @@
 #include "deformd/client.h"
 
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -27,21 +29,40 @@ Participant MakeParticipant(const std::string& profile, std::uint32_t domain_id)
   return Participant(domain_id, "deformd client");
 }
 
+// A reader of deformd's `qos` as `client` asks for it; `owned`: a topic whose writers use
+// EXCLUSIVE ownership under an ha role (ServedQos).
+EndpointQos ReaderQos(EndpointQos qos, const ClientQos& client, bool owned) {
+  qos.liveliness_lease_s = client.liveliness_lease_s;
+  qos.exclusive_ownership = owned && client.exclusive_ownership;
+  return qos;
+}
+
+const ClientQos& Checked(const ClientQos& qos) {
+  if (!std::isfinite(qos.liveliness_lease_s) || qos.liveliness_lease_s < 0.0) {
+    throw std::invalid_argument("the liveliness lease must be a number of seconds >= 0 (0: none)");
+  }
+  return qos;
+}
+
 }  // namespace
 
 // Members in creation order; C++ destroys them in reverse, endpoints before topics before the
 // participant. The map writer is made on first use.
 struct Client::Impl {
-  Impl(const std::string& profile, std::uint32_t domain_id)
-      : participant(MakeParticipant(profile, domain_id)),
+  Impl(const std::string& profile, std::uint32_t domain_id, const ClientQos& given_qos)
+      : qos(Checked(given_qos)),
+        participant(MakeParticipant(profile, domain_id)),
         request_topic(participant, kPlanRequestTopic),
         reply_topic(participant, kPlanReplyTopic),
         status_topic(participant, kStatusTopic),
         map_topic(participant, kOctomapTopic),
         request_writer(request_topic, kServiceQos),
-        reply_reader(reply_topic, kServiceQos, 64, QueueOverflow::kDropOldest),
-        status_reader(status_topic, kStatusQos, 4, QueueOverflow::kDropOldest) {}
+        reply_reader(reply_topic, ReaderQos(kServiceReplyQos, qos, true), 64,
+                     QueueOverflow::kDropOldest),
+        status_reader(status_topic, ReaderQos(kStatusQos, qos, false), 4,
+                      QueueOverflow::kDropOldest) {}
 
+  const ClientQos qos;
   Participant participant;
   Topic<deformd::srv::Plan_RequestPubSubType> request_topic;
   Topic<deformd::srv::Plan_ResponsePubSubType> reply_topic;
@@ -51,6 +72,7 @@ struct Client::Impl {
   Reader<deformd::srv::Plan_ResponsePubSubType> reply_reader;
   Reader<deformd::msg::ServiceStatusPubSubType> status_reader;
   std::optional<Writer<octomap_msgs::msg::OctomapPubSubType>> map_writer;
+  std::string last_replier;
   // Made by SubscribeTrajectory; the reader is declared after its topic, so it goes first.
   std::optional<Topic<deformd::msg::TrajectoryChunkPubSubType>> trajectory_topic;
   std::optional<Reader<deformd::msg::TrajectoryChunkPubSubType>> trajectory_reader;
@@ -64,7 +86,9 @@ struct Client::Impl {
 };
 
 Client::Client(const std::string& profile, std::uint32_t domain_id)
-    : impl_(std::make_unique<Impl>(profile, domain_id)) {}
+    : Client(profile, domain_id, ClientQos{}) {}
+Client::Client(const std::string& profile, std::uint32_t domain_id, const ClientQos& qos)
+    : impl_(std::make_unique<Impl>(profile, domain_id, qos)) {}
 Client::~Client() = default;
 Client::Client(Client&&) noexcept = default;
 Client& Client::operator=(Client&&) noexcept = default;
@@ -85,6 +109,9 @@ std::optional<deformd::srv::Plan_Response> Client::Plan(const deformd::srv::Plan
   const auto identity = params.sample_identity();
   while (auto reply = impl_->reply_reader.queue().PopFor(Left(until))) {
     if (reply->related_sample_identity == identity) {
+      std::ostringstream replier;
+      replier << reply->sample_identity.writer_guid().guidPrefix;
+      impl_->last_replier = replier.str();
       return std::move(reply->data);
     }
     // A reply to another request (one that timed out earlier, or another client's): skip it.
@@ -103,6 +130,23 @@ std::optional<deformd::msg::ServiceStatus> Client::WaitForStatus(milliseconds ti
   return std::move(received->data);
 }
 
+const std::string& Client::last_replier() const { return impl_->last_replier; }
+
+std::uint64_t Client::services_lost() const { return impl_->status_reader.writers_lost(); }
+
+bool Client::WaitForServiceLost(std::uint64_t seen, milliseconds timeout) {
+  return impl_->status_reader.WaitForWriterLost(seen, timeout);
+}
+
+std::string Client::last_service_lost() const {
+  if (impl_->status_reader.writers_lost() == 0) {
+    return "";
+  }
+  std::ostringstream text;
+  text << impl_->status_reader.last_writer_lost().guidPrefix;
+  return text.str();
+}
+
 void Client::SubscribeTrajectory(std::size_t queue_capacity) {
   if (impl_->trajectory_reader) {
     return;
@@ -113,7 +157,8 @@ void Client::SubscribeTrajectory(std::size_t queue_capacity) {
   if (!impl_->trajectory_topic) {
     impl_->trajectory_topic.emplace(impl_->participant, kTrajectoryTopic);
   }
-  impl_->trajectory_reader.emplace(*impl_->trajectory_topic, kTrajectoryQos, queue_capacity,
+  impl_->trajectory_reader.emplace(*impl_->trajectory_topic,
+                                   ReaderQos(kTrajectoryQos, impl_->qos, true), queue_capacity,
                                    QueueOverflow::kRefuseNew);
 }
 

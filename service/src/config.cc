@@ -257,10 +257,12 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   }
   const Section top(root, "",
                     {"dds", "objects", "workspace", "workers", "limits", "map_limits",
-                     "status_period_s", "log_level", "ros2"});
+                     "status_period_s", "log_level", "ros2", "ha"});
   ServiceConfig c;
 
-  const Section dds(top.Get("dds"), "dds", {"domain_id", "profile", "map_durability"});
+  const Section dds(top.Get("dds"), "dds",
+                    {"domain_id", "liveliness_lease_s", "map_durability", "profile"});
+  c.liveliness_lease_s = dds.Number("liveliness_lease_s", 1.0, 0.05, 3600.0);
   c.domain_id = static_cast<std::uint32_t>(dds.Integer("domain_id", 0, 0, kMaxDomainId));
   c.profile = Resolve(base_dir, dds.String("profile"));
   if (!fs::is_regular_file(c.profile)) {
@@ -345,6 +347,32 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     m.workspace_margin_m = ml.Number("workspace_margin_m", 0.25, 0.0, 100.0);
   }
   c.status_period_s = top.Number("status_period_s", 1.0, 0.01, 3600.0);
+  // A participant announces itself every 3 s by Fast DDS's default (the deformd profiles keep
+  // it), and a new one was seen to take up to that long to discover a running deformd.
+  c.ha.peer_wait_s = c.status_period_s + 3.0;
+  if (top.Has("ha")) {
+    const Section ha(top.Get("ha"), "ha", {"ownership_strength", "peer_wait_s", "role"});
+    const std::string role = ha.String("role", "none");
+    if (role == "none") {
+      if (ha.Has("ownership_strength")) {
+        Refuse(ha.Field("ownership_strength"), "needs ha.role (primary or standby)");
+      }
+    } else if (role == "primary") {
+      c.ha.role = HaRole::kPrimary;
+    } else if (role == "standby") {
+      c.ha.role = HaRole::kStandby;
+    } else {
+      Refuse(ha.Field("role"),
+             "must be primary (the deformd whose replies and trajectories clients take), "
+             "standby (takes over when the primary's liveliness lease runs out) or none, got '" +
+                 role + "'");
+    }
+    if (c.ha.role != HaRole::kNone) {
+      c.ha.ownership_strength = static_cast<std::uint32_t>(ha.Integer(
+          "ownership_strength", c.ha.role == HaRole::kPrimary ? 100 : 10, 1, 2147483647));
+    }
+    c.ha.peer_wait_s = ha.Number("peer_wait_s", c.ha.peer_wait_s, 0.0, 600.0);
+  }
   if (top.Has("ros2")) {
     const Section ros2(top.Get("ros2"), "ros2", {"node_name", "node_namespace"});
     c.ros2_node_name = ros2.String("node_name", c.ros2_node_name);
@@ -362,6 +390,18 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   }
   c.log_level = ParseLogLevel(top, "log_level");
   return c;
+}
+
+const char* HaRoleName(HaRole role) {
+  switch (role) {
+    case HaRole::kPrimary:
+      return "primary";
+    case HaRole::kStandby:
+      return "standby";
+    case HaRole::kNone:
+      break;
+  }
+  return "";
 }
 
 ServiceConfig LoadServiceConfig(const std::string& path) {

@@ -42,9 +42,70 @@ void ApplyCommon(const EndpointQos& qos, dds::ReliabilityQosPolicy& reliability,
   }
 }
 
+eprosima::fastrtps::Duration_t LeaseDuration(double seconds) {
+  return eprosima::fastrtps::Duration_t(static_cast<long double>(seconds));
+}
+
 }  // namespace
 
 namespace internal {
+
+LivelinessAssertion::LivelinessAssertion(dds::DataWriter& writer,
+                                         std::chrono::nanoseconds period) {
+  thread_ = std::thread([this, &writer, period] {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stop_.wait_for(lock, period, [this] { return stopping_; })) {
+      writer.assert_liveliness();
+    }
+  });
+}
+
+LivelinessAssertion::~LivelinessAssertion() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  stop_.notify_all();
+  thread_.join();
+}
+
+void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto known = std::find(alive_.begin(), alive_.end(), guid);
+    if (status.alive_count_change > 0 && known == alive_.end()) {
+      alive_.push_back(guid);
+    } else if (status.alive_count_change < 0 && known != alive_.end()) {
+      alive_.erase(known);
+    }
+    if (status.not_alive_count_change > 0) {
+      lost_ += static_cast<std::uint64_t>(status.not_alive_count_change);
+      last_lost_ = guid;
+    }
+  }
+  changed_.notify_all();
+}
+
+std::vector<eprosima::fastrtps::rtps::GUID_t> WriterLiveliness::alive() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return alive_;
+}
+
+std::uint64_t WriterLiveliness::lost() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lost_;
+}
+
+eprosima::fastrtps::rtps::GUID_t WriterLiveliness::last_lost() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_lost_;
+}
+
+bool WriterLiveliness::WaitForLost(std::uint64_t seen, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return lost_ > seen; });
+}
 
 void ParticipantDeleter::operator()(dds::DomainParticipant* participant) const {
   CheckDeleted(dds::DomainParticipantFactory::get_instance()->delete_participant(participant),
@@ -139,6 +200,16 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
     // assert_liveliness of a MANUAL_BY_TOPIC writer sends a heartbeat to every matched reader.
     writer_qos.liveliness().kind = dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
   }
+  if (qos.liveliness_lease_s > 0.0) {
+    writer_qos.liveliness().lease_duration = LeaseDuration(qos.liveliness_lease_s);
+    // How often the participant asserts its AUTOMATIC writers: well within the lease, so that
+    // one lost announcement does not end it.
+    writer_qos.liveliness().announcement_period = LeaseDuration(qos.liveliness_lease_s / 3.0);
+  }
+  if (qos.exclusive_ownership) {
+    writer_qos.ownership().kind = dds::EXCLUSIVE_OWNERSHIP_QOS;
+    writer_qos.ownership_strength().value = qos.ownership_strength;
+  }
   DataWriterPtr writer(
       publisher->create_datawriter(&topic, writer_qos, matched,
                                    matched ? dds::StatusMask::publication_matched()
@@ -163,9 +234,24 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
   }
   dds::DataReaderQos reader_qos = subscriber->get_default_datareader_qos();
   ApplyCommon(qos, reader_qos.reliability(), reader_qos.durability(), reader_qos.history());
+  if (qos.liveliness_lease_s > 0.0) {
+    // Fast DDS 2.9 watches a writer's liveliness only for a reader with a finite lease, by that
+    // lease and the reader's kind (StatefulReader::matched_writer_add); and it asserts every
+    // writer it watches as AUTOMATIC whenever any one of them is asserted (LivelinessManager::
+    // assert_liveliness), so a dead writer stays alive beside a live one. Watched as
+    // MANUAL_BY_TOPIC, each writer is asserted only by its own heartbeats and samples.
+    reader_qos.liveliness().lease_duration = LeaseDuration(qos.liveliness_lease_s);
+    if (qos.heartbeat_on_demand) {
+      reader_qos.liveliness().kind = dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+    }
+  }
+  if (qos.exclusive_ownership) {
+    reader_qos.ownership().kind = dds::EXCLUSIVE_OWNERSHIP_QOS;
+  }
   DataReaderPtr reader(
-      subscriber->create_datareader(&topic, reader_qos, listener,
-                                    dds::StatusMask::data_available()),
+      subscriber->create_datareader(
+          &topic, reader_qos, listener,
+          dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed()),
       DataReaderDeleter{subscriber.get()});
   if (!reader) {
     throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
@@ -184,9 +270,21 @@ void DomainEvents::on_participant_discovery(dds::DomainParticipant* /*participan
   std::lock_guard<std::mutex> lock(mutex_);
   if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
     vendors_[info.info.m_guid.guidPrefix] = info.info.m_VendorId;
+    names_[info.info.m_guid.guidPrefix] = info.info.m_participantName.to_string();
   } else {
     vendors_.erase(info.info.m_guid.guidPrefix);
+    names_.erase(info.info.m_guid.guidPrefix);
   }
+}
+
+std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> DomainEvents::ParticipantsNamed(
+    const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> named;
+  for (const auto& [prefix, participant_name] : names_) {
+    if (participant_name == name) named.push_back(prefix);
+  }
+  return named;
 }
 
 void DomainEvents::on_offered_incompatible_qos(dds::DataWriter* writer,

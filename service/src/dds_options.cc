@@ -20,4 +20,15 @@ void AddDdsOptions(CLI::App& cmd, DdsOptions& options) {
       ->check(CLI::Range(0u, kMaxDomainId));
 }
 
+void AddClientQosOptions(CLI::App& cmd, DdsOptions& options) {
+  cmd.add_flag("--exclusive-ownership", options.exclusive_ownership,
+               "Ask for EXCLUSIVE ownership on replies and trajectories: needed to talk to "
+               "deformd instances with an ha role (a primary and its standbys), and refused by a "
+               "deformd without one");
+  cmd.add_option("--liveliness-lease", options.liveliness_lease_s,
+                 "Report deformd lost when its writers say nothing for this many seconds; at "
+                 "least deformd's dds.liveliness_lease_s (default 1), 0: never")
+      ->check(CLI::Range(0.0, 3600.0));
+}
+
 }  // namespace deformd::service

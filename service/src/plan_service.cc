@@ -92,7 +92,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
       domain_(participant.events()),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
-      reply_writer_(reply_topic_, kServiceReplyQos),
+      reply_writer_(reply_topic_, ServedQos(kServiceReplyQos, config, true)),
       request_reader_(request_topic_, kServiceQos, kIntakeCapacity, QueueOverflow::kRefuseNew),
       jobs_(config.request_queue),
       reply_reader_wait_(reply_reader_wait),
@@ -103,7 +103,16 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
         std::to_string(reply_reader_wait.count()) + " ms");
   }
   latencies_ms_.reserve(kLatencyWindow);
+  if (config.ha.role == HaRole::kStandby) {
+    EndpointQos qos = ServedQos(kServiceReplyQos, config, true);
+    qos.depth = static_cast<std::int32_t>(kAnsweredWindow);
+    primary_replies_ = std::make_unique<Reader<PlanReplyOnWireType>>(
+        reply_topic_, qos, kAnsweredWindow, QueueOverflow::kDropOldest);
+  }
   try {
+    if (primary_replies_) {
+      standby_ = std::thread([this] { Stand(); });
+    }
     late_replier_ = std::thread([this] { WriteLateReplies(); });
     dispatcher_ = std::thread([this] { Dispatch(); });
     workers_.reserve(static_cast<std::size_t>(config.workers));
@@ -133,6 +142,68 @@ void PlanService::StopThreads() {
   late_replies_.Close();  // The late replier writes what waits, without waiting further.
   if (late_replier_.joinable()) {
     late_replier_.join();
+  }
+  if (primary_replies_) {
+    primary_replies_->queue().Close();  // What is held goes: a standby that stops answers nothing.
+  }
+  if (standby_.joinable()) {
+    standby_.join();
+  }
+}
+
+bool PlanService::PrimaryHolds(Clock::time_point now) {
+  const auto& own = reply_writer_.guid().guidPrefix;
+  for (const auto& guid : primary_replies_->writers_alive()) {
+    if (guid.guidPrefix != own) {
+      primary_seen_ = true;
+      primary_lost_at_ = now;
+      return true;
+    }
+  }
+  const auto margin = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config_.liveliness_lease_s / 2.0));
+  return primary_seen_ && now < primary_lost_at_ + margin;
+}
+
+void PlanService::Stand() {
+  const auto& own = reply_writer_.guid().guidPrefix;
+  for (;;) {
+    auto seen = primary_replies_->queue().PopFor(kStandbySlice);
+    if (!seen && primary_replies_->queue().closed()) {
+      return;
+    }
+    std::vector<HeldReply> due;
+    {
+      std::lock_guard<std::mutex> lock(held_mutex_);
+      for (; seen; seen = primary_replies_->queue().TryPop()) {
+        if (seen->sample_identity.writer_guid().guidPrefix == own) continue;
+        const auto& answered = seen->related_sample_identity;
+        held_.erase(std::remove_if(held_.begin(), held_.end(),
+                                   [&](const HeldReply& h) { return h.identity == answered; }),
+                    held_.end());
+        if (answered_.size() < kAnsweredWindow) {
+          answered_.push_back(answered);
+        } else {
+          answered_[answered_next_] = answered;
+        }
+        answered_next_ = (answered_next_ + 1) % kAnsweredWindow;
+      }
+      const auto now = Clock::now();
+      if (!held_.empty() && !PrimaryHolds(now)) {
+        due.swap(held_);
+      }
+      // A reply the primary's answer to which was not seen here (a layout this reader does not
+      // decode) goes once the primary lived past its request's longest deadline.
+      const auto longest = std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(config_.max_deadline_s + config_.liveliness_lease_s));
+      held_.erase(std::remove_if(held_.begin(), held_.end(),
+                                 [&](const HeldReply& h) { return now - h.received > longest; }),
+                  held_.end());
+    }
+    for (const HeldReply& h : due) {
+      Log(LogLevel::kInfo, "deformd: standby: the primary is lost; answering a request it left");
+      Write(h.identity, h.reply, h.received, h.header);
+    }
   }
 }
 
@@ -313,6 +384,22 @@ void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
     line << "; its reply goes to whoever listens";
     Log(LogLevel::kWarning, line.str());
   }
+  if (primary_replies_) {
+    std::lock_guard<std::mutex> lock(held_mutex_);
+    if (std::find(answered_.begin(), answered_.end(), identity) != answered_.end()) {
+      return;  // The primary answered it.
+    }
+    if (PrimaryHolds(Clock::now())) {
+      held_.push_back(HeldReply{identity, reply, received, header});
+      return;
+    }
+  }
+  Write(identity, reply, received, header);
+}
+
+void PlanService::Write(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+                        const Plan_Response& reply, Clock::time_point received,
+                        const ReplyHeader& header) {
   // The sample identity goes with either layout: rmw_fastrtps_cpp clients then pass over the
   // replies in rmw_cyclonedds_cpp's layout, and those clients over the others, by their header.
   eprosima::fastrtps::rtps::WriteParams params;

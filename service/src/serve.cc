@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <optional>
 #include <iostream>
@@ -35,6 +36,10 @@ namespace deformd::service {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// deformd's participant name, by which a starting deformd finds the others on its domain.
+constexpr const char* kParticipantName = "deformd";
+constexpr std::chrono::seconds kPeerHeartbeatWait{10};
 
 sigset_t StopSignalSet() {
   sigset_t set;
@@ -74,6 +79,63 @@ int WaitForStopSignal(std::chrono::nanoseconds timeout) {
     if (errno != EINTR) {
       throw std::runtime_error(std::string("waiting for signals failed: ") + std::strerror(errno));
     }
+  }
+}
+
+// Listens on the status topic for ha.peer_wait_s (heartbeats are latched: a deformd already
+// running is heard as soon as it is discovered) and refuses to serve beside another deformd that
+// serves one of the same objects, unless the two are a primary and a standby of different
+// strengths. @throws std::runtime_error naming the other deformd and the objects.
+void RefuseSecondInstance(const Participant& participant,
+                          Topic<deformd::msg::ServiceStatusPubSubType>& status_topic,
+                          const ServiceConfig& config, std::ostream& log) {
+  Reader<deformd::msg::ServiceStatusPubSubType> reader(status_topic, kStatusQos, 64,
+                                                       QueueOverflow::kDropOldest);
+  const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(config.ha.peer_wait_s));
+  // A deformd discovered within the wait whose heartbeat has not come yet (endpoint discovery
+  // and the latched sample take a while longer on a loaded machine) is waited for up to this.
+  const auto at_most = until + kPeerHeartbeatWait;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, deformd::msg::ServiceStatus> heard;
+  for (;;) {
+    const auto now = Clock::now();
+    bool pending = false;
+    for (const auto& prefix : participant.events().ParticipantsNamed(kParticipantName)) {
+      pending = pending || heard.count(prefix) == 0;
+    }
+    if (now >= (pending ? at_most : until)) break;
+    if (auto received = reader.queue().PopFor(std::chrono::milliseconds(20))) {
+      heard[received->sample_identity.writer_guid().guidPrefix] = std::move(received->data);
+    }
+  }
+  for (const auto& [prefix, status] : heard) {
+    if (status.state() == "stopping") continue;
+    std::string shared;
+    for (const auto& object : status.objects()) {
+      if (config.FindObject(object.object_id()) != nullptr) {
+        shared += (shared.empty() ? "'" : ", '") + object.object_id() + "'";
+      }
+    }
+    if (shared.empty()) continue;
+    const std::string other_role = status.ha_role();
+    std::ostringstream other;
+    other << "another deformd (participant GUID " << prefix << ", "
+          << (other_role.empty() ? std::string("without ha") : "ha.role " + other_role)
+          << ", ownership strength " << status.ownership_strength() << ") already serves "
+          << shared << " on DDS domain " << config.domain_id;
+    const bool pair = config.ha.role != HaRole::kNone && !other_role.empty() &&
+                      (config.ha.role == HaRole::kStandby || other_role == "standby") &&
+                      status.ownership_strength() != config.ha.ownership_strength;
+    if (!pair) {
+      throw std::runtime_error(
+          other.str() + "; two instances would answer every request twice and stream under the "
+          "same trajectory ids. Stop it, serve other objects, or make the two a primary and a "
+          "standby (ha: {role: primary} and ha: {role: standby}, with different "
+          "ha.ownership_strength)");
+    }
+    log << "deformd: " << other.str() << "; serving beside it as "
+        << HaRoleName(config.ha.role) << " with ownership strength "
+        << config.ha.ownership_strength << std::endl;
   }
 }
 
@@ -141,12 +203,17 @@ int Serve(const ServeOptions& given) {
   }
 
   const auto start = Clock::now();
-  Participant participant(options.domain_id, "deformd");
+  Participant participant(options.domain_id, kParticipantName);
   Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
-  Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, kStatusQos);
+  if (config) {
+    RefuseSecondInstance(participant, status_topic, *config, log);
+  }
+  EndpointQos status_qos = kStatusQos;
+  status_qos.liveliness_lease_s = config ? config->liveliness_lease_s : 1.0;
+  Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, status_qos);
   // Declared after the participant and destroyed before it, in reverse order: the plan service
-  // answers what is queued (its plans may still start streams), then the streamer ends every
-  // stream, then the map intake stops.
+  // refuses what is queued and cancels what runs, then the streamer ends every stream, then the
+  // map intake stops.
   std::unique_ptr<MapIntake> map_intake;
   std::unique_ptr<TrajectoryStreamer> streamer;
   std::unique_ptr<PlanService> plan_service;
@@ -171,6 +238,12 @@ int Serve(const ServeOptions& given) {
   }
 
   log << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
+      << " as participant " << status_writer.guid().guidPrefix;
+  if (config && config->ha.role != HaRole::kNone) {
+    log << " (ha " << HaRoleName(config->ha.role) << ", ownership strength "
+        << config->ha.ownership_strength << ")";
+  }
+  log
       << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
   if (options.run_for_s > 0.0) {
     log << " for " << options.run_for_s << " s" << std::endl;
@@ -188,6 +261,10 @@ int Serve(const ServeOptions& given) {
 
   deformd::msg::ServiceStatus status;
   status.version(kVersion);
+  if (config) {
+    status.ha_role(HaRoleName(config->ha.role));
+    status.ownership_strength(config->ha.ownership_strength);
+  }
   status.header().frame_id("world");
   auto fill_figures = [&] {
     if (plan_service) {
@@ -200,6 +277,9 @@ int Serve(const ServeOptions& given) {
       status.latency_p99_ms(f.latency_p99_ms);
       status.requests_undecodable(f.requests_undecodable);
       status.requests_bad_header(f.requests_bad_header);
+    }
+    if (streamer) {
+      status.streams_refused(streamer->figures().streams_refused);
     }
     status.incompatible_qos(participant.events().incompatible_qos());
     if (planners) {
@@ -220,7 +300,9 @@ int Serve(const ServeOptions& given) {
         object.max_memory_bytes(o.max_memory_bytes);
         status.objects().push_back(object);
       }
-      status.state(m.has_map ? "serving" : "serving; no map yet");
+      std::string state = m.has_map ? "serving" : "serving; no map yet";
+      if (config->ha.role == HaRole::kStandby) state += "; standby";
+      status.state(state);
     } else {
       status.state("serving; heartbeat only (no --config)");
     }
@@ -317,6 +399,13 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
   if (s.requests_undecodable() + s.requests_bad_header() > 0) {
     out << "  refused         " << s.requests_undecodable() << " undecodable (answered), "
         << s.requests_bad_header() << " with a malformed rmw_cyclonedds_cpp header (unanswered)\n";
+  }
+  if (s.streams_refused() > 0) {
+    out << "  streams refused " << s.streams_refused() << " (all limits.max_streams places taken)\n";
+  }
+  if (!s.ha_role().empty()) {
+    out << "  ha              " << s.ha_role() << ", ownership strength " << s.ownership_strength()
+        << "\n";
   }
   if (s.incompatible_qos() > 0) {
     out << "  incompatible    " << s.incompatible_qos()

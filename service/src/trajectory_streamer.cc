@@ -26,12 +26,12 @@ using ActuatorTrajectoryType = trajectory_msgs::msg::MultiDOFJointTrajectoryPubS
 // The writers of one object's own topics (ObjectRos2Outputs), with the QoS of
 // rt/deformd/joint_trajectory.
 struct ObjectWriters {
-  ObjectWriters(Participant& participant, const ObjectConfig& object)
+  ObjectWriters(Participant& participant, const ObjectConfig& object, const ServiceConfig& config)
       : outputs(object.ros2),
         joint_topic(participant, outputs.joint_trajectory_topic),
         actuator_topic(participant, outputs.actuator_trajectory_topic),
-        joint_writer(joint_topic, kJointTrajectoryQos),
-        actuator_writer(actuator_topic, kJointTrajectoryQos) {}
+        joint_writer(joint_topic, ServedQos(kJointTrajectoryQos, config, true)),
+        actuator_writer(actuator_topic, ServedQos(kJointTrajectoryQos, config, true)) {}
 
   const ObjectRos2Outputs outputs;
   Topic<JointTrajectoryType> joint_topic;
@@ -58,11 +58,11 @@ struct TrajectoryStreamer::Impl : StreamSink {
   Impl(Participant& participant, const ServiceConfig& config)
       : chunk_topic(participant, kTrajectoryTopic),
         joint_topic(participant, kJointTrajectoryTopic),
-        chunk_writer(chunk_topic, kTrajectoryQos),
-        joint_writer(joint_topic, kJointTrajectoryQos) {
+        chunk_writer(chunk_topic, ServedQos(kTrajectoryQos, config, true)),
+        joint_writer(joint_topic, ServedQos(kJointTrajectoryQos, config, true)) {
     max_streams = config.max_streams;
     for (const ObjectConfig& object : config.objects) {
-      objects.emplace(object.id, std::make_unique<ObjectWriters>(participant, object));
+      objects.emplace(object.id, std::make_unique<ObjectWriters>(participant, object, config));
     }
   }
 

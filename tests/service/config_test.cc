@@ -96,7 +96,7 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
   EXPECT_EQ(Refusal(ConfigText("  profile", "  profile: ../fastdds/none.xml")),
             "dds.profile: no such file: " DEFORMD_SOURCE_DIR "/deploy/fastdds/none.xml");
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_levl: info")),
-            "log_levl: unknown field (expected one of dds, limits, log_level, map_limits, "
+            "log_levl: unknown field (expected one of dds, ha, limits, log_level, map_limits, "
             "objects, ros2, status_period_s, workers, workspace)");
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of budget, build_missing_library, "
@@ -126,6 +126,42 @@ TEST(ServiceConfig, MapLimitsAreReadAndCheckedByName) {
   EXPECT_EQ(Refusal(ConfigText("log_level", "log_level: info\nmap_limits: {max_bytes: 1}")),
             "map_limits.max_bytes: unknown field (expected one of max_memory_mb, max_message_mb, "
             "max_nodes, max_occupied_leaves, max_occupied_volume_m3, workspace_margin_m)");
+}
+
+TEST(ServiceConfig, HaRoleStrengthAndLeaseAreReadAndCheckedByName) {
+  const ServiceConfig alone = ParseServiceConfig(ConfigText(), kConfigDir);
+  EXPECT_EQ(alone.ha.role, HaRole::kNone);
+  EXPECT_EQ(alone.ha.ownership_strength, 0u);
+  EXPECT_DOUBLE_EQ(alone.ha.peer_wait_s, alone.status_period_s + 3.0);
+  EXPECT_DOUBLE_EQ(alone.liveliness_lease_s, 1.0);
+  auto with = [](const std::string& lines) {
+    return ConfigText("log_level", "log_level: info\n" + lines);
+  };
+  const ServiceConfig primary = ParseServiceConfig(with("ha: {role: primary}"), kConfigDir);
+  EXPECT_EQ(primary.ha.role, HaRole::kPrimary);
+  EXPECT_EQ(primary.ha.ownership_strength, 100u);
+  const ServiceConfig standby = ParseServiceConfig(
+      with("ha: {role: standby, ownership_strength: 7, peer_wait_s: 0.5}"), kConfigDir);
+  EXPECT_EQ(standby.ha.role, HaRole::kStandby);
+  EXPECT_EQ(standby.ha.ownership_strength, 7u);
+  EXPECT_DOUBLE_EQ(standby.ha.peer_wait_s, 0.5);
+  EXPECT_DOUBLE_EQ(
+      ParseServiceConfig(ConfigText("  domain_id", "  domain_id: 20\n  liveliness_lease_s: 0.25"),
+                         kConfigDir)
+          .liveliness_lease_s,
+      0.25);
+  EXPECT_EQ(Refusal(with("ha: {role: backup}")),
+            "ha.role: must be primary (the deformd whose replies and trajectories clients take), "
+            "standby (takes over when the primary's liveliness lease runs out) or none, got "
+            "'backup'");
+  EXPECT_EQ(Refusal(with("ha: {ownership_strength: 5}")),
+            "ha.ownership_strength: needs ha.role (primary or standby)");
+  EXPECT_EQ(Refusal(with("ha: {role: primary, ownership_strength: 0}")),
+            "ha.ownership_strength: must be an integer between 1 and 2147483647, got 0");
+  EXPECT_EQ(Refusal(with("ha: {role: primary, lease: 1}")),
+            "ha.lease: unknown field (expected one of ownership_strength, peer_wait_s, role)");
+  EXPECT_EQ(Refusal(ConfigText("  domain_id", "  domain_id: 20\n  liveliness_lease_s: 0")),
+            "dds.liveliness_lease_s: must be between 0.05 and 3600, got 0");
 }
 
 TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {

@@ -24,6 +24,17 @@ struct ReceivedChunk {
   std::chrono::system_clock::time_point received;
 };
 
+/// What a client's readers ask of deformd's writers.
+struct ClientQos {
+  /// EXCLUSIVE ownership on replies and trajectories, as a deformd with an ha role offers them
+  /// (a reader asking for SHARED, the default, matches only a deformd without ha).
+  bool exclusive_ownership = false;
+  /// The liveliness lease asked of deformd's writers, s: a deformd that says nothing for this
+  /// long is reported lost (services_lost). At least deformd's dds.liveliness_lease_s, or the
+  /// readers do not match. 0: none asked, nothing reported.
+  double liveliness_lease_s = 1.0;
+};
+
 /// One client of one deformd. Not thread-safe: use it from one thread at a time. Move-only.
 class Client {
  public:
@@ -31,6 +42,9 @@ class Client {
   /// @throws std::runtime_error when no deformd profile can be loaded, the domain id is out of
   ///   range, or Fast DDS refuses.
   Client(const std::string& profile, std::uint32_t domain_id);
+  /// The same, with readers asking `qos`. @throws also std::invalid_argument for a negative or
+  ///   non-finite lease.
+  Client(const std::string& profile, std::uint32_t domain_id, const ClientQos& qos);
   ~Client();
   Client(Client&&) noexcept;
   Client& operator=(Client&&) noexcept;
@@ -44,9 +58,20 @@ class Client {
   /// @return nothing when no reply came within `timeout`.
   std::optional<deformd::srv::Plan_Response> Plan(const deformd::srv::Plan_Request& request,
                                                   std::chrono::milliseconds timeout);
+  /// The participant GUID of the deformd whose reply Plan returned last, as text ("" before).
+  const std::string& last_replier() const;
 
   /// The next heartbeat on rt/deformd/status (the latest one at once, if deformd runs).
   std::optional<deformd::msg::ServiceStatus> WaitForStatus(std::chrono::milliseconds timeout);
+
+  /// Times a deformd's heartbeat writer missed its liveliness lease (ClientQos) since this client
+  /// was made: the deformd died, hung or lost its network. A deformd that stops normally is not
+  /// counted (its last heartbeat says "stopping").
+  std::uint64_t services_lost() const;
+  /// Waits until services_lost() exceeds `seen`. @return false when it did not within `timeout`.
+  bool WaitForServiceLost(std::uint64_t seen, std::chrono::milliseconds timeout);
+  /// The GUID of the deformd lost last, as text ("" before any).
+  std::string last_service_lost() const;
 
   /// Subscribes to rt/deformd/trajectory (RELIABLE, VOLATILE, keep all): from now on every chunk
   /// received waits for NextTrajectoryChunk, up to `queue_capacity` chunks; past that new chunks

@@ -109,12 +109,38 @@ enum class LogLevel { kDebug, kInfo, kWarning, kError };
 /// (octomap_server with latch: false) and gets only maps published after it matched.
 enum class MapDurability { kTransientLocal, kVolatile };
 
+/// ha.role: how this deformd shares its objects with other instances on its domain.
+enum class HaRole {
+  kNone,     ///< No ha section: it refuses to start beside another deformd serving its objects.
+  kPrimary,  ///< Answers and streams with the higher ownership strength.
+  kStandby,  ///< Answers and streams too; clients take its samples only when no primary lives.
+};
+
+/// `ha:`: a primary and standbys serving the same objects on one domain (DESIGN.md §9). With a
+/// role, the reply and trajectory writers use EXCLUSIVE ownership at `ownership_strength`, and
+/// the readers of deformd's clients must ask for EXCLUSIVE ownership too.
+struct HaConfig {
+  HaRole role = HaRole::kNone;
+  /// ha.ownership_strength: 100 for a primary, 10 for a standby unless given.
+  std::uint32_t ownership_strength = 0;
+  /// ha.peer_wait_s: how long deformd listens for another deformd's heartbeat before it serves
+  /// (a heartbeat is latched, so this bounds discovery, which can take Fast DDS's participant
+  /// announcement period of 3 s); status_period_s + 3 s unless given.
+  double peer_wait_s = 0.0;
+};
+
+const char* HaRoleName(HaRole role);
+
 struct ServiceConfig {
   std::uint32_t domain_id = 0;
   /// Fast DDS profile file, absolute.
   std::string profile;
   /// dds.map_durability: transient_local (default) or volatile.
   MapDurability map_durability = MapDurability::kTransientLocal;
+  /// dds.liveliness_lease_s: the liveliness lease deformd's writers declare; a reader asking for
+  /// a lease (deformctl --liveliness-lease) reports deformd lost once it passes without word.
+  double liveliness_lease_s = 1.0;
+  HaConfig ha;
   std::vector<ObjectConfig> objects;
   WorkspaceBounds workspace;
   /// Planner worker threads.

@@ -55,6 +55,18 @@ struct EndpointQos {
   /// send every matched reader a heartbeat whether or not it has anything to acknowledge.
   /// Compatible with readers that ask for the default (AUTOMATIC).
   bool heartbeat_on_demand = false;
+  /// Writers: the liveliness lease they declare (AUTOMATIC, asserted by the participant; with
+  /// heartbeat_on_demand MANUAL_BY_TOPIC, asserted by the Writer every third of the lease).
+  /// Readers: the lease they request, so that a writer that misses it is reported lost
+  /// (Reader::writers_lost); with heartbeat_on_demand (the topic's writers have it) requested
+  /// MANUAL_BY_TOPIC, so that each writer is watched on its own. A writer whose lease is longer
+  /// does not match. 0: infinite.
+  double liveliness_lease_s = 0.0;
+  /// EXCLUSIVE ownership: a reader takes each sample only from the strongest writer alive; a
+  /// SHARED reader does not match an EXCLUSIVE writer, nor the other way round. False: SHARED.
+  bool exclusive_ownership = false;
+  /// Writers with exclusive_ownership: their OWNERSHIP_STRENGTH.
+  std::uint32_t ownership_strength = 0;
 };
 
 /// What happens when a reader's queue is full: refuse the new sample (counted as refused) or make
@@ -150,6 +162,9 @@ class DomainEvents : public eprosima::fastdds::dds::DomainParticipantListener {
   /// The vendor of the participant whose GUID prefix is `prefix`, if it has been discovered.
   std::optional<eprosima::fastrtps::rtps::VendorId_t> VendorOf(
       const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
+  /// The remote participants discovered (and not since lost) whose name is `name`.
+  std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> ParticipantsNamed(
+      const std::string& name) const;
   /// Remote endpoints found incompatible with one of this participant's, since it started.
   std::uint64_t incompatible_qos() const { return incompatible_qos_.load(); }
 
@@ -168,6 +183,7 @@ class DomainEvents : public eprosima::fastdds::dds::DomainParticipantListener {
   mutable std::mutex mutex_;
   mutable Endpoints endpoints_;
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, eprosima::fastrtps::rtps::VendorId_t> vendors_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
   std::atomic<std::uint64_t> incompatible_qos_{0};
 };
 
@@ -216,6 +232,45 @@ class Topic {
   internal::TopicPtr topic_;
 };
 
+namespace internal {
+/// Asserts the liveliness of one MANUAL_BY_TOPIC writer every `period` on its own thread (each
+/// assertion also sends the writer's readers a heartbeat), from construction to destruction.
+class LivelinessAssertion {
+ public:
+  LivelinessAssertion(eprosima::fastdds::dds::DataWriter& writer, std::chrono::nanoseconds period);
+  ~LivelinessAssertion();
+  LivelinessAssertion(const LivelinessAssertion&) = delete;
+  LivelinessAssertion& operator=(const LivelinessAssertion&) = delete;
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable stop_;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+}  // namespace internal
+
+namespace internal {
+/// What a reader's liveliness events said: how many times a writer missed its lease, and which
+/// one last. Recorded on Fast DDS's thread, read on the owner's.
+class WriterLiveliness {
+ public:
+  void Record(const eprosima::fastdds::dds::LivelinessChangedStatus& status);
+  std::uint64_t lost() const;
+  eprosima::fastrtps::rtps::GUID_t last_lost() const;
+  bool WaitForLost(std::uint64_t seen, std::chrono::milliseconds timeout) const;
+  /// The writers alive now, by their liveliness events.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> alive() const;
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::uint64_t lost_ = 0;
+  eprosima::fastrtps::rtps::GUID_t last_lost_;
+  std::vector<eprosima::fastrtps::rtps::GUID_t> alive_;
+};
+}  // namespace internal
+
 /// A DataWriter on its own Publisher.
 template <typename PubSubType>
 class Writer {
@@ -229,6 +284,11 @@ class Writer {
         internal::MakeWriter(topic.participant(), topic.get(), qos, matched_.get());
     publisher_ = std::move(publisher);
     writer_ = std::move(writer);
+    if (qos.heartbeat_on_demand && qos.liveliness_lease_s > 0.0) {
+      assertion_ = std::make_unique<internal::LivelinessAssertion>(
+          *writer_, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                        std::chrono::duration<double>(qos.liveliness_lease_s / 3.0)));
+    }
   }
 
   /// Publishes one sample. @return false when Fast DDS refuses (e.g. history full past blocking).
@@ -282,6 +342,7 @@ class Writer {
   std::unique_ptr<internal::MatchedReaders> matched_;  // Outlives the writer that calls it.
   internal::PublisherPtr publisher_;
   internal::DataWriterPtr writer_;  // After publisher_: destroyed first.
+  std::unique_ptr<internal::LivelinessAssertion> assertion_;  // Ends before the writer goes.
 };
 
 /// A sample as a reader received it, with the identities a ROS 2 style service needs.
@@ -309,7 +370,8 @@ class Reader {
   Reader(Topic<PubSubType>& topic, const EndpointQos& qos, std::size_t queue_capacity,
          QueueOverflow overflow)
       : queue_(std::make_unique<BoundedQueue<Received<Data>>>(queue_capacity)),
-        listener_(std::make_unique<QueueingListener>(*queue_, overflow)) {
+        liveliness_(std::make_unique<internal::WriterLiveliness>()),
+        listener_(std::make_unique<QueueingListener>(*queue_, overflow, *liveliness_)) {
     auto [subscriber, reader] =
         internal::MakeReader(topic.participant(), topic.get(), qos, listener_.get());
     subscriber_ = std::move(subscriber);
@@ -333,6 +395,20 @@ class Reader {
     return internal::WaitUntilCount([this] { return matched_writers(); }, n, timeout);
   }
 
+  /// Writers of this topic that missed their liveliness lease since the reader was made (each
+  /// time one did), with a lease requested (EndpointQos::liveliness_lease_s); 0 otherwise.
+  std::uint64_t writers_lost() const { return liveliness_->lost(); }
+  /// Waits until writers_lost() exceeds `seen`. Safety net only: false on `timeout`.
+  bool WaitForWriterLost(std::uint64_t seen, std::chrono::milliseconds timeout) const {
+    return liveliness_->WaitForLost(seen, timeout);
+  }
+  /// The GUID of the writer lost last (unknown before any).
+  eprosima::fastrtps::rtps::GUID_t last_writer_lost() const { return liveliness_->last_lost(); }
+  /// The matched writers whose liveliness holds, with a lease requested.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> writers_alive() const {
+    return liveliness_->alive();
+  }
+
   int matched_writers() const {
     eprosima::fastdds::dds::SubscriptionMatchedStatus status;
     reader_->get_subscription_matched_status(status);
@@ -344,8 +420,15 @@ class Reader {
  private:
   class QueueingListener : public eprosima::fastdds::dds::DataReaderListener {
    public:
-    QueueingListener(BoundedQueue<Received<Data>>& queue, QueueOverflow overflow)
-        : queue_(queue), overflow_(overflow) {}
+    QueueingListener(BoundedQueue<Received<Data>>& queue, QueueOverflow overflow,
+                     internal::WriterLiveliness& liveliness)
+        : queue_(queue), overflow_(overflow), liveliness_(liveliness) {}
+
+    void on_liveliness_changed(
+        eprosima::fastdds::dds::DataReader* /*reader*/,
+        const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+      liveliness_.Record(status);
+    }
 
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
       Received<Data> received;
@@ -371,10 +454,12 @@ class Reader {
    private:
     BoundedQueue<Received<Data>>& queue_;
     const QueueOverflow overflow_;
+    internal::WriterLiveliness& liveliness_;
   };
 
   // Order matters: the reader is destroyed first, then the subscriber, then listener and queue.
   std::unique_ptr<BoundedQueue<Received<Data>>> queue_;
+  std::unique_ptr<internal::WriterLiveliness> liveliness_;
   std::unique_ptr<QueueingListener> listener_;
   internal::SubscriberPtr subscriber_;
   internal::DataReaderPtr reader_;

@@ -16,10 +16,17 @@ struct DdsOptions {
   std::string profile;
   /// DDS domain id, 0..232 (ROS_DOMAIN_ID when set).
   std::uint32_t domain_id = 0;
+  /// Clients only (AddClientQosOptions): what their readers ask of deformd's writers (ClientQos).
+  bool exclusive_ownership = false;
+  double liveliness_lease_s = 1.0;
 };
 
 /// Adds --profile (default $FASTRTPS_DEFAULT_PROFILES_FILE) and --domain (default $ROS_DOMAIN_ID,
 /// else 0) to `cmd`, with help text and range checks.
 void AddDdsOptions(CLI::App& cmd, DdsOptions& options);
+
+/// Adds --exclusive-ownership (for a deformd with an ha role) and --liveliness-lease (default 1 s)
+/// to a client command `cmd`.
+void AddClientQosOptions(CLI::App& cmd, DdsOptions& options);
 
 }  // namespace deformd::service

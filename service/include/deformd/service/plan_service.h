@@ -157,6 +157,26 @@ class PlanService {
             const deformd::srv::Plan_Response& reply,
             std::chrono::steady_clock::time_point received, SendCause cause,
             const ReplyHeader& header);
+  void Write(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+             const deformd::srv::Plan_Response& reply,
+             std::chrono::steady_clock::time_point received, const ReplyHeader& header);
+
+  /// A standby's reply, held while a primary lives: written when the primary is lost without
+  /// having answered it, dropped when the primary's reply to the same request is seen. Clients
+  /// take only the strongest live writer's replies (EXCLUSIVE ownership), but the first reply a
+  /// client's reader ever gets makes its writer the owner: unheld, a standby faster than its
+  /// primary would answer a new client first, and the primary's reply would follow.
+  struct HeldReply {
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    deformd::srv::Plan_Response reply;
+    std::chrono::steady_clock::time_point received;
+    ReplyHeader header;
+  };
+  /// ha.role standby: keeps `held_` against the primary's replies and liveliness.
+  void Stand();
+  /// True while another reply writer lives, and for half a lease after it was lost (so that
+  /// every client's reader has seen it lost before this one's replies arrive).
+  bool PrimaryHolds(std::chrono::steady_clock::time_point now);
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
@@ -170,6 +190,14 @@ class PlanService {
   BoundedQueue<Job> jobs_;
   const std::chrono::milliseconds reply_reader_wait_;
   BoundedQueue<LateReply> late_replies_;
+  // ha.role standby only: the primary's replies as seen here, and the replies held.
+  std::unique_ptr<Reader<PlanReplyOnWireType>> primary_replies_;
+  std::mutex held_mutex_;
+  std::vector<HeldReply> held_;
+  std::vector<eprosima::fastrtps::rtps::SampleIdentity> answered_;  // Ring, by the primary.
+  std::size_t answered_next_ = 0;
+  std::chrono::steady_clock::time_point primary_lost_at_{};
+  bool primary_seen_ = false;
 
   mutable std::mutex figures_mutex_;
   std::uint64_t requests_received_ = 0;
@@ -184,6 +212,7 @@ class PlanService {
   std::thread dispatcher_;
   std::vector<std::thread> workers_;
   std::thread late_replier_;
+  std::thread standby_;
 };
 
 }  // namespace deformd::service

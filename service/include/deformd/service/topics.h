@@ -54,6 +54,22 @@ inline constexpr EndpointQos kTrajectoryQos{true, false, 4000, false, true};
 /// trajectory_streamer.cc). Liveliness MANUAL_BY_TOPIC for that, compatible with the default.
 inline constexpr EndpointQos kJointTrajectoryQos{true, false, 10, true, true};
 /// The heartbeat: RELIABLE, TRANSIENT_LOCAL, depth 1, so a late subscriber gets the latest at once.
-inline constexpr EndpointQos kStatusQos{true, true, 1, false};
+/// Liveliness MANUAL_BY_TOPIC, asserted by deformd every third of its lease (compatible with the
+/// default AUTOMATIC readers): Fast DDS 2.9 readers that watch AUTOMATIC writers keep them all
+/// alive while any one lives, so a dead deformd beside a live one would never be reported lost.
+inline constexpr EndpointQos kStatusQos{true, true, 1, false, true};
+
+/// `qos` for one of deformd's writers under `config`: the configured liveliness lease and, with
+/// an ha role, EXCLUSIVE ownership at the configured strength for the writers whose samples
+/// clients take answers and trajectories from (`owned`: replies, trajectories), so that a
+/// standby's are taken only while no primary lives.
+inline EndpointQos ServedQos(EndpointQos qos, const ServiceConfig& config, bool owned) {
+  qos.liveliness_lease_s = config.liveliness_lease_s;
+  if (owned && config.ha.role != HaRole::kNone) {
+    qos.exclusive_ownership = true;
+    qos.ownership_strength = config.ha.ownership_strength;
+  }
+  return qos;
+}
 
 }  // namespace deformd::service
