@@ -101,3 +101,13 @@ target_compile_definitions(integration_ros_graph PRIVATE
   DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
   DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 add_dependencies(integration_ros_graph deformd deformctl)
+
+# A second instance, a primary and its standby, liveliness and the stop: processes are killed
+# outright (SIGKILL), so over UDP only (a killed process can leave a shared-memory port locked).
+deformd_add_test(NAME integration_high_availability SOURCES high_availability_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
+  EACH_TEST FIXTURES plate_u_hole_library)
+target_compile_definitions(integration_high_availability PRIVATE
+  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
+  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
+add_dependencies(integration_high_availability deformd deformctl)

@@ -67,7 +67,8 @@ class DeformdUnderTest {
                    const std::string& object_extra = "", const std::string& top_extra = "",
                    const std::string& scenario = kScenario, const std::string& given_library = "",
                    const std::string& workspace = "{min: [-1, -1, 0], max: [1, 1, 1.5]}")
-      : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")) {
+      : log_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.out")),
+        errors_(Temp(given_name + "_" + std::to_string(domain) + "_deformd.err")) {
     const std::string name = given_name + "_" + std::to_string(domain);
     const char* profile = std::getenv(service::kProfilesEnvVar);
     EXPECT_NE(profile, nullptr);
@@ -95,7 +96,7 @@ class DeformdUnderTest {
         << top_extra;
     out.close();
     process_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{DEFORMD_BIN, "serve", "--config", config}, log_);
+        std::vector<std::string>{DEFORMD_BIN, "serve", "--config", config}, log_, errors_);
   }
 
   /// SIGTERM; @return the exit code (nothing if it did not end within the safety net).
@@ -103,13 +104,32 @@ class DeformdUnderTest {
     process_->Signal(SIGTERM);
     return process_->Wait(kSafety);
   }
+  /// SIGKILL, as a crash would end it; @return the exit code (-9). Only over UDP: a process
+  /// killed while it holds a Fast DDS shared-memory port's lock leaves the port locked.
+  std::optional<int> Kill() {
+    process_->Signal(SIGKILL);
+    return process_->Wait(kSafety);
+  }
+  /// Waits for the process to end by itself. @return its exit code, nothing after `timeout`.
+  std::optional<int> Wait(std::chrono::milliseconds timeout) { return process_->Wait(timeout); }
+  /// The participant GUID prefix deformd logs when it starts serving ("" before).
+  std::string Participant() const {
+    const std::string log = Log();
+    const std::string key = " as participant ";
+    const auto at = log.find(key);
+    if (at == std::string::npos) return "";
+    const auto begin = at + key.size();
+    return log.substr(begin, log.find_first_of(" ,\n", begin) - begin);
+  }
   /// True while the process runs.
   bool Running() { return !process_->Wait(std::chrono::milliseconds(0)).has_value(); }
-  std::string Log() const { return ReadFile(log_); }
+  /// What it wrote: its log (stdout), then its errors (stderr).
+  std::string Log() const { return ReadFile(log_) + ReadFile(errors_); }
   const std::string& roadmap() const { return roadmap_; }
 
  private:
   std::string log_;
+  std::string errors_;
   std::string roadmap_;
   std::unique_ptr<ChildProcess> process_;
 };

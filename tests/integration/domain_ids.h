@@ -44,6 +44,11 @@ inline constexpr std::uint32_t kServiceMalformedShm = kDomainOffset + 35;
 inline constexpr std::uint32_t kServiceValidation = kDomainOffset + 36;
 inline constexpr std::uint32_t kGeb079PlateUdp = kDomainOffset + 37;
 inline constexpr std::uint32_t kGeb079PlateShm = kDomainOffset + 38;
+// 45-49: a second instance, a primary and its standby, liveliness, the stop.
+inline constexpr std::uint32_t kSecondInstance = kDomainOffset + 45;
+inline constexpr std::uint32_t kStandbyTakesOver = kDomainOffset + 46;
+inline constexpr std::uint32_t kLivelinessLost = kDomainOffset + 47;
+inline constexpr std::uint32_t kStopRefusesQueued = kDomainOffset + 48;
 // 60-69: trajectory streaming (the stream part of the service issue).
 inline constexpr std::uint32_t kTrajectoryStreamerUdp = kDomainOffset + 60;
 inline constexpr std::uint32_t kTrajectoryStreamerShm = kDomainOffset + 61;
