@@ -133,7 +133,8 @@ int RunWatch(const WatchOptions& o) {
     // (killed, hung, cut off) is reported at once, by the reader's liveliness event.
     if (!heard && client.WaitForStatus(std::chrono::milliseconds(0))) {
       heard = true;
-      if (!o.json) std::cout << "deformd heard on DDS domain " << o.dds.domain_id << "\n" << std::flush;
+      if (!o.json)
+        std::cout << "deformd heard on DDS domain " << o.dds.domain_id << "\n" << std::flush;
     }
     if (const std::uint64_t lost = client.services_lost(); lost > lost_reported) {
       lost_reported = lost;

@@ -50,8 +50,7 @@ eprosima::fastrtps::Duration_t LeaseDuration(double seconds) {
 
 namespace internal {
 
-LivelinessAssertion::LivelinessAssertion(dds::DataWriter& writer,
-                                         std::chrono::nanoseconds period) {
+LivelinessAssertion::LivelinessAssertion(dds::DataWriter& writer, std::chrono::nanoseconds period) {
   thread_ = std::thread([this, &writer, period] {
     std::unique_lock<std::mutex> lock(mutex_);
     while (!stop_.wait_for(lock, period, [this] { return stopping_; })) {
@@ -248,11 +247,10 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
   if (qos.exclusive_ownership) {
     reader_qos.ownership().kind = dds::EXCLUSIVE_OWNERSHIP_QOS;
   }
-  DataReaderPtr reader(
-      subscriber->create_datareader(
-          &topic, reader_qos, listener,
-          dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed()),
-      DataReaderDeleter{subscriber.get()});
+  DataReaderPtr reader(subscriber->create_datareader(&topic, reader_qos, listener,
+                                                     dds::StatusMask::data_available()
+                                                         << dds::StatusMask::liveliness_changed()),
+                       DataReaderDeleter{subscriber.get()});
   if (!reader) {
     throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
   }

@@ -11,10 +11,10 @@
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
-#include <iostream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -121,21 +121,21 @@ void RefuseSecondInstance(const Participant& participant,
     std::ostringstream other;
     other << "another deformd (participant GUID " << prefix << ", "
           << (other_role.empty() ? std::string("without ha") : "ha.role " + other_role)
-          << ", ownership strength " << status.ownership_strength() << ") already serves "
-          << shared << " on DDS domain " << config.domain_id;
+          << ", ownership strength " << status.ownership_strength() << ") already serves " << shared
+          << " on DDS domain " << config.domain_id;
     const bool pair = config.ha.role != HaRole::kNone && !other_role.empty() &&
                       (config.ha.role == HaRole::kStandby || other_role == "standby") &&
                       status.ownership_strength() != config.ha.ownership_strength;
     if (!pair) {
       throw std::runtime_error(
-          other.str() + "; two instances would answer every request twice and stream under the "
+          other.str() +
+          "; two instances would answer every request twice and stream under the "
           "same trajectory ids. Stop it, serve other objects, or make the two a primary and a "
           "standby (ha: {role: primary} and ha: {role: standby}, with different "
           "ha.ownership_strength)");
     }
-    log << "deformd: " << other.str() << "; serving beside it as "
-        << HaRoleName(config.ha.role) << " with ownership strength "
-        << config.ha.ownership_strength << std::endl;
+    log << "deformd: " << other.str() << "; serving beside it as " << HaRoleName(config.ha.role)
+        << " with ownership strength " << config.ha.ownership_strength << std::endl;
   }
 }
 
@@ -243,8 +243,7 @@ int Serve(const ServeOptions& given) {
     log << " (ha " << HaRoleName(config->ha.role) << ", ownership strength "
         << config->ha.ownership_strength << ")";
   }
-  log
-      << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
+  log << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
   if (options.run_for_s > 0.0) {
     log << " for " << options.run_for_s << " s" << std::endl;
   } else {
@@ -401,7 +400,8 @@ std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
         << s.requests_bad_header() << " with a malformed rmw_cyclonedds_cpp header (unanswered)\n";
   }
   if (s.streams_refused() > 0) {
-    out << "  streams refused " << s.streams_refused() << " (all limits.max_streams places taken)\n";
+    out << "  streams refused " << s.streams_refused()
+        << " (all limits.max_streams places taken)\n";
   }
   if (!s.ha_role().empty()) {
     out << "  ha              " << s.ha_role() << ", ownership strength " << s.ownership_strength()

@@ -117,13 +117,12 @@ TEST_F(HighAvailability, TheStandbyAnswersOnceThePrimaryIsKilledMidStream) {
 TEST_F(HighAvailability, AKilledDeformdIsReportedLostByTheClientAndByWatch) {
   const std::uint32_t domain = kLivelinessLost;
   const std::string watch_out = Temp("liveliness_watch_" + std::to_string(domain) + ".out");
-  ChildProcess watch({DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain), "--seconds",
-                      "600"},
-                     watch_out);
+  ChildProcess watch(
+      {DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain), "--seconds", "600"}, watch_out);
   service::Client client("", domain);
-  ChildProcess deformd({DEFORMD_BIN, "serve", "--domain", std::to_string(domain),
-                        "--status-period", "0.1"},
-                       Temp("liveliness_deformd_" + std::to_string(domain) + ".out"));
+  ChildProcess deformd(
+      {DEFORMD_BIN, "serve", "--domain", std::to_string(domain), "--status-period", "0.1"},
+      Temp("liveliness_deformd_" + std::to_string(domain) + ".out"));
   ASSERT_TRUE(client.WaitForStatus(kSafety).has_value());
   ASSERT_TRUE(WaitForText(watch_out, "deformd heard")) << ReadFile(watch_out);
   EXPECT_EQ(client.services_lost(), 0u);
@@ -177,7 +176,8 @@ TEST_F(HighAvailability, AtSigtermQueuedRequestsAreRefusedAndTheRunningPlanIsCan
   const auto stopped_at = std::chrono::steady_clock::now();
   EXPECT_EQ(deformd.Stop(), std::optional<int>(0));
   // The stop does not plan what waits: it ends long before the waiting requests' deadlines.
-  EXPECT_LT(std::chrono::steady_clock::now() - stopped_at, std::chrono::duration<double>(kDeadline));
+  EXPECT_LT(std::chrono::steady_clock::now() - stopped_at,
+            std::chrono::duration<double>(kDeadline));
   for (std::thread& t : askers) t.join();
 
   // Every request is answered, the running one and the queued ones alike: BUSY, stopping.
