@@ -269,7 +269,10 @@ std::vector<double> StreamerJitter(double seconds) {
 std::vector<double> PlainStreamJitter(double seconds) {
   Participant server(testing::kBenchPlainStream, "bench plain stream");
   Topic<deformd::msg::TrajectoryChunkPubSubType> topic(server, kTrajectoryTopic);
-  Writer<deformd::msg::TrajectoryChunkPubSubType> writer(topic, kTrajectoryQos);
+  // deformd's lease: the controller (a Client) asks for it.
+  EndpointQos qos = kTrajectoryQos;
+  qos.liveliness_lease_s = ServiceConfig().liveliness_lease_s;
+  Writer<deformd::msg::TrajectoryChunkPubSubType> writer(topic, qos);
   Client controller("", testing::kBenchPlainStream);
   controller.SubscribeTrajectory();
   if (!writer.WaitForReaders(1, kSafety) || !controller.WaitForTrajectoryWriters(1, kSafety)) {
