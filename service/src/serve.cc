@@ -39,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 
 // deformd's participant name, by which a starting deformd finds the others on its domain.
 constexpr const char* kParticipantName = "deformd";
-constexpr std::chrono::seconds kPeerHeartbeatWait{10};
+constexpr std::chrono::seconds kPeerHeartbeatWait{2};
 
 sigset_t StopSignalSet() {
   sigset_t set;
@@ -94,7 +94,9 @@ void RefuseSecondInstance(const Participant& participant,
   const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                         std::chrono::duration<double>(config.ha.peer_wait_s));
   // A deformd discovered within the wait whose heartbeat has not come yet (endpoint discovery
-  // and the latched sample take a while longer on a loaded machine) is waited for up to this.
+  // and the latched sample take a while longer on a loaded machine) is waited for a little
+  // longer; not for long, since a killed deformd stays discovered, silent, for its participant
+  // lease.
   const auto at_most = until + kPeerHeartbeatWait;
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, deformd::msg::ServiceStatus> heard;
   for (;;) {
