@@ -30,3 +30,10 @@ uint64 requests_bad_header
 # Remote readers and writers whose QoS is incompatible with one of deformd's endpoints (each
 # logged with the policy that failed), since deformd started.
 uint64 incompatible_qos
+# Plan requests answered BUSY because every limits.max_streams place for a stream was taken.
+uint64 streams_refused
+# ha.role ("primary" or "standby"; empty: deformd runs alone) and the ownership strength of its
+# reply and trajectory writers (0 without ha), so that a second deformd serving the same objects
+# can tell whether it may stand by.
+string ha_role
+uint32 ownership_strength
