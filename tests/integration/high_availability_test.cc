@@ -103,6 +103,8 @@ TEST_F(HighAvailability, TheStandbyAnswersOnceThePrimaryIsKilledMidStream) {
   EXPECT_EQ(first->status(), deformd::srv::SOLVED) << first->message();
   EXPECT_EQ(client.last_replier(), primary_guid);
   ASSERT_TRUE(client.NextTrajectoryChunk(kSafety).has_value());
+  // The standby wrote no reply of its own while the primary lived: it held or dropped its own.
+  EXPECT_FALSE(Contains(standby.Log(), "the primary is lost")) << standby.Log();
 
   // Mid-stream, the primary dies; the next request is answered, by the standby.
   EXPECT_EQ(primary.Kill(), std::optional<int>(-SIGKILL));
