@@ -143,6 +143,9 @@ void PlanService::StopThreads() {
   if (late_replier_.joinable()) {
     late_replier_.join();
   }
+  // The last replies (the refusals of a stop among them) reach their readers before the writer
+  // goes: a reliable sample not yet acknowledged is lost with its writer.
+  reply_writer_.WaitForAcknowledgments(kClosingReaderWait);
   if (primary_replies_) {
     primary_replies_->queue().Close();  // What is held goes: a standby that stops answers nothing.
   }
@@ -155,14 +158,13 @@ bool PlanService::PrimaryHolds(Clock::time_point now) {
   const auto& own = reply_writer_.guid().guidPrefix;
   for (const auto& guid : primary_replies_->writers_alive()) {
     if (guid.guidPrefix != own) {
-      primary_seen_ = true;
-      primary_lost_at_ = now;
       return true;
     }
   }
   const auto margin = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(config_.liveliness_lease_s / 2.0));
-  return primary_seen_ && now < primary_lost_at_ + margin;
+  const auto gone = primary_replies_->last_writer_gone();
+  return gone && now < *gone + margin;
 }
 
 void PlanService::Stand() {
