@@ -77,6 +77,7 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
       alive_.push_back(guid);
     } else if (status.alive_count_change < 0 && known != alive_.end()) {
       alive_.erase(known);
+      last_gone_ = std::chrono::steady_clock::now();
     }
     if (status.not_alive_count_change > 0) {
       lost_ += static_cast<std::uint64_t>(status.not_alive_count_change);
@@ -89,6 +90,11 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
 std::vector<eprosima::fastrtps::rtps::GUID_t> WriterLiveliness::alive() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return alive_;
+}
+
+std::optional<std::chrono::steady_clock::time_point> WriterLiveliness::last_gone() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_gone_;
 }
 
 std::uint64_t WriterLiveliness::lost() const {

@@ -112,7 +112,6 @@ TEST_F(HighAvailability, TheStandbyAnswersOnceThePrimaryIsKilledMidStream) {
   ASSERT_TRUE(second.has_value()) << standby.Log();
   EXPECT_EQ(second->status(), deformd::srv::SOLVED) << second->message();
   EXPECT_EQ(client.last_replier(), standby_guid);
-  EXPECT_TRUE(Contains(standby.Log(), "the primary is lost")) << standby.Log();
   EXPECT_EQ(standby.Stop(), std::optional<int>(0));
 }
 

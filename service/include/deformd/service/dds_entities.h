@@ -261,6 +261,8 @@ class WriterLiveliness {
   bool WaitForLost(std::uint64_t seen, std::chrono::milliseconds timeout) const;
   /// The writers alive now, by their liveliness events.
   std::vector<eprosima::fastrtps::rtps::GUID_t> alive() const;
+  /// When a writer last stopped being alive (lost or gone), if one did.
+  std::optional<std::chrono::steady_clock::time_point> last_gone() const;
 
  private:
   mutable std::mutex mutex_;
@@ -268,6 +270,7 @@ class WriterLiveliness {
   std::uint64_t lost_ = 0;
   eprosima::fastrtps::rtps::GUID_t last_lost_;
   std::vector<eprosima::fastrtps::rtps::GUID_t> alive_;
+  std::optional<std::chrono::steady_clock::time_point> last_gone_;
 };
 }  // namespace internal
 
@@ -407,6 +410,10 @@ class Reader {
   /// The matched writers whose liveliness holds, with a lease requested.
   std::vector<eprosima::fastrtps::rtps::GUID_t> writers_alive() const {
     return liveliness_->alive();
+  }
+  /// When a matched writer last stopped being alive (lost its lease, or went), if one did.
+  std::optional<std::chrono::steady_clock::time_point> last_writer_gone() const {
+    return liveliness_->last_gone();
   }
 
   int matched_writers() const {

@@ -196,8 +196,6 @@ class PlanService {
   std::vector<HeldReply> held_;
   std::vector<eprosima::fastrtps::rtps::SampleIdentity> answered_;  // Ring, by the primary.
   std::size_t answered_next_ = 0;
-  std::chrono::steady_clock::time_point primary_lost_at_{};
-  bool primary_seen_ = false;
 
   mutable std::mutex figures_mutex_;
   std::uint64_t requests_received_ = 0;
