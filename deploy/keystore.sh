@@ -16,8 +16,8 @@
 #   discovery, liveliness and every topic's data and metadata, and checks every topic's readers and
 #   writers against their permissions.
 # enclave: a key and a certificate (CN=ENCLAVE) signed by the CA, and permissions for ROLE:
-#   deformd  what deformd itself reads and writes: maps and requests in; replies, trajectories,
-#            status and ros_discovery_info out
+#   deformd  what deformd itself reads and writes: maps, requests and (for a standby) the
+#            primary's replies in; replies, trajectories, status and ros_discovery_info out
 #   client   send plan requests, read replies, status and trajectories; no map publishing
 #   mapper   publish maps (rt/octomap_binary), read status
 #   cell     client and mapper together: everything a cell's client does
@@ -127,7 +127,7 @@ enclave() {
   case "$role" in
     deformd)
       pub=(rr/deformd/planReply "rt/deformd/*")
-      sub=(rt/octomap_binary rq/deformd/planRequest rt/deformd/status) ;;
+      sub=(rt/octomap_binary rq/deformd/planRequest rr/deformd/planReply rt/deformd/status) ;;
     client)
       pub=(rq/deformd/planRequest)
       sub=(rr/deformd/planReply "rt/deformd/*") ;;

@@ -27,6 +27,12 @@ constexpr std::size_t kIntakeCapacity = 1024;
 constexpr std::size_t kLateReplyCapacity = 256;
 // How often replies that wait for their requester's reply reader look again.
 constexpr std::chrono::milliseconds kLateSlice{5};
+// How long, at most, replies still wait for their requesters' reply readers once the service
+// closes (so a stop stays well within a second).
+constexpr std::chrono::milliseconds kClosingReaderWait{500};
+// A standby remembers this many of the primary's latest replies, and looks at them this often.
+constexpr std::size_t kAnsweredWindow = 1024;
+constexpr std::chrono::milliseconds kStandbySlice{10};
 
 Plan_Response FromRefusal(const RequestRefusal& refusal) {
   Plan_Response r;
@@ -86,7 +92,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
       domain_(participant.events()),
       request_topic_(participant, kPlanRequestTopic),
       reply_topic_(participant, kPlanReplyTopic),
-      reply_writer_(reply_topic_, kServiceReplyQos),
+      reply_writer_(reply_topic_, ServedQos(kServiceReplyQos, config, true)),
       request_reader_(request_topic_, kServiceQos, kIntakeCapacity, QueueOverflow::kRefuseNew),
       jobs_(config.request_queue),
       reply_reader_wait_(reply_reader_wait),
@@ -97,7 +103,16 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
         std::to_string(reply_reader_wait.count()) + " ms");
   }
   latencies_ms_.reserve(kLatencyWindow);
+  if (config.ha.role == HaRole::kStandby) {
+    EndpointQos qos = ServedQos(kServiceReplyQos, config, true);
+    qos.depth = static_cast<std::int32_t>(kAnsweredWindow);
+    primary_replies_ = std::make_unique<Reader<PlanReplyOnWireType>>(
+        reply_topic_, qos, kAnsweredWindow, QueueOverflow::kDropOldest);
+  }
   try {
+    if (primary_replies_) {
+      standby_ = std::thread([this] { Stand(); });
+    }
     late_replier_ = std::thread([this] { WriteLateReplies(); });
     dispatcher_ = std::thread([this] { Dispatch(); });
     workers_.reserve(static_cast<std::size_t>(config.workers));
@@ -113,6 +128,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
 PlanService::~PlanService() { StopThreads(); }
 
 void PlanService::StopThreads() {
+  stopping_ = true;  // What is queued is refused, what runs ends at its next deadline check.
   request_reader_.queue().Close();  // The dispatcher drains what was taken, then ends.
   if (dispatcher_.joinable()) {
     dispatcher_.join();
@@ -126,6 +142,70 @@ void PlanService::StopThreads() {
   late_replies_.Close();  // The late replier writes what waits, without waiting further.
   if (late_replier_.joinable()) {
     late_replier_.join();
+  }
+  // The last replies (the refusals of a stop among them) reach their readers before the writer
+  // goes: a reliable sample not yet acknowledged is lost with its writer.
+  reply_writer_.WaitForAcknowledgments(kClosingReaderWait);
+  if (primary_replies_) {
+    primary_replies_->queue().Close();  // What is held goes: a standby that stops answers nothing.
+  }
+  if (standby_.joinable()) {
+    standby_.join();
+  }
+}
+
+bool PlanService::PrimaryHolds(Clock::time_point now) {
+  const auto& own = reply_writer_.guid().guidPrefix;
+  for (const auto& guid : primary_replies_->writers_alive()) {
+    if (guid.guidPrefix != own) {
+      return true;
+    }
+  }
+  const auto margin = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config_.liveliness_lease_s / 2.0));
+  const auto gone = primary_replies_->last_writer_gone();
+  return gone && now < *gone + margin;
+}
+
+void PlanService::Stand() {
+  const auto& own = reply_writer_.guid().guidPrefix;
+  for (;;) {
+    auto seen = primary_replies_->queue().PopFor(kStandbySlice);
+    if (!seen && primary_replies_->queue().closed()) {
+      return;
+    }
+    std::vector<HeldReply> due;
+    {
+      std::lock_guard<std::mutex> lock(held_mutex_);
+      for (; seen; seen = primary_replies_->queue().TryPop()) {
+        if (seen->sample_identity.writer_guid().guidPrefix == own) continue;
+        const auto& answered = seen->related_sample_identity;
+        held_.erase(std::remove_if(held_.begin(), held_.end(),
+                                   [&](const HeldReply& h) { return h.identity == answered; }),
+                    held_.end());
+        if (answered_.size() < kAnsweredWindow) {
+          answered_.push_back(answered);
+        } else {
+          answered_[answered_next_] = answered;
+        }
+        answered_next_ = (answered_next_ + 1) % kAnsweredWindow;
+      }
+      const auto now = Clock::now();
+      if (!held_.empty() && !PrimaryHolds(now)) {
+        due.swap(held_);
+      }
+      // A reply the primary's answer to which was not seen here (a layout this reader does not
+      // decode) goes once the primary lived past its request's longest deadline.
+      const auto longest = std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(config_.max_deadline_s + config_.liveliness_lease_s));
+      held_.erase(std::remove_if(held_.begin(), held_.end(),
+                                 [&](const HeldReply& h) { return now - h.received > longest; }),
+                  held_.end());
+    }
+    for (const HeldReply& h : due) {
+      Log(LogLevel::kInfo, "deformd: standby: the primary is lost; answering a request it left");
+      Write(h.identity, h.reply, h.received, h.header);
+    }
   }
 }
 
@@ -154,8 +234,8 @@ void PlanService::Dispatch() {
     auto& validated = std::get<ValidatedPlanRequest>(checked);
     std::ostringstream client;
     client << received->sample_identity.writer_guid();
-    Job job{std::move(validated), received->sample_identity, PlanContext{client.str(), now},
-            header};
+    Job job{std::move(validated), received->sample_identity,
+            PlanContext{client.str(), now, &stopping_}, header};
     const auto identity = job.identity;
     if (!jobs_.TryPush(std::move(job))) {
       Plan_Response busy;
@@ -203,7 +283,11 @@ std::optional<DecodedPlanRequest> PlanService::Decode(
 void PlanService::Work() {
   while (auto job = jobs_.Pop()) {
     PlanOutcome outcome;
-    if (!plan_) {
+    if (stopping_) {
+      outcome.status = deformd::srv::BUSY;
+      outcome.message = kStoppingMessage;
+      if (map_version_) outcome.map_version = map_version_();
+    } else if (!plan_) {
       outcome.status = deformd::srv::INTERNAL;
       outcome.message = kPlanningNotAvailable;
     } else {
@@ -246,18 +330,23 @@ void PlanService::Reply(const eprosima::fastrtps::rtps::SampleIdentity& identity
 void PlanService::WriteLateReplies() {
   // Every waiting reply is looked at on each round, so one requester that never listens holds up
   // no other: a reply goes out within a slice of its reader being matched, or at its give_up time.
+  // Once the service closes, a reply still waits a little (kClosingReaderWait) for its reader:
+  // the requests refused at a stop are the newest, whose requesters are the least discovered.
   std::vector<LateReply> waiting;
   bool open = true;
+  std::optional<Clock::time_point> closing_until;
   while (open || !waiting.empty()) {
     std::optional<LateReply> next =
         waiting.empty() ? late_replies_.Pop() : late_replies_.PopFor(kLateSlice);
     for (; next; next = late_replies_.TryPop()) waiting.push_back(std::move(*next));
     open = !late_replies_.closed();
     const auto now = Clock::now();
+    if (!open && !closing_until) closing_until = now + kClosingReaderWait;
     for (auto it = waiting.begin(); it != waiting.end();) {
       const bool matched = reply_writer_.WaitForReaderOf(it->identity.writer_guid().guidPrefix,
                                                          std::chrono::milliseconds(0));
-      if (!matched && open && now < it->give_up) {
+      const bool may_wait = open || now < *closing_until;
+      if (!matched && may_wait && now < it->give_up) {
         ++it;
         continue;
       }
@@ -297,6 +386,22 @@ void PlanService::Send(const eprosima::fastrtps::rtps::SampleIdentity& identity,
     line << "; its reply goes to whoever listens";
     Log(LogLevel::kWarning, line.str());
   }
+  if (primary_replies_) {
+    std::lock_guard<std::mutex> lock(held_mutex_);
+    if (std::find(answered_.begin(), answered_.end(), identity) != answered_.end()) {
+      return;  // The primary answered it.
+    }
+    if (PrimaryHolds(Clock::now())) {
+      held_.push_back(HeldReply{identity, reply, received, header});
+      return;
+    }
+  }
+  Write(identity, reply, received, header);
+}
+
+void PlanService::Write(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+                        const Plan_Response& reply, Clock::time_point received,
+                        const ReplyHeader& header) {
   // The sample identity goes with either layout: rmw_fastrtps_cpp clients then pass over the
   // replies in rmw_cyclonedds_cpp's layout, and those clients over the others, by their header.
   eprosima::fastrtps::rtps::WriteParams params;

@@ -20,11 +20,18 @@ struct DdsOptions {
   std::uint32_t domain_id = 0;
   /// DDS Security: keystore and enclave (--keystore, --enclave); off without a keystore.
   SecurityOptions security;
+  /// Clients only (AddClientQosOptions): what their readers ask of deformd's writers (ClientQos).
+  bool exclusive_ownership = false;
+  double liveliness_lease_s = 1.0;
 };
 
 /// Adds --profile (default $FASTRTPS_DEFAULT_PROFILES_FILE), --domain (default $ROS_DOMAIN_ID,
 /// else 0), --keystore and --enclave (DDS Security, off by default) to `cmd`, with help text and
 /// checks.
 void AddDdsOptions(CLI::App& cmd, DdsOptions& options);
+
+/// Adds --exclusive-ownership (for a deformd with an ha role) and --liveliness-lease (default 1 s)
+/// to a client command `cmd`.
+void AddClientQosOptions(CLI::App& cmd, DdsOptions& options);
 
 }  // namespace deformd::service

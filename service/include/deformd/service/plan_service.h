@@ -10,6 +10,7 @@
 // reply reach the client, and otherwise logged and counted.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -56,7 +57,14 @@ struct PlanOutcome {
 struct PlanContext {
   std::string client;
   std::chrono::steady_clock::time_point received;
+  /// True once the service is stopping: planning ends at its next deadline check, and nothing is
+  /// streamed. Null: never.
+  const std::atomic<bool>* stopping = nullptr;
 };
+
+inline constexpr const char* kStoppingMessage =
+    "deformd is stopping: this request was not planned; send it again to a deformd that serves "
+    "(a standby takes over once this one's liveliness lease has passed)";
 
 /// The planning itself, from a request that passed the boundary checks to its outcome. Called on
 /// worker threads, several at once: it must be thread-safe. When empty, every valid request is
@@ -101,8 +109,9 @@ class PlanService {
   PlanService(Participant& participant, const ServiceConfig& config, PlanFunction plan,
               std::chrono::milliseconds reply_reader_wait = kDefaultReplyReaderWait,
               std::function<std::uint64_t()> map_version = {});
-  /// Stops taking requests, answers every request already queued (replies still waiting for a
-  /// reader are written at once), and joins the threads.
+  /// Stops taking requests, answers every request already queued BUSY with kStoppingMessage,
+  /// cancels the plans running (each answered at its next deadline check), writes the replies
+  /// still waiting for a reader at once, and joins the threads.
   ~PlanService();
   PlanService(const PlanService&) = delete;
   PlanService& operator=(const PlanService&) = delete;
@@ -148,9 +157,30 @@ class PlanService {
             const deformd::srv::Plan_Response& reply,
             std::chrono::steady_clock::time_point received, SendCause cause,
             const ReplyHeader& header);
+  void Write(const eprosima::fastrtps::rtps::SampleIdentity& identity,
+             const deformd::srv::Plan_Response& reply,
+             std::chrono::steady_clock::time_point received, const ReplyHeader& header);
+
+  /// A standby's reply, held while a primary lives: written when the primary is lost without
+  /// having answered it, dropped when the primary's reply to the same request is seen. Clients
+  /// take only the strongest live writer's replies (EXCLUSIVE ownership), but the first reply a
+  /// client's reader ever gets makes its writer the owner: unheld, a standby faster than its
+  /// primary would answer a new client first, and the primary's reply would follow.
+  struct HeldReply {
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    deformd::srv::Plan_Response reply;
+    std::chrono::steady_clock::time_point received;
+    ReplyHeader header;
+  };
+  /// ha.role standby: keeps `held_` against the primary's replies and liveliness.
+  void Stand();
+  /// True while another reply writer lives, and for half a lease after it was lost (so that
+  /// every client's reader has seen it lost before this one's replies arrive).
+  bool PrimaryHolds(std::chrono::steady_clock::time_point now);
 
   const ServiceConfig& config_;
   const PlanFunction plan_;
+  std::atomic<bool> stopping_{false};
   const std::function<std::uint64_t()> map_version_;
   const DomainEvents& domain_;  // The requesters' vendors, hence their layouts.
   Topic<SerializedPlanRequestType> request_topic_;
@@ -160,6 +190,12 @@ class PlanService {
   BoundedQueue<Job> jobs_;
   const std::chrono::milliseconds reply_reader_wait_;
   BoundedQueue<LateReply> late_replies_;
+  // ha.role standby only: the primary's replies as seen here, and the replies held.
+  std::unique_ptr<Reader<PlanReplyOnWireType>> primary_replies_;
+  std::mutex held_mutex_;
+  std::vector<HeldReply> held_;
+  std::vector<eprosima::fastrtps::rtps::SampleIdentity> answered_;  // Ring, by the primary.
+  std::size_t answered_next_ = 0;
 
   mutable std::mutex figures_mutex_;
   std::uint64_t requests_received_ = 0;
@@ -174,6 +210,7 @@ class PlanService {
   std::thread dispatcher_;
   std::vector<std::thread> workers_;
   std::thread late_replier_;
+  std::thread standby_;
 };
 
 }  // namespace deformd::service
