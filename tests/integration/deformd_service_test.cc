@@ -276,6 +276,10 @@ TEST_F(DeformdService, MapUpdatesWhilePlansRunCrashNothingAndEachReplyNamesItsMa
   service::Client client("", domain);
   ASSERT_TRUE(client.WaitForService(kSafety));
   ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
+  // Map 1 is in force (decoded and snapshotted on deformd's map thread) before the plans start.
+  const auto first = WaitForStatusWhere(client, [](const auto& s) { return s.map_version() >= 1; });
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->map_version(), 1u);
   // Two plans run in their own processes while versions 2 and 3 arrive: a box in a far corner of
   // the second room (it touches nothing the path needs), then the scenario again.
   std::vector<std::unique_ptr<ChildProcess>> plans;
