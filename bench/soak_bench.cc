@@ -4,10 +4,11 @@
 // hostile one (tests/service/hostile_maps.h), held until deformd's log says what became of it so
 // that none is replaced unseen. Requests take turns: the scenario's start to goal and back, random
 // placements (2 s), a goal in an obstacle, a constraint out of range. deformd's VmRSS and VmHWM
-// (/proc/<pid>/status) are sampled every second, its heartbeat's roadmap figures as they come. It reports requests sent and replies received by status, lost replies (no
-// reply by the deadline plus a margin), maps sent, accepted and refused (deformd's log), resident
-// memory over the run after a warm-up, and whether deformd still answers and stops cleanly at the
-// end. A plain program with tables, not Google Benchmark; loopback profiles only (deploy/fastdds/).
+// (/proc/<pid>/status) are sampled every second, its heartbeat's roadmap figures as they come. It
+// reports requests sent and replies received by status, lost replies (no reply by the deadline plus
+// a margin), maps sent, accepted and refused (deformd's log), resident memory over the run after a
+// warm-up, and whether deformd still answers and stops cleanly at the end. A plain program with
+// tables, not Google Benchmark; loopback profiles only (deploy/fastdds/).
 //   soak_bench [--scenario FILE] [--minutes M] [--clients N] [--map-period-s S]
 //              [--hostile-every K] [--domain D] [--json FILE] ...   (--help lists every option)
 // Exit code 0 only when no reply was lost, deformd never died, answered at the end and stopped
@@ -43,6 +44,7 @@
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/service/dds_profiles.h"
+#include "deformd/service/plan_request.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
 #include "domain_ids.h"
@@ -332,27 +334,7 @@ Box3 ShapeBox(const planner::DeformationLibrary& library, const ScenarioEnd& end
 }
 
 const char* StatusName(int status) {
-  switch (status) {
-    case deformd::srv::SOLVED:
-      return "SOLVED";
-    case deformd::srv::NO_PATH:
-      return "NO_PATH";
-    case deformd::srv::DEADLINE:
-      return "DEADLINE";
-    case deformd::srv::INVALID_REQUEST:
-      return "INVALID_REQUEST";
-    case deformd::srv::NO_MAP:
-      return "NO_MAP";
-    case deformd::srv::UNKNOWN_OBJECT:
-      return "UNKNOWN_OBJECT";
-    case deformd::srv::BUSY:
-      return "BUSY";
-    case deformd::srv::INTERNAL:
-      return "INTERNAL";
-    case deformd::srv::VALIDATION_FAILED:
-      return "VALIDATION_FAILED";
-  }
-  return "?";
+  return service::PlanStatusName(static_cast<deformd::srv::PlanStatus>(status));
 }
 
 constexpr int kLost = -1;
