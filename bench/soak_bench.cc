@@ -47,6 +47,7 @@
 #include "deformd/service/plan_request.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "deformd/service/trajectory_stream.h"
 #include "domain_ids.h"
 #include "hostile_maps.h"
 
@@ -97,19 +98,6 @@ double StatusMb(pid_t pid, const std::string& key) {
     }
   }
   return -1.0;
-}
-
-geometry_msgs::msg::Pose PoseMessage(const Pose& X) {
-  geometry_msgs::msg::Pose p;
-  p.position().x(X.translation().x());
-  p.position().y(X.translation().y());
-  p.position().z(X.translation().z());
-  const Eigen::Quaterniond q(X.rotation());
-  p.orientation().w(q.w());
-  p.orientation().x(q.x());
-  p.orientation().y(q.y());
-  p.orientation().z(q.z());
-  return p;
 }
 
 std::vector<double> Values(const Eigen::VectorXd& v) {

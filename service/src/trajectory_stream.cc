@@ -34,20 +34,13 @@ builtin_interfaces::msg::Duration ToDuration(double seconds) {
   return d;
 }
 
-geometry_msgs::msg::Pose ToPose(const planner::Pose& X) {
-  geometry_msgs::msg::Pose pose;
-  SetXyz(pose.position(), X.translation());
-  SetRotation(pose.orientation(), X.rotation());
-  return pose;
-}
-
 deformd::msg::TrajectorySample ToWire(const planner::TrajectorySample& s) {
   deformd::msg::TrajectorySample w;
   w.time_from_start_s(s.t);
   w.constraint().assign(s.m.data(), s.m.data() + s.m.size());
-  w.object_pose(ToPose(s.X_WO));
-  w.grasp1_pose(ToPose(s.X_WA1));
-  w.grasp2_pose(ToPose(s.X_WA2));
+  w.object_pose(PoseMessage(s.X_WO));
+  w.grasp1_pose(PoseMessage(s.X_WA1));
+  w.grasp2_pose(PoseMessage(s.X_WA2));
   w.branch(static_cast<std::uint8_t>(std::clamp(s.branch, 0, 255)));
   w.shape_points().reserve(s.p_WS.size());
   for (const Eigen::Vector3d& p : s.p_WS) {
@@ -102,6 +95,13 @@ std::vector<Eigen::VectorXd> JointVelocities(const std::vector<Eigen::VectorXd>&
 
 std::string TrajectoryFrameId(const std::string& object_id, std::uint64_t trajectory_id) {
   return "deformd/" + object_id + "/trajectory/" + std::to_string(trajectory_id);
+}
+
+geometry_msgs::msg::Pose PoseMessage(const planner::Pose& X) {
+  geometry_msgs::msg::Pose pose;
+  SetXyz(pose.position(), X.translation());
+  SetRotation(pose.orientation(), X.rotation());
+  return pose;
 }
 
 std::optional<std::uint64_t> TrajectoryIdOfFrameId(const std::string& frame_id) {

@@ -26,6 +26,7 @@
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "deformd/service/trajectory_stream.h"
 
 namespace deformd::testing {
 
@@ -89,8 +90,7 @@ class DeformdUnderTest {
         << "    scenario: " << scenario << "\n"
         << "    library: " << library << "\n"
         << "    roadmap: " << roadmap_ << "\n"
-        << object_extra
-        << "workspace: " << workspace << "\n"
+        << object_extra << "workspace: " << workspace << "\n"
         << "workers: " << workers << "\n"
         << "status_period_s: 0.1\n"
         << top_extra;
@@ -155,24 +155,12 @@ std::optional<deformd::msg::ServiceStatus> WaitForStatusWhere(service::Client& c
 inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0,
                                                   const std::string& scenario = kScenario) {
   const service::Scenario s = service::LoadScenario(scenario);
-  auto pose = [](const planner::Pose& X) {
-    geometry_msgs::msg::Pose p;
-    p.position().x(X.translation().x());
-    p.position().y(X.translation().y());
-    p.position().z(X.translation().z());
-    const Eigen::Quaterniond q(X.rotation());
-    p.orientation().w(q.w());
-    p.orientation().x(q.x());
-    p.orientation().y(q.y());
-    p.orientation().z(q.z());
-    return p;
-  };
   deformd::srv::Plan_Request r;
   r.object_id("plate");
   r.start_constraint(std::vector<double>(s.start.m.data(), s.start.m.data() + s.start.m.size()));
-  r.start_pose(pose(s.start.X_WO));
+  r.start_pose(service::PoseMessage(s.start.X_WO));
   r.goal_constraint(std::vector<double>(s.goal.m.data(), s.goal.m.data() + s.goal.m.size()));
-  r.goal_pose(pose(s.goal.X_WO));
+  r.goal_pose(service::PoseMessage(s.goal.X_WO));
   r.deadline_s(deadline_s);
   r.stream_rate_hz(s.sample_rate_hz);
   r.velocity_scaling(1.0);

@@ -37,6 +37,9 @@ std::string TrajectoryFrameId(const std::string& object_id, std::uint64_t trajec
 /// The trajectory id in a frame_id made by TrajectoryFrameId; nullopt for any other text.
 std::optional<std::uint64_t> TrajectoryIdOfFrameId(const std::string& frame_id);
 
+/// X as a geometry_msgs Pose (position, then orientation as a unit quaternion).
+geometry_msgs::msg::Pose PoseMessage(const planner::Pose& X);
+
 /// Samples per TrajectoryChunk at `rate_hz` (see kMaxChunkRateHz). @pre rate_hz > 0.
 std::size_t SamplesPerChunk(double rate_hz);
 
