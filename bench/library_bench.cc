@@ -1,4 +1,4 @@
-// Deformation library figures (issue 5): build time and file size of each shipped object's library
+// Deformation library figures: build time and file size of each shipped object's library
 // at its default sample count, with 1 and 2 jobs, and the time to load each library.
 // Run: build/bench/library_bench [--benchmark_filter=...]; DEFORMD_LIBRARY_BENCH_SAMPLES=N
 // overrides every object's sample count (for a quick look); DEFORMD_OBJECTS_DIR the objects folder;

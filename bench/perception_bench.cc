@@ -1,4 +1,4 @@
-// Perception micro benchmarks (issue 4): decode plus snapshot of geb079 and of a 1 MB map, one
+// Perception micro benchmarks: decode plus snapshot of geb079 and of a 1 MB map, one
 // collision check of a 1,000-triangle plate against geb079, and the changed region of a 1 %
 // change against rebuilding the snapshot. Run with --benchmark_repetitions=N for medians.
 #include <benchmark/benchmark.h>

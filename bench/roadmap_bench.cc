@@ -1,4 +1,4 @@
-// The scenario benchmark of the roadmap (issue 6): per scenario and seed, the time to answer the
+// The scenario benchmark of the roadmap: per scenario and seed, the time to answer the
 // scenario's query cold (library built from nothing), warm (library loaded, a fresh map and
 // roadmap) and after a change of 1 % of the map's occupied voxels (re-plan on the kept roadmap).
 // Counters per stage: <stage>_ms, <stage>_chk (collision checks), <stage>_runs.
@@ -59,8 +59,8 @@ planner::PlanQuery BenchQuery(const Scenario& s) {
   return q;
 }
 
-// This thread's CPU time (s): on the shared 2-core machine the wall clock also counts the other
-// helpers' work, the thread's CPU time much less so.
+// This thread's CPU time (s): on the shared 2-core machine the wall clock also counts other
+// processes' work, the thread's CPU time much less so.
 double ThreadSeconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);

@@ -59,7 +59,7 @@ int DefaultLibrarySamples(planner::ModelType type) {
     case planner::ModelType::kSplinePlate:
       return 1000;
     case planner::ModelType::kSpringPipe:
-      return 510;  // ~98 % are kept in paper-pipe.yaml's ranges: 500 deformations (issue 5).
+      return 510;  // ~98 % are kept in paper-pipe.yaml's ranges: 500 deformations (§5.3).
     case planner::ModelType::kElasticRod:
       return 500;
   }

@@ -1,7 +1,7 @@
 // The one place DDS domain ids of tests, benchmarks and the demo are handed out, so that tests
-// running side by side (ctest -j) never see each other's participants. Ranges per issue:
-//   10-29  foundation (this issue): profiles, sockets, round trips, serve/status, the demo
-//   30-69  the service issue (plan requests, maps, streams, many clients)
+// running side by side (ctest -j) never see each other's participants. Ranges:
+//   10-29  foundation: profiles, sockets, round trips, serve/status, the demo
+//   30-69  the service (plan requests, maps, streams, many clients, security, standby)
 //   70-89  benchmarks
 //   90-99  ROS 2 cells: peers of another vendor (Cyclone DDS), ROS graph, QoS
 // deploy/demo.sh uses kDemo (20); keep the number there in step with this file.
@@ -34,7 +34,7 @@ inline constexpr std::uint32_t kPlanServiceUdp = kDomainOffset + 21;
 inline constexpr std::uint32_t kPlanServiceShm = kDomainOffset + 22;
 inline constexpr std::uint32_t kDeformdPlanUdp = kDomainOffset + 23;
 inline constexpr std::uint32_t kDeformdPlanShm = kDomainOffset + 24;
-// The service issue (30-69): deformd serving plans over DDS, one domain per test.
+// 30-39: deformd serving plans over DDS, one domain per test.
 inline constexpr std::uint32_t kServiceMatchesPlanOffline = kDomainOffset + 30;
 inline constexpr std::uint32_t kServiceCorruptMap = kDomainOffset + 31;
 inline constexpr std::uint32_t kServiceManyClients = kDomainOffset + 32;
@@ -53,7 +53,7 @@ inline constexpr std::uint32_t kSecondInstance = kDomainOffset + 45;
 inline constexpr std::uint32_t kStandbyTakesOver = kDomainOffset + 46;
 inline constexpr std::uint32_t kLivelinessLost = kDomainOffset + 47;
 inline constexpr std::uint32_t kStopRefusesQueued = kDomainOffset + 48;
-// 60-69: trajectory streaming (the stream part of the service issue).
+// 60-69: trajectory streaming (replacement, lateness, capture).
 inline constexpr std::uint32_t kTrajectoryStreamerUdp = kDomainOffset + 60;
 inline constexpr std::uint32_t kTrajectoryStreamerShm = kDomainOffset + 61;
 inline constexpr std::uint32_t kStreamReplaceUdp = kDomainOffset + 62;

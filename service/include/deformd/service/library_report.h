@@ -10,8 +10,8 @@
 
 namespace deformd::service {
 
-// Constraint samples `deformctl precompute` draws when --samples is not given: enough for the goals
-// of the library issue (§5.1 plate: over 2,000 deformations from 1,100 samples on two branches, of
+// Constraint samples `deformctl precompute` draws when --samples is not given: enough for the
+// paper's figures (§5.1 plate: over 2,000 deformations from 1,100 samples on two branches, of
 // which about 6 % bend past the elastic limit; §5.3 pipe: 500 samples).
 int DefaultLibrarySamples(planner::ModelType type);
 
