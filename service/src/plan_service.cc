@@ -33,6 +33,9 @@ constexpr std::chrono::milliseconds kClosingReaderWait{500};
 // A standby remembers this many of the primary's latest replies, and looks at them this often.
 constexpr std::size_t kAnsweredWindow = 1024;
 constexpr std::chrono::milliseconds kStandbySlice{10};
+// How often the queue is searched for requests whose deadline passed while they waited: a
+// reply to such a request is at most this late.
+constexpr std::chrono::milliseconds kExpirySlice{10};
 
 Plan_Response FromRefusal(const RequestRefusal& refusal) {
   Plan_Response r;
@@ -114,6 +117,7 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
       standby_ = std::thread([this] { Stand(); });
     }
     late_replier_ = std::thread([this] { WriteLateReplies(); });
+    expirer_ = std::thread([this] { ExpireQueued(); });
     dispatcher_ = std::thread([this] { Dispatch(); });
     workers_.reserve(static_cast<std::size_t>(config.workers));
     for (int i = 0; i < config.workers; ++i) {
@@ -138,6 +142,9 @@ void PlanService::StopThreads() {
     if (t.joinable()) {
       t.join();
     }
+  }
+  if (expirer_.joinable()) {
+    expirer_.join();  // It ends once jobs_ is closed; its replies may still need the late replier.
   }
   late_replies_.Close();  // The late replier writes what waits, without waiting further.
   if (late_replier_.joinable()) {
@@ -302,6 +309,35 @@ void PlanService::Work() {
     const Plan_Response reply = FromOutcome(outcome);
     LogReply(job->context.client, job->validated.object->id, reply);
     Reply(job->identity, reply, job->context.received, job->header);
+  }
+}
+
+void PlanService::ExpireQueued() {
+  while (!jobs_.closed()) {
+    std::this_thread::sleep_for(kExpirySlice);
+    if (stopping_) {
+      continue;  // A stop answers what is queued BUSY, as it says (the workers do).
+    }
+    const auto now = Clock::now();
+    std::vector<Job> expired = jobs_.TakeIf([now](const Job& job) {
+      return job.context.received + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(job.validated.deadline_s)) <=
+             now;
+    });
+    for (const Job& job : expired) {
+      PlanOutcome outcome;
+      outcome.status = deformd::srv::DEADLINE;
+      std::ostringstream message;
+      message << "no path within the deadline of " << job.validated.deadline_s
+              << " s: the request waited in the queue all along, every worker (" << config_.workers
+              << ") busy with other plans; nothing was planned (raise the deadline, or the "
+                 "workers in deformd's configuration)";
+      outcome.message = message.str();
+      if (map_version_) outcome.map_version = map_version_();
+      const Plan_Response reply = FromOutcome(outcome);
+      LogReply(job.context.client, job.validated.object->id, reply);
+      Reply(job.identity, reply, job.context.received, job.header);
+    }
   }
 }
 

@@ -97,5 +97,20 @@ TEST(BoundedQueue, EveryItemReachesExactlyOneConsumer) {
   EXPECT_EQ(sum.load(), static_cast<long long>(kItems) * (kItems + 1) / 2);
 }
 
+TEST(BoundedQueue, TakeIfRemovesWhatMatchesOldestFirstAndKeepsTheOrderOfTheRest) {
+  BoundedQueue<int> q(8);
+  for (int i = 1; i <= 6; ++i) q.TryPush(i);
+  EXPECT_EQ(q.TakeIf([](int v) { return v % 2 == 0; }), (std::vector<int>{2, 4, 6}));
+  EXPECT_EQ(q.size(), 3u);
+  EXPECT_TRUE(q.TakeIf([](int) { return false; }).empty());
+  EXPECT_TRUE(q.TryPush(7));  // The room taken is free again.
+  q.Close();
+  EXPECT_EQ(q.TakeIf([](int v) { return v == 7; }), (std::vector<int>{7}));  // Closed, still.
+  EXPECT_EQ(q.Pop(), 1);
+  EXPECT_EQ(q.Pop(), 3);
+  EXPECT_EQ(q.Pop(), 5);
+  EXPECT_EQ(q.Pop(), std::nullopt);
+}
+
 }  // namespace
 }  // namespace deformd::service

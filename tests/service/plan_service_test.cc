@@ -1,8 +1,9 @@
 // The plan service within one process, server and clients on separate participants (ctest runs it
 // once per profile): each request gets exactly one reply, its own; refusals name the field; with no
 // planner connected a valid request is INTERNAL "planning is not available"; and with the worker
-// busy and the queue full, the next request is answered BUSY at once; and a client whose reply
-// reader deformd discovers only after its request still gets the reply.
+// busy and the queue full, the next request is answered BUSY at once; a request whose deadline
+// passes while it waits for the busy worker is answered DEADLINE then, unplanned; and a client
+// whose reply reader deformd discovers only after its request still gets the reply.
 #include "deformd/service/plan_service.h"
 
 #include <gtest/gtest.h>
@@ -44,7 +45,7 @@ ServiceConfig Config(int workers, int queue) {
       DEFORMD_SOURCE_DIR "/deploy/config");
 }
 
-deformd::srv::Plan_Request Request(double goal_d) {
+deformd::srv::Plan_Request Request(double goal_d, double deadline_s = 1.0) {
   deformd::srv::Plan_Request r;
   r.object_id("plate");
   r.start_constraint({0.5});
@@ -53,7 +54,7 @@ deformd::srv::Plan_Request Request(double goal_d) {
   r.goal_constraint({goal_d});
   r.goal_pose().position().z(0.5);
   r.goal_pose().orientation().w(1.0);
-  r.deadline_s(1.0);
+  r.deadline_s(deadline_s);
   r.stream_rate_hz(100.0);
   r.velocity_scaling(1.0);
   r.acceleration_scaling(1.0);
@@ -246,7 +247,8 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   std::optional<deformd::srv::Plan_Response> reply_b;
   std::thread ta([&] { reply_a = a.Plan(Request(0.36), kSafety); });
   ASSERT_EQ(entered.get_future().wait_for(kSafety), std::future_status::ready);  // Worker held.
-  std::thread tb([&] { reply_b = b.Plan(Request(0.37), kSafety); });
+  // b's deadline outlasts the test's wait for c's reply: b is to be planned once a is done.
+  std::thread tb([&] { reply_b = b.Plan(Request(0.37, 30.0), kSafety); });
   const auto until = std::chrono::steady_clock::now() + kSafety;
   while (service.figures().queue_depth < 1 && std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(milliseconds(2));
@@ -266,6 +268,46 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   EXPECT_EQ(reply_a->message(), "goal d = 0.360000");
   EXPECT_EQ(reply_b->message(), "goal d = 0.370000");
   EXPECT_EQ(calls.load(), 2);
+}
+
+TEST_F(PlanServiceTest, ARequestWhoseDeadlinePassesInTheQueueIsAnsweredThenUnplanned) {
+  const ServiceConfig config = Config(1, 4);
+  std::promise<void> entered;
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<int> calls{0};
+  PlanFunction hold = [&](const ValidatedPlanRequest& v, const PlanContext&) {
+    if (calls++ == 0) {
+      entered.set_value();
+    }
+    gate.wait();
+    PlanOutcome o;
+    o.status = deformd::srv::NO_PATH;
+    o.message = "goal d = " + std::to_string(v.goal_constraint[0]);
+    return o;
+  };
+  Participant server(domain(), "plan service");
+  PlanService service(server, config, hold);
+  Client a("", domain());
+  Client b("", domain());
+  ASSERT_TRUE(a.WaitForService(kSafety) && b.WaitForService(kSafety));
+
+  std::optional<deformd::srv::Plan_Response> reply_a;
+  std::thread ta([&] { reply_a = a.Plan(Request(0.36, 30.0), kSafety); });
+  ASSERT_EQ(entered.get_future().wait_for(kSafety), std::future_status::ready);  // Worker held.
+
+  // The only worker stays held until b's reply is in: b is answered at its deadline, in the
+  // queue, and not when the worker frees.
+  auto reply_b = b.Plan(Request(0.37, 0.2), kSafety);
+  release.set_value();
+  ta.join();
+  ASSERT_TRUE(reply_b.has_value());
+  EXPECT_EQ(reply_b->status(), deformd::srv::DEADLINE);
+  EXPECT_NE(reply_b->message().find("waited in the queue all along"), std::string::npos)
+      << reply_b->message();
+  ASSERT_TRUE(reply_a.has_value());
+  EXPECT_EQ(reply_a->message(), "goal d = 0.360000");
+  EXPECT_EQ(calls.load(), 1);  // b was never planned.
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace deformd::service {
 
@@ -81,6 +82,23 @@ class BoundedQueue {
   std::optional<T> TryPop() {
     std::lock_guard<std::mutex> lock(mutex_);
     return PopLocked();
+  }
+
+  /// Removes every item for which `expired(item)` is true, oldest first, and returns them; the
+  /// others keep their order. Never blocks on an empty queue; works on a closed one too.
+  template <typename Predicate>
+  std::vector<T> TakeIf(Predicate expired) {
+    std::vector<T> taken;
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = items_.begin(); it != items_.end();) {
+      if (expired(*it)) {
+        taken.push_back(std::move(*it));
+        it = items_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    return taken;
   }
 
   /// After Close, pushes are refused and pops drain what is left, then return nothing at once.

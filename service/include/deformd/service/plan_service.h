@@ -3,7 +3,8 @@
 // identity (as rmw_fastrtps does). Threads (DESIGN.md §7): the reader's listener only queues; one
 // dispatcher thread checks each request at the boundary and answers refusals at once, or queues it
 // for the workers; a full queue answers BUSY rather than growing; a pool of workers plans; a reply
-// whose requester's reply reader is not discovered yet waits on its own thread, so a client
+// whose requester's reply reader is not discovered yet waits on its own thread, a request whose
+// deadline passes while it waits for a worker is answered DEADLINE then (not when a worker frees), so a client
 // without a reply reader never holds up anyone else's replies. Requests come in the layout of
 // the client's middleware (request_layout.h) and each reply goes out in the layout its request
 // came in; a request that does not decode is answered INVALID_REQUEST when its layout lets the
@@ -141,6 +142,8 @@ class PlanService {
   void Dispatch();
   void StopThreads();
   void Work();
+  /// Answers DEADLINE, at its deadline, every queued request no worker took in time.
+  void ExpireQueued();
   void WriteLateReplies();
   /// Writes the reply at once when the requester's reply reader is matched; otherwise hands it to
   /// the late-reply thread (or, with that queue full, writes it at once with a warning).
@@ -210,6 +213,7 @@ class PlanService {
   std::thread dispatcher_;
   std::vector<std::thread> workers_;
   std::thread late_replier_;
+  std::thread expirer_;
   std::thread standby_;
 };
 
