@@ -120,16 +120,31 @@ std::string FieldOfRefusal(const std::string& end, const std::string& message) {
   return end + (pose ? "_pose" : "_constraint");
 }
 
+// The validation cache's share of an object's memory bound: an eighth, at most 16 MB.
+std::size_t ValidationCacheBytes(std::size_t max_memory_bytes) {
+  constexpr std::size_t kMax = std::size_t{16} << 20;
+  return max_memory_bytes == 0 ? kMax : std::min(kMax, max_memory_bytes / 8);
+}
+
 }  // namespace
 
 struct Planners::Object {
   Object(const ObjectConfig& c, std::shared_ptr<const planner::DeformationLibrary> lib)
-      : config(c), shared_library(std::move(lib)), library(*shared_library) {}
+      : config(c),
+        shared_library(std::move(lib)),
+        library(*shared_library),
+        roadmap_memory_bytes(c.budget.max_memory_bytes == 0
+                                 ? 0
+                                 : c.budget.max_memory_bytes -
+                                       ValidationCacheBytes(c.budget.max_memory_bytes)),
+        validation_cache(4, ValidationCacheBytes(c.budget.max_memory_bytes)) {}
 
   const ObjectConfig& config;
   // Shared by every object that names the same library file for the same object.
   const std::shared_ptr<const planner::DeformationLibrary> shared_library;
   const planner::DeformationLibrary& library;
+  // The object's memory bound less what the validation cache may hold: the roadmap's bound.
+  const std::size_t roadmap_memory_bytes;
   std::vector<std::string> parameter_names;
   std::size_t variant = 0;  // which of the world state's snapshots holds this object's clearance.
 
@@ -159,7 +174,7 @@ struct Planners::Object {
   // O(roadmap): for the heartbeat, not after every plan.
   void UpdateMemory() {
     const planner::RoadmapPlanner* r = roadmap ? roadmap.get() : saved_roadmap.get();
-    memory_bytes = r != nullptr ? r->MemoryEstimate().total() : 0;
+    memory_bytes = (r != nullptr ? r->MemoryEstimate().total() : 0) + validation_cache.bytes();
   }
 
   std::unique_ptr<planner::RoadmapPlanner> FreshRoadmap(double resolution, std::uint64_t seed) {
@@ -320,6 +335,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   query.budget = object.config.budget;
   const auto deadline = context.received + std::chrono::duration_cast<Clock::duration>(
                                                std::chrono::duration<double>(request.deadline_s));
+  query.budget.max_memory_bytes = object.roadmap_memory_bytes;
   query.budget.deadline = deadline;
   query.budget.cancelled = context.stopping;
 
@@ -572,7 +588,7 @@ void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
     object.saved_roadmap =
         planner::RoadmapPlanner::Load(o.roadmap, object.library, o.bounds, o.roadmap_options, &map);
     // A file saved under other bounds (or by an older deformd) loads within this one's.
-    object.saved_roadmap->EnforceLimits(o.budget.max_nodes, o.budget.max_memory_bytes);
+    object.saved_roadmap->EnforceLimits(o.budget.max_nodes, object.roadmap_memory_bytes);
     std::string why;
     if (map.empty()) {
       why = "its file carries no map (saved by an older deformd), so every check is redone";
@@ -605,7 +621,7 @@ void Planners::SaveRoadmaps(std::ostream& log) {
     try {
       // What is saved loads within the cap and the memory bound.
       object->roadmap->EnforceLimits(object->config.budget.max_nodes,
-                                     object->config.budget.max_memory_bytes);
+                                     object->roadmap_memory_bytes);
       object->roadmap->Save(object->config.roadmap,
                             perception::EncodeSavedMap(*object->world->map()));
       // The map file an older deformd wrote beside the roadmap: the roadmap file holds it now.

@@ -67,7 +67,8 @@ struct ObjectConfig {
   planner::LibraryBuildOptions library_options;
   /// Collision checks one request may spend and the growth it may add, the roadmap's cap in
   /// nodes, and its memory bound (max_memory_bytes, from max_memory_mb: the roadmap and its
-  /// caches, enforced by eviction); the request's deadline bounds it too. The scenario's, with
+  /// caches, enforced by eviction, and the verdicts of recent trajectories, which keep an eighth
+  /// of it, at most 16 MB); the request's deadline bounds it too. The scenario's, with
   /// the object's `budget:` and `max_memory_mb` keys over them.
   planner::WorkBudget budget;
   /// Per-parameter velocity and acceleration limits before the request's scaling.
