@@ -507,7 +507,18 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
     ++map_figures_.accepted;
   }
   const auto repair_start = Clock::now();
+  // Objects that are not planning first: each repair waits for its object's running plan, and
+  // one object's plan holds up no other object's new map.
+  std::vector<Object*> order;
+  order.reserve(objects_.size());
+  std::vector<Object*> planning;
   for (auto& object : objects_) {
+    const bool free = object->mutex.try_lock();
+    if (free) object->mutex.unlock();
+    (free ? order : planning).push_back(object.get());
+  }
+  order.insert(order.end(), planning.begin(), planning.end());
+  for (Object* object : order) {
     const auto world = world_.current(object->variant);
     // A roadmap not yet in use (saved at the last stop, or fresh) is repaired before its object's
     // lock is taken; the lock then guards the swap, or the repair of the roadmap in use alone.
