@@ -9,7 +9,7 @@ packages=(
   libgtest-dev libbenchmark-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libnanoflann-dev libassimp-dev libcairo2-dev
   libompl-dev libboost-filesystem-dev libboost-system-dev libboost-serialization-dev
-  cyclonedds-dev clang libclang-rt-14-dev openssl
+  cyclonedds-dev clang libclang-rt-14-dev clang-format-14 openssl
 )
 
 missing=()
