@@ -19,6 +19,7 @@ add_library(deformd_planner
   src/library/deformation_library.cc
   src/library/library_file.cc
   src/library/parallel_for.cc
+  src/mechanics/banded_cholesky.cc
   src/mechanics/bent_curve.cc
   src/mechanics/bezier_plate.cc
   src/mechanics/elastic_rod.cc

@@ -11,14 +11,16 @@
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 
+#include "banded_cholesky.h"
+
 namespace deformd::planner {
 namespace {
 
 constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
-// The free Hessian is factorised as a dense band when it has at most this many rows (its dense
-// storage is rows² doubles: 32 MB here) and a band no wider than kMaxBand (or is small enough to
-// be dense): blocked dense kernels beat the simplicial sparse Cholesky several times over on the
-// lattice's and the plates' Hessians. Wider or larger ones keep the sparse factorisation.
+// The free Hessian is factorised as a dense band when it has at most this many rows and a band no
+// wider than kMaxBand (or is small enough to be dense): blocked dense kernels beat the simplicial
+// sparse Cholesky several times over on the lattice's and the plates' Hessians. Wider or larger
+// ones keep the sparse factorisation.
 constexpr int kMaxBandRows = 2000;
 constexpr int kMaxBand = 128;
 
@@ -36,7 +38,7 @@ struct EquilibriumSolver::Workspace {
   std::vector<int> free_position;  // for each nonzero of `hessian`, its slot in hessian_free or -1.
   bool free_block_filled = false;  // hessian_free holds the values of the current `hessian`.
   // The nonzeros of `hessian` in the free block's lower triangle: (index in its value array,
-  // place in `band`).
+  // slot in `band`).
   std::vector<std::pair<int, Eigen::Index>> band_position;
   std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
   Eigen::VectorXd unshifted;       // diagonal values before a shift.
@@ -47,16 +49,11 @@ struct EquilibriumSolver::Workspace {
       cholesky;
   Eigen::VectorXd solve_buffer;
   bool analysed = false;
-  // Dense envelope Cholesky L·Lᵀ of hessian_free (lower triangle of `band`; column j of L has
-  // its nonzeros in rows j..reach[j], the envelope, which holds all fill), used whenever the
-  // Hessian is positive definite; the sparse LDLᵀ above handles the indefinite and singular
-  // cases. Blocks of `band_block` columns: a lattice's slice-by-slice coupling then costs a
-  // block-tridiagonal factorisation, not a full band's.
+  // Envelope Cholesky L·Lᵀ of hessian_free (column j of L has its nonzeros in rows j..reach[j],
+  // which holds all fill), used whenever the Hessian is positive definite; the sparse LDLᵀ above
+  // handles the indefinite and singular cases.
   bool use_band = false;
-  int bandwidth = 0;
-  int band_block = 16;
-  std::vector<int> reach;
-  Eigen::MatrixXd band;
+  internal::BandedCholesky band;
   bool band_factorised = false;  // the last unshifted factorisation was the band one.
 
   void Gather(const Eigen::VectorXd& full, Eigen::VectorXd* part) const {
@@ -165,34 +162,26 @@ struct EquilibriumSolver::Workspace {
     diagonal.resize(static_cast<std::size_t>(nf));
     for (int i = 0; i < nf; ++i) diagonal[static_cast<std::size_t>(i)] = slot(i, i);
     unshifted.resize(nf);
-    bandwidth = 0;
-    for (int c = 0; c < nf; ++c) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
-        bandwidth = std::max(bandwidth, static_cast<int>(it.row()) - c);
-      }
-    }
-    use_band = nf > 0 && nf <= kMaxBandRows && (bandwidth <= kMaxBand || nf <= 2 * kMaxBand);
-    reach.assign(static_cast<std::size_t>(nf), 0);
+    int bandwidth = 0;
+    std::vector<int> reach(static_cast<std::size_t>(nf), 0);
     for (int c = 0; c < nf; ++c) {
       int last = c;
       for (Eigen::SparseMatrix<double>::InnerIterator it(hessian_free, c); it; ++it) {
+        bandwidth = std::max(bandwidth, static_cast<int>(it.row()) - c);
         last = std::max(last, static_cast<int>(it.row()));
       }
       reach[static_cast<std::size_t>(c)] =
           std::max(last, c > 0 ? reach[static_cast<std::size_t>(c - 1)] : 0);
     }
-    // A third of the band per block: below that the blocks' kernels are too small to pay, above
-    // it the trailing updates cover more of the envelope's zeros (measured on the 32×3×3 lattice).
-    // A plate's few coordinates are one dense block.
-    band_block = nf <= 32 ? std::max(nf, 1) : std::clamp((bandwidth + 1) / 3, 12, 64);
-    if (use_band) band.setZero(nf, nf);
+    use_band = nf > 0 && nf <= kMaxBandRows && (bandwidth <= kMaxBand || nf <= 2 * kMaxBand);
+    if (use_band) band.Analyse(std::move(reach));
     band_position.clear();
     for (int c = 0; use_band && c < n; ++c) {
       for (Eigen::SparseMatrix<double>::InnerIterator it(hessian, c); it; ++it) {
         const int r = to_free[static_cast<int>(it.row())], fc = to_free[c];
         if (r >= 0 && fc >= 0 && r >= fc) {
           band_position.emplace_back(static_cast<int>(&it.valueRef() - hessian.valuePtr()),
-                                     static_cast<Eigen::Index>(fc) * nf + r);
+                                     band.Slot(r, fc));
         }
       }
     }
@@ -220,43 +209,20 @@ struct EquilibriumSolver::Workspace {
     return cholesky.info() == Eigen::Success && cholesky.vectorD().allFinite();
   }
 
-  // Factorises hessian_free as a dense band L·Lᵀ (blocked: a small dense Cholesky per diagonal
-  // block, a triangular solve for the panel below it, a rank update of the band's trailing
-  // block). Returns false when the Hessian is not positive definite.
+  // Factorises hessian_free as a band L·Lᵀ, its lower triangle straight from `hessian` (whose
+  // entries there are distinct). Returns false when the Hessian is not positive definite.
   bool FactoriseBand() {
-    band_factorised = false;
-    const int nf = static_cast<int>(hessian_free.rows());
-    for (int c = 0; c < nf; ++c) {
-      band.col(c).segment(c, reach[static_cast<std::size_t>(c)] - c + 1).setZero();
-    }
-    // The free block's lower triangle straight from `hessian` (its entries are distinct).
+    band.ClearEnvelope();
     double* data = band.data();
     const double* source = hessian.valuePtr();
     for (const auto& [from, to] : band_position) data[to] = source[from];
-    for (int k = 0; k < nf; k += band_block) {
-      const int kb = std::min(band_block, nf - k);
-      auto a11 = band.block(k, k, kb, kb);
-      for (int i = 0; i < kb; ++i) {
-        if (!(a11(i, i) > 0.0)) return false;
-      }
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(a11);
-      if (llt.info() != Eigen::Success || !a11.diagonal().allFinite()) return false;
-      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
-      if (rows <= 0) continue;
-      auto a21 = band.block(k + kb, k, rows, kb);
-      a11.triangularView<Eigen::Lower>().adjoint().solveInPlace<Eigen::OnTheRight>(a21);
-      band.block(k + kb, k + kb, rows, rows).selfadjointView<Eigen::Lower>().rankUpdate(a21, -1.0);
-    }
-    band_factorised = true;
-    return true;
+    band_factorised = band.Factorise();
+    return band_factorised;
   }
 
   // Pivots of the last factorisation (D of LDLᵀ, or the squared diagonal of the band's L).
   double PivotRatio() const {
-    if (band_factorised) {
-      const Eigen::VectorXd d = band.diagonal().array().square();
-      return d.minCoeff() / d.maxCoeff();
-    }
+    if (band_factorised) return band.PivotRatio();
     const Eigen::VectorXd& d = cholesky.vectorD();
     return d.cwiseAbs().minCoeff() / d.cwiseAbs().maxCoeff();
   }
@@ -267,33 +233,8 @@ struct EquilibriumSolver::Workspace {
       direction_free = -cholesky.solve(gradient_free);
       return;
     }
-    // By the factorisation's blocks: a triangular solve per diagonal block and a matrix-vector
-    // product with the panel below it (L·y = g), then the same backwards (Lᵀ·x = y).
-    const int nf = static_cast<int>(band.rows());
     solve_buffer = gradient_free;
-    for (int k = 0; k < nf; k += band_block) {
-      const int kb = std::min(band_block, nf - k);
-      band.block(k, k, kb, kb)
-          .triangularView<Eigen::Lower>()
-          .solveInPlace(solve_buffer.segment(k, kb));
-      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
-      if (rows > 0) {
-        solve_buffer.segment(k + kb, rows).noalias() -=
-            band.block(k + kb, k, rows, kb) * solve_buffer.segment(k, kb);
-      }
-    }
-    for (int k = ((nf - 1) / band_block) * band_block; k >= 0; k -= band_block) {
-      const int kb = std::min(band_block, nf - k);
-      const int rows = reach[static_cast<std::size_t>(k + kb - 1)] - (k + kb) + 1;
-      if (rows > 0) {
-        solve_buffer.segment(k, kb).noalias() -=
-            band.block(k + kb, k, rows, kb).transpose() * solve_buffer.segment(k + kb, rows);
-      }
-      band.block(k, k, kb, kb)
-          .triangularView<Eigen::Lower>()
-          .adjoint()
-          .solveInPlace(solve_buffer.segment(k, kb));
-    }
+    band.SolveInPlace(&solve_buffer);
     direction_free = -solve_buffer;
   }
 

@@ -11,3 +11,8 @@ deformd_add_test(NAME planner_mechanics_spring_pipe_test SOURCES spring_pipe_tes
                  LIBS deformd::planner LABELS unit)
 deformd_add_test(NAME planner_mechanics_elastic_rod_test SOURCES elastic_rod_test.cc
                  LIBS deformd::planner LABELS unit)
+# The solver's envelope Cholesky, a planner-internal part (planner/src/mechanics).
+deformd_add_test(NAME planner_mechanics_banded_cholesky_test SOURCES banded_cholesky_test.cc
+                 LIBS deformd::planner LABELS unit)
+target_include_directories(planner_mechanics_banded_cholesky_test PRIVATE
+                           ${PROJECT_SOURCE_DIR}/planner/src)
