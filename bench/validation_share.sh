@@ -3,7 +3,9 @@
 # deformd (library built on first use into build/bench/validation/), publishes the scenario's map,
 # asks N times for its start -> goal plan over DDS (the first on a fresh roadmap, the others warm)
 # and prints, per reply, the validation's and the whole reply's CPU time on the worker thread, as
-# the SOLVED message gives them, and the validation's share. A benchmark, not a test.
+# the SOLVED message gives them, and the validation's share. A benchmark, not a test. DEFORMD_BIN
+# (environment, default build/service) names the folder of the deformd and deformctl to run, so
+# that two builds can be measured one after the other.
 #   bash bench/validation_share.sh deploy/scenarios/plate-u-hole.yaml [N=6] [DOMAIN=145]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,7 +13,7 @@ scenario=$(readlink -f "$1")
 n=${2:-6}
 domain=${3:-145}
 name=$(basename "$scenario" .yaml)
-bin=build/service
+bin=${DEFORMD_BIN:-build/service}
 out=build/bench/validation
 mkdir -p "$out"
 export FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/deploy/fastdds/udp_loopback.xml
