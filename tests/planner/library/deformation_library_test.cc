@@ -278,6 +278,22 @@ TEST_F(DeformationLibraryTest, EveryLoadedDeformationIsStableAndAdmissibleWhenRe
 }
 
 // The bad-file table: each damage is refused with its own message.
+// Files written by an earlier deformd (at commit 431b813: SmallPlate(), 4 samples, 2 neighbours,
+// seed 3, max step 0.01 m, by Serialize() and Serialize(1)) load, and the library they hold writes
+// the same bytes back: the format, its framing and checksums are unchanged.
+TEST_F(DeformationLibraryTest, LoadsFilesWrittenBeforeAndWritesThemBackByteForByte) {
+  const std::string folder = DEFORMD_SOURCE_DIR "/tests/planner/library/data/";
+  for (const std::uint32_t version : {2u, 1u}) {
+    const std::string path = folder + "small_plate_v" + std::to_string(version) + ".dlib";
+    const std::string before = ReadWholeFile(path);
+    const DeformationLibrary loaded = DeformationLibrary::Load(path, model_);
+    EXPECT_EQ(loaded.num_deformations(), 8u) << path;
+    EXPECT_EQ(loaded.num_edges(), 10u) << path;
+    EXPECT_EQ(loaded.build_options().seed, 3u) << path;
+    EXPECT_TRUE(loaded.Serialize(version) == before) << path << " is written back otherwise";
+  }
+}
+
 TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
   const std::string good = library_->Serialize();
   const std::string path = TempPath("bad.dlib");
