@@ -18,6 +18,7 @@ add_library(deformd_planner
   src/library/deformation_index.cc
   src/library/deformation_library.cc
   src/library/library_file.cc
+  src/library/library_format.cc
   src/library/parallel_for.cc
   src/mechanics/bent_curve.cc
   src/mechanics/bezier_plate.cc
