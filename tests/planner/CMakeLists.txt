@@ -3,3 +3,7 @@ add_subdirectory(library)
 add_subdirectory(mechanics)
 add_subdirectory(roadmap)
 add_subdirectory(validation)
+# The file framing is private to planner/ (planner/src): its test reads it from there.
+deformd_add_test(NAME planner_file_framing_test SOURCES file_framing_test.cc
+                 LIBS deformd::planner LABELS unit)
+target_include_directories(planner_file_framing_test PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)

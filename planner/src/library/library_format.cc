@@ -1,5 +1,5 @@
-// The deformation library's file: what Serialize writes and Parse reads (DESIGN.md §4). The
-// build is in deformation_library.cc.
+// The deformation library's file: what Serialize writes and Parse reads, in the checksummed
+// framing that the roadmap file shares (DESIGN.md §4). The build is in deformation_library.cc.
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "../byte_codec.h"
+#include "../file_framing.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/library/library_file.h"
@@ -53,8 +54,14 @@ std::string FirstDifference(const std::string& ours, const std::string& theirs) 
   return "the texts are equal";
 }
 
-// ---- The file: header (magic, version, object, lengths, checksums) then body. ----
+// ---- The file: the shared framing, with the object's identity as the header's fields. ----
 
+constexpr library_detail::FileFraming kFraming{std::string_view(kMagic, sizeof kMagic),
+                                               DeformationLibrary::kOldestFormatVersion,
+                                               DeformationLibrary::kFormatVersion,
+                                               /*header_checksum=*/true};
+
+// The header's own fields (between the version and the body length).
 struct Header {
   std::uint32_t format_version = 0;
   std::string model_type;
@@ -62,8 +69,6 @@ struct Header {
   std::uint64_t parameter_hash = 0;
   std::uint32_t num_constraints = 0;
   std::uint32_t num_coordinates = 0;
-  std::uint64_t body_length = 0;
-  std::uint64_t body_checksum = 0;
 };
 
 void WriteOptions(const LibraryBuildOptions& o, std::uint64_t samples_drawn, ByteWriter* w) {
@@ -110,69 +115,54 @@ void ReadCounts(ByteReader* r, LibraryBuildSummary* s) {
   s->rejected_duplicate = r->U64();
 }
 
-// Reads and checks the header; returns the offset where the body starts.
-std::size_t ReadHeader(const std::string& bytes, const std::string& path, Header* h) {
-  if (bytes.size() < sizeof kMagic) {
-    if (bytes.compare(0, bytes.size(), kMagic, bytes.size()) == 0) {
-      throw std::runtime_error("library file '" + path + "' is truncated: it has only " +
-                               std::to_string(bytes.size()) + " bytes, not even a header");
-    }
-    throw std::runtime_error("'" + path +
-                             "' is not a deformd deformation library (no DEFORMDL mark)");
-  }
-  if (bytes.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
-    throw std::runtime_error("'" + path +
-                             "' is not a deformd deformation library (no DEFORMDL mark)");
-  }
-  ByteReader r(std::string_view(bytes).substr(sizeof kMagic));
+// Reads and checks the framing and the header; returns the body, whose checksum matches.
+std::string_view ReadHeader(std::string_view bytes, const std::string& path, Header* h) {
+  using library_detail::FrameError;
+  using library_detail::FrameFault;
+  const std::string file = "library file '" + path + "'";
   try {
-    h->format_version = r.U32();
-    if (h->format_version < DeformationLibrary::kOldestFormatVersion ||
-        h->format_version > DeformationLibrary::kFormatVersion) {
-      throw std::runtime_error("library file '" + path + "' has format version " +
-                               std::to_string(h->format_version) +
-                               "; this deformd reads versions " +
-                               std::to_string(DeformationLibrary::kOldestFormatVersion) + " to " +
-                               std::to_string(DeformationLibrary::kFormatVersion) +
-                               ": rebuild it with 'deformctl precompute'");
+    const library_detail::Unframed framed =
+        UnframeFile(kFraming, bytes, [h](std::uint32_t, ByteReader& r) {
+          h->model_type = r.Text();
+          h->parameter_text = r.Text();
+          h->parameter_hash = r.U64();
+          h->num_constraints = r.U32();
+          h->num_coordinates = r.U32();
+          return h->parameter_hash == HashBytes(h->parameter_text);
+        });
+    h->format_version = framed.version;
+    return framed.body;
+  } catch (const FrameError& e) {
+    switch (e.fault) {
+      case FrameFault::kShortMark:
+        throw std::runtime_error(file + " is truncated: it has only " + std::to_string(e.have) +
+                                 " bytes, not even a header");
+      case FrameFault::kNoMark:
+        throw std::runtime_error("'" + path +
+                                 "' is not a deformd deformation library (no DEFORMDL mark)");
+      case FrameFault::kVersion:
+        throw std::runtime_error(file + " has format version " + std::to_string(e.have) +
+                                 "; this deformd reads versions " +
+                                 std::to_string(DeformationLibrary::kOldestFormatVersion) + " to " +
+                                 std::to_string(DeformationLibrary::kFormatVersion) +
+                                 ": rebuild it with 'deformctl precompute'");
+      case FrameFault::kHeaderTruncated:
+        throw std::runtime_error(file + " is truncated: it ends inside its header (" +
+                                 std::to_string(e.have) + " bytes)");
+      case FrameFault::kHeaderCorrupt:
+        throw std::runtime_error(file + " has a corrupt header (its checksum does not match)");
+      case FrameFault::kBodyShort:
+        throw std::runtime_error(file + " is truncated: its body has " + std::to_string(e.have) +
+                                 " of " + std::to_string(e.want) + " bytes");
+      case FrameFault::kBodyLong:
+        throw std::runtime_error(file + " is corrupt: " + std::to_string(e.have - e.want) +
+                                 " unexpected bytes after its body");
+      case FrameFault::kBodyCorrupt:
+        throw std::runtime_error(file + " has a corrupt body: checksum " + Hex(e.have) +
+                                 " instead of " + Hex(e.want));
     }
-    h->model_type = r.Text();
-    h->parameter_text = r.Text();
-    h->parameter_hash = r.U64();
-    h->num_constraints = r.U32();
-    h->num_coordinates = r.U32();
-    h->body_length = r.U64();
-    h->body_checksum = r.U64();
-    const std::size_t checked = sizeof kMagic + r.position();
-    const std::uint64_t header_checksum = r.U64();
-    if (header_checksum != HashBytes(std::string_view(bytes).substr(0, checked)) ||
-        h->parameter_hash != HashBytes(h->parameter_text)) {
-      throw std::runtime_error("library file '" + path +
-                               "' has a corrupt header (its checksum does not match)");
-    }
-  } catch (const OutOfBytes&) {
-    throw std::runtime_error("library file '" + path +
-                             "' is truncated: it ends inside its header (" +
-                             std::to_string(bytes.size()) + " bytes)");
+    throw;
   }
-  const std::size_t body_start = sizeof kMagic + r.position();
-  const std::uint64_t have = bytes.size() - body_start;
-  if (have < h->body_length) {
-    throw std::runtime_error("library file '" + path + "' is truncated: its body has " +
-                             std::to_string(have) + " of " + std::to_string(h->body_length) +
-                             " bytes");
-  }
-  if (have > h->body_length) {
-    throw std::runtime_error("library file '" + path +
-                             "' is corrupt: " + std::to_string(have - h->body_length) +
-                             " unexpected bytes after its body");
-  }
-  const std::uint64_t checksum = HashBytes(std::string_view(bytes).substr(body_start));
-  if (checksum != h->body_checksum) {
-    throw std::runtime_error("library file '" + path + "' has a corrupt body: checksum " +
-                             Hex(checksum) + " instead of " + Hex(h->body_checksum));
-  }
-  return body_start;
 }
 
 void CheckObject(const Header& h, const ElasticModel& model, const std::string& path) {
@@ -383,20 +373,14 @@ std::string DeformationLibrary::Serialize(std::uint32_t version) const {
     body.U8(static_cast<std::uint8_t>(e.reason));
   }
 
-  ByteWriter file;
-  file.bytes().append(kMagic, sizeof kMagic);
-  file.U32(version);
+  ByteWriter fields;
   const std::string text = model_->ParameterText();
-  file.Text(model_->type());
-  file.Text(text);
-  file.U64(HashBytes(text));
-  file.U32(static_cast<std::uint32_t>(model_->num_constraints()));
-  file.U32(static_cast<std::uint32_t>(model_->num_coordinates()));
-  file.U64(body.bytes().size());
-  file.U64(HashBytes(body.bytes()));
-  file.U64(HashBytes(file.bytes()));
-  file.bytes().append(body.bytes());
-  return std::move(file.bytes());
+  fields.Text(model_->type());
+  fields.Text(text);
+  fields.U64(HashBytes(text));
+  fields.U32(static_cast<std::uint32_t>(model_->num_constraints()));
+  fields.U32(static_cast<std::uint32_t>(model_->num_coordinates()));
+  return library_detail::FrameFile(kFraming, version, fields.bytes(), body.bytes());
 }
 
 void DeformationLibrary::Save(const std::string& path, WriteFault fault) const {
@@ -412,9 +396,9 @@ DeformationLibrary DeformationLibrary::Parse(const std::string& bytes, const std
                                              std::shared_ptr<const ElasticModel> model) {
   DeformationLibrary library(std::move(model));
   Header h;
-  const std::size_t body_start = ReadHeader(bytes, path, &h);
+  const std::string_view body_bytes = ReadHeader(bytes, path, &h);
   CheckObject(h, *library.model_, path);
-  Body body = DecodeBody(std::string_view(bytes).substr(body_start), h, path);
+  Body body = DecodeBody(body_bytes, h, path);
   library.options_ = body.options;
   library.samples_drawn_ = body.samples_drawn;
   library.summary_ = body.summary;
@@ -428,8 +412,7 @@ DeformationLibrary DeformationLibrary::Parse(const std::string& bytes, const std
 LibraryFileInfo ReadLibraryInfo(const std::string& path) {
   const std::string bytes = ReadWholeFile(path);
   Header h;
-  const std::size_t body_start = ReadHeader(bytes, path, &h);
-  const Body body = DecodeBody(std::string_view(bytes).substr(body_start), h, path);
+  const Body body = DecodeBody(ReadHeader(bytes, path, &h), h, path);
   LibraryFileInfo info;
   info.format_version = h.format_version;
   info.model_type = h.model_type;

@@ -1,11 +1,12 @@
-// Save and Load of RoadmapPlanner: a versioned, checksummed file written atomically, with the
-// library's byte codec, checksum and atomic write (planner/library).
+// Save and Load of RoadmapPlanner: a versioned, checksummed file written atomically, in the
+// framing and byte codec the library file shares (planner/src) and its atomic write.
 #include <algorithm>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include "../byte_codec.h"
+#include "../file_framing.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
@@ -23,6 +24,9 @@ constexpr char kMagic[8] = {'D', 'E', 'F', 'O', 'R', 'M', 'D', 'R'};
 // (a file before 4 loads without a map: every check is then redone), 5 before the map the
 // placement origin boxes when there are several (a file before 5 was grown in one box).
 constexpr std::uint32_t kVersion = 5;
+// mark | u32 version | u64 body length | u64 body FNV-1a | body: no header fields of its own.
+constexpr library_detail::FileFraming kFraming{std::string_view(kMagic, sizeof kMagic), 1, kVersion,
+                                               /*header_checksum=*/false};
 
 // Which library a roadmap belongs to: the object's parameters and every deformation's m.
 std::uint64_t LibraryFingerprint(const DeformationLibrary& library) {
@@ -157,13 +161,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   // The map the checks above hold for (opaque here: the caller's encoding), and its hash.
   body.U64(HashBytes(map));
   body.Text(map);
-  ByteWriter file;
-  file.bytes().append(kMagic, sizeof kMagic);
-  file.U32(kVersion);
-  file.U64(body.bytes().size());
-  file.U64(HashBytes(body.bytes()));
-  file.bytes().append(body.bytes());
-  WriteFileAtomically(path, file.bytes());
+  WriteFileAtomically(path, library_detail::FrameFile(kFraming, kVersion, {}, body.bytes()));
 }
 
 std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
@@ -181,25 +179,33 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
   auto fail = [&](const std::string& why) {
     return std::runtime_error("roadmap " + path + ": " + why);
   };
-  if (bytes.size() < sizeof kMagic ||
-      bytes.substr(0, sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
-    throw fail("not a deformd roadmap file");
-  }
+  library_detail::Unframed framed;
   try {
-    ByteReader head(bytes.substr(sizeof kMagic));
-    const std::uint32_t version = head.U32();
-    if (version < 1 || version > kVersion) {
-      throw fail("format version " + std::to_string(version) + ", this deformd reads " +
-                 std::to_string(kVersion));
+    framed = library_detail::UnframeFile(kFraming, bytes);
+  } catch (const library_detail::FrameError& e) {
+    using library_detail::FrameFault;
+    switch (e.fault) {
+      case FrameFault::kShortMark:
+      case FrameFault::kNoMark:
+        throw fail("not a deformd roadmap file");
+      case FrameFault::kVersion:
+        throw fail("format version " + std::to_string(e.have) + ", this deformd reads " +
+                   std::to_string(kVersion));
+      case FrameFault::kHeaderTruncated:
+        throw fail(std::string("truncated: ") + e.what());
+      case FrameFault::kBodyShort:
+      case FrameFault::kBodyLong:
+        throw fail("truncated (" + std::to_string(e.have) + " of " + std::to_string(e.want) +
+                   " body bytes)");
+      case FrameFault::kHeaderCorrupt:  // never: no header checksum, no header fields.
+      case FrameFault::kBodyCorrupt:
+        throw fail("corrupt (checksum mismatch)");
     }
-    const std::uint64_t length = head.U64();
-    const std::uint64_t checksum = head.U64();
-    const std::string_view body = bytes.substr(sizeof kMagic + head.position());
-    if (body.size() != length)
-      throw fail("truncated (" + std::to_string(body.size()) + " of " + std::to_string(length) +
-                 " body bytes)");
-    if (HashBytes(body) != checksum) throw fail("corrupt (checksum mismatch)");
-    ByteReader r(body);
+    throw;
+  }
+  const std::uint32_t version = framed.version;
+  try {
+    ByteReader r(framed.body);
     if (r.U64() != LibraryFingerprint(library)) {
       throw fail("made for another deformation library");
     }

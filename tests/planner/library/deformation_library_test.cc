@@ -307,9 +307,18 @@ TEST_F(DeformationLibraryTest, RefusesEachKindOfBadFileWithItsOwnMessage) {
   flipped[good.size() - 100] = static_cast<char>(flipped[good.size() - 100] ^ 0x10);
   std::string other_version = good;
   other_version[8] = 3;  // the version follows the 8-byte mark, little-endian.
+  // The parameter text follows the mark, the version, the model type and the text's length.
+  std::string header_flipped = good;
+  const std::size_t text_start = 8 + 4 + 8 + std::string(model_->type()).size() + 8;
+  header_flipped[text_start] = static_cast<char>(header_flipped[text_start] ^ 0x10);
   ObjectSpec thicker = SmallPlate();
   thicker.thickness *= 2;
   const std::vector<Case> cases = {
+      {"part of the mark", "DEFOR", model_, "is truncated: it has only 5 bytes, not even a header"},
+      {"flipped byte in the header", header_flipped, model_,
+       "has a corrupt header (its checksum does not match)"},
+      {"bytes after the body", good + "xy", model_,
+       "is corrupt: 2 unexpected bytes after its body"},
       {"cut short", good.substr(0, good.size() / 2), model_, "is truncated: its body has"},
       {"cut inside the header", good.substr(0, 20), model_,
        "is truncated: it ends inside its header"},
