@@ -272,9 +272,224 @@ bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from
   return true;
 }
 
-LibraryBuildSummary DeformationLibrary::Grow(
-    const LibraryBuildOptions& options,
-    const std::function<void(const LibraryBuildProgress&)>& progress) {
+// ---- Growth: the three phases of Grow (§4.3 node generation and connection, deformation half).
+
+namespace {
+
+using Progress = std::function<void(const LibraryBuildProgress&)>;
+
+void Report(const Progress& progress, const char* phase, std::size_t done, std::size_t total,
+            Clock::time_point since) {
+  if (progress) progress(LibraryBuildProgress{phase, done, total, SecondsSince(since)});
+}
+
+using Pair = std::pair<DeformationId, DeformationId>;
+
+enum class Outcome { kKept, kUnstable, kInadmissible, kNotConverged };
+
+// One (constraint sample, branch) minimised.
+struct Trial {
+  Outcome outcome = Outcome::kNotConverged;
+  Eigen::VectorXd m;
+  EquilibriumResult result;
+};
+
+// Minimises `sample` from `branch`'s guess; a cold start that fails or falls on a saddle follows
+// the straight constraint line from the nearest deformation of this branch in `kept` (Fig. 4
+// continuation), which tracks a stable equilibrium as long as one exists on the way.
+Trial SolveSample(const ElasticModel& model, const ConstraintSequence& sequence,
+                  std::uint64_t sample, int branch, const std::vector<Deformation>& kept,
+                  const ContinuationOptions& continuation, EquilibriumSolver& solver) {
+  Trial trial;
+  trial.m = sequence.Sample(sample);
+  trial.result = solver.Solve(trial.m, BranchGuess(model, trial.m, branch));
+  if (!trial.result.converged() || !trial.result.stable) {
+    const auto& parameters = model.constraint_parameters();
+    const Deformation* nearest = nullptr;
+    double best = std::numeric_limits<double>::infinity();
+    for (const Deformation& d : kept) {
+      if (d.branch != branch) continue;
+      const double dist = ScaledConstraintDistance(parameters, trial.m, d.m);
+      if (dist < best) {
+        best = dist;
+        nearest = &d;
+      }
+    }
+    if (nearest != nullptr) {
+      ContinuationOptions co = continuation;
+      co.steps =
+          std::clamp(static_cast<int>(std::ceil(std::sqrt(best) / kRetryStep)), 1, kRetryMaxSteps);
+      const ContinuationResult walk =
+          FollowConstraintPath(solver, nearest->m, nearest->x, trial.m, co);
+      if (walk.status == ContinuationResult::Status::kOk) {
+        EquilibriumResult warm = solver.Solve(trial.m, walk.states.back());
+        if (warm.converged() && warm.stable) trial.result = std::move(warm);
+      }
+    }
+  }
+  const EquilibriumResult& r = trial.result;
+  trial.outcome = !r.converged()    ? Outcome::kNotConverged
+                  : !r.stable       ? Outcome::kUnstable
+                  : !r.admissible() ? Outcome::kInadmissible
+                                    : Outcome::kKept;
+  return trial;
+}
+
+// Appends the kept trials of one wave to `deformations` in (sample, branch) order; a branch guess
+// that fell onto a lower branch's equilibrium of the same sample is a duplicate.
+void KeepWave(const ElasticModel& model, std::vector<Trial>& trials, std::uint64_t wave_begin,
+              int branches, double max_step_displacement, std::vector<Deformation>* deformations,
+              LibraryBuildSummary* added) {
+  for (std::size_t t = 0; t < trials.size(); ++t) {
+    Trial& trial = trials[t];
+    switch (trial.outcome) {
+      case Outcome::kNotConverged:
+        ++added->rejected_not_converged;
+        continue;
+      case Outcome::kUnstable:
+        ++added->rejected_unstable;
+        continue;
+      case Outcome::kInadmissible:
+        ++added->rejected_inadmissible;
+        continue;
+      case Outcome::kKept:
+        break;
+    }
+    Deformation d;
+    d.id = static_cast<DeformationId>(deformations->size());
+    d.sample = wave_begin + t / branches;
+    d.branch = static_cast<int>(t % branches);
+    d.m = std::move(trial.m);
+    d.x = std::move(trial.result.x);
+    d.energy = trial.result.energy;
+    d.strains = trial.result.strains;
+    d.shape = model.ComputeShape(d.x);
+    d.grasp = model.ComputeGraspFrames(d.m);
+    bool duplicate = false;
+    for (auto it = deformations->rbegin(); it != deformations->rend() && it->sample == d.sample;
+         ++it) {
+      if (DeformationDistance(it->shape, d.shape) < kDuplicateFraction * max_step_displacement) {
+        duplicate = true;
+        break;
+      }
+    }
+    if (duplicate) {
+      ++added->rejected_duplicate;
+      continue;
+    }
+    deformations->push_back(std::move(d));
+    ++added->kept;
+  }
+}
+
+// Phase 1: minimises every (sample, branch) of samples [first, last), wave by wave (§4.3 node
+// generation, without the placements: those are the roadmap's), and keeps what is admissible
+// and stable. `options` are the library's (fixed) options.
+void AddDeformations(const ElasticModel& model, const LibraryBuildOptions& options,
+                     std::uint64_t first, std::uint64_t last,
+                     std::vector<EquilibriumSolver>& solvers, const Progress& progress,
+                     std::vector<Deformation>* deformations, LibraryBuildSummary* added) {
+  const ConstraintSequence sequence(model.constraint_parameters(), options.seed);
+  const int branches = NumBranches(model);
+  const std::size_t total_trials = static_cast<std::size_t>(last - first) * branches;
+  const auto phase_start = Clock::now();
+  std::size_t trials_done = 0;
+  for (std::uint64_t wave_begin = first; wave_begin < last;) {
+    const std::uint64_t wave_end = std::min(last, (wave_begin / kWaveSamples + 1) * kWaveSamples);
+    const std::size_t count = static_cast<std::size_t>(wave_end - wave_begin) * branches;
+    std::vector<Trial> trials(count);
+    ParallelFor(
+        count, static_cast<int>(solvers.size()),
+        [&](std::size_t t, int worker) {
+          trials[t] = SolveSample(model, sequence, wave_begin + t / branches,
+                                  static_cast<int>(t % branches), *deformations,
+                                  options.continuation, solvers[worker]);
+        },
+        [&](std::size_t done) {
+          Report(progress, "deformations", trials_done + done, total_trials, phase_start);
+        });
+    trials_done += count;
+    KeepWave(model, trials, wave_begin, branches, options.max_step_displacement, deformations,
+             added);
+    wave_begin = wave_end;
+  }
+}
+
+// Phase 2: the K nearest of every deformation by d_d (§4.3 node connection), as ordered pairs
+// (lower id first) without repeats; pairs already tried (made or refused) are not tried again.
+std::vector<Pair> CandidatePairs(const std::vector<Deformation>& deformations,
+                                 const std::vector<DeformationEdge>& edges,
+                                 const std::vector<RefusedEdge>& refused, int neighbors, int jobs,
+                                 const Progress& progress) {
+  std::vector<Pair> candidates;
+  if (neighbors <= 0 || deformations.size() <= 1) return candidates;
+  std::vector<const Shape*> shapes;
+  shapes.reserve(deformations.size());
+  for (const Deformation& d : deformations) shapes.push_back(&d.shape);
+  const DeformationIndex index(shapes);
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> nearest(deformations.size());
+  const auto neighbors_start = Clock::now();
+  ParallelFor(
+      deformations.size(), jobs,
+      [&](std::size_t i, int) {
+        nearest[i] = index.Nearest(deformations[i].shape, neighbors, static_cast<std::int64_t>(i));
+      },
+      [&](std::size_t done) {
+        Report(progress, "neighbors", done, deformations.size(), neighbors_start);
+      });
+  std::vector<Pair> tried;
+  tried.reserve(edges.size() + refused.size());
+  for (const DeformationEdge& e : edges) tried.emplace_back(e.a, e.b);
+  for (const RefusedEdge& e : refused) tried.emplace_back(e.a, e.b);
+  std::sort(tried.begin(), tried.end());
+  for (std::size_t i = 0; i < nearest.size(); ++i) {
+    for (const auto& [j, dist] : nearest[i]) {
+      const DeformationId a = static_cast<DeformationId>(i);
+      const Pair pair{std::min(a, j), std::max(a, j)};
+      if (!std::binary_search(tried.begin(), tried.end(), pair)) candidates.push_back(pair);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  return candidates;
+}
+
+// Phase 3: walks every candidate pair (§4.3 local planner, deformation half).
+std::vector<EdgeCheck> VerifyPairs(const DeformationLibrary& library,
+                                   const std::vector<Pair>& candidates,
+                                   std::vector<EquilibriumSolver>& solvers,
+                                   const Progress& progress) {
+  std::vector<EdgeCheck> checks(candidates.size());
+  const auto edges_start = Clock::now();
+  ParallelFor(
+      candidates.size(), static_cast<int>(solvers.size()),
+      [&](std::size_t c, int worker) {
+        checks[c] =
+            library.ConnectDeformations(candidates[c].first, candidates[c].second, solvers[worker]);
+      },
+      [&](std::size_t done) { Report(progress, "edges", done, candidates.size(), edges_start); });
+  return checks;
+}
+
+void AddToTotals(const LibraryBuildSummary& added, LibraryBuildSummary* total) {
+  total->samples += added.samples;
+  total->kept += added.kept;
+  total->rejected_unstable += added.rejected_unstable;
+  total->rejected_inadmissible += added.rejected_inadmissible;
+  total->rejected_not_converged += added.rejected_not_converged;
+  total->rejected_duplicate += added.rejected_duplicate;
+  total->edges_made += added.edges_made;
+  total->edges_refused_jump += added.edges_refused_jump;
+  total->edges_refused_unstable += added.edges_refused_unstable;
+  total->edges_refused_inadmissible += added.edges_refused_inadmissible;
+  total->edges_refused_not_converged += added.edges_refused_not_converged;
+  total->seconds += added.seconds;
+}
+
+}  // namespace
+
+LibraryBuildSummary DeformationLibrary::Grow(const LibraryBuildOptions& options,
+                                             const Progress& progress) {
   if (options.samples < 0) throw std::invalid_argument("samples must be 0 or more");
   if (options.neighbors < 0) throw std::invalid_argument("neighbors must be 0 or more");
   if (options.jobs < 1) throw std::invalid_argument("jobs must be 1 or more");
@@ -295,173 +510,20 @@ LibraryBuildSummary DeformationLibrary::Grow(
 
   const auto start = Clock::now();
   LibraryBuildSummary added;
-  const ElasticModel& model = *model_;
-  const auto& parameters = model.constraint_parameters();
-  const ConstraintSequence sequence(parameters, options_.seed);
-  const int branches = NumBranches(model);
-  const int jobs = options.jobs;
   std::vector<EquilibriumSolver> solvers;
-  solvers.reserve(jobs);
-  for (int j = 0; j < jobs; ++j) solvers.emplace_back(model, options_.solver);
-  auto report = [&progress](const char* phase, std::size_t done, std::size_t total,
-                            Clock::time_point since) {
-    if (progress) progress(LibraryBuildProgress{phase, done, total, SecondsSince(since)});
-  };
+  solvers.reserve(options.jobs);
+  for (int j = 0; j < options.jobs; ++j) solvers.emplace_back(*model_, options_.solver);
 
-  // Phase 1: minimise every (sample, branch), wave by wave (§4.3 node generation, without the
-  // placements: those are the roadmap's).
-  enum class Outcome { kKept, kUnstable, kInadmissible, kNotConverged };
-  struct Trial {
-    Outcome outcome = Outcome::kNotConverged;
-    Eigen::VectorXd m;
-    EquilibriumResult result;
-  };
-  const std::uint64_t first = samples_drawn_;
-  const std::uint64_t last = first + static_cast<std::uint64_t>(options.samples);
-  const std::size_t total_trials = static_cast<std::size_t>(options.samples) * branches;
-  const auto phase_start = Clock::now();
-  std::size_t trials_done = 0;
-  for (std::uint64_t wave_begin = first; wave_begin < last;) {
-    const std::uint64_t wave_end = std::min(last, (wave_begin / kWaveSamples + 1) * kWaveSamples);
-    const std::size_t count = static_cast<std::size_t>(wave_end - wave_begin) * branches;
-    std::vector<Trial> trials(count);
-    ParallelFor(
-        count, jobs,
-        [&](std::size_t t, int worker) {
-          EquilibriumSolver& solver = solvers[worker];
-          Trial& trial = trials[t];
-          const int branch = static_cast<int>(t % branches);
-          trial.m = sequence.Sample(wave_begin + t / branches);
-          trial.result = solver.Solve(trial.m, BranchGuess(model, trial.m, branch));
-          if (!trial.result.converged() || !trial.result.stable) {
-            // The cold start failed or fell on a saddle: follow the straight constraint line from
-            // the nearest deformation of this branch kept in an earlier wave (Fig. 4
-            // continuation), which tracks a stable equilibrium as long as one exists on the way.
-            const Deformation* nearest = nullptr;
-            double best = std::numeric_limits<double>::infinity();
-            for (const Deformation& d : deformations_) {
-              if (d.branch != branch) continue;
-              const double dist = ScaledConstraintDistance(parameters, trial.m, d.m);
-              if (dist < best) {
-                best = dist;
-                nearest = &d;
-              }
-            }
-            if (nearest != nullptr) {
-              ContinuationOptions co = options_.continuation;
-              co.steps = std::clamp(static_cast<int>(std::ceil(std::sqrt(best) / kRetryStep)), 1,
-                                    kRetryMaxSteps);
-              const ContinuationResult walk =
-                  FollowConstraintPath(solver, nearest->m, nearest->x, trial.m, co);
-              if (walk.status == ContinuationResult::Status::kOk) {
-                EquilibriumResult warm = solver.Solve(trial.m, walk.states.back());
-                if (warm.converged() && warm.stable) trial.result = std::move(warm);
-              }
-            }
-          }
-          const EquilibriumResult& r = trial.result;
-          trial.outcome = !r.converged()    ? Outcome::kNotConverged
-                          : !r.stable       ? Outcome::kUnstable
-                          : !r.admissible() ? Outcome::kInadmissible
-                                            : Outcome::kKept;
-        },
-        [&](std::size_t done) {
-          report("deformations", trials_done + done, total_trials, phase_start);
-        });
-    trials_done += count;
-    // Keep in (sample, branch) order; a branch guess that fell onto a lower branch's equilibrium
-    // of the same sample is a duplicate.
-    for (std::size_t t = 0; t < count; ++t) {
-      Trial& trial = trials[t];
-      switch (trial.outcome) {
-        case Outcome::kNotConverged:
-          ++added.rejected_not_converged;
-          continue;
-        case Outcome::kUnstable:
-          ++added.rejected_unstable;
-          continue;
-        case Outcome::kInadmissible:
-          ++added.rejected_inadmissible;
-          continue;
-        case Outcome::kKept:
-          break;
-      }
-      Deformation d;
-      d.id = static_cast<DeformationId>(deformations_.size());
-      d.sample = wave_begin + t / branches;
-      d.branch = static_cast<int>(t % branches);
-      d.m = std::move(trial.m);
-      d.x = std::move(trial.result.x);
-      d.energy = trial.result.energy;
-      d.strains = trial.result.strains;
-      d.shape = model.ComputeShape(d.x);
-      d.grasp = model.ComputeGraspFrames(d.m);
-      bool duplicate = false;
-      for (auto it = deformations_.rbegin(); it != deformations_.rend() && it->sample == d.sample;
-           ++it) {
-        if (DeformationDistance(it->shape, d.shape) <
-            kDuplicateFraction * options_.max_step_displacement) {
-          duplicate = true;
-          break;
-        }
-      }
-      if (duplicate) {
-        ++added.rejected_duplicate;
-        continue;
-      }
-      deformations_.push_back(std::move(d));
-      ++added.kept;
-    }
-    wave_begin = wave_end;
-  }
+  const std::uint64_t last = samples_drawn_ + static_cast<std::uint64_t>(options.samples);
+  AddDeformations(*model_, options_, samples_drawn_, last, solvers, progress, &deformations_,
+                  &added);
   samples_drawn_ = last;
   added.samples = options.samples;
   adjacency_.resize(deformations_.size());
 
-  // Phase 2: the K nearest of every deformation by d_d (§4.3 node connection); pairs already
-  // tried (made or refused) are not tried again.
-  std::vector<std::pair<DeformationId, DeformationId>> candidates;
-  if (options.neighbors > 0 && deformations_.size() > 1) {
-    std::vector<const Shape*> shapes;
-    shapes.reserve(deformations_.size());
-    for (const Deformation& d : deformations_) shapes.push_back(&d.shape);
-    const DeformationIndex index(shapes);
-    std::vector<std::vector<std::pair<std::uint32_t, double>>> nearest(deformations_.size());
-    const auto neighbors_start = Clock::now();
-    ParallelFor(
-        deformations_.size(), jobs,
-        [&](std::size_t i, int) {
-          nearest[i] = index.Nearest(deformations_[i].shape, options.neighbors,
-                                     static_cast<std::int64_t>(i));
-        },
-        [&](std::size_t done) {
-          report("neighbors", done, deformations_.size(), neighbors_start);
-        });
-    std::vector<std::pair<DeformationId, DeformationId>> tried;
-    tried.reserve(edges_.size() + refused_.size());
-    for (const DeformationEdge& e : edges_) tried.emplace_back(e.a, e.b);
-    for (const RefusedEdge& e : refused_) tried.emplace_back(e.a, e.b);
-    std::sort(tried.begin(), tried.end());
-    for (std::size_t i = 0; i < nearest.size(); ++i) {
-      for (const auto& [j, dist] : nearest[i]) {
-        const DeformationId a = static_cast<DeformationId>(i);
-        const std::pair<DeformationId, DeformationId> pair{std::min(a, j), std::max(a, j)};
-        if (!std::binary_search(tried.begin(), tried.end(), pair)) candidates.push_back(pair);
-      }
-    }
-    std::sort(candidates.begin(), candidates.end());
-    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-  }
-
-  // Phase 3: verify every candidate by walking it (§4.3 local planner, deformation half).
-  std::vector<EdgeCheck> checks(candidates.size());
-  const auto edges_start = Clock::now();
-  ParallelFor(
-      candidates.size(), jobs,
-      [&](std::size_t c, int worker) {
-        checks[c] = ConnectDeformations(candidates[c].first, candidates[c].second, solvers[worker]);
-      },
-      [&](std::size_t done) { report("edges", done, candidates.size(), edges_start); });
+  const std::vector<Pair> candidates =
+      CandidatePairs(deformations_, edges_, refused_, options.neighbors, options.jobs, progress);
+  std::vector<EdgeCheck> checks = VerifyPairs(*this, candidates, solvers, progress);
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     if (checks[c].made) {
       if (!options.keep_edge_states) checks[c].edge.states = {};
@@ -474,19 +536,7 @@ LibraryBuildSummary DeformationLibrary::Grow(
   }
   RebuildAdjacency();
   added.seconds = SecondsSince(start);
-
-  summary_.samples += added.samples;
-  summary_.kept += added.kept;
-  summary_.rejected_unstable += added.rejected_unstable;
-  summary_.rejected_inadmissible += added.rejected_inadmissible;
-  summary_.rejected_not_converged += added.rejected_not_converged;
-  summary_.rejected_duplicate += added.rejected_duplicate;
-  summary_.edges_made += added.edges_made;
-  summary_.edges_refused_jump += added.edges_refused_jump;
-  summary_.edges_refused_unstable += added.edges_refused_unstable;
-  summary_.edges_refused_inadmissible += added.edges_refused_inadmissible;
-  summary_.edges_refused_not_converged += added.edges_refused_not_converged;
-  summary_.seconds += added.seconds;
+  AddToTotals(added, &summary_);
   return added;
 }
 
