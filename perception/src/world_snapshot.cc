@@ -511,11 +511,9 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Empty(const SnapshotOptions&
   return snapshot;
 }
 
-std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<OccupancyMap> map,
-                                                          Scene obstacles,
-                                                          const SnapshotOptions& options,
-                                                          const WorldSnapshot* previous) {
-  CheckOptions(options);
+namespace {
+
+void CheckObstacles(const Scene& obstacles) {
   for (const BoxObstacle& box : obstacles.boxes) {
     if (!box.size.allFinite() || (box.size.array() < 0).any() || !box.X_WB.matrix().allFinite()) {
       throw std::invalid_argument("a box obstacle has a negative or non-finite size or pose");
@@ -525,203 +523,89 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
     if (!mesh.mesh) throw std::invalid_argument("a mesh obstacle has no mesh");
     internal::CheckTriangles(*mesh.mesh, "a mesh obstacle");
   }
-  std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
-  snapshot->version_ = previous ? previous->version_ + 1 : 1;
-  snapshot->options_ = options;
-  auto geometry = std::make_unique<Geometry>();
-  // Per-voxel parts follow the map in force (without one, nothing is voxelised by them).
-  const double voxel = map ? map->resolution() : 0.0;
-  const double margin = options.clearance_margin + options.clearance_margin_voxels * voxel;
-  snapshot->margin_ = margin;
-  snapshot->clearance_ = options.clearance + options.clearance_voxels * voxel;
-  const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
+}
 
-  // Voxels: the map as decoded, or its dilation (with the meshes rasterised in) under a margin;
-  // with unknown space as obstacle, the grid of everything the map does not know free.
-  if (options.unknown_is_occupied) {
-    geometry->outside_is_obstacle = true;
-    if (map) {
-      snapshot->resolution_ = map->resolution();
-      geometry->octree = map->shared_octree();
-      BuildUnknownAsObstacle(*map, obstacles, options, margin, meshes_as_voxels, *geometry,
-                             snapshot->voxels_);
-      if (geometry->exact_margin > 0) {
-        GridIntervals(geometry->raw_grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->raw_voxels_);
-      }
-    }
-    // Beyond the grid everything is an obstacle: no quick reject by bounds.
-    const Eigen::Vector3d far = Eigen::Vector3d::Constant(1e9);
-    snapshot->map_bounds_ = planner::Box3(-far, far);
-  } else if (map || meshes_as_voxels) {
-    snapshot->resolution_ = map ? map->resolution() : margin;
-    VoxelIntervals raw;
-    if (margin == 0) {
-      geometry->octree = map->shared_octree();
-      snapshot->voxels_ = TreeIntervals(*geometry->octree, options.occupancy_threshold);
-    } else {
-      if (map) raw = TreeIntervals(map->octree(), options.occupancy_threshold);
-      if (meshes_as_voxels) {
-        octomap::OcTree surface(snapshot->resolution_);
-        for (const MeshObstacle& mesh : obstacles.meshes) {
-          internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
-        }
-        surface.updateInnerOccupancy();
-        raw = Union(std::move(raw), TreeIntervals(surface, 0.5));
-      }
-      // Dilated on the voxel grid grown by the margin (O(voxels)); through the octree, voxel by
-      // voxel, only for a map the grid cannot hold.
-      const double r_vox = margin / snapshot->resolution_;
-      Geometry::VoxelGrid raw_grid = BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
-      if (!raw_grid.empty() || raw.empty()) {
-        if (!raw_grid.empty()) {
-          geometry->grid = DilateGrid(raw_grid, r_vox, /*outside_set=*/false);
-          GridIntervals(geometry->grid, kDepth, Eigen::Array3i::Zero(), 0, snapshot->voxels_);
-        }
-        geometry->raw_grid = std::move(raw_grid);
-        geometry->raw_is_grid = false;
-        geometry->exact_margin = margin;
-        geometry->octree = map ? map->shared_octree() : nullptr;
-      } else {
-        auto dilated = std::make_shared<octomap::OcTree>(snapshot->resolution_);
-        const float occupied = std::max(dilated->getClampingThresMaxLog(),
-                                        octomap::logodds(options.occupancy_threshold));
-        Dilate(raw, margin, occupied, *dilated);
-        dilated->updateInnerOccupancy();
-        dilated->prune();
-        snapshot->voxels_ = TreeIntervals(*dilated, options.occupancy_threshold);
-        geometry->octree = std::move(dilated);
-        geometry->raw_is_grid = false;  // no undilated grid: nothing is measured.
-      }
-    }
-    // FCL's traversal: of the map itself without a margin, of the dilated octree when the grid
-    // could not hold the map (under a margin the grid answers exactly otherwise).
-    if (!snapshot->voxels_.empty() && geometry->octree && geometry->exact_margin == 0) {
-      auto fcl_octree = std::make_shared<fcl::OcTreed>(geometry->octree);
-      fcl_octree->setOccupancyThres(options.occupancy_threshold);
-      geometry->fcl_octree = std::move(fcl_octree);
-    }
-    ForEachBlock(snapshot->voxels_, [&](const Eigen::Array3i& key, int level) {
-      snapshot->map_bounds_.extend(BlockBox(key, level, snapshot->resolution_));
-    });
-    if (geometry->exact_margin == 0) geometry->grid = BuildGrid(snapshot->voxels_);
-    if (margin > 0) snapshot->raw_voxels_ = std::move(raw);
-  }
-
-  // Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they
-  // are voxels above).
+// Static obstacles: boxes grown by the margin, meshes exactly (without margin; with one they are
+// voxels already).
+void AddStaticObstacles(const Scene& obstacles, double margin, bool meshes_as_voxels,
+                        WorldSnapshot::Geometry& geometry) {
+  using Obstacle = WorldSnapshot::Geometry::Obstacle;
   for (const BoxObstacle& box : obstacles.boxes) {
     const Eigen::Vector3d size = box.size + Eigen::Vector3d::Constant(2 * margin);
-    Geometry::Obstacle o;
+    Obstacle o;
     o.geometry = std::make_shared<fcl::Boxd>(size);
     o.X_WG = box.X_WB;
     o.bounds_W = internal::TransformedBounds(planner::Box3(-size / 2, size / 2), box.X_WB);
-    geometry->obstacles.push_back(std::move(o));
+    geometry.obstacles.push_back(std::move(o));
   }
-  if (!meshes_as_voxels) {
-    for (const MeshObstacle& mesh : obstacles.meshes) {
-      auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-      std::vector<fcl::Triangle> triangles;
-      triangles.reserve(mesh.mesh->triangles.size());
-      for (const Eigen::Vector3i& t : mesh.mesh->triangles)
-        triangles.emplace_back(t[0], t[1], t[2]);
-      bvh->beginModel(static_cast<int>(triangles.size()),
-                      static_cast<int>(mesh.mesh->vertices.size()));
-      bvh->addSubModel(mesh.mesh->vertices, triangles);
-      bvh->endModel();
-      Geometry::Obstacle o;
-      o.geometry = std::move(bvh);
-      o.X_WG = mesh.X_WM;
-      o.bounds_W = internal::TransformedBounds(mesh.mesh->bounds, mesh.X_WM);
-      geometry->obstacles.push_back(std::move(o));
-    }
+  if (meshes_as_voxels) return;
+  for (const MeshObstacle& mesh : obstacles.meshes) {
+    auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+    std::vector<fcl::Triangle> triangles;
+    triangles.reserve(mesh.mesh->triangles.size());
+    for (const Eigen::Vector3i& t : mesh.mesh->triangles) triangles.emplace_back(t[0], t[1], t[2]);
+    bvh->beginModel(static_cast<int>(triangles.size()),
+                    static_cast<int>(mesh.mesh->vertices.size()));
+    bvh->addSubModel(mesh.mesh->vertices, triangles);
+    bvh->endModel();
+    Obstacle o;
+    o.geometry = std::move(bvh);
+    o.X_WG = mesh.X_WM;
+    o.bounds_W = internal::TransformedBounds(mesh.mesh->bounds, mesh.X_WM);
+    geometry.obstacles.push_back(std::move(o));
   }
-  snapshot->occupied_bounds_ = snapshot->map_bounds_;
-  for (const Geometry::Obstacle& o : geometry->obstacles)
-    snapshot->occupied_bounds_.extend(o.bounds_W);
+}
 
-  // Changed region: leaf voxels whose occupancy flipped, plus the bounds of obstacles that came
-  // or went.
-  planner::ChangedRegion& changed = snapshot->changed_;
-  changed.from_version = previous ? previous->version_ : 0;
-  changed.to_version = snapshot->version_;
-  static const VoxelIntervals kNone;
-  // Under an exact margin the checker tests the undilated voxels: what changed is theirs, and
-  // a filled voxel reaches every shape within the margin of it (its box grows by the margin).
-  const VoxelIntervals& now_voxels =
-      geometry->exact_margin > 0 ? snapshot->raw_voxels_ : snapshot->voxels_;
-  const VoxelIntervals& before =
-      !previous
-          ? kNone
-          : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_ : previous->voxels_);
-  const double before_res = previous ? previous->resolution_ : 0.0;
-  const bool same_test =
-      !previous || (previous->geometry_->exact_margin > 0) == (geometry->exact_margin > 0);
-  // Unknown space as obstacle, and the grid's box new or moved: the boxes below say it all (the
-  // voxels, counting unknown space, would be millions of boxes).
-  const bool new_domain = geometry->outside_is_obstacle &&
-                          (!previous || !previous->geometry_->outside_is_obstacle ||
-                           before_res != snapshot->resolution_ ||
-                           previous->geometry_->grid.empty() || geometry->grid.empty());
-  if (new_domain) {
-    // filled and freed: the old and new grid boxes, added below.
-  } else if (same_test &&
-             (before.empty() || now_voxels.empty() || before_res == snapshot->resolution_)) {
-    const double res = before.empty() ? snapshot->resolution_ : before_res;
-    changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
-    changed.freed = IntervalsToBoxes(Difference(before, now_voxels), res);
-  } else {  // a new grid or test: the old map's voxels went, the new map's came
-    changed.freed = IntervalsToBoxes(before, before_res);
-    changed.filled = IntervalsToBoxes(now_voxels, snapshot->resolution_);
-  }
-  // Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside
-  // the other changed too (re-opened both ways: a superset of what changed is safe).
-  if (geometry->outside_is_obstacle || (previous && previous->geometry_->outside_is_obstacle)) {
-    using Grid = Geometry::VoxelGrid;
-    auto box_of = [](const Grid& g, double res) {
-      planner::Box3 b;
-      if (!g.empty()) {
-        b = BlockBox(g.key_lo, 0, res);
-        b.extend(BlockBox(g.key_lo + g.dims - 1, 0, res));
-      }
-      return b;
-    };
-    static const Grid kNoGrid;
-    const Grid& then_grid = previous ? previous->geometry_->grid : kNoGrid;
-    const planner::Box3 then_box = box_of(then_grid, before_res);
-    const planner::Box3 now_box = box_of(geometry->grid, snapshot->resolution_);
-    const bool same = previous && previous->geometry_->outside_is_obstacle &&
-                      geometry->outside_is_obstacle && before_res == snapshot->resolution_ &&
-                      (then_grid.key_lo == geometry->grid.key_lo).all() &&
-                      (then_grid.dims == geometry->grid.dims).all();
-    if (!same && !new_domain) {
-      // The grid's box moved: inside both, the voxels' difference above; inside one box only,
-      // beyond the other, anything may have changed.
-      std::vector<planner::Box3> slabs = BoxMinus(then_box, now_box);
-      const std::vector<planner::Box3> more = BoxMinus(now_box, then_box);
-      slabs.insert(slabs.end(), more.begin(), more.end());
-      changed.filled.insert(changed.filled.end(), slabs.begin(), slabs.end());
-      changed.freed.insert(changed.freed.end(), slabs.begin(), slabs.end());
-    } else if (!same) {
-      for (const planner::Box3& b : {then_box, now_box}) {
-        if (b.isEmpty()) continue;
-        changed.filled.push_back(b);
-        changed.freed.push_back(b);
-      }
-      if (previous && !previous->geometry_->outside_is_obstacle) {
-        const std::vector<planner::Box3> gone = IntervalsToBoxes(before, before_res);
-        changed.freed.insert(changed.freed.end(), gone.begin(), gone.end());
-      }
+// Unknown space as obstacle: where the grid's box moved, the space beyond one box and inside the
+// other changed too (re-opened both ways: a superset of what changed is safe). `then` is the
+// previous snapshot's geometry (null without one), `before` its voxels at `before_res`.
+void AddGridBoxChanges(const WorldSnapshot::Geometry* then, double before_res,
+                       const VoxelIntervals& before, const WorldSnapshot::Geometry& now,
+                       double now_res, bool new_domain, planner::ChangedRegion& changed) {
+  using Grid = WorldSnapshot::Geometry::VoxelGrid;
+  auto box_of = [](const Grid& g, double res) {
+    planner::Box3 b;
+    if (!g.empty()) {
+      b = BlockBox(g.key_lo, 0, res);
+      b.extend(BlockBox(g.key_lo + g.dims - 1, 0, res));
     }
+    return b;
+  };
+  static const Grid kNoGrid;
+  const Grid& then_grid = then ? then->grid : kNoGrid;
+  const planner::Box3 then_box = box_of(then_grid, before_res);
+  const planner::Box3 now_box = box_of(now.grid, now_res);
+  const bool same = then && then->outside_is_obstacle && now.outside_is_obstacle &&
+                    before_res == now_res && (then_grid.key_lo == now.grid.key_lo).all() &&
+                    (then_grid.dims == now.grid.dims).all();
+  if (same) return;
+  if (!new_domain) {
+    // The grid's box moved: inside both, the voxels' difference; inside one box only, beyond the
+    // other, anything may have changed.
+    std::vector<planner::Box3> slabs = BoxMinus(then_box, now_box);
+    const std::vector<planner::Box3> more = BoxMinus(now_box, then_box);
+    slabs.insert(slabs.end(), more.begin(), more.end());
+    changed.filled.insert(changed.filled.end(), slabs.begin(), slabs.end());
+    changed.freed.insert(changed.freed.end(), slabs.begin(), slabs.end());
+    return;
   }
-  if (geometry->exact_margin > 0) {
-    for (planner::Box3& b : changed.filled) {
-      b.min().array() -= geometry->exact_margin;
-      b.max().array() += geometry->exact_margin;
-    }
+  for (const planner::Box3& b : {then_box, now_box}) {
+    if (b.isEmpty()) continue;
+    changed.filled.push_back(b);
+    changed.freed.push_back(b);
   }
-  const std::vector<ObstacleKey> now = ObstacleKeys(obstacles, margin);
+  if (then && !then->outside_is_obstacle) {
+    const std::vector<planner::Box3> gone = IntervalsToBoxes(before, before_res);
+    changed.freed.insert(changed.freed.end(), gone.begin(), gone.end());
+  }
+}
+
+// Obstacles that came (filled) or went (freed) between `then` at `then_margin` and `now`.
+void AddObstacleChanges(const Scene& now_obstacles, double now_margin, const Scene* then_obstacles,
+                        double then_margin, planner::ChangedRegion& changed) {
+  const std::vector<ObstacleKey> now = ObstacleKeys(now_obstacles, now_margin);
   const std::vector<ObstacleKey> then =
-      previous ? ObstacleKeys(previous->obstacles_, previous->margin_) : std::vector<ObstacleKey>();
+      then_obstacles ? ObstacleKeys(*then_obstacles, then_margin) : std::vector<ObstacleKey>();
   auto contains = [](const std::vector<ObstacleKey>& v, const ObstacleKey& k) {
     for (const ObstacleKey& o : v) {
       if (o == k) return true;
@@ -734,10 +618,163 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   for (const ObstacleKey& k : then) {
     if (!contains(now, k)) changed.freed.push_back(k.bounds_W);
   }
+}
+
+}  // namespace
+
+// With unknown space as obstacle, the grid of everything the map does not know free.
+void WorldSnapshot::BuildUnknownAsObstacleVoxels(const std::optional<OccupancyMap>& map,
+                                                 const Scene& obstacles, bool meshes_as_voxels,
+                                                 Geometry& geometry) {
+  geometry.outside_is_obstacle = true;
+  if (map) {
+    resolution_ = map->resolution();
+    geometry.octree = map->shared_octree();
+    BuildUnknownAsObstacle(*map, obstacles, options_, margin_, meshes_as_voxels, geometry, voxels_);
+    if (geometry.exact_margin > 0) {
+      GridIntervals(geometry.raw_grid, kDepth, Eigen::Array3i::Zero(), 0, raw_voxels_);
+    }
+  }
+  // Beyond the grid everything is an obstacle: no quick reject by bounds.
+  const Eigen::Vector3d far = Eigen::Vector3d::Constant(1e9);
+  map_bounds_ = planner::Box3(-far, far);
+}
+
+// The map as decoded, or its dilation (with the meshes rasterised in) under a margin.
+void WorldSnapshot::BuildKnownVoxels(const std::optional<OccupancyMap>& map, const Scene& obstacles,
+                                     bool meshes_as_voxels, Geometry& geometry) {
+  const double margin = margin_;
+  resolution_ = map ? map->resolution() : margin;
+  VoxelIntervals raw;
+  if (margin == 0) {
+    geometry.octree = map->shared_octree();
+    voxels_ = TreeIntervals(*geometry.octree, options_.occupancy_threshold);
+  } else {
+    if (map) raw = TreeIntervals(map->octree(), options_.occupancy_threshold);
+    if (meshes_as_voxels) {
+      octomap::OcTree surface(resolution_);
+      for (const MeshObstacle& mesh : obstacles.meshes) {
+        internal::RasteriseMesh(mesh, std::size_t{50'000'000}, surface);
+      }
+      surface.updateInnerOccupancy();
+      raw = Union(std::move(raw), TreeIntervals(surface, 0.5));
+    }
+    // Dilated on the voxel grid grown by the margin (O(voxels)); through the octree, voxel by
+    // voxel, only for a map the grid cannot hold.
+    const double r_vox = margin / resolution_;
+    Geometry::VoxelGrid raw_grid = BuildGrid(raw, static_cast<int>(std::ceil(r_vox - 1e-9)) + 1);
+    if (!raw_grid.empty() || raw.empty()) {
+      if (!raw_grid.empty()) {
+        geometry.grid = DilateGrid(raw_grid, r_vox, /*outside_set=*/false);
+        GridIntervals(geometry.grid, kDepth, Eigen::Array3i::Zero(), 0, voxels_);
+      }
+      geometry.raw_grid = std::move(raw_grid);
+      geometry.raw_is_grid = false;
+      geometry.exact_margin = margin;
+      geometry.octree = map ? map->shared_octree() : nullptr;
+    } else {
+      auto dilated = std::make_shared<octomap::OcTree>(resolution_);
+      const float occupied = std::max(dilated->getClampingThresMaxLog(),
+                                      octomap::logodds(options_.occupancy_threshold));
+      Dilate(raw, margin, occupied, *dilated);
+      dilated->updateInnerOccupancy();
+      dilated->prune();
+      voxels_ = TreeIntervals(*dilated, options_.occupancy_threshold);
+      geometry.octree = std::move(dilated);
+      geometry.raw_is_grid = false;  // no undilated grid: nothing is measured.
+    }
+  }
+  // FCL's traversal: of the map itself without a margin, of the dilated octree when the grid
+  // could not hold the map (under a margin the grid answers exactly otherwise).
+  if (!voxels_.empty() && geometry.octree && geometry.exact_margin == 0) {
+    auto fcl_octree = std::make_shared<fcl::OcTreed>(geometry.octree);
+    fcl_octree->setOccupancyThres(options_.occupancy_threshold);
+    geometry.fcl_octree = std::move(fcl_octree);
+  }
+  ForEachBlock(voxels_, [&](const Eigen::Array3i& key, int level) {
+    map_bounds_.extend(BlockBox(key, level, resolution_));
+  });
+  if (geometry.exact_margin == 0) geometry.grid = BuildGrid(voxels_);
+  if (margin > 0) raw_voxels_ = std::move(raw);
+}
+
+// Changed region: leaf voxels whose occupancy flipped, plus the bounds of obstacles that came or
+// went.
+void WorldSnapshot::FindChanges(const WorldSnapshot* previous, const Scene& obstacles,
+                                const Geometry& geometry) {
+  planner::ChangedRegion& changed = changed_;
+  changed.from_version = previous ? previous->version_ : 0;
+  changed.to_version = version_;
+  static const VoxelIntervals kNone;
+  // Under an exact margin the checker tests the undilated voxels: what changed is theirs, and
+  // a filled voxel reaches every shape within the margin of it (its box grows by the margin).
+  const VoxelIntervals& now_voxels = geometry.exact_margin > 0 ? raw_voxels_ : voxels_;
+  const VoxelIntervals& before =
+      !previous
+          ? kNone
+          : (previous->geometry_->exact_margin > 0 ? previous->raw_voxels_ : previous->voxels_);
+  const double before_res = previous ? previous->resolution_ : 0.0;
+  const bool same_test =
+      !previous || (previous->geometry_->exact_margin > 0) == (geometry.exact_margin > 0);
+  // Unknown space as obstacle, and the grid's box new or moved: the boxes of AddGridBoxChanges
+  // say it all (the voxels, counting unknown space, would be millions of boxes).
+  const bool new_domain =
+      geometry.outside_is_obstacle &&
+      (!previous || !previous->geometry_->outside_is_obstacle || before_res != resolution_ ||
+       previous->geometry_->grid.empty() || geometry.grid.empty());
+  if (new_domain) {
+    // filled and freed: the old and new grid boxes, added below.
+  } else if (same_test && (before.empty() || now_voxels.empty() || before_res == resolution_)) {
+    const double res = before.empty() ? resolution_ : before_res;
+    changed.filled = IntervalsToBoxes(Difference(now_voxels, before), res);
+    changed.freed = IntervalsToBoxes(Difference(before, now_voxels), res);
+  } else {  // a new grid or test: the old map's voxels went, the new map's came
+    changed.freed = IntervalsToBoxes(before, before_res);
+    changed.filled = IntervalsToBoxes(now_voxels, resolution_);
+  }
+  if (geometry.outside_is_obstacle || (previous && previous->geometry_->outside_is_obstacle)) {
+    AddGridBoxChanges(previous ? previous->geometry_.get() : nullptr, before_res, before, geometry,
+                      resolution_, new_domain, changed);
+  }
+  if (geometry.exact_margin > 0) {
+    for (planner::Box3& b : changed.filled) {
+      b.min().array() -= geometry.exact_margin;
+      b.max().array() += geometry.exact_margin;
+    }
+  }
+  AddObstacleChanges(obstacles, margin_, previous ? &previous->obstacles_ : nullptr,
+                     previous ? previous->margin_ : 0.0, changed);
   changed.boxes = changed.filled;
   changed.boxes.insert(changed.boxes.end(), changed.freed.begin(), changed.freed.end());
   changed.sided = true;
+}
 
+std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<OccupancyMap> map,
+                                                          Scene obstacles,
+                                                          const SnapshotOptions& options,
+                                                          const WorldSnapshot* previous) {
+  CheckOptions(options);
+  CheckObstacles(obstacles);
+  std::shared_ptr<WorldSnapshot> snapshot(new WorldSnapshot());
+  snapshot->version_ = previous ? previous->version_ + 1 : 1;
+  snapshot->options_ = options;
+  auto geometry = std::make_unique<Geometry>();
+  // Per-voxel parts follow the map in force (without one, nothing is voxelised by them).
+  const double voxel = map ? map->resolution() : 0.0;
+  const double margin = options.clearance_margin + options.clearance_margin_voxels * voxel;
+  snapshot->margin_ = margin;
+  snapshot->clearance_ = options.clearance + options.clearance_voxels * voxel;
+  const bool meshes_as_voxels = margin > 0 && !obstacles.meshes.empty();
+  if (options.unknown_is_occupied) {
+    snapshot->BuildUnknownAsObstacleVoxels(map, obstacles, meshes_as_voxels, *geometry);
+  } else if (map || meshes_as_voxels) {
+    snapshot->BuildKnownVoxels(map, obstacles, meshes_as_voxels, *geometry);
+  }
+  AddStaticObstacles(obstacles, margin, meshes_as_voxels, *geometry);
+  snapshot->occupied_bounds_ = snapshot->map_bounds_;
+  for (const Geometry::Obstacle& o : geometry->obstacles)
+    snapshot->occupied_bounds_.extend(o.bounds_W);
+  snapshot->FindChanges(previous, obstacles, *geometry);
   snapshot->map_ = std::move(map);
   snapshot->obstacles_ = std::move(obstacles);
   snapshot->geometry_ = std::move(geometry);

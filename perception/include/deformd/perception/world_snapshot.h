@@ -84,8 +84,8 @@ class WorldSnapshot {
   // @throws std::invalid_argument when the options or an obstacle are out of range;
   // std::runtime_error when, under a margin, a mesh leaves the voxel key range or the dilation
   // would visit more than 2e8 voxels.
-  static std::shared_ptr<const WorldSnapshot> Build(std::optional<OccupancyMap> map, Scene obstacles,
-                                                    const SnapshotOptions& options,
+  static std::shared_ptr<const WorldSnapshot> Build(std::optional<OccupancyMap> map,
+                                                    Scene obstacles, const SnapshotOptions& options,
                                                     const WorldSnapshot* previous);
 
   // The empty world, version 0: what WorldState holds before its first update.
@@ -98,6 +98,15 @@ class WorldSnapshot {
 
  private:
   WorldSnapshot() = default;
+  // The parts of Build, in its order; each fills the members named (margin_ and options_ set).
+  // Voxels, resolution_ and map_bounds_ with unknown space as obstacle:
+  void BuildUnknownAsObstacleVoxels(const std::optional<OccupancyMap>& map, const Scene& obstacles,
+                                    bool meshes_as_voxels, Geometry& geometry);
+  // The same without: the map's voxels, dilated by the margin when there is one.
+  void BuildKnownVoxels(const std::optional<OccupancyMap>& map, const Scene& obstacles,
+                        bool meshes_as_voxels, Geometry& geometry);
+  // changed_: what differs from `previous` (everything, without one).
+  void FindChanges(const WorldSnapshot* previous, const Scene& obstacles, const Geometry& geometry);
 
   std::uint64_t version_ = 0;
   double resolution_ = 0.0;
