@@ -1,6 +1,7 @@
 # deformd::planner: mechanics, deformation library, roadmap, search, trajectories.
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
+  src/check.cc
   src/file_framing.cc
   src/geometry.cc
   src/roadmap/cell_index.cc

@@ -1,4 +1,7 @@
 deformd_add_test(NAME planner_geometry_test SOURCES geometry_test.cc LIBS deformd::planner LABELS unit)
+# The checks: as this build compiles them, and DEFORMD_ASSERT as a debug build does.
+deformd_add_test(NAME planner_check_test SOURCES check_test.cc check_debug_test.cc
+                 LIBS deformd::planner LABELS unit)
 add_subdirectory(library)
 add_subdirectory(mechanics)
 add_subdirectory(roadmap)
