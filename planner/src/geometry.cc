@@ -1,8 +1,9 @@
 #include "deformd/planner/geometry.h"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
+
+#include "deformd/planner/check.h"
 
 namespace deformd::planner {
 
@@ -18,7 +19,7 @@ bool SamplesAreVertices(const Shape& shape) {
 }
 
 double DeformationDistance(const Shape& a, const Shape& b) {
-  assert(a.samples.size() == b.samples.size());
+  DEFORMD_ASSERT(a.samples.size() == b.samples.size());
   double largest_sq = 0.0;
   const std::size_t n = std::min(a.samples.size(), b.samples.size());
   for (std::size_t i = 0; i < n; ++i) {

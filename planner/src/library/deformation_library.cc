@@ -11,6 +11,7 @@
 #include <string>
 #include <utility>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/library/branch_guess.h"
 #include "deformd/planner/library/constraint_sequence.h"
 #include "deformd/planner/library/deformation_index.h"
@@ -111,7 +112,7 @@ const char* EdgeRefusalName(EdgeRefusal reason) {
 
 DeformationLibrary::DeformationLibrary(std::shared_ptr<const ElasticModel> model)
     : model_(std::move(model)) {
-  if (!model_) throw std::invalid_argument("a deformation library needs a model");
+  DEFORMD_REQUIRE(model_, "a deformation library needs a model");
 }
 
 std::size_t DeformationLibrary::edge_state_bytes() const {
@@ -136,12 +137,10 @@ void DeformationLibrary::RebuildAdjacency() {
 }
 
 DeformationId DeformationLibrary::NearestByConstraint(const Eigen::VectorXd& m) const {
-  if (deformations_.empty()) throw std::invalid_argument("the deformation library is empty");
-  if (m.size() != model_->num_constraints()) {
-    throw std::invalid_argument("a constraint of " + std::to_string(m.size()) +
-                                " values for a model with " +
-                                std::to_string(model_->num_constraints()));
-  }
+  DEFORMD_REQUIRE(!deformations_.empty(), "the deformation library is empty");
+  DEFORMD_REQUIRE(m.size() == model_->num_constraints(),
+                  "a constraint of " + std::to_string(m.size()) + " values for a model with " +
+                      std::to_string(model_->num_constraints()));
   const auto& parameters = model_->constraint_parameters();
   DeformationId best = 0;
   double best_d = std::numeric_limits<double>::infinity();
@@ -157,10 +156,9 @@ DeformationId DeformationLibrary::NearestByConstraint(const Eigen::VectorXd& m) 
 
 EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId b,
                                                   EquilibriumSolver& solver) const {
-  if (a >= deformations_.size() || b >= deformations_.size()) {
-    throw std::invalid_argument("deformation id out of range (the library has " +
-                                std::to_string(deformations_.size()) + ")");
-  }
+  DEFORMD_REQUIRE(
+      a < deformations_.size() && b < deformations_.size(),
+      "deformation id out of range (the library has " + std::to_string(deformations_.size()) + ")");
   EdgeCheck check;
   const Deformation& A = deformations_[a];
   const Deformation& B = deformations_[b];
@@ -195,6 +193,8 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
       steps = 2 * steps + 1;
       continue;
     }
+    DEFORMD_DEMAND(walk.states.size() == static_cast<std::size_t>(co.steps) + 1,
+                   "a walk that succeeded has every state from a to b");
     // The end must be b itself: the same constraint can hold another equilibrium (a plate bent
     // the other way), which a walk from a never reaches without a jump.
     const double end_gap = DeformationDistance(model_->ComputeShape(walk.states.back()), B.shape);
@@ -226,20 +226,16 @@ EdgeCheck DeformationLibrary::ConnectDeformations(DeformationId a, DeformationId
 bool DeformationLibrary::EdgeStates(std::uint32_t edge_index, DeformationId from,
                                     EquilibriumSolver& solver,
                                     std::vector<Eigen::VectorXd>* states) const {
-  if (edge_index >= edges_.size()) {
-    throw std::invalid_argument("edge index " + std::to_string(edge_index) +
-                                " out of range (the library has " + std::to_string(edges_.size()) +
-                                " edges)");
-  }
+  DEFORMD_REQUIRE(edge_index < edges_.size(), "edge index " + std::to_string(edge_index) +
+                                                  " out of range (the library has " +
+                                                  std::to_string(edges_.size()) + " edges)");
   const DeformationEdge& edge = edges_[edge_index];
-  if (from != edge.a && from != edge.b) {
-    throw std::invalid_argument("deformation " + std::to_string(from) + " is not an end of edge " +
-                                std::to_string(edge_index));
-  }
-  if (&solver.model() != model_.get() &&
-      solver.model().ParameterText() != model_->ParameterText()) {
-    throw std::invalid_argument("EdgeStates needs a solver for the library's model");
-  }
+  DEFORMD_REQUIRE(from == edge.a || from == edge.b, "deformation " + std::to_string(from) +
+                                                        " is not an end of edge " +
+                                                        std::to_string(edge_index));
+  DEFORMD_REQUIRE(
+      &solver.model() == model_.get() || solver.model().ParameterText() == model_->ParameterText(),
+      "EdgeStates needs a solver for the library's model");
   // The walk is reproduced with the library's own solver options, so bit for bit the same.
   std::optional<EquilibriumSolver> own;
   EquilibriumSolver* walker = &solver;
@@ -322,6 +318,7 @@ Trial SolveSample(const ElasticModel& model, const ConstraintSequence& sequence,
       const ContinuationResult walk =
           FollowConstraintPath(solver, nearest->m, nearest->x, trial.m, co);
       if (walk.status == ContinuationResult::Status::kOk) {
+        DEFORMD_DEMAND(!walk.states.empty(), "a walk that succeeded ends on a state");
         EquilibriumResult warm = solver.Solve(trial.m, walk.states.back());
         if (warm.converged() && warm.stable) trial.result = std::move(warm);
       }
@@ -490,20 +487,17 @@ void AddToTotals(const LibraryBuildSummary& added, LibraryBuildSummary* total) {
 
 LibraryBuildSummary DeformationLibrary::Grow(const LibraryBuildOptions& options,
                                              const Progress& progress) {
-  if (options.samples < 0) throw std::invalid_argument("samples must be 0 or more");
-  if (options.neighbors < 0) throw std::invalid_argument("neighbors must be 0 or more");
-  if (options.jobs < 1) throw std::invalid_argument("jobs must be 1 or more");
-  if (!(options.max_step_displacement > 0.0)) {
-    throw std::invalid_argument("max_step_displacement must be more than 0 m");
-  }
+  DEFORMD_REQUIRE(options.samples >= 0, "samples must be 0 or more");
+  DEFORMD_REQUIRE(options.neighbors >= 0, "neighbors must be 0 or more");
+  DEFORMD_REQUIRE(options.jobs >= 1, "jobs must be 1 or more");
+  DEFORMD_REQUIRE(options.max_step_displacement > 0.0,
+                  "max_step_displacement must be more than 0 m");
   const bool fresh = deformations_.empty() && samples_drawn_ == 0;
-  if (!fresh && !SameFixedOptions(options, options_)) {
-    throw std::invalid_argument(
-        "growing a library needs the seed, step displacement and solver options it was built "
-        "with (seed " +
-        std::to_string(options_.seed) + ", max step " +
-        std::to_string(options_.max_step_displacement) + " m)");
-  }
+  DEFORMD_REQUIRE(fresh || SameFixedOptions(options, options_),
+                  "growing a library needs the seed, step displacement and solver options it was "
+                  "built with (seed " +
+                      std::to_string(options_.seed) + ", max step " +
+                      std::to_string(options_.max_step_displacement) + " m)");
   const int keep_samples = fresh ? 0 : options_.samples;
   options_ = options;
   options_.samples = keep_samples + options.samples;
