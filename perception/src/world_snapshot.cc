@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "raster.h"
 #include "world_geometry.h"
 
@@ -377,25 +378,21 @@ void BuildUnknownAsObstacle(const OccupancyMap& map, const Scene& obstacles,
 }
 
 void CheckOptions(const SnapshotOptions& options) {
-  if (!(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0)) {
-    throw std::invalid_argument("occupancy threshold " +
-                                std::to_string(options.occupancy_threshold) +
-                                " out of range (0, 1)");
-  }
-  if (!(options.clearance_margin >= 0.0) || !std::isfinite(options.clearance_margin)) {
-    throw std::invalid_argument("clearance margin " + std::to_string(options.clearance_margin) +
-                                " m must be a finite distance >= 0");
-  }
-  if (!(options.clearance >= 0.0) || options.clearance > options.clearance_margin ||
-      !(options.clearance_voxels >= 0.0) ||
-      !(options.clearance_margin_voxels >= options.clearance_voxels) ||
-      !std::isfinite(options.clearance_margin_voxels)) {
-    throw std::invalid_argument("clearance " + std::to_string(options.clearance) + " m + " +
-                                std::to_string(options.clearance_voxels) +
-                                " voxels must be >= 0 and at most the clearance margin " +
-                                std::to_string(options.clearance_margin) + " m + " +
-                                std::to_string(options.clearance_margin_voxels) + " voxels");
-  }
+  DEFORMD_REQUIRE(options.occupancy_threshold > 0.0 && options.occupancy_threshold < 1.0,
+                  "occupancy threshold " + std::to_string(options.occupancy_threshold) +
+                      " out of range (0, 1)");
+  DEFORMD_REQUIRE(options.clearance_margin >= 0.0 && std::isfinite(options.clearance_margin),
+                  "clearance margin " + std::to_string(options.clearance_margin) +
+                      " m must be a finite distance >= 0");
+  DEFORMD_REQUIRE(options.clearance >= 0.0 && !(options.clearance > options.clearance_margin) &&
+                      options.clearance_voxels >= 0.0 &&
+                      options.clearance_margin_voxels >= options.clearance_voxels &&
+                      std::isfinite(options.clearance_margin_voxels),
+                  "clearance " + std::to_string(options.clearance) + " m + " +
+                      std::to_string(options.clearance_voxels) +
+                      " voxels must be >= 0 and at most the clearance margin " +
+                      std::to_string(options.clearance_margin) + " m + " +
+                      std::to_string(options.clearance_margin_voxels) + " voxels");
 }
 
 struct ObstacleKey {
@@ -515,12 +512,12 @@ namespace {
 
 void CheckObstacles(const Scene& obstacles) {
   for (const BoxObstacle& box : obstacles.boxes) {
-    if (!box.size.allFinite() || (box.size.array() < 0).any() || !box.X_WB.matrix().allFinite()) {
-      throw std::invalid_argument("a box obstacle has a negative or non-finite size or pose");
-    }
+    DEFORMD_REQUIRE(
+        box.size.allFinite() && (box.size.array() >= 0).all() && box.X_WB.matrix().allFinite(),
+        "a box obstacle has a negative or non-finite size or pose");
   }
   for (const MeshObstacle& mesh : obstacles.meshes) {
-    if (!mesh.mesh) throw std::invalid_argument("a mesh obstacle has no mesh");
+    DEFORMD_REQUIRE(mesh.mesh, "a mesh obstacle has no mesh");
     internal::CheckTriangles(*mesh.mesh, "a mesh obstacle");
   }
 }
@@ -647,6 +644,7 @@ void WorldSnapshot::BuildKnownVoxels(const std::optional<OccupancyMap>& map, con
   resolution_ = map ? map->resolution() : margin;
   VoxelIntervals raw;
   if (margin == 0) {
+    DEFORMD_DEMAND(map.has_value(), "without a margin only a map has voxels");
     geometry.octree = map->shared_octree();
     voxels_ = TreeIntervals(*geometry.octree, options_.occupancy_threshold);
   } else {
@@ -786,7 +784,7 @@ WorldState::WorldState(SnapshotOptions options, DecodeLimits limits)
 
 WorldState::WorldState(std::vector<SnapshotOptions> variants, DecodeLimits limits)
     : options_(std::move(variants)), limits_(limits) {
-  if (options_.empty()) throw std::invalid_argument("a world state needs at least one variant");
+  DEFORMD_REQUIRE(!options_.empty(), "a world state needs at least one variant");
   for (const SnapshotOptions& o : options_) current_.push_back(WorldSnapshot::Empty(o));
 }
 
