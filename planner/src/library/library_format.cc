@@ -8,6 +8,7 @@
 
 #include "../byte_codec.h"
 #include "../file_framing.h"
+#include "deformd/planner/check.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/library/library_file.h"
@@ -200,6 +201,57 @@ struct Body {
   std::vector<RefusedEdge> refused;
 };
 
+// Deformation `i` of a body; `before` are the ones already read (the triangles of the previous
+// one may be shared, the sample count must be the first one's).
+Deformation ReadDeformation(ByteReader& r, std::uint64_t i, const Header& h,
+                            const std::vector<Deformation>& before, const std::string& path) {
+  Deformation d;
+  d.id = static_cast<DeformationId>(i);
+  d.sample = r.U64();
+  d.branch = static_cast<int>(r.U32());
+  d.m = r.Vector();
+  d.x = r.Vector();
+  if (d.m.size() != static_cast<Eigen::Index>(h.num_constraints) ||
+      d.x.size() != static_cast<Eigen::Index>(h.num_coordinates)) {
+    CorruptBody(path, "deformation " + std::to_string(i) + " has the wrong size");
+  }
+  d.energy = r.F64();
+  d.strains.max_stretch = r.F64();
+  d.strains.max_curvature = r.F64();
+  d.strains.stretch_limit = r.F64();
+  d.strains.curvature_limit = r.F64();
+  d.grasp.X_OA1 = r.Isometry();
+  d.grasp.X_OA2 = r.Isometry();
+  d.shape.samples.resize(r.Count(24));
+  for (auto& p : d.shape.samples) p = r.Point();
+  if (r.U8() == 1) {
+    d.shape.vertices = d.shape.samples;
+  } else {
+    d.shape.vertices.resize(r.Count(24));
+    for (auto& p : d.shape.vertices) p = r.Point();
+  }
+  if (r.U8() == 1) {
+    if (i == 0) CorruptBody(path, "the first deformation has no triangles of its own");
+    d.shape.triangles = before.back().shape.triangles;
+  } else {
+    d.shape.triangles.resize(r.Count(12));
+    for (auto& t : d.shape.triangles) {
+      for (int k = 0; k < 3; ++k) t[k] = static_cast<int>(r.U32());
+    }
+  }
+  for (const auto& t : d.shape.triangles) {
+    if ((t.array() < 0).any() || (t.array() >= static_cast<int>(d.shape.vertices.size())).any()) {
+      CorruptBody(path, "deformation " + std::to_string(i) + " has a triangle out of range");
+    }
+  }
+  if (i > 0 && d.shape.samples.size() != before.front().shape.samples.size()) {
+    CorruptBody(path, "deformation " + std::to_string(i) + " has another sample count");
+  }
+  const Eigen::Vector3d lo = r.Point(), hi = r.Point();
+  d.shape.bounds = Box3(lo, hi);
+  return d;
+}
+
 // Decodes a body whose checksum has been verified; still checks every size and index, so a
 // damaged file can never index out of range.
 Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path) {
@@ -211,52 +263,7 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
     const std::uint64_t n = r.Count(1);
     body.deformations.reserve(n);
     for (std::uint64_t i = 0; i < n; ++i) {
-      Deformation d;
-      d.id = static_cast<DeformationId>(i);
-      d.sample = r.U64();
-      d.branch = static_cast<int>(r.U32());
-      d.m = r.Vector();
-      d.x = r.Vector();
-      if (d.m.size() != static_cast<Eigen::Index>(h.num_constraints) ||
-          d.x.size() != static_cast<Eigen::Index>(h.num_coordinates)) {
-        CorruptBody(path, "deformation " + std::to_string(i) + " has the wrong size");
-      }
-      d.energy = r.F64();
-      d.strains.max_stretch = r.F64();
-      d.strains.max_curvature = r.F64();
-      d.strains.stretch_limit = r.F64();
-      d.strains.curvature_limit = r.F64();
-      d.grasp.X_OA1 = r.Isometry();
-      d.grasp.X_OA2 = r.Isometry();
-      d.shape.samples.resize(r.Count(24));
-      for (auto& p : d.shape.samples) p = r.Point();
-      if (r.U8() == 1) {
-        d.shape.vertices = d.shape.samples;
-      } else {
-        d.shape.vertices.resize(r.Count(24));
-        for (auto& p : d.shape.vertices) p = r.Point();
-      }
-      if (r.U8() == 1) {
-        if (i == 0) CorruptBody(path, "the first deformation has no triangles of its own");
-        d.shape.triangles = body.deformations.back().shape.triangles;
-      } else {
-        d.shape.triangles.resize(r.Count(12));
-        for (auto& t : d.shape.triangles) {
-          for (int k = 0; k < 3; ++k) t[k] = static_cast<int>(r.U32());
-        }
-      }
-      for (const auto& t : d.shape.triangles) {
-        if ((t.array() < 0).any() ||
-            (t.array() >= static_cast<int>(d.shape.vertices.size())).any()) {
-          CorruptBody(path, "deformation " + std::to_string(i) + " has a triangle out of range");
-        }
-      }
-      if (i > 0 && d.shape.samples.size() != body.deformations.front().shape.samples.size()) {
-        CorruptBody(path, "deformation " + std::to_string(i) + " has another sample count");
-      }
-      const Eigen::Vector3d lo = r.Point(), hi = r.Point();
-      d.shape.bounds = Box3(lo, hi);
-      body.deformations.push_back(std::move(d));
+      body.deformations.push_back(ReadDeformation(r, i, h, body.deformations, path));
     }
     body.edges.resize(r.Count(h.format_version >= 2 ? 29 : 28));
     for (DeformationEdge& e : body.edges) {
@@ -300,54 +307,58 @@ Body DecodeBody(std::string_view bytes, const Header& h, const std::string& path
   return body;
 }
 
+// Deformation `d` of a body, after `previous` (null for the first): their triangles may be shared.
+void WriteDeformation(const Deformation& d, const Deformation* previous, ByteWriter* body) {
+  body->U64(d.sample);
+  body->U32(static_cast<std::uint32_t>(d.branch));
+  body->Vector(d.m);
+  body->Vector(d.x);
+  body->F64(d.energy);
+  body->F64(d.strains.max_stretch);
+  body->F64(d.strains.max_curvature);
+  body->F64(d.strains.stretch_limit);
+  body->F64(d.strains.curvature_limit);
+  body->Isometry(d.grasp.X_OA1);
+  body->Isometry(d.grasp.X_OA2);
+  body->U64(d.shape.samples.size());
+  for (const auto& p : d.shape.samples) body->Point(p);
+  // Plates mesh their surface samples: then the vertices are not stored twice.
+  const bool vertices_are_samples = d.shape.vertices == d.shape.samples;
+  body->U8(vertices_are_samples ? 1 : 0);
+  if (!vertices_are_samples) {
+    body->U64(d.shape.vertices.size());
+    for (const auto& p : d.shape.vertices) body->Point(p);
+  }
+  // Meshes of one model usually share their triangles: store them once in a run.
+  const bool same = previous != nullptr && previous->shape.triangles == d.shape.triangles;
+  body->U8(same ? 1 : 0);
+  if (!same) {
+    body->U64(d.shape.triangles.size());
+    for (const auto& t : d.shape.triangles) {
+      body->U32(static_cast<std::uint32_t>(t[0]));
+      body->U32(static_cast<std::uint32_t>(t[1]));
+      body->U32(static_cast<std::uint32_t>(t[2]));
+    }
+  }
+  body->Point(d.shape.bounds.min());
+  body->Point(d.shape.bounds.max());
+}
+
 }  // namespace
 
 std::string DeformationLibrary::Serialize(std::uint32_t version) const {
-  if (version < kOldestFormatVersion || version > kFormatVersion) {
-    throw std::invalid_argument(
-        "this deformd writes library format versions " + std::to_string(kOldestFormatVersion) +
-        " to " + std::to_string(kFormatVersion) + ", not " + std::to_string(version));
-  }
+  DEFORMD_REQUIRE(version >= kOldestFormatVersion && version <= kFormatVersion,
+                  "this deformd writes library format versions " +
+                      std::to_string(kOldestFormatVersion) + " to " +
+                      std::to_string(kFormatVersion) + ", not " + std::to_string(version));
   ByteWriter body;
   WriteOptions(options_, samples_drawn_, &body);
   WriteCounts(summary_, &body);
   body.U64(deformations_.size());
-  const std::vector<Eigen::Vector3i>* previous_triangles = nullptr;
+  const Deformation* previous = nullptr;
   for (const Deformation& d : deformations_) {
-    body.U64(d.sample);
-    body.U32(static_cast<std::uint32_t>(d.branch));
-    body.Vector(d.m);
-    body.Vector(d.x);
-    body.F64(d.energy);
-    body.F64(d.strains.max_stretch);
-    body.F64(d.strains.max_curvature);
-    body.F64(d.strains.stretch_limit);
-    body.F64(d.strains.curvature_limit);
-    body.Isometry(d.grasp.X_OA1);
-    body.Isometry(d.grasp.X_OA2);
-    body.U64(d.shape.samples.size());
-    for (const auto& p : d.shape.samples) body.Point(p);
-    // Plates mesh their surface samples: then the vertices are not stored twice.
-    const bool vertices_are_samples = d.shape.vertices == d.shape.samples;
-    body.U8(vertices_are_samples ? 1 : 0);
-    if (!vertices_are_samples) {
-      body.U64(d.shape.vertices.size());
-      for (const auto& p : d.shape.vertices) body.Point(p);
-    }
-    // Meshes of one model usually share their triangles: store them once in a run.
-    const bool same = previous_triangles != nullptr && *previous_triangles == d.shape.triangles;
-    body.U8(same ? 1 : 0);
-    if (!same) {
-      body.U64(d.shape.triangles.size());
-      for (const auto& t : d.shape.triangles) {
-        body.U32(static_cast<std::uint32_t>(t[0]));
-        body.U32(static_cast<std::uint32_t>(t[1]));
-        body.U32(static_cast<std::uint32_t>(t[2]));
-      }
-    }
-    previous_triangles = &d.shape.triangles;
-    body.Point(d.shape.bounds.min());
-    body.Point(d.shape.bounds.max());
+    WriteDeformation(d, previous, &body);
+    previous = &d;
   }
   body.U64(edges_.size());
   for (const DeformationEdge& e : edges_) {
