@@ -3,16 +3,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 
 int NumBranches(const ElasticModel& model) { return model.num_branches(); }
 
 Eigen::VectorXd BranchGuess(const ElasticModel& model, const Eigen::VectorXd& m, int branch) {
-  if (branch < 0 || branch >= NumBranches(model)) {
-    throw std::invalid_argument("branch " + std::to_string(branch) + " of a " +
-                                std::string(model.type()) + ", which has " +
-                                std::to_string(NumBranches(model)));
-  }
+  DEFORMD_REQUIRE(branch >= 0 && branch < NumBranches(model),
+                  "branch " + std::to_string(branch) + " of a " + std::string(model.type()) +
+                      ", which has " + std::to_string(NumBranches(model)));
   return model.BranchInitialGuess(m, branch);
 }
 

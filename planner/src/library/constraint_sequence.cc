@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -40,10 +42,9 @@ std::uint64_t SplitMix64::Below(std::uint64_t bound) {
 }
 
 ScrambledHalton::ScrambledHalton(int dimension, std::uint64_t seed) : dimension_(dimension) {
-  if (dimension < 1 || dimension > kMaxDimension) {
-    throw std::invalid_argument("a Halton sequence needs 1 to " + std::to_string(kMaxDimension) +
-                                " dimensions, not " + std::to_string(dimension));
-  }
+  DEFORMD_REQUIRE(dimension >= 1 && dimension <= kMaxDimension,
+                  "a Halton sequence needs 1 to " + std::to_string(kMaxDimension) +
+                      " dimensions, not " + std::to_string(dimension));
   SplitMix64 rng(seed ^ 0x5deece66dULL);
   axes_.resize(dimension);
   for (int d = 0; d < dimension; ++d) {
@@ -80,16 +81,14 @@ Eigen::VectorXd ScrambledHalton::Point(std::uint64_t index) const {
 ConstraintSequence::ConstraintSequence(const std::vector<ConstraintParameter>& parameters,
                                        std::uint64_t seed)
     : halton_(parameters.empty() ? 1 : static_cast<int>(parameters.size()), seed) {
-  if (parameters.empty()) throw std::invalid_argument("the model has no constraint parameters");
+  DEFORMD_REQUIRE(!parameters.empty(), "the model has no constraint parameters");
   const int n = static_cast<int>(parameters.size());
   min_.resize(n);
   span_.resize(n);
   for (int i = 0; i < n; ++i) {
     const ConstraintParameter& p = parameters[i];
-    if (!(p.max >= p.min)) {
-      throw std::invalid_argument("constraint parameter '" + p.name + "' has an empty range [" +
-                                  std::to_string(p.min) + ", " + std::to_string(p.max) + "]");
-    }
+    DEFORMD_REQUIRE(p.max >= p.min, "constraint parameter '" + p.name + "' has an empty range [" +
+                                        std::to_string(p.min) + ", " + std::to_string(p.max) + "]");
     min_[i] = p.min;
     span_[i] = p.max - p.min;
   }

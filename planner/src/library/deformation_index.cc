@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 
 DeformationIndex::DeformationIndex(const std::vector<const Shape*>& shapes)
@@ -14,11 +16,10 @@ DeformationIndex::DeformationIndex(const std::vector<const Shape*>& shapes)
   if (count_ == 0) return;
   samples_ = shapes.front()->samples.size();
   for (std::size_t i = 0; i < count_; ++i) {
-    if (shapes[i]->samples.size() != samples_) {
-      throw std::invalid_argument("shape " + std::to_string(i) + " has " +
-                                  std::to_string(shapes[i]->samples.size()) +
-                                  " surface samples, shape 0 has " + std::to_string(samples_));
-    }
+    DEFORMD_REQUIRE(shapes[i]->samples.size() == samples_,
+                    "shape " + std::to_string(i) + " has " +
+                        std::to_string(shapes[i]->samples.size()) +
+                        " surface samples, shape 0 has " + std::to_string(samples_));
   }
   // Spread of each sample over the shapes: the extent of its bounding box.
   std::vector<double> spread(samples_, 0.0);
@@ -47,11 +48,9 @@ std::vector<std::pair<std::uint32_t, double>> DeformationIndex::Nearest(const Sh
                                                                         std::int64_t skip) const {
   std::vector<std::pair<std::uint32_t, double>> result;
   if (k <= 0 || count_ == 0) return result;
-  if (query.samples.size() != samples_) {
-    throw std::invalid_argument("the query shape has " + std::to_string(query.samples.size()) +
-                                " surface samples, the indexed shapes have " +
-                                std::to_string(samples_));
-  }
+  DEFORMD_REQUIRE(query.samples.size() == samples_,
+                  "the query shape has " + std::to_string(query.samples.size()) +
+                      " surface samples, the indexed shapes have " + std::to_string(samples_));
   std::vector<double> q(samples_ * 3);
   for (std::size_t s = 0; s < samples_; ++s) {
     const Eigen::Vector3d& p = query.samples[order_[s]];
