@@ -12,6 +12,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "deformd/planner/check.h"
 #include "raster.h"
 #include "triangle_distance.h"
 #include "voxel_triangle_solver.h"
@@ -58,7 +59,7 @@ struct ShapeBvhCache::Shard {
 
 ShapeBvhCache::ShapeBvhCache(std::size_t max_bytes)
     : max_bytes_(max_bytes), shards_(new Shard[kShards]) {
-  if (max_bytes == 0) throw std::invalid_argument("shape BVH cache needs a byte budget above 0");
+  DEFORMD_REQUIRE(max_bytes > 0, "shape BVH cache needs a byte budget above 0");
 }
 
 ShapeBvhCache::~ShapeBvhCache() = default;
@@ -143,9 +144,7 @@ std::size_t ShapeBvhCache::size() const {
 WorldCollisionChecker::WorldCollisionChecker(std::shared_ptr<const WorldSnapshot> world,
                                              std::shared_ptr<ShapeBvhCache> cache, Method method)
     : world_(std::move(world)), cache_(std::move(cache)), method_(method) {
-  if (!world_ || !cache_) {
-    throw std::invalid_argument("WorldCollisionChecker needs a world snapshot and a BVH cache");
-  }
+  DEFORMD_REQUIRE(world_ && cache_, "WorldCollisionChecker needs a world snapshot and a BVH cache");
 }
 
 bool WorldCollisionChecker::InCollision(std::uint64_t shape_key, const planner::Shape& shape,

@@ -14,6 +14,8 @@
 #include <streambuf>
 #include <system_error>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::perception {
 namespace {
 
@@ -334,7 +336,7 @@ std::size_t EstimateTreeBytes(std::size_t inner, std::size_t leaves) {
 
 OccupancyMap::OccupancyMap(std::shared_ptr<const octomap::OcTree> tree, std::string id)
     : tree_(std::move(tree)), id_(std::move(id)) {
-  if (!tree_) throw std::invalid_argument("OccupancyMap: null tree");
+  DEFORMD_REQUIRE(tree_, "OccupancyMap: null tree");
 }
 
 double OccupancyMap::resolution() const { return tree_->getResolution(); }
@@ -342,10 +344,8 @@ double OccupancyMap::resolution() const { return tree_->getResolution(); }
 std::size_t OccupancyMap::num_nodes() const { return tree_->size(); }
 
 MapStats ComputeMapStats(const OccupancyMap& map, double occupancy_threshold) {
-  if (!(occupancy_threshold > 0.0 && occupancy_threshold < 1.0)) {
-    throw std::invalid_argument("occupancy threshold " + Num(occupancy_threshold) +
-                                " out of range (0, 1)");
-  }
+  DEFORMD_REQUIRE(occupancy_threshold > 0.0 && occupancy_threshold < 1.0,
+                  "occupancy threshold " + Num(occupancy_threshold) + " out of range (0, 1)");
   const float threshold = octomap::logodds(occupancy_threshold);
   MapStats stats;
   const octomap::OcTree& tree = map.octree();

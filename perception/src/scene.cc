@@ -9,6 +9,7 @@
 #include <fcl/math/bv/OBB.h>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "raster.h"
 #include "voxel_triangle_solver.h"
 
@@ -107,25 +108,22 @@ void RasteriseMesh(const MeshObstacle& mesh, std::size_t max_voxels, octomap::Oc
 }
 
 void CheckTriangles(const planner::Shape& shape, const std::string& what) {
-  if (shape.triangles.empty()) throw std::invalid_argument(what + " has no triangles");
+  DEFORMD_REQUIRE(!shape.triangles.empty(), what + " has no triangles");
   const int n = static_cast<int>(shape.vertices.size());
   for (const Eigen::Vector3i& t : shape.triangles) {
-    if ((t.array() < 0).any() || (t.array() >= n).any()) {
-      throw std::invalid_argument(what + " has a triangle index out of range [0, " +
-                                  std::to_string(n) + ")");
-    }
+    DEFORMD_REQUIRE((t.array() >= 0).all() && (t.array() < n).all(),
+                    what + " has a triangle index out of range [0, " + std::to_string(n) + ")");
   }
   for (const Eigen::Vector3d& v : shape.vertices) {
-    if (!v.allFinite()) throw std::invalid_argument(what + " has a non-finite vertex");
+    DEFORMD_REQUIRE(v.allFinite(), what + " has a non-finite vertex");
   }
 }
 
 }  // namespace internal
 
 planner::Shape LoadMesh(const std::string& path, double scale) {
-  if (!(scale > 0.0) || !std::isfinite(scale)) {
-    throw std::invalid_argument("mesh scale " + std::to_string(scale) + " must be positive");
-  }
+  DEFORMD_REQUIRE(scale > 0.0 && std::isfinite(scale),
+                  "mesh scale " + std::to_string(scale) + " must be positive");
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(
       path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
@@ -162,17 +160,15 @@ planner::Shape LoadMesh(const std::string& path, double scale) {
 
 OccupancyMap RasteriseScene(const Scene& scene, double resolution, const planner::Box3& known,
                             std::size_t max_voxels) {
-  if (!(resolution >= 1e-4 && resolution <= 100.0)) {
-    throw std::invalid_argument("rasteriser resolution " + std::to_string(resolution) +
-                                " m out of range [0.0001, 100]");
-  }
+  DEFORMD_REQUIRE(
+      resolution >= 1e-4 && resolution <= 100.0,
+      "rasteriser resolution " + std::to_string(resolution) + " m out of range [0.0001, 100]");
   for (const BoxObstacle& box : scene.boxes) {
-    if (!box.size.allFinite() || (box.size.array() < 0).any()) {
-      throw std::invalid_argument("a box obstacle has a negative or non-finite size");
-    }
+    DEFORMD_REQUIRE(box.size.allFinite() && (box.size.array() >= 0).all(),
+                    "a box obstacle has a negative or non-finite size");
   }
   for (const MeshObstacle& mesh : scene.meshes) {
-    if (!mesh.mesh) throw std::invalid_argument("a mesh obstacle has no mesh");
+    DEFORMD_REQUIRE(mesh.mesh, "a mesh obstacle has no mesh");
     internal::CheckTriangles(*mesh.mesh, "a mesh obstacle");
   }
   auto tree = std::make_shared<octomap::OcTree>(resolution);
