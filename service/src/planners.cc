@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "deformd/perception/octomap_decoder.h"
+#include "deformd/planner/check.h"
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
@@ -278,10 +279,10 @@ Planners::Planners(const ServiceConfig& config, std::ostream& log)
 Planners::~Planners() = default;
 
 Planners::Object& Planners::ObjectFor(const ObjectConfig* config) {
-  for (auto& o : objects_) {
-    if (&o->config == config) return *o;
-  }
-  throw std::logic_error("a validated request names an object deformd does not hold");
+  const auto it = std::find_if(objects_.begin(), objects_.end(),
+                               [config](const auto& o) { return &o->config == config; });
+  DEFORMD_DEMAND(it != objects_.end(), "a validated request names an object deformd does not hold");
+  return **it;
 }
 
 PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContext& context) {
