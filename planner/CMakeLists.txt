@@ -1,6 +1,8 @@
 # deformd::planner: mechanics, deformation library, roadmap, search, trajectories.
 # Links Eigen alone: a DDS, FCL or OctoMap include here fails to build, by design.
 add_library(deformd_planner
+  src/check.cc
+  src/file_framing.cc
   src/geometry.cc
   src/roadmap/cell_index.cc
   src/roadmap/deformation_set.cc
@@ -18,6 +20,7 @@ add_library(deformd_planner
   src/library/deformation_index.cc
   src/library/deformation_library.cc
   src/library/library_file.cc
+  src/library/library_format.cc
   src/library/parallel_for.cc
   src/mechanics/banded_cholesky.cc
   src/mechanics/bent_curve.cc
