@@ -24,8 +24,8 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
 #include "deformd/msg/TrajectoryChunkPubSubTypes.h"
+#include "deformd/service/client.h"
 #include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"

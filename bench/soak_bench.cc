@@ -40,9 +40,9 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/planner/roadmap/placement.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/plan_request.h"
 #include "deformd/service/scenario_file.h"

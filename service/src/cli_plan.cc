@@ -10,8 +10,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "deformd/client.h"
 #include "deformd/service/cli.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_options.h"
 #include "deformd/service/plan_request.h"
 

@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "deformd/client.h"
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
 #include "deformd/service/cli.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_options.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"

@@ -14,8 +14,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "deformd/client.h"
 #include "deformd/service/cli.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_options.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_capture.h"

@@ -1,4 +1,4 @@
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 
 #include <cmath>
 #include <sstream>

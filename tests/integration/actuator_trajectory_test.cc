@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "deformd/client.h"
 #include "deformd/planner/mechanics/object_spec.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/topics.h"

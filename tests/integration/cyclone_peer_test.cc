@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/topics.h"

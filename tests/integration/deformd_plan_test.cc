@@ -16,7 +16,7 @@
 #include <string>
 
 #include "child_process.h"
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"
 

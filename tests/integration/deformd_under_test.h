@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"

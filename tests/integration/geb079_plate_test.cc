@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
 #include "deformd/perception/octomap_decoder.h"
+#include "deformd/service/client.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"
 #include "profile_under_test.h"

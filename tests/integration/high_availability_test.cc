@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "child_process.h"
-#include "deformd/client.h"
 #include "deformd/perception/scene.h"
+#include "deformd/service/client.h"
 #include "deformd/service/plan_service.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"

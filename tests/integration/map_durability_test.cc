@@ -6,7 +6,7 @@
 
 #include <optional>
 
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/topics.h"
 #include "deformd_under_test.h"

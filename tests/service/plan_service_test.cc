@@ -15,7 +15,7 @@
 #include <string>
 #include <thread>
 
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/log.h"

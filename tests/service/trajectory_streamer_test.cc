@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "deformd/client.h"
+#include "deformd/service/client.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/topics.h"
 #include "domain_ids.h"

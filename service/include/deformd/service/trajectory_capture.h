@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "deformd/client.h"
 #include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/service/client.h"
 
 namespace deformd::service {
 
