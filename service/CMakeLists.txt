@@ -18,6 +18,7 @@ add_library(deformd_service
   src/cli_watch.cc
   src/library_report.cc
   src/log.cc
+  src/message_text.cc
   src/object_file.cc
   src/scenario_file.cc
   src/scenario_run.cc

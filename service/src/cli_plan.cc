@@ -13,7 +13,7 @@
 #include "deformd/service/cli.h"
 #include "deformd/service/client.h"
 #include "deformd/service/dds_options.h"
-#include "deformd/service/plan_request.h"
+#include "deformd/service/message_text.h"
 
 namespace deformd::service {
 namespace {

@@ -14,7 +14,7 @@
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_options.h"
 #include "deformd/service/dds_profiles.h"
-#include "deformd/service/serve.h"
+#include "deformd/service/message_text.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {

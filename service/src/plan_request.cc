@@ -106,30 +106,6 @@ std::optional<RequestRefusal> CheckRange(double v, const std::string& field, dou
 
 }  // namespace
 
-const char* PlanStatusName(deformd::srv::PlanStatus status) {
-  switch (status) {
-    case deformd::srv::SOLVED:
-      return "SOLVED";
-    case deformd::srv::NO_PATH:
-      return "NO_PATH";
-    case deformd::srv::DEADLINE:
-      return "DEADLINE";
-    case deformd::srv::INVALID_REQUEST:
-      return "INVALID_REQUEST";
-    case deformd::srv::NO_MAP:
-      return "NO_MAP";
-    case deformd::srv::UNKNOWN_OBJECT:
-      return "UNKNOWN_OBJECT";
-    case deformd::srv::BUSY:
-      return "BUSY";
-    case deformd::srv::INTERNAL:
-      return "INTERNAL";
-    case deformd::srv::VALIDATION_FAILED:
-      return "VALIDATION_FAILED";
-  }
-  return "UNKNOWN_STATUS";
-}
-
 std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(const Plan_Request& r,
                                                                        const ServiceConfig& config) {
   if (r.object_id().empty()) {

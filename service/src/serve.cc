@@ -10,7 +10,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -375,55 +374,6 @@ int Serve(const ServeOptions& given) {
   status_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
   log << "deformd: stopped after " << heartbeats << " heartbeats" << std::endl;
   return 0;
-}
-
-std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(3);
-  out << "deformd " << s.version() << ": " << s.state() << "\n";
-  out << "  uptime          " << s.uptime_s() << " s\n";
-  if (s.has_map()) {
-    out << "  map             version " << s.map_version() << ", " << s.map_age_s() << " s old\n";
-  } else {
-    out << "  map             none yet\n";
-  }
-  if (!s.last_map_error().empty()) {
-    out << "  last map error  " << s.last_map_error() << "\n";
-  }
-  out << "  objects         " << s.objects().size() << "\n";
-  for (const auto& o : s.objects()) {
-    out << "    " << o.object_id() << ": ";
-    if (o.library_deformations() == 0) {
-      out << "no library loaded\n";
-    } else {
-      out << "library " << o.library_deformations() << " deformations / " << o.library_edges()
-          << " edges, roadmap " << o.roadmap_nodes() << " nodes / " << o.roadmap_edges()
-          << " edges, " << (o.memory_bytes() >> 20) << " of " << (o.max_memory_bytes() >> 20)
-          << " MB\n";
-    }
-  }
-  out << "  queue           " << s.queue_depth() << " of " << s.queue_capacity() << "\n";
-  out << "  requests        " << s.requests_received() << " received, " << s.replies_sent()
-      << " answered\n";
-  out << "  reply latency   p50 " << s.latency_p50_ms() << " ms, p99 " << s.latency_p99_ms()
-      << " ms\n";
-  if (s.requests_undecodable() + s.requests_bad_header() > 0) {
-    out << "  refused         " << s.requests_undecodable() << " undecodable (answered), "
-        << s.requests_bad_header() << " with a malformed rmw_cyclonedds_cpp header (unanswered)\n";
-  }
-  if (s.streams_refused() > 0) {
-    out << "  streams refused " << s.streams_refused()
-        << " (all limits.max_streams places taken)\n";
-  }
-  if (!s.ha_role().empty()) {
-    out << "  ha              " << s.ha_role() << ", ownership strength " << s.ownership_strength()
-        << "\n";
-  }
-  if (s.incompatible_qos() > 0) {
-    out << "  incompatible    " << s.incompatible_qos()
-        << " remote endpoints' QoS (deformd's log names the policy)\n";
-  }
-  return out.str();
 }
 
 }  // namespace deformd::service

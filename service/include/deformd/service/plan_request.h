@@ -12,6 +12,7 @@
 
 #include "deformd/planner/geometry.h"
 #include "deformd/service/config.h"
+#include "deformd/service/message_text.h"
 #include "deformd/srv/Plan.h"
 
 namespace deformd::service {
@@ -43,9 +44,6 @@ struct RequestRefusal {
   std::string field;
   std::string message;
 };
-
-/// "SOLVED", "NO_PATH", ... as in the IDL.
-const char* PlanStatusName(deformd::srv::PlanStatus status);
 
 /// Checks every field of `request` against `config`: a known object (else UNKNOWN_OBJECT), finite
 /// numbers, the object's number of constraint values and their ranges, poses inside the workspace

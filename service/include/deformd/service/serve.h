@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <string>
 
-#include "deformd/msg/ServiceStatus.h"
 #include "deformd/service/security.h"
 
 namespace deformd::service {
@@ -39,8 +38,5 @@ int Serve(const ServeOptions& options);
 
 /// Checks the options; @throws std::runtime_error naming the option that is wrong.
 void ValidateServeOptions(const ServeOptions& options);
-
-/// One line per field, for people.
-std::string FormatStatus(const deformd::msg::ServiceStatus& status);
 
 }  // namespace deformd::service
