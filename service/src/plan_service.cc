@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "deformd/service/log.h"
+#include "deformd/service/served_qos.h"
 #include "deformd/service/topics.h"
 
 namespace deformd::service {

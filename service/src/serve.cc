@@ -27,6 +27,7 @@
 #include "deformd/service/plan_service.h"
 #include "deformd/service/planners.h"
 #include "deformd/service/ros_graph.h"
+#include "deformd/service/served_qos.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_streamer.h"
 #include "deformd/service/version.h"

@@ -11,6 +11,7 @@
 
 #include "deformd/msg/TrajectoryChunkPubSubTypes.h"
 #include "deformd/service/actuator_trajectory.h"
+#include "deformd/service/served_qos.h"
 #include "deformd/service/topics.h"
 #include "deformd/service/trajectory_stream.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"

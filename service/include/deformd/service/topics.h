@@ -2,7 +2,6 @@
 // rmw_fastrtps maps them) and the QoS each uses (DESIGN.md §7). Server and clients both use these.
 #pragma once
 
-#include "deformd/service/config.h"
 #include "deformd/service/dds_entities.h"
 
 namespace deformd::service {
@@ -23,13 +22,6 @@ inline constexpr const char* kStatusTopic = "rt/deformd/status";
 /// octomap_server's latched map: RELIABLE, TRANSIENT_LOCAL, depth 1. Asynchronous writes, since a
 /// map is far larger than one datagram.
 inline constexpr EndpointQos kOctomapQos{true, true, 1, true};
-/// deformd's map reader: kOctomapQos with the configured durability (a VOLATILE reader matches
-/// both latched and unlatched writers; a TRANSIENT_LOCAL one only latched ones).
-inline constexpr EndpointQos OctomapReaderQos(MapDurability durability) {
-  EndpointQos qos = kOctomapQos;
-  qos.transient_local = durability == MapDurability::kTransientLocal;
-  return qos;
-}
 /// ROS 2 services' default (rmw_qos_profile_services_default): RELIABLE, VOLATILE, depth 10.
 inline constexpr EndpointQos kServiceQos{true, false, 10, false};
 /// The same for the service's reply writer, with heartbeats on demand: each reply goes out right
@@ -58,18 +50,5 @@ inline constexpr EndpointQos kJointTrajectoryQos{true, false, 10, true, true};
 /// default AUTOMATIC readers): Fast DDS 2.9 readers that watch AUTOMATIC writers keep them all
 /// alive while any one lives, so a dead deformd beside a live one would never be reported lost.
 inline constexpr EndpointQos kStatusQos{true, true, 1, false, true};
-
-/// `qos` for one of deformd's writers under `config`: the configured liveliness lease and, with
-/// an ha role, EXCLUSIVE ownership at the configured strength for the writers whose samples
-/// clients take answers and trajectories from (`owned`: replies, trajectories), so that a
-/// standby's are taken only while no primary lives.
-inline EndpointQos ServedQos(EndpointQos qos, const ServiceConfig& config, bool owned) {
-  qos.liveliness_lease_s = config.liveliness_lease_s;
-  if (owned && config.ha.role != HaRole::kNone) {
-    qos.exclusive_ownership = true;
-    qos.ownership_strength = config.ha.ownership_strength;
-  }
-  return qos;
-}
 
 }  // namespace deformd::service
