@@ -21,6 +21,7 @@
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
 #include "deformd/service/config.h"
+#include "deformd/service/daemon.h"
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/log.h"
@@ -141,6 +142,34 @@ void RefuseSecondInstance(const Participant& participant,
   }
 }
 
+std::unique_ptr<Planners> LoadPlanners(const ServiceConfig& config, std::ostream& log) {
+  // A library build can take minutes: a stop signal meanwhile ends the process at once. Nothing
+  // is lost: a library is saved whole by one rename after its build, and what a killed save left
+  // behind is removed at the next start.
+  std::atomic<bool> loaded{false};
+  std::thread watch([&loaded] {
+    while (!loaded) {
+      if (const int sig = WaitForStopSignal(std::chrono::milliseconds(100)); sig != 0) {
+        Log(LogLevel::kInfo, std::string("deformd: stopping (") + strsignal(sig) +
+                                 ") while loading the objects: nothing is kept of what was "
+                                 "under way");
+        std::_Exit(0);
+      }
+    }
+  });
+  std::unique_ptr<Planners> planners;
+  try {
+    planners = std::make_unique<Planners>(config, log);
+  } catch (...) {
+    loaded = true;
+    watch.join();
+    throw;
+  }
+  loaded = true;
+  watch.join();
+  return planners;
+}
+
 }  // namespace
 
 void BlockStopSignals() {
@@ -179,172 +208,146 @@ int Serve(const ServeOptions& given) {
   ValidateServeOptions(options);
   SetUpLog(config ? config->log_level : LogLevel::kInfo);
   LoadProfiles(options.profile);
-  // Libraries load (or build) and saved roadmaps load before deformd joins the domain, so a
-  // client that sees the service can plan at once (once a map arrives).
-  LogStream log;  // the main thread's; the map intake has its own.
-  LogStream map_log;
-  std::unique_ptr<Planners> planners;
-  if (config) {
-    // A library build can take minutes: a stop signal meanwhile ends the process at once. Nothing
-    // is lost: a library is saved whole by one rename after its build, and what a killed save
-    // left behind is removed at the next start.
-    std::atomic<bool> loaded{false};
-    std::thread watch([&loaded] {
-      while (!loaded) {
-        if (const int sig = WaitForStopSignal(std::chrono::milliseconds(100)); sig != 0) {
-          Log(LogLevel::kInfo, std::string("deformd: stopping (") + strsignal(sig) +
-                                   ") while loading the objects: nothing is kept of what was "
-                                   "under way");
-          std::_Exit(0);
-        }
-      }
-    });
-    try {
-      planners = std::make_unique<Planners>(*config, log);
-    } catch (...) {
-      loaded = true;
-      watch.join();
-      throw;
-    }
-    loaded = true;
-    watch.join();
-  }
+  Daemon daemon(options, std::move(config));
+  return daemon.Run();
+}
 
-  const auto start = Clock::now();
-  Participant participant(options.domain_id, kParticipantName, options.security);
-  if (options.security.enabled()) {
-    log << "deformd: DDS Security from enclave " << options.security.enclave << " of keystore "
-        << options.security.keystore << std::endl;
+Daemon::Daemon(const ServeOptions& options, std::optional<ServiceConfig> config)
+    : options_(options),
+      config_(std::move(config)),
+      planners_(config_ ? LoadPlanners(*config_, log_) : nullptr),
+      start_(Clock::now()),
+      participant_(options_.domain_id, kParticipantName, options_.security),
+      status_topic_(participant_, kStatusTopic) {
+  if (options_.security.enabled()) {
+    log_ << "deformd: DDS Security from enclave " << options_.security.enclave << " of keystore "
+         << options_.security.keystore << std::endl;
   }
-  Topic<deformd::msg::ServiceStatusPubSubType> status_topic(participant, kStatusTopic);
-  if (config) {
-    RefuseSecondInstance(participant, status_topic, *config, log);
+  if (config_) {
+    RefuseSecondInstance(participant_, status_topic_, *config_, log_);
   }
   EndpointQos status_qos = kStatusQos;
-  status_qos.liveliness_lease_s = config ? config->liveliness_lease_s : 1.0;
-  Writer<deformd::msg::ServiceStatusPubSubType> status_writer(status_topic, status_qos);
-  // Declared after the participant and destroyed before it, in reverse order: the plan service
-  // refuses what is queued and cancels what runs, then the streamer ends every stream, then the
-  // map intake stops.
-  std::unique_ptr<MapIntake> map_intake;
-  std::unique_ptr<TrajectoryStreamer> streamer;
-  std::unique_ptr<PlanService> plan_service;
-  if (config) {
-    map_intake = std::make_unique<MapIntake>(participant, *planners, map_log,
-                                             OctomapReaderQos(config->map_durability));
-    streamer = std::make_unique<TrajectoryStreamer>(participant, *config);
-    planners->SetStreamer(streamer.get());
-    Planners* p = planners.get();
-    plan_service = std::make_unique<PlanService>(
-        participant, *config,
+  status_qos.liveliness_lease_s = config_ ? config_->liveliness_lease_s : 1.0;
+  status_writer_.emplace(status_topic_, status_qos);
+  if (config_) {
+    map_intake_ = std::make_unique<MapIntake>(participant_, *planners_, map_log_,
+                                              OctomapReaderQos(config_->map_durability));
+    streamer_ = std::make_unique<TrajectoryStreamer>(participant_, *config_);
+    streamer_link_.Link(*planners_, *streamer_);
+    Planners* p = planners_.get();
+    plan_service_ = std::make_unique<PlanService>(
+        participant_, *config_,
         [p](const ValidatedPlanRequest& request, const PlanContext& context) {
           return p->Plan(request, context);
         },
         kDefaultReplyReaderWait, [p] { return p->map_figures().version; });
   }
   // Last, once every endpoint exists: ros_discovery_info lists them.
-  RosGraph graph(participant, config ? config->ros2_node_namespace : "/",
-                 config ? config->ros2_node_name : "deformd");
-  if (!graph.Publish()) {
+  graph_.emplace(participant_, config_ ? config_->ros2_node_namespace : "/",
+                 config_ ? config_->ros2_node_name : "deformd");
+  if (!graph_->Publish()) {
     Log(LogLevel::kWarning, std::string("deformd: could not publish ") + kRosDiscoveryInfoTopic);
   }
+  status_.version(kVersion);
+  if (config_) {
+    status_.ha_role(HaRoleName(config_->ha.role));
+    status_.ownership_strength(config_->ha.ownership_strength);
+  }
+  status_.header().frame_id("world");
+}
 
-  log << "deformd " << kVersion << ": serving on DDS domain " << options.domain_id
-      << " as participant " << status_writer.guid().guidPrefix;
-  if (config && config->ha.role != HaRole::kNone) {
-    log << " (ha " << HaRoleName(config->ha.role) << ", ownership strength "
-        << config->ha.ownership_strength << ")";
+void Daemon::LogServing() {
+  log_ << "deformd " << kVersion << ": serving on DDS domain " << options_.domain_id
+       << " as participant " << status_writer_->guid().guidPrefix;
+  if (config_ && config_->ha.role != HaRole::kNone) {
+    log_ << " (ha " << HaRoleName(config_->ha.role) << ", ownership strength "
+         << config_->ha.ownership_strength << ")";
   }
-  log << ", heartbeat on " << kStatusTopic << " every " << options.status_period_s << " s";
-  if (options.run_for_s > 0.0) {
-    log << " for " << options.run_for_s << " s" << std::endl;
+  log_ << ", heartbeat on " << kStatusTopic << " every " << options_.status_period_s << " s";
+  if (options_.run_for_s > 0.0) {
+    log_ << " for " << options_.run_for_s << " s" << std::endl;
   } else {
-    log << " until SIGINT or SIGTERM" << std::endl;
+    log_ << " until SIGINT or SIGTERM" << std::endl;
   }
-  if (plan_service) {
-    log << "deformd: maps on " << kOctomapTopic << "; plan requests on " << kPlanRequestTopic
-        << ", replies on " << kPlanReplyTopic << " (" << config->workers << " workers, queue of "
-        << config->request_queue << "); trajectories on " << kTrajectoryTopic << " and "
-        << kJointTrajectoryTopic << std::endl;
+  if (plan_service_) {
+    log_ << "deformd: maps on " << kOctomapTopic << "; plan requests on " << kPlanRequestTopic
+         << ", replies on " << kPlanReplyTopic << " (" << config_->workers << " workers, queue of "
+         << config_->request_queue << "); trajectories on " << kTrajectoryTopic << " and "
+         << kJointTrajectoryTopic << std::endl;
   } else {
-    log << "deformd: no --config: heartbeat only, no planning" << std::endl;
+    log_ << "deformd: no --config: heartbeat only, no planning" << std::endl;
   }
+}
 
-  deformd::msg::ServiceStatus status;
-  status.version(kVersion);
-  if (config) {
-    status.ha_role(HaRoleName(config->ha.role));
-    status.ownership_strength(config->ha.ownership_strength);
+void Daemon::FillFigures() {
+  if (plan_service_) {
+    const PlanServiceFigures f = plan_service_->figures();
+    status_.queue_depth(f.queue_depth);
+    status_.queue_capacity(f.queue_capacity);
+    status_.requests_received(f.requests_received);
+    status_.replies_sent(f.replies_sent);
+    status_.latency_p50_ms(f.latency_p50_ms);
+    status_.latency_p99_ms(f.latency_p99_ms);
+    status_.requests_undecodable(f.requests_undecodable);
+    status_.requests_bad_header(f.requests_bad_header);
   }
-  status.header().frame_id("world");
-  auto fill_figures = [&] {
-    if (plan_service) {
-      const PlanServiceFigures f = plan_service->figures();
-      status.queue_depth(f.queue_depth);
-      status.queue_capacity(f.queue_capacity);
-      status.requests_received(f.requests_received);
-      status.replies_sent(f.replies_sent);
-      status.latency_p50_ms(f.latency_p50_ms);
-      status.latency_p99_ms(f.latency_p99_ms);
-      status.requests_undecodable(f.requests_undecodable);
-      status.requests_bad_header(f.requests_bad_header);
+  if (streamer_) {
+    status_.streams_refused(streamer_->figures().streams_refused);
+  }
+  status_.incompatible_qos(participant_.events().incompatible_qos());
+  if (planners_) {
+    const MapFigures m = planners_->map_figures();
+    status_.has_map(m.has_map);
+    status_.map_version(m.version);
+    status_.map_age_s(m.age_s);
+    status_.last_map_error(m.last_error);
+    status_.objects().clear();
+    for (const ObjectFigures& o : planners_->object_figures()) {
+      deformd::msg::ObjectStatus object;
+      object.object_id(o.object_id);
+      object.library_deformations(o.library_deformations);
+      object.library_edges(o.library_edges);
+      object.roadmap_nodes(o.roadmap_nodes);
+      object.roadmap_edges(o.roadmap_edges);
+      object.memory_bytes(o.memory_bytes);
+      object.max_memory_bytes(o.max_memory_bytes);
+      status_.objects().push_back(object);
     }
-    if (streamer) {
-      status.streams_refused(streamer->figures().streams_refused);
-    }
-    status.incompatible_qos(participant.events().incompatible_qos());
-    if (planners) {
-      const MapFigures m = planners->map_figures();
-      status.has_map(m.has_map);
-      status.map_version(m.version);
-      status.map_age_s(m.age_s);
-      status.last_map_error(m.last_error);
-      status.objects().clear();
-      for (const ObjectFigures& o : planners->object_figures()) {
-        deformd::msg::ObjectStatus object;
-        object.object_id(o.object_id);
-        object.library_deformations(o.library_deformations);
-        object.library_edges(o.library_edges);
-        object.roadmap_nodes(o.roadmap_nodes);
-        object.roadmap_edges(o.roadmap_edges);
-        object.memory_bytes(o.memory_bytes);
-        object.max_memory_bytes(o.max_memory_bytes);
-        status.objects().push_back(object);
-      }
-      std::string state = m.has_map ? "serving" : "serving; no map yet";
-      if (config->ha.role == HaRole::kStandby) state += "; standby";
-      status.state(state);
-    } else {
-      status.state("serving; heartbeat only (no --config)");
-    }
-  };
-  std::uint64_t heartbeats = 0;
+    std::string state = m.has_map ? "serving" : "serving; no map yet";
+    if (config_->ha.role == HaRole::kStandby) state += "; standby";
+    status_.state(state);
+  } else {
+    status_.state("serving; heartbeat only (no --config)");
+  }
+}
+
+int Daemon::Run() {
+  LogServing();
   const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(options.status_period_s));
-  const auto stop_at =
-      start + std::chrono::duration_cast<Clock::duration>(
-                  std::chrono::duration<double>(options.run_for_s));
-  auto next = start;
+      std::chrono::duration<double>(options_.status_period_s));
+  const auto stop_at = start_ + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(options_.run_for_s));
+  auto next = start_;
   int stop_signal = 0;
   for (;;) {
     const auto now = Clock::now();
-    if (options.run_for_s > 0.0 && now >= stop_at) {
+    if (options_.run_for_s > 0.0 && now >= stop_at) {
       break;
     }
     if (now >= next) {
-      status.header().stamp(NowStamp());
-      status.uptime_s(std::chrono::duration<double>(now - start).count());
-      fill_figures();
-      if (!status_writer.Write(status)) {
+      status_.header().stamp(NowStamp());
+      status_.uptime_s(std::chrono::duration<double>(now - start_).count());
+      FillFigures();
+      if (!status_writer_->Write(status_)) {
         Log(LogLevel::kWarning, "deformd: could not publish a heartbeat");
       }
-      ++heartbeats;
+      ++heartbeats_;
       while (next <= now) {
         next += period;  // Absolute schedule: no drift, no burst after a stall.
       }
     }
     auto wake = next;
-    if (options.run_for_s > 0.0 && stop_at < wake) {
+    if (options_.run_for_s > 0.0 && stop_at < wake) {
       wake = stop_at;
     }
     stop_signal = WaitForStopSignal(wake - Clock::now());
@@ -352,29 +355,45 @@ int Serve(const ServeOptions& given) {
       break;
     }
   }
-
-  // Stop taking requests, refuse every queued one and cancel the running ones, end the streams,
-  // stop taking maps, then keep what the roadmaps learnt in this map for the next start.
-  log << "deformd: stopping ("
-      << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
-      << "): refusing queued requests, cancelling running plans" << std::endl;
-  plan_service.reset();
-  if (planners) {
-    planners->SetStreamer(nullptr);
-  }
-  streamer.reset();
-  map_intake.reset();
-  if (planners) {
-    planners->SaveRoadmaps(log);
-  }
-  // A last heartbeat says we are going, so a watcher does not wait for a lease to expire.
-  status.header().stamp(NowStamp());
-  status.state("stopping");
-  status.uptime_s(std::chrono::duration<double>(Clock::now() - start).count());
-  status_writer.Write(status);
-  status_writer.WaitForAcknowledgments(std::chrono::milliseconds(500));
-  log << "deformd: stopped after " << heartbeats << " heartbeats" << std::endl;
+  // What follows is the destructor's: see the members' order.
+  log_ << "deformd: stopping ("
+       << (stop_signal != 0 ? std::string(strsignal(stop_signal)) : "run time over")
+       << "): refusing queued requests, cancelling running plans" << std::endl;
+  farewell_.Arm();
   return 0;
+}
+
+void Daemon::SayFarewell() {
+  // Keep what the roadmaps learnt in this map for the next start.
+  if (planners_) {
+    planners_->SaveRoadmaps(log_);
+  }
+  status_.header().stamp(NowStamp());
+  status_.state("stopping");
+  status_.uptime_s(std::chrono::duration<double>(Clock::now() - start_).count());
+  status_writer_->Write(status_);
+  status_writer_->WaitForAcknowledgments(std::chrono::milliseconds(500));
+  log_ << "deformd: stopped after " << heartbeats_ << " heartbeats" << std::endl;
+}
+
+Daemon::Farewell::~Farewell() {
+  if (!armed_) return;  // Run did not end normally: an exception is on its way out.
+  try {
+    daemon_.SayFarewell();
+  } catch (const std::exception& e) {
+    Log(LogLevel::kError, std::string("deformd: stopping: ") + e.what());
+  }
+}
+
+void Daemon::StreamerLink::Link(Planners& planners, TrajectoryStreamer& streamer) {
+  planners_ = &planners;
+  planners.SetStreamer(&streamer);
+}
+
+Daemon::StreamerLink::~StreamerLink() {
+  if (planners_ != nullptr) {
+    planners_->SetStreamer(nullptr);
+  }
 }
 
 }  // namespace deformd::service
