@@ -14,7 +14,7 @@ option(DEFORMD_SANITIZE "Build our code with AddressSanitizer and UndefinedBehav
 option(DEFORMD_UNIT_ONLY "Build only planner/ and perception/ with their unit tests (no DDS)" OFF)
 option(DEFORMD_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(DEFORMD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; with DEFORMD_SANITIZE)" OFF)
-# Added to every DDS domain id of the tests and benchmarks (tests/integration/domain_ids.h), so two
+# Added to every DDS domain id of the tests and benchmarks (tests/support/domain_ids.h), so two
 # checkouts can run their tests on one machine at the same time without seeing each other.
 set(DEFORMD_TEST_DOMAIN_OFFSET 0 CACHE STRING
     "Added to the DDS domain ids of tests and benchmarks (0-140)")

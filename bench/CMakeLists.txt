@@ -46,8 +46,8 @@ target_compile_definitions(library_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_S
 deformd_target_defaults(library_bench)
 
 add_executable(perception_bench perception_bench.cc)
-target_link_libraries(perception_bench PRIVATE deformd::perception octomap benchmark::benchmark)
-target_include_directories(perception_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/perception)
+target_link_libraries(perception_bench PRIVATE deformd::perception deformd::harness octomap
+  benchmark::benchmark)
 target_compile_definitions(perception_bench PRIVATE
   DEFORMD_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 deformd_target_defaults(perception_bench)
@@ -55,9 +55,8 @@ deformd_target_defaults(perception_bench)
 # service_bench: reply latency and 500 Hz streaming jitter over DDS beside plain Fast DDS
 # ping-pongs of the same messages (a table, not Google Benchmark: it reports distributions).
 add_executable(service_bench service_bench.cc)
-target_link_libraries(service_bench PRIVATE deformd::service CLI11::CLI11
+target_link_libraries(service_bench PRIVATE deformd::service deformd::harness CLI11::CLI11
   nlohmann_json::nlohmann_json)
-target_include_directories(service_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
 target_compile_definitions(service_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET})
 deformd_target_defaults(service_bench)
@@ -74,9 +73,7 @@ deformd_target_defaults(serve_memory_bench)
 # and a map every 2 s, a tenth of them hostile: lost replies, crashes, resident memory over time.
 add_executable(soak_bench soak_bench.cc)
 target_link_libraries(soak_bench PRIVATE deformd::service deformd::perception deformd::planner
-  octomap CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_include_directories(soak_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration
-  ${PROJECT_SOURCE_DIR}/tests/service)
+  deformd::harness octomap CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(soak_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET} DEFORMD_BIN="$<TARGET_FILE:deformd>")
 add_dependencies(soak_bench deformd)

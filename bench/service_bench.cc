@@ -8,7 +8,7 @@
 //     writer that sleeps to the same schedule and writes the same chunk.
 // A plain program with a table (distributions, not Google Benchmark's means). Short and bounded:
 //   service_bench [--profile FILE] [--requests N] [--stream-seconds S] [--json]
-// Loopback profiles only (deploy/fastdds/); domains 80-84 (tests/integration/domain_ids.h).
+// Loopback profiles only (deploy/fastdds/); domains 80-84 (tests/support/domain_ids.h).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>

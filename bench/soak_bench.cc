@@ -1,7 +1,7 @@
 // soak_bench: `deformd serve` as a child process for a bounded time (20 minutes by default) while
 // N clients (threads, each its own DDS participant) send plan requests back to back and a map
 // publisher sends the scenario's map with small random boxes every few seconds, every k-th map a
-// hostile one (tests/service/hostile_maps.h), held until deformd's log says what became of it so
+// hostile one (tests/support/hostile_maps.h), held until deformd's log says what became of it so
 // that none is replaced unseen. Requests take turns: the scenario's start to goal and back, random
 // placements (2 s), a goal in an obstacle, a constraint out of range. deformd's VmRSS and VmHWM
 // (/proc/<pid>/status) are sampled every second, its heartbeat's roadmap figures as they come. It

@@ -37,6 +37,7 @@ endfunction()
 # EACH_TEST: every gtest TEST is its own ctest entry (name[_profile].Suite.Test, found when ctest
 # starts), so that ctest -j runs them side by side and times each alone; each must then use its
 # own DDS domain id. FIXTURES: ctest fixtures the tests require (FIXTURES_REQUIRED).
+# Every test links the tests' shared code (tests/support, deformd::harness).
 function(deformd_add_test)
   cmake_parse_arguments(T "EACH_TEST" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES;FIXTURES"
                         ${ARGN})
@@ -47,7 +48,8 @@ function(deformd_add_test)
   add_executable(${T_NAME} ${T_SOURCES})
   deformd_target_defaults(${T_NAME})
   deformd_test_program(${T_NAME})
-  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} deformd::harness GTest::gtest
+                        GTest::gtest_main)
   target_compile_definitions(${T_NAME} PRIVATE
     DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEFORMD_DATA_DIR="${PROJECT_SOURCE_DIR}/data"

@@ -16,7 +16,7 @@ bin=./build/service
 out=build/demo
 mkdir -p "$out"
 config=deploy/config/deformd.yaml
-domain=20  # dds.domain_id in $config; kDemo in tests/integration/domain_ids.h: no test uses it
+domain=20  # dds.domain_id in $config; kDemo in tests/support/domain_ids.h: no test uses it
 profile=deploy/fastdds/udp_loopback.xml  # dds.profile in $config
 scenario=deploy/scenarios/plate-u-hole.yaml  # the settings of paper-steel-plate in $config
 # The profile is given explicitly; a different one from the environment would clash.

@@ -1,3 +1,4 @@
+add_subdirectory(support)
 add_subdirectory(planner)
 add_subdirectory(perception)
 if(NOT DEFORMD_UNIT_ONLY)

@@ -1,7 +1,7 @@
 # integration tests: separate processes over DDS, each on its own domain id (domain_ids.h), run
 # once per Fast DDS profile in deploy/fastdds/ (deformd_add_test PROFILES).
 add_executable(octomap_publisher octomap_publisher_main.cc)
-target_link_libraries(octomap_publisher PRIVATE deformd::service)
+target_link_libraries(octomap_publisher PRIVATE deformd::service deformd::harness)
 deformd_target_defaults(octomap_publisher)
 
 deformd_add_test(NAME integration_octomap_roundtrip SOURCES octomap_roundtrip_test.cc
@@ -27,7 +27,7 @@ target_compile_definitions(integration_deformd_plan PRIVATE
 add_dependencies(integration_deformd_plan deformd deformctl)
 
 add_executable(plan_client plan_client_main.cc)
-target_link_libraries(plan_client PRIVATE deformd::service)
+target_link_libraries(plan_client PRIVATE deformd::service deformd::harness)
 deformd_target_defaults(plan_client)
 
 # Each test its own ctest entry (and DDS domain), so that ctest -j runs them side by side.
@@ -51,7 +51,7 @@ add_dependencies(integration_geb079_plate deformd deformctl)
 
 # Streaming: a streamer driven without the planner (stream_driver), watched from other processes.
 add_executable(stream_driver stream_driver_main.cc)
-target_link_libraries(stream_driver PRIVATE deformd::service)
+target_link_libraries(stream_driver PRIVATE deformd::service deformd::harness)
 deformd_target_defaults(stream_driver)
 
 deformd_add_test(NAME integration_stream_replace SOURCES stream_replace_test.cc

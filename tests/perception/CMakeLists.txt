@@ -8,8 +8,8 @@ set_source_files_properties(octomap_decoder_test.cc PROPERTIES
   COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-fno-tree-slp-vectorize>)
 deformd_add_test(NAME world_snapshot_test SOURCES world_snapshot_test.cc
   LIBS deformd::perception octomap LABELS unit)
-deformd_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc allocation_counter.cc
-  LIBS deformd::perception octomap LABELS unit)
+deformd_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc
+  LIBS deformd::perception octomap deformd_allocation_counter LABELS unit)
 deformd_add_test(NAME scene_test SOURCES scene_test.cc
   LIBS deformd::perception octomap LABELS unit)
 

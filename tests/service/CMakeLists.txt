@@ -1,28 +1,23 @@
-# service tests. DDS tests take their domain id from tests/integration/domain_ids.h; those with
+# service tests. DDS tests take their domain id from tests/support/domain_ids.h; those with
 # PROFILES run once per Fast DDS profile of deploy/fastdds/.
-set(DEFORMD_TEST_HELPERS ${PROJECT_SOURCE_DIR}/tests/integration)
 
 deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
   LIBS deformd::service LABELS unit)
 
 deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
   LIBS deformd::idl LABELS unit)
-target_include_directories(service_ros2_wire_test PRIVATE ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_ros2_interfaces_test SOURCES ros2_interfaces_test.cc LABELS unit)
 
 deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
   LIBS deformd::service LABELS unit)
-target_include_directories(service_dds_profiles_test PRIVATE ${DEFORMD_TEST_HELPERS})
 set_tests_properties(service_dds_profiles_test PROPERTIES
   ENVIRONMENT_MODIFICATION "FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 
 deformd_add_test(NAME service_dds_entities_test SOURCES dds_entities_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_dds_entities_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
 deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
@@ -44,16 +39,11 @@ deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
   LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_plan_service_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
-deformd_add_test(NAME service_trajectory_stream_test
-  SOURCES trajectory_stream_test.cc ${PROJECT_SOURCE_DIR}/tests/perception/allocation_counter.cc
-  LIBS deformd::service LABELS unit)
-target_include_directories(service_trajectory_stream_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/perception ${DEFORMD_TEST_HELPERS})
+deformd_add_test(NAME service_trajectory_stream_test SOURCES trajectory_stream_test.cc
+  LIBS deformd::service deformd_allocation_counter LABELS unit)
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture_test.cc
   LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
