@@ -31,16 +31,20 @@ function(deformd_test_program)
 endfunction()
 
 # deformd_add_test(NAME name SOURCES a.cc ... LIBS lib ... LABELS unit|integration [TIMEOUT s]
-#                  [PROFILES udp_loopback shm] [EACH_TEST] [FIXTURES fixture ...])
+#                  [PROFILES udp_loopback shm] [EACH_TEST] [FIXTURES fixture ...]
+#                  [PROGRAMS program ...])
 # With PROFILES, the test runs once per Fast DDS profile of deploy/fastdds/ (ctest names
 # name_udp_loopback, name_shm), with FASTRTPS_DEFAULT_PROFILES_FILE naming that profile.
 # EACH_TEST: every gtest TEST is its own ctest entry (name[_profile].Suite.Test, found when ctest
 # starts), so that ctest -j runs them side by side and times each alone; each must then use its
 # own DDS domain id. FIXTURES: ctest fixtures the tests require (FIXTURES_REQUIRED).
-# Every test links the tests' shared code (tests/support, deformd::harness).
+# PROGRAMS: programs of this build that the test starts, built before it; each one's path is the
+# macro <PROGRAM>_BIN (deformd: DEFORMD_BIN, plan_client: PLAN_CLIENT_BIN).
+# Every test links the tests' shared code (tests/support, deformd::harness) and knows the build
+# tree's test cache, where the library fixtures put their libraries, as DEFORMD_TEST_CACHE_DIR.
 function(deformd_add_test)
-  cmake_parse_arguments(T "EACH_TEST" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS;PROFILES;FIXTURES"
-                        ${ARGN})
+  cmake_parse_arguments(T "EACH_TEST" "NAME;TIMEOUT"
+                        "SOURCES;LIBS;LABELS;PROFILES;FIXTURES;PROGRAMS" ${ARGN})
   # The sanitizer build (DEFORMD_UNIT_ONLY) runs only unit tests: don't spend CI time compiling others.
   if(DEFORMD_UNIT_ONLY AND NOT "unit" IN_LIST T_LABELS)
     return()
@@ -53,7 +57,13 @@ function(deformd_add_test)
   target_compile_definitions(${T_NAME} PRIVATE
     DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEFORMD_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}"
     DEFORMD_TEST_DOMAIN_OFFSET=${DEFORMD_TEST_DOMAIN_OFFSET})
+  foreach(program IN LISTS T_PROGRAMS)
+    string(TOUPPER ${program} macro)
+    target_compile_definitions(${T_NAME} PRIVATE ${macro}_BIN="$<TARGET_FILE:${program}>")
+    add_dependencies(${T_NAME} ${program})
+  endforeach()
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()

@@ -5,26 +5,19 @@ target_link_libraries(octomap_publisher PRIVATE deformd::service deformd::harnes
 deformd_target_defaults(octomap_publisher)
 
 deformd_add_test(NAME integration_octomap_roundtrip SOURCES octomap_roundtrip_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_compile_definitions(integration_octomap_roundtrip PRIVATE
-  DEFORMD_OCTOMAP_PUBLISHER="$<TARGET_FILE:octomap_publisher>")
-add_dependencies(integration_octomap_roundtrip octomap_publisher)
+  LIBS deformd::service LABELS integration PROFILES udp_loopback shm
+  PROGRAMS octomap_publisher)
 
 deformd_add_test(NAME integration_serve_status SOURCES serve_status_test.cc
-  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm)
-target_compile_definitions(integration_serve_status PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
-add_dependencies(integration_serve_status deformd deformctl)
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
+  PROGRAMS deformd deformctl)
 
 # The service tests share the plate-u-hole library of the build tree's cache (the fixture of
 # tests/CMakeLists.txt builds it first).
 deformd_add_test(NAME integration_deformd_plan SOURCES deformd_plan_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
-  FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_deformd_plan PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_deformd_plan deformd deformctl)
+  FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
 
 add_executable(plan_client plan_client_main.cc)
 target_link_libraries(plan_client PRIVATE deformd::service deformd::harness)
@@ -33,21 +26,15 @@ deformd_target_defaults(plan_client)
 # Each test its own ctest entry (and DDS domain), so that ctest -j runs them side by side.
 deformd_add_test(NAME integration_deformd_service SOURCES deformd_service_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
-  EACH_TEST FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_deformd_service PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  PLAN_CLIENT_BIN="$<TARGET_FILE:plan_client>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_deformd_service deformd deformctl plan_client)
+  EACH_TEST FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl plan_client)
 
 # The steel plate on the real scan geb079 over DDS, with the library its fixture
 # (tests/CMakeLists.txt) put into the build tree's cache.
 deformd_add_test(NAME integration_geb079_plate SOURCES geb079_plate_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
-  FIXTURES geb079_plate_library)
-target_compile_definitions(integration_geb079_plate PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_geb079_plate deformd deformctl)
+  FIXTURES geb079_plate_library
+  PROGRAMS deformd deformctl)
 
 # Streaming: a streamer driven without the planner (stream_driver), watched from other processes.
 add_executable(stream_driver stream_driver_main.cc)
@@ -56,10 +43,8 @@ deformd_target_defaults(stream_driver)
 
 deformd_add_test(NAME integration_stream_replace SOURCES stream_replace_test.cc
   LIBS deformd::service nlohmann_json::nlohmann_json LABELS integration PROFILES udp_loopback shm
-  EACH_TEST)
-target_compile_definitions(integration_stream_replace PRIVATE
-  DEFORMD_STREAM_DRIVER="$<TARGET_FILE:stream_driver>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>")
-add_dependencies(integration_stream_replace stream_driver deformctl)
+  EACH_TEST
+  PROGRAMS stream_driver deformctl)
 
 # Another vendor: a Cyclone DDS peer (Debian's cyclonedds-dev, C API, hand-written descriptors: no
 # idlc) against deformd, Cyclone on UDP loopback; deformd on UDP, or on shared memory for Fast DDS
@@ -72,51 +57,33 @@ deformd_test_program(cyclone_peer)
 
 deformd_add_test(NAME integration_cyclone_peer SOURCES cyclone_peer_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
-  PROFILES udp_loopback shm_udp_loopback EACH_TEST FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_cyclone_peer PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  CYCLONE_PEER_BIN="$<TARGET_FILE:cyclone_peer>" DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_cyclone_peer deformd deformctl cyclone_peer)
+  PROFILES udp_loopback shm_udp_loopback EACH_TEST FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl cyclone_peer)
 
 deformd_add_test(NAME integration_map_durability SOURCES map_durability_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
-  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_map_durability PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_map_durability deformd deformctl)
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
 
 deformd_add_test(NAME integration_actuator_trajectory SOURCES actuator_trajectory_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
-  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_actuator_trajectory PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_actuator_trajectory deformd deformctl)
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
 
 deformd_add_test(NAME integration_ros_graph SOURCES ros_graph_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration
-  PROFILES udp_loopback shm FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_ros_graph PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_ros_graph deformd deformctl)
+  PROFILES udp_loopback shm FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
 
 # DDS Security: deformd and its clients with a keystore deploy/keystore.sh makes at test time.
 deformd_add_test(NAME integration_security SOURCES security_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
-  EACH_TEST FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_security PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_security deformd deformctl)
+  EACH_TEST FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
 
 # A second instance, a primary and its standby, liveliness and the stop: processes are killed
 # outright (SIGKILL), so over UDP only (a killed process can leave a shared-memory port locked).
 deformd_add_test(NAME integration_high_availability SOURCES high_availability_test.cc
   LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback
-  EACH_TEST FIXTURES plate_u_hole_library)
-target_compile_definitions(integration_high_availability PRIVATE
-  DEFORMD_BIN="$<TARGET_FILE:deformd>" DEFORMCTL_BIN="$<TARGET_FILE:deformctl>"
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
-add_dependencies(integration_high_availability deformd deformctl)
+  EACH_TEST FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)

@@ -46,7 +46,7 @@ void ExpectRoundTrip(std::size_t bytes) {
                                                    4, QueueOverflow::kRefuseNew);
   EXPECT_EQ(map_topic.type_name(), "octomap_msgs::msg::dds_::Octomap_");
 
-  ChildProcess publisher({DEFORMD_OCTOMAP_PUBLISHER, std::to_string(domain),
+  ChildProcess publisher({OCTOMAP_PUBLISHER_BIN, std::to_string(domain),
                           std::to_string(bytes)});
 
   auto map = map_reader.queue().PopFor(kReceiveTimeout);

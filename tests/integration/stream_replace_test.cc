@@ -51,7 +51,7 @@ TEST(StreamReplace, TheControllerSeesOneConsistentStreamPerClient) {
   const std::uint32_t domain = Domain(kStreamReplaceUdp, kStreamReplaceShm);
   service::Client controller("", domain);
   controller.SubscribeTrajectory();
-  ChildProcess driver({DEFORMD_STREAM_DRIVER, std::to_string(domain)});
+  ChildProcess driver({STREAM_DRIVER_BIN, std::to_string(domain)});
 
   service::TrajectoryCapture capture;
   const auto until = std::chrono::steady_clock::now() + kSafety;
@@ -116,7 +116,7 @@ TEST(StreamReplace, AStoppedControllerLeavesAnotherControllersStreamCompleteAndG
   // The driver streams once the three controllers are matched, then keeps its writer until
   // SIGUSR1 (or 60 s).
   ChildProcess driver(
-      {DEFORMD_STREAM_DRIVER, std::to_string(domain), "--controllers", "3", "--rate",
+      {STREAM_DRIVER_BIN, std::to_string(domain), "--controllers", "3", "--rate",
        std::to_string(kFastRate), "--samples", std::to_string(kSamples), "--linger-ms", "60000"},
       name + "_driver.out", name + "_driver.err");
 
@@ -200,7 +200,7 @@ TEST(StreamReplace, WatchReportsEachTrajectoryAndItsCaptureRenders) {
   ChildProcess watch({DEFORMCTL_BIN, "watch", "--domain", std::to_string(domain), "--count", "3",
                       "--json", "--out", capture, "--timeout", "30"},
                      report, report + ".err");
-  ChildProcess driver({DEFORMD_STREAM_DRIVER, std::to_string(domain)});
+  ChildProcess driver({STREAM_DRIVER_BIN, std::to_string(domain)});
   ASSERT_EQ(driver.Wait(kSafety), 0);
   ASSERT_EQ(watch.Wait(kSafety), 0) << ReadFile(report + ".err");
 

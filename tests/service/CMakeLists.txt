@@ -23,9 +23,7 @@ deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
 # One ctest entry per test, so the four scenarios run side by side (pipe-base alone is ~15 CPU-s).
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
-                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST)
-target_compile_definitions(service_scenario_test PRIVATE DEFORMCTL="$<TARGET_FILE:deformctl>")
-add_dependencies(service_scenario_test deformctl)
+                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST PROGRAMS deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
                  LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
@@ -52,25 +50,17 @@ deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
 # Planners: the plate-u-hole library of the build tree's cache (tests/CMakeLists.txt).
 deformd_add_test(NAME service_plan_validation_test SOURCES plan_validation_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_plan_validation_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_planners_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # Hostile maps through Planners::UpdateMap after a roadmap is grown in the plate-u-hole map.
 deformd_add_test(NAME service_hostile_map_test SOURCES hostile_map_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_hostile_map_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # SIGKILL at 50 points of a roadmap save, 25 of a map update and 25 of a library build, each
 # followed by a restart (`ctest -L crash`).
 deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
   LIBS deformd::service LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
-target_compile_definitions(service_crash_safety_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # SIGTERM during a library build ends deformd at once with nothing kept.
 if(TARGET deformd)

@@ -302,7 +302,7 @@ TEST(ScenarioTest, PipeBaseHoldsTheObjectAtTheBasesOnePlacement) {
 // deformctl plan-offline on a scenario whose start or goal is refused: its own message, exit 1.
 int RunPlanOffline(const std::string& scenario, std::string* err) {
   const std::string out = ::testing::TempDir() + "/plan-offline.err";
-  const std::string cmd = std::string(DEFORMCTL) + " plan-offline --scenario " + scenario + " 2> " +
+  const std::string cmd = std::string(DEFORMCTL_BIN) + " plan-offline --scenario " + scenario + " 2> " +
                           out + " > /dev/null";
   const int status = std::system(cmd.c_str());
   std::ifstream in(out);
