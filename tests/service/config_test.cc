@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "service_config_text.h"
+
 namespace deformd::service {
 namespace {
 
@@ -38,14 +40,7 @@ std::string ConfigText(const std::string& key = "", const std::string& line = ""
   return text;
 }
 
-std::string Refusal(const std::string& text) {
-  try {
-    ParseServiceConfig(text, kConfigDir);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
+std::string Refusal(const std::string& text) { return testing::ConfigRefusal(text, kConfigDir); }
 
 TEST(ServiceConfig, ShippedDefaultLoads) {
   const ServiceConfig c = LoadServiceConfig(kConfigDir + "/deformd.yaml");

@@ -27,6 +27,7 @@
 #include "deformd/service/planners.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -45,13 +46,8 @@ struct Fixture {
     fs::remove_all(dir);
     fs::create_directories(dir);
     roadmap = (dir / "plate.roadmap").string();
-    config = ParseServiceConfig(
-        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-        "objects:\n"
-        "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
-            library_path + ", roadmap: " + roadmap + "}\n" +
-            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
-        DEFORMD_SOURCE_DIR "/deploy/config");
+    config = ParseServiceConfig(testing::PlateConfigText(library_path, roadmap),
+                                DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
   octomap_msgs::msg::Octomap Map(bool sealed) const {
@@ -85,6 +81,16 @@ struct Fixture {
   }
 
   static PlanContext Now() { return {"client-1", Clock::now()}; }
+
+  // Grows the roadmap in the map with (`sealed`) or without the wall's U-hole by a plan that finds
+  // no path in 0.3 s or one, and saves it. @return false when the map was refused.
+  bool SaveGrownRoadmap(bool sealed, std::ostream& log) const {
+    Planners p(config, log);
+    if (!p.UpdateMap(Map(sealed)).accepted) return false;
+    p.Plan(Request(0.3), Now());
+    p.SaveRoadmaps(log);
+    return true;
+  }
 
   std::vector<std::string> Temporaries() const {
     std::vector<std::string> out;
@@ -155,6 +161,23 @@ double ChildMicroseconds(Work&& work) {
   return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
 }
 
+// Kills `work` `kills` times, at points spread evenly over `stretch` times the `work_us` it takes:
+// before each run `restore()` puts back the files it starts from, after each kill `restart(when)`
+// starts again from what is on disk (`when`: "<delay> us"). @return how many kills came before
+// the work's end.
+template <typename Restore, typename Work, typename Restart>
+int KillAtSpreadPoints(int kills, double work_us, double stretch, Restore&& restore, Work&& work,
+                       Restart&& restart) {
+  int killed = 0;
+  for (int i = 0; i < kills; ++i) {
+    restore();
+    const auto delay = std::chrono::microseconds(static_cast<long>(work_us * stretch * i / kills));
+    killed += KillDuring(work, delay);
+    restart(std::to_string(delay.count()) + " us");
+  }
+  return killed;
+}
+
 // The restart: loads what is on disk, takes in the sealed map, and plans across it. Never
 // SOLVED: no path crosses the sealed wall. Returns the start's log.
 std::string ExpectConsistentRestart(const Fixture& f, const std::string& what) {
@@ -174,14 +197,8 @@ std::string ExpectConsistentRestart(const Fixture& f, const std::string& what) {
 TEST(CrashSafety, ASaveKilledAnywhereLeavesOneConsistentRoadmapAndMap) {
   Fixture f;
   std::ostringstream log;
-  std::string sealed_file;
-  {
-    Planners sealed(f.config, log);
-    ASSERT_TRUE(sealed.UpdateMap(f.Map(true)).accepted);
-    sealed.Plan(f.Request(0.3), Fixture::Now());  // grows, finds no path
-    sealed.SaveRoadmaps(log);
-    sealed_file = ReadAll(f.roadmap);
-  }
+  ASSERT_TRUE(f.SaveGrownRoadmap(true, log));  // grows, finds no path
+  const std::string sealed_file = ReadAll(f.roadmap);
   ASSERT_FALSE(sealed_file.empty()) << log.str();
   Planners open(f.config, log);
   ASSERT_TRUE(open.UpdateMap(f.Map(false)).accepted);
@@ -191,14 +208,13 @@ TEST(CrashSafety, ASaveKilledAnywhereLeavesOneConsistentRoadmapAndMap) {
   const double save_us = ChildMicroseconds(save);
   std::cout << "a save takes " << save_us << " us\n";
   constexpr int kKills = 50;
-  int killed = 0, old_file = 0, new_file = 0;
-  for (int i = 0; i < kKills; ++i) {
-    WriteAll(f.roadmap, sealed_file);
-    const auto delay = std::chrono::microseconds(static_cast<long>(save_us * 1.2 * i / kKills));
-    killed += KillDuring(save, delay);
-    (ReadAll(f.roadmap) == sealed_file ? old_file : new_file) += 1;
-    ExpectConsistentRestart(f, "save killed after " + std::to_string(delay.count()) + " us");
-  }
+  int old_file = 0, new_file = 0;
+  const int killed = KillAtSpreadPoints(
+      kKills, save_us, 1.2, [&] { WriteAll(f.roadmap, sealed_file); }, save,
+      [&](const std::string& when) {
+        (ReadAll(f.roadmap) == sealed_file ? old_file : new_file) += 1;
+        ExpectConsistentRestart(f, "save killed after " + when);
+      });
   std::cout << killed << " of " << kKills << " saves killed; " << old_file
             << " left the previous file, " << new_file << " the new one\n";
 }
@@ -208,12 +224,7 @@ TEST(CrashSafety, ASaveKilledAnywhereLeavesOneConsistentRoadmapAndMap) {
 TEST(CrashSafety, AMapUpdateKilledAnywhereLeavesTheSavedStateConsistent) {
   Fixture f;
   std::ostringstream log;
-  {
-    Planners sealed(f.config, log);
-    ASSERT_TRUE(sealed.UpdateMap(f.Map(true)).accepted);
-    sealed.Plan(f.Request(0.3), Fixture::Now());
-    sealed.SaveRoadmaps(log);
-  }
+  ASSERT_TRUE(f.SaveGrownRoadmap(true, log));
   const std::string sealed_file = ReadAll(f.roadmap);
   Planners p(f.config, log);  // loaded from the sealed file, repaired by the first map below
   const octomap_msgs::msg::Octomap open_map = f.Map(false);
@@ -225,13 +236,11 @@ TEST(CrashSafety, AMapUpdateKilledAnywhereLeavesTheSavedStateConsistent) {
   };
   const double update_us = ChildMicroseconds(update);
   std::cout << "a map update, plan and save take " << update_us << " us\n";
-  constexpr int kKills = 25;
-  for (int i = 0; i < kKills; ++i) {
-    WriteAll(f.roadmap, sealed_file);
-    const auto delay = std::chrono::microseconds(static_cast<long>(update_us * 1.1 * i / kKills));
-    KillDuring(update, delay);
-    ExpectConsistentRestart(f, "map update killed after " + std::to_string(delay.count()) + " us");
-  }
+  KillAtSpreadPoints(
+      25, update_us, 1.1, [&] { WriteAll(f.roadmap, sealed_file); }, update,
+      [&](const std::string& when) {
+        ExpectConsistentRestart(f, "map update killed after " + when);
+      });
 }
 
 // A library build and its save killed anywhere: at the next start no temporary file stays and
@@ -247,29 +256,23 @@ TEST(CrashSafety, ALibraryBuildKilledAnywhereKeepsNothingPartial) {
   const double build_us = ChildMicroseconds(build);
   const std::size_t whole = planner::DeformationLibrary::Load(path, model).num_deformations();
   std::cout << "a library build and save take " << build_us << " us\n";
-  constexpr int kKills = 25;
-  for (int i = 0; i < kKills; ++i) {
-    fs::remove(path);
-    const auto delay = std::chrono::microseconds(static_cast<long>(build_us * 1.1 * i / kKills));
-    KillDuring(build, delay);
-    planner::RemoveTemporaryFiles(path);  // what a start does for each library and roadmap
-    EXPECT_TRUE(f.Temporaries().empty());
-    if (fs::exists(path)) {
-      EXPECT_EQ(planner::DeformationLibrary::Load(path, model).num_deformations(), whole);
-    }
-  }
+  KillAtSpreadPoints(
+      25, build_us, 1.1, [&] { fs::remove(path); }, build,
+      [&](const std::string& when) {
+        planner::RemoveTemporaryFiles(path);  // what a start does for each library and roadmap
+        EXPECT_TRUE(f.Temporaries().empty()) << "build killed after " << when;
+        if (fs::exists(path)) {
+          EXPECT_EQ(planner::DeformationLibrary::Load(path, model).num_deformations(), whole)
+              << "build killed after " << when;
+        }
+      });
 }
 
 // Temporary files of a save killed before its rename go at the next start, whatever their age.
 TEST(CrashSafety, TemporaryFilesOfAKilledSaveAreRemovedAtTheNextStart) {
   Fixture f;
   std::ostringstream log;
-  {
-    Planners p(f.config, log);
-    ASSERT_TRUE(p.UpdateMap(f.Map(false)).accepted);
-    p.Plan(f.Request(0.3), Fixture::Now());
-    p.SaveRoadmaps(log);
-  }
+  ASSERT_TRUE(f.SaveGrownRoadmap(false, log));
   const std::string left = (f.dir / ".plate.roadmap.tmp-AbC123").string();
   WriteAll(left, "half a roadmap");
   std::ostringstream again_log;
@@ -284,12 +287,7 @@ TEST(CrashSafety, TemporaryFilesOfAKilledSaveAreRemovedAtTheNextStart) {
 TEST(CrashSafety, ARoadmapWhoseMapDoesNotMatchItsHashIsNotLoaded) {
   Fixture f;
   std::ostringstream log;
-  {
-    Planners p(f.config, log);
-    ASSERT_TRUE(p.UpdateMap(f.Map(false)).accepted);
-    p.Plan(f.Request(0.3), Fixture::Now());
-    p.SaveRoadmaps(log);
-  }
+  ASSERT_TRUE(f.SaveGrownRoadmap(false, log));
   std::string bytes = ReadAll(f.roadmap);
   ASSERT_GT(bytes.size(), 64u);
   bytes[bytes.size() - 3] = static_cast<char>(bytes[bytes.size() - 3] ^ 0x10);  // in the map

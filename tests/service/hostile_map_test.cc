@@ -17,6 +17,7 @@
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
 #include "hostile_maps.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -31,11 +32,7 @@ struct Fixture {
     roadmap = ::testing::TempDir() + "hostile_map_test.roadmap";
     std::filesystem::remove(roadmap);
     config = ParseServiceConfig(
-        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-        "objects:\n"
-        "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
-            library_path + ", roadmap: " + roadmap + object_extra + "}\n" +
-            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + extra_config,
+        testing::PlateConfigText(library_path, roadmap, object_extra, extra_config),
         DEFORMD_SOURCE_DIR "/deploy/config");
   }
 

@@ -27,6 +27,7 @@
 #include "deformd/service/planners.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -60,13 +61,9 @@ struct Fixture {
     roadmap = ::testing::TempDir() + name + ".roadmap";
     std::filesystem::remove(roadmap);
     std::filesystem::remove(roadmap + ".bt");
-    config = ParseServiceConfig(
-        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-        "objects:\n"
-        "  - {id: plate, scenario: " +
-            scenario_path + ", library: " + library_path + ", roadmap: " + roadmap + "}\n" +
-            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
-        DEFORMD_SOURCE_DIR "/deploy/config");
+    config =
+        ParseServiceConfig(testing::PlateConfigText(library_path, roadmap, "", "", scenario_path),
+                           DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
   octomap_msgs::msg::Octomap Map() const {

@@ -20,6 +20,7 @@
 #include "deformd/service/plan_request.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -34,13 +35,8 @@ struct Fixture {
     roadmap = ::testing::TempDir() + "planners_test.roadmap";
     std::filesystem::remove(roadmap);
     std::filesystem::remove(roadmap + ".bt");
-    config = ParseServiceConfig(
-        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-        "objects:\n"
-        "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
-            library_path + ", roadmap: " + roadmap + "}\n" +
-            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n",
-        DEFORMD_SOURCE_DIR "/deploy/config");
+    config = ParseServiceConfig(testing::PlateConfigText(library_path, roadmap),
+                                DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
   octomap_msgs::msg::Octomap Map() const {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "deformd/service/config.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -25,14 +26,7 @@ std::string Config(const std::string& dds_extra, const std::string& object_extra
          "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + top_extra;
 }
 
-std::string Refusal(const std::string& text) {
-  try {
-    ParseServiceConfig(text, kConfigDir);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
+std::string Refusal(const std::string& text) { return testing::ConfigRefusal(text, kConfigDir); }
 
 TEST(Ros2Config, DefaultsAreLatchedMapsAndTopicsUnderTheObjectsName) {
   const ServiceConfig c = ParseServiceConfig(Config("", ""), kConfigDir);
