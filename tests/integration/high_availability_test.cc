@@ -58,13 +58,15 @@ bool WaitForServing(service::Client& client, bool standby) {
 
 TEST_F(HighAvailability, ASecondDeformdServingTheSameObjectRefusesToStartNamingTheFirst) {
   const std::uint32_t domain = kSecondInstance;
-  DeformdUnderTest first(domain, "first");
+  // The configured ha.peer_wait_s for both, not the tests' brief one: what is tested is what
+  // the second hears of the first in that time.
+  DeformdUnderTest first(domain, "first", 2, "", "", "", kHaAsConfigured);
   service::Client client("", domain);
   ASSERT_TRUE(WaitForStatusWhere(client, [](const auto&) { return true; }).has_value());
   const std::string guid = first.Participant();
   ASSERT_FALSE(guid.empty()) << first.Log();
 
-  DeformdUnderTest second(domain, "second");
+  DeformdUnderTest second(domain, "second", 2, "", "", "", kHaAsConfigured);
   EXPECT_EQ(second.Wait(kSafety), std::optional<int>(1));
   const std::string log = second.Log();
   EXPECT_TRUE(Contains(log, "another deformd (participant GUID " + guid)) << log;

@@ -52,6 +52,18 @@ inline const nlohmann::json& OfflineReference() {
   return reference;
 }
 
+/// The ha section a deformd under test gets when `top_extra` gives none: no other deformd serves
+/// its object on its domain, so it listens for one only briefly (ha.peer_wait_s) instead of the
+/// default status period and 3 s. A test of a second instance or of ha gives its own ha section,
+/// kHaAsConfigured for the default wait without a role.
+inline constexpr const char* kBriefPeerWait = "ha: {peer_wait_s: 0.3}\n";
+inline constexpr const char* kHaAsConfigured = "ha: {}\n";
+
+/// Whether top-level YAML lines `text` hold an ha section.
+inline bool HasHaSection(const std::string& text) {
+  return text.rfind("ha:", 0) == 0 || text.find("\nha:") != std::string::npos;
+}
+
 /// `deformd serve` as its own process, serving the plate-u-hole object as "plate" (with the
 /// settings of `scenario`, plate-u-hole's unless given) on `domain` with the profile
 /// FASTRTPS_DEFAULT_PROFILES_FILE names; stopped with SIGTERM by Stop().
@@ -63,6 +75,7 @@ class DeformdUnderTest {
   /// `object_extra`: more lines of the object's entry (indented by 4); `top_extra`: more
   /// top-level lines; `given_library`: the library file (plate-u-hole's from OfflineReference()
   /// unless given); `workspace`: the service's workspace (plate-u-hole's room by default).
+  /// Without an ha section in `top_extra`, it has kBriefPeerWait.
   DeformdUnderTest(std::uint32_t domain, const std::string& given_name, int workers = 2,
                    const std::string& roadmap = "", const std::string& dds_extra = "",
                    const std::string& object_extra = "", const std::string& top_extra = "",
@@ -93,7 +106,7 @@ class DeformdUnderTest {
         << object_extra << "workspace: " << workspace << "\n"
         << "workers: " << workers << "\n"
         << "status_period_s: 0.1\n"
-        << top_extra;
+        << (HasHaSection(top_extra) ? "" : kBriefPeerWait) << top_extra;
     out.close();
     process_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{DEFORMD_BIN, "serve", "--config", config}, log_, errors_);
