@@ -65,6 +65,11 @@ deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
 # SIGTERM during a library build ends deformd at once with nothing kept.
 if(TARGET deformd)
   deformd_test_program(deformd)
+  # The daemon links no drawing code: deformctl render's cairo is the CLI's alone.
+  add_test(NAME service_deformd_links_no_cairo
+    COMMAND sh -c "ldd \"$0\" | grep cairo && exit 1; ldd \"$1\" | grep -q cairo"
+      $<TARGET_FILE:deformd> $<TARGET_FILE:deformctl>)
+  set_tests_properties(service_deformd_links_no_cairo PROPERTIES LABELS unit TIMEOUT 30)
   add_test(NAME service_stop_while_loading
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stop_while_loading.sh $<TARGET_FILE:deformd>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stop_while_loading)
