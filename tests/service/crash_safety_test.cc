@@ -27,6 +27,7 @@
 #include "deformd/service/planners.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "scenario_messages.h"
 #include "service_config_text.h"
 
 namespace deformd::service {
@@ -59,25 +60,11 @@ struct Fixture {
       wall.boxes.push_back(box);
     }
     // Free space marked around the workspace, as a sensor marks what it sees.
-    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario, wall));
-    octomap_msgs::msg::Octomap m;
-    m.binary(true);
-    m.id("OcTree");
-    m.resolution(scenario.resolution);
-    m.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
-    return m;
+    return testing::ScenarioMapMessage(scenario, wall);
   }
 
   ValidatedPlanRequest Request(double deadline_s) const {
-    ValidatedPlanRequest r;
-    r.object = &config.objects[0];
-    r.start_constraint = scenario.start.m;
-    r.X_WO_start = scenario.start.X_WO;
-    r.goal_constraint = scenario.goal.m;
-    r.X_WO_goal = scenario.goal.X_WO;
-    r.deadline_s = deadline_s;
-    r.stream_rate_hz = 50.0;
-    return r;
+    return testing::ScenarioRequest(config.objects[0], scenario, deadline_s);
   }
 
   static PlanContext Now() { return {"client-1", Clock::now()}; }

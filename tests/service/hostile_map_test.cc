@@ -17,6 +17,7 @@
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
 #include "hostile_maps.h"
+#include "scenario_messages.h"
 #include "service_config_text.h"
 
 namespace deformd::service {
@@ -45,15 +46,7 @@ struct Fixture {
   }
 
   ValidatedPlanRequest Request(double deadline_s) const {
-    ValidatedPlanRequest r;
-    r.object = &config.objects[0];
-    r.start_constraint = scenario.start.m;
-    r.X_WO_start = scenario.start.X_WO;
-    r.goal_constraint = scenario.goal.m;
-    r.X_WO_goal = scenario.goal.X_WO;
-    r.deadline_s = deadline_s;
-    r.stream_rate_hz = 50.0;
-    return r;
+    return testing::ScenarioRequest(config.objects[0], scenario, deadline_s);
   }
 
   static PlanContext Now() { return {"client-1", std::chrono::steady_clock::now()}; }

@@ -27,6 +27,7 @@
 #include "deformd/service/planners.h"
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
+#include "scenario_messages.h"
 #include "service_config_text.h"
 
 namespace deformd::service {
@@ -66,26 +67,10 @@ struct Fixture {
                            DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
-  octomap_msgs::msg::Octomap Map() const {
-    const std::string bytes = perception::EncodeOctomapBinary(ScenarioMap(scenario));
-    octomap_msgs::msg::Octomap m;
-    m.binary(true);
-    m.id("OcTree");
-    m.resolution(scenario.resolution);
-    m.data(std::vector<std::int8_t>(bytes.begin(), bytes.end()));
-    return m;
-  }
+  octomap_msgs::msg::Octomap Map() const { return testing::ScenarioMapMessage(scenario); }
 
   ValidatedPlanRequest Request() const {
-    ValidatedPlanRequest r;
-    r.object = &config.objects[0];
-    r.start_constraint = scenario.start.m;
-    r.X_WO_start = scenario.start.X_WO;
-    r.goal_constraint = scenario.goal.m;
-    r.X_WO_goal = scenario.goal.X_WO;
-    r.deadline_s = 30.0;
-    r.stream_rate_hz = 50.0;
-    return r;
+    return testing::ScenarioRequest(config.objects[0], scenario, 30.0);
   }
 
   static PlanContext Now() { return {"client-1", std::chrono::steady_clock::now()}; }
