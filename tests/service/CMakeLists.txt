@@ -1,36 +1,29 @@
-# service tests. DDS tests take their domain id from tests/integration/domain_ids.h; those with
+# service tests. DDS tests take their domain id from tests/support/domain_ids.h; those with
 # PROFILES run once per Fast DDS profile of deploy/fastdds/.
-set(DEFORMD_TEST_HELPERS ${PROJECT_SOURCE_DIR}/tests/integration)
 
 deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
   LIBS deformd::service LABELS unit)
 
 deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
   LIBS deformd::idl LABELS unit)
-target_include_directories(service_ros2_wire_test PRIVATE ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_ros2_interfaces_test SOURCES ros2_interfaces_test.cc LABELS unit)
 
 deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
   LIBS deformd::service LABELS unit)
-target_include_directories(service_dds_profiles_test PRIVATE ${DEFORMD_TEST_HELPERS})
 set_tests_properties(service_dds_profiles_test PROPERTIES
   ENVIRONMENT_MODIFICATION "FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 
 deformd_add_test(NAME service_dds_entities_test SOURCES dds_entities_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_dds_entities_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
 deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_loopback_sockets_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
                  LIBS deformd::service LABELS unit)
 # One ctest entry per test, so the four scenarios run side by side (pipe-base alone is ~15 CPU-s).
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
-                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST)
-target_compile_definitions(service_scenario_test PRIVATE DEFORMCTL="$<TARGET_FILE:deformctl>")
-add_dependencies(service_scenario_test deformctl)
+                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST PROGRAMS deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
                  LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
@@ -44,16 +37,11 @@ deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
   LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_plan_service_test PRIVATE ${DEFORMD_TEST_HELPERS})
 
-deformd_add_test(NAME service_trajectory_stream_test
-  SOURCES trajectory_stream_test.cc ${PROJECT_SOURCE_DIR}/tests/perception/allocation_counter.cc
-  LIBS deformd::service LABELS unit)
-target_include_directories(service_trajectory_stream_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/perception ${DEFORMD_TEST_HELPERS})
+deformd_add_test(NAME service_trajectory_stream_test SOURCES trajectory_stream_test.cc
+  LIBS deformd::service deformd_allocation_counter LABELS unit)
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
   LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
-target_include_directories(service_trajectory_streamer_test PRIVATE ${DEFORMD_TEST_HELPERS})
 deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture_test.cc
   LIBS deformd::service LABELS unit)
 deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
@@ -62,29 +50,26 @@ deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
 # Planners: the plate-u-hole library of the build tree's cache (tests/CMakeLists.txt).
 deformd_add_test(NAME service_plan_validation_test SOURCES plan_validation_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_plan_validation_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_planners_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # Hostile maps through Planners::UpdateMap after a roadmap is grown in the plate-u-hole map.
 deformd_add_test(NAME service_hostile_map_test SOURCES hostile_map_test.cc
   LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
-target_compile_definitions(service_hostile_map_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # SIGKILL at 50 points of a roadmap save, 25 of a map update and 25 of a library build, each
 # followed by a restart (`ctest -L crash`).
 deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
   LIBS deformd::service LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
-target_compile_definitions(service_crash_safety_test PRIVATE
-  DEFORMD_TEST_CACHE_DIR="${DEFORMD_TEST_CACHE_DIR}")
 
 # SIGTERM during a library build ends deformd at once with nothing kept.
 if(TARGET deformd)
   deformd_test_program(deformd)
+  # The daemon links no drawing code: deformctl render's cairo is the CLI's alone.
+  add_test(NAME service_deformd_links_no_cairo
+    COMMAND sh -c "ldd \"$0\" | grep cairo && exit 1; ldd \"$1\" | grep -q cairo"
+      $<TARGET_FILE:deformd> $<TARGET_FILE:deformctl>)
+  set_tests_properties(service_deformd_links_no_cairo PROPERTIES LABELS unit TIMEOUT 30)
   add_test(NAME service_stop_while_loading
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stop_while_loading.sh $<TARGET_FILE:deformd>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stop_while_loading)

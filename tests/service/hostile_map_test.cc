@@ -17,6 +17,8 @@
 #include "deformd/service/scenario_file.h"
 #include "deformd/service/scenario_run.h"
 #include "hostile_maps.h"
+#include "scenario_messages.h"
+#include "service_config_text.h"
 
 namespace deformd::service {
 namespace {
@@ -31,11 +33,7 @@ struct Fixture {
     roadmap = ::testing::TempDir() + "hostile_map_test.roadmap";
     std::filesystem::remove(roadmap);
     config = ParseServiceConfig(
-        "dds: {domain_id: 0, profile: ../fastdds/udp_loopback.xml}\n"
-        "objects:\n"
-        "  - {id: plate, scenario: ../scenarios/plate-u-hole.yaml, library: " +
-            library_path + ", roadmap: " + roadmap + object_extra + "}\n" +
-            "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + extra_config,
+        testing::PlateConfigText(library_path, roadmap, object_extra, extra_config),
         DEFORMD_SOURCE_DIR "/deploy/config");
   }
 
@@ -48,15 +46,7 @@ struct Fixture {
   }
 
   ValidatedPlanRequest Request(double deadline_s) const {
-    ValidatedPlanRequest r;
-    r.object = &config.objects[0];
-    r.start_constraint = scenario.start.m;
-    r.X_WO_start = scenario.start.X_WO;
-    r.goal_constraint = scenario.goal.m;
-    r.X_WO_goal = scenario.goal.X_WO;
-    r.deadline_s = deadline_s;
-    r.stream_rate_hz = 50.0;
-    return r;
+    return testing::ScenarioRequest(config.objects[0], scenario, deadline_s);
   }
 
   static PlanContext Now() { return {"client-1", std::chrono::steady_clock::now()}; }
