@@ -96,12 +96,13 @@ void RoadmapPlanner::RemoveNodes(const std::vector<char>& remove,
     edges_.push_back(std::move(edge));
   }
   edges_.shrink_to_fit();
+  // By ItemId::Dense, old to new.
   std::vector<std::uint32_t> item_to(2 * std::max(old_nodes.size(), old_edges.size()), kGone);
   for (std::uint32_t n = 0; n < old_nodes.size(); ++n) {
-    if (node_to[n] != kGone) item_to[CellItemOfNode(n)] = CellItemOfNode(node_to[n]);
+    if (node_to[n] != kGone) item_to[ItemId::Node(n).Dense()] = ItemId::Node(node_to[n]).Dense();
   }
   for (std::uint32_t e = 0; e < old_edges.size(); ++e) {
-    if (edge_to[e] != kGone) item_to[CellItemOfEdge(e)] = CellItemOfEdge(edge_to[e]);
+    if (edge_to[e] != kGone) item_to[ItemId::Edge(e).Dense()] = ItemId::Edge(edge_to[e]).Dense();
   }
   cells_->Renumber(item_to);
   std::unordered_map<std::uint32_t, Box3> witness;

@@ -92,7 +92,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     body.U32(nodes_[n].deformation);
     body.Isometry(nodes_[n].X_WO);
     body.U8(static_cast<std::uint8_t>(nodes_[n].state));
-    const auto& cells = cells_->cells_of(CellItemOfNode(n));
+    const auto& cells = cells_->cells_of(ItemId::Node(n).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
@@ -106,7 +106,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     for (const Pose& X : edge.via) body.Isometry(X);
     body.U8(static_cast<std::uint8_t>(edge.state));
     body.U8(edge.broken ? 1 : 0);
-    const auto& cells = cells_->cells_of(CellItemOfEdge(e));
+    const auto& cells = cells_->cells_of(ItemId::Edge(e).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
@@ -139,12 +139,13 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   }
   // The witness of each blocked item's collision (what a map change must free to re-open it).
   std::vector<std::uint32_t> witnessed;
-  for (const auto& [item, box] : witness_) {  // by cell item: 2n and 2e + 1.
-    const std::uint32_t i = item / 2;
-    const bool blocked = item % 2 == 0
+  for (const auto& [dense, box] : witness_) {  // stored by ItemId::Dense.
+    const ItemId item = ItemId::FromDense(dense);
+    const std::uint32_t i = item.index;
+    const bool blocked = item.is_node()
                              ? i < nodes_.size() && nodes_[i].state == CheckState::kBlocked
                              : i < edges_.size() && edges_[i].state == CheckState::kBlocked;
-    if (blocked) witnessed.push_back(item);
+    if (blocked) witnessed.push_back(dense);
   }
   std::sort(witnessed.begin(), witnessed.end());
   body.U64(witnessed.size());
@@ -289,7 +290,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       planner->edges_[e].broken = r.U8() != 0;
       std::vector<CellKey> cells(r.Count(8));
       for (CellKey& c : cells) c = r.U64();
-      planner->cells_->Set(planner->CellItemOfEdge(e), std::move(cells));
+      planner->cells_->Set(ItemId::Edge(e).Dense(), std::move(cells));
     }
     if (version >= 2) {
       const std::uint64_t nwalked = r.Count(12);
@@ -315,8 +316,8 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
     if (version >= 3) {
       const std::uint64_t nwitnessed = r.Count(52);
       for (std::uint64_t i = 0; i < nwitnessed; ++i) {
-        const std::uint32_t item = r.U32();
-        if (item / 2 >= (item % 2 == 0 ? nn : ne)) {
+        const ItemId item = ItemId::FromDense(r.U32());
+        if (item.index >= (item.is_node() ? nn : ne)) {
           throw fail("a witness names a missing node or edge");
         }
         const Box3 witness = ReadBox(r);

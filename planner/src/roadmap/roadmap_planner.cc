@@ -218,8 +218,8 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
   std::vector<CellKey> cells;
   if (placed == Placed::kFree) cells = CellsOf(d.shape, node.X_WO);
   if (placed == Placed::kCollides) cells = BlockedCells(d.shape, node.X_WO);
-  cells_->Set(CellItemOfNode(n), std::move(cells));
-  SetWitness(CellItemOfNode(n), placed == Placed::kCollides ? last_witness_ : Box3());
+  cells_->Set(ItemId::Node(n).Dense(), std::move(cells));
+  SetWitness(ItemId::Node(n), placed == Placed::kCollides ? last_witness_ : Box3());
   return node.state == CheckState::kFree;
 }
 
@@ -383,7 +383,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
       edges_[e].state = CheckState::kBlocked;
       edges_[e].broken = true;
       search_.BlockEdge(e);
-      cells_->Clear(CellItemOfEdge(e));
+      cells_->Clear(ItemId::Edge(e).Dense());
     }
     return cached();
   }
@@ -406,8 +406,8 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
   if (!free) search_.BlockEdge(e);
   edges_[e].broken = broken;
-  cells_->Set(CellItemOfEdge(e), std::move(cells));
-  SetWitness(CellItemOfEdge(e), !free && !broken ? last_witness_ : Box3());
+  cells_->Set(ItemId::Edge(e).Dense(), std::move(cells));
+  SetWitness(ItemId::Edge(e), !free && !broken ? last_witness_ : Box3());
   return motion;
 }
 
@@ -446,7 +446,7 @@ std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_W
   search_.AddNode();
   if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
-  cells_->Set(CellItemOfNode(n), std::move(cells));
+  cells_->Set(ItemId::Node(n).Dense(), std::move(cells));
   AddToPlacementIndex(n, deformation, X_WO);
   return n;
 }
@@ -485,7 +485,7 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
       component_[FindComponent(a)] = FindComponent(b);
     }
   }
-  cells_->Clear(CellItemOfEdge(e));
+  cells_->Clear(ItemId::Edge(e).Dense());
   return e;
 }
 
@@ -705,7 +705,7 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   const std::uint32_t n = AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
   edges_[e].state = CheckState::kFree;
-  cells_->Set(CellItemOfEdge(e), std::move(swept));
+  cells_->Set(ItemId::Edge(e).Dense(), std::move(swept));
   Connect(n);
 }
 
@@ -917,12 +917,12 @@ void RoadmapPlanner::ResetAll() {
   half_checks_.clear();
   for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
     nodes_[n].state = CheckState::kUnchecked;
-    cells_->Clear(CellItemOfNode(n));
+    cells_->Clear(ItemId::Node(n).Dense());
   }
   for (std::uint32_t e = 0; e < edges_.size(); ++e) {
     if (edges_[e].broken) continue;
     edges_[e].state = CheckState::kUnchecked;
-    cells_->Clear(CellItemOfEdge(e));
+    cells_->Clear(ItemId::Edge(e).Dense());
   }
 }
 
@@ -938,7 +938,7 @@ std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
   const std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
     nodes_[*n].state = CheckState::kFree;
-    cells_->Set(CellItemOfNode(*n), cells);
+    cells_->Set(ItemId::Node(*n).Dense(), cells);
     return *n;
   }
   const std::uint32_t n = AddNode(d, X_WO, CheckState::kFree, cells);
@@ -1139,8 +1139,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
           if (known) nodes_[*known].state = CheckState::kBlocked;
           if (known) search_.BlockNode(*known);
-          if (known) cells_->Set(CellItemOfNode(*known), BlockedCells(def.shape, X));
-          if (known) SetWitness(CellItemOfNode(*known), last_witness_);
+          if (known) cells_->Set(ItemId::Node(*known).Dense(), BlockedCells(def.shape, X));
+          if (known) SetWitness(ItemId::Node(*known), last_witness_);
           continue;
         }
         QueryNode(e, X);

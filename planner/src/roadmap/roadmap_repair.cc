@@ -172,12 +172,12 @@ std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose
   return cells;
 }
 
-void RoadmapPlanner::SetWitness(std::uint32_t item, const Box3& witness) {
+void RoadmapPlanner::SetWitness(ItemId item, const Box3& witness) {
   if (witness.isEmpty()) {
-    witness_.erase(item);
+    witness_.erase(item.Dense());
     return;
   }
-  witness_[item] = witness;
+  witness_[item.Dense()] = witness;
 }
 
 // The same boxes as AppendCells (each triangle's, and each sample's that is not a mesh vertex,
@@ -195,15 +195,15 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
                                    [&filled](const Box3& box) { return filled.Meets(box, true); });
 }
 
-bool RoadmapPlanner::ItemMotion(std::uint32_t item) {
+bool RoadmapPlanner::ItemMotion(ItemId item) {
   motion_.clear();
-  if (item % 2 == 0) {
-    const Node& node = nodes_[item / 2];
+  if (item.is_node()) {
+    const Node& node = nodes_[item.index];
     const RoadmapDeformation& d = deformations_.at(node.deformation);
     motion_.push_back({d.shape_key, &d.shape, node.X_WO});
     return true;
   }
-  const Edge& edge = edges_[item / 2];
+  const Edge& edge = edges_[item.index];
   const std::uint32_t from_def = nodes_[edge.a].deformation;
   const Pose& X_to = nodes_[edge.b].X_WO;
   AppendRigidMotion(deformations_.at(from_def), nodes_[edge.a].X_WO, edge.via, X_to);
@@ -215,7 +215,7 @@ bool RoadmapPlanner::ItemMotion(std::uint32_t item) {
   return true;
 }
 
-bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled) {
+bool RoadmapPlanner::FreeItemMeets(ItemId item, const FilledGrid& filled) {
   if (!ItemMotion(item)) return true;  // its shapes are not at hand: re-open.
   for (const MotionConfig& c : motion_) {
     if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
@@ -223,30 +223,29 @@ bool RoadmapPlanner::FreeItemMeets(std::uint32_t item, const FilledGrid& filled)
   return false;
 }
 
-void RoadmapPlanner::MarkBlocked(std::uint32_t item, std::size_t config) {
+void RoadmapPlanner::MarkBlocked(ItemId item, std::size_t config) {
   const MotionConfig& c = motion_[config];
-  cells_->Set(item, BlockedCells(*c.shape, c.X_WO));
+  cells_->Set(item.Dense(), BlockedCells(*c.shape, c.X_WO));
   SetWitness(item, last_witness_);
-  if (item % 2 == 0) {
-    nodes_[item / 2].state = CheckState::kBlocked;
-    nodes_[item / 2].prepaid = 0;
-    search_.BlockNode(item / 2);
+  if (item.is_node()) {
+    nodes_[item.index].state = CheckState::kBlocked;
+    nodes_[item.index].prepaid = 0;
+    search_.BlockNode(item.index);
     return;
   }
-  Edge& edge = edges_[item / 2];
+  Edge& edge = edges_[item.index];
   edge.state = CheckState::kBlocked;
   edge.broken = false;
   edge.verified = 0;
   edge.hit = static_cast<std::uint32_t>(config);
-  search_.BlockEdge(item / 2);
+  search_.BlockEdge(item.index);
 }
 
 // Exact because the item was free on the map before the change: each voxel and obstacle it could
 // meet now that it did not meet then is one the change filled, so `part` (holding all of those)
 // answers for the whole new map. Only configurations whose bounds meet a filled box can meet one:
 // the others are not checked.
-RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(std::uint32_t item,
-                                                     const std::vector<Box3>& filled,
+RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vector<Box3>& filled,
                                                      const FilledGrid& grid,
                                                      const CollisionChecker& part,
                                                      std::size_t* checks) {
@@ -299,24 +298,25 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
     map_version_ = region.to_version;
     return report;
   }
-  auto state_of = [&](std::uint32_t item) -> CheckState& {
-    return item % 2 == 0 ? nodes_[item / 2].state : edges_[item / 2].state;
+  auto state_of = [&](ItemId item) -> CheckState& {
+    return item.is_node() ? nodes_[item.index].state : edges_[item.index].state;
   };
-  auto reopen = [&](std::uint32_t item) {
+  auto reopen = [&](ItemId item) {
     state_of(item) = CheckState::kUnchecked;
-    ++(item % 2 == 0 ? report.nodes_marked : report.edges_marked);
-    cells_->Clear(item);
+    ++(item.is_node() ? report.nodes_marked : report.edges_marked);
+    cells_->Clear(item.Dense());
     SetWitness(item, Box3());
   };
   if (!region.sided) {  // each box may have gone either way: everything it touches.
-    for (std::uint32_t item : cells_->ItemsTouching(region.boxes)) {
+    for (std::uint32_t dense : cells_->ItemsTouching(region.boxes)) {
+      const ItemId item = ItemId::FromDense(dense);
       if (state_of(item) != CheckState::kUnchecked) reopen(item);
     }
     map_version_ = region.to_version;
     return report;
   }
-  auto resolved = [&](std::uint32_t item) {
-    ++(item % 2 == 0 ? report.nodes_resolved : report.edges_resolved);
+  auto resolved = [&](ItemId item) {
+    ++(item.is_node() ? report.nodes_resolved : report.edges_resolved);
   };
   // A free item stays free where space only emptied: it can change only where a filled voxel
   // meets one of its configurations (grown by a check step, as its cells are). With the new map's
@@ -325,7 +325,8 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
   const CollisionChecker* part = filled_part ? filled_part.get() : now;
   const FilledGrid filled(region.filled, resolution_);
-  for (std::uint32_t item : cells_->ItemsTouching(region.filled)) {
+  for (std::uint32_t dense : cells_->ItemsTouching(region.filled)) {
+    const ItemId item = ItemId::FromDense(dense);
     if (state_of(item) != CheckState::kFree) continue;
     if (!part) {
       if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
@@ -346,10 +347,11 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // of it (without a witness, when a freed box meets its cells: those of the whole colliding
   // configuration).
   const FilledGrid freed(region.freed, resolution_);
-  std::vector<std::uint32_t> unblocked;
-  for (std::uint32_t item : cells_->ItemsTouching(region.freed)) {
+  std::vector<ItemId> unblocked;
+  for (std::uint32_t dense : cells_->ItemsTouching(region.freed)) {
+    const ItemId item = ItemId::FromDense(dense);
     if (state_of(item) != CheckState::kBlocked) continue;
-    const auto known = witness_.find(item);
+    const auto known = witness_.find(dense);
     const Box3 witness = known != witness_.end() ? known->second : Box3();
     bool gone = witness.isEmpty();
     if (!gone && freed.usable()) gone = freed.Meets(witness, false);
@@ -364,16 +366,16 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // With the new map's checker: a re-opened node is one check from its state, and a re-opened
   // edge's configuration that collided last often still does (then it is blocked again). Each
   // such blocked item would otherwise cost the query a check and a search.
-  for (std::uint32_t item : now ? unblocked : std::vector<std::uint32_t>()) {
-    if (item % 2 == 0) {
+  for (const ItemId item : now ? unblocked : std::vector<ItemId>()) {
+    if (item.is_node()) {
       const std::size_t checks = total_checks_;
-      CheckNode(item / 2, *now);
+      CheckNode(item.index, *now);
       report.checks += total_checks_ - checks;
       --report.nodes_marked;
       resolved(item);
       continue;
     }
-    Edge& edge = edges_[item / 2];
+    Edge& edge = edges_[item.index];
     if (!ItemMotion(item) || edge.hit >= motion_.size()) continue;
     const MotionConfig& c = motion_[edge.hit];
     ++report.checks;

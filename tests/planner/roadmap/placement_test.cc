@@ -7,6 +7,7 @@
 #include <random>
 
 #include "deformd/planner/roadmap/cell_index.h"
+#include "deformd/planner/roadmap/item_id.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 
 namespace deformd::planner {
@@ -103,6 +104,23 @@ TEST(PlacementTest, RigidMotionBoundHoldsForEveryPointAndStep) {
     EXPECT_TRUE(InterpolatePlacement(a, b, 0.0).isApprox(a));
     EXPECT_TRUE(InterpolatePlacement(a, b, 1.0).isApprox(b));
   }
+}
+
+// The cell index and roadmap files key items by one integer: node n is 2n, edge e is 2e + 1,
+// and each integer names exactly one item again.
+TEST(ItemIdTest, DenseInterleavesNodesAndEdgesAndNamesTheSameItemBack) {
+  EXPECT_EQ(ItemId::Node(0).Dense(), 0u);
+  EXPECT_EQ(ItemId::Edge(0).Dense(), 1u);
+  EXPECT_EQ(ItemId::Node(7).Dense(), 14u);
+  EXPECT_EQ(ItemId::Edge(7).Dense(), 15u);
+  for (std::uint32_t dense = 0; dense < 64; ++dense) {
+    const ItemId item = ItemId::FromDense(dense);
+    EXPECT_EQ(item.Dense(), dense);
+    EXPECT_EQ(item.is_edge(), dense % 2 == 1);
+    EXPECT_EQ(item.index, dense / 2);
+  }
+  EXPECT_NE(ItemId::Node(3), ItemId::Edge(3));
+  EXPECT_EQ(ItemId::FromDense(ItemId::Edge(1u << 30).Dense()), ItemId::Edge(1u << 30));
 }
 
 TEST(CellIndexTest, ItemsTouchingReturnsExactlyTheItemsWithAnOverlappingCell) {

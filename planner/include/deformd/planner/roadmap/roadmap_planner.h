@@ -22,6 +22,7 @@
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/roadmap/cell_index.h"
 #include "deformd/planner/roadmap/deformation_set.h"
+#include "deformd/planner/roadmap/item_id.h"
 #include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/world.h"
@@ -302,25 +303,25 @@ class RoadmapPlanner {
   // those of its witness box when the checker named one (the item re-opens only when that box is
   // freed), else those of the whole configuration.
   std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
-  // Records for cell item `item` the witness of the collision that blocked it (empty: none).
-  void SetWitness(std::uint32_t item, const Box3& witness);
+  // Records for `item` the witness of the collision that blocked it (empty: none).
+  void SetWitness(ItemId item, const Box3& witness);
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
   class FilledGrid;
-  bool FreeItemMeets(std::uint32_t item, const FilledGrid& filled);
+  bool FreeItemMeets(ItemId item, const FilledGrid& filled);
   ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
-  // The motion of cell item `item` (a node: its one configuration) in motion_; false when an
-  // edge's deformation path is not at hand (not walked in this process).
-  bool ItemMotion(std::uint32_t item);
+  // The motion of `item` (a node: its one configuration) in motion_; false when an edge's
+  // deformation path is not at hand (not walked in this process).
+  bool ItemMotion(ItemId item);
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
   // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
   // in `part`. *checks counts the configurations checked.
-  Resolved ResolveFree(std::uint32_t item, const std::vector<Box3>& filled, const FilledGrid& grid,
+  Resolved ResolveFree(ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
                        const CollisionChecker& part, std::size_t* checks);
-  // Marks cell item `item` blocked by configuration `config` of motion_, whose check just
-  // collided (last_witness_).
-  void MarkBlocked(std::uint32_t item, std::size_t config);
+  // Marks `item` blocked by configuration `config` of motion_, whose check just collided
+  // (last_witness_).
+  void MarkBlocked(ItemId item, std::size_t config);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
   // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
   // placements, X_from excluded, that bound the surface move between two checks by check_step_.
@@ -401,8 +402,6 @@ class RoadmapPlanner {
                     std::int64_t path) const;
   std::int64_t PathBetween(std::uint32_t da, std::uint32_t db) const;
   std::vector<std::uint32_t> AllowedDeformations() const;
-  std::uint32_t CellItemOfNode(std::uint32_t n) const { return 2 * n; }
-  std::uint32_t CellItemOfEdge(std::uint32_t e) const { return 2 * e + 1; }
 
   const DeformationLibrary& library_;
   PlacementBounds bounds_;
@@ -458,9 +457,9 @@ class RoadmapPlanner {
   std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
-  // Per cell item: the witness box of the collision that blocked it (empty when none is known).
-  // Sparse: most items are free or unchecked, and a dense vector over every edge's item cost a
-  // warm plate plan a tenth of its time growing (and faulting in) megabytes.
+  // By ItemId::Dense: the witness box of the collision that blocked the item (none when none is
+  // known). Sparse: most items are free or unchecked, and a dense vector over every edge would
+  // grow (and fault in) megabytes.
   std::unordered_map<std::uint32_t, Box3> witness_;
   Box3 last_witness_;                    // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
