@@ -110,14 +110,25 @@ planner::DeformationLibrary ObtainObjectLibrary(const ObjectConfig& o, std::size
 }
 
 // The request field a planner refusal of the start or goal is about: the pose when the object
-// collides or leaves the workspace there, else the constraint (unstable, beyond the limit, ...).
-std::string FieldOfRefusal(const std::string& end, const std::string& message) {
-  const bool pose = message.find("collision") != std::string::npos ||
-                    message.find("workspace") != std::string::npos ||
-                    message.find("pose") != std::string::npos ||
-                    message.find("clearance") != std::string::npos ||
-                    message.find("does not know") != std::string::npos;
-  return end + (pose ? "_pose" : "_constraint");
+// cannot be there (collision, workspace, clearance, unknown space, a pose not finite), else the
+// constraint values (their number or range, an equilibrium unstable, beyond the limit, ...).
+std::string FieldOfRefusal(const std::string& end, planner::EndRefusal refusal) {
+  switch (refusal) {
+    case planner::EndRefusal::kNonFinitePose:
+    case planner::EndRefusal::kOutsideWorkspace:
+    case planner::EndRefusal::kInCollision:
+    case planner::EndRefusal::kInUnknownSpace:
+    case planner::EndRefusal::kTooClose:
+      return end + "_pose";
+    case planner::EndRefusal::kNone:
+    case planner::EndRefusal::kWrongSize:
+    case planner::EndRefusal::kOutOfRange:
+    case planner::EndRefusal::kNoEquilibrium:
+    case planner::EndRefusal::kUnstable:
+    case planner::EndRefusal::kBeyondElasticLimit:
+      break;
+  }
+  return end + "_constraint";
 }
 
 }  // namespace
@@ -379,9 +390,9 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
     case planner::PlanStatus::kInvalidStart:
     case planner::PlanStatus::kInvalidGoal: {
       const std::string field = FieldOfRefusal(
-          result.status == planner::PlanStatus::kInvalidStart ? "start" : "goal", result.message);
+          result.status == planner::PlanStatus::kInvalidStart ? "start" : "goal", result.refusal);
       std::string message = field + ": " + result.message;  // "goal_pose: goal the object ..."
-      if (result.message.find("workspace") != std::string::npos) {
+      if (result.refusal == planner::EndRefusal::kOutsideWorkspace) {
         message += " (the object's workspace is " + BoxText(object.config.bounds.workspace) + ")";
       }
       refuse(field, message);

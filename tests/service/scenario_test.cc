@@ -387,6 +387,7 @@ TEST(ScenarioTest, Geb079PlatePassesTheDoorwayWithClearanceAndRefusesUnobservedG
   q.goal_X_WO.translation() = Eigen::Vector3d(3.9, -2.65, 0.7);
   const planner::PlanResult r = planner.Plan(q, checker);
   EXPECT_EQ(r.status, planner::PlanStatus::kInvalidGoal) << r.message;
+  EXPECT_EQ(r.refusal, planner::EndRefusal::kInUnknownSpace) << r.message;
   EXPECT_NE(r.message.find("goal the object is in space the map does not know"), std::string::npos)
       << r.message;
 }

@@ -35,6 +35,34 @@ const char* ToString(PlanStatus status) {
   return "unknown";
 }
 
+const char* ToString(EndRefusal refusal) {
+  switch (refusal) {
+    case EndRefusal::kNone:
+      return "none";
+    case EndRefusal::kWrongSize:
+      return "wrong_size";
+    case EndRefusal::kOutOfRange:
+      return "out_of_range";
+    case EndRefusal::kNonFinitePose:
+      return "non_finite_pose";
+    case EndRefusal::kNoEquilibrium:
+      return "no_equilibrium";
+    case EndRefusal::kUnstable:
+      return "unstable";
+    case EndRefusal::kBeyondElasticLimit:
+      return "beyond_elastic_limit";
+    case EndRefusal::kOutsideWorkspace:
+      return "outside_workspace";
+    case EndRefusal::kInCollision:
+      return "in_collision";
+    case EndRefusal::kInUnknownSpace:
+      return "in_unknown_space";
+    case EndRefusal::kTooClose:
+      return "too_close";
+  }
+  return "unknown";
+}
+
 const char* ToString(BudgetLimit limit) {
   switch (limit) {
     case BudgetLimit::kNone:
@@ -958,64 +986,72 @@ std::string FormatPoint(const Eigen::Vector3d& p) {
 
 // Why a query end the checker calls blocked is refused: what it comes nearest and how near, as
 // the checker measures it (its clearance, unknown space).
-std::string RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& shape,
-                                               const Pose& X_WO,
-                                               const CollisionChecker& checker) const {
+RoadmapPlanner::EndCheck RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& shape,
+                                                            const Pose& X_WO,
+                                                            const CollisionChecker& checker) const {
   const double clearance = checker.clearance();
   ObstacleProximity near;
   const double reach = clearance + checker.motion_step() + 2.0 * resolution_;
   if (!checker.MeasureProximity(key, shape, X_WO, reach, &near) ||
       near.kind == ObstacleProximity::Kind::kNone) {
-    return "the object is in collision with the world there";
+    return {EndRefusal::kInCollision, "the object is in collision with the world there"};
   }
+  EndCheck end;
   std::ostringstream why;
   const char* what = near.kind == ObstacleProximity::Kind::kUnknown    ? "the unobserved voxel"
                      : near.kind == ObstacleProximity::Kind::kOccupied ? "the occupied voxel"
                                                                        : "the obstacle";
   const std::string where = FormatPoint(near.p_W);
   if (near.kind == ObstacleProximity::Kind::kUnknown) {
+    end.refusal = EndRefusal::kInUnknownSpace;
     why << "the object is in space the map does not know (unknown space counts as occupied): it "
         << (near.distance == 0.0 ? "reaches "
                                  : "comes within " + std::to_string(near.distance) + " m of ")
         << what << " centred at " << where << " m in W";
   } else if (near.distance == 0.0) {
+    end.refusal = EndRefusal::kInCollision;
     why << "the object is in collision with the world there: it meets " << what << " centred at "
         << where << " m in W";
   } else if (near.distance < clearance) {
+    end.refusal = EndRefusal::kTooClose;
     why << "the object comes " << near.distance << " m from " << what << " centred at " << where
         << " m in W, closer than the clearance of " << clearance << " m";
   } else {
+    end.refusal = EndRefusal::kTooClose;
     why << "the object comes " << near.distance << " m from " << what << " centred at " << where
         << " m in W: less than the clearance of " << clearance << " m plus the check step of "
         << checker.motion_step() / 2 << " m that every planned motion keeps";
   }
-  return why.str();
+  end.message = why.str();
+  return end;
 }
 
-std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
-                                          const CollisionChecker& checker,
-                                          std::uint32_t* deformation) {
+RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                                                       const CollisionChecker& checker,
+                                                       std::uint32_t* deformation) {
   const ElasticModel& model = library_.model();
   const auto& params = model.constraint_parameters();
   std::ostringstream why;
   if (m.size() != model.num_constraints()) {
     why << "has " << m.size() << " constraint values; the " << model.type() << " takes "
         << model.num_constraints();
-    return why.str();
+    return {EndRefusal::kWrongSize, why.str()};
   }
   for (int i = 0; i < m.size(); ++i) {
     if (!std::isfinite(m[i]) || m[i] < params[i].min || m[i] > params[i].max) {
       why << "constraint '" << params[i].name << "' = " << m[i] << " " << params[i].unit
           << " is beyond its range [" << params[i].min << ", " << params[i].max << "]";
-      return why.str();
+      return {EndRefusal::kOutOfRange, why.str()};
     }
   }
-  if (!X_WO.matrix().allFinite()) return "the object pose is not finite";
-  auto place = [&](std::uint32_t d) -> std::string {
+  if (!X_WO.matrix().allFinite()) {
+    return {EndRefusal::kNonFinitePose, "the object pose is not finite"};
+  }
+  auto place = [&](std::uint32_t d) -> EndCheck {
     const RoadmapDeformation& def = deformations_.at(d);
     switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
       case Placed::kOutside:
-        return "the object leaves the workspace bounds there";
+        return {EndRefusal::kOutsideWorkspace, "the object leaves the workspace bounds there"};
       case Placed::kCollides:
         return DescribeBlockedEnd(def.shape_key, def.shape, X_WO, checker);
       case Placed::kFree:
@@ -1034,13 +1070,18 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
   }
   EquilibriumResult r = end_solver_.Solve(m, deformations_.at(nearest).x);
   if (!r.converged()) r = solver_.SolveCold(m);
-  if (!r.converged()) return "no equilibrium found for these constraint values";
-  if (!r.stable) return "its equilibrium is unstable (the Hessian is not positive definite)";
+  if (!r.converged()) {
+    return {EndRefusal::kNoEquilibrium, "no equilibrium found for these constraint values"};
+  }
+  if (!r.stable) {
+    return {EndRefusal::kUnstable,
+            "its equilibrium is unstable (the Hessian is not positive definite)"};
+  }
   if (!r.admissible()) {
     why << "its equilibrium is beyond the elastic limit (largest |e| " << r.strains.max_stretch
         << " against " << r.strains.stretch_limit << ", largest curvature "
         << r.strains.max_curvature << " 1/m against " << r.strains.curvature_limit << ")";
-    return why.str();
+    return {EndRefusal::kBeyondElasticLimit, why.str()};
   }
   return place(deformations_.AddQueryDeformation(m, r.x));
 }
@@ -1097,10 +1138,16 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   };
 
   std::uint32_t ds = 0, dg = 0;
-  std::string why = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
-  if (!why.empty()) return finish(PlanStatus::kInvalidStart, "start " + why);
-  why = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
-  if (!why.empty()) return finish(PlanStatus::kInvalidGoal, "goal " + why);
+  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
+  if (end.refusal != EndRefusal::kNone) {
+    result.refusal = end.refusal;
+    return finish(PlanStatus::kInvalidStart, "start " + end.message);
+  }
+  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
+  if (end.refusal != EndRefusal::kNone) {
+    result.refusal = end.refusal;
+    return finish(PlanStatus::kInvalidGoal, "goal " + end.message);
+  }
 
   if (options_.rigid) {
     rigid_deformation_ = ds;

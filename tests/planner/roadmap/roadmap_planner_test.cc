@@ -380,12 +380,14 @@ TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
   q.start_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.25, -0.1, 0.1), Eigen::Vector3d::Zero());
   PlanResult r = planner.Plan(q, world);
   EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.refusal, EndRefusal::kInCollision);
   EXPECT_EQ(r.message, "start the object is in collision with the world there");
 
   q = UHoleQuery();
   q.goal_m[0] = 0.351;
   r = planner.Plan(q, world);
   EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.refusal, EndRefusal::kBeyondElasticLimit);
   EXPECT_NE(r.message.find("goal its equilibrium is beyond the elastic limit"), std::string::npos)
       << r.message;
 
@@ -393,6 +395,7 @@ TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
   q.start_m[0] = 0.6;
   r = planner.Plan(q, world);
   EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.refusal, EndRefusal::kOutOfRange);
   EXPECT_EQ(r.message, "start constraint 'd' = 0.6 m is beyond its range [0.35, 0.5]");
 
   q = UHoleQuery();
@@ -400,12 +403,28 @@ TEST(RoadmapPlannerTest, RefusesQueriesWithTheReason) {
   q.goal_X_WO.translation().x() = 0.0;   // ...its far edge leaves the 0.35 m workspace.
   r = planner.Plan(q, world);
   EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.refusal, EndRefusal::kOutsideWorkspace);
   EXPECT_EQ(r.message, "goal the object leaves the workspace bounds there");
 
   q = UHoleQuery();
   q.start_m.resize(2);
   r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.refusal, EndRefusal::kWrongSize);
   EXPECT_EQ(r.message, "start has 2 constraint values; the bezier_plate takes 1");
+
+  q = UHoleQuery();
+  q.goal_X_WO.translation().y() = std::numeric_limits<double>::quiet_NaN();
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.refusal, EndRefusal::kNonFinitePose);
+  EXPECT_EQ(r.message, "goal the object pose is not finite");
+
+  q = UHoleQuery();  // accepted ends: no refusal, whatever the search then finds.
+  q.budget.deadline = std::chrono::steady_clock::now();
+  r = planner.Plan(q, world);
+  EXPECT_EQ(r.status, PlanStatus::kNoPath) << r.message;
+  EXPECT_EQ(r.refusal, EndRefusal::kNone) << r.message;
 }
 
 TEST(RoadmapPlannerTest, RefusesAnUnstableStartWithItsOwnMessage) {
@@ -430,10 +449,12 @@ TEST(RoadmapPlannerTest, RefusesAnUnstableStartWithItsOwnMessage) {
   q.goal_X_WO.translation().x() = 0.2;
   PlanResult r = planner.Plan(q, empty);
   EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
+  EXPECT_EQ(r.refusal, EndRefusal::kUnstable);
   EXPECT_EQ(r.message, "start its equilibrium is unstable (the Hessian is not positive definite)");
   std::swap(q.start_m, q.goal_m);
   r = planner.Plan(q, empty);
   EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
+  EXPECT_EQ(r.refusal, EndRefusal::kUnstable);
   EXPECT_EQ(r.message, "goal its equilibrium is unstable (the Hessian is not positive definite)");
 }
 

@@ -121,6 +121,23 @@ enum class PlanStatus {
 };
 const char* ToString(PlanStatus status);
 
+// Why a query end (start or goal) is refused: PlanResult::refusal of kInvalidStart and
+// kInvalidGoal, whose message says it in words and numbers.
+enum class EndRefusal {
+  kNone,
+  kWrongSize,           // not one constraint value per constraint of the model.
+  kOutOfRange,          // a constraint value beyond its range (or not finite).
+  kNonFinitePose,       // the object pose X_WO holds a value that is not finite.
+  kNoEquilibrium,       // no equilibrium found for the constraint values.
+  kUnstable,            // the equilibrium is unstable (Definition 3).
+  kBeyondElasticLimit,  // the equilibrium is beyond the elastic limit (Definition 4).
+  kOutsideWorkspace,    // a surface point leaves the workspace bounds.
+  kInCollision,         // the object meets an obstacle or an occupied voxel.
+  kInUnknownSpace,      // the object reaches space the map does not know (counted occupied).
+  kTooClose,            // the object keeps less than the clearance (plus the check step).
+};
+const char* ToString(EndRefusal refusal);
+
 // Where one query's work went: collision checks and wall-clock seconds per stage.
 struct PlanStage {
   std::size_t runs = 0;  // how many times the stage ran.
@@ -151,6 +168,8 @@ struct PlanResult {
   PlanStatus status = PlanStatus::kNoPath;
   // kNoPath: which bound of the budget stopped it (the message says it with numbers).
   BudgetLimit exhausted = BudgetLimit::kNone;
+  // kInvalidStart, kInvalidGoal: why that end is refused (the message says it with numbers).
+  EndRefusal refusal = EndRefusal::kNone;
   std::string message;
   PlannedPath path;
   PlanStats stats;
@@ -288,10 +307,16 @@ class RoadmapPlanner {
   class PlacementIndex;
 
   void ResetAll();
-  std::string DescribeBlockedEnd(std::uint64_t key, const Shape& shape, const Pose& X_WO,
-                                 const CollisionChecker& checker) const;
-  std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
-                            const CollisionChecker& checker, std::uint32_t* deformation);
+  // A query end's refusal and its message (kNone and no message: accepted).
+  struct EndCheck {
+    EndRefusal refusal = EndRefusal::kNone;
+    std::string message;
+  };
+  EndCheck DescribeBlockedEnd(std::uint64_t key, const Shape& shape, const Pose& X_WO,
+                              const CollisionChecker& checker) const;
+  // Accepts a query end (its deformation in *deformation) or says why not.
+  EndCheck CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                         const CollisionChecker& checker, std::uint32_t* deformation);
   enum class Placed { kFree, kCollides, kOutside };
   // One collision check (counted unless `prepaid`); kOutside when a surface point leaves the
   // workspace. On kCollides, last_witness_ holds the checker's witness (empty when it named none).
