@@ -261,16 +261,20 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       }
       planner->deformations_.RestoreQueryPath(a, b, std::move(ms), std::move(xs));
     }
+    // Items are added unchecked, and settled once the file has said all it holds of them.
+    std::vector<Verdict> node_verdicts, edge_verdicts;
     const std::uint64_t nn = r.Count(8);
     for (std::uint64_t i = 0; i < nn; ++i) {
       const std::uint32_t d = r.U32();
       if (d >= nd) throw fail("a node names a missing deformation");
       const Pose X = r.Isometry();
       if (!X.matrix().allFinite()) throw fail("a node's placement is not finite");
-      const CheckState node_state = check_state(r.U8());
-      std::vector<CellKey> cells(r.Count(8));
-      for (CellKey& c : cells) c = r.U64();
-      planner->AddNode(d, X, node_state, std::move(cells));
+      Verdict v;
+      v.state = check_state(r.U8());
+      v.cells.resize(r.Count(8));
+      for (CellKey& c : v.cells) c = r.U64();
+      planner->AddNode(d, X);
+      node_verdicts.push_back(std::move(v));
     }
     const std::uint64_t ne = r.Count(8);
     for (std::uint64_t i = 0; i < ne; ++i) {
@@ -285,12 +289,13 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
         X = r.Isometry();
         if (!X.matrix().allFinite()) throw fail("an edge's placement is not finite");
       }
-      const std::uint32_t e = planner->AddEdge(a, b, std::move(via), p);
-      planner->edges_[e].state = check_state(r.U8());
-      planner->edges_[e].broken = r.U8() != 0;
-      std::vector<CellKey> cells(r.Count(8));
-      for (CellKey& c : cells) c = r.U64();
-      planner->cells_->Set(ItemId::Edge(e).Dense(), std::move(cells));
+      planner->AddEdge(a, b, std::move(via), p);
+      Verdict v;
+      v.state = check_state(r.U8());
+      v.broken = r.U8() != 0;
+      v.cells.resize(r.Count(8));
+      for (CellKey& c : v.cells) c = r.U64();
+      edge_verdicts.push_back(std::move(v));
     }
     if (version >= 2) {
       const std::uint64_t nwalked = r.Count(12);
@@ -310,7 +315,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       for (std::uint64_t i = 0; i < nhits; ++i) {
         const std::uint32_t e = r.U32();
         if (e >= ne) throw fail("a collision hint names a missing edge");
-        planner->edges_[e].hit = r.U32();
+        edge_verdicts[e].hit = r.U32();
       }
     }
     if (version >= 3) {
@@ -322,8 +327,14 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
         }
         const Box3 witness = ReadBox(r);
         if (witness.isEmpty()) throw fail("a witness box is empty");
-        planner->SetWitness(item, witness);
+        (item.is_node() ? node_verdicts : edge_verdicts)[item.index].witness = witness;
       }
+    }
+    for (std::uint32_t n = 0; n < nn; ++n) {
+      planner->Settle(ItemId::Node(n), std::move(node_verdicts[n]));
+    }
+    for (std::uint32_t e = 0; e < ne; ++e) {
+      planner->Settle(ItemId::Edge(e), std::move(edge_verdicts[e]));
     }
     std::vector<Box3> origin_boxes;
     if (version >= 5) {

@@ -234,21 +234,79 @@ std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_W
   return hit_->Take();
 }
 
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Free(std::vector<CellKey> cells) {
+  Verdict v;
+  v.state = CheckState::kFree;
+  v.cells = std::move(cells);
+  return v;
+}
+
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Collided(std::vector<CellKey> cells,
+                                                          const Box3& witness, std::uint32_t hit) {
+  Verdict v;
+  v.state = CheckState::kBlocked;
+  v.cells = std::move(cells);
+  v.witness = witness;
+  v.hit = hit;
+  return v;
+}
+
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Broken() {
+  Verdict v;
+  v.state = CheckState::kBlocked;
+  v.broken = true;
+  return v;
+}
+
+void RoadmapPlanner::Settle(ItemId item, Verdict verdict) {
+  const bool blocked = verdict.state == CheckState::kBlocked;
+  if (verdict.broken) verdict.cells.clear();
+  if (!blocked || verdict.broken) verdict.witness = Box3();
+  if (item.is_node()) {
+    Node& node = nodes_[item.index];
+    node.state = verdict.state;
+    node.prepaid = 0;
+    if (blocked) search_.BlockNode(item.index);
+  } else {
+    Edge& edge = edges_[item.index];
+    edge.state = verdict.state;
+    edge.broken = blocked && verdict.broken;
+    edge.verified = 0;
+    edge.hit = verdict.hit;
+    if (blocked) search_.BlockEdge(item.index);
+  }
+  cells_->Set(item.Dense(), std::move(verdict.cells));
+  SetWitness(item, verdict.witness);
+}
+
+void RoadmapPlanner::Reopen(ItemId item) {
+  if (item.is_node()) {
+    nodes_[item.index].state = CheckState::kUnchecked;
+  } else {
+    edges_[item.index].state = CheckState::kUnchecked;
+  }
+  cells_->Clear(item.Dense());
+  SetWitness(item, Box3());
+}
+
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
-  Node& node = nodes_[n];
+  const Node& node = nodes_[n];
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
                                            node.prepaid != 0 && node.prepaid == queries_);
-  node.prepaid = 0;
-  node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
-  if (node.state == CheckState::kBlocked) search_.BlockNode(n);
-  std::vector<CellKey> cells;
-  if (placed == Placed::kFree) cells = CellsOf(d.shape, node.X_WO);
-  if (placed == Placed::kCollides) cells = BlockedCells(d.shape, node.X_WO);
-  cells_->Set(ItemId::Node(n).Dense(), std::move(cells));
-  SetWitness(ItemId::Node(n), placed == Placed::kCollides ? last_witness_ : Box3());
-  return node.state == CheckState::kFree;
+  switch (placed) {
+    case Placed::kFree:
+      Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
+      break;
+    case Placed::kCollides:
+      Settle(ItemId::Node(n), Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
+      break;
+    case Placed::kOutside:
+      Settle(ItemId::Node(n), Verdict::Broken());
+      break;
+  }
+  return placed == Placed::kFree;
 }
 
 void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
@@ -408,10 +466,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
     // walk it now (the path's states are what the returned path is made of).
     if (edges_[e].state == CheckState::kFree && edges_[e].path >= 0 &&
         !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
-      edges_[e].state = CheckState::kBlocked;
-      edges_[e].broken = true;
-      search_.BlockEdge(e);
-      cells_->Clear(ItemId::Edge(e).Dense());
+      Settle(ItemId::Edge(e), Verdict::Broken());
     }
     return cached();
   }
@@ -419,23 +474,23 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   if (edge.verified == 0) ++query_edge_checks_;
   std::vector<CellKey> cells;
   bool broken = false;
+  std::uint32_t hit = edge.hit;
   const std::uint32_t verified_before = edge.verified;
   const Motion motion =
       CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
                   edge.b, edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
-                  &edge.verified, &edge.hit, &cells, &broken);
+                  &edge.verified, &hit, &cells, &broken);
   if (motion == Motion::kPending) {
     if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
     return motion;
   }
-  edge.verified = 0;
-  const bool free = motion == Motion::kFree;
-  if (free) edge.hit = std::numeric_limits<std::uint32_t>::max();
-  edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
-  if (!free) search_.BlockEdge(e);
-  edges_[e].broken = broken;
-  cells_->Set(ItemId::Edge(e).Dense(), std::move(cells));
-  SetWitness(ItemId::Edge(e), !free && !broken ? last_witness_ : Box3());
+  if (motion == Motion::kFree) {
+    Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
+  } else if (broken) {
+    Settle(ItemId::Edge(e), Verdict::Broken());
+  } else {
+    Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
+  }
   return motion;
 }
 
@@ -462,19 +517,18 @@ double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::v
   return length;
 }
 
-std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
-                                      std::vector<CellKey> cells) {
+std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO,
+                                      std::uint32_t prepaid) {
   const auto n = static_cast<std::uint32_t>(nodes_.size());
   ++query_nodes_added_;
   Node node;
   node.deformation = deformation;
   node.X_WO = X_WO;
-  node.state = state;
+  node.prepaid = prepaid;
   nodes_.push_back(std::move(node));
   search_.AddNode();
-  if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
-  cells_->Set(ItemId::Node(n).Dense(), std::move(cells));
+  cells_->Clear(ItemId::Node(n).Dense());
   AddToPlacementIndex(n, deformation, X_WO);
   return n;
 }
@@ -730,10 +784,10 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   if (legs.empty()) return;
   legs.pop_back();  // the last leg ends at the new node.
   std::vector<CellKey> swept = swept_->Take();
-  const std::uint32_t n = AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X));
+  const std::uint32_t n = AddNode(d, X);
+  Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
-  edges_[e].state = CheckState::kFree;
-  cells_->Set(ItemId::Edge(e).Dense(), std::move(swept));
+  Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
   Connect(n);
 }
 
@@ -754,8 +808,7 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
     const Pose X = SamplePlacement();
     ++total_checks_;
     if (!InsideWorkspace(def.shape, X)) continue;
-    const std::uint32_t n = AddNode(d, X, CheckState::kUnchecked, {});
-    nodes_[n].prepaid = queries_;
+    const std::uint32_t n = AddNode(d, X, queries_);
     Connect(n);
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
@@ -943,14 +996,9 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 
 void RoadmapPlanner::ResetAll() {
   half_checks_.clear();
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
-    nodes_[n].state = CheckState::kUnchecked;
-    cells_->Clear(ItemId::Node(n).Dense());
-  }
+  for (std::uint32_t n = 0; n < nodes_.size(); ++n) Reopen(ItemId::Node(n));
   for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    if (edges_[e].broken) continue;
-    edges_[e].state = CheckState::kUnchecked;
-    cells_->Clear(ItemId::Edge(e).Dense());
+    if (!edges_[e].broken) Reopen(ItemId::Edge(e));  // the workspace does not change.
   }
 }
 
@@ -963,13 +1011,13 @@ std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pos
 }
 
 std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
-  const std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
+  std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
-    nodes_[*n].state = CheckState::kFree;
-    cells_->Set(ItemId::Node(*n).Dense(), cells);
+    Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
     return *n;
   }
-  const std::uint32_t n = AddNode(d, X_WO, CheckState::kFree, cells);
+  const std::uint32_t n = AddNode(d, X_WO);
+  Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
   Connect(n);
   return n;
 }
@@ -1180,16 +1228,13 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
       const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
       for (std::uint32_t p : paths) {
         const std::uint32_t e = deformations_.Other(p, d);
-        const std::optional<std::uint32_t> known = FindNode(e, X);
-        if (known && nodes_[*known].state != CheckState::kUnchecked) continue;
-        const RoadmapDeformation& def = deformations_.at(e);
-        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
-          if (known) nodes_[*known].state = CheckState::kBlocked;
-          if (known) search_.BlockNode(*known);
-          if (known) cells_->Set(ItemId::Node(*known).Dense(), BlockedCells(def.shape, X));
-          if (known) SetWitness(ItemId::Node(*known), last_witness_);
+        // A node already there is checked as any node is; a new one only when free there.
+        if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
+          CheckNode(*known, checker);
           continue;
         }
+        const RoadmapDeformation& def = deformations_.at(e);
+        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
         QueryNode(e, X);
       }
     }

@@ -225,20 +225,8 @@ bool RoadmapPlanner::FreeItemMeets(ItemId item, const FilledGrid& filled) {
 
 void RoadmapPlanner::MarkBlocked(ItemId item, std::size_t config) {
   const MotionConfig& c = motion_[config];
-  cells_->Set(item.Dense(), BlockedCells(*c.shape, c.X_WO));
-  SetWitness(item, last_witness_);
-  if (item.is_node()) {
-    nodes_[item.index].state = CheckState::kBlocked;
-    nodes_[item.index].prepaid = 0;
-    search_.BlockNode(item.index);
-    return;
-  }
-  Edge& edge = edges_[item.index];
-  edge.state = CheckState::kBlocked;
-  edge.broken = false;
-  edge.verified = 0;
-  edge.hit = static_cast<std::uint32_t>(config);
-  search_.BlockEdge(item.index);
+  Settle(item, Verdict::Collided(BlockedCells(*c.shape, c.X_WO), last_witness_,
+                                 item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
 }
 
 // Exact because the item was free on the map before the change: each voxel and obstacle it could
@@ -298,14 +286,12 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
     map_version_ = region.to_version;
     return report;
   }
-  auto state_of = [&](ItemId item) -> CheckState& {
+  auto state_of = [&](ItemId item) {
     return item.is_node() ? nodes_[item.index].state : edges_[item.index].state;
   };
   auto reopen = [&](ItemId item) {
-    state_of(item) = CheckState::kUnchecked;
+    Reopen(item);
     ++(item.is_node() ? report.nodes_marked : report.edges_marked);
-    cells_->Clear(item.Dense());
-    SetWitness(item, Box3());
   };
   if (!region.sided) {  // each box may have gone either way: everything it touches.
     for (std::uint32_t dense : cells_->ItemsTouching(region.boxes)) {

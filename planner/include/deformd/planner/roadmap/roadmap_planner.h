@@ -328,7 +328,35 @@ class RoadmapPlanner {
   // those of its witness box when the checker named one (the item re-opens only when that box is
   // freed), else those of the whole configuration.
   std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
-  // Records for `item` the witness of the collision that blocked it (empty: none).
+  static constexpr std::uint32_t kNoHit = std::numeric_limits<std::uint32_t>::max();
+  // What a check decided for an item, as Settle records it.
+  struct Verdict {
+    CheckState state = CheckState::kUnchecked;
+    // kFree: the cells its configurations sweep; kBlocked by a collision: those a map change
+    // must free to re-open it (BlockedCells).
+    std::vector<CellKey> cells;
+    Box3 witness;  // kBlocked by a collision: the checker's witness (empty: none named).
+    // kBlocked whatever the map (a configuration leaves the workspace, or an edge's deformation
+    // path cannot be walked): no cells and no witness, so no map change re-opens it.
+    bool broken = false;
+    // An edge blocked by a collision: the configuration that collided, checked first when a
+    // change re-opens the edge. kNoHit when free or broken.
+    std::uint32_t hit = kNoHit;
+
+    static Verdict Free(std::vector<CellKey> cells);
+    static Verdict Collided(std::vector<CellKey> cells, const Box3& witness,
+                            std::uint32_t hit = kNoHit);
+    static Verdict Broken();
+  };
+  // The one writer of an item's check state and of what goes with it: its cells, its witness
+  // (kept only while blocked by a collision), an edge's hit, broken flag and partial progress, a
+  // node's prepaid check (spent once it has a verdict), and the search's block.
+  void Settle(ItemId item, Verdict verdict);
+  // The one definition of what a reset clears: the item becomes unchecked, without cells or
+  // witness; an edge keeps its hit (checked first next time). ApplyChange re-opens with it, and
+  // ResetAll re-opens every item but the broken edges.
+  void Reopen(ItemId item);
+  // Records for `item` the witness of the collision that blocked it (empty: none). Settle's.
   void SetWitness(ItemId item, const Box3& witness);
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
@@ -386,8 +414,8 @@ class RoadmapPlanner {
   std::uint32_t QueryNode(std::uint32_t d, const Pose& X_WO);
   void AppendMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
                     const Pose& X_to, std::int64_t path, bool reverse, PlannedPath* out) const;
-  std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
-                        std::vector<CellKey> cells);
+  // A new unchecked node; `prepaid`: the query whose growth counted its first check (0: none).
+  std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, std::uint32_t prepaid = 0);
   std::uint32_t AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via, std::int64_t path);
   void Connect(std::uint32_t n);
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
