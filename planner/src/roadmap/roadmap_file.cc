@@ -96,7 +96,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     body.U32(nodes_[n].deformation);
     body.Isometry(nodes_[n].X_WO);
     body.U8(static_cast<std::uint8_t>(nodes_[n].state));
-    const auto& cells = cells_->cells_of(CellItemOfNode(n));
+    const auto& cells = cells_->cells_of(ItemId::Node(n).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
@@ -110,7 +110,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     for (const Pose& X : edge.via) body.Isometry(X);
     body.U8(static_cast<std::uint8_t>(edge.state));
     body.U8(edge.broken ? 1 : 0);
-    const auto& cells = cells_->cells_of(CellItemOfEdge(e));
+    const auto& cells = cells_->cells_of(ItemId::Edge(e).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
@@ -143,12 +143,13 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   }
   // The witness of each blocked item's collision (what a map change must free to re-open it).
   std::vector<std::uint32_t> witnessed;
-  for (const auto& [item, box] : witness_) {  // by cell item: 2n and 2e + 1.
-    const std::uint32_t i = item / 2;
-    const bool blocked = item % 2 == 0
+  for (const auto& [dense, box] : witness_) {  // stored by ItemId::Dense.
+    const ItemId item = ItemId::FromDense(dense);
+    const std::uint32_t i = item.index;
+    const bool blocked = item.is_node()
                              ? i < nodes_.size() && nodes_[i].state == CheckState::kBlocked
                              : i < edges_.size() && edges_[i].state == CheckState::kBlocked;
-    if (blocked) witnessed.push_back(item);
+    if (blocked) witnessed.push_back(dense);
   }
   std::sort(witnessed.begin(), witnessed.end());
   body.U64(witnessed.size());
@@ -266,16 +267,20 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       }
       planner->deformations_.RestoreQueryPath(a, b, std::move(ms), std::move(xs));
     }
+    // Items are added unchecked, and settled once the file has said all it holds of them.
+    std::vector<Verdict> node_verdicts, edge_verdicts;
     const std::uint64_t nn = r.Count(8);
     for (std::uint64_t i = 0; i < nn; ++i) {
       const std::uint32_t d = r.U32();
       if (d >= nd) throw fail("a node names a missing deformation");
       const Pose X = r.Isometry();
       if (!X.matrix().allFinite()) throw fail("a node's placement is not finite");
-      const CheckState node_state = check_state(r.U8());
-      std::vector<CellKey> cells(r.Count(8));
-      for (CellKey& c : cells) c = r.U64();
-      planner->AddNode(d, X, node_state, std::move(cells));
+      Verdict v;
+      v.state = check_state(r.U8());
+      v.cells.resize(r.Count(8));
+      for (CellKey& c : v.cells) c = r.U64();
+      planner->AddNode(d, X);
+      node_verdicts.push_back(std::move(v));
     }
     const std::uint64_t ne = r.Count(8);
     for (std::uint64_t i = 0; i < ne; ++i) {
@@ -290,12 +295,13 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
         X = r.Isometry();
         if (!X.matrix().allFinite()) throw fail("an edge's placement is not finite");
       }
-      const std::uint32_t e = planner->AddEdge(a, b, std::move(via), p);
-      planner->edges_[e].state = check_state(r.U8());
-      planner->edges_[e].broken = r.U8() != 0;
-      std::vector<CellKey> cells(r.Count(8));
-      for (CellKey& c : cells) c = r.U64();
-      planner->cells_->Set(planner->CellItemOfEdge(e), std::move(cells));
+      planner->AddEdge(a, b, std::move(via), p);
+      Verdict v;
+      v.state = check_state(r.U8());
+      v.broken = r.U8() != 0;
+      v.cells.resize(r.Count(8));
+      for (CellKey& c : v.cells) c = r.U64();
+      edge_verdicts.push_back(std::move(v));
     }
     if (version >= 2) {
       const std::uint64_t nwalked = r.Count(12);
@@ -315,20 +321,26 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       for (std::uint64_t i = 0; i < nhits; ++i) {
         const std::uint32_t e = r.U32();
         if (e >= ne) throw fail("a collision hint names a missing edge");
-        planner->edges_[e].hit = r.U32();
+        edge_verdicts[e].hit = r.U32();
       }
     }
     if (version >= 3) {
       const std::uint64_t nwitnessed = r.Count(52);
       for (std::uint64_t i = 0; i < nwitnessed; ++i) {
-        const std::uint32_t item = r.U32();
-        if (item / 2 >= (item % 2 == 0 ? nn : ne)) {
+        const ItemId item = ItemId::FromDense(r.U32());
+        if (item.index >= (item.is_node() ? nn : ne)) {
           throw fail("a witness names a missing node or edge");
         }
         const Box3 witness = ReadBox(r);
         if (witness.isEmpty()) throw fail("a witness box is empty");
-        planner->SetWitness(item, witness);
+        (item.is_node() ? node_verdicts : edge_verdicts)[item.index].witness = witness;
       }
+    }
+    for (std::uint32_t n = 0; n < nn; ++n) {
+      planner->Settle(ItemId::Node(n), std::move(node_verdicts[n]));
+    }
+    for (std::uint32_t e = 0; e < ne; ++e) {
+      planner->Settle(ItemId::Edge(e), std::move(edge_verdicts[e]));
     }
     std::vector<Box3> origin_boxes;
     if (version >= 5) {

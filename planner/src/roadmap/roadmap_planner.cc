@@ -35,6 +35,34 @@ const char* ToString(PlanStatus status) {
   return "unknown";
 }
 
+const char* ToString(EndRefusal refusal) {
+  switch (refusal) {
+    case EndRefusal::kNone:
+      return "none";
+    case EndRefusal::kWrongSize:
+      return "wrong_size";
+    case EndRefusal::kOutOfRange:
+      return "out_of_range";
+    case EndRefusal::kNonFinitePose:
+      return "non_finite_pose";
+    case EndRefusal::kNoEquilibrium:
+      return "no_equilibrium";
+    case EndRefusal::kUnstable:
+      return "unstable";
+    case EndRefusal::kBeyondElasticLimit:
+      return "beyond_elastic_limit";
+    case EndRefusal::kOutsideWorkspace:
+      return "outside_workspace";
+    case EndRefusal::kInCollision:
+      return "in_collision";
+    case EndRefusal::kInUnknownSpace:
+      return "in_unknown_space";
+    case EndRefusal::kTooClose:
+      return "too_close";
+  }
+  return "unknown";
+}
+
 const char* ToString(BudgetLimit limit) {
   switch (limit) {
     case BudgetLimit::kNone:
@@ -206,21 +234,79 @@ std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_W
   return hit_->Take();
 }
 
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Free(std::vector<CellKey> cells) {
+  Verdict v;
+  v.state = CheckState::kFree;
+  v.cells = std::move(cells);
+  return v;
+}
+
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Collided(std::vector<CellKey> cells,
+                                                          const Box3& witness, std::uint32_t hit) {
+  Verdict v;
+  v.state = CheckState::kBlocked;
+  v.cells = std::move(cells);
+  v.witness = witness;
+  v.hit = hit;
+  return v;
+}
+
+RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Broken() {
+  Verdict v;
+  v.state = CheckState::kBlocked;
+  v.broken = true;
+  return v;
+}
+
+void RoadmapPlanner::Settle(ItemId item, Verdict verdict) {
+  const bool blocked = verdict.state == CheckState::kBlocked;
+  if (verdict.broken) verdict.cells.clear();
+  if (!blocked || verdict.broken) verdict.witness = Box3();
+  if (item.is_node()) {
+    Node& node = nodes_[item.index];
+    node.state = verdict.state;
+    node.prepaid = 0;
+    if (blocked) search_.BlockNode(item.index);
+  } else {
+    Edge& edge = edges_[item.index];
+    edge.state = verdict.state;
+    edge.broken = blocked && verdict.broken;
+    edge.verified = 0;
+    edge.hit = verdict.hit;
+    if (blocked) search_.BlockEdge(item.index);
+  }
+  cells_->Set(item.Dense(), std::move(verdict.cells));
+  SetWitness(item, verdict.witness);
+}
+
+void RoadmapPlanner::Reopen(ItemId item) {
+  if (item.is_node()) {
+    nodes_[item.index].state = CheckState::kUnchecked;
+  } else {
+    edges_[item.index].state = CheckState::kUnchecked;
+  }
+  cells_->Clear(item.Dense());
+  SetWitness(item, Box3());
+}
+
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
-  Node& node = nodes_[n];
+  const Node& node = nodes_[n];
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
                                            node.prepaid != 0 && node.prepaid == queries_);
-  node.prepaid = 0;
-  node.state = placed == Placed::kFree ? CheckState::kFree : CheckState::kBlocked;
-  if (node.state == CheckState::kBlocked) search_.BlockNode(n);
-  std::vector<CellKey> cells;
-  if (placed == Placed::kFree) cells = CellsOf(d.shape, node.X_WO);
-  if (placed == Placed::kCollides) cells = BlockedCells(d.shape, node.X_WO);
-  cells_->Set(CellItemOfNode(n), std::move(cells));
-  SetWitness(CellItemOfNode(n), placed == Placed::kCollides ? last_witness_ : Box3());
-  return node.state == CheckState::kFree;
+  switch (placed) {
+    case Placed::kFree:
+      Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
+      break;
+    case Placed::kCollides:
+      Settle(ItemId::Node(n), Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
+      break;
+    case Placed::kOutside:
+      Settle(ItemId::Node(n), Verdict::Broken());
+      break;
+  }
+  return placed == Placed::kFree;
 }
 
 void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
@@ -380,10 +466,7 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
     // walk it now (the path's states are what the returned path is made of).
     if (edges_[e].state == CheckState::kFree && edges_[e].path >= 0 &&
         !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
-      edges_[e].state = CheckState::kBlocked;
-      edges_[e].broken = true;
-      search_.BlockEdge(e);
-      cells_->Clear(CellItemOfEdge(e));
+      Settle(ItemId::Edge(e), Verdict::Broken());
     }
     return cached();
   }
@@ -391,23 +474,23 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   if (edge.verified == 0) ++query_edge_checks_;
   std::vector<CellKey> cells;
   bool broken = false;
+  std::uint32_t hit = edge.hit;
   const std::uint32_t verified_before = edge.verified;
   const Motion motion =
       CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
                   edge.b, edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
-                  &edge.verified, &edge.hit, &cells, &broken);
+                  &edge.verified, &hit, &cells, &broken);
   if (motion == Motion::kPending) {
     if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
     return motion;
   }
-  edge.verified = 0;
-  const bool free = motion == Motion::kFree;
-  if (free) edge.hit = std::numeric_limits<std::uint32_t>::max();
-  edges_[e].state = free ? CheckState::kFree : CheckState::kBlocked;
-  if (!free) search_.BlockEdge(e);
-  edges_[e].broken = broken;
-  cells_->Set(CellItemOfEdge(e), std::move(cells));
-  SetWitness(CellItemOfEdge(e), !free && !broken ? last_witness_ : Box3());
+  if (motion == Motion::kFree) {
+    Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
+  } else if (broken) {
+    Settle(ItemId::Edge(e), Verdict::Broken());
+  } else {
+    Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
+  }
   return motion;
 }
 
@@ -434,19 +517,18 @@ double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::v
   return length;
 }
 
-std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
-                                      std::vector<CellKey> cells) {
+std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO,
+                                      std::uint32_t prepaid) {
   const auto n = static_cast<std::uint32_t>(nodes_.size());
   ++query_nodes_added_;
   Node node;
   node.deformation = deformation;
   node.X_WO = X_WO;
-  node.state = state;
+  node.prepaid = prepaid;
   nodes_.push_back(std::move(node));
   search_.AddNode();
-  if (state == CheckState::kBlocked) search_.BlockNode(n);
   if (components_valid_) component_.push_back(n);
-  cells_->Set(CellItemOfNode(n), std::move(cells));
+  cells_->Clear(ItemId::Node(n).Dense());
   AddToPlacementIndex(n, deformation, X_WO);
   return n;
 }
@@ -485,7 +567,7 @@ std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vec
       component_[FindComponent(a)] = FindComponent(b);
     }
   }
-  cells_->Clear(CellItemOfEdge(e));
+  cells_->Clear(ItemId::Edge(e).Dense());
   return e;
 }
 
@@ -702,10 +784,10 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   if (legs.empty()) return;
   legs.pop_back();  // the last leg ends at the new node.
   std::vector<CellKey> swept = swept_->Take();
-  const std::uint32_t n = AddNode(d, X, CheckState::kFree, CellsOf(def.shape, X));
+  const std::uint32_t n = AddNode(d, X);
+  Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
-  edges_[e].state = CheckState::kFree;
-  cells_->Set(CellItemOfEdge(e), std::move(swept));
+  Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
   Connect(n);
 }
 
@@ -726,8 +808,7 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
     const Pose X = SamplePlacement();
     ++total_checks_;
     if (!InsideWorkspace(def.shape, X)) continue;
-    const std::uint32_t n = AddNode(d, X, CheckState::kUnchecked, {});
-    nodes_[n].prepaid = queries_;
+    const std::uint32_t n = AddNode(d, X, queries_);
     Connect(n);
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
@@ -915,14 +996,9 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 
 void RoadmapPlanner::ResetAll() {
   half_checks_.clear();
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
-    nodes_[n].state = CheckState::kUnchecked;
-    cells_->Clear(CellItemOfNode(n));
-  }
+  for (std::uint32_t n = 0; n < nodes_.size(); ++n) Reopen(ItemId::Node(n));
   for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    if (edges_[e].broken) continue;
-    edges_[e].state = CheckState::kUnchecked;
-    cells_->Clear(CellItemOfEdge(e));
+    if (!edges_[e].broken) Reopen(ItemId::Edge(e));  // the workspace does not change.
   }
 }
 
@@ -935,13 +1011,13 @@ std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pos
 }
 
 std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
-  const std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
+  std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
-    nodes_[*n].state = CheckState::kFree;
-    cells_->Set(CellItemOfNode(*n), cells);
+    Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
     return *n;
   }
-  const std::uint32_t n = AddNode(d, X_WO, CheckState::kFree, cells);
+  const std::uint32_t n = AddNode(d, X_WO);
+  Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
   Connect(n);
   return n;
 }
@@ -958,64 +1034,72 @@ std::string FormatPoint(const Eigen::Vector3d& p) {
 
 // Why a query end the checker calls blocked is refused: what it comes nearest and how near, as
 // the checker measures it (its clearance, unknown space).
-std::string RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& shape,
-                                               const Pose& X_WO,
-                                               const CollisionChecker& checker) const {
+RoadmapPlanner::EndCheck RoadmapPlanner::DescribeBlockedEnd(std::uint64_t key, const Shape& shape,
+                                                            const Pose& X_WO,
+                                                            const CollisionChecker& checker) const {
   const double clearance = checker.clearance();
   ObstacleProximity near;
   const double reach = clearance + checker.motion_step() + 2.0 * resolution_;
   if (!checker.MeasureProximity(key, shape, X_WO, reach, &near) ||
       near.kind == ObstacleProximity::Kind::kNone) {
-    return "the object is in collision with the world there";
+    return {EndRefusal::kInCollision, "the object is in collision with the world there"};
   }
+  EndCheck end;
   std::ostringstream why;
   const char* what = near.kind == ObstacleProximity::Kind::kUnknown    ? "the unobserved voxel"
                      : near.kind == ObstacleProximity::Kind::kOccupied ? "the occupied voxel"
                                                                        : "the obstacle";
   const std::string where = FormatPoint(near.p_W);
   if (near.kind == ObstacleProximity::Kind::kUnknown) {
+    end.refusal = EndRefusal::kInUnknownSpace;
     why << "the object is in space the map does not know (unknown space counts as occupied): it "
         << (near.distance == 0.0 ? "reaches "
                                  : "comes within " + std::to_string(near.distance) + " m of ")
         << what << " centred at " << where << " m in W";
   } else if (near.distance == 0.0) {
+    end.refusal = EndRefusal::kInCollision;
     why << "the object is in collision with the world there: it meets " << what << " centred at "
         << where << " m in W";
   } else if (near.distance < clearance) {
+    end.refusal = EndRefusal::kTooClose;
     why << "the object comes " << near.distance << " m from " << what << " centred at " << where
         << " m in W, closer than the clearance of " << clearance << " m";
   } else {
+    end.refusal = EndRefusal::kTooClose;
     why << "the object comes " << near.distance << " m from " << what << " centred at " << where
         << " m in W: less than the clearance of " << clearance << " m plus the check step of "
         << checker.motion_step() / 2 << " m that every planned motion keeps";
   }
-  return why.str();
+  end.message = why.str();
+  return end;
 }
 
-std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
-                                          const CollisionChecker& checker,
-                                          std::uint32_t* deformation) {
+RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                                                       const CollisionChecker& checker,
+                                                       std::uint32_t* deformation) {
   const ElasticModel& model = library_.model();
   const auto& params = model.constraint_parameters();
   std::ostringstream why;
   if (m.size() != model.num_constraints()) {
     why << "has " << m.size() << " constraint values; the " << model.type() << " takes "
         << model.num_constraints();
-    return why.str();
+    return {EndRefusal::kWrongSize, why.str()};
   }
   for (int i = 0; i < m.size(); ++i) {
     if (!std::isfinite(m[i]) || m[i] < params[i].min || m[i] > params[i].max) {
       why << "constraint '" << params[i].name << "' = " << m[i] << " " << params[i].unit
           << " is beyond its range [" << params[i].min << ", " << params[i].max << "]";
-      return why.str();
+      return {EndRefusal::kOutOfRange, why.str()};
     }
   }
-  if (!X_WO.matrix().allFinite()) return "the object pose is not finite";
-  auto place = [&](std::uint32_t d) -> std::string {
+  if (!X_WO.matrix().allFinite()) {
+    return {EndRefusal::kNonFinitePose, "the object pose is not finite"};
+  }
+  auto place = [&](std::uint32_t d) -> EndCheck {
     const RoadmapDeformation& def = deformations_.at(d);
     switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
       case Placed::kOutside:
-        return "the object leaves the workspace bounds there";
+        return {EndRefusal::kOutsideWorkspace, "the object leaves the workspace bounds there"};
       case Placed::kCollides:
         return DescribeBlockedEnd(def.shape_key, def.shape, X_WO, checker);
       case Placed::kFree:
@@ -1034,13 +1118,18 @@ std::string RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m, const Pose& 
   }
   EquilibriumResult r = end_solver_.Solve(m, deformations_.at(nearest).x);
   if (!r.converged()) r = solver_.SolveCold(m);
-  if (!r.converged()) return "no equilibrium found for these constraint values";
-  if (!r.stable) return "its equilibrium is unstable (the Hessian is not positive definite)";
+  if (!r.converged()) {
+    return {EndRefusal::kNoEquilibrium, "no equilibrium found for these constraint values"};
+  }
+  if (!r.stable) {
+    return {EndRefusal::kUnstable,
+            "its equilibrium is unstable (the Hessian is not positive definite)"};
+  }
   if (!r.admissible()) {
     why << "its equilibrium is beyond the elastic limit (largest |e| " << r.strains.max_stretch
         << " against " << r.strains.stretch_limit << ", largest curvature "
         << r.strains.max_curvature << " 1/m against " << r.strains.curvature_limit << ")";
-    return why.str();
+    return {EndRefusal::kBeyondElasticLimit, why.str()};
   }
   return place(deformations_.AddQueryDeformation(m, r.x));
 }
@@ -1097,10 +1186,16 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   };
 
   std::uint32_t ds = 0, dg = 0;
-  std::string why = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
-  if (!why.empty()) return finish(PlanStatus::kInvalidStart, "start " + why);
-  why = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
-  if (!why.empty()) return finish(PlanStatus::kInvalidGoal, "goal " + why);
+  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
+  if (end.refusal != EndRefusal::kNone) {
+    result.refusal = end.refusal;
+    return finish(PlanStatus::kInvalidStart, "start " + end.message);
+  }
+  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
+  if (end.refusal != EndRefusal::kNone) {
+    result.refusal = end.refusal;
+    return finish(PlanStatus::kInvalidGoal, "goal " + end.message);
+  }
 
   if (options_.rigid) {
     rigid_deformation_ = ds;
@@ -1133,16 +1228,13 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
       const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
       for (std::uint32_t p : paths) {
         const std::uint32_t e = deformations_.Other(p, d);
-        const std::optional<std::uint32_t> known = FindNode(e, X);
-        if (known && nodes_[*known].state != CheckState::kUnchecked) continue;
-        const RoadmapDeformation& def = deformations_.at(e);
-        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) {
-          if (known) nodes_[*known].state = CheckState::kBlocked;
-          if (known) search_.BlockNode(*known);
-          if (known) cells_->Set(CellItemOfNode(*known), BlockedCells(def.shape, X));
-          if (known) SetWitness(CellItemOfNode(*known), last_witness_);
+        // A node already there is checked as any node is; a new one only when free there.
+        if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
+          CheckNode(*known, checker);
           continue;
         }
+        const RoadmapDeformation& def = deformations_.at(e);
+        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
         QueryNode(e, X);
       }
     }

@@ -22,6 +22,7 @@
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/roadmap/cell_index.h"
 #include "deformd/planner/roadmap/deformation_set.h"
+#include "deformd/planner/roadmap/item_id.h"
 #include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/world.h"
@@ -120,6 +121,23 @@ enum class PlanStatus {
 };
 const char* ToString(PlanStatus status);
 
+// Why a query end (start or goal) is refused: PlanResult::refusal of kInvalidStart and
+// kInvalidGoal, whose message says it in words and numbers.
+enum class EndRefusal {
+  kNone,
+  kWrongSize,           // not one constraint value per constraint of the model.
+  kOutOfRange,          // a constraint value beyond its range (or not finite).
+  kNonFinitePose,       // the object pose X_WO holds a value that is not finite.
+  kNoEquilibrium,       // no equilibrium found for the constraint values.
+  kUnstable,            // the equilibrium is unstable (Definition 3).
+  kBeyondElasticLimit,  // the equilibrium is beyond the elastic limit (Definition 4).
+  kOutsideWorkspace,    // a surface point leaves the workspace bounds.
+  kInCollision,         // the object meets an obstacle or an occupied voxel.
+  kInUnknownSpace,      // the object reaches space the map does not know (counted occupied).
+  kTooClose,            // the object keeps less than the clearance (plus the check step).
+};
+const char* ToString(EndRefusal refusal);
+
 // Where one query's work went: collision checks and wall-clock seconds per stage.
 struct PlanStage {
   std::size_t runs = 0;  // how many times the stage ran.
@@ -150,6 +168,8 @@ struct PlanResult {
   PlanStatus status = PlanStatus::kNoPath;
   // kNoPath: which bound of the budget stopped it (the message says it with numbers).
   BudgetLimit exhausted = BudgetLimit::kNone;
+  // kInvalidStart, kInvalidGoal: why that end is refused (the message says it with numbers).
+  EndRefusal refusal = EndRefusal::kNone;
   std::string message;
   PlannedPath path;
   PlanStats stats;
@@ -287,10 +307,16 @@ class RoadmapPlanner {
   class PlacementIndex;
 
   void ResetAll();
-  std::string DescribeBlockedEnd(std::uint64_t key, const Shape& shape, const Pose& X_WO,
-                                 const CollisionChecker& checker) const;
-  std::string CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
-                            const CollisionChecker& checker, std::uint32_t* deformation);
+  // A query end's refusal and its message (kNone and no message: accepted).
+  struct EndCheck {
+    EndRefusal refusal = EndRefusal::kNone;
+    std::string message;
+  };
+  EndCheck DescribeBlockedEnd(std::uint64_t key, const Shape& shape, const Pose& X_WO,
+                              const CollisionChecker& checker) const;
+  // Accepts a query end (its deformation in *deformation) or says why not.
+  EndCheck CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
+                         const CollisionChecker& checker, std::uint32_t* deformation);
   enum class Placed { kFree, kCollides, kOutside };
   // One collision check (counted unless `prepaid`); kOutside when a surface point leaves the
   // workspace. On kCollides, last_witness_ holds the checker's witness (empty when it named none).
@@ -302,25 +328,53 @@ class RoadmapPlanner {
   // those of its witness box when the checker named one (the item re-opens only when that box is
   // freed), else those of the whole configuration.
   std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
-  // Records for cell item `item` the witness of the collision that blocked it (empty: none).
-  void SetWitness(std::uint32_t item, const Box3& witness);
+  static constexpr std::uint32_t kNoHit = std::numeric_limits<std::uint32_t>::max();
+  // What a check decided for an item, as Settle records it.
+  struct Verdict {
+    CheckState state = CheckState::kUnchecked;
+    // kFree: the cells its configurations sweep; kBlocked by a collision: those a map change
+    // must free to re-open it (BlockedCells).
+    std::vector<CellKey> cells;
+    Box3 witness;  // kBlocked by a collision: the checker's witness (empty: none named).
+    // kBlocked whatever the map (a configuration leaves the workspace, or an edge's deformation
+    // path cannot be walked): no cells and no witness, so no map change re-opens it.
+    bool broken = false;
+    // An edge blocked by a collision: the configuration that collided, checked first when a
+    // change re-opens the edge. kNoHit when free or broken.
+    std::uint32_t hit = kNoHit;
+
+    static Verdict Free(std::vector<CellKey> cells);
+    static Verdict Collided(std::vector<CellKey> cells, const Box3& witness,
+                            std::uint32_t hit = kNoHit);
+    static Verdict Broken();
+  };
+  // The one writer of an item's check state and of what goes with it: its cells, its witness
+  // (kept only while blocked by a collision), an edge's hit, broken flag and partial progress, a
+  // node's prepaid check (spent once it has a verdict), and the search's block.
+  void Settle(ItemId item, Verdict verdict);
+  // The one definition of what a reset clears: the item becomes unchecked, without cells or
+  // witness; an edge keeps its hit (checked first next time). ApplyChange re-opens with it, and
+  // ResetAll re-opens every item but the broken edges.
+  void Reopen(ItemId item);
+  // Records for `item` the witness of the collision that blocked it (empty: none). Settle's.
+  void SetWitness(ItemId item, const Box3& witness);
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
   class FilledGrid;
-  bool FreeItemMeets(std::uint32_t item, const FilledGrid& filled);
+  bool FreeItemMeets(ItemId item, const FilledGrid& filled);
   ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
-  // The motion of cell item `item` (a node: its one configuration) in motion_; false when an
-  // edge's deformation path is not at hand (not walked in this process).
-  bool ItemMotion(std::uint32_t item);
+  // The motion of `item` (a node: its one configuration) in motion_; false when an edge's
+  // deformation path is not at hand (not walked in this process).
+  bool ItemMotion(ItemId item);
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
   // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
   // in `part`. *checks counts the configurations checked.
-  Resolved ResolveFree(std::uint32_t item, const std::vector<Box3>& filled, const FilledGrid& grid,
+  Resolved ResolveFree(ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
                        const CollisionChecker& part, std::size_t* checks);
-  // Marks cell item `item` blocked by configuration `config` of motion_, whose check just
-  // collided (last_witness_).
-  void MarkBlocked(std::uint32_t item, std::size_t config);
+  // Marks `item` blocked by configuration `config` of motion_, whose check just collided
+  // (last_witness_).
+  void MarkBlocked(ItemId item, std::size_t config);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
   // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
   // placements, X_from excluded, that bound the surface move between two checks by check_step_.
@@ -360,8 +414,8 @@ class RoadmapPlanner {
   std::uint32_t QueryNode(std::uint32_t d, const Pose& X_WO);
   void AppendMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
                     const Pose& X_to, std::int64_t path, bool reverse, PlannedPath* out) const;
-  std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, CheckState state,
-                        std::vector<CellKey> cells);
+  // A new unchecked node; `prepaid`: the query whose growth counted its first check (0: none).
+  std::uint32_t AddNode(std::uint32_t deformation, const Pose& X_WO, std::uint32_t prepaid = 0);
   std::uint32_t AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via, std::int64_t path);
   void Connect(std::uint32_t n);
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
@@ -401,8 +455,6 @@ class RoadmapPlanner {
                     std::int64_t path) const;
   std::int64_t PathBetween(std::uint32_t da, std::uint32_t db) const;
   std::vector<std::uint32_t> AllowedDeformations() const;
-  std::uint32_t CellItemOfNode(std::uint32_t n) const { return 2 * n; }
-  std::uint32_t CellItemOfEdge(std::uint32_t e) const { return 2 * e + 1; }
 
   const DeformationLibrary& library_;
   PlacementBounds bounds_;
@@ -458,9 +510,9 @@ class RoadmapPlanner {
   std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
-  // Per cell item: the witness box of the collision that blocked it (empty when none is known).
-  // Sparse: most items are free or unchecked, and a dense vector over every edge's item cost a
-  // warm plate plan a tenth of its time growing (and faulting in) megabytes.
+  // By ItemId::Dense: the witness box of the collision that blocked the item (none when none is
+  // known). Sparse: most items are free or unchecked, and a dense vector over every edge would
+  // grow (and fault in) megabytes.
   std::unordered_map<std::uint32_t, Box3> witness_;
   Box3 last_witness_;                    // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
