@@ -71,8 +71,7 @@ void BM_BuildLibrary(benchmark::State& state, Object* o) {
   state.counters["edges"] = static_cast<double>(edges);
   state.counters["file_MiB"] = static_cast<double>(bytes) / 1048576.0;
   state.counters["samples"] = o->samples;
-  state.counters["process_cpu_s"] =
-      static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  state.counters["process_cpu_s"] = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
 }
 
 void BM_LoadLibrary(benchmark::State& state, Object* o) {
@@ -115,7 +114,8 @@ int main(int argc, char** argv) {
     o->name = f.substr(0, f.size() - 5);
     o->spec = deformd::service::LoadObjectFile(dir + "/" + f);
     o->model = deformd::planner::MakeModel(o->spec);
-    o->samples = samples_env ? std::atoi(samples_env) : deformd::service::DefaultLibrarySamples(o->spec.type);
+    o->samples = samples_env ? std::atoi(samples_env)
+                             : deformd::service::DefaultLibrarySamples(o->spec.type);
     Object* raw = o.get();
     Objects().push_back(std::move(o));
     benchmark::RegisterBenchmark(("BM_BuildLibrary/" + raw->name).c_str(), BM_BuildLibrary, raw)

@@ -1,5 +1,7 @@
 #include "map_change.h"
 
+#include <octomap/OcTree.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
-
-#include <octomap/OcTree.h>
 
 #include "deformd/planner/roadmap/placement.h"
 
@@ -32,7 +32,8 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   if (!(fraction > 0.0 && fraction <= 1.0)) {
     throw std::invalid_argument("map change: the fraction must be in (0, 1]");
   }
-  if (near.empty()) throw std::invalid_argument("map change: no path points to change the map near");
+  if (near.empty())
+    throw std::invalid_argument("map change: no path points to change the map near");
   if (!(band > 0.0) || !(inner >= 0.0) || inner > band) {
     throw std::invalid_argument("map change: need 0 <= inner <= band and band > 0");
   }
@@ -48,12 +49,11 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   const octomap::OcTreeKey k1 = tree->coordToKey(hi.x(), hi.y(), hi.z());
   const int nx = k1[0] - k0[0] + 1, ny = k1[1] - k0[1] + 1, nz = k1[2] - k0[2] + 1;
   if (static_cast<double>(nx) * ny * nz > 5e7) {
-    throw std::invalid_argument("map change: the workspace spans too many voxels for the change grid");
+    throw std::invalid_argument(
+        "map change: the workspace spans too many voxels for the change grid");
   }
   constexpr std::uint16_t kFar = 0xffff;
-  auto index = [&](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * ny + y) * nx + x;
-  };
+  auto index = [&](int x, int y, int z) { return (static_cast<std::size_t>(z) * ny + y) * nx + x; };
   // Breadth-first voxel distances from the voxels holding `sources`.
   auto field = [&](const std::vector<Eigen::Vector3d>& sources) {
     std::vector<std::uint16_t> dist(static_cast<std::size_t>(nx) * ny * nz, kFar);
@@ -126,7 +126,8 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   // Free or unknown -> occupied: drawn among the voxels inside `limits` whose distance from the
   // path is in [inner, band].
   const auto d_in = static_cast<std::uint16_t>(std::ceil(inner / res - 1e-9));
-  const auto d_out = static_cast<std::uint16_t>(std::max<double>(d_in, std::floor(band / res + 1e-9)));
+  const auto d_out =
+      static_cast<std::uint16_t>(std::max<double>(d_in, std::floor(band / res + 1e-9)));
   std::vector<Voxel> candidates;
   for (int z = 0; z < nz; ++z) {
     for (int y = 0; y < ny; ++y) {
@@ -155,7 +156,8 @@ ChangedMap ChangeMapNear(const perception::OccupancyMap& map, double fraction,
   }
   tree->updateInnerOccupancy();
   tree->prune();
-  out.map = perception::OccupancyMap(std::shared_ptr<const octomap::OcTree>(std::move(tree)), map.id());
+  out.map =
+      perception::OccupancyMap(std::shared_ptr<const octomap::OcTree>(std::move(tree)), map.id());
   return out;
 }
 
@@ -166,7 +168,8 @@ std::vector<Eigen::Vector3d> PathSurfacePoints(const planner::PlannedPath& path,
     for (const auto& s : shape.samples) all.push_back(X * s);
     for (const auto& v : shape.vertices) all.push_back(X * v);
     for (const auto& t : shape.triangles) {
-      all.push_back(X * ((shape.vertices[t[0]] + shape.vertices[t[1]] + shape.vertices[t[2]]) / 3.0));
+      all.push_back(X *
+                    ((shape.vertices[t[0]] + shape.vertices[t[1]] + shape.vertices[t[2]]) / 3.0));
     }
   };
   for (const auto& seg : path.segments) {

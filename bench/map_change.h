@@ -3,11 +3,10 @@
 // re-plan has to repair what the change touched (DESIGN.md §5, the dynamic-roadmap idea).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/planner/geometry.h"

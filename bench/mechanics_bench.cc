@@ -50,7 +50,8 @@ Case MakeCase(int which) {
 
 SolverOptions Options(int method) {
   SolverOptions o;
-  o.method = method == 0 ? SolverOptions::Method::kNewton : SolverOptions::Method::kConjugateGradient;
+  o.method =
+      method == 0 ? SolverOptions::Method::kNewton : SolverOptions::Method::kConjugateGradient;
   return o;
 }
 
@@ -106,11 +107,33 @@ void BM_MakeModel(benchmark::State& state) {
 
 // range(0): 0 bezier_plate, 1 spline_plate, 2 spring_pipe 32×3×3, 3 elastic_rod 50 edges;
 // range(1): 0 Newton, 1 conjugate gradient.
-BENCHMARK(BM_Cold)->ArgsProduct({{0, 1, 2, 3}, {0}})->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ContinuationStep)->ArgsProduct({{0, 1, 2, 3}, {0}})->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
-BENCHMARK(BM_Cold)->ArgsProduct({{0, 1, 2, 3}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ContinuationStep)->ArgsProduct({{0, 1, 2, 3}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
-BENCHMARK(BM_MakeModel)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_Cold)
+    ->ArgsProduct({{0, 1, 2, 3}, {0}})
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ContinuationStep)
+    ->ArgsProduct({{0, 1, 2, 3}, {0}})
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_Cold)
+    ->ArgsProduct({{0, 1, 2, 3}, {1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_ContinuationStep)
+    ->ArgsProduct({{0, 1, 2, 3}, {1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_MakeModel)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
 
 }  // namespace
 

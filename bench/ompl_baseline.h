@@ -3,11 +3,10 @@
 // from the nearest state already solved) and the same collision checker and map as deformd.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/mechanics/elastic_model.h"
@@ -21,8 +20,8 @@ enum class OmplPlannerKind { kLazyPrm, kPrm };
 const char* ToString(OmplPlannerKind kind);
 
 struct OmplProblem {
-  const planner::ElasticModel* model = nullptr;  // @pre not null; outlives the run.
-  planner::SolverOptions solver;                 // the deformd library's solver settings.
+  const planner::ElasticModel* model = nullptr;        // @pre not null; outlives the run.
+  planner::SolverOptions solver;                       // the deformd library's solver settings.
   const planner::CollisionChecker* checker = nullptr;  // @pre not null; thread-safe.
   planner::PlacementBounds bounds;  // translation sampled in `origin`, rpy in [rpy_min, rpy_max].
   double check_step = 0.005;        // m, largest surface move between two checks on a motion.
@@ -32,8 +31,8 @@ struct OmplProblem {
 
 struct OmplRunResult {
   bool solved = false;
-  std::string status;        // OMPL's PlannerStatus as text, or why the run could not start.
-  double seconds = 0.0;      // wall time of solve(), setup excluded.
+  std::string status;               // OMPL's PlannerStatus as text, or why the run could not start.
+  double seconds = 0.0;             // wall time of solve(), setup excluded.
   std::size_t validity_checks = 0;  // states the validity checker was asked about.
   std::size_t equilibria = 0;       // minimisations run.
   std::size_t collision_checks = 0;

@@ -73,7 +73,9 @@ void DecodeAndSnapshot(benchmark::State& state, const std::string& bytes) {
   state.counters["bytes"] = static_cast<double>(bytes.size());
 }
 
-void BM_DecodeAndSnapshotGeb079(benchmark::State& state) { DecodeAndSnapshot(state, Geb079Bytes()); }
+void BM_DecodeAndSnapshotGeb079(benchmark::State& state) {
+  DecodeAndSnapshot(state, Geb079Bytes());
+}
 BENCHMARK(BM_DecodeAndSnapshotGeb079)->Unit(benchmark::kMillisecond);
 
 void BM_DecodeAndSnapshot1MB(benchmark::State& state) { DecodeAndSnapshot(state, MegabyteBytes()); }

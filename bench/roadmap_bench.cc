@@ -8,7 +8,6 @@
 // options, saved and loaded back (never a cached file from another build), a fresh map checker,
 // BVH cache and roadmap, the 20 s deadline scenario_bench gives; the time is Plan's alone.
 #include <benchmark/benchmark.h>
-
 #include <unistd.h>
 
 #include <chrono>

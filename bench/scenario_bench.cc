@@ -454,7 +454,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       for (const auto& n : repaired->nodes()) before.push_back(n.state);
       for (const auto& e : repaired->edges()) before.push_back(e.state);
       ts = Clock::now();
-      const planner::ChangeReport marked = repaired->ApplyChange(world2->changed_region(), checker2);
+      const planner::ChangeReport marked =
+          repaired->ApplyChange(world2->changed_region(), checker2);
       c.apply_seconds = Since(ts);
       std::size_t k = 0;
       for (const auto& n : repaired->nodes()) {
@@ -506,9 +507,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                    " nodes and " + std::to_string(c.edges_marked) + " edges re-opened (" +
                    std::to_string(c.blocked_reopened) + " had been blocked; " +
                    std::to_string(c.resolved) + " resolved against the new map in " +
-                   std::to_string(c.resolve_checks) + " checks; " +
-                   std::to_string(c.region_boxes) + " changed boxes, " +
-                   Fixed(c.region_volume * 1e6, 0) + " cm³); repair " +
+                   std::to_string(c.resolve_checks) + " checks; " + std::to_string(c.region_boxes) +
+                   " changed boxes, " + Fixed(c.region_volume * 1e6, 0) + " cm³); repair " +
                    Time(c.repair_seconds, args.deadline_seconds) + " (" +
                    Time(c.repair_check_seconds, 0) + " in " + std::to_string(c.repair_checks) +
                    " checks), rebuild " + Time(c.rebuild_seconds, args.deadline_seconds) + " (" +

@@ -315,7 +315,7 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     bounds_W = internal::TransformedBounds(entry->bounds_O, X_WO);
   }
   if (by_grid && parts.outside_is_obstacle && parts.grid->empty()) return true;  // nothing known
-  if (!bounds_W.intersects(parts.bounds)) return false;  // quick reject
+  if (!bounds_W.intersects(parts.bounds)) return false;                          // quick reject
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;

@@ -72,7 +72,7 @@ std::string CheckResolution(double resolution, const DecodeLimits& limits) {
 // Returns 0 for ids we do not read.
 std::size_t FullValueBytes(std::string_view id) {
   if (id == "OcTree" || id == "OcTreeStamped") return sizeof(float);  // log-odds only
-  if (id == "ColorOcTree") return sizeof(float) + 3;                 // log-odds, r, g, b
+  if (id == "ColorOcTree") return sizeof(float) + 3;                  // log-odds, r, g, b
   return 0;
 }
 
@@ -137,8 +137,8 @@ Walk WalkPreorder(std::string_view data, std::size_t base, ReadNode&& read_node)
     if (!read(frame.depth + 1)) return walk;
   }
   if (pos != data.size()) {
-    walk.error = std::to_string(data.size() - pos) + " trailing bytes after the tree ends at byte " +
-                 std::to_string(base + pos);
+    walk.error = std::to_string(data.size() - pos) +
+                 " trailing bytes after the tree ends at byte " + std::to_string(base + pos);
   }
   return walk;
 }
@@ -438,8 +438,7 @@ DecodeResult DecodeOctomapFile(std::string_view bytes, const DecodeLimits& limit
       char* end = nullptr;
       const double r = std::strtod(text.c_str(), &end);
       if (text.empty() || end != text.c_str() + text.size()) {
-        return fail("line " + std::to_string(line_number) + ": res '" + text +
-                    "' is not a number");
+        return fail("line " + std::to_string(line_number) + ": res '" + text + "' is not a number");
       }
       resolution = r;
     } else {

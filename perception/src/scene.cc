@@ -2,11 +2,11 @@
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
-
-#include <assimp/Importer.hpp>
-#include <algorithm>
-#include <cmath>
 #include <fcl/math/bv/OBB.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cmath>
 #include <stdexcept>
 
 #include "deformd/planner/check.h"
@@ -51,10 +51,10 @@ fcl::OBBd VoxelObb(const octomap::OcTree& tree, int x, int y, int z) {
 }
 
 void Occupy(octomap::OcTree& tree, int x, int y, int z) {
-  tree.setNodeValue(octomap::OcTreeKey(static_cast<octomap::key_type>(x),
-                                       static_cast<octomap::key_type>(y),
-                                       static_cast<octomap::key_type>(z)),
-                    tree.getClampingThresMaxLog(), /*lazy_eval=*/true);
+  tree.setNodeValue(
+      octomap::OcTreeKey(static_cast<octomap::key_type>(x), static_cast<octomap::key_type>(y),
+                         static_cast<octomap::key_type>(z)),
+      tree.getClampingThresMaxLog(), /*lazy_eval=*/true);
 }
 
 }  // namespace
@@ -125,9 +125,9 @@ planner::Shape LoadMesh(const std::string& path, double scale) {
   DEFORMD_REQUIRE(scale > 0.0 && std::isfinite(scale),
                   "mesh scale " + std::to_string(scale) + " must be positive");
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (!scene) {
     throw std::runtime_error("cannot read the mesh '" + path + "': " + importer.GetErrorString());
   }

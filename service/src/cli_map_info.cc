@@ -1,13 +1,12 @@
 // deformctl map-info FILE [--json]: decodes an OctoMap file the way deformd does and prints what
 // it holds, so a user can check a map before the service sees it.
+#include <CLI/CLI.hpp>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/service/cli.h"
@@ -69,8 +68,8 @@ void AddMapInfoCommand(CLI::App& app, int& exit_code) {
                 << "id              " << map.id() << "\n"
                 << "resolution      " << map.resolution() << " m\n"
                 << "nodes           " << map.num_nodes() << "\n"
-                << "occupied leaves " << stats.num_occupied_leaves << " (p >= "
-                << options->occupancy_threshold << ")\n"
+                << "occupied leaves " << stats.num_occupied_leaves
+                << " (p >= " << options->occupancy_threshold << ")\n"
                 << "free leaves     " << stats.num_free_leaves << "\n"
                 << "occupied volume " << stats.occupied_volume << " m^3\n";
       if (any) {

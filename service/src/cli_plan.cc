@@ -1,14 +1,13 @@
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "deformd/service/cli.h"
 #include "deformd/service/client.h"
@@ -38,7 +37,8 @@ struct PlanOptions {
 // x,y,z or x,y,z,qx,qy,qz,qw (ROS order) into a Pose message.
 geometry_msgs::msg::Pose ToPose(const std::vector<double>& v, const std::string& option) {
   if (v.size() != 3 && v.size() != 7) {
-    throw std::runtime_error(option + " takes x,y,z or x,y,z,qx,qy,qz,qw (m; unit quaternion), got " +
+    throw std::runtime_error(option +
+                             " takes x,y,z or x,y,z,qx,qy,qz,qw (m; unit quaternion), got " +
                              std::to_string(v.size()) + " numbers");
   }
   geometry_msgs::msg::Pose p;
@@ -80,8 +80,8 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
                 ClientQos{o.dds.exclusive_ownership, o.dds.liveliness_lease_s}, o.dds.security);
   if (!client.WaitForService(timeout)) {
     std::ostringstream what;
-    what << "no deformd plan service on DDS domain " << o.dds.domain_id << " within "
-         << o.timeout_s << " s: is deformd serving there with --config?";
+    what << "no deformd plan service on DDS domain " << o.dds.domain_id << " within " << o.timeout_s
+         << " s: is deformd serving there with --config?";
     throw std::runtime_error(what.str());
   }
   const auto sent = std::chrono::steady_clock::now();
@@ -130,8 +130,9 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
 void AddPlanCommand(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "plan", "Ask a running deformd for a plan (rq/deformd/planRequest) and print its reply; exit 0 "
-              "only when SOLVED");
+      "plan",
+      "Ask a running deformd for a plan (rq/deformd/planRequest) and print its reply; exit 0 "
+      "only when SOLVED");
   AddDdsOptions(*cmd, o->dds);
   AddClientQosOptions(*cmd, o->dds);
   cmd->add_option("--object", o->object, "Object to plan for, as deformd's configuration names it")

@@ -1,16 +1,15 @@
 // deformctl plan-offline: solve one scenario file end to end (library, map, roadmap, path,
 // validation) without the service, and write the path as samples.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
@@ -48,7 +47,8 @@ void WritePath(const std::string& path, const std::vector<planner::TrajectorySam
     body << "t";
     for (const auto& p : model.constraint_parameters()) body << "," << p.name;
     for (const char* frame : {"O", "A1", "A2"}) {
-      for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"}) body << "," << frame << "_" << c;
+      for (const char* c : {"x", "y", "z", "qw", "qx", "qy", "qz"})
+        body << "," << frame << "_" << c;
     }
     body << "\n" << std::setprecision(10);
     for (const auto& s : samples) {
@@ -57,7 +57,8 @@ void WritePath(const std::string& path, const std::vector<planner::TrajectorySam
       for (const planner::Pose* X : {&s.X_WO, &s.X_WA1, &s.X_WA2}) {
         const Eigen::Quaterniond q(X->rotation());
         body << "," << X->translation().x() << "," << X->translation().y() << ","
-             << X->translation().z() << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z();
+             << X->translation().z() << "," << q.w() << "," << q.x() << "," << q.y() << ","
+             << q.z();
       }
       body << "\n";
     }

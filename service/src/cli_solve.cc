@@ -1,13 +1,12 @@
 // deformctl solve: one equilibrium of an object file's model under a constraint m.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/service/cli.h"
@@ -135,7 +134,8 @@ void RunSolve(const SolveOptions& options) {
 
 void AddSolveCommand(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<SolveOptions>();
-  CLI::App* cmd = app.add_subcommand("solve", "Solve one equilibrium of an object under a constraint");
+  CLI::App* cmd =
+      app.add_subcommand("solve", "Solve one equilibrium of an object under a constraint");
   cmd->add_option("--object", options->object, "Object file (deploy/objects/*.yaml)")->required();
   cmd->add_option("--constraint", options->constraint,
                   "Constraint values m, comma separated, in the object's order and units")

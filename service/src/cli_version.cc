@@ -1,6 +1,5 @@
-#include <iostream>
-
 #include <CLI/CLI.hpp>
+#include <iostream>
 
 #include "deformd/service/cli.h"
 #include "deformd/service/version.h"

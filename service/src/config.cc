@@ -1,5 +1,7 @@
 #include "deformd/service/config.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -7,8 +9,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <utility>
-
-#include <yaml-cpp/yaml.h>
 
 #include "deformd/service/dds_entities.h"
 #include "deformd/service/object_file.h"
@@ -52,8 +52,8 @@ bool IsAbsoluteRos2Name(const std::string& ros_name) {
   for (std::size_t i = 1; ok && i < ros_name.size(); ++i) {
     const char c = ros_name[i];
     const bool starts_segment = previous == '/';
-    ok = (c == '/' && !starts_segment) || std::isalpha(static_cast<unsigned char>(c)) ||
-         c == '_' || (!starts_segment && std::isdigit(static_cast<unsigned char>(c)));
+    ok = (c == '/' && !starts_segment) || std::isalpha(static_cast<unsigned char>(c)) || c == '_' ||
+         (!starts_segment && std::isdigit(static_cast<unsigned char>(c)));
     previous = c;
   }
   return ok;
@@ -62,8 +62,10 @@ bool IsAbsoluteRos2Name(const std::string& ros_name) {
 // A ROS 2 topic name as a DDS one: "/a/b" -> "rt/a/b". @throws unless it is absolute.
 std::string TopicOfRos2Name(const std::string& field, const std::string& ros_name) {
   if (!IsAbsoluteRos2Name(ros_name)) {
-    Refuse(field, "must be an absolute ROS 2 topic name such as /arm_controller/joint_trajectory "
-                  "(letters, digits and _ between slashes), got '" + ros_name + "'");
+    Refuse(field,
+           "must be an absolute ROS 2 topic name such as /arm_controller/joint_trajectory "
+           "(letters, digits and _ between slashes), got '" +
+               ros_name + "'");
   }
   return "rt" + ros_name;
 }
@@ -133,8 +135,10 @@ ObjectRos2Outputs ParseRos2Outputs(const Section& object, const std::string& id,
   }
   const std::string stamp = s.String("stamp", "planned_start");
   if (stamp != "planned_start" && stamp != "zero") {
-    Refuse(s.Field("stamp"), "must be planned_start (the wall-clock time the trajectory starts) "
-                             "or zero (start on receipt), got '" + stamp + "'");
+    Refuse(s.Field("stamp"),
+           "must be planned_start (the wall-clock time the trajectory starts) "
+           "or zero (start on receipt), got '" +
+               stamp + "'");
   }
   r.stamp_zero = stamp == "zero";
   return r;
@@ -172,8 +176,8 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
   if (s.Has("object_file")) {
     const std::string file = Resolve(base_dir, s.String("object_file"));
     if (!o.scenario.empty() && file != o.object_file) {
-      Refuse(s.Field("object_file"), file + " is not the object of the scenario (" +
-                                         o.object_file + "); leave object_file out");
+      Refuse(s.Field("object_file"), file + " is not the object of the scenario (" + o.object_file +
+                                         "); leave object_file out");
     }
     o.object_file = file;
     if (o.scenario.empty()) {
@@ -276,7 +280,8 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   } else {
     Refuse("dds.map_durability",
            "must be transient_local (maps latched by their publisher, e.g. octomap_server with "
-           "latch: true) or volatile (latch: false), got '" + durability + "'");
+           "latch: true) or volatile (latch: false), got '" +
+               durability + "'");
   }
 
   const Section ws(top.Get("workspace"), "workspace", {"min", "max"});
@@ -284,9 +289,8 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
   c.workspace.max = ws.Point("max");
   for (std::size_t i = 0; i < 3; ++i) {
     if (!(c.workspace.min[i] < c.workspace.max[i])) {
-      Refuse("workspace", "min must be below max on every axis (axis " + std::to_string(i) +
-                              ": " + Shown(c.workspace.min[i]) + " >= " +
-                              Shown(c.workspace.max[i]) + ")");
+      Refuse("workspace", "min must be below max on every axis (axis " + std::to_string(i) + ": " +
+                              Shown(c.workspace.min[i]) + " >= " + Shown(c.workspace.max[i]) + ")");
     }
   }
 
@@ -300,7 +304,8 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     if (c.FindObject(o.id) != nullptr) {
       Refuse(name + ".id", "'" + o.id + "' is used twice");
     }
-    for (const std::string* topic : {&o.ros2.joint_trajectory_topic, &o.ros2.actuator_trajectory_topic}) {
+    for (const std::string* topic :
+         {&o.ros2.joint_trajectory_topic, &o.ros2.actuator_trajectory_topic}) {
       bool taken = *topic == "rt/deformd/joint_trajectory" || *topic == "rt/deformd/trajectory" ||
                    *topic == "rt/deformd/status";
       for (const ObjectConfig& other : c.objects) {
@@ -336,10 +341,8 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
                      {"max_message_mb", "max_memory_mb", "max_nodes", "max_occupied_leaves",
                       "max_occupied_volume_m3", "workspace_margin_m"});
     MapLimits& m = c.map_limits;
-    m.max_message_bytes =
-        static_cast<std::size_t>(ml.Integer("max_message_mb", 64, 1, 4096)) << 20;
-    m.max_memory_bytes = static_cast<std::size_t>(ml.Integer("max_memory_mb", 160, 1, 65536))
-                         << 20;
+    m.max_message_bytes = static_cast<std::size_t>(ml.Integer("max_message_mb", 64, 1, 4096)) << 20;
+    m.max_memory_bytes = static_cast<std::size_t>(ml.Integer("max_memory_mb", 160, 1, 65536)) << 20;
     m.max_nodes = static_cast<std::size_t>(ml.Integer("max_nodes", 4000000, 1, 1000000000));
     m.max_occupied_leaves =
         static_cast<std::size_t>(ml.Integer("max_occupied_leaves", 2000000, 1, 1000000000));
@@ -378,8 +381,10 @@ ServiceConfig ParseServiceConfig(const std::string& yaml_text, const std::string
     c.ros2_node_name = ros2.String("node_name", c.ros2_node_name);
     if (c.ros2_node_name.find('/') != std::string::npos ||
         !IsAbsoluteRos2Name("/" + c.ros2_node_name)) {
-      Refuse(ros2.Field("node_name"), "must be a ROS 2 node name (letters, digits and _, not "
-                                      "starting with a digit), got '" + c.ros2_node_name + "'");
+      Refuse(ros2.Field("node_name"),
+             "must be a ROS 2 node name (letters, digits and _, not "
+             "starting with a digit), got '" +
+                 c.ros2_node_name + "'");
     }
     c.ros2_node_namespace = ros2.String("node_namespace", c.ros2_node_namespace);
     if (c.ros2_node_namespace != "/" && !IsAbsoluteRos2Name(c.ros2_node_namespace)) {

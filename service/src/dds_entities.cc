@@ -4,10 +4,9 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "deformd/service/dds_profiles.h"
 
@@ -31,7 +30,8 @@ void CheckDeleted(ReturnCode_t rc, const char* what) {
 
 void ApplyCommon(const EndpointQos& qos, dds::ReliabilityQosPolicy& reliability,
                  dds::DurabilityQosPolicy& durability, dds::HistoryQosPolicy& history) {
-  reliability.kind = qos.reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
+  reliability.kind =
+      qos.reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
   durability.kind =
       qos.transient_local ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   if (qos.depth > 0) {
@@ -123,8 +123,8 @@ void PublisherDeleter::operator()(dds::Publisher* publisher) const {
   CheckDeleted(participant->delete_publisher(publisher), "publisher");
 }
 void DataWriterDeleter::operator()(dds::DataWriter* writer) const {
-  if (const auto* events = dynamic_cast<const DomainEvents*>(
-          publisher->get_participant()->get_listener())) {
+  if (const auto* events =
+          dynamic_cast<const DomainEvents*>(publisher->get_participant()->get_listener())) {
     events->RemoveEndpoint(writer->guid());
   }
   // Fast DDS 2.9 deletes a writer by releasing its samples in RTPSWriter::deinit without the
@@ -142,8 +142,8 @@ void SubscriberDeleter::operator()(dds::Subscriber* subscriber) const {
   CheckDeleted(participant->delete_subscriber(subscriber), "subscriber");
 }
 void DataReaderDeleter::operator()(dds::DataReader* reader) const {
-  if (const auto* events = dynamic_cast<const DomainEvents*>(
-          subscriber->get_participant()->get_listener())) {
+  if (const auto* events =
+          dynamic_cast<const DomainEvents*>(subscriber->get_participant()->get_listener())) {
     events->RemoveEndpoint(reader->guid());
   }
   CheckDeleted(subscriber->delete_datareader(reader), "data reader");
@@ -215,11 +215,10 @@ std::pair<PublisherPtr, DataWriterPtr> MakeWriter(dds::DomainParticipant& partic
     writer_qos.ownership().kind = dds::EXCLUSIVE_OWNERSHIP_QOS;
     writer_qos.ownership_strength().value = qos.ownership_strength;
   }
-  DataWriterPtr writer(
-      publisher->create_datawriter(&topic, writer_qos, matched,
-                                   matched ? dds::StatusMask::publication_matched()
-                                           : dds::StatusMask::none()),
-      DataWriterDeleter{publisher.get()});
+  DataWriterPtr writer(publisher->create_datawriter(&topic, writer_qos, matched,
+                                                    matched ? dds::StatusMask::publication_matched()
+                                                            : dds::StatusMask::none()),
+                       DataWriterDeleter{publisher.get()});
   if (!writer) {
     throw std::runtime_error("Fast DDS could not create a writer on " + topic.get_name());
   }
@@ -268,11 +267,13 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
 
 }  // namespace internal
 
-void DomainEvents::on_participant_discovery(dds::DomainParticipant* /*participant*/,
-                                            eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+void DomainEvents::on_participant_discovery(
+    dds::DomainParticipant* /*participant*/,
+    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
   std::lock_guard<std::mutex> lock(mutex_);
-  if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+  if (info.status == Status::DISCOVERED_PARTICIPANT ||
+      info.status == Status::CHANGED_QOS_PARTICIPANT) {
     vendors_[info.info.m_guid.guidPrefix] = info.info.m_VendorId;
     names_[info.info.m_guid.guidPrefix] = info.info.m_participantName.to_string();
   } else {
@@ -297,8 +298,8 @@ void DomainEvents::on_offered_incompatible_qos(dds::DataWriter* writer,
   std::fprintf(stderr,
                "deformd: warning: a reader of %s does not match deformd's writer: its %s QoS is "
                "incompatible with what deformd offers (%u such readers so far)\n",
-               writer->get_topic()->get_name().c_str(), QosPolicyName(status.last_policy_id).c_str(),
-               status.total_count);
+               writer->get_topic()->get_name().c_str(),
+               QosPolicyName(status.last_policy_id).c_str(), status.total_count);
 }
 
 void DomainEvents::on_requested_incompatible_qos(
@@ -326,8 +327,7 @@ DomainEvents::Endpoints DomainEvents::endpoints() const {
   return endpoints_;
 }
 
-void DomainEvents::AddEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid,
-                               bool is_reader) const {
+void DomainEvents::AddEndpoint(const eprosima::fastrtps::rtps::GUID_t& guid, bool is_reader) const {
   std::lock_guard<std::mutex> lock(mutex_);
   (is_reader ? endpoints_.readers : endpoints_.writers).push_back(guid);
 }
@@ -380,11 +380,13 @@ Participant::Participant(std::uint32_t domain_id, const std::string& name,
   const bool secured = ApplySecurity(security, qos);
   // As rmw_fastrtps_cpp: ROS 2 tools read a participant's security enclave from its user data.
   const std::string enclave = EnclaveUserData(security);
-  qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
+  qos.user_data().data_vec(
+      std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
   // Incompatible QoS of any endpoint comes here (the endpoints' own listeners do not take it).
   participant_.reset(dds::DomainParticipantFactory::get_instance()->create_participant(
       static_cast<dds::DomainId_t>(domain_id), qos, events_.get(),
-      dds::StatusMask::offered_incompatible_qos() << dds::StatusMask::requested_incompatible_qos()));
+      dds::StatusMask::offered_incompatible_qos()
+          << dds::StatusMask::requested_incompatible_qos()));
   if (!participant_) {
     throw std::runtime_error(
         "Fast DDS could not create a participant on domain " + std::to_string(domain_id) +

@@ -8,9 +8,10 @@
 namespace deformd::service {
 
 void AddDdsOptions(CLI::App& cmd, DdsOptions& options) {
-  cmd.add_option("--profile", options.profile,
-                 "Fast DDS XML profile file: deploy/fastdds/udp_loopback.xml (UDP on 127.0.0.1) "
-                 "or deploy/fastdds/shm.xml (shared memory). Default: $FASTRTPS_DEFAULT_PROFILES_FILE")
+  cmd.add_option(
+         "--profile", options.profile,
+         "Fast DDS XML profile file: deploy/fastdds/udp_loopback.xml (UDP on 127.0.0.1) "
+         "or deploy/fastdds/shm.xml (shared memory). Default: $FASTRTPS_DEFAULT_PROFILES_FILE")
       ->envname(kProfilesEnvVar)
       ->check(CLI::ExistingFile);
   cmd.add_option("--domain", options.domain_id,

@@ -1,13 +1,12 @@
 #include "deformd/service/dds_profiles.h"
 
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <filesystem>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 #include <system_error>
-
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace deformd::service {
 namespace {

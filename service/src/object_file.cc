@@ -1,12 +1,12 @@
 #include "deformd/service/object_file.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <array>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
-
-#include <yaml-cpp/yaml.h>
 
 #include "yaml_fields.h"
 
@@ -99,7 +99,8 @@ ObjectSpec ParseObjectSpec(const std::string& yaml_text) {
   for (const auto& p : expected) names.insert(p.name);
   const Section constraints(root.Get("constraints"), "constraints", names);
   for (planner::ConstraintParameter p : expected) {
-    const std::array<double, 2> range = constraints.List<double, 2>(p.name, "[min, max] in " + p.unit);
+    const std::array<double, 2> range =
+        constraints.List<double, 2>(p.name, "[min, max] in " + p.unit);
     p.min = range[0];
     p.max = range[1];
     spec.constraints.push_back(p);

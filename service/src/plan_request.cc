@@ -1,10 +1,9 @@
 #include "deformd/service/plan_request.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <sstream>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace deformd::service {
 namespace {
@@ -57,9 +56,8 @@ std::optional<RequestRefusal> CheckConstraint(const std::vector<double>& values,
     }
     if (v < p.min || v > p.max) {
       return RequestRefusal{deformd::srv::INVALID_REQUEST, f,
-                            f + " (" + p.name + "): " + Shown(v) + " " + p.unit +
-                                " is outside [" + Shown(p.min) + ", " + Shown(p.max) + "] " +
-                                p.unit};
+                            f + " (" + p.name + "): " + Shown(v) + " " + p.unit + " is outside [" +
+                                Shown(p.min) + ", " + Shown(p.max) + "] " + p.unit};
     }
     (*out)[static_cast<Eigen::Index>(i)] = v;
   }
@@ -75,11 +73,11 @@ std::optional<RequestRefusal> CheckPose(const geometry_msgs::msg::Pose& pose,
                                             Shown(p.y()) + ", " + Shown(p.z()) + ")");
   }
   if (!ws.Contains(p.x(), p.y(), p.z())) {
-    return Invalid(field + ".position",
-                   "(" + Shown(p.x()) + ", " + Shown(p.y()) + ", " + Shown(p.z()) +
-                       ") m is outside the workspace [" + Shown(ws.min[0]) + ", " +
-                       Shown(ws.max[0]) + "] x [" + Shown(ws.min[1]) + ", " + Shown(ws.max[1]) +
-                       "] x [" + Shown(ws.min[2]) + ", " + Shown(ws.max[2]) + "] m");
+    return Invalid(field + ".position", "(" + Shown(p.x()) + ", " + Shown(p.y()) + ", " +
+                                            Shown(p.z()) + ") m is outside the workspace [" +
+                                            Shown(ws.min[0]) + ", " + Shown(ws.max[0]) + "] x [" +
+                                            Shown(ws.min[1]) + ", " + Shown(ws.max[1]) + "] x [" +
+                                            Shown(ws.min[2]) + ", " + Shown(ws.max[2]) + "] m");
   }
   const auto& q = pose.orientation();
   const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
@@ -106,8 +104,8 @@ std::optional<RequestRefusal> CheckRange(double v, const std::string& field, dou
 
 }  // namespace
 
-std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(const Plan_Request& r,
-                                                                       const ServiceConfig& config) {
+std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(
+    const Plan_Request& r, const ServiceConfig& config) {
   if (r.object_id().empty()) {
     return Invalid("object_id", "must name the object to plan for");
   }

@@ -261,8 +261,7 @@ std::optional<DecodedPlanRequest> PlanService::Decode(
     const Received<SerializedPlanRequest>& received, Clock::time_point now) {
   const auto& writer = received.sample_identity.writer_guid();
   const auto vendor = domain_.VendorOf(writer.guidPrefix);
-  const RequestLayout layout =
-      vendor ? LayoutOfVendor(*vendor) : RequestLayout::kSampleIdentity;
+  const RequestLayout layout = vendor ? LayoutOfVendor(*vendor) : RequestLayout::kSampleIdentity;
   auto decoded = DecodePlanRequest(received.data.bytes, layout);
   if (auto* ok = std::get_if<DecodedPlanRequest>(&decoded)) {
     return std::move(*ok);

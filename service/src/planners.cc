@@ -643,8 +643,7 @@ void Planners::SaveRoadmaps(std::ostream& log) {
     if (!object->roadmap || !object->used || !object->world || !object->world->map()) continue;
     try {
       // What is saved loads within the cap and the memory bound.
-      object->roadmap->EnforceLimits(object->config.budget.max_nodes,
-                                     object->roadmap_memory_bytes);
+      object->roadmap->EnforceLimits(object->config.budget.max_nodes, object->roadmap_memory_bytes);
       object->roadmap->Save(object->config.roadmap,
                             perception::EncodeSavedMap(*object->world->map()));
       // The map file an older deformd wrote beside the roadmap: the roadmap file holds it now.

@@ -1,12 +1,12 @@
 #include "deformd/service/request_layout.h"
 
-#include <algorithm>
-#include <cstring>
-#include <exception>
-
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
+
+#include <algorithm>
+#include <cstring>
+#include <exception>
 
 #include "deformd/srv/PlanPubSubTypes.h"
 
@@ -71,7 +71,8 @@ std::variant<DecodedPlanRequest, UndecodableRequest> DecodePlanRequest(
   } catch (const std::exception&) {
     return UndecodableRequest{
         std::string("the request does not decode as deformd/srv/Plan_Request (") +
-            (has_header ? "after an rmw_cyclonedds_cpp request header" : "rmw_fastrtps_cpp layout") +
+            (has_header ? "after an rmw_cyclonedds_cpp request header"
+                        : "rmw_fastrtps_cpp layout") +
             "): it ends too early",
         decoded.header, false};
   }

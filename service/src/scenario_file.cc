@@ -1,12 +1,12 @@
 #include "deformd/service/scenario_file.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 #include <utility>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/service/object_file.h"
@@ -24,8 +24,7 @@ Eigen::VectorXd Numbers(const Section& f, const std::string& key, int size) {
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 Eigen::Vector3d Vector3(const Section& f, const std::string& key) { return Numbers(f, key, 3); }
-Eigen::Vector3d Vector3(const Section& f, const std::string& key,
-                        const Eigen::Vector3d& fallback) {
+Eigen::Vector3d Vector3(const Section& f, const std::string& key, const Eigen::Vector3d& fallback) {
   return f.Has(key) ? Vector3(f, key) : fallback;
 }
 // A whole number >= least (and at most 1e9), or `fallback` when absent.
@@ -118,7 +117,8 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
           box.X_WB.translation() = aabb.center();
         } else {
           box.size = Vector3(b, "size");
-          if ((box.size.array() <= 0.0).any()) Refuse(b.Field("size"), "every size must be positive");
+          if ((box.size.array() <= 0.0).any())
+            Refuse(b.Field("size"), "every size must be positive");
           box.X_WB = ReadPose(b);
         }
         b.Done();
@@ -134,7 +134,8 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
         const double scale = m.Positive("scale", 1.0);
         perception::MeshObstacle mesh;
         try {
-          mesh.mesh = std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
+          mesh.mesh =
+              std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
         } catch (const std::exception& e) {
           Refuse(m.Field("file"), e.what());
         }
@@ -185,7 +186,8 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
   if (top.Has("planner")) {
     const Section p = top.Map("planner");
     planner::RoadmapOptions& r = s.roadmap;
-    r.placements_per_deformation = Count(p, "placements_per_deformation", r.placements_per_deformation, 1);
+    r.placements_per_deformation =
+        Count(p, "placements_per_deformation", r.placements_per_deformation, 1);
     r.neighbors = Count(p, "neighbors", r.neighbors, 1);
     r.enhancement_nodes = Count(p, "enhancement_nodes", r.enhancement_nodes, 0);
     r.walk_reflections = Count(p, "walk_reflections", r.walk_reflections, 0);
@@ -201,7 +203,8 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
     const Section l = top.Map("library");
     s.library.samples = Count(l, "samples", s.library.samples, 1);
     s.library.neighbors = Count(l, "neighbors", s.library.neighbors, 1);
-    s.library.max_step_displacement = l.Positive("max_step_displacement", s.library.max_step_displacement);
+    s.library.max_step_displacement =
+        l.Positive("max_step_displacement", s.library.max_step_displacement);
     s.library.seed = static_cast<std::uint64_t>(Count(l, "seed", 1, 0));
     l.Done();
   }
@@ -224,14 +227,16 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
     const Section l = top.Map("limits");
     if (l.Has("m_velocity")) s.limits.m_velocity = Numbers(l, "m_velocity", nm);
     if (l.Has("m_acceleration")) s.limits.m_acceleration = Numbers(l, "m_acceleration", nm);
-    if (l.Has("placement_velocity")) s.limits.placement_velocity = Numbers(l, "placement_velocity", 6);
+    if (l.Has("placement_velocity"))
+      s.limits.placement_velocity = Numbers(l, "placement_velocity", 6);
     if (l.Has("placement_acceleration")) {
       s.limits.placement_acceleration = Numbers(l, "placement_acceleration", 6);
     }
     s.sample_rate_hz = l.Positive("sample_rate_hz", s.sample_rate_hz);
     l.Done();
     for (const Eigen::VectorXd* v : {&s.limits.m_velocity, &s.limits.m_acceleration}) {
-      if ((v->array() <= 0.0).any()) Refuse("limits", "every velocity and acceleration limit must be positive");
+      if ((v->array() <= 0.0).any())
+        Refuse("limits", "every velocity and acceleration limit must be positive");
     }
     if ((s.limits.placement_velocity.array() <= 0.0).any() ||
         (s.limits.placement_acceleration.array() <= 0.0).any()) {
@@ -249,7 +254,8 @@ Scenario LoadScenario(const std::string& path) {
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
-    throw std::runtime_error("scenario " + path + ": cannot be read (missing file or no permission)");
+    throw std::runtime_error("scenario " + path +
+                             ": cannot be read (missing file or no permission)");
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("scenario " + path + ": not valid YAML: " + e.what());
   }

@@ -1,14 +1,14 @@
 #include "deformd/service/security.h"
 
+#include <fastdds/rtps/attributes/PropertyPolicy.h>
+
 #include <cstdio>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
-
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/rtps/attributes/PropertyPolicy.h>
 
 namespace deformd::service {
 namespace {

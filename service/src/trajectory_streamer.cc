@@ -338,8 +338,8 @@ bool TrajectoryStreamer::WaitForSubscribers(int n, std::chrono::milliseconds tim
   return impl_->chunk_writer.WaitForReaders(n, timeout);
 }
 
-bool TrajectoryStreamer::WaitForJointTrajectorySubscribers(int n,
-                                                           std::chrono::milliseconds timeout) const {
+bool TrajectoryStreamer::WaitForJointTrajectorySubscribers(
+    int n, std::chrono::milliseconds timeout) const {
   return impl_->joint_writer.WaitForReaders(n, timeout);
 }
 

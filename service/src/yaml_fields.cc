@@ -96,8 +96,8 @@ std::vector<double> Section::Numbers(const std::string& key, int size) const {
   const YAML::Node n = Get(key);
   if (!n.IsSequence()) Refuse(Field(key), "expected a list of numbers");
   if (size >= 0 && static_cast<int>(n.size()) != size) {
-    Refuse(Field(key), "expected " + std::to_string(size) + " value(s), got " +
-                           std::to_string(n.size()));
+    Refuse(Field(key),
+           "expected " + std::to_string(size) + " value(s), got " + std::to_string(n.size()));
   }
   std::vector<double> values(n.size());
   for (std::size_t i = 0; i < n.size(); ++i) {
@@ -131,8 +131,8 @@ double Section::Number(const std::string& key, double fallback, double lo, doubl
 long long Section::Integer(const std::string& key, long long fallback, long long lo,
                            long long hi) const {
   if (!Has(key)) return fallback;
-  const std::string range = "must be an integer between " + std::to_string(lo) + " and " +
-                            std::to_string(hi);
+  const std::string range =
+      "must be an integer between " + std::to_string(lo) + " and " + std::to_string(hi);
   long long v = 0;
   try {
     v = node_[key].as<long long>();

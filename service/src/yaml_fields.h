@@ -3,14 +3,14 @@
 // scenarios). Private to service/: yaml-cpp stays out of the public headers.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
+
 #include <array>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 namespace deformd::service::yaml_fields {
 

@@ -1,8 +1,7 @@
 // deformctl: the command line of deformd (solve, map-info, precompute, plan-offline, plan, ...).
+#include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "deformd/service/cli.h"
 

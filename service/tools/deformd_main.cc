@@ -1,9 +1,8 @@
 // deformd: the planning service daemon. Joins a DDS domain through a deformd Fast DDS profile and
 // serves until SIGINT or SIGTERM (exit 0) or for a set time.
+#include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "deformd/service/dds_options.h"
 #include "deformd/service/serve.h"
@@ -20,7 +19,8 @@ int main(int argc, char** argv) {
   deformd::service::DdsOptions dds;
   deformd::service::ServeOptions serve;
   CLI::App* cmd = app.add_subcommand(
-      "serve", "Join a DDS domain and serve: status heartbeat on rt/deformd/status and, with --config, "
+      "serve",
+      "Join a DDS domain and serve: status heartbeat on rt/deformd/status and, with --config, "
       "plan requests on rq/deformd/planRequest");
   cmd->add_option("--config", serve.config,
                   "Service configuration (YAML, e.g. deploy/config/deformd.yaml): DDS domain and "

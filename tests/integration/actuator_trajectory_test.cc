@@ -31,9 +31,9 @@ using ActuatorTrajectoryType = trajectory_msgs::msg::MultiDOFJointTrajectoryPubS
 planner::Pose FromTransform(const geometry_msgs::msg::Transform& t) {
   planner::Pose X = planner::Pose::Identity();
   X.translation() = Eigen::Vector3d(t.translation().x(), t.translation().y(), t.translation().z());
-  X.linear() = Eigen::Quaterniond(t.rotation().w(), t.rotation().x(), t.rotation().y(),
-                                  t.rotation().z())
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(t.rotation().w(), t.rotation().x(), t.rotation().y(), t.rotation().z())
+          .toRotationMatrix();
   return X;
 }
 
@@ -62,8 +62,8 @@ TEST(ActuatorTrajectory, ObjectTopicsCarryTheModelsGripFramesAndTheConfiguredNam
                                                         "rt/deformd/plate/actuator_trajectory");
   service::Reader<JointTrajectoryType> joints(joint_topic, service::kJointTrajectoryQos, 4,
                                               service::QueueOverflow::kDropOldest);
-  service::Reader<ActuatorTrajectoryType> actuators(actuator_topic, service::kJointTrajectoryQos,
-                                                    4, service::QueueOverflow::kDropOldest);
+  service::Reader<ActuatorTrajectoryType> actuators(actuator_topic, service::kJointTrajectoryQos, 4,
+                                                    service::QueueOverflow::kDropOldest);
   ASSERT_TRUE(joints.WaitForWriters(1, kSafety));
   ASSERT_TRUE(actuators.WaitForWriters(1, kSafety));
 
@@ -99,7 +99,8 @@ TEST(ActuatorTrajectory, ObjectTopicsCarryTheModelsGripFramesAndTheConfiguredNam
     const Eigen::Vector3d r(q[4], q[5], q[6]);
     planner::Pose X_WO = planner::Pose::Identity();
     X_WO.translation() = Eigen::Vector3d(q[1], q[2], q[3]);
-    if (r.norm() > 0.0) X_WO.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix();
+    if (r.norm() > 0.0)
+      X_WO.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix();
     const planner::GraspFrames grasp = model->ComputeGraspFrames(m);
     const auto& point = mt.points()[i];
     ASSERT_EQ(point.transforms().size(), 2u);

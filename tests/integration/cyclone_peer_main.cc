@@ -123,53 +123,79 @@ constexpr std::uint32_t kStr = DDS_OP_ADR | DDS_OP_TYPE_STR;
 constexpr std::uint32_t kBool = DDS_OP_ADR | DDS_OP_TYPE_BLN;
 constexpr std::uint32_t kSeqF64 =
     DDS_OP_ADR | DDS_OP_TYPE_SEQ | DDS_OP_SUBTYPE_8BY | DDS_OP_FLAG_FP;
-constexpr std::uint32_t kSeqI8 = DDS_OP_ADR | DDS_OP_TYPE_SEQ | DDS_OP_SUBTYPE_1BY | DDS_OP_FLAG_SGN;
+constexpr std::uint32_t kSeqI8 =
+    DDS_OP_ADR | DDS_OP_TYPE_SEQ | DDS_OP_SUBTYPE_1BY | DDS_OP_FLAG_SGN;
 constexpr std::uint32_t kSeqStr = DDS_OP_ADR | DDS_OP_TYPE_SEQ | DDS_OP_SUBTYPE_STR;
 constexpr std::uint32_t kSeqStruct = DDS_OP_ADR | DDS_OP_TYPE_SEQ | DDS_OP_SUBTYPE_STU;
 
 #define OFF(type, field) static_cast<std::uint32_t>(offsetof(type, field))
-#define POSE_OPS(type, pose)                                                   \
-  kF64, OFF(type, pose.px), kF64, OFF(type, pose.py), kF64, OFF(type, pose.pz), \
-      kF64, OFF(type, pose.qx), kF64, OFF(type, pose.qy), kF64, OFF(type, pose.qz), kF64, \
+#define POSE_OPS(type, pose)                                                          \
+  kF64, OFF(type, pose.px), kF64, OFF(type, pose.py), kF64, OFF(type, pose.pz), kF64, \
+      OFF(type, pose.qx), kF64, OFF(type, pose.qy), kF64, OFF(type, pose.qz), kF64,   \
       OFF(type, pose.qw)
 
-const std::uint32_t kOctomapOps[] = {
-    kI32, OFF(COctomap, header.stamp.sec), kU32, OFF(COctomap, header.stamp.nanosec),
-    kStr, OFF(COctomap, header.frame_id),  kBool, OFF(COctomap, binary),
-    kStr, OFF(COctomap, id),               kF64, OFF(COctomap, resolution),
-    kSeqI8, OFF(COctomap, data),           DDS_OP_RTS};
+const std::uint32_t kOctomapOps[] = {kI32,      OFF(COctomap, header.stamp.sec),
+                                     kU32,      OFF(COctomap, header.stamp.nanosec),
+                                     kStr,      OFF(COctomap, header.frame_id),
+                                     kBool,     OFF(COctomap, binary),
+                                     kStr,      OFF(COctomap, id),
+                                     kF64,      OFF(COctomap, resolution),
+                                     kSeqI8,    OFF(COctomap, data),
+                                     DDS_OP_RTS};
 
-const std::uint32_t kPlanRequestOps[] = {
-    kU64, OFF(CPlanRequest, header.guid), kI64, OFF(CPlanRequest, header.seq),
-    kStr, OFF(CPlanRequest, object_id), kBool, OFF(CPlanRequest, start_from_last_trajectory),
-    kSeqF64, OFF(CPlanRequest, start_constraint), POSE_OPS(CPlanRequest, start_pose),
-    kSeqF64, OFF(CPlanRequest, goal_constraint), POSE_OPS(CPlanRequest, goal_pose),
-    kF64, OFF(CPlanRequest, deadline_s), kF64, OFF(CPlanRequest, stream_rate_hz),
-    kF64, OFF(CPlanRequest, velocity_scaling), kF64, OFF(CPlanRequest, acceleration_scaling),
-    kU64, OFF(CPlanRequest, seed), DDS_OP_RTS};
+const std::uint32_t kPlanRequestOps[] = {kU64,
+                                         OFF(CPlanRequest, header.guid),
+                                         kI64,
+                                         OFF(CPlanRequest, header.seq),
+                                         kStr,
+                                         OFF(CPlanRequest, object_id),
+                                         kBool,
+                                         OFF(CPlanRequest, start_from_last_trajectory),
+                                         kSeqF64,
+                                         OFF(CPlanRequest, start_constraint),
+                                         POSE_OPS(CPlanRequest, start_pose),
+                                         kSeqF64,
+                                         OFF(CPlanRequest, goal_constraint),
+                                         POSE_OPS(CPlanRequest, goal_pose),
+                                         kF64,
+                                         OFF(CPlanRequest, deadline_s),
+                                         kF64,
+                                         OFF(CPlanRequest, stream_rate_hz),
+                                         kF64,
+                                         OFF(CPlanRequest, velocity_scaling),
+                                         kF64,
+                                         OFF(CPlanRequest, acceleration_scaling),
+                                         kU64,
+                                         OFF(CPlanRequest, seed),
+                                         DDS_OP_RTS};
 
-const std::uint32_t kPlanResponseOps[] = {
-    kU64, OFF(CPlanResponse, header.guid), kI64, OFF(CPlanResponse, header.seq),
-    kU32, OFF(CPlanResponse, status), kStr, OFF(CPlanResponse, message),
-    kStr, OFF(CPlanResponse, invalid_field), kU64, OFF(CPlanResponse, map_version),
-    kF64, OFF(CPlanResponse, plan_time_s), kU32, OFF(CPlanResponse, roadmap_nodes),
-    kU32, OFF(CPlanResponse, roadmap_edges), kF64, OFF(CPlanResponse, trajectory_duration_s),
-    kU32, OFF(CPlanResponse, distinct_deformations), kU64, OFF(CPlanResponse, trajectory_id),
-    DDS_OP_RTS};
+const std::uint32_t kPlanResponseOps[] = {kU64,      OFF(CPlanResponse, header.guid),
+                                          kI64,      OFF(CPlanResponse, header.seq),
+                                          kU32,      OFF(CPlanResponse, status),
+                                          kStr,      OFF(CPlanResponse, message),
+                                          kStr,      OFF(CPlanResponse, invalid_field),
+                                          kU64,      OFF(CPlanResponse, map_version),
+                                          kF64,      OFF(CPlanResponse, plan_time_s),
+                                          kU32,      OFF(CPlanResponse, roadmap_nodes),
+                                          kU32,      OFF(CPlanResponse, roadmap_edges),
+                                          kF64,      OFF(CPlanResponse, trajectory_duration_s),
+                                          kU32,      OFF(CPlanResponse, distinct_deformations),
+                                          kU64,      OFF(CPlanResponse, trajectory_id),
+                                          DDS_OP_RTS};
 
 // A sequence of structs: [ADR SEQ STU][offset][element size][next-insn << 16 | elem-insn], where
 // the element's ops follow (ending in RTS) and next-insn skips them.
 constexpr std::uint32_t kPointOpsLength = 13;
 const std::uint32_t kJointTrajectoryOps[] = {
-    kI32, OFF(CJointTrajectory, header.stamp.sec), kU32, OFF(CJointTrajectory, header.stamp.nanosec),
-    kStr, OFF(CJointTrajectory, header.frame_id), kSeqStr, OFF(CJointTrajectory, joint_names),
-    kSeqStruct, OFF(CJointTrajectory, points), sizeof(CJointTrajectoryPoint),
-    ((4u + kPointOpsLength) << 16) + 4u,
+    kI32, OFF(CJointTrajectory, header.stamp.sec), kU32,
+    OFF(CJointTrajectory, header.stamp.nanosec), kStr, OFF(CJointTrajectory, header.frame_id),
+    kSeqStr, OFF(CJointTrajectory, joint_names), kSeqStruct, OFF(CJointTrajectory, points),
+    sizeof(CJointTrajectoryPoint), ((4u + kPointOpsLength) << 16) + 4u,
     // JointTrajectoryPoint
     kSeqF64, OFF(CJointTrajectoryPoint, positions), kSeqF64, OFF(CJointTrajectoryPoint, velocities),
     kSeqF64, OFF(CJointTrajectoryPoint, accelerations), kSeqF64, OFF(CJointTrajectoryPoint, effort),
-    kI32, OFF(CJointTrajectoryPoint, time_from_start.sec),
-    kU32, OFF(CJointTrajectoryPoint, time_from_start.nanosec), DDS_OP_RTS,
+    kI32, OFF(CJointTrajectoryPoint, time_from_start.sec), kU32,
+    OFF(CJointTrajectoryPoint, time_from_start.nanosec), DDS_OP_RTS,
     // end of JointTrajectoryPoint
     DDS_OP_RTS};
 
@@ -177,21 +203,19 @@ constexpr std::uint32_t kU8 = DDS_OP_ADR | DDS_OP_TYPE_1BY;
 constexpr std::uint32_t kPointOpsLength2 = 7;  // geometry_msgs/Point: 3 doubles and RTS
 constexpr std::uint32_t kSampleOpsLength = 60;
 const std::uint32_t kTrajectoryChunkOps[] = {
-    kI32, OFF(CTrajectoryChunk, header.stamp.sec), kU32, OFF(CTrajectoryChunk, header.stamp.nanosec),
-    kStr, OFF(CTrajectoryChunk, header.frame_id), kStr, OFF(CTrajectoryChunk, object_id),
-    kU64, OFF(CTrajectoryChunk, trajectory_id), kU32, OFF(CTrajectoryChunk, sequence_number),
-    kBool, OFF(CTrajectoryChunk, is_final), kF64, OFF(CTrajectoryChunk, rate_hz),
-    kSeqStruct, OFF(CTrajectoryChunk, samples), sizeof(CTrajectorySample),
-    ((4u + kSampleOpsLength) << 16) + 4u,
+    kI32, OFF(CTrajectoryChunk, header.stamp.sec), kU32,
+    OFF(CTrajectoryChunk, header.stamp.nanosec), kStr, OFF(CTrajectoryChunk, header.frame_id), kStr,
+    OFF(CTrajectoryChunk, object_id), kU64, OFF(CTrajectoryChunk, trajectory_id), kU32,
+    OFF(CTrajectoryChunk, sequence_number), kBool, OFF(CTrajectoryChunk, is_final), kF64,
+    OFF(CTrajectoryChunk, rate_hz), kSeqStruct, OFF(CTrajectoryChunk, samples),
+    sizeof(CTrajectorySample), ((4u + kSampleOpsLength) << 16) + 4u,
     // TrajectorySample
-    kF64, OFF(CTrajectorySample, time_from_start_s),
-    kSeqF64, OFF(CTrajectorySample, constraint),
+    kF64, OFF(CTrajectorySample, time_from_start_s), kSeqF64, OFF(CTrajectorySample, constraint),
     POSE_OPS(CTrajectorySample, object_pose), POSE_OPS(CTrajectorySample, grasp1_pose),
-    POSE_OPS(CTrajectorySample, grasp2_pose),
-    kSeqStruct, OFF(CTrajectorySample, shape_points), sizeof(CPoint),
-    ((4u + kPointOpsLength2) << 16) + 4u,
-    kF64, OFF(CPoint, x), kF64, OFF(CPoint, y), kF64, OFF(CPoint, z), DDS_OP_RTS,
-    kU8, OFF(CTrajectorySample, branch), DDS_OP_RTS,
+    POSE_OPS(CTrajectorySample, grasp2_pose), kSeqStruct, OFF(CTrajectorySample, shape_points),
+    sizeof(CPoint), ((4u + kPointOpsLength2) << 16) + 4u, kF64, OFF(CPoint, x), kF64,
+    OFF(CPoint, y), kF64, OFF(CPoint, z), DDS_OP_RTS, kU8, OFF(CTrajectorySample, branch),
+    DDS_OP_RTS,
     // end of TrajectorySample
     DDS_OP_RTS};
 static_assert(sizeof(kTrajectoryChunkOps) / sizeof(std::uint32_t) == 16 + 4 + kSampleOpsLength + 1,
@@ -207,8 +231,17 @@ const std::uint32_t kShortRequestOps[][9] = {
 template <std::size_t N>
 dds_topic_descriptor_t Descriptor(std::uint32_t size, const char* type_name,
                                   const std::uint32_t (&ops)[N]) {
-  return dds_topic_descriptor_t{size,    8u, 0u, 0u, type_name, nullptr, static_cast<std::uint32_t>(N),
-                                ops,     "", dds_type_meta_ser{nullptr, 0}, dds_type_meta_ser{nullptr, 0},
+  return dds_topic_descriptor_t{size,
+                                8u,
+                                0u,
+                                0u,
+                                type_name,
+                                nullptr,
+                                static_cast<std::uint32_t>(N),
+                                ops,
+                                "",
+                                dds_type_meta_ser{nullptr, 0},
+                                dds_type_meta_ser{nullptr, 0},
                                 0u};
 }
 
@@ -243,8 +276,8 @@ dds_entity_t Check(dds_entity_t e, const char* what) {
 dds_qos_t* Qos(bool transient_local, std::int32_t depth) {
   dds_qos_t* qos = dds_create_qos();
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
-  dds_qset_durability(qos, transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL
-                                           : DDS_DURABILITY_VOLATILE);
+  dds_qset_durability(qos,
+                      transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, depth);
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(qos, 1, &xcdr1);
@@ -256,7 +289,8 @@ dds_entity_t MakeWriter(dds_entity_t participant, const dds_topic_descriptor_t& 
   const dds_entity_t topic =
       Check(dds_create_topic(participant, &type, topic_name, nullptr, nullptr), topic_name);
   dds_qos_t* qos = Qos(transient_local, depth);
-  const dds_entity_t writer = Check(dds_create_writer(participant, topic, qos, nullptr), topic_name);
+  const dds_entity_t writer =
+      Check(dds_create_writer(participant, topic, qos, nullptr), topic_name);
   dds_delete_qos(qos);
   return writer;
 }
@@ -266,7 +300,8 @@ dds_entity_t MakeReader(dds_entity_t participant, const dds_topic_descriptor_t& 
   const dds_entity_t topic =
       Check(dds_create_topic(participant, &type, topic_name, nullptr, nullptr), topic_name);
   dds_qos_t* qos = Qos(transient_local, depth);
-  const dds_entity_t reader = Check(dds_create_reader(participant, topic, qos, nullptr), topic_name);
+  const dds_entity_t reader =
+      Check(dds_create_reader(participant, topic, qos, nullptr), topic_name);
   dds_delete_qos(qos);
   return reader;
 }
@@ -364,8 +399,7 @@ int PublishMap(dds_entity_t participant, const Options& o) {
   if (bytes.empty()) {
     Fail("cannot read " + o.Get("file"));
   }
-  const dds_entity_t writer =
-      MakeWriter(participant, kOctomapType, "rt/octomap_binary", true, 1);
+  const dds_entity_t writer = MakeWriter(participant, kOctomapType, "rt/octomap_binary", true, 1);
   if (!WaitFor([&] { return WriterMatched(writer); }, std::chrono::seconds(30))) {
     Fail("no reader of rt/octomap_binary", 2);
   }
@@ -461,8 +495,8 @@ void ReadChunks(dds_entity_t chunk_reader, std::uint64_t id, std::chrono::millis
 /// [--seq=]: makes a fresh reader of rt/deformd/joint_trajectory, asks for the plan in
 /// rmw_cyclonedds_cpp's layout, prints the reply and the first JointTrajectory that arrives.
 int Plan(dds_entity_t participant, const Options& o) {
-  const dds_entity_t trajectory_reader = MakeReader(
-      participant, kJointTrajectoryType, "rt/deformd/joint_trajectory", false, 10);
+  const dds_entity_t trajectory_reader =
+      MakeReader(participant, kJointTrajectoryType, "rt/deformd/joint_trajectory", false, 10);
   // deformd's own chunks, as fresh as the JointTrajectory reader; deep enough to keep a stream.
   const dds_entity_t chunk_reader =
       MakeReader(participant, kTrajectoryChunkType, "rt/deformd/trajectory", false, 100000);
@@ -569,8 +603,9 @@ int ShortRequest(dds_entity_t participant, const Options& o) {
 int main(int argc, char** argv) {
   const char* uri = std::getenv("CYCLONEDDS_URI");
   if (uri == nullptr || *uri == '\0') {
-    Fail("set CYCLONEDDS_URI to deploy/cyclonedds/loopback.xml (Cyclone's defaults multicast on "
-         "every interface)");
+    Fail(
+        "set CYCLONEDDS_URI to deploy/cyclonedds/loopback.xml (Cyclone's defaults multicast on "
+        "every interface)");
   }
   const Options o = Parse(argc, argv);
   const dds_entity_t participant =

@@ -131,8 +131,8 @@ TEST(CyclonePeer, MapAcceptedAndFreshReaderGetsTheFirstTrajectoryWhole) {
       domain, "plan",
       {"plan", "--object=" + r.object_id(), "--start=" + List(r.start_constraint()),
        "--start-pose=" + Pose(r.start_pose()), "--goal=" + List(r.goal_constraint()),
-       "--goal-pose=" + Pose(r.goal_pose()), "--deadline=30", "--rate=" + List({r.stream_rate_hz()}),
-       "--seed=" + std::to_string(r.seed()), "--seq=41"});
+       "--goal-pose=" + Pose(r.goal_pose()), "--deadline=30",
+       "--rate=" + List({r.stream_rate_hz()}), "--seed=" + std::to_string(r.seed()), "--seq=41"});
   ASSERT_EQ(plan.rc, std::optional<int>(0)) << plan.text;
   EXPECT_EQ(plan.out.at("reply_header_match"), "1") << plan.text;
   ASSERT_EQ(plan.out.at("reply_status"), std::to_string(deformd::srv::SOLVED)) << plan.text;
@@ -156,8 +156,8 @@ TEST(CyclonePeer, MapAcceptedAndFreshReaderGetsTheFirstTrajectoryWhole) {
 }
 
 /// Requests in rmw_cyclonedds_cpp's layout that do not decode: one too short for the 16-byte
-/// header is refused unanswered (deformd logs why) and counted; one that is only a header is answered
-/// INVALID_REQUEST behind the same header, and counted.
+/// header is refused unanswered (deformd logs why) and counted; one that is only a header is
+/// answered INVALID_REQUEST behind the same header, and counted.
 TEST(CyclonePeer, MalformedRequestsInCycloneLayoutAreRefusedAndCounted) {
   service::LoadProfiles("");
   const std::uint32_t domain = Domain(kCycloneRequestLayoutUdp, kCycloneRequestLayoutShm);
@@ -167,7 +167,8 @@ TEST(CyclonePeer, MalformedRequestsInCycloneLayoutAreRefusedAndCounted) {
 
   const PeerRun cut = RunPeer(domain, "cut", {"short-request", "--words=2", "--reply-wait-ms=0"});
   ASSERT_EQ(cut.rc, std::optional<int>(0)) << cut.text;
-  auto status = WaitForStatusWhere(client, [](const auto& s) { return s.requests_bad_header() > 0; });
+  auto status =
+      WaitForStatusWhere(client, [](const auto& s) { return s.requests_bad_header() > 0; });
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(status->requests_bad_header(), 1u);
   EXPECT_EQ(status->requests_undecodable(), 0u);

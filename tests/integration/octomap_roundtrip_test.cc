@@ -1,13 +1,13 @@
 // Two processes on their own DDS domain, through the profile FASTRTPS_DEFAULT_PROFILES_FILE names
 // (ctest runs this once with udp_loopback.xml and once with shm.xml): a child publishes an OctoMap
-// with 1.5 MiB of data (then one of 8 MB) and a small message; this process receives both and compares them with
-// what was sent, byte for byte.
+// with 1.5 MiB of data (then one of 8 MB) and a small message; this process receives both and
+// compares them with what was sent, byte for byte.
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <cstddef>
 #include <optional>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "child_process.h"
 #include "deformd/service/dds_entities.h"
@@ -46,8 +46,7 @@ void ExpectRoundTrip(std::size_t bytes) {
                                                    4, QueueOverflow::kRefuseNew);
   EXPECT_EQ(map_topic.type_name(), "octomap_msgs::msg::dds_::Octomap_");
 
-  ChildProcess publisher({OCTOMAP_PUBLISHER_BIN, std::to_string(domain),
-                          std::to_string(bytes)});
+  ChildProcess publisher({OCTOMAP_PUBLISHER_BIN, std::to_string(domain), std::to_string(bytes)});
 
   auto map = map_reader.queue().PopFor(kReceiveTimeout);
   ASSERT_TRUE(map.has_value()) << "no OctoMap arrived";

@@ -2,6 +2,8 @@
 // deformd's ParticipantEntitiesInfo: its participant's GID, the node name and namespace the
 // configuration gives, and the GIDs of its endpoints, among them the writer of rt/deformd/status
 // (known here from a heartbeat's sample identity), all of deformd's participant.
+#include "deformd/service/ros_graph.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
 #include "deformd/service/dds_entities.h"
-#include "deformd/service/ros_graph.h"
 #include "deformd/service/topics.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"

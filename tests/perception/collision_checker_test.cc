@@ -7,9 +7,9 @@
 #include <random>
 #include <thread>
 
+#include "allocation_counter.h"
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
-#include "allocation_counter.h"
 #include "plate_shape.h"
 
 namespace deformd::perception {
@@ -28,7 +28,8 @@ std::shared_ptr<const WorldSnapshot> Geb079World() {
   return world;
 }
 
-planner::Pose RandomPose(std::mt19937_64& rng, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+planner::Pose RandomPose(std::mt19937_64& rng, const Eigen::Vector3d& lo,
+                         const Eigen::Vector3d& hi) {
   std::normal_distribution<double> n;
   std::uniform_real_distribution<double> u(0, 1);
   const Eigen::Quaterniond q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
@@ -67,7 +68,8 @@ planner::Pose X_far() {
   return X;
 }
 
-bool ShapeMeetsBox(const planner::Shape& shape, const planner::Pose& X_WO, const planner::Box3& box) {
+bool ShapeMeetsBox(const planner::Shape& shape, const planner::Pose& X_WO,
+                   const planner::Box3& box) {
   for (const Eigen::Vector3i& t : shape.triangles) {
     if (TriangleMeetsBox(X_WO * shape.vertices[t[0]], X_WO * shape.vertices[t[1]],
                          X_WO * shape.vertices[t[2]], box)) {
@@ -95,7 +97,8 @@ TEST(CollisionChecker, Geb079FreeSpaceIsFreeAndOccupiedVoxelsCollide) {
   for (int attempt = 0; attempt < 20000 && free_found < 50; ++attempt) {
     const planner::Pose X = RandomPose(rng, bounds.min(), bounds.max());
     planner::Box3 b(X * plate.bounds.min());
-    for (int k = 0; k < 8; ++k) b.extend(X * plate.bounds.corner(static_cast<planner::Box3::CornerType>(k)));
+    for (int k = 0; k < 8; ++k)
+      b.extend(X * plate.bounds.corner(static_cast<planner::Box3::CornerType>(k)));
     const Eigen::Vector3d lo = b.min().array() - res, hi = b.max().array() + res;
     bool occupied = false;
     for (auto it = tree.begin_leafs_bbx(octomap::point3d(lo.x(), lo.y(), lo.z()),
@@ -441,7 +444,8 @@ TEST(CollisionChecker, FilledPartDecidesWhatWasFreeAsTheWholeNewMapDoes) {
   scene.boxes.push_back(box);
   const auto world2 = WorldSnapshot::Build(OccupancyMap(changed, "OcTree"), scene, {}, world.get());
   const WorldCollisionChecker before(world, cache), after(world2, cache);
-  const std::unique_ptr<planner::CollisionChecker> part = after.FilledPart(world2->changed_region());
+  const std::unique_ptr<planner::CollisionChecker> part =
+      after.FilledPart(world2->changed_region());
   ASSERT_NE(part, nullptr);
   EXPECT_EQ(part->version(), world2->version());
   EXPECT_EQ(part->resolution(), res);
@@ -485,8 +489,8 @@ TEST(CollisionChecker, ThreadsAgreeWithOneThread) {
   std::mt19937_64 rng(3);
   std::vector<planner::Pose, Eigen::aligned_allocator<planner::Pose>> poses;
   for (int i = 0; i < 300; ++i) {
-    poses.push_back(RandomPose(rng, world->map_occupied_bounds().min(),
-                               world->map_occupied_bounds().max()));
+    poses.push_back(
+        RandomPose(rng, world->map_occupied_bounds().min(), world->map_occupied_bounds().max()));
   }
   std::vector<char> expected;
   for (const planner::Pose& X : poses) expected.push_back(checker.InCollision(1, plate, X));

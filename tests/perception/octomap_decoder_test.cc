@@ -156,7 +156,8 @@ TEST(OctomapDecoder, RejectsBadInputsAndKeepsThePreviousSnapshot) {
     return s;
   };
   auto line_of = [&](const std::string& text) {
-    return 1 + std::count(bt.begin(), bt.begin() + static_cast<std::ptrdiff_t>(bt.find(text)), '\n');
+    return 1 +
+           std::count(bt.begin(), bt.begin() + static_cast<std::ptrdiff_t>(bt.find(text)), '\n');
   };
   auto flip = [](std::string s, std::size_t byte, int bit) {
     s[byte] = static_cast<char>(s[byte] ^ (1 << bit));
@@ -233,7 +234,8 @@ TEST(OctomapDecoder, RejectsBadInputsAndKeepsThePreviousSnapshot) {
        with_header_line("size 532566", "size 532567"),
        "header claims 532567 nodes but the data holds 532566"},
       {"unknown header field", true, "", 0, true, with_header_line("size 532566", "sise 532566"),
-       "line " + std::to_string(line_of("size 532566")) + " (byte " + std::to_string(bt.find("size 532566")) + "): unknown header field 'sise'"},
+       "line " + std::to_string(line_of("size 532566")) + " (byte " +
+           std::to_string(bt.find("size 532566")) + "): unknown header field 'sise'"},
       {"trailing bytes", false, "OcTree", 0.08, true, data + "xy",
        "2 trailing bytes after the tree ends at byte " + std::to_string(data.size())},
       {"file over the byte limit", true, "", 0, true, bt,
@@ -257,7 +259,8 @@ TEST(OctomapDecoder, RejectsBadInputsAndKeepsThePreviousSnapshot) {
                : DecodeOctomapMessage(c.id, c.resolution, c.binary, c.bytes, c.limits);
     ASSERT_FALSE(result.ok());
     EXPECT_NE(result.error.find(c.expected), std::string::npos) << result.error;
-    EXPECT_TRUE(messages.insert(result.error).second) << "same message as another case: " << result.error;
+    EXPECT_TRUE(messages.insert(result.error).second)
+        << "same message as another case: " << result.error;
     // Through the world state: refused, and the map in force is still geb079's.
     const bool default_limits = c.limits.max_bytes == DecodeLimits{}.max_bytes &&
                                 c.limits.max_depth == DecodeLimits{}.max_depth &&
@@ -308,8 +311,8 @@ void MutateAndDecode(Mutation kind, int count, std::uint64_t seed) {
       case Mutation::kTruncate:
         m.resize(at(rng));
         break;
-      case Mutation::kFlipBits:
-      {  // one bit; two flips that cancel in the node count make a valid map, decoded in full
+      case Mutation::kFlipBits: {  // one bit; two flips that cancel in the node count make a valid
+                                   // map, decoded in full
         const std::size_t b = at(rng);
         m[b] = static_cast<char>(m[b] ^ (1 << (rng() % 8)));
         break;

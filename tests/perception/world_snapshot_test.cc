@@ -137,8 +137,7 @@ TEST(WorldSnapshot, ChangedRegionIsExactlyTheFlippedVoxels) {
   EXPECT_NEAR(VoxelCount(back->changed_region().boxes, res), kK, 1e-6);
   EXPECT_NEAR(VoxelCount(back->changed_region().freed, res),
               static_cast<double>(filled_keys.size()), 1e-6);
-  EXPECT_NEAR(VoxelCount(back->changed_region().filled, res), static_cast<double>(num_freed),
-              1e-6);
+  EXPECT_NEAR(VoxelCount(back->changed_region().filled, res), static_cast<double>(num_freed), 1e-6);
 }
 
 TEST(WorldSnapshot, DifferenceOfIntervals) {

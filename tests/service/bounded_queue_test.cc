@@ -2,13 +2,13 @@
 // and hands every item to exactly one consumer.
 #include "deformd/service/bounded_queue.h"
 
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace deformd::service {
 namespace {

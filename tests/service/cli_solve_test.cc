@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "deformd/service/cli.h"
 #include "deformctl_run.h"
+#include "deformd/service/cli.h"
 
 namespace deformd::service {
 namespace {
@@ -57,8 +57,8 @@ TEST(CliSolveTest, JsonHoldsTheResultAndThePlateParametersAsRead) {
 }
 
 TEST(CliSolveTest, JsonHoldsTheRodParametersForTheCable) {
-  const CommandRun run = Solve({"--object", kObjects + "cable.yaml", "--constraint",
-                                "0.9,0.1,0,0,0,0.5", "--json"});
+  const CommandRun run =
+      Solve({"--object", kObjects + "cable.yaml", "--constraint", "0.9,0.1,0,0,0,0.5", "--json"});
   ASSERT_EQ(run.exit_code, 0) << run.error;
   const nlohmann::json j = nlohmann::json::parse(run.out);
   EXPECT_EQ(j["object"]["model"], "elastic_rod");

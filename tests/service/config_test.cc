@@ -2,10 +2,10 @@
 // refused with its name and what is wrong.
 #include "deformd/service/config.h"
 
+#include <gtest/gtest.h>
+
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "service_config_text.h"
 
@@ -97,8 +97,8 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
             "objects[0].colour: unknown field (expected one of budget, build_missing_library, "
             "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
             "unknown_space)");
-  const std::string missing = Refusal(
-      ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
+  const std::string missing =
+      Refusal(ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
 }
 
@@ -106,9 +106,10 @@ TEST(ServiceConfig, MapLimitsAreReadAndCheckedByName) {
   EXPECT_EQ(ParseServiceConfig(ConfigText(), kConfigDir).map_limits.max_memory_bytes,
             std::size_t{160} << 20);
   const ServiceConfig c = ParseServiceConfig(
-      ConfigText("log_level", "log_level: info\nmap_limits: {max_memory_mb: 96, max_nodes: 10, "
-                              "max_occupied_leaves: 5, max_occupied_volume_m3: 2.5, "
-                              "max_message_mb: 8, workspace_margin_m: 0}"),
+      ConfigText("log_level",
+                 "log_level: info\nmap_limits: {max_memory_mb: 96, max_nodes: 10, "
+                 "max_occupied_leaves: 5, max_occupied_volume_m3: 2.5, "
+                 "max_message_mb: 8, workspace_margin_m: 0}"),
       kConfigDir);
   EXPECT_EQ(c.map_limits.max_memory_bytes, std::size_t{96} << 20);
   EXPECT_EQ(c.map_limits.max_message_bytes, std::size_t{8} << 20);
@@ -166,12 +167,14 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   EXPECT_EQ(c.objects[0].object_file, DEFORMD_SOURCE_DIR "/deploy/objects/paper-steel-plate.yaml");
   EXPECT_EQ(c.objects[0].roadmap, "/tmp/plate.dlib.roadmap");
   EXPECT_EQ(c.objects[0].budget.max_collision_checks, 100000u);
-  EXPECT_EQ(Refusal(ConfigText("    object_file", "    object_file: ../objects/cable.yaml\n"
-                                                  "    scenario: ../scenarios/plate-u-hole.yaml")),
+  EXPECT_EQ(Refusal(ConfigText("    object_file",
+                               "    object_file: ../objects/cable.yaml\n"
+                               "    scenario: ../scenarios/plate-u-hole.yaml")),
             "objects[0].object_file: " DEFORMD_SOURCE_DIR
             "/deploy/objects/cable.yaml is not the object of the scenario (" DEFORMD_SOURCE_DIR
             "/deploy/objects/paper-steel-plate.yaml); leave object_file out");
-  const std::string bad = Refusal(ConfigText("    object_file", "    scenario: ../scenarios/none.yaml"));
+  const std::string bad =
+      Refusal(ConfigText("    object_file", "    scenario: ../scenarios/none.yaml"));
   EXPECT_EQ(bad.rfind("objects[0].scenario: scenario ", 0), 0u) << bad;
   // Clearance and unknown space: the scenario's (2 mm, occupied), replaced by the object's own.
   ASSERT_EQ(c.objects.size(), 1u);
@@ -188,11 +191,10 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
                                "    library: /tmp/plate.dlib\n"
                                "    unknown_space: maybe")),
             "objects[0].unknown_space: must be occupied or free, got 'maybe'");
-  EXPECT_EQ(
-      Refusal(ConfigText("    object_file", "    library_x: 1")),
-      "objects[0].library_x: unknown field (expected one of budget, build_missing_library, "
-      "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
-      "unknown_space)");
+  EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
+            "objects[0].library_x: unknown field (expected one of budget, build_missing_library, "
+            "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
+            "unknown_space)");
 }
 
 TEST(ServiceConfig, ObjectBudgetAndMemoryBoundOverTheScenarios) {
@@ -227,10 +229,10 @@ TEST(ServiceConfig, WithoutScenarioPlacementsSpanTheWorkspace) {
 }
 
 TEST(ServiceConfig, DuplicateObjectIdIsRefused) {
-  const std::string text = ConfigText(
-      "workspace:",
-      "  - id: plate\n    object_file: ../objects/cable.yaml\n    library: /tmp/c.dlib\n"
-      "workspace:");
+  const std::string text =
+      ConfigText("workspace:",
+                 "  - id: plate\n    object_file: ../objects/cable.yaml\n    library: /tmp/c.dlib\n"
+                 "workspace:");
   EXPECT_EQ(Refusal(text), "objects[1].id: 'plate' is used twice");
 }
 

@@ -2,14 +2,15 @@
 // profile): samples arrive in order with their writer's identity, a reply carries the identity of
 // the request it answers, a full queue refuses or drops as asked, and a failed construction leaves
 // no entity behind (if it did, the participant's destructor would abort the test process).
+#include "deformd/service/dds_entities.h"
+
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
-#include <gtest/gtest.h>
-
-#include "deformd/service/dds_entities.h"
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/topics.h"
 #include "deformd/srv/PlanPubSubTypes.h"
@@ -77,7 +78,8 @@ TEST_F(DdsEntitiesTest, ReplyCarriesTheSampleIdentityOfItsRequest) {
   Participant participant(domain(), "service test");
   Topic<Plan_RequestPubSubType> request_topic(participant, kPlanRequestTopic);
   Topic<Plan_ResponsePubSubType> reply_topic(participant, kPlanReplyTopic);
-  Reader<Plan_RequestPubSubType> server_in(request_topic, kServiceQos, 8, QueueOverflow::kRefuseNew);
+  Reader<Plan_RequestPubSubType> server_in(request_topic, kServiceQos, 8,
+                                           QueueOverflow::kRefuseNew);
   Writer<Plan_ResponsePubSubType> server_out(reply_topic, kServiceQos);
   Writer<Plan_RequestPubSubType> client_out(request_topic, kServiceQos);
   Reader<Plan_ResponsePubSubType> client_in(reply_topic, kServiceQos, 8, QueueOverflow::kRefuseNew);
@@ -163,9 +165,9 @@ TEST_F(DdsEntitiesTest, SecondTopicOfTheSameNameIsRefusedWithItsName) {
 }
 
 // The writer's publisher (and the reader's subscriber) is created first; when the endpoint then
-// fails (here: a topic of another participant, whose type this one never registered), it must go too. A leaked publisher
-// or subscriber would make the participant's deletion fail at the end of this test, which aborts
-// the process.
+// fails (here: a topic of another participant, whose type this one never registered), it must go
+// too. A leaked publisher or subscriber would make the participant's deletion fail at the end of
+// this test, which aborts the process.
 TEST_F(DdsEntitiesTest, FailedEndpointLeavesNoPublisherOrSubscriberBehind) {
   Participant participant(domain(), "half-way test");
   Participant other(domain(), "other participant");

@@ -2,15 +2,16 @@
 // profile, or with one that turns them on, it refuses with a message that says what to do.
 // ctest runs this with FASTRTPS_DEFAULT_PROFILES_FILE unset. The tests run in file order; the
 // last one loads a bad profile into the process.
+#include "deformd/service/dds_profiles.h"
+
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
 #include <string>
 
-#include <gtest/gtest.h>
-
 #include "deformd/service/dds_entities.h"
-#include "deformd/service/dds_profiles.h"
 #include "domain_ids.h"
 
 namespace deformd::service {

@@ -3,6 +3,7 @@
 // /proc/self/fd, looked up in /proc/net/udp and /proc/net/udp6) must be bound to 127.0.0.1, and
 // with shared memory there must be none at all.
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -12,8 +13,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "deformd/msg/ServiceStatusPubSubTypes.h"
 #include "deformd/service/dds_entities.h"
@@ -98,7 +97,8 @@ TEST(LoopbackSockets, ParticipantsBindNoUdpSocketOutsideLoopback) {
     service::Writer<deformd::msg::ServiceStatusPubSubType> writer(topic_a, service::kStatusQos);
     service::Reader<deformd::msg::ServiceStatusPubSubType> reader(
         topic_b, service::kStatusQos, 2, service::QueueOverflow::kDropOldest);
-    ASSERT_TRUE(writer.WaitForReaders(1, seconds(30))) << "participants did not discover each other";
+    ASSERT_TRUE(writer.WaitForReaders(1, seconds(30)))
+        << "participants did not discover each other";
     deformd::msg::ServiceStatus status;
     status.state("socket check");
     ASSERT_TRUE(writer.Write(status));
@@ -112,8 +112,8 @@ TEST(LoopbackSockets, ParticipantsBindNoUdpSocketOutsideLoopback) {
                                    << " local " << s.local_address;
     }
     if (profile == ProfileUnderTest::kSharedMemory) {
-      EXPECT_TRUE(sockets.empty()) << "the shared memory profile opened " << sockets.size()
-                                   << " UDP sockets";
+      EXPECT_TRUE(sockets.empty())
+          << "the shared memory profile opened " << sockets.size() << " UDP sockets";
     } else {
       // Discovery and data ran over UDP, so there are sockets to check: the test is not vacuous.
       EXPECT_GE(sockets.size(), 2u);

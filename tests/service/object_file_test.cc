@@ -1,12 +1,12 @@
 // Object files: the shipped ones load and match the planner's defaults; bad fields are named.
 #include "deformd/service/object_file.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace deformd::service {
 namespace {
@@ -42,8 +42,8 @@ std::string Replace(std::string text, const std::string& from, const std::string
 }
 
 TEST(ObjectFile, ShippedFilesLoadAndBuildTheirModels) {
-  for (const char* file : {"paper-steel-plate.yaml", "paper-spline-plate.yaml", "paper-pipe.yaml",
-                           "cable.yaml"}) {
+  for (const char* file :
+       {"paper-steel-plate.yaml", "paper-spline-plate.yaml", "paper-pipe.yaml", "cable.yaml"}) {
     const planner::ObjectSpec spec = LoadObjectFile(kObjects + file);
     EXPECT_NE(planner::MakeModel(spec), nullptr) << file;
   }
@@ -74,9 +74,10 @@ TEST(ObjectFile, RefusesANegativeThickness) {
 }
 
 TEST(ObjectFile, RefusesInconsistentLimits) {
-  EXPECT_EQ(Refusal(Replace(kPlate, "yield_strain: 1.6e-3", "yield_strain: 1.6e-3, max_stretch: 0.01")),
-            "p: yield_strain is inconsistent with max_stretch/max_curvature: give the yield strain "
-            "or both limits, not both");
+  EXPECT_EQ(
+      Refusal(Replace(kPlate, "yield_strain: 1.6e-3", "yield_strain: 1.6e-3, max_stretch: 0.01")),
+      "p: yield_strain is inconsistent with max_stretch/max_curvature: give the yield strain "
+      "or both limits, not both");
 }
 
 TEST(ObjectFile, RefusesAFieldOfAnotherModel) {

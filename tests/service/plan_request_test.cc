@@ -3,12 +3,12 @@
 // its values in planner terms.
 #include "deformd/service/plan_request.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <string>
 #include <variant>
-
-#include <gtest/gtest.h>
 
 namespace deformd::service {
 namespace {
@@ -100,7 +100,9 @@ TEST(PlanRequest, AnEchoedObjectIdIsBounded) {
   EXPECT_EQ(f.message, "object_id: unknown object '" + std::string(64, 'x') +
                            "... (1048576 bytes)'; this deformd serves: plate");
   r.object_id(std::string("a\nb\x01\xff", 5));
-  EXPECT_EQ(Refused(r).message, "object_id: unknown object 'a?b?" "?'; this deformd serves: plate");
+  EXPECT_EQ(Refused(r).message,
+            "object_id: unknown object 'a?b?"
+            "?'; this deformd serves: plate");
 }
 
 TEST(PlanRequest, ZeroOrHugeRateIsRefused) {

@@ -22,8 +22,7 @@ std::string Config(const std::string& dds_extra, const std::string& object_extra
          "  - id: plate\n"
          "    object_file: ../objects/paper-steel-plate.yaml\n"
          "    library: /tmp/plate.dlib\n" +
-         object_extra +
-         "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + top_extra;
+         object_extra + "workspace: {min: [-1, -1, 0], max: [1, 1, 1.5]}\n" + top_extra;
 }
 
 std::string Refusal(const std::string& text) { return testing::ConfigRefusal(text, kConfigDir); }
@@ -49,16 +48,16 @@ TEST(Ros2Config, DefaultTopicsTurnAnIdIntoAValidRos2Name) {
 }
 
 TEST(Ros2Config, ReadsEveryKey) {
-  const ServiceConfig c = ParseServiceConfig(
-      Config(", map_durability: volatile",
-             "    ros2:\n"
-             "      joint_trajectory_topic: /plate_controller/joint_trajectory\n"
-             "      actuator_trajectory_topic: /arms/follow\n"
-             "      joint_names: [gap, x, y, z, rx, ry, rz]\n"
-             "      actuator_names: [left, right]\n"
-             "      stamp: zero\n",
-             "ros2: {node_name: cell_planner, node_namespace: /cell_1}\n"),
-      kConfigDir);
+  const ServiceConfig c =
+      ParseServiceConfig(Config(", map_durability: volatile",
+                                "    ros2:\n"
+                                "      joint_trajectory_topic: /plate_controller/joint_trajectory\n"
+                                "      actuator_trajectory_topic: /arms/follow\n"
+                                "      joint_names: [gap, x, y, z, rx, ry, rz]\n"
+                                "      actuator_names: [left, right]\n"
+                                "      stamp: zero\n",
+                                "ros2: {node_name: cell_planner, node_namespace: /cell_1}\n"),
+                         kConfigDir);
   EXPECT_EQ(c.map_durability, MapDurability::kVolatile);
   EXPECT_EQ(c.ros2_node_name, "cell_planner");
   EXPECT_EQ(c.ros2_node_namespace, "/cell_1");
@@ -85,8 +84,9 @@ TEST(Ros2Config, RefusesWhatIsWrongNamingTheField) {
   EXPECT_EQ(Refusal(Config("", "    ros2: {stamp: now}\n")),
             "objects[0].ros2.stamp: must be planned_start (the wall-clock time the trajectory "
             "starts) or zero (start on receipt), got 'now'");
-  EXPECT_EQ(Refusal(Config("", "    ros2: {actuator_trajectory_topic: /deformd/joint_trajectory}\n")),
-            "objects[0].ros2: topic /deformd/joint_trajectory is already used by deformd");
+  EXPECT_EQ(
+      Refusal(Config("", "    ros2: {actuator_trajectory_topic: /deformd/joint_trajectory}\n")),
+      "objects[0].ros2: topic /deformd/joint_trajectory is already used by deformd");
   EXPECT_EQ(Refusal(Config("", "", "ros2: {node_name: 9lives}\n")),
             "ros2.node_name: must be a ROS 2 node name (letters, digits and _, not starting with a "
             "digit), got '9lives'");

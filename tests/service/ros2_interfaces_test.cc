@@ -2,6 +2,8 @@
 // same structs, same field names, types and order (CDR has no field names, so order is the wire),
 // the status enum as uint32 constants in the enum's order, and every file listed in the package's
 // CMakeLists.txt. A field added to idl/deformd/ without its .msg/.srv twin fails here.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cctype>
 #include <fstream>
@@ -11,8 +13,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace {
 
@@ -25,7 +25,9 @@ struct Field {
   bool operator==(const Field& o) const { return type == o.type && name == o.name; }
 };
 
-std::ostream& operator<<(std::ostream& out, const Field& f) { return out << f.type << " " << f.name; }
+std::ostream& operator<<(std::ostream& out, const Field& f) {
+  return out << f.type << " " << f.name;
+}
 
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
@@ -56,9 +58,9 @@ std::string IdlBody(const std::string& path) {
 // The ROS 2 .msg type of an IDL member type, as rosidl would write it in package deformd.
 std::string RosType(const std::string& idl, const std::vector<std::string>& enums) {
   static const std::map<std::string, std::string> kBasic = {
-      {"string", "string"}, {"boolean", "bool"},   {"double", "float64"}, {"float", "float32"},
-      {"octet", "byte"},    {"uint8", "uint8"},    {"int8", "int8"},      {"uint16", "uint16"},
-      {"int16", "int16"},   {"uint32", "uint32"},  {"int32", "int32"},    {"uint64", "uint64"},
+      {"string", "string"}, {"boolean", "bool"},  {"double", "float64"}, {"float", "float32"},
+      {"octet", "byte"},    {"uint8", "uint8"},   {"int8", "int8"},      {"uint16", "uint16"},
+      {"int16", "int16"},   {"uint32", "uint32"}, {"int32", "int32"},    {"uint64", "uint64"},
       {"int64", "int64"}};
   static const std::regex kSequence(R"(sequence\s*<\s*(.+?)\s*>)");
   static const std::regex kScoped(R"((\w+)::msg::(\w+))");
@@ -82,8 +84,8 @@ IdlFile ParseIdl(const std::string& path) {
   const std::string body = IdlBody(path);
   IdlFile file;
   static const std::regex kEnum(R"(enum\s+(\w+)\s*\{([^}]*)\})");
-  for (auto it = std::sregex_iterator(body.begin(), body.end(), kEnum); it != std::sregex_iterator();
-       ++it) {
+  for (auto it = std::sregex_iterator(body.begin(), body.end(), kEnum);
+       it != std::sregex_iterator(); ++it) {
     std::vector<std::string> values;
     std::istringstream list((*it)[2].str());
     std::string v;
@@ -142,10 +144,11 @@ std::vector<MsgPart> ParseMsg(const std::string& path) {
 }
 
 TEST(Ros2Interfaces, EveryMessageMirrorsItsIdlStructFieldForField) {
-  const std::map<std::string, std::string> idl_of = {{"ObjectStatus", "msg/ServiceStatus.idl"},
-                                                     {"ServiceStatus", "msg/ServiceStatus.idl"},
-                                                     {"TrajectorySample", "msg/TrajectorySample.idl"},
-                                                     {"TrajectoryChunk", "msg/TrajectoryChunk.idl"}};
+  const std::map<std::string, std::string> idl_of = {
+      {"ObjectStatus", "msg/ServiceStatus.idl"},
+      {"ServiceStatus", "msg/ServiceStatus.idl"},
+      {"TrajectorySample", "msg/TrajectorySample.idl"},
+      {"TrajectoryChunk", "msg/TrajectoryChunk.idl"}};
   for (const auto& [name, idl] : idl_of) {
     SCOPED_TRACE(name);
     const IdlFile file = ParseIdl(kIdl + idl);

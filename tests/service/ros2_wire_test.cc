@@ -1,11 +1,11 @@
 // ROS 2 wire compatibility of the generated types: the registered type names are the ones
 // rmw_fastrtps uses, and an Octomap message serialises to exactly the CDR bytes a ROS 2 Humble
 // node puts on the wire (written out by hand below), and those bytes read back to the message.
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <cstring>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "builtin_interfaces/msg/DurationPubSubTypes.h"
 #include "builtin_interfaces/msg/TimePubSubTypes.h"
@@ -41,7 +41,8 @@ TEST(Ros2Wire, RegisteredTypeNamesAreTheRos2Ones) {
             "geometry_msgs::msg::dds_::Point_");
   EXPECT_EQ(RegisteredName<geometry_msgs::msg::QuaternionPubSubType>(),
             "geometry_msgs::msg::dds_::Quaternion_");
-  EXPECT_EQ(RegisteredName<geometry_msgs::msg::PosePubSubType>(), "geometry_msgs::msg::dds_::Pose_");
+  EXPECT_EQ(RegisteredName<geometry_msgs::msg::PosePubSubType>(),
+            "geometry_msgs::msg::dds_::Pose_");
   EXPECT_EQ(RegisteredName<octomap_msgs::msg::OctomapPubSubType>(),
             "octomap_msgs::msg::dds_::Octomap_");
   EXPECT_EQ(RegisteredName<trajectory_msgs::msg::JointTrajectoryPointPubSubType>(),
@@ -78,11 +79,11 @@ const std::vector<std::uint8_t> kOctomapCdr = {
     0x00, 0x01, 0x00, 0x00,                          // encapsulation: CDR_LE, options 0
     0x01, 0x00, 0x00, 0x00,                          // header.stamp.sec = 1 (int32)
     0x02, 0x00, 0x00, 0x00,                          // header.stamp.nanosec = 2 (uint32)
-    0x04, 0x00, 0x00, 0x00, 'm', 'a', 'p', 0x00,     // header.frame_id: length 4 with NUL
+    0x04, 0x00, 0x00, 0x00, 'm',  'a',  'p',  0x00,  // header.frame_id: length 4 with NUL
     0x01,                                            // binary = true (1 byte)
     0x00, 0x00, 0x00,                                // pad to 4
     0x07, 0x00, 0x00, 0x00,                          // id: length 7 with NUL
-    'O', 'c', 'T', 'r', 'e', 'e', 0x00,              //
+    'O',  'c',  'T',  'r',  'e',  'e',  0x00,        //
     0x00,                                            // pad to 8 for the double
     0x9A, 0x99, 0x99, 0x99, 0x99, 0x99, 0xA9, 0x3F,  // resolution = 0.05 (IEEE 754 binary64)
     0x03, 0x00, 0x00, 0x00,                          // data: 3 elements
@@ -95,7 +96,8 @@ TEST(Ros2Wire, OctomapSerialisesToTheRos2CdrBytes) {
 
 TEST(Ros2Wire, Ros2CdrBytesDeserialiseToTheOctomap) {
   octomap_msgs::msg::OctomapPubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(kOctomapCdr.size()));
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(
+      static_cast<std::uint32_t>(kOctomapCdr.size()));
   std::memcpy(payload.data, kOctomapCdr.data(), kOctomapCdr.size());
   payload.length = static_cast<std::uint32_t>(kOctomapCdr.size());
   octomap_msgs::msg::Octomap m;

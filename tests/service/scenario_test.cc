@@ -101,7 +101,8 @@ perception::OccupancyMap ChangeAroundRoadmap(const perception::OccupancyMap& map
   std::vector<Eigen::Vector3d> occupied;
   for (auto it = tree->begin_leafs_bbx(
            octomap::point3d(ws.min().x() - 3 * res, ws.min().y() - 3 * res, ws.min().z() - 3 * res),
-           octomap::point3d(ws.max().x() + 3 * res, ws.max().y() + 3 * res, ws.max().z() + 3 * res));
+           octomap::point3d(ws.max().x() + 3 * res, ws.max().y() + 3 * res,
+                            ws.max().z() + 3 * res));
        it != tree->end_leafs_bbx(); ++it) {
     if (tree->isNodeOccupied(*it)) occupied.emplace_back(it.getX(), it.getY(), it.getZ());
   }
@@ -122,8 +123,8 @@ perception::OccupancyMap ChangeAroundRoadmap(const perception::OccupancyMap& map
           bool clear = false;
           for (const planner::Box3& b : keep_clear) clear = clear || b.contains(p);
           if (!occupied && clear) continue;
-          tree->setNodeValue(key, occupied ? tree->getClampingThresMinLog()
-                                           : tree->getClampingThresMaxLog());
+          tree->setNodeValue(
+              key, occupied ? tree->getClampingThresMinLog() : tree->getClampingThresMaxLog());
         }
       }
     }
@@ -155,7 +156,8 @@ void ExpectRepairMatchesChecksFromScratch(const char* scenario, bool with_checke
   const planner::PlanQuery query = ScenarioQuery(s);
   std::vector<planner::Box3> ends;
   for (const auto& node : planner.nodes()) {
-    if (!node.X_WO.isApprox(query.start_X_WO, 1e-12) && !node.X_WO.isApprox(query.goal_X_WO, 1e-12)) {
+    if (!node.X_WO.isApprox(query.start_X_WO, 1e-12) &&
+        !node.X_WO.isApprox(query.goal_X_WO, 1e-12)) {
       continue;
     }
     planner::Box3 b;
@@ -302,8 +304,8 @@ TEST(ScenarioTest, PipeBaseHoldsTheObjectAtTheBasesOnePlacement) {
 // deformctl plan-offline on a scenario whose start or goal is refused: its own message, exit 1.
 int RunPlanOffline(const std::string& scenario, std::string* err) {
   const std::string out = ::testing::TempDir() + "/plan-offline.err";
-  const std::string cmd = std::string(DEFORMCTL_BIN) + " plan-offline --scenario " + scenario + " 2> " +
-                          out + " > /dev/null";
+  const std::string cmd = std::string(DEFORMCTL_BIN) + " plan-offline --scenario " + scenario +
+                          " 2> " + out + " > /dev/null";
   const int status = std::system(cmd.c_str());
   std::ifstream in(out);
   std::stringstream text;

@@ -8,13 +8,12 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <stdexcept>
 #include <string>
-
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include "deformd/service/config.h"
 

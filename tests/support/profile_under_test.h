@@ -2,10 +2,10 @@
 // deploy/fastdds/udp_loopback.xml or shm.xml (deformd_add_test PROFILES), one run per profile.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "deformd/service/dds_profiles.h"
 
@@ -17,7 +17,8 @@ inline ProfileUnderTest CurrentProfile() {
   const char* file = std::getenv(service::kProfilesEnvVar);
   const std::string path = file != nullptr ? file : "";
   auto ends_with = [&path](const std::string& tail) {
-    return path.size() >= tail.size() && path.compare(path.size() - tail.size(), tail.size(), tail) == 0;
+    return path.size() >= tail.size() &&
+           path.compare(path.size() - tail.size(), tail.size(), tail) == 0;
   };
   if (ends_with("/shm.xml")) {
     return ProfileUnderTest::kSharedMemory;

@@ -2,14 +2,14 @@
 // deterministic recipe, so the receiver can compare what arrived with what was sent, byte for byte.
 #pragma once
 
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "deformd/srv/Plan.h"
 #include "octomap_msgs/msg/Octomap.h"
@@ -68,8 +68,8 @@ inline deformd::srv::Plan_Request MakeSmallMessage() {
 template <typename PubSubType>
 std::vector<std::uint8_t> Serialize(const typename PubSubType::type& data) {
   PubSubType type;
-  const std::uint32_t size = type.getSerializedSizeProvider(
-      const_cast<typename PubSubType::type*>(&data))();
+  const std::uint32_t size =
+      type.getSerializedSizeProvider(const_cast<typename PubSubType::type*>(&data))();
   eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
   std::memset(payload.data, 0, size);  // Alignment padding is skipped, not written: make it 0.
   if (!type.serialize(const_cast<typename PubSubType::type*>(&data), &payload)) {

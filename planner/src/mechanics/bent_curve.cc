@@ -1,9 +1,8 @@
 #include "deformd/planner/mechanics/bent_curve.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Geometry>
 
 namespace deformd::planner::internal {
 namespace {
@@ -18,12 +17,13 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
                         double length, int count) {
   const bool clamped = start_tangent.squaredNorm() > 0.0;
   const double chord = end.norm();
-  const Eigen::Vector3d axis = chord > 1e-12 * length ? Eigen::Vector3d(end / chord)
-                                                      : Eigen::Vector3d(start_tangent);
+  const Eigen::Vector3d axis =
+      chord > 1e-12 * length ? Eigen::Vector3d(end / chord) : Eigen::Vector3d(start_tangent);
   // Bulge the way the end tangents already turn the arc, else towards `bulge`.
   Eigen::Vector3d turn = start_tangent - end_tangent;
   turn -= turn.dot(axis) * axis;
-  Eigen::Vector3d normal = clamped && turn.norm() > 0.1 ? turn : Eigen::Vector3d(bulge - bulge.dot(axis) * axis);
+  Eigen::Vector3d normal =
+      clamped && turn.norm() > 0.1 ? turn : Eigen::Vector3d(bulge - bulge.dot(axis) * axis);
   if (normal.norm() < 1e-6) normal = axis.unitOrthogonal();
   normal.normalize();
   const double scale = std::max(chord, 1e-3 * length);

@@ -1,18 +1,16 @@
 #include "deformd/planner/mechanics/bezier_plate.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
 
 #include "deformd/planner/mechanics/bent_curve.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
 namespace deformd::planner {
 namespace {
-
 
 double Binomial(int n, int k) {
   double b = 1.0;
@@ -49,9 +47,9 @@ BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
     quad_.first.push_back(0);
     for (int p = 0; p <= n; ++p) {
       quad_.d1.push_back(n * (Bernstein(n - 1, p - 1, u) - Bernstein(n - 1, p, u)));
-      quad_.d2.push_back(n * (n - 1) *
-                         (Bernstein(n - 2, p - 2, u) - 2.0 * Bernstein(n - 2, p - 1, u) +
-                          Bernstein(n - 2, p, u)));
+      quad_.d2.push_back(
+          n * (n - 1) *
+          (Bernstein(n - 2, p - 2, u) - 2.0 * Bernstein(n - 2, p - 1, u) + Bernstein(n - 2, p, u)));
     }
   }
   fixed_ = {0, 1, 2 * n, 2 * n + 1};
@@ -169,8 +167,8 @@ Eigen::VectorXd BezierPlate::ElasticaGuess(const Eigen::VectorXd& m) const {
       m[0] > 0.0 && m[0] < spec_.length
           ? internal::MakeElastica(m[0], spec_.length, /*clamped=*/false, samples)
           : internal::MakeBentCurve(Eigen::Vector3d(m[0], 0.0, 0.0), Eigen::Vector3d::Zero(),
-                                    Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(),
-                                    spec_.length, samples);
+                                    Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), spec_.length,
+                                    samples);
   Eigen::MatrixXd target(fit_.cols(), 2);
   for (Eigen::Index j = 0; j < fit_.cols(); ++j) {
     target(j, 0) = curve.points[static_cast<std::size_t>(j)].x() - fit_last_[j] * m[0];
@@ -219,8 +217,7 @@ void BezierPlate::Hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>*
 }
 
 StrainReport BezierPlate::Strains(const Eigen::VectorXd& x) const {
-  return internal::PlateStrainReport(quad_, plate_, x, limits_.max_stretch,
-                                     limits_.max_curvature);
+  return internal::PlateStrainReport(quad_, plate_, x, limits_.max_stretch, limits_.max_curvature);
 }
 
 Eigen::Vector2d BezierPlate::ProfilePoint(const Eigen::VectorXd& x, double u) const {

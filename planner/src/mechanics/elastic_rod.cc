@@ -19,9 +19,9 @@ using Vector3 = Eigen::Vector3d;
 Eigen::Matrix3d Rotation2(const Vector4& q) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   Eigen::Matrix3d R;
-  R << w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y),
-      2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),
-      2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z;
+  R << w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y), 2 * (x * y + w * z),
+      w * w - x * x + y * y - z * z, 2 * (y * z - w * x), 2 * (x * z - w * y), 2 * (y * z + w * x),
+      w * w - x * x - y * y + z * z;
   return R;
 }
 
@@ -67,9 +67,8 @@ const Tensors& T() {
 
 Vector4 AxisAngleQuaternion(const Vector3& r) {
   const double angle = r.norm();
-  const Eigen::Quaterniond q =
-      angle > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle))
-                  : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond q = angle > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle))
+                                           : Eigen::Quaterniond::Identity();
   return Vector4(q.w(), q.x(), q.y(), q.z());
 }
 
@@ -136,14 +135,14 @@ Eigen::VectorXd ElasticRod::InitialGuess(const Eigen::VectorXd& m) const {
   // from the identity to R and turned onto their edges.
   const Vector4 qe = AxisAngleQuaternion(m.tail<3>());
   const Eigen::Quaterniond end(qe[0], qe[1], qe[2], qe[3]);
-  const internal::BentCurve curve = internal::MakeBentCurve(
-      m.head<3>(), Vector3::UnitX(), end * Vector3::UnitX(), Vector3::UnitZ(), spec_.length,
-      edges_ + 1);
+  const internal::BentCurve curve =
+      internal::MakeBentCurve(m.head<3>(), Vector3::UnitX(), end * Vector3::UnitX(),
+                              Vector3::UnitZ(), spec_.length, edges_ + 1);
   Eigen::VectorXd x(num_coordinates());
-  for (int i = 0; i <= edges_; ++i) x.segment<3>(node_offset(i)) = curve.points[static_cast<std::size_t>(i)];
+  for (int i = 0; i <= edges_; ++i)
+    x.segment<3>(node_offset(i)) = curve.points[static_cast<std::size_t>(i)];
   for (int e = 0; e < edges_; ++e) {
-    const Eigen::Quaterniond turned =
-        Eigen::Quaterniond::Identity().slerp((e + 0.5) / edges_, end);
+    const Eigen::Quaterniond turned = Eigen::Quaterniond::Identity().slerp((e + 0.5) / edges_, end);
     const Vector3 edge = x.segment<3>(node_offset(e + 1)) - x.segment<3>(node_offset(e));
     const Eigen::Quaterniond q =
         Eigen::Quaterniond::FromTwoVectors(turned * Vector3::UnitX(), edge) * turned;
@@ -351,7 +350,8 @@ Shape ElasticRod::ComputeShape(const Eigen::VectorXd& x) const {
     for (int k = 0; k < ring; ++k) {
       const double angle = 2.0 * kPi * k / ring;
       shape.vertices.push_back(x.segment<3>(node_offset(i)) +
-                               spec_.radius * (std::cos(angle) * R.col(1) + std::sin(angle) * R.col(2)));
+                               spec_.radius *
+                                   (std::cos(angle) * R.col(1) + std::sin(angle) * R.col(2)));
     }
   }
   shape.samples = shape.vertices;

@@ -1,14 +1,13 @@
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
-
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 
 #include "banded_cholesky.h"
 
@@ -29,8 +28,8 @@ constexpr int kMaxBand = 128;
 // the Hessian and its free block with a fixed pattern, and the symbolic Cholesky analysis.
 struct EquilibriumSolver::Workspace {
   int n = 0;
-  std::vector<int> free;        // free coordinate indices, ascending.
-  Eigen::VectorXi to_free;      // full index -> free index, or -1 when fixed.
+  std::vector<int> free;    // free coordinate indices, ascending.
+  Eigen::VectorXi to_free;  // full index -> free index, or -1 when fixed.
   Eigen::VectorXd gradient, gradient_free, direction, direction_free, trial, trial_gradient;
   Eigen::VectorXd previous_gradient_free;
   Eigen::SparseMatrix<double> hessian, hessian_free;
@@ -39,8 +38,8 @@ struct EquilibriumSolver::Workspace {
   // The nonzeros of `hessian` in the free block's lower triangle: (index in its value array,
   // slot in `band`).
   std::vector<std::pair<int, Eigen::Index>> band_position;
-  std::vector<int> diagonal;       // slots of the diagonal entries of hessian_free.
-  Eigen::VectorXd unshifted;       // diagonal values before a shift.
+  std::vector<int> diagonal;  // slots of the diagonal entries of hessian_free.
+  Eigen::VectorXd unshifted;  // diagonal values before a shift.
   Eigen::Index pattern_nonzeros = -1;
   // The free coordinates are put in the elimination order once (their own order when the
   // Hessian is banded, as a lattice's is, else AMD's), so no further permutation is needed.
@@ -56,11 +55,13 @@ struct EquilibriumSolver::Workspace {
   bool band_factorised = false;  // the last unshifted factorisation was the band one.
 
   void Gather(const Eigen::VectorXd& full, Eigen::VectorXd* part) const {
-    for (std::size_t i = 0; i < free.size(); ++i) (*part)[static_cast<Eigen::Index>(i)] = full[free[i]];
+    for (std::size_t i = 0; i < free.size(); ++i)
+      (*part)[static_cast<Eigen::Index>(i)] = full[free[i]];
   }
   void Scatter(const Eigen::VectorXd& part, Eigen::VectorXd* full) const {
     full->setZero();
-    for (std::size_t i = 0; i < free.size(); ++i) (*full)[free[i]] = part[static_cast<Eigen::Index>(i)];
+    for (std::size_t i = 0; i < free.size(); ++i)
+      (*full)[free[i]] = part[static_cast<Eigen::Index>(i)];
   }
 
   // Takes a new `hessian`: builds the free block's pattern on first use (or when the model's
@@ -123,7 +124,8 @@ struct EquilibriumSolver::Workspace {
       return false;
     }
     std::vector<int> renumbered(free.size());
-    for (int k = 0; k < nf; ++k) renumbered[static_cast<std::size_t>(k)] = free[static_cast<std::size_t>(order.indices()[k])];
+    for (int k = 0; k < nf; ++k)
+      renumbered[static_cast<std::size_t>(k)] = free[static_cast<std::size_t>(order.indices()[k])];
     free = renumbered;
     for (int k = 0; k < nf; ++k) to_free[free[static_cast<std::size_t>(k)]] = k;
     return true;
@@ -295,8 +297,9 @@ EquilibriumResult EquilibriumSolver::SolveCold(const Eigen::VectorXd& m) {
 
 EquilibriumResult EquilibriumSolver::Solve(const Eigen::VectorXd& m, const Eigen::VectorXd& x0) {
   if (m.size() != model_->num_constraints()) {
-    throw std::invalid_argument("constraint must have " + std::to_string(model_->num_constraints()) +
-                                " values, got " + std::to_string(m.size()));
+    throw std::invalid_argument("constraint must have " +
+                                std::to_string(model_->num_constraints()) + " values, got " +
+                                std::to_string(m.size()));
   }
   if (x0.size() != model_->num_coordinates()) {
     throw std::invalid_argument("start state must have " +
@@ -308,8 +311,9 @@ EquilibriumResult EquilibriumSolver::Solve(const Eigen::VectorXd& m, const Eigen
   }
   Eigen::VectorXd x = x0;
   model_->ApplyConstraint(m, &x);
-  return options_.method == SolverOptions::Method::kNewton ? SolveNewton(m, std::move(x))
-                                                           : SolveConjugateGradient(m, std::move(x));
+  return options_.method == SolverOptions::Method::kNewton
+             ? SolveNewton(m, std::move(x))
+             : SolveConjugateGradient(m, std::move(x));
 }
 
 bool EquilibriumSolver::IsStable(const Eigen::VectorXd& x) {
@@ -416,8 +420,8 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
     int k = 0;
     for (; k < 60; ++k) {
       w.trial = x + step * w.direction;
-      trial_energy = k == 0 ? model_->EnergyAndGradient(w.trial, &w.trial_gradient)
-                            : model_->Energy(w.trial);
+      trial_energy =
+          k == 0 ? model_->EnergyAndGradient(w.trial, &w.trial_gradient) : model_->Energy(w.trial);
       if (std::isfinite(trial_energy) &&
           trial_energy <= energy + 1e-4 * step * slope + 16.0 * kEpsilon * std::abs(energy)) {
         accepted = true;
@@ -526,7 +530,8 @@ EquilibriumResult EquilibriumSolver::SolveConjugateGradient(const Eigen::VectorX
       const double curvature = hi_energy - lo_energy - lo_slope * span;
       double t = lo - lo_slope * span * span / (2.0 * curvature);
       const double a = std::min(lo, hi), b = std::max(lo, hi);
-      if (!std::isfinite(t) || !(curvature > 0.0) || t < a + 0.1 * (b - a) || t > b - 0.1 * (b - a)) {
+      if (!std::isfinite(t) || !(curvature > 0.0) || t < a + 0.1 * (b - a) ||
+          t > b - 0.1 * (b - a)) {
         t = 0.5 * (lo + hi);
       }
       evaluate(t);
@@ -631,7 +636,8 @@ ContinuationResult FollowConstraintPath(EquilibriumSolver& solver, const Eigen::
     const double move = DeformationDistance(shape, previous_shape);
     if (!step.converged()) {
       result.status = ContinuationResult::Status::kNotConverged;
-    } else if (miss > max_jump || (i > 1 && miss > floor && miss > options.jump_factor * predicted_move)) {
+    } else if (miss > max_jump ||
+               (i > 1 && miss > floor && miss > options.jump_factor * predicted_move)) {
       result.status = ContinuationResult::Status::kBranchJump;
     } else if (!step.stable) {
       result.status = ContinuationResult::Status::kUnstable;

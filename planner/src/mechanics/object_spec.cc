@@ -84,7 +84,7 @@ std::vector<ConstraintParameter> DefaultConstraintParameters(ModelType type) {
               {"theta", "rad", 0.0, 0.0},
               {"phi", "rad", 0.0, 0.0}};
     case ModelType::kElasticRod:
-      return {{"xi1", "m", 0.0, 0.0}, {"xi2", "m", 0.0, 0.0}, {"xi3", "m", 0.0, 0.0},
+      return {{"xi1", "m", 0.0, 0.0},  {"xi2", "m", 0.0, 0.0},  {"xi3", "m", 0.0, 0.0},
               {"rx", "rad", 0.0, 0.0}, {"ry", "rad", 0.0, 0.0}, {"rz", "rad", 0.0, 0.0}};
   }
   return {};
@@ -120,9 +120,8 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
     RequirePositive("width", spec.width);
     RequirePositive("thickness", spec.thickness);
     if (spec.thickness > spec.width || spec.thickness > spec.length) {
-      Refuse("thickness must not exceed width and length, got thickness " +
-             Short(spec.thickness) + " for width " + Short(spec.width) + " and length " +
-             Short(spec.length));
+      Refuse("thickness must not exceed width and length, got thickness " + Short(spec.thickness) +
+             " for width " + Short(spec.width) + " and length " + Short(spec.length));
     }
   } else {
     RequirePositive("radius", spec.radius);
@@ -139,8 +138,9 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
   const bool has_yield = spec.yield_strain != 0.0;
   const bool has_limits = spec.max_stretch != 0.0 || spec.max_curvature != 0.0;
   if (has_yield && has_limits) {
-    Refuse("yield_strain is inconsistent with max_stretch/max_curvature: give the yield strain or "
-           "both limits, not both");
+    Refuse(
+        "yield_strain is inconsistent with max_stretch/max_curvature: give the yield strain or "
+        "both limits, not both");
   }
   if (has_yield) {
     RequirePositive("yield_strain", spec.yield_strain);
@@ -149,7 +149,8 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
              Short(spec.yield_strain));
     }
   } else {
-    if (!has_limits) Refuse("yield_strain is missing: give it or both max_stretch and max_curvature");
+    if (!has_limits)
+      Refuse("yield_strain is missing: give it or both max_stretch and max_curvature");
     RequirePositive("max_stretch", spec.max_stretch);
     RequirePositive("max_curvature", spec.max_curvature);
   }
@@ -288,8 +289,8 @@ ObjectSpec Cable() {
   spec.max_curvature = 10.0;  // minimum bend radius 0.1 m = 10 diameters.
   spec.segments = 50;
   spec.samples_across = 6;
-  spec.constraints = {{"xi1", "m", -0.2, 1.0}, {"xi2", "m", -0.6, 0.6}, {"xi3", "m", -0.6, 0.6},
-                      {"rx", "rad", -kPi, kPi},  {"ry", "rad", -kPi, kPi},  {"rz", "rad", -kPi, kPi}};
+  spec.constraints = {{"xi1", "m", -0.2, 1.0},  {"xi2", "m", -0.6, 0.6},  {"xi3", "m", -0.6, 0.6},
+                      {"rx", "rad", -kPi, kPi}, {"ry", "rad", -kPi, kPi}, {"rz", "rad", -kPi, kPi}};
   return spec;
 }
 

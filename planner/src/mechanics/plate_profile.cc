@@ -1,9 +1,8 @@
 #include "deformd/planner/mechanics/plate_profile.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Cholesky>
 
 namespace deformd::planner::internal {
 namespace {
@@ -31,8 +30,8 @@ void Derivatives(const ProfileQuadrature& quad, const Eigen::VectorXd& y, int s,
 
 // The scalars of Eq. 3's integrand f = h e² + h³/12 χ² at one point, from S' = a and S'' = b.
 struct IntegrandTerms {
-  double L2, h, c;  // L², h and h³/12, each weighted by its term's scale.
-  double s, e, det;  // ‖a‖², e and det(a, b).
+  double L2, h, c;           // L², h and h³/12, each weighted by its term's scale.
+  double s, e, det;          // ‖a‖², e and det(a, b).
   double inv_s, g, g5, chi;  // 1/s, ‖a‖⁻³, ‖a‖⁻⁵ and χ = det·g.
 };
 
@@ -109,7 +108,6 @@ double StretchWeight(const ProfileQuadrature& quad, int s) {
   return quad.stretch_weight.empty() ? quad.weight[s] : quad.stretch_weight[s];
 }
 
-
 }  // namespace
 
 ProfileStrain StrainAt(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double length) {
@@ -166,7 +164,8 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
   int run_start = 0;
   for (int s = 0; s < quad.num_points(); ++s) {
     Derivatives(quad, y, s, &a, &b);
-    const Matrix4 hz = factor * IntegrandHessian(a, b, plate, StretchWeight(quad, s), quad.weight[s]);
+    const Matrix4 hz =
+        factor * IntegrandHessian(a, b, plate, StretchWeight(quad, s), quad.weight[s]);
     const double* d1 = quad.d1.data() + s * K;
     const double* d2 = quad.d2.data() + s * K;
     const int f = quad.first[static_cast<std::size_t>(s)];
@@ -180,7 +179,8 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
     }
     for (int pair = 0; pair < 3; ++pair) {
       const int c = pairs[pair][0], cc = pairs[pair][1];
-      const double m11 = hz(c, cc), m21 = hz(2 + c, cc), m12 = hz(c, 2 + cc), m22 = hz(2 + c, 2 + cc);
+      const double m11 = hz(c, cc), m21 = hz(2 + c, cc), m12 = hz(c, 2 + cc),
+                   m22 = hz(2 + c, 2 + cc);
       double* c1 = w1.col(s).data() + pair * K;
       double* c2 = w2.col(s).data() + pair * K;
       for (int k = 0; k < K; ++k) {
@@ -188,8 +188,8 @@ void AddProfileHessian(const ProfileQuadrature& quad, const PlateSection& plate,
         c2[k] = d1[k] * m12 + d2[k] * m22;
       }
     }
-    const bool run_ends = s + 1 == quad.num_points() ||
-                          quad.first[static_cast<std::size_t>(s + 1)] != f;
+    const bool run_ends =
+        s + 1 == quad.num_points() || quad.first[static_cast<std::size_t>(s + 1)] != f;
     if (!run_ends) continue;
     const int count = s + 1 - run_start;
     const Eigen::Map<const Eigen::MatrixXd> D1(quad.d1.data() + run_start * K, K, count);
@@ -280,7 +280,8 @@ void ReduceStretch(const ProfileQuadrature& quad, double length, const std::vect
       residual[i] = root * (a.squaredNorm() - L2) / (2.0 * L2);
       const int k0 = s * quad.entries_per_point;
       for (int k = k0; k < k0 + quad.entries_per_point; ++k) {
-        const int c = column[static_cast<std::size_t>(quad.first[static_cast<std::size_t>(s)] + (k - k0))];
+        const int c =
+            column[static_cast<std::size_t>(quad.first[static_cast<std::size_t>(s)] + (k - k0))];
         if (c >= 0) jacobian.row(i).segment<2>(c) += (root * quad.d1[k] / L2) * a.transpose();
       }
     }
@@ -306,8 +307,10 @@ ProfileStrain LargestStrains(const ProfileQuadrature& quad, const PlateSection& 
     const ProfileStrain here = StrainAt(a, b, plate.length);
     // Each strain where its term is integrated: under reduced integration the stretch between
     // the stretching points is not what the energy sees.
-    if (StretchWeight(quad, s) > 0.0) largest.stretch = std::max(largest.stretch, std::abs(here.stretch));
-    if (quad.weight[s] > 0.0) largest.curvature = std::max(largest.curvature, std::abs(here.curvature));
+    if (StretchWeight(quad, s) > 0.0)
+      largest.stretch = std::max(largest.stretch, std::abs(here.stretch));
+    if (quad.weight[s] > 0.0)
+      largest.curvature = std::max(largest.curvature, std::abs(here.curvature));
   }
   return largest;
 }
@@ -345,8 +348,8 @@ void AssignMasked(const Eigen::MatrixXd& dense, const Eigen::Matrix<bool, -1, -1
                   Eigen::SparseMatrix<double>* sparse) {
   const Eigen::Index n = dense.rows();
   const Eigen::Index nnz = mask.count();
-  bool same_pattern = sparse->rows() == n && sparse->cols() == n &&
-                      sparse->nonZeros() == nnz && sparse->isCompressed();
+  bool same_pattern = sparse->rows() == n && sparse->cols() == n && sparse->nonZeros() == nnz &&
+                      sparse->isCompressed();
   for (Eigen::Index c = 0; same_pattern && c < n; ++c) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(*sparse, c); it; ++it) {
       if (!mask(it.row(), c)) {
@@ -361,7 +364,8 @@ void AssignMasked(const Eigen::MatrixXd& dense, const Eigen::Matrix<bool, -1, -1
     triplets.reserve(static_cast<std::size_t>(nnz));
     for (Eigen::Index c = 0; c < n; ++c) {
       for (Eigen::Index r = 0; r < n; ++r) {
-        if (mask(r, c)) triplets.emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
+        if (mask(r, c))
+          triplets.emplace_back(static_cast<int>(r), static_cast<int>(c), dense(r, c));
       }
     }
     sparse->resize(n, n);

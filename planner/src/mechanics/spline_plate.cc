@@ -252,7 +252,8 @@ Shape SplinePlate::ComputeShape(const Eigen::VectorXd& x) const {
 }
 
 GraspFrames SplinePlate::ComputeGraspFrames(const Eigen::VectorXd& m) const {
-  // A2 at (ξ1, 0, ξ3), its x axis along the held tangent (cos θ, 0, sin θ): rotation about x2 by -θ.
+  // A2 at (ξ1, 0, ξ3), its x axis along the held tangent (cos θ, 0, sin θ): rotation about x2 by
+  // -θ.
   GraspFrames frames;
   frames.X_OA2.translation() = Eigen::Vector3d(m[0], 0.0, m[1]);
   frames.X_OA2.linear() = Eigen::AngleAxisd(-m[2], Eigen::Vector3d::UnitY()).toRotationMatrix();

@@ -103,7 +103,8 @@ SpringPipe::SpringPipe(const ObjectSpec& spec) : spec_(spec) {
     for (int p = 0; p < count; ++p)
       for (int q = 0; q < count; ++q)
         for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) triplets.emplace_back(3 * points[p] + r, 3 * points[q] + c, 0.0);
+          for (int c = 0; c < 3; ++c)
+            triplets.emplace_back(3 * points[p] + r, 3 * points[q] + c, 0.0);
   };
   for (const LinearSpring& s : linear_) {
     const int points[2] = {s.a, s.b};
@@ -160,9 +161,9 @@ Eigen::VectorXd SpringPipe::InitialGuess(const Eigen::VectorXd& m) const {
   const int n1 = spec_.lattice_n1;
   const Matrix3 end_rotation = EndRotation(m[3], m[4]);
   const Eigen::Quaterniond end(end_rotation);
-  const internal::BentCurve curve = internal::MakeBentCurve(
-      Vector3(m[0], m[1], m[2]), Vector3::UnitX(), end_rotation * Vector3::UnitX(),
-      Vector3::UnitZ(), spec_.length, n1);
+  const internal::BentCurve curve =
+      internal::MakeBentCurve(Vector3(m[0], m[1], m[2]), Vector3::UnitX(),
+                              end_rotation * Vector3::UnitX(), Vector3::UnitZ(), spec_.length, n1);
   Eigen::VectorXd x(3 * num_points_);
   for (int i = 0; i < n1; ++i) {
     const double s = static_cast<double>(i) / (n1 - 1);
@@ -316,19 +317,22 @@ Shape SpringPipe::ComputeShape(const Eigen::VectorXd& x) const {
   };
   for (int i = 0; i + 1 < n1; ++i) {
     for (int j = 0; j + 1 < n2; ++j) {
-      quad(PointIndex(i, j, 0), PointIndex(i, j + 1, 0), PointIndex(i + 1, j + 1, 0), PointIndex(i + 1, j, 0));
+      quad(PointIndex(i, j, 0), PointIndex(i, j + 1, 0), PointIndex(i + 1, j + 1, 0),
+           PointIndex(i + 1, j, 0));
       quad(PointIndex(i, j, n3 - 1), PointIndex(i + 1, j, n3 - 1), PointIndex(i + 1, j + 1, n3 - 1),
            PointIndex(i, j + 1, n3 - 1));
     }
     for (int k = 0; k + 1 < n3; ++k) {
-      quad(PointIndex(i, 0, k), PointIndex(i + 1, 0, k), PointIndex(i + 1, 0, k + 1), PointIndex(i, 0, k + 1));
+      quad(PointIndex(i, 0, k), PointIndex(i + 1, 0, k), PointIndex(i + 1, 0, k + 1),
+           PointIndex(i, 0, k + 1));
       quad(PointIndex(i, n2 - 1, k), PointIndex(i, n2 - 1, k + 1), PointIndex(i + 1, n2 - 1, k + 1),
            PointIndex(i + 1, n2 - 1, k));
     }
   }
   for (int j = 0; j + 1 < n2; ++j) {
     for (int k = 0; k + 1 < n3; ++k) {
-      quad(PointIndex(0, j, k), PointIndex(0, j, k + 1), PointIndex(0, j + 1, k + 1), PointIndex(0, j + 1, k));
+      quad(PointIndex(0, j, k), PointIndex(0, j, k + 1), PointIndex(0, j + 1, k + 1),
+           PointIndex(0, j + 1, k));
       quad(PointIndex(n1 - 1, j, k), PointIndex(n1 - 1, j + 1, k), PointIndex(n1 - 1, j + 1, k + 1),
            PointIndex(n1 - 1, j, k + 1));
     }

@@ -42,7 +42,7 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
   };
   const Box3 all_O = in_O(all);
   if (!all_O.intersects(shape.bounds)) return false;
-  constexpr std::size_t kFewBoxes = 256;  // beyond, the bounds of them all decide.
+  constexpr std::size_t kFewBoxes = 256;     // beyond, the bounds of them all decide.
   if (!fine && boxes.size() <= kFewBoxes) {  // `fine` tests them more closely below.
     bool any = false;
     for (std::size_t i = 0; !any && i < boxes.size(); ++i) {
@@ -244,8 +244,7 @@ RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vec
   const double hair = 1e-3 * resolution_;
   for (std::size_t i = 0; i < motion_.size(); ++i) {
     const MotionConfig& c = motion_[i];
-    if (!MayMeet(*c.shape, c.X_WO, hair, filled, grid.bounds(),
-                 grid.usable() ? &fine : nullptr)) {
+    if (!MayMeet(*c.shape, c.X_WO, hair, filled, grid.bounds(), grid.usable() ? &fine : nullptr)) {
       continue;
     }
     ++*checks;
@@ -261,8 +260,7 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
   return ApplyChangeWith(region, nullptr);
 }
 
-ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region,
-                                         const CollisionChecker& now) {
+ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region, const CollisionChecker& now) {
   if (now.version() != region.to_version) {
     throw std::invalid_argument("the checker answers for map version " +
                                 std::to_string(now.version()) + ", the change leads to version " +

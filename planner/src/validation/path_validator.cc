@@ -228,7 +228,8 @@ class Walker {
     }
     const Eigen::VectorXd m0 = a.m, m1 = b.m;
     // Warm starts blend the planner's two states that bracket s (the re-solved shapes must still
-    // be converged, stable, admissible and continuous on their own: the blend only picks the branch).
+    // be converged, stable, admissible and continuous on their own: the blend only picks the
+    // branch).
     const Eigen::VectorXd dm = m1 - m0;
     const double dm2 = std::max(dm.squaredNorm(), 1e-300);
     std::vector<double> at;
@@ -236,7 +237,8 @@ class Walker {
     auto guess_at = [&](double s) {
       std::size_t k = 0;
       while (k + 2 < at.size() && at[k + 1] < s) ++k;
-      const double w = at[k + 1] > at[k] ? std::clamp((s - at[k]) / (at[k + 1] - at[k]), 0.0, 1.0) : 1.0;
+      const double w =
+          at[k + 1] > at[k] ? std::clamp((s - at[k]) / (at[k + 1] - at[k]), 0.0, 1.0) : 1.0;
       return Eigen::VectorXd((1.0 - w) * seg.states[k].x + w * seg.states[k + 1].x);
     };
     // Steps land on the planner's states where the surface moves at most max_move between
@@ -384,7 +386,8 @@ ValidationReport ValidatePath(const PlannedPath& path, const ElasticModel& model
   if (!walker.Start(path.front())) return report;
   for (std::size_t i = 0; i < path.segments.size(); ++i) {
     const PathSegment& seg = path.segments[i];
-    const bool ok = seg.kind == PathSegment::Kind::kRigid ? walker.Rigid(i, seg) : walker.Deform(i, seg);
+    const bool ok =
+        seg.kind == PathSegment::Kind::kRigid ? walker.Rigid(i, seg) : walker.Deform(i, seg);
     if (!ok) return report;
   }
   report.valid = true;

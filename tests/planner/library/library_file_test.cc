@@ -6,9 +6,8 @@
 #include <unistd.h>
 #include <utime.h>
 
-#include <ctime>
-
 #include <cstdlib>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 

@@ -1,9 +1,9 @@
 // bezier_plate (paper §5.1): derivatives, rest, invariance and the pinned-pinned Euler elastica.
 #include "deformd/planner/mechanics/bezier_plate.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "model_checks.h"
@@ -114,7 +114,8 @@ TEST(BezierPlate, ShapeHasTheSameSamplesForEveryStateAndSpansTheWidth) {
   const BezierPlate plate(spec);
   const Shape rest = plate.ComputeShape(plate.RestState());
   const Shape bent = plate.ComputeShape(plate.InitialGuess(Eigen::VectorXd::Constant(1, 0.4)));
-  EXPECT_EQ(rest.samples.size(), static_cast<std::size_t>(spec.samples_along * spec.samples_across));
+  EXPECT_EQ(rest.samples.size(),
+            static_cast<std::size_t>(spec.samples_along * spec.samples_across));
   EXPECT_EQ(bent.samples.size(), rest.samples.size());
   EXPECT_EQ(rest.triangles.size(),
             static_cast<std::size_t>(2 * (spec.samples_along - 1) * (spec.samples_across - 1)));

@@ -1,9 +1,9 @@
 // elastic_rod (discrete elastic rod, clamped ends): derivatives, rest, invariance, closed forms.
 #include "deformd/planner/mechanics/elastic_rod.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "model_checks.h"
@@ -37,7 +37,8 @@ TEST(ElasticRod, RestStateHasZeroEnergyAndGradient) {
   const ObjectSpec spec = Cable();
   const double axial = spec.youngs_modulus * 3.14159265358979323846 * spec.radius * spec.radius;
   const double ulps = 16.0 * 2.2e-16;  // strain of a few ulps
-  EXPECT_LE(rod.EnergyAndGradient(rod.RestState(), &gradient), 0.5 * axial * ulps * ulps * spec.length);
+  EXPECT_LE(rod.EnergyAndGradient(rod.RestState(), &gradient),
+            0.5 * axial * ulps * ulps * spec.length);
   EXPECT_LE(gradient.lpNorm<Eigen::Infinity>(), 1e-14 * axial);
 }
 

@@ -166,7 +166,8 @@ TEST(FollowConstraintPath, RefusesTheSnapThroughOfAClampedArch) {
   EXPECT_NEAR(fold[0], fold[1], 1.5 / steps[0]);
   EXPECT_GT(fold[1], 0.3);
   // Turning the other way stiffens the arch: no jump.
-  const ContinuationResult back = FollowConstraintPath(solver, m0, start.x, Eigen::Vector3d(0.45, 0.0, -1.5));
+  const ContinuationResult back =
+      FollowConstraintPath(solver, m0, start.x, Eigen::Vector3d(0.45, 0.0, -1.5));
   EXPECT_EQ(back.status, ContinuationResult::Status::kOk);
 }
 

@@ -74,7 +74,9 @@ struct Elastica {
   double E = 0.0;
   // Pinned-pinned (one half wave): mid-span deflection k·L/K, energy 8·B·K·(E - (1-k²)K)/L.
   double PinnedDeflection(double L) const { return k * L / K; }
-  double PinnedEnergy(double B, double L) const { return 8.0 * B * K * (E - (1.0 - k * k) * K) / L; }
+  double PinnedEnergy(double B, double L) const {
+    return 8.0 * B * K * (E - (1.0 - k * k) * K) / L;
+  }
   // Clamped-clamped (one full wave, L = 4K/λ): mid-span deflection k·L/K, energy four times the
   // pinned one.
   double ClampedDeflection(double L) const { return k * L / K; }

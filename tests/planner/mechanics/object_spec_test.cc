@@ -1,11 +1,11 @@
 // ObjectSpec validation and the model factory: every refusal names the field.
 #include "deformd/planner/mechanics/object_spec.h"
 
+#include <gtest/gtest.h>
+
 #include <functional>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace deformd::planner {
 namespace {
@@ -52,7 +52,8 @@ TEST(ObjectSpec, RefusesYieldStrainTogetherWithExplicitLimits) {
 TEST(ObjectSpec, RefusesMissingElasticLimits) {
   ObjectSpec spec = PaperSteelPlate();
   spec.yield_strain = 0.0;
-  EXPECT_EQ(Refusal(spec), "yield_strain is missing: give it or both max_stretch and max_curvature");
+  EXPECT_EQ(Refusal(spec),
+            "yield_strain is missing: give it or both max_stretch and max_curvature");
 }
 
 TEST(ObjectSpec, RefusesAnEvenSimpsonCount) {

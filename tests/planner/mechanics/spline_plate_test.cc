@@ -1,9 +1,9 @@
 // spline_plate (paper §5.2): derivatives, rest, invariance and the clamped-clamped Euler elastica.
 #include "deformd/planner/mechanics/spline_plate.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "model_checks.h"
@@ -44,7 +44,8 @@ TEST(SplinePlate, EnergyIsInvariantUnderRigidMotionsOfThePlane) {
   const int n = spec.segments;
   // Rotate points and vectors; V_n = b(cos θ, sin θ) turns by adding the angle to θ.
   Eigen::VectorXd moved = x;
-  for (int i = 0; i <= n; ++i) moved.segment<2>(4 * i) = rotation * x.segment<2>(4 * i) + translation;
+  for (int i = 0; i <= n; ++i)
+    moved.segment<2>(4 * i) = rotation * x.segment<2>(4 * i) + translation;
   for (int i = 0; i < n; ++i) moved.segment<2>(4 * i + 2) = rotation * x.segment<2>(4 * i + 2);
   moved[4 * n + 3] = x[4 * n + 3] - 1.1;
   EXPECT_NEAR(plate.Energy(moved), plate.Energy(x), 1e-10 * plate.Energy(x));
@@ -83,8 +84,10 @@ TEST(SplinePlate, HeldEdgesKeepTheirTangents) {
   const EquilibriumResult result = solver.SolveCold(m);
   ASSERT_TRUE(result.converged());
   const double du = 1e-6;
-  const Eigen::Vector2d start = plate.ProfilePoint(result.x, du) - plate.ProfilePoint(result.x, 0.0);
-  const Eigen::Vector2d end = plate.ProfilePoint(result.x, 1.0) - plate.ProfilePoint(result.x, 1.0 - du);
+  const Eigen::Vector2d start =
+      plate.ProfilePoint(result.x, du) - plate.ProfilePoint(result.x, 0.0);
+  const Eigen::Vector2d end =
+      plate.ProfilePoint(result.x, 1.0) - plate.ProfilePoint(result.x, 1.0 - du);
   EXPECT_NEAR(std::atan2(start.y(), start.x()), 0.0, 1e-5);
   EXPECT_NEAR(std::atan2(end.y(), end.x()), 0.6, 1e-5);
   EXPECT_TRUE(plate.ProfilePoint(result.x, 1.0).isApprox(Eigen::Vector2d(0.4, 0.05), 1e-12));

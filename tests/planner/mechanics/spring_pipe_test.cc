@@ -1,9 +1,9 @@
 // spring_pipe (paper §5.3): derivatives, rest, invariance, the k_lin calibration and bending.
 #include "deformd/planner/mechanics/spring_pipe.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "model_checks.h"
@@ -76,10 +76,10 @@ TEST(SpringPipe, UniformStretchGivesTheContinuumEnergyKLinWasCalibratedOn) {
 // axial rigidity k_lin·a1 at height z: EI_lattice = k_lin·a1·Σ z² (plane sections stay square, so
 // no angular spring works). For 3×3 points that is 2·E(1-ν)/((1+ν)(1-2ν))/E times the continuum
 // E·L2·L3³/12 (4.29 for ν = 0.4: §5.3's calibration on uniaxial strain and the lumped section make
-// the lattice stiffer in bending than the pipe it stands for). The tolerance is 3 %: on the arc each
-// x1 edge is a chord turned by half a cell (α/(2(n1-1))) against the x3 edge of its section, so
-// the angular springs resist bending too; the lattice relieves most of it by warping its sections
-// and keeps about 2 % (measured: 1.97 % for 32×3×3 and a 40 mm section) on top of the beam
+// the lattice stiffer in bending than the pipe it stands for). The tolerance is 3 %: on the arc
+// each x1 edge is a chord turned by half a cell (α/(2(n1-1))) against the x3 edge of its section,
+// so the angular springs resist bending too; the lattice relieves most of it by warping its
+// sections and keeps about 2 % (measured: 1.97 % for 32×3×3 and a 40 mm section) on top of the beam
 // energy. That share grows as the section thins against the cell length (3.4 % at the shipped
 // 10 mm), so the test keeps the 40 mm section its tolerance was measured on.
 TEST(SpringPipe, SmallBendAgreesWithEulerBernoulliForTheLatticeSection) {
@@ -136,9 +136,9 @@ TEST(SpringPipe, EndFaceFollowsTheConstraint) {
   const int center = pipe.PointIndex(pipe.spec().lattice_n1 - 1, 1, 1);
   EXPECT_TRUE(x.segment<3>(3 * center).isApprox(frames.X_OA2.translation(), 1e-12));
   const Eigen::Vector3d tangent = frames.X_OA2.linear() * Eigen::Vector3d::UnitX();
-  EXPECT_TRUE(tangent.isApprox(Eigen::Vector3d(std::cos(0.3) * std::cos(0.5),
-                                               std::cos(0.3) * std::sin(0.5), std::sin(0.3)),
-                               1e-12));
+  EXPECT_TRUE(tangent.isApprox(
+      Eigen::Vector3d(std::cos(0.3) * std::cos(0.5), std::cos(0.3) * std::sin(0.5), std::sin(0.3)),
+      1e-12));
 }
 
 }  // namespace

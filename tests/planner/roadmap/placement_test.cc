@@ -130,13 +130,20 @@ TEST(CellIndexTest, ItemsTouchingReturnsExactlyTheItemsWithAnOverlappingCell) {
   index.CellsOfBox(Box3(Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.75, 0.55, 0.55)), &b);
   index.Set(0, a);
   index.Set(3, b);
-  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d(0.02, 0.02, 0.02), Eigen::Vector3d(0.03, 0.03, 0.03))}),
+  EXPECT_EQ(index.ItemsTouching(
+                {Box3(Eigen::Vector3d(0.02, 0.02, 0.02), Eigen::Vector3d(0.03, 0.03, 0.03))}),
             std::vector<std::uint32_t>{0});
-  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}),
+  EXPECT_EQ(index.ItemsTouching(
+                {Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}),
             std::vector<std::uint32_t>{3});
-  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.35, 0.35))}).empty());
+  EXPECT_TRUE(
+      index.ItemsTouching({Box3(Eigen::Vector3d(0.3, 0.3, 0.3), Eigen::Vector3d(0.35, 0.35, 0.35))})
+          .empty());
   index.Clear(3);
-  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))}).empty());
+  EXPECT_TRUE(index
+                  .ItemsTouching(
+                      {Box3(Eigen::Vector3d(0.7, 0.52, 0.52), Eigen::Vector3d(0.71, 0.53, 0.53))})
+                  .empty());
   EXPECT_THROW(CellIndex(0.0), std::invalid_argument);
 }
 
@@ -154,18 +161,25 @@ TEST(CellIndexTest, ItemsTouchingAHugeBoxCostsWhatTheIndexHolds) {
   const Box3 cube(Eigen::Vector3d::Constant(-half), Eigen::Vector3d::Constant(half));
   EXPECT_EQ(index.ItemsTouching({cube}), (std::vector<std::uint32_t>{0, 1}));
   // Beyond the key range, and reaching into the index from far away.
-  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(-1e9), Eigen::Vector3d::Constant(0.05))}),
-            std::vector<std::uint32_t>{0});
-  EXPECT_EQ(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(1.02), Eigen::Vector3d::Constant(1e300))}),
+  EXPECT_EQ(
+      index.ItemsTouching({Box3(Eigen::Vector3d::Constant(-1e9), Eigen::Vector3d::Constant(0.05))}),
+      std::vector<std::uint32_t>{0});
+  EXPECT_EQ(index.ItemsTouching(
+                {Box3(Eigen::Vector3d::Constant(1.02), Eigen::Vector3d::Constant(1e300))}),
             std::vector<std::uint32_t>{1});
-  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Constant(0.6))}).empty());
+  EXPECT_TRUE(
+      index.ItemsTouching({Box3(Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Constant(0.6))})
+          .empty());
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_TRUE(index.ItemsTouching({Box3(Eigen::Vector3d::Constant(nan), Eigen::Vector3d::Constant(1.0))}).empty());
+  EXPECT_TRUE(
+      index.ItemsTouching({Box3(Eigen::Vector3d::Constant(nan), Eigen::Vector3d::Constant(1.0))})
+          .empty());
 }
 
 TEST(CellCollectorTest, GathersEachCellOnceInsideAndOutsideItsGrid) {
   CellIndex index(0.1);
-  CellCollector collector(index, Box3(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(1.0, 1.0, 1.0)));
+  CellCollector collector(index,
+                          Box3(Eigen::Vector3d(0.0, 0.0, 0.0), Eigen::Vector3d(1.0, 1.0, 1.0)));
   // Overlapping boxes, one of them reaching past the grid (its cells are kept too).
   const std::vector<Box3> boxes = {
       Box3(Eigen::Vector3d(0.05, 0.05, 0.05), Eigen::Vector3d(0.25, 0.15, 0.15)),

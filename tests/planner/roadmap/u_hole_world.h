@@ -16,13 +16,14 @@ namespace deformd::planner::testing {
 struct UHoleGeometry {
   Box3 workspace{Eigen::Vector3d(-0.35, -0.37, 0.0), Eigen::Vector3d(0.35, 0.37, 0.2)};
   double wall_half_thickness = 0.01;
-  double band = 0.03;       // m, half width of the U-shaped opening around the profile.
-  double column = 0.01;     // m, width of the wall's columns.
+  double band = 0.03;                 // m, half width of the U-shaped opening around the profile.
+  double column = 0.01;               // m, width of the wall's columns.
   Eigen::Vector2d foot{-0.19, 0.03};  // (x, z) of the profile's first point in W.
 };
 
 // Distance from (x, z) to the polyline `profile` (x, z points).
-inline double DistanceToProfile(const std::vector<Eigen::Vector2d>& profile, const Eigen::Vector2d& p) {
+inline double DistanceToProfile(const std::vector<Eigen::Vector2d>& profile,
+                                const Eigen::Vector2d& p) {
   double best = 1e9;
   for (std::size_t i = 0; i + 1 < profile.size(); ++i) {
     const Eigen::Vector2d a = profile[i], ab = profile[i + 1] - profile[i];
@@ -41,8 +42,9 @@ inline std::vector<Box3> UHoleBoxes(const std::vector<Eigen::Vector2d>& profile,
   const double t = 0.01;
   boxes.emplace_back(Eigen::Vector3d(w.min().x() - t, w.min().y() - t, w.min().z() - t),
                      Eigen::Vector3d(w.max().x() + t, w.max().y() + t, w.min().z()));  // floor
-  boxes.emplace_back(Eigen::Vector3d(w.min().x() - t, w.min().y() - t, w.max().z()),
-                     Eigen::Vector3d(w.max().x() + t, w.max().y() + t, w.max().z() + t));  // ceiling
+  boxes.emplace_back(
+      Eigen::Vector3d(w.min().x() - t, w.min().y() - t, w.max().z()),
+      Eigen::Vector3d(w.max().x() + t, w.max().y() + t, w.max().z() + t));  // ceiling
   boxes.emplace_back(Eigen::Vector3d(w.min().x() - t, w.min().y() - t, w.min().z()),
                      Eigen::Vector3d(w.min().x(), w.max().y() + t, w.max().z()));
   boxes.emplace_back(Eigen::Vector3d(w.max().x(), w.min().y() - t, w.min().z()),
@@ -66,7 +68,8 @@ inline std::vector<Box3> UHoleBoxes(const std::vector<Eigen::Vector2d>& profile,
       }
     }
     if (lo > hi) {
-      boxes.emplace_back(Eigen::Vector3d(x0, y0, w.min().z()), Eigen::Vector3d(x1, y1, w.max().z()));
+      boxes.emplace_back(Eigen::Vector3d(x0, y0, w.min().z()),
+                         Eigen::Vector3d(x1, y1, w.max().z()));
       continue;
     }
     if (lo > w.min().z()) {

@@ -31,8 +31,8 @@ class ShapeBvhCache {
   // range.
   std::shared_ptr<const Entry> Get(std::uint64_t shape_key, const planner::Shape& shape);
 
-  std::size_t bytes() const;    // memory held by cached BVHs, as FCL counts it plus our records.
-  std::size_t size() const;     // cached shapes.
+  std::size_t bytes() const;  // memory held by cached BVHs, as FCL counts it plus our records.
+  std::size_t size() const;   // cached shapes.
   std::size_t max_bytes() const { return max_bytes_; }
   std::uint64_t hits() const { return hits_.load(std::memory_order_relaxed); }
   std::uint64_t misses() const { return misses_.load(std::memory_order_relaxed); }
@@ -80,8 +80,8 @@ class WorldCollisionChecker final : public planner::CollisionChecker {
   // of the static obstacle it meets; empty when FCL's octree traversal found the voxel. Under
   // unknown_is_occupied the voxel grid answers whatever the method (a voxel beyond the grid's box
   // is an obstacle: the witness is the one holding a vertex there).
-  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape, const planner::Pose& X_WO,
-                     planner::Box3* witness) const override;
+  bool FindCollision(std::uint64_t shape_key, const planner::Shape& shape,
+                     const planner::Pose& X_WO, planner::Box3* witness) const override;
 
   // For a sided region into this snapshot's version, with the voxel grid (or no voxels at all;
   // under an exact margin, its undilated voxels tested at the margin):

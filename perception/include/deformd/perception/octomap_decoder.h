@@ -23,8 +23,8 @@ struct DecodeLimits {
   std::size_t max_bytes = std::size_t{256} << 20;  // encoded size (file or message data), bytes.
   // Nodes the decoded tree may hold (a binary byte can announce 4).
   std::size_t max_nodes = 50'000'000;
-  int max_depth = 16;             // deepest node level (root = 0); OctoMap's maximum is 16.
-  double min_resolution = 1e-4;   // leaf size range, m.
+  int max_depth = 16;            // deepest node level (root = 0); OctoMap's maximum is 16.
+  double min_resolution = 1e-4;  // leaf size range, m.
   double max_resolution = 100.0;
   // Heap the decoded tree may take, bytes, estimated from the encoded tree before anything is
   // allocated (EstimateTreeBytes): this, not max_bytes, bounds the memory of a decode.
@@ -54,7 +54,7 @@ class OccupancyMap {
 struct MapStats {
   std::size_t num_occupied_leaves = 0;
   std::size_t num_free_leaves = 0;
-  double occupied_volume = 0.0;  // m^3
+  double occupied_volume = 0.0;   // m^3
   planner::Box3 occupied_bounds;  // in W (the map frame); empty when nothing is occupied.
 };
 // @pre 0 < occupancy_threshold < 1.
@@ -68,8 +68,8 @@ std::size_t EstimateTreeBytes(std::size_t inner, std::size_t leaves);
 // Either a whole map or a message that says what is wrong; never half a map.
 struct DecodeResult {
   std::optional<OccupancyMap> map;
-  std::string error;             // empty when `map` is set.
-  double decode_seconds = 0.0;   // wall time of validation plus construction.
+  std::string error;                     // empty when `map` is set.
+  double decode_seconds = 0.0;           // wall time of validation plus construction.
   std::size_t estimated_tree_bytes = 0;  // EstimateTreeBytes of the encoded tree, once walked.
   bool ok() const { return map.has_value(); }
 };

@@ -2,11 +2,10 @@
 // pose) and a rasteriser that turns a scene of them into an OctoMap, for scenarios and tests.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/planner/geometry.h"

@@ -2,10 +2,9 @@
 // deformation in the object frame O. SI units (m, rad) throughout.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace deformd::planner {
 

@@ -19,7 +19,7 @@ namespace deformd::service {
 /// the rotation vector rate in rad/s, both in W), zero at the first and last point (the path
 /// starts and ends at rest); no accelerations. @pre samples is not empty and times increase.
 trajectory_msgs::msg::MultiDOFJointTrajectory ActuatorTrajectory(
-    const std::vector<planner::TrajectorySample>& samples,
-    const std::array<std::string, 2>& names, const builtin_interfaces::msg::Time& stamp);
+    const std::vector<planner::TrajectorySample>& samples, const std::array<std::string, 2>& names,
+    const builtin_interfaces::msg::Time& stamp);
 
 }  // namespace deformd::service

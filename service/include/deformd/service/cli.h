@@ -1,5 +1,5 @@
-// The verbs of deformctl. Each verb lives in its own service/src/cli_*.cc and registers itself on the
-// application here; the callback stores the process exit code in `exit_code`.
+// The verbs of deformctl. Each verb lives in its own service/src/cli_*.cc and registers itself on
+// the application here; the callback stores the process exit code in `exit_code`.
 #pragma once
 
 namespace CLI {

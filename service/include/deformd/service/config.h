@@ -101,7 +101,7 @@ struct MapLimits {
   double max_occupied_volume_m3 = 1000.0;                 // map_limits.max_occupied_volume_m3
   /// m: what is clipped is the union of `workspace` and every object's placement workspace,
   /// grown by this on every side (clearance, check steps).
-  double workspace_margin_m = 0.25;                       // map_limits.workspace_margin_m
+  double workspace_margin_m = 0.25;  // map_limits.workspace_margin_m
 };
 
 enum class LogLevel { kDebug, kInfo, kWarning, kError };

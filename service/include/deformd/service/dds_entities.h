@@ -7,21 +7,13 @@
 // owning class and C++ destroys them in the right one. Breaking the rule aborts with a message.
 #pragma once
 
+#include <fastdds/rtps/common/WriteParams.h>
+
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
-#include <atomic>
 #include <cstdint>
-#include <map>
-#include <memory>
-#include <mutex>
-#include <optional>
-#include <stdexcept>
-#include <string>
-#include <thread>
-#include <utility>
-#include <vector>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -34,7 +26,15 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/common/VendorId_t.hpp>
-#include <fastdds/rtps/common/WriteParams.h>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "deformd/service/bounded_queue.h"
 #include "deformd/service/security.h"
@@ -116,8 +116,9 @@ TopicPtr MakeTopic(eprosima::fastdds::dds::DomainParticipant& participant,
 /// then goes to nobody).
 class MatchedReaders : public eprosima::fastdds::dds::DataWriterListener {
  public:
-  void on_publication_matched(eprosima::fastdds::dds::DataWriter* writer,
-                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
+  void on_publication_matched(
+      eprosima::fastdds::dds::DataWriter* writer,
+      const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
   /// Waits until a reader of the participant `prefix` is matched. Safety net only: false on
   /// `timeout`.
   bool WaitForParticipant(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix,
@@ -348,7 +349,7 @@ class Writer {
 
   std::unique_ptr<internal::MatchedReaders> matched_;  // Outlives the writer that calls it.
   internal::PublisherPtr publisher_;
-  internal::DataWriterPtr writer_;  // After publisher_: destroyed first.
+  internal::DataWriterPtr writer_;                            // After publisher_: destroyed first.
   std::unique_ptr<internal::LivelinessAssertion> assertion_;  // Ends before the writer goes.
 };
 

@@ -3,12 +3,11 @@
 // or is refused with the status to answer, the field that is wrong and why, in words.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <variant>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/service/config.h"

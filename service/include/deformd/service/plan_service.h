@@ -4,11 +4,11 @@
 // dispatcher thread checks each request at the boundary and answers refusals at once, or queues it
 // for the workers; a full queue answers BUSY rather than growing; a pool of workers plans; a reply
 // whose requester's reply reader is not discovered yet waits on its own thread, a request whose
-// deadline passes while it waits for a worker is answered DEADLINE then (not when a worker frees), so a client
-// without a reply reader never holds up anyone else's replies. Requests come in the layout of
-// the client's middleware (request_layout.h) and each reply goes out in the layout its request
-// came in; a request that does not decode is answered INVALID_REQUEST when its layout lets the
-// reply reach the client, and otherwise logged and counted.
+// deadline passes while it waits for a worker is answered DEADLINE then (not when a worker frees),
+// so a client without a reply reader never holds up anyone else's replies. Requests come in the
+// layout of the client's middleware (request_layout.h) and each reply goes out in the layout its
+// request came in; a request that does not decode is answered INVALID_REQUEST when its layout lets
+// the reply reach the client, and otherwise logged and counted.
 #pragma once
 
 #include <atomic>

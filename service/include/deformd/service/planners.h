@@ -115,8 +115,9 @@ class Planners {
 };
 
 /// Subscribes rt/octomap_binary (RELIABLE, depth 1, TRANSIENT_LOCAL or VOLATILE as configured:
-/// OctomapReaderQos) and hands each map to Planners::UpdateMap on its own thread: the listener only queues, and
-/// only the newest map waits (an older one still waiting is dropped). Reports each map on `log`.
+/// OctomapReaderQos) and hands each map to Planners::UpdateMap on its own thread: the listener only
+/// queues, and only the newest map waits (an older one still waiting is dropped). Reports each map
+/// on `log`.
 class MapIntake {
  public:
   /// `planners` and `log` must outlive this. @throws std::runtime_error when Fast DDS refuses.

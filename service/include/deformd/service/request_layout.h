@@ -8,13 +8,12 @@
 #pragma once
 
 #include <cstdint>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/rtps/common/VendorId_t.hpp>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
-
-#include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/rtps/common/VendorId_t.hpp>
 
 #include "deformd/srv/Plan.h"
 

@@ -30,7 +30,8 @@ std::string LibraryCacheFolder();
 // The library for the scenario's object: loaded from `library_path` when given (@throws
 // std::runtime_error when it does not load), else the cached file for this object and these build
 // options when it loads, else built now and saved to the cache.
-ScenarioLibrary ObtainLibrary(const Scenario& scenario, const std::optional<std::string>& library_path);
+ScenarioLibrary ObtainLibrary(const Scenario& scenario,
+                              const std::optional<std::string>& library_path);
 
 // The snapshot options that make a checker keep `clearance` (m; unset: one voxel of the map) at
 // every configuration of motions checked at steps of `check_step` (m; 0: half a voxel, the

@@ -34,7 +34,8 @@ namespace deformd::service {
 /// One trajectory to stream, already time-parameterised by planner::TimeParameterize.
 struct StreamRequest {
   /// Who asked: the request writer's GUID as text (from the request's sample identity). A new
-  /// stream for the same client ends its stream in flight (with a final marker) and takes its place.
+  /// stream for the same client ends its stream in flight (with a final marker) and takes its
+  /// place.
   std::string client;
   std::string object_id;
   /// The Plan_Response.trajectory_id the client was given; from TrajectoryStreamer::NextId().

@@ -3,9 +3,8 @@
 // starts without stretching and on the natural branch.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 namespace deformd::planner::internal {
 

@@ -71,9 +71,9 @@ class BezierPlate final : public ElasticModel {
   Eigen::Matrix<bool, -1, -1> pattern_;
   Eigen::MatrixXd fit_;       // interior control points = fit_ · (samples - P_n part).
   Eigen::VectorXd fit_last_;  // B_n^n at the fit samples (the P_n part).
-  double table_u0_ = 0.0, table_du_ = 0.0;      // first node and spacing in u = sqrt(L - d) (√m).
-  std::vector<Eigen::VectorXd> table_states_;   // equilibria at the nodes.
-  std::vector<Eigen::VectorXd> table_slopes_;   // their derivatives dx/du.
+  double table_u0_ = 0.0, table_du_ = 0.0;     // first node and spacing in u = sqrt(L - d) (√m).
+  std::vector<Eigen::VectorXd> table_states_;  // equilibria at the nodes.
+  std::vector<Eigen::VectorXd> table_slopes_;  // their derivatives dx/du.
 };
 
 }  // namespace deformd::planner

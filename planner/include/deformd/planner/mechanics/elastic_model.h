@@ -3,12 +3,11 @@
 // them (the same indices for every m), and an equilibrium minimises the energy over the rest.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/SparseCore>
 
 #include "deformd/planner/geometry.h"
 

@@ -45,7 +45,7 @@ class ElasticRod final : public ElasticModel {
   Eigen::VectorXd RestState() const;
   int node_offset(int i) const { return 3 * i; }
   int frame_offset(int j) const { return 3 * (edges_ + 1) + 4 * j; }
-  double bending_stiffness() const { return EI_; }  // E·π r⁴/4 (N·m²).
+  double bending_stiffness() const { return EI_; }    // E·π r⁴/4 (N·m²).
   double torsional_stiffness() const { return GJ_; }  // G·π r⁴/2, G = E/(2(1+ν)) (N·m²).
   const ObjectSpec& spec() const { return spec_; }
 

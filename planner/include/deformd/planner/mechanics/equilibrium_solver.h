@@ -2,18 +2,17 @@
 // continuation along a path of constraints with the paper's Fig. 4 extrapolation.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "deformd/planner/mechanics/elastic_model.h"
 
 namespace deformd::planner {
 
 struct SolverOptions {
-  // kNewton: Newton's method with Armijo backtracking on the sparse Hessian of the free coordinates,
-  // shifted by μI until its Cholesky factorisation succeeds where it is indefinite.
+  // kNewton: Newton's method with Armijo backtracking on the sparse Hessian of the free
+  // coordinates, shifted by μI until its Cholesky factorisation succeeds where it is indefinite.
   // kConjugateGradient: the paper's baseline (§4.2), Polak-Ribière+ with a Wolfe line search.
   enum class Method { kNewton, kConjugateGradient };
   Method method = Method::kNewton;
@@ -27,12 +26,12 @@ struct SolverOptions {
 struct EquilibriumResult {
   enum class Status { kConverged, kMaxIterations, kFailed };
   Status status = Status::kFailed;
-  Eigen::VectorXd x;          // the state reached (fixed coordinates as m imposes).
-  double energy = 0.0;        // J.
-  double gradient_norm = 0.0; // free coordinates.
+  Eigen::VectorXd x;           // the state reached (fixed coordinates as m imposes).
+  double energy = 0.0;         // J.
+  double gradient_norm = 0.0;  // free coordinates.
   int iterations = 0;
-  bool stable = false;        // Hessian positive definite on the free coordinates (Definition 3).
-  StrainReport strains;       // Definition 4.
+  bool stable = false;   // Hessian positive definite on the free coordinates (Definition 3).
+  StrainReport strains;  // Definition 4.
   bool converged() const { return status == Status::kConverged; }
   bool admissible() const { return strains.admissible(); }
 };

@@ -45,16 +45,16 @@ struct ObjectSpec {
   double max_curvature = 0.0;  // χ_max (1/m); for the pipe the largest |cos| of an angular spring.
 
   // Discretisation.
-  int control_points = 10;     // bezier_plate: Bézier control points (§5.1: 10).
-  int simpson_points = 41;     // bezier_plate: Simpson samples of Eq. 3 (odd, ≥ 3).
-  int segments = 3;            // spline_plate: Hermite segments (§5.2: 4 control points = 3);
-                               // elastic_rod: rod edges.
-  int gauss_points = 5;        // spline_plate: Gauss-Legendre points per segment (1..8).
-  int lattice_n1 = 32;         // spring_pipe: points along L1, L2, L3 (§5.3: 32×3×3).
+  int control_points = 10;  // bezier_plate: Bézier control points (§5.1: 10).
+  int simpson_points = 41;  // bezier_plate: Simpson samples of Eq. 3 (odd, ≥ 3).
+  int segments = 3;         // spline_plate: Hermite segments (§5.2: 4 control points = 3);
+                            // elastic_rod: rod edges.
+  int gauss_points = 5;     // spline_plate: Gauss-Legendre points per segment (1..8).
+  int lattice_n1 = 32;      // spring_pipe: points along L1, L2, L3 (§5.3: 32×3×3).
   int lattice_n2 = 3;
   int lattice_n3 = 3;
-  int samples_along = 33;      // shape samples along the length (plates, rod) (≥ 2).
-  int samples_across = 5;      // shape samples across the width (plates) or around the rod (≥ 2).
+  int samples_along = 33;  // shape samples along the length (plates, rod) (≥ 2).
+  int samples_across = 5;  // shape samples across the width (plates) or around the rod (≥ 2).
 
   // Ranges of the constraint coordinates, in the order of DefaultConstraintParameters(type).
   std::vector<ConstraintParameter> constraints;

@@ -3,11 +3,10 @@
 // Definition 4. Shared by bezier_plate (§5.1) and spline_plate (§5.2).
 #pragma once
 
-#include <functional>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <functional>
+#include <vector>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/mechanics/elastic_model.h"
@@ -16,9 +15,9 @@ namespace deformd::planner::internal {
 
 // Plate constants of Eq. 3 (SI units).
 struct PlateSection {
-  double length = 0.0;     // L (m), rest length of the profile.
-  double width = 0.0;      // W (m).
-  double thickness = 0.0;  // h (m).
+  double length = 0.0;          // L (m), rest length of the profile.
+  double width = 0.0;           // W (m).
+  double thickness = 0.0;       // h (m).
   double youngs_modulus = 0.0;  // E (Pa).
   double poisson_ratio = 0.0;   // ν.
   // E·W·L / (2(1-ν²)), the factor in front of the integral of Eq. 3 (J).

@@ -42,7 +42,9 @@ class SpringPipe final : public ElasticModel {
   double linear_stiffness() const { return k_lin_; }
   double angular_stiffness() const { return k_ang_; }
   Eigen::VectorXd RestState() const { return rest_; }
-  int PointIndex(int i, int j, int k) const { return (i * spec_.lattice_n2 + j) * spec_.lattice_n3 + k; }
+  int PointIndex(int i, int j, int k) const {
+    return (i * spec_.lattice_n2 + j) * spec_.lattice_n3 + k;
+  }
   const ObjectSpec& spec() const { return spec_; }
 
  private:

@@ -77,7 +77,7 @@ struct WorkBudget {
   // roadmap through the shipped scenarios' narrow passages under their clearance.
   std::size_t max_new_nodes = 20000;
   std::size_t max_new_edges = 500000;
-  std::size_t max_memory_bytes = 0;           // MemoryEstimate().total() cap; 0: none.
+  std::size_t max_memory_bytes = 0;  // MemoryEstimate().total() cap; 0: none.
   std::optional<std::chrono::steady_clock::time_point> deadline;  // optional wall-clock bound too.
   // When set and true, the query ends at its next deadline check, as if the deadline passed.
   const std::atomic<bool>* cancelled = nullptr;
