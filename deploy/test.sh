@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The README's second command: install what is missing, build, run every test through ctest
+# The README's second command: install what is missing, check the house rules (format, comments,
+# commit subjects: deploy/house_rules.sh), build, run every test through ctest
 # (output of failing tests shown), then build the unit tests of planner/ and perception/ with
 # AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g1, build-asan/) and run them too, then
 # build the libFuzzer targets with clang (build-fuzz/) and run each for DEFORMD_FUZZ_SECONDS
@@ -7,6 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/bootstrap.sh
+bash deploy/house_rules.sh
 # Only what ctest runs (the deformd_tests target): the benchmarks other than scenario_bench, which
 # no test runs, are left to deploy/bench.sh and `deploy/build.sh` without arguments.
 bash deploy/build.sh deformd_tests
