@@ -432,9 +432,14 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
       ChangeRun c;
       c.percent = percent;
       c.seed = run.seed;
-      const ChangedMap changed = ChangeMapNear(
-          *world->map(), percent / 100.0, near, 2.0 * scenario.resolution,
-          4.0 * scenario.resolution, scenario.bounds.workspace, !args.spread, run.seed * 7919 + 13);
+      // Filled voxels stay 2 voxels beyond the checker's margin (clearance and check step) from
+      // the path's surface: a change near the path, not one that puts the path's own
+      // configurations, its query ends among them, inside the clearance.
+      const double margin = world->clearance_margin();
+      const ChangedMap changed =
+          ChangeMapNear(*world->map(), percent / 100.0, near, 2.0 * scenario.resolution + margin,
+                        4.0 * scenario.resolution + margin, scenario.bounds.workspace, !args.spread,
+                        run.seed * 7919 + 13);
       c.occupied = changed.occupied_before;
       c.freed = changed.freed;
       c.filled = changed.filled;
@@ -520,7 +525,9 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                         : "") +
                    (c.rebuild_valid && !*c.rebuild_valid
                         ? "; rebuilt path INVALID: " + c.rebuild_invalid_reason
-                        : ""));
+                        : "") +
+                   (r1.solved() ? "" : "; repair unsolved: " + r1.message) +
+                   (r2.solved() ? "" : "; rebuild unsolved: " + r2.message));
       rep->changes.push_back(c);
     }
     fs::remove(rm_path);
@@ -779,7 +786,7 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
   }
   md << "\n### Cost of change (voxels flipped "
      << (a.spread ? "along the whole found path" : "in one cluster at a point of the found path")
-     << ", filled ones kept 2 voxels clear of it)\n\n"
+     << ", filled ones kept 2 voxels beyond the clearance margin from it)\n\n"
      << "repair = `ApplyChange` + the query; lazy rebuild = the query on the same roadmap with all "
         "validity dropped (only what the search asks for is checked again); re-check all = every "
         "collision check the roadmap's validity rested on, redone on the new map (the query not "
