@@ -13,10 +13,15 @@ command -v "$tool" >/dev/null || { echo "format: $tool not found (bash deploy/bo
 mapfile -t files < <(git ls-files '*.cc' '*.h')
 case $1 in
   check)
-    bad=()
-    for f in "${files[@]}"; do
-      "$tool" --style=file --dry-run -Werror "$f" >/dev/null 2>&1 || bad+=("$f")
-    done
+    # One run over every file; each file it would change is named in its "file:line:col: error:"
+    # lines.
+    rc=0
+    report=$("$tool" --style=file --dry-run -Werror "${files[@]}" 2>&1 >/dev/null) || rc=$?
+    mapfile -t bad < <(sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error:.*/\1/p' <<< "$report" | sort -u)
+    if [[ $rc -ne 0 && ${#bad[@]} -eq 0 ]]; then
+      echo "format: $tool failed: $report" >&2
+      exit 2
+    fi
     if [[ ${#bad[@]} -gt 0 ]]; then
       echo "format: ${#bad[@]} of ${#files[@]} C++ files differ from .clang-format (bash deploy/format.sh fix):" >&2
       printf '  %s\n' "${bad[@]}" >&2

@@ -523,13 +523,12 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
   // one object's plan holds up no other object's new map.
   std::vector<Object*> order;
   order.reserve(objects_.size());
-  std::vector<Object*> planning;
-  for (auto& object : objects_) {
+  for (auto& object : objects_) order.push_back(object.get());
+  std::stable_partition(order.begin(), order.end(), [](Object* object) {
     const bool free = object->mutex.try_lock();
     if (free) object->mutex.unlock();
-    (free ? order : planning).push_back(object.get());
-  }
-  order.insert(order.end(), planning.begin(), planning.end());
+    return free;
+  });
   for (Object* object : order) {
     const auto world = world_.current(object->variant);
     // A roadmap not yet in use (saved at the last stop, or fresh) is repaired before its object's

@@ -61,6 +61,30 @@ deformd::srv::Plan_Request Request(double goal_d, double deadline_s = 1.0) {
   return r;
 }
 
+// A stand-in planner that holds the worker of its first call until Release(); every call then
+// answers NO_PATH naming the goal it was asked for.
+struct HeldPlanner {
+  std::promise<void> entered;
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<int> calls{0};
+
+  PlanFunction Function() {
+    return [this](const ValidatedPlanRequest& v, const PlanContext&) {
+      if (calls++ == 0) entered.set_value();
+      gate.wait();
+      PlanOutcome o;
+      o.status = deformd::srv::NO_PATH;
+      o.message = "goal d = " + std::to_string(v.goal_constraint[0]);
+      return o;
+    };
+  }
+  bool WaitUntilHeld() {
+    return entered.get_future().wait_for(kSafety) == std::future_status::ready;
+  }
+  void Release() { release.set_value(); }
+};
+
 class PlanServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { LoadProfiles(""); }
@@ -220,23 +244,9 @@ TEST(PlanServiceConstruction, RefusesANegativeReplyReaderWait) {
 
 TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   const ServiceConfig config = Config(1, 1);
-  std::promise<void> entered;
-  std::promise<void> release;
-  std::shared_future<void> gate = release.get_future().share();
-  std::atomic<int> calls{0};
-  // A stand-in planner that holds the only worker until the test releases it.
-  PlanFunction hold = [&](const ValidatedPlanRequest& v, const PlanContext&) {
-    if (calls++ == 0) {
-      entered.set_value();
-    }
-    gate.wait();
-    PlanOutcome o;
-    o.status = deformd::srv::NO_PATH;
-    o.message = "goal d = " + std::to_string(v.goal_constraint[0]);
-    return o;
-  };
+  HeldPlanner held;
   Participant server(domain(), "plan service");
-  PlanService service(server, config, hold);
+  PlanService service(server, config, held.Function());
 
   Client a("", domain());
   Client b("", domain());
@@ -246,7 +256,7 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   std::optional<deformd::srv::Plan_Response> reply_a;
   std::optional<deformd::srv::Plan_Response> reply_b;
   std::thread ta([&] { reply_a = a.Plan(Request(0.36), kSafety); });
-  ASSERT_EQ(entered.get_future().wait_for(kSafety), std::future_status::ready);  // Worker held.
+  ASSERT_TRUE(held.WaitUntilHeld());
   // b's deadline outlasts the test's wait for c's reply: b is to be planned once a is done.
   std::thread tb([&] { reply_b = b.Plan(Request(0.37, 30.0), kSafety); });
   const auto until = std::chrono::steady_clock::now() + kSafety;
@@ -260,46 +270,33 @@ TEST_F(PlanServiceTest, FullQueueAnswersBusyAndEveryRequestGetsItsOwnReply) {
   EXPECT_EQ(reply_c->status(), deformd::srv::BUSY);
   EXPECT_EQ(reply_c->message(), "deformd is busy: 1 requests are already waiting; try again later");
 
-  release.set_value();
+  held.Release();
   ta.join();
   tb.join();
   ASSERT_TRUE(reply_a.has_value());
   ASSERT_TRUE(reply_b.has_value());
   EXPECT_EQ(reply_a->message(), "goal d = 0.360000");
   EXPECT_EQ(reply_b->message(), "goal d = 0.370000");
-  EXPECT_EQ(calls.load(), 2);
+  EXPECT_EQ(held.calls.load(), 2);
 }
 
 TEST_F(PlanServiceTest, ARequestWhoseDeadlinePassesInTheQueueIsAnsweredThenUnplanned) {
   const ServiceConfig config = Config(1, 4);
-  std::promise<void> entered;
-  std::promise<void> release;
-  std::shared_future<void> gate = release.get_future().share();
-  std::atomic<int> calls{0};
-  PlanFunction hold = [&](const ValidatedPlanRequest& v, const PlanContext&) {
-    if (calls++ == 0) {
-      entered.set_value();
-    }
-    gate.wait();
-    PlanOutcome o;
-    o.status = deformd::srv::NO_PATH;
-    o.message = "goal d = " + std::to_string(v.goal_constraint[0]);
-    return o;
-  };
+  HeldPlanner held;
   Participant server(domain(), "plan service");
-  PlanService service(server, config, hold);
+  PlanService service(server, config, held.Function());
   Client a("", domain());
   Client b("", domain());
   ASSERT_TRUE(a.WaitForService(kSafety) && b.WaitForService(kSafety));
 
   std::optional<deformd::srv::Plan_Response> reply_a;
   std::thread ta([&] { reply_a = a.Plan(Request(0.36, 30.0), kSafety); });
-  ASSERT_EQ(entered.get_future().wait_for(kSafety), std::future_status::ready);  // Worker held.
+  ASSERT_TRUE(held.WaitUntilHeld());
 
   // The only worker stays held until b's reply is in: b is answered at its deadline, in the
   // queue, and not when the worker frees.
   auto reply_b = b.Plan(Request(0.37, 0.2), kSafety);
-  release.set_value();
+  held.Release();
   ta.join();
   ASSERT_TRUE(reply_b.has_value());
   EXPECT_EQ(reply_b->status(), deformd::srv::DEADLINE);
@@ -307,7 +304,7 @@ TEST_F(PlanServiceTest, ARequestWhoseDeadlinePassesInTheQueueIsAnsweredThenUnpla
       << reply_b->message();
   ASSERT_TRUE(reply_a.has_value());
   EXPECT_EQ(reply_a->message(), "goal d = 0.360000");
-  EXPECT_EQ(calls.load(), 1);  // b was never planned.
+  EXPECT_EQ(held.calls.load(), 1);  // b was never planned.
 }
 
 }  // namespace
