@@ -36,6 +36,10 @@ add_test(NAME scenario_bench_smoke
           --deadline-s 10 --changes 1 --minutes 2)
 set_tests_properties(scenario_bench_smoke PROPERTIES LABELS "integration" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "deformd against the paper.*OMPL LazyPRM.*OMPL PRM.*Cost of change.*plate-hinges \\| 1\\.0 %")
+# stability_margin: how far a Weyl-inequality certificate of stability would reach along a path.
+add_executable(stability_margin stability_margin.cc)
+target_link_libraries(stability_margin PRIVATE deformd::service CLI11::CLI11)
+deformd_target_defaults(stability_margin)
 add_executable(roadmap_bench roadmap_bench.cc)
 target_link_libraries(roadmap_bench PRIVATE deformd::service benchmark::benchmark)
 target_compile_definitions(roadmap_bench PRIVATE DEFORMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
