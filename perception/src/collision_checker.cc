@@ -651,11 +651,24 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
           }
         }
       };
+      // The voxels of the box in key order (x fastest) that are occupied, or beyond the grid
+      // when that is an obstacle: a row's stretch inside the grid is read a word of bits at a
+      // time, so the scan costs about the occupied voxels and not the box's volume.
+      const int grid_x_lo = grid.key_lo[0], grid_x_hi = grid.key_lo[0] + grid.dims[0] - 1;
       for (int z = lo[2]; z <= hi[2] && num_cells > 0; ++z) {
         for (int y = lo[1]; y <= hi[1]; ++y) {
+          const bool row_in = !grid.empty() && grid.Contains(grid_x_lo, y, z);
           for (int x = lo[0]; x <= hi[0]; ++x) {
-            const bool in = grid.Contains(x, y, z);
-            if (in ? !grid.Occupied(x, y, z) : !geometry.outside_is_obstacle) continue;
+            if (row_in && x >= grid_x_lo && x <= grid_x_hi) {
+              const int last = std::min(hi[0], grid_x_hi);
+              x = grid.NextOccupied(x, y, z, last);
+              if (x > last) {
+                x = last;  // the loop's ++x leaves the grid's stretch of the row.
+                continue;
+              }
+            } else if (!geometry.outside_is_obstacle) {
+              continue;
+            }
             const Eigen::Vector3d v_lo =
                 (Eigen::Array3i(x, y, z) - kKeyOrigin).cast<double>().matrix() * res;
             const Eigen::Vector3d v_hi = v_lo + Eigen::Vector3d::Constant(res);

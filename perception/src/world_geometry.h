@@ -52,6 +52,20 @@ struct WorldSnapshot::Geometry {
       const std::size_t i = Index(x, y, z);
       bits[i >> 6] &= ~(std::uint64_t{1} << (i & 63));
     }
+    // The first occupied x in [x, x_last] of the row (y, z), or x_last + 1 when there is none:
+    // the row's bits are consecutive, so empty runs are skipped 64 voxels at a time.
+    // @pre (x, y, z) and (x_last, y, z) lie in the box, x <= x_last.
+    int NextOccupied(int x, int y, int z, int x_last) const {
+      const std::size_t first = Index(x, y, z), last = first + static_cast<std::size_t>(x_last - x);
+      std::size_t w = first >> 6;
+      std::uint64_t word = bits[w] & (~std::uint64_t{0} << (first & 63));
+      while (word == 0) {
+        if (++w > (last >> 6)) return x_last + 1;
+        word = bits[w];
+      }
+      const std::size_t i = (w << 6) + static_cast<std::size_t>(__builtin_ctzll(word));
+      return i > last ? x_last + 1 : x + static_cast<int>(i - first);
+    }
     bool Contains(int x, int y, int z) const {
       return x >= key_lo[0] && y >= key_lo[1] && z >= key_lo[2] && x < key_lo[0] + dims[0] &&
              y < key_lo[1] + dims[1] && z < key_lo[2] + dims[2];

@@ -354,6 +354,58 @@ TEST(CollisionChecker, MeasuresTheExactDistanceToAVoxel) {
   EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kNone);  // nothing within 0.1 m
 }
 
+// The measured distance is the least over every occupied voxel, against a brute force over the
+// map's leaves: a sparse random map whose rows of voxels straddle the grid's 64-bit words, and
+// points all over and around it.
+TEST(CollisionChecker, MeasuredDistanceIsTheLeastOverEveryOccupiedVoxel) {
+  constexpr double kRes = 0.1;
+  auto tree = std::make_shared<octomap::OcTree>(kRes);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> in_cube(0.0, 3.7);
+  for (int i = 0; i < 300; ++i) {
+    tree->updateNode(
+        octomap::point3d(static_cast<float>(in_cube(rng)), static_cast<float>(in_cube(rng)),
+                         static_cast<float>(in_cube(rng))),
+        true);
+  }
+  const auto world = WorldSnapshot::Build(OccupancyMap(tree, "OcTree"), {}, {}, nullptr);
+  const WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+  std::vector<planner::Box3> voxels;
+  for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it) {
+    if (!tree->isNodeOccupied(*it)) continue;
+    const Eigen::Vector3d c(it.getX(), it.getY(), it.getZ());
+    const Eigen::Vector3d half = Eigen::Vector3d::Constant(it.getSize() / 2);
+    voxels.emplace_back(c - half, c + half);
+  }
+  ASSERT_GT(voxels.size(), 250u);
+  planner::Shape dot;
+  dot.vertices = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  dot.triangles = {{0, 1, 2}};
+  dot.samples = dot.vertices;
+  dot.UpdateBounds();
+  std::uniform_real_distribution<double> around(-0.5, 4.2);
+  constexpr double kReach = 0.7;
+  int measured = 0;
+  for (int i = 0; i < 400; ++i) {
+    planner::Pose X = planner::Pose::Identity();
+    X.translation() = Eigen::Vector3d(around(rng), around(rng), around(rng));
+    double least = kReach;
+    for (const planner::Box3& v : voxels) {
+      least = std::min(least, v.exteriorDistance(X.translation()));
+    }
+    planner::ObstacleProximity p;
+    ASSERT_TRUE(checker.MeasureProximity(2, dot, X, kReach, &p));
+    if (least < kReach) {
+      ++measured;
+      ASSERT_EQ(p.kind, planner::ObstacleProximity::Kind::kOccupied) << "point " << i;
+      EXPECT_NEAR(p.distance, least, 1e-9) << "point " << i;
+    } else {
+      EXPECT_EQ(p.kind, planner::ObstacleProximity::Kind::kNone) << "point " << i;
+    }
+  }
+  EXPECT_GT(measured, 200);
+}
+
 // Unknown space as obstacle: a map that knows a free box (and one occupied voxel in it) blocks a
 // shape that reaches out of the box or beyond the map, names what it comes nearest as unknown,
 // and, told unknown is free, lets both through.
