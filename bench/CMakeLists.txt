@@ -20,7 +20,8 @@ endforeach()
 find_package(Boost REQUIRED COMPONENTS filesystem system)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_executable(scenario_bench scenario_bench.cc ompl_baseline.cc map_change.cc bench_plot.cc)
+add_executable(scenario_bench scenario_bench.cc ompl_baseline.cc map_change.cc path_quality.cc
+  bench_plot.cc)
 target_include_directories(scenario_bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(scenario_bench PRIVATE deformd::service deformd::perception deformd::planner
   octomap ${OMPL_LIBRARIES} Boost::filesystem Boost::system PkgConfig::CAIRO CLI11::CLI11

@@ -8,6 +8,7 @@
 #include <ompl/base/StateValidityChecker.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/planners/prm/LazyPRM.h>
 #include <ompl/geometric/planners/prm/PRM.h>
 #include <ompl/util/Console.h>
@@ -68,6 +69,22 @@ struct StateLayout {
     *X_WO = planner::PoseFromXyzRpy(Eigen::Vector3d(tv[0], tv[1], tv[2]), rpy);
   }
 
+  // The state's constraint values, translation and all three roll-pitch-yaw angles.
+  void DecodeParts(const ob::State* s, Eigen::VectorXd* m, Eigen::Vector3d* xyz,
+                   Eigen::Vector3d* rpy) const {
+    const auto* c = s->as<ob::CompoundState>();
+    const double* mv = c->as<ob::RealVectorStateSpace::StateType>(0)->values;
+    const double* tv = c->as<ob::RealVectorStateSpace::StateType>(1)->values;
+    m->resize(k);
+    for (int i = 0; i < k; ++i) (*m)[i] = mv[i];
+    *xyz = Eigen::Vector3d(tv[0], tv[1], tv[2]);
+    *rpy = fixed_rpy;
+    if (!free_rpy.empty()) {
+      const double* rv = c->as<ob::RealVectorStateSpace::StateType>(2)->values;
+      for (std::size_t i = 0; i < free_rpy.size(); ++i) (*rpy)[free_rpy[i]] = rv[i];
+    }
+  }
+
   void Encode(const Eigen::VectorXd& m, const planner::Pose& X_WO, ob::State* s) const {
     auto* c = s->as<ob::CompoundState>();
     double* mv = c->as<ob::RealVectorStateSpace::StateType>(0)->values;
@@ -100,6 +117,16 @@ class EquilibriumOracle {
   }
 
   const StateLayout& layout() const { return layout_; }
+
+  // The equilibrium this thread last solved at exactly m (the shape OMPL judged there), or null.
+  const Eigen::VectorXd* Solved(const Eigen::VectorXd& m) const {
+    const Workspace& w = ThisThread();
+    const Eigen::VectorXd* found = nullptr;
+    for (const auto& [cm, cx] : w.cache) {
+      if (cm == m) found = &cx;
+    }
+    return found;
+  }
   Counters& counters() const { return counters_; }
   double check_step() const { return problem_.check_step; }
 
@@ -303,15 +330,29 @@ class EquilibriumMotionValidator : public ob::MotionValidator {
 
 }  // namespace
 
-OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, double seconds) {
-  if (problem.model == nullptr || problem.checker == nullptr) {
+struct KeptOmplPlanner::Impl {
+  OmplProblem problem;
+  OmplPlannerKind kind = OmplPlannerKind::kLazyPrm;
+  StateLayout layout;
+  ob::StateSpacePtr space;
+  ob::SpaceInformationPtr si;
+  std::unique_ptr<EquilibriumOracle> oracle;
+  ob::ProblemDefinitionPtr pdef;
+  ob::PlannerPtr planner;
+};
+
+KeptOmplPlanner::KeptOmplPlanner(OmplPlannerKind kind, const OmplProblem& problem_in)
+    : impl_(std::make_unique<Impl>()) {
+  if (problem_in.model == nullptr || problem_in.checker == nullptr) {
     throw std::invalid_argument("OMPL baseline: the model and the collision checker must be given");
   }
-  const int k = problem.model->num_constraints();
-  if (problem.start_m.size() != k || problem.goal_m.size() != k) {
+  const int k = problem_in.model->num_constraints();
+  if (problem_in.start_m.size() != k || problem_in.goal_m.size() != k) {
     throw std::invalid_argument("OMPL baseline: start or goal has the wrong number of constraints");
   }
-  OmplRunResult out;
+  impl_->problem = problem_in;
+  impl_->kind = kind;
+  const OmplProblem& problem = impl_->problem;
   auto space = std::make_shared<ob::CompoundStateSpace>();
   auto m_space = std::make_shared<ob::RealVectorStateSpace>(k);
   ob::RealVectorBounds m_bounds(k);
@@ -337,7 +378,7 @@ OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, 
   t_space->setBounds(t_bounds);
   space->addSubspace(t_space, 1.0);
 
-  StateLayout layout;
+  StateLayout& layout = impl_->layout;
   layout.k = k;
   const Eigen::Vector3d rpy_start = RollPitchYaw(problem.start_X_WO.rotation());
   const Eigen::Vector3d rpy_goal = RollPitchYaw(problem.goal_X_WO.rotation());
@@ -368,9 +409,9 @@ OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, 
   }
 
   auto si = std::make_shared<ob::SpaceInformation>(space);
-  EquilibriumOracle oracle(problem, layout);
-  si->setStateValidityChecker(std::make_shared<EquilibriumValidityChecker>(si, oracle));
-  si->setMotionValidator(std::make_shared<EquilibriumMotionValidator>(si, oracle));
+  impl_->oracle = std::make_unique<EquilibriumOracle>(problem, layout);
+  si->setStateValidityChecker(std::make_shared<EquilibriumValidityChecker>(si, *impl_->oracle));
+  si->setMotionValidator(std::make_shared<EquilibriumMotionValidator>(si, *impl_->oracle));
   si->setup();
 
   ob::ScopedState<> start(space), goal(space);
@@ -390,26 +431,74 @@ OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, 
   }
   planner->setProblemDefinition(pdef);
   planner->setup();
+  impl_->space = space;
+  impl_->si = si;
+  impl_->pdef = pdef;
+  impl_->planner = planner;
+}
 
+KeptOmplPlanner::~KeptOmplPlanner() = default;
+
+OmplRunResult KeptOmplPlanner::Solve(double seconds) {
+  Impl& im = *impl_;
+  OmplRunResult out;
+  auto& c = im.oracle->counters();
+  const std::size_t validity0 = c.validity.load(), equilibria0 = c.equilibria.load(),
+                    collisions0 = c.collisions.load(), motions0 = c.motions.load(),
+                    unsolved0 = c.unsolved.load(), outside0 = c.outside.load(),
+                    colliding0 = c.colliding.load(), valid0 = c.valid.load();
+  im.pdef->clearSolutionPaths();
   const auto t0 = std::chrono::steady_clock::now();
-  const ob::PlannerStatus status = planner->solve(ob::timedPlannerTerminationCondition(seconds));
+  const ob::PlannerStatus status = im.planner->solve(ob::timedPlannerTerminationCondition(seconds));
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.status = status.asString();
   out.solved = status == ob::PlannerStatus::EXACT_SOLUTION;
-  ob::PlannerData data(si);
-  planner->getPlannerData(data);
+  ob::PlannerData data(im.si);
+  im.planner->getPlannerData(data);
   out.roadmap_vertices = data.numVertices();
   out.roadmap_edges = data.numEdges();
-  auto& c = oracle.counters();
-  out.validity_checks = c.validity.load();
-  out.equilibria = c.equilibria.load();
-  out.collision_checks = c.collisions.load();
-  out.motions_checked = c.motions.load();
-  out.refused_equilibrium = c.unsolved.load();
-  out.refused_workspace = c.outside.load();
-  out.refused_collision = c.colliding.load();
-  out.valid_states = c.valid.load();
+  out.validity_checks = c.validity.load() - validity0;
+  out.equilibria = c.equilibria.load() - equilibria0;
+  out.collision_checks = c.collisions.load() - collisions0;
+  out.motions_checked = c.motions.load() - motions0;
+  out.refused_equilibrium = c.unsolved.load() - unsolved0;
+  out.refused_workspace = c.outside.load() - outside0;
+  out.refused_collision = c.colliding.load() - colliding0;
+  out.valid_states = c.valid.load() - valid0;
+  if (out.solved) {
+    auto* path = im.pdef->getSolutionPath()->as<og::PathGeometric>();
+    const auto& states = path->getStates();
+    for (std::size_t i = 0; i + 1 < states.size(); ++i) {
+      PathMotion mo;
+      im.layout.DecodeParts(states[i], &mo.m_a, &mo.xyz_a, &mo.rpy_a);
+      im.layout.DecodeParts(states[i + 1], &mo.m_b, &mo.xyz_b, &mo.rpy_b);
+      mo.rpy_linear = true;
+      mo.X_a = planner::PoseFromXyzRpy(mo.xyz_a, mo.rpy_a);
+      mo.X_b = planner::PoseFromXyzRpy(mo.xyz_b, mo.rpy_b);
+      if (const Eigen::VectorXd* x = im.oracle->Solved(mo.m_b)) mo.x_b = *x;
+      if (i == 0) {
+        if (const Eigen::VectorXd* x = im.oracle->Solved(mo.m_a)) out.path_start_x = *x;
+      }
+      out.path.push_back(std::move(mo));
+    }
+  }
   return out;
+}
+
+double KeptOmplPlanner::ChangeMap(const planner::CollisionChecker* checker) {
+  if (checker == nullptr) throw std::invalid_argument("OMPL baseline: no collision checker given");
+  if (impl_->kind != OmplPlannerKind::kLazyPrm) {
+    throw std::logic_error("OMPL baseline: only LazyPRM keeps its roadmap across map updates");
+  }
+  impl_->problem.checker = checker;
+  const auto t0 = std::chrono::steady_clock::now();
+  static_cast<og::LazyPRM&>(*impl_->planner).clearValidity();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, double seconds) {
+  KeptOmplPlanner planner(kind, problem);
+  return planner.Solve(seconds);
 }
 
 }  // namespace deformd::bench

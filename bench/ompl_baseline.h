@@ -6,13 +6,16 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "deformd/planner/geometry.h"
 #include "deformd/planner/mechanics/elastic_model.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/planner/world.h"
+#include "path_quality.h"
 
 namespace deformd::bench {
 
@@ -43,6 +46,12 @@ struct OmplRunResult {
   std::size_t valid_states = 0;
   std::size_t roadmap_vertices = 0;
   std::size_t roadmap_edges = 0;
+  // The solution as OMPL interpolates it (constraint values, translation and roll-pitch-yaw
+  // linear between its states); empty when unsolved.
+  // With each waypoint's shape as OMPL judged it (the last equilibrium solved at its constraint
+  // values; the walk must arrive there, else the path jumps branch at the waypoint).
+  std::vector<PathMotion> path;
+  Eigen::VectorXd path_start_x;  // the start's, as OMPL solved it; empty when not found.
 };
 
 // Solves `problem` with OMPL's `kind` planner within `seconds` of wall time (time to the first
@@ -55,6 +64,33 @@ struct OmplRunResult {
 // steps that move no surface sample more than check_step (halving the step where one does).
 // @throws std::invalid_argument when the problem's pointers are null or sizes do not match.
 OmplRunResult RunOmplBaseline(OmplPlannerKind kind, const OmplProblem& problem, double seconds);
+
+// One OMPL planner kept across queries and map updates, as a service would keep it: the first
+// Solve grows its roadmap from nothing; after ChangeMap, LazyPRM keeps every vertex and edge and
+// forgets their validity (LazyPRM::clearValidity), and the next Solve answers the same query on
+// the new map (the query's start and goal stay in the roadmap; OMPL's earlier solution is
+// dropped from the problem definition first).
+class KeptOmplPlanner {
+ public:
+  // @throws std::invalid_argument as RunOmplBaseline. `problem` is copied; its checker and model
+  // must outlive this planner.
+  KeptOmplPlanner(OmplPlannerKind kind, const OmplProblem& problem);
+  ~KeptOmplPlanner();
+  KeptOmplPlanner(const KeptOmplPlanner&) = delete;
+  KeptOmplPlanner& operator=(const KeptOmplPlanner&) = delete;
+
+  // Time to the first solution within `seconds` of wall time; the counters are this call's.
+  OmplRunResult Solve(double seconds);
+
+  // From now on states are checked against `checker` (@pre not null, outlives this planner), and
+  // every vertex's and edge's validity is unknown again. Returns the seconds clearValidity took.
+  // @throws std::logic_error for PRM, whose roadmap holds only what it checked on the old map.
+  double ChangeMap(const planner::CollisionChecker* checker);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Seeds OMPL's global random generator; call once, before the first run.
 void SeedOmpl(std::uint64_t seed);
