@@ -35,6 +35,7 @@
 #include "deformd/service/scenario_run.h"
 #include "map_change.h"
 #include "ompl_baseline.h"
+#include "path_quality.h"
 
 namespace deformd::bench {
 namespace {
@@ -132,6 +133,16 @@ struct SeedRun {
   std::size_t requery_checks = 0;
   std::size_t nodes = 0, edges = 0, components = 0, collision_checks = 0;
   int distinct_deformations = 0;
+  PathQuality quality;  // the warm plan's path, walked again (untimed).
+};
+
+// OMPL LazyPRM kept across the map changes of one seed: its re-plan after one change.
+struct OmplReplan {
+  bool ran = false;
+  double clear_seconds = 0.0;  // LazyPRM::clearValidity.
+  double seconds = kInf;       // clearValidity + the query; inf when unsolved.
+  OmplRunResult r;
+  PathQuality quality;
 };
 
 struct ChangeRun {
@@ -159,12 +170,16 @@ struct ChangeRun {
   std::optional<bool> rebuild_valid;  // the lazy rebuild's path, same validator.
   std::string rebuild_invalid_reason;
   std::size_t repair_checks = 0, rebuild_checks = 0;
+  PathQuality repair_quality;  // the repaired path, walked again on the new map (untimed).
+  OmplReplan ompl;
 };
 
 struct OmplRun {
   std::string planner;
   std::uint64_t seed = 0;
   OmplRunResult r;
+  PathQuality quality;  // its path, walked again (untimed).
+  bool kept = false;    // LazyPRM kept for the seed's map changes (the same run as deformd's).
 };
 
 struct ScenarioReport {
@@ -348,6 +363,37 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
   rep->world_seconds = Since(t0);
   rep->occupied_voxels = world->num_occupied_voxels();
 
+  // Path quality, the same walk for deformd's paths and OMPL's (untimed): a fresh solver, the
+  // planners' check step, a checker of its own on the map the path was planned in.
+  double library_radius = 0.0;
+  for (const auto& d : library.deformations()) {
+    library_radius = std::max(library_radius, planner::ShapeRadius(d.shape));
+  }
+  auto quality_of = [&](const std::vector<PathMotion>& motions, const Eigen::VectorXd& x_start,
+                        const auto& snapshot) {
+    const perception::WorldCollisionChecker qc(
+        snapshot, std::make_shared<perception::ShapeBvhCache>(std::size_t{16} << 20));
+    PathQualityOptions o;
+    o.check_step = rep->check_step > 0.0 ? rep->check_step : 0.5 * scenario.resolution;
+    o.radius = library_radius;
+    o.clearance_search = snapshot->clearance_margin() + 4.0 * scenario.resolution;
+    return MeasurePath(motions, x_start, *model, library.build_options().solver, qc,
+                       scenario.bounds.workspace, o);
+  };
+  auto ompl_problem = [&](const planner::CollisionChecker* ompl_checker) {
+    OmplProblem problem;
+    problem.model = model.get();
+    problem.solver = library.build_options().solver;
+    problem.checker = ompl_checker;
+    problem.bounds = scenario.bounds;
+    problem.check_step = rep->check_step > 0.0 ? rep->check_step : 0.5 * scenario.resolution;
+    problem.start_m = scenario.start.m;
+    problem.goal_m = scenario.goal.m;
+    problem.start_X_WO = scenario.start.X_WO;
+    problem.goal_X_WO = scenario.goal.X_WO;
+    return problem;
+  };
+
   // The OMPL runs come after the seeds; keep their budget out of the seeds' time.
   const double ompl_reserve =
       args.no_ompl ? 0.0 : 2.0 * args.ompl_seeds * (args.ompl_seconds + 1.0);
@@ -388,6 +434,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
           planner::ValidatePath(res.path, library.model(), checker, scenario.bounds.workspace);
       run.valid = v.valid;
       run.invalid_reason = v.reason;
+      run.quality = quality_of(MotionsOf(res.path), res.path.front().x, world);
     }
     // The roadmap as it stood after this query, for the cost-of-change copies below.
     std::string rm_path = tmp;
@@ -414,6 +461,39 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
                          Time(run.requery_seconds, args.deadline_seconds) + ", " +
                          std::to_string(run.requery_checks) + " checks");
     }
+    // OMPL LazyPRM in the same run, on the same map with a checker of its own: from nothing, then
+    // kept across this seed's map changes (clearValidity after each), as a service would keep it.
+    // Declared in this order so that the planner goes before the checkers it points to.
+    const auto ompl_cache = std::make_shared<perception::ShapeBvhCache>(std::size_t{64} << 20);
+    const perception::WorldCollisionChecker ompl_checker(world, ompl_cache);
+    std::unique_ptr<perception::WorldCollisionChecker> ompl_checker2;  // the changed map's.
+    std::unique_ptr<KeptOmplPlanner> ompl;
+    if (!args.no_ompl && i < args.ompl_seeds) {
+      OmplRun o;
+      o.planner = ToString(OmplPlannerKind::kLazyPrm);
+      o.seed = run.seed;
+      o.kept = true;
+      Progress(name, o.planner + " from nothing, kept for the map changes (budget " +
+                         Fixed(args.ompl_seconds, 0) + " s)");
+      try {
+        ompl = std::make_unique<KeptOmplPlanner>(OmplPlannerKind::kLazyPrm,
+                                                 ompl_problem(&ompl_checker));
+        o.r = ompl->Solve(args.ompl_seconds);
+      } catch (const std::exception& e) {  // the deformd rows stand; this run is a failure.
+        o.r.status = std::string("not run: ") + e.what();
+        ompl.reset();
+      }
+      if (o.r.solved && !args.no_validate)
+        o.quality = quality_of(o.r.path, o.r.path_start_x, world);
+      Progress(name, "  " + o.r.status + " in " + Time(o.r.seconds, 0) + ", " +
+                         std::to_string(o.r.equilibria) + " equilibria, " +
+                         std::to_string(o.r.roadmap_vertices) + " vertices" +
+                         (o.quality.checked ? (o.quality.passed ? "; path re-checked: passed"
+                                                                : "; path re-checked: FAILED, " +
+                                                                      o.quality.reason)
+                                            : ""));
+      rep->ompl.push_back(o);
+    }
     rep->runs.push_back(run);
     if (!run.solved) {
       slowest_seed = std::max(slowest_seed, Since(seed_t0));
@@ -428,6 +508,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     };
     const std::vector<Eigen::Vector3d> near =
         PathSurfacePoints(res.path, library.model(), scenario.resolution);
+    bool first_change = true;
     for (double percent : args.changes) {
       ChangeRun c;
       c.percent = percent;
@@ -506,6 +587,37 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
         c.rebuild_valid = v.valid;
         c.rebuild_invalid_reason = v.reason;
       }
+      if (r1.solved() && !args.no_validate) {
+        c.repair_quality = quality_of(MotionsOf(r1.path), r1.path.front().x, world2);
+      }
+      if (ompl) {
+        c.ompl.ran = true;
+        try {
+          if (!first_change) {
+            // Back to the roadmap as it stood on this seed's map, so every change starts there.
+            ompl->ChangeMap(&ompl_checker);
+            (void)ompl->Solve(args.ompl_seconds);
+          }
+          ompl_checker2 = std::make_unique<perception::WorldCollisionChecker>(world2, ompl_cache);
+          c.ompl.clear_seconds = ompl->ChangeMap(ompl_checker2.get());
+          c.ompl.r = ompl->Solve(args.ompl_seconds);
+          if (c.ompl.r.solved) c.ompl.seconds = c.ompl.clear_seconds + c.ompl.r.seconds;
+          if (c.ompl.r.solved && !args.no_validate) {
+            c.ompl.quality = quality_of(c.ompl.r.path, c.ompl.r.path_start_x, world2);
+          }
+        } catch (const std::exception& e) {
+          c.ompl.r.status = std::string("not run: ") + e.what();
+        }
+        first_change = false;
+        Progress(name, "  OMPL LazyPRM kept, after the change: " + c.ompl.r.status + " in " +
+                           Time(c.ompl.seconds, args.ompl_seconds) + " (clearValidity " +
+                           Time(c.ompl.clear_seconds, 0) + "), " +
+                           std::to_string(c.ompl.r.equilibria) + " equilibria, " +
+                           std::to_string(c.ompl.r.roadmap_vertices) + " vertices" +
+                           (c.ompl.quality.checked && !c.ompl.quality.passed
+                                ? "; path re-checked: FAILED, " + c.ompl.quality.reason
+                                : ""));
+      }
       Progress(name,
                "  change " + Fixed(percent, 1) + " % (" + std::to_string(c.freed) + " freed, " +
                    std::to_string(c.filled) + " filled): " + std::to_string(c.nodes_marked) +
@@ -537,16 +649,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
   if (!args.no_ompl) {
     perception::WorldCollisionChecker ompl_checker(
         world, std::make_shared<perception::ShapeBvhCache>(std::size_t{64} << 20));
-    OmplProblem problem;
-    problem.model = model.get();
-    problem.solver = library.build_options().solver;
-    problem.checker = &ompl_checker;
-    problem.bounds = scenario.bounds;
-    problem.check_step = rep->check_step > 0.0 ? rep->check_step : 0.5 * scenario.resolution;
-    problem.start_m = scenario.start.m;
-    problem.goal_m = scenario.goal.m;
-    problem.start_X_WO = scenario.start.X_WO;
-    problem.goal_X_WO = scenario.goal.X_WO;
+    const OmplProblem problem = ompl_problem(&ompl_checker);
     for (int i = 0; i < args.ompl_seeds; ++i) {
       if (i > 0 && Until(share_end) < 2.0 * (args.ompl_seconds + 1.0)) {
         const std::string c = std::to_string(i) + " of " + std::to_string(args.ompl_seeds) +
@@ -555,7 +658,8 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
         Progress(name, "stopping after " + c);
         break;
       }
-      for (OmplPlannerKind kind : {OmplPlannerKind::kLazyPrm, OmplPlannerKind::kPrm}) {
+      // LazyPRM ran beside each seed above (from nothing, then kept); PRM here.
+      for (OmplPlannerKind kind : {OmplPlannerKind::kPrm}) {
         OmplRun o;
         o.planner = ToString(kind);
         o.seed = args.seed + static_cast<std::uint64_t>(i);
@@ -662,6 +766,174 @@ std::string WhereTimeGoes(const std::vector<ScenarioReport>& reps, const Args& a
     row(r.name, "lazy rebuild " + Fixed(pct, 1) + " %", rebuild);
   }
   md << "\n\"rest\" is the part of `Plan` outside the six stages (setup, bookkeeping).\n";
+  return md.str();
+}
+
+// deformd beside OMPL LazyPRM run in the same seed: the first plan on a map neither has seen, and
+// the re-plan after each change with LazyPRM's roadmap kept (clearValidity after the change).
+std::string ServiceComparison(const std::vector<ScenarioReport>& reps, const Args& a) {
+  std::ostringstream md;
+  md << "\n### The comparison a service user makes: deformd against OMPL LazyPRM kept across map "
+        "updates (same run, map, checker and change)\n\n"
+     << "first plan = deformd's warm plan (library in memory, fresh roadmap, on a map it has not "
+        "seen) against LazyPRM from nothing; re-plan = deformd's repair (`ApplyChange` + the "
+        "query) against LazyPRM keeping its roadmap (`clearValidity()` + the same query: its "
+        "start and goal stay in the roadmap). The change is the one of the cost-of-change table, "
+        "drawn near deformd's path. Medians over the seeds both ran (paired); a failure counts "
+        "as +∞.\n\n"
+     << "| scenario | query | seeds | deformd (solved) | OMPL LazyPRM (solved) | LazyPRM "
+        "equilibria "
+        "| LazyPRM roadmap vertices | OMPL / deformd | goal |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  auto ratio_text = [&](double o, double d) {
+    if (!std::isfinite(d)) return std::string("— (deformd unsolved)");
+    if (!std::isfinite(o)) return "> " + Ratio(a.ompl_seconds, d) + " (OMPL unsolved)";
+    return Ratio(o, d);
+  };
+  auto goal_text = [](double o, double d, double want) {
+    if (!std::isfinite(d)) return std::string("no");
+    const std::string w = "≥ " + Fixed(want, 0) + "×: ";
+    if (!std::isfinite(o)) return w + "unknown (OMPL unsolved)";
+    return w + (o / d >= want ? "yes" : "no");
+  };
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    std::vector<double> d, o, eq, vx;
+    std::size_t d_ok = 0, o_ok = 0;
+    for (const auto& run : r.ompl) {
+      if (!run.kept) continue;
+      const auto s = std::find_if(r.runs.begin(), r.runs.end(),
+                                  [&](const SeedRun& x) { return x.seed == run.seed; });
+      if (s == r.runs.end()) continue;
+      d.push_back(s->solved ? s->plan_seconds : kInf);
+      o.push_back(run.r.solved ? run.r.seconds : kInf);
+      d_ok += s->solved;
+      o_ok += run.r.solved;
+      eq.push_back(static_cast<double>(run.r.equilibria));
+      vx.push_back(static_cast<double>(run.r.roadmap_vertices));
+    }
+    if (d.empty()) continue;
+    const bool strict = r.name == "plate-u-hole" || r.name == "pipe-base";
+    md << "| " << r.name << " | first plan | " << d.size() << " | "
+       << Time(Median(d), a.deadline_seconds) << " (" << d_ok << "/" << d.size() << ") | "
+       << Time(Median(o), a.ompl_seconds) << " (" << o_ok << "/" << o.size() << ") | "
+       << Fixed(Median(eq), 0) << " | " << Fixed(Median(vx), 0) << " | "
+       << ratio_text(Median(o), Median(d)) << " | "
+       << goal_text(Median(o), Median(d), strict ? 100.0 : 10.0) << " |\n";
+    for (double pct : a.changes) {
+      std::vector<double> dr, orr, req, rvx;
+      std::size_t dr_ok = 0, or_ok = 0;
+      for (const ChangeRun* c : r.ChangesAt(pct)) {
+        if (!c->ompl.ran) continue;
+        dr.push_back(c->repair_seconds);
+        orr.push_back(c->ompl.seconds);
+        dr_ok += c->repair_solved;
+        or_ok += c->ompl.r.solved;
+        req.push_back(static_cast<double>(c->ompl.r.equilibria));
+        rvx.push_back(static_cast<double>(c->ompl.r.roadmap_vertices));
+      }
+      if (dr.empty()) continue;
+      const bool at1 = std::abs(pct - 1.0) < 1e-9;
+      md << "| " << r.name << " | re-plan after " << Fixed(pct, 1) << " % | " << dr.size() << " | "
+         << Time(Median(dr), a.deadline_seconds) << " (" << dr_ok << "/" << dr.size() << ") | "
+         << Time(Median(orr), a.ompl_seconds) << " (" << or_ok << "/" << orr.size() << ") | "
+         << Fixed(Median(req), 0) << " | " << Fixed(Median(rvx), 0) << " | "
+         << ratio_text(Median(orr), Median(dr)) << " | "
+         << (at1 ? goal_text(Median(orr), Median(dr), 100.0) : "—") << " |\n";
+    }
+  }
+  return md.str();
+}
+
+// The quality of the paths of the comparison above, for both planners.
+std::string QualityTable(const std::vector<ScenarioReport>& reps, const Args& a) {
+  std::ostringstream md;
+  md << "\n### Path quality beside the time (deformd's and OMPL's paths walked again the same "
+        "way)\n\n"
+     << "Each found path walked again with a fresh solver (continuation from the path's start), "
+        "at steps that move no surface sample more than the check step, on the map it was "
+        "planned for: every state a converged, stable, admissible equilibrium, inside the "
+        "workspace and free by the same checker (clearance included); \"re-checked\" counts "
+        "the paths that passed. distinct deformations = distinct constraint values among the "
+        "path's motion ends (every OMPL waypoint is a new equilibrium); length = Σ d_d + d_r "
+        "(§4.3, rotations scaled by the library's largest shape radius) over the motions; "
+        "strain = the largest of stretch / limit and curvature / limit over the checked "
+        "states; clearance = the least distance to the map's obstacles measured at the checked "
+        "states (`MeasureProximity`; \"≥\" when nothing was within the distance searched). "
+        "deformd's paths also go through the independent validator (`ValidatePath`). Medians "
+        "over seeds (strain: median, and the largest in brackets).\n\n"
+     << "| scenario | query | planner | re-checked / found | validator | distinct deformations | "
+        "length (m) | strain / limit | least clearance (mm) |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  auto row = [&](const std::string& scenario, const std::string& query, const char* planner,
+                 const std::vector<const PathQuality*>& qs, std::size_t found,
+                 const std::string& validator) {
+    if (found == 0) return;
+    std::vector<double> dd, len, strain, clear;
+    std::size_t passed = 0;
+    double searched = 0.0, worst = 0.0;
+    for (const PathQuality* q : qs) {
+      if (!q->checked) continue;
+      passed += q->passed;
+      dd.push_back(q->distinct_deformations);
+      len.push_back(q->length);
+      strain.push_back(q->max_strain_ratio);
+      worst = std::max(worst, q->max_strain_ratio);
+      clear.push_back(q->min_clearance);
+      searched = q->clearance_searched;
+    }
+    const double cm = Median(clear);
+    md << "| " << scenario << " | " << query << " | " << planner << " | " << passed << "/" << found
+       << " | " << validator << " | " << Fixed(Median(dd), 0) << " | " << Fixed(Median(len), 3)
+       << " | " << Fixed(Median(strain), 2) << " (" << Fixed(worst, 2) << ") | "
+       << (std::isfinite(cm) ? Fixed(cm * 1e3, 1)
+                             : (clear.empty() ? "—" : "≥ " + Fixed(searched * 1e3, 0)))
+       << " |\n";
+  };
+  for (const auto& r : reps) {
+    if (!r.error.empty()) continue;
+    std::vector<const PathQuality*> dq, oq;
+    std::size_t d_found = 0, o_found = 0, valid = 0, validated = 0;
+    for (const auto& s : r.runs) {
+      if (!s.solved) continue;
+      ++d_found;
+      dq.push_back(&s.quality);
+      if (s.valid) {
+        ++validated;
+        valid += *s.valid;
+      }
+    }
+    for (const auto& o : r.ompl) {
+      if (!o.kept || !o.r.solved) continue;
+      ++o_found;
+      oq.push_back(&o.quality);
+    }
+    const std::string v = validated ? std::to_string(valid) + "/" + std::to_string(validated) : "—";
+    row(r.name, "first plan", "deformd", dq, d_found, v);
+    row(r.name, "first plan", "OMPL LazyPRM", oq, o_found, "—");
+    for (double pct : a.changes) {
+      std::vector<const PathQuality*> drq, orq;
+      std::size_t dr_found = 0, or_found = 0, rv = 0, rvd = 0;
+      for (const ChangeRun* c : r.ChangesAt(pct)) {
+        if (c->repair_solved) {
+          ++dr_found;
+          drq.push_back(&c->repair_quality);
+          if (c->repair_valid) {
+            ++rvd;
+            rv += *c->repair_valid;
+          }
+        }
+        if (c->ompl.ran && c->ompl.r.solved) {
+          ++or_found;
+          orq.push_back(&c->ompl.quality);
+        }
+      }
+      const std::string q = "re-plan after " + Fixed(pct, 1) + " %";
+      row(r.name, q, "deformd", drq, dr_found,
+          rvd ? std::to_string(rv) + "/" + std::to_string(rvd) : "—");
+      row(r.name, q, "OMPL LazyPRM", orq, or_found, "—");
+    }
+  }
   return md.str();
 }
 
@@ -858,6 +1130,8 @@ std::string MarkdownTables(const std::vector<ScenarioReport>& reps, const Args& 
          << " | " << Time(Median(snap), 0) << " |\n";
     }
   }
+  if (!a.no_ompl) md << ServiceComparison(reps, a);
+  md << QualityTable(reps, a);
   md << WhereTimeGoes(reps, a);
   return md.str();
 }
@@ -867,6 +1141,22 @@ nlohmann::json StagesJson(const planner::PlanStats& st) {
   for (const auto& [name, stage] : Stages(st)) {
     j[name] = {{"runs", stage->runs}, {"checks", stage->checks}, {"seconds", stage->seconds}};
   }
+  return j;
+}
+
+nlohmann::json QualityJson(const PathQuality& q) {
+  if (!q.checked) return nullptr;
+  nlohmann::json j = {
+      {"passed", q.passed},
+      {"distinct_deformations", q.distinct_deformations},
+      {"length_m", q.length},
+      {"max_strain_ratio", q.max_strain_ratio},
+      {"min_clearance_m",
+       std::isfinite(q.min_clearance) ? nlohmann::json(q.min_clearance) : nlohmann::json(nullptr)},
+      {"clearance_searched_m", q.clearance_searched},
+      {"states", q.states},
+      {"motions", q.motions}};
+  if (!q.reason.empty()) j["reason"] = q.reason;
   return j;
 }
 
@@ -935,6 +1225,7 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"components", run.components},
                           {"collision_checks", run.collision_checks},
                           {"distinct_deformations", run.distinct_deformations}};
+      if (run.quality.checked) x["quality"] = QualityJson(run.quality);
       if (run.valid) x["valid"] = *run.valid;
       if (!run.invalid_reason.empty()) x["invalid_reason"] = run.invalid_reason;
       s["runs"].push_back(x);
@@ -968,6 +1259,20 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                           {"rebuild_stages", StagesJson(c.rebuild_stats)},
                           {"recheck_all_collision_checks", c.recheck_checks},
                           {"rebuild_collision_checks", c.rebuild_checks}};
+      if (c.repair_quality.checked) x["repair_quality"] = QualityJson(c.repair_quality);
+      if (c.ompl.ran) {
+        x["ompl_lazyprm_kept"] = {{"status", c.ompl.r.status},
+                                  {"solved", c.ompl.r.solved},
+                                  {"seconds", num(c.ompl.seconds)},
+                                  {"clear_validity_seconds", c.ompl.clear_seconds},
+                                  {"solve_seconds", c.ompl.r.seconds},
+                                  {"validity_checks", c.ompl.r.validity_checks},
+                                  {"equilibria", c.ompl.r.equilibria},
+                                  {"collision_checks", c.ompl.r.collision_checks},
+                                  {"roadmap_vertices", c.ompl.r.roadmap_vertices},
+                                  {"roadmap_edges", c.ompl.r.roadmap_edges},
+                                  {"quality", QualityJson(c.ompl.quality)}};
+      }
       if (c.repair_valid) x["repair_valid"] = *c.repair_valid;
       if (!c.repair_invalid_reason.empty()) x["repair_invalid_reason"] = c.repair_invalid_reason;
       if (c.rebuild_valid) x["rebuild_valid"] = *c.rebuild_valid;
@@ -989,7 +1294,9 @@ nlohmann::json ReportJson(const std::vector<ScenarioReport>& reps, const Args& a
                            {"refused_workspace", o.r.refused_workspace},
                            {"refused_collision", o.r.refused_collision},
                            {"roadmap_vertices", o.r.roadmap_vertices},
-                           {"roadmap_edges", o.r.roadmap_edges}});
+                           {"roadmap_edges", o.r.roadmap_edges},
+                           {"kept_for_changes", o.kept},
+                           {"quality", QualityJson(o.quality)}});
     }
     j["scenarios"].push_back(s);
   }
