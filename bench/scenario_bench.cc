@@ -62,6 +62,7 @@ struct Args {
   bool quick = false;
   bool no_ompl = false;
   bool no_validate = false;
+  bool no_changes = false;
   bool spread = false;
   std::string out_md, out_json, plot;
 };
@@ -1461,6 +1462,8 @@ int main(int argc, char** argv) {
                "Strew the changed voxels along the whole path instead of one cluster at a point "
                "of the path drawn by the seed");
   app.add_flag("--no-ompl", args.no_ompl, "Skip the OMPL baseline");
+  app.add_flag("--no-changes", args.no_changes,
+               "Skip the map changes (only the first plans: what a profile of them wants)");
   app.add_flag("--no-validate", args.no_validate,
                "Do not check found paths with the independent validator (untimed either way)");
   app.add_option("--out-md", args.out_md, "Also write the Markdown tables to this file");
@@ -1481,6 +1484,7 @@ int main(int argc, char** argv) {
     if (app.count("--changes") == 0) args.changes = {1.0};
   }
   if (app.count("--deadline-s") == 0) args.deadline_seconds = args.ompl_seconds;
+  if (args.no_changes) args.changes.clear();
   std::ostringstream command;
   command << "build/bench/scenario_bench";
   for (int i = 1; i < argc; ++i) command << " " << argv[i];
