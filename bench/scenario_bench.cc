@@ -851,21 +851,26 @@ std::string QualityTable(const std::vector<ScenarioReport>& reps, const Args& a)
   std::ostringstream md;
   md << "\n### Path quality beside the time (deformd's and OMPL's paths walked again the same "
         "way)\n\n"
-     << "Each found path walked again with a fresh solver (continuation from the path's start), "
-        "at steps that move no surface sample more than the check step, on the map it was "
-        "planned for: every state a converged, stable, admissible equilibrium, inside the "
-        "workspace and free by the same checker (clearance included); \"re-checked\" counts "
-        "the paths that passed. distinct deformations = distinct constraint values among the "
-        "path's motion ends (every OMPL waypoint is a new equilibrium); length = Σ d_d + d_r "
-        "(§4.3, rotations scaled by the library's largest shape radius) over the motions; "
+     << "Each found path walked again with a fresh solver (deformd's guided by its own states, "
+        "OMPL's by continuation from its start), at steps that move no surface sample more than "
+        "the check step, on the map it was planned for: every state a converged, stable, "
+        "admissible equilibrium, inside the workspace and at least the checker's clearance from "
+        "the map's obstacles (measured by `MeasureProximity`); \"re-checked\" counts "
+        "the paths that passed; an OMPL path must also arrive at each waypoint in the shape OMPL "
+        "judged there (else it jumps equilibrium branch at the waypoint). distinct "
+        "deformations = distinct constraint values among the path's segment ends (every OMPL "
+        "waypoint is a new equilibrium); length = Σ d_d + d_r (§4.3, rotations scaled by the "
+        "library's largest shape radius) over the segments; "
         "strain = the largest of stretch / limit and curvature / limit over the checked "
         "states; clearance = the least distance to the map's obstacles measured at the checked "
         "states (`MeasureProximity`; \"≥\" when nothing was within the distance searched). "
         "deformd's paths also go through the independent validator (`ValidatePath`). Medians "
-        "over seeds (strain: median, and the largest in brackets).\n\n"
+        "over the paths that passed the re-check (strain: median, and the largest in "
+        "brackets); a path that failed is counted in \"found\" only, and the first failure "
+        "is named.\n\n"
      << "| scenario | query | planner | re-checked / found | validator | distinct deformations | "
-        "length (m) | strain / limit | least clearance (mm) |\n"
-     << "|---|---|---|---|---|---|---|---|---|\n";
+        "length (m) | strain / limit | least clearance (mm) | first failure of the re-check |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
   auto row = [&](const std::string& scenario, const std::string& query, const char* planner,
                  const std::vector<const PathQuality*>& qs, std::size_t found,
                  const std::string& validator) {
@@ -873,9 +878,14 @@ std::string QualityTable(const std::vector<ScenarioReport>& reps, const Args& a)
     std::vector<double> dd, len, strain, clear;
     std::size_t passed = 0;
     double searched = 0.0, worst = 0.0;
+    std::string failure;
     for (const PathQuality* q : qs) {
       if (!q->checked) continue;
-      passed += q->passed;
+      if (!q->passed) {
+        if (failure.empty()) failure = q->reason;
+        continue;  // figures of a path cut short at its failure would mislead.
+      }
+      ++passed;
       dd.push_back(q->distinct_deformations);
       len.push_back(q->length);
       strain.push_back(q->max_strain_ratio);
@@ -886,10 +896,11 @@ std::string QualityTable(const std::vector<ScenarioReport>& reps, const Args& a)
     const double cm = Median(clear);
     md << "| " << scenario << " | " << query << " | " << planner << " | " << passed << "/" << found
        << " | " << validator << " | " << Fixed(Median(dd), 0) << " | " << Fixed(Median(len), 3)
-       << " | " << Fixed(Median(strain), 2) << " (" << Fixed(worst, 2) << ") | "
+       << " | " << (strain.empty() ? "—" : Fixed(Median(strain), 2) + " (" + Fixed(worst, 2) + ")")
+       << " | "
        << (std::isfinite(cm) ? Fixed(cm * 1e3, 1)
                              : (clear.empty() ? "—" : "≥ " + Fixed(searched * 1e3, 0)))
-       << " |\n";
+       << " | " << (failure.empty() ? "—" : failure) << " |\n";
   };
   for (const auto& r : reps) {
     if (!r.error.empty()) continue;
