@@ -118,14 +118,14 @@ class EquilibriumOracle {
 
   const StateLayout& layout() const { return layout_; }
 
-  // The equilibrium this thread last solved at exactly m (the shape OMPL judged there), or null.
+  // The equilibrium a motion from exactly m starts from (the first this thread keeps for m, as
+  // Nearest picks it), or null.
   const Eigen::VectorXd* Solved(const Eigen::VectorXd& m) const {
     const Workspace& w = ThisThread();
-    const Eigen::VectorXd* found = nullptr;
     for (const auto& [cm, cx] : w.cache) {
-      if (cm == m) found = &cx;
+      if (cm == m) return &cx;
     }
-    return found;
+    return nullptr;
   }
   Counters& counters() const { return counters_; }
   double check_step() const { return problem_.check_step; }
@@ -476,6 +476,7 @@ OmplRunResult KeptOmplPlanner::Solve(double seconds) {
       mo.X_a = planner::PoseFromXyzRpy(mo.xyz_a, mo.rpy_a);
       mo.X_b = planner::PoseFromXyzRpy(mo.xyz_b, mo.rpy_b);
       if (const Eigen::VectorXd* x = im.oracle->Solved(mo.m_b)) mo.x_b = *x;
+      mo.guided = true;
       if (i == 0) {
         if (const Eigen::VectorXd* x = im.oracle->Solved(mo.m_a)) out.path_start_x = *x;
       }

@@ -48,8 +48,8 @@ struct OmplRunResult {
   std::size_t roadmap_edges = 0;
   // The solution as OMPL interpolates it (constraint values, translation and roll-pitch-yaw
   // linear between its states); empty when unsolved.
-  // With each waypoint's shape as OMPL judged it (the last equilibrium solved at its constraint
-  // values; the walk must arrive there, else the path jumps branch at the waypoint).
+  // With each waypoint's shape as OMPL judged it (the equilibrium a motion from there starts
+  // from), the guide of MeasurePath.
   std::vector<PathMotion> path;
   Eigen::VectorXd path_start_x;  // the start's, as OMPL solved it; empty when not found.
 };

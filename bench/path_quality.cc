@@ -39,19 +39,21 @@ double ShapeDistance(const planner::Shape& a, const planner::Shape& b) {
   return d;
 }
 
-// The equilibrium at m continued from x_prev; where that is not a stable, admissible one (a warm
-// start can land on the unstable flat branch of a compressed plate), the fine one from the
-// model's branch guesses whose placed samples lie nearest the previous state's.
+// The stable, admissible equilibrium at m whose placed samples lie nearest the previous state's,
+// among those solved from: the previous state (continuation), the planner's own state at the
+// motion's end when given, a cold start, and each of the model's branch guesses (a warm start can
+// land on the unstable flat branch of a compressed plate, and from a flat plate both buckling
+// branches are continuations: the planner's state says which one it took). The result is not
+// Fine when none is.
 planner::EquilibriumResult SolveNear(planner::EquilibriumSolver& solver,
                                      const planner::ElasticModel& model, const Eigen::VectorXd& m,
-                                     const Eigen::VectorXd& x_prev, const planner::Pose& X_WO,
+                                     const Eigen::VectorXd& x_prev, const Eigen::VectorXd* guide,
+                                     const planner::Pose& X_WO,
                                      const std::vector<Eigen::Vector3d>& p_prev) {
-  planner::EquilibriumResult r = solver.Solve(m, x_prev);
-  if (Fine(r)) return r;
+  planner::EquilibriumResult best_r;
   double best = std::numeric_limits<double>::infinity();
-  for (int b = 0; b < model.num_branches(); ++b) {
-    planner::EquilibriumResult e = solver.Solve(m, model.BranchInitialGuess(m, b));
-    if (!Fine(e)) continue;
+  auto consider = [&](planner::EquilibriumResult e) {
+    if (!Fine(e)) return;
     const planner::Shape s = model.ComputeShape(e.x);
     double moved = 0.0;
     for (std::size_t k = 0; k < s.samples.size() && k < p_prev.size(); ++k) {
@@ -59,10 +61,17 @@ planner::EquilibriumResult SolveNear(planner::EquilibriumSolver& solver,
     }
     if (moved < best) {
       best = moved;
-      r = std::move(e);
+      best_r = std::move(e);
     }
+  };
+  consider(solver.Solve(m, x_prev));
+  if (guide != nullptr) consider(solver.Solve(m, *guide));
+  if (Fine(best_r)) return best_r;
+  consider(solver.SolveCold(m));
+  for (int b = 0; b < model.num_branches(); ++b) {
+    consider(solver.Solve(m, model.BranchInitialGuess(m, b)));
   }
-  return r;
+  return best_r;
 }
 
 }  // namespace
@@ -170,9 +179,9 @@ PathQuality MeasurePath(const std::vector<PathMotion>& motions, const Eigen::Vec
       const planner::Pose X = PoseAt(mo, t1);
       planner::EquilibriumResult next = r;
       if (deforms) {
-        const Eigen::VectorXd m = (1.0 - t1) * mo.m_a + t1 * mo.m_b;
-        if (mo.guided && mo.x_b.size() == model.num_coordinates()) next = solver.Solve(m, mo.x_b);
-        if (!mo.guided || !Fine(next)) next = SolveNear(solver, model, m, r.x, X, p_prev);
+        const bool guide = mo.guided && mo.x_b.size() == model.num_coordinates();
+        next = SolveNear(solver, model, (1.0 - t1) * mo.m_a + t1 * mo.m_b, r.x,
+                         guide ? &mo.x_b : nullptr, X, p_prev);
         if (!Fine(next)) {
           q.reason = "motion " + std::to_string(i + 1) + " at " + std::to_string(t1) +
                      ": not a stable, admissible equilibrium";

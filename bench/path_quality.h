@@ -28,8 +28,10 @@ struct PathMotion {
   Eigen::Vector3d xyz_a = Eigen::Vector3d::Zero(), xyz_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d rpy_a = Eigen::Vector3d::Zero(), rpy_b = Eigen::Vector3d::Zero();
   // The planner's state at the motion's end, when it gives one: the walk's shape must end there
-  // (within the check step). With `guided`, each step's equilibrium is solved from it first (the
-  // motion is one check step of the planner's; continuity is still checked step by step).
+  // (within the check step). With `guided`, each step may also be solved from it, and the walk
+  // takes whichever stable, admissible equilibrium lies nearest the previous step's (continuity
+  // is still checked step by step): from a flat plate both buckling branches are continuations,
+  // and the planner's state says which one it took.
   Eigen::VectorXd x_b;
   bool guided = false;
   // The motion goes on with the previous one's straight line (one planner segment in steps):
@@ -59,9 +61,9 @@ struct PathQualityOptions {
   double clearance_search = 0.0;  // m, how far proximity is measured.
 };
 
-// Walks `motions` in order, each step warm-started from the previous state (the first from
-// `x_start` when not empty, else a cold solve). @pre motions are consecutive (each starts where
-// the previous ended), sizes match the model.
+// Walks `motions` in order, each step solved from the previous state (and the motion's guide),
+// the first from `x_start` when it has the model's size, else cold. @pre motions are consecutive
+// (each starts where the previous ended), sizes match the model.
 PathQuality MeasurePath(const std::vector<PathMotion>& motions, const Eigen::VectorXd& x_start,
                         const planner::ElasticModel& model, const planner::SolverOptions& solver,
                         const planner::CollisionChecker& checker, const planner::Box3& workspace,
