@@ -17,7 +17,7 @@ namespace {
 constexpr std::size_t kBlock = 16;  // estimated allocator overhead of one heap block.
 // Per node, the placement index's point, node id and share of its trees.
 constexpr std::size_t kPlacementIndexBytes = 96;
-constexpr std::uint32_t kGone = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint32_t kGone = RoadmapGraph::kGone;
 
 template <class Map>
 std::size_t HashMapBytes(const Map& map) {
@@ -29,17 +29,18 @@ std::size_t HashMapBytes(const Map& map) {
 
 RoadmapMemory RoadmapPlanner::MemoryEstimate() const {
   RoadmapMemory m;
-  m.nodes = nodes_.capacity() * sizeof(Node) + nodes_.size() * kPlacementIndexBytes;
-  for (const Node& n : nodes_) {
+  m.nodes =
+      graph_->nodes().capacity() * sizeof(Node) + graph_->nodes().size() * kPlacementIndexBytes;
+  for (const Node& n : graph_->nodes()) {
     m.nodes += n.edges.capacity() * sizeof(std::uint32_t) + (n.edges.capacity() > 0 ? kBlock : 0);
   }
-  m.edges = edges_.capacity() * sizeof(Edge);
-  for (const Edge& e : edges_) {
+  m.edges = graph_->edges().capacity() * sizeof(Edge);
+  for (const Edge& e : graph_->edges()) {
     m.edges += e.via.capacity() * sizeof(Pose) + (e.via.capacity() > 0 ? kBlock : 0);
   }
-  m.cells = cells_->MemoryBytes();
-  m.witnesses = HashMapBytes(witness_);
-  m.search = search_.MemoryBytes() + component_.capacity() * sizeof(std::uint32_t);
+  m.cells = graph_->cells().MemoryBytes();
+  m.witnesses = HashMapBytes(graph_->witnesses());
+  m.search = graph_->SearchMemoryBytes() + component_.capacity() * sizeof(std::uint32_t);
   m.caches = deformations_.MemoryBytes() + HashMapBytes(half_checks_) +
              partly_checked_.capacity() * sizeof(std::uint32_t);
   for (const auto& [key, half] : half_checks_) {
@@ -50,78 +51,32 @@ RoadmapMemory RoadmapPlanner::MemoryEstimate() const {
 }
 
 bool RoadmapPlanner::OverLimits(std::size_t max_nodes, std::size_t max_memory_bytes) const {
-  if (nodes_.size() > max_nodes) return true;
+  if (graph_->nodes().size() > max_nodes) return true;
   return max_memory_bytes > 0 && MemoryEstimate().total() > max_memory_bytes;
 }
 
 void RoadmapPlanner::RemoveNodes(const std::vector<char>& remove,
                                  std::vector<std::uint32_t>* keep) {
-  std::vector<std::uint32_t> node_to(nodes_.size(), kGone);
-  std::vector<Node> old_nodes;
-  std::vector<Edge> old_edges;
-  old_nodes.swap(nodes_);
-  old_edges.swap(edges_);
-  std::vector<std::uint32_t> edge_to(old_edges.size(), kGone);
-  search_ = LifelongSearch();
+  const RoadmapGraph::Renumbering to = graph_->RemoveNodes(remove);
   ClearPlacementIndex();
   component_.clear();
   components_valid_ = false;
   half_checks_.clear();  // keyed by node; a cache of the current map's checks.
-  const auto removed = static_cast<std::size_t>(std::count(remove.begin(), remove.end(), 1));
-  nodes_.reserve(old_nodes.size() - std::min(removed, old_nodes.size()));
-  edges_.reserve(old_edges.size());
-  // The same order as AddNode and AddEdge, without their cell and counter updates: the cells
-  // move with their items below.
-  for (std::uint32_t n = 0; n < old_nodes.size(); ++n) {
-    if (n < remove.size() && remove[n]) continue;
-    node_to[n] = static_cast<std::uint32_t>(nodes_.size());
-    Node node = std::move(old_nodes[n]);
-    node.edges.clear();
-    search_.AddNode();
-    if (node.state == CheckState::kBlocked) search_.BlockNode(node_to[n]);
-    AddToPlacementIndex(node_to[n], node.deformation, node.X_WO);
-    nodes_.push_back(std::move(node));
+  for (std::uint32_t n = 0; n < graph_->num_nodes(); ++n) {
+    AddToPlacementIndex(n, graph_->node(n).deformation, graph_->node(n).X_WO);
   }
-  for (std::uint32_t e = 0; e < old_edges.size(); ++e) {
-    Edge& edge = old_edges[e];
-    const std::uint32_t a = node_to[edge.a], b = node_to[edge.b];
-    if (a == kGone || b == kGone) continue;
-    edge_to[e] = static_cast<std::uint32_t>(edges_.size());
-    edge.a = a;
-    edge.b = b;
-    nodes_[a].edges.push_back(edge_to[e]);
-    nodes_[b].edges.push_back(edge_to[e]);
-    search_.AddEdge(a, b, edge_to[e], edge.length,
-                    nodes_[a].deformation != nodes_[b].deformation ? 1 : 0);
-    edges_.push_back(std::move(edge));
-  }
-  edges_.shrink_to_fit();
-  // By ItemId::Dense, old to new.
-  std::vector<std::uint32_t> item_to(2 * std::max(old_nodes.size(), old_edges.size()), kGone);
-  for (std::uint32_t n = 0; n < old_nodes.size(); ++n) {
-    if (node_to[n] != kGone) item_to[ItemId::Node(n).Dense()] = ItemId::Node(node_to[n]).Dense();
-  }
-  for (std::uint32_t e = 0; e < old_edges.size(); ++e) {
-    if (edge_to[e] != kGone) item_to[ItemId::Edge(e).Dense()] = ItemId::Edge(edge_to[e]).Dense();
-  }
-  cells_->Renumber(item_to);
-  std::unordered_map<std::uint32_t, Box3> witness;
-  for (const auto& [item, box] : witness_) {
-    if (item < item_to.size() && item_to[item] != kGone) witness.emplace(item_to[item], box);
-  }
-  witness_.swap(witness);
   std::vector<std::uint32_t> partly;
   for (std::uint32_t e : partly_checked_) {
-    if (e < edge_to.size() && edge_to[e] != kGone) partly.push_back(edge_to[e]);
+    if (e < to.edge_to.size() && to.edge_to[e] != kGone) partly.push_back(to.edge_to[e]);
   }
   partly_checked_.swap(partly);
   if (keep != nullptr) {
-    for (std::uint32_t& n : *keep) n = n < node_to.size() ? node_to[n] : kGone;
+    for (std::uint32_t& n : *keep) n = n < to.node_to.size() ? to.node_to[n] : kGone;
   }
 }
 
 std::size_t RoadmapPlanner::EvictLeastServed(std::size_t count, std::vector<std::uint32_t>* keep) {
-  std::vector<char> kept(nodes_.size(), 0);
+  std::vector<char> kept(graph_->nodes().size(), 0);
   if (keep != nullptr) {
     for (std::uint32_t n : *keep) {
       if (n < kept.size()) kept[n] = 1;
@@ -134,23 +89,23 @@ std::size_t RoadmapPlanner::EvictLeastServed(std::size_t count, std::vector<std:
     return s == CheckState::kBlocked ? 0 : s == CheckState::kUnchecked ? 1 : 2;
   };
   std::vector<std::tuple<std::uint32_t, int, double, std::uint32_t>> order;
-  order.reserve(nodes_.size());
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
+  order.reserve(graph_->nodes().size());
+  for (std::uint32_t n = 0; n < graph_->nodes().size(); ++n) {
     if (kept[n]) continue;
     double nearest = 0.0;
     if (!recent_ends_.empty()) {
       nearest = std::numeric_limits<double>::infinity();
       for (const Eigen::Vector3d& p : recent_ends_) {
-        nearest = std::min(nearest, (nodes_[n].X_WO.translation() - p).norm());
+        nearest = std::min(nearest, (graph_->nodes()[n].X_WO.translation() - p).norm());
       }
     }
-    order.emplace_back(nodes_[n].served, rank(nodes_[n].state), -nearest, n);
+    order.emplace_back(graph_->nodes()[n].served, rank(graph_->nodes()[n].state), -nearest, n);
   }
   count = std::min(count, order.size());
   if (count == 0) return 0;
   std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count - 1),
                    order.end());
-  std::vector<char> remove(nodes_.size(), 0);
+  std::vector<char> remove(graph_->nodes().size(), 0);
   for (std::size_t i = 0; i < count; ++i) remove[std::get<3>(order[i])] = 1;
   RemoveNodes(remove, keep);
   return count;
@@ -163,7 +118,8 @@ bool RoadmapPlanner::MakeRoom(const WorkBudget& budget, std::vector<std::uint32_
       budget.max_new_nodes > query_nodes_added_ ? budget.max_new_nodes - query_nodes_added_ : 0;
   const std::size_t want = std::max<std::size_t>(1, std::min(left, budget.max_nodes / 2));
   std::size_t count = 0;
-  if (nodes_.size() + want > budget.max_nodes) count = nodes_.size() + want - budget.max_nodes;
+  if (graph_->nodes().size() + want > budget.max_nodes)
+    count = graph_->nodes().size() + want - budget.max_nodes;
   bool over_memory = false;
   if (budget.max_memory_bytes > 0) {
     RoadmapMemory m = MemoryEstimate();
@@ -172,9 +128,9 @@ bool RoadmapPlanner::MakeRoom(const WorkBudget& budget, std::vector<std::uint32_
       deformations_.DropWalkedStates();
       m = MemoryEstimate();
     }
-    if (!nodes_.empty()) {
+    if (!graph_->nodes().empty()) {
       const double per_node =
-          static_cast<double>(m.total() - m.caches) / static_cast<double>(nodes_.size());
+          static_cast<double>(m.total() - m.caches) / static_cast<double>(graph_->nodes().size());
       const double room =
           static_cast<double>(budget.max_memory_bytes) - static_cast<double>(m.total());
       const double needed = static_cast<double>(want) * per_node - room;
@@ -188,12 +144,13 @@ bool RoadmapPlanner::MakeRoom(const WorkBudget& budget, std::vector<std::uint32_
   if (count == 0) return true;
   const std::size_t evicted = EvictLeastServed(count, keep);
   query_evicted_ += evicted;
-  return evicted > 0 || (!over_memory && nodes_.size() < budget.max_nodes);
+  return evicted > 0 || (!over_memory && graph_->nodes().size() < budget.max_nodes);
 }
 
 std::size_t RoadmapPlanner::EnforceLimits(std::size_t max_nodes, std::size_t max_memory_bytes) {
   std::size_t evicted = 0;
-  if (nodes_.size() > max_nodes) evicted += EvictLeastServed(nodes_.size() - max_nodes, nullptr);
+  if (graph_->nodes().size() > max_nodes)
+    evicted += EvictLeastServed(graph_->nodes().size() - max_nodes, nullptr);
   if (max_memory_bytes == 0) return evicted;
   RoadmapMemory m = MemoryEstimate();
   if (m.total() > max_memory_bytes && m.caches > max_memory_bytes / 4) {
@@ -201,9 +158,9 @@ std::size_t RoadmapPlanner::EnforceLimits(std::size_t max_nodes, std::size_t max
     m = MemoryEstimate();
   }
   // The bytes per node are an average: evict a tenth more than it says, and again if short.
-  for (int pass = 0; pass < 8 && m.total() > max_memory_bytes && !nodes_.empty(); ++pass) {
+  for (int pass = 0; pass < 8 && m.total() > max_memory_bytes && !graph_->nodes().empty(); ++pass) {
     const double per_node =
-        static_cast<double>(m.total() - m.caches) / static_cast<double>(nodes_.size());
+        static_cast<double>(m.total() - m.caches) / static_cast<double>(graph_->nodes().size());
     const double excess = static_cast<double>(m.total() - max_memory_bytes);
     const std::size_t count =
         static_cast<std::size_t>(std::ceil(1.1 * excess / std::max(per_node, 1.0)));

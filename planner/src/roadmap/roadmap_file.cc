@@ -63,7 +63,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   body.Point(bounds_.rpy_max);
   body.F64(resolution_);
   body.F64(check_step_);
-  body.F64(cells_->cell_size());
+  body.F64(graph_->cells().cell_size());
   body.U64(map_version_);
   body.U64(seed_);
   std::ostringstream rng;
@@ -91,18 +91,18 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
       body.Vector(p.x[k]);
     }
   }
-  body.U64(nodes_.size());
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
-    body.U32(nodes_[n].deformation);
-    body.Isometry(nodes_[n].X_WO);
-    body.U8(static_cast<std::uint8_t>(nodes_[n].state));
-    const auto& cells = cells_->cells_of(ItemId::Node(n).Dense());
+  body.U64(graph_->nodes().size());
+  for (std::uint32_t n = 0; n < graph_->nodes().size(); ++n) {
+    body.U32(graph_->nodes()[n].deformation);
+    body.Isometry(graph_->nodes()[n].X_WO);
+    body.U8(static_cast<std::uint8_t>(graph_->nodes()[n].state));
+    const auto& cells = graph_->cells().cells_of(ItemId::Node(n).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
-  body.U64(edges_.size());
-  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    const Edge& edge = edges_[e];
+  body.U64(graph_->edges().size());
+  for (std::uint32_t e = 0; e < graph_->edges().size(); ++e) {
+    const Edge& edge = graph_->edges()[e];
     body.U32(edge.a);
     body.U32(edge.b);
     body.U64(static_cast<std::uint64_t>(edge.path + 1));
@@ -110,7 +110,7 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
     for (const Pose& X : edge.via) body.Isometry(X);
     body.U8(static_cast<std::uint8_t>(edge.state));
     body.U8(edge.broken ? 1 : 0);
-    const auto& cells = cells_->cells_of(ItemId::Edge(e).Dense());
+    const auto& cells = graph_->cells().cells_of(ItemId::Edge(e).Dense());
     body.U64(cells.size());
     for (CellKey c : cells) body.U64(c);
   }
@@ -133,29 +133,30 @@ void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   }
   // Where each blocked edge collided (checked first when a map change re-opens it).
   std::vector<std::uint32_t> hits;
-  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    if (edges_[e].hit != std::numeric_limits<std::uint32_t>::max()) hits.push_back(e);
+  for (std::uint32_t e = 0; e < graph_->edges().size(); ++e) {
+    if (graph_->edges()[e].hit != std::numeric_limits<std::uint32_t>::max()) hits.push_back(e);
   }
   body.U64(hits.size());
   for (std::uint32_t e : hits) {
     body.U32(e);
-    body.U32(edges_[e].hit);
+    body.U32(graph_->edges()[e].hit);
   }
   // The witness of each blocked item's collision (what a map change must free to re-open it).
   std::vector<std::uint32_t> witnessed;
-  for (const auto& [dense, box] : witness_) {  // stored by ItemId::Dense.
+  for (const auto& [dense, box] : graph_->witnesses()) {  // stored by ItemId::Dense.
     const ItemId item = ItemId::FromDense(dense);
     const std::uint32_t i = item.index;
-    const bool blocked = item.is_node()
-                             ? i < nodes_.size() && nodes_[i].state == CheckState::kBlocked
-                             : i < edges_.size() && edges_[i].state == CheckState::kBlocked;
+    const bool blocked =
+        item.is_node()
+            ? i < graph_->nodes().size() && graph_->nodes()[i].state == CheckState::kBlocked
+            : i < graph_->edges().size() && graph_->edges()[i].state == CheckState::kBlocked;
     if (blocked) witnessed.push_back(dense);
   }
   std::sort(witnessed.begin(), witnessed.end());
   body.U64(witnessed.size());
   for (std::uint32_t item : witnessed) {
     body.U32(item);
-    WriteBox(body, witness_.at(item));
+    WriteBox(body, graph_->witnesses().at(item));
   }
   body.U64(bounds_.origin_boxes.size());
   for (const Box3& b : bounds_.origin_boxes) WriteBox(body, b);
@@ -337,10 +338,10 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
       }
     }
     for (std::uint32_t n = 0; n < nn; ++n) {
-      planner->Settle(ItemId::Node(n), std::move(node_verdicts[n]));
+      planner->graph_->Settle(ItemId::Node(n), std::move(node_verdicts[n]));
     }
     for (std::uint32_t e = 0; e < ne; ++e) {
-      planner->Settle(ItemId::Edge(e), std::move(edge_verdicts[e]));
+      planner->graph_->Settle(ItemId::Edge(e), std::move(edge_verdicts[e]));
     }
     std::vector<Box3> origin_boxes;
     if (version >= 5) {

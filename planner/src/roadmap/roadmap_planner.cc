@@ -179,12 +179,12 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
   if (library.num_deformations() == 0)
     throw std::invalid_argument("the library holds no deformation");
   check_step_ = deformations_.max_step();
-  cells_ = std::make_unique<CellIndex>(
+  graph_ = std::make_unique<RoadmapGraph>(
       options.cell_size > 0.0 ? options.cell_size : std::max(4.0 * map_resolution, 0.02));
-  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + graph_->cells().cell_size());
   const Box3 domain(bounds.workspace.min() - grow, bounds.workspace.max() + grow);
-  swept_ = std::make_unique<CellCollector>(*cells_, domain);
-  hit_ = std::make_unique<CellCollector>(*cells_, domain);
+  swept_ = std::make_unique<CellCollector>(graph_->cells(), domain);
+  hit_ = std::make_unique<CellCollector>(graph_->cells(), domain);
   for (std::size_t i = 0; i < deformations_.size(); ++i) {
     radius_ = std::max(radius_, deformations_.at(static_cast<std::uint32_t>(i)).radius);
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -234,76 +234,22 @@ std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_W
   return hit_->Take();
 }
 
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Free(std::vector<CellKey> cells) {
-  Verdict v;
-  v.state = CheckState::kFree;
-  v.cells = std::move(cells);
-  return v;
-}
-
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Collided(std::vector<CellKey> cells,
-                                                          const Box3& witness, std::uint32_t hit) {
-  Verdict v;
-  v.state = CheckState::kBlocked;
-  v.cells = std::move(cells);
-  v.witness = witness;
-  v.hit = hit;
-  return v;
-}
-
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Broken() {
-  Verdict v;
-  v.state = CheckState::kBlocked;
-  v.broken = true;
-  return v;
-}
-
-void RoadmapPlanner::Settle(ItemId item, Verdict verdict) {
-  const bool blocked = verdict.state == CheckState::kBlocked;
-  if (verdict.broken) verdict.cells.clear();
-  if (!blocked || verdict.broken) verdict.witness = Box3();
-  if (item.is_node()) {
-    Node& node = nodes_[item.index];
-    node.state = verdict.state;
-    node.prepaid = 0;
-    if (blocked) search_.BlockNode(item.index);
-  } else {
-    Edge& edge = edges_[item.index];
-    edge.state = verdict.state;
-    edge.broken = blocked && verdict.broken;
-    edge.verified = 0;
-    edge.hit = verdict.hit;
-    if (blocked) search_.BlockEdge(item.index);
-  }
-  cells_->Set(item.Dense(), std::move(verdict.cells));
-  SetWitness(item, verdict.witness);
-}
-
-void RoadmapPlanner::Reopen(ItemId item) {
-  if (item.is_node()) {
-    nodes_[item.index].state = CheckState::kUnchecked;
-  } else {
-    edges_[item.index].state = CheckState::kUnchecked;
-  }
-  cells_->Clear(item.Dense());
-  SetWitness(item, Box3());
-}
-
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
-  const Node& node = nodes_[n];
+  const Node& node = graph_->nodes()[n];
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
   const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
                                            node.prepaid != 0 && node.prepaid == queries_);
   switch (placed) {
     case Placed::kFree:
-      Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
+      graph_->Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
       break;
     case Placed::kCollides:
-      Settle(ItemId::Node(n), Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
+      graph_->Settle(ItemId::Node(n),
+                     Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
       break;
     case Placed::kOutside:
-      Settle(ItemId::Node(n), Verdict::Broken());
+      graph_->Settle(ItemId::Node(n), Verdict::Broken());
       break;
   }
   return placed == Placed::kFree;
@@ -459,37 +405,40 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const
 RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker,
                                                  std::size_t limit) {
   auto cached = [&] {
-    return edges_[e].state == CheckState::kFree ? Motion::kFree : Motion::kBlocked;
+    return graph_->edges()[e].state == CheckState::kFree ? Motion::kFree : Motion::kBlocked;
   };
-  if (edges_[e].state != CheckState::kUnchecked) {
+  if (graph_->edges()[e].state != CheckState::kUnchecked) {
     // A free edge of a loaded roadmap may name a deformation path not yet walked in this process:
     // walk it now (the path's states are what the returned path is made of).
-    if (edges_[e].state == CheckState::kFree && edges_[e].path >= 0 &&
-        !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
-      Settle(ItemId::Edge(e), Verdict::Broken());
+    if (graph_->edges()[e].state == CheckState::kFree && graph_->edges()[e].path >= 0 &&
+        !deformations_.Prepare(static_cast<std::uint32_t>(graph_->edges()[e].path), solver_)) {
+      graph_->Settle(ItemId::Edge(e), Verdict::Broken());
     }
     return cached();
   }
-  Edge& edge = edges_[e];
+  const Edge& edge = graph_->edge(e);
   if (edge.verified == 0) ++query_edge_checks_;
   std::vector<CellKey> cells;
   bool broken = false;
   std::uint32_t hit = edge.hit;
+  std::uint32_t verified = edge.verified;
   const std::uint32_t verified_before = edge.verified;
+  const RoadmapGraph::Node& a = graph_->node(edge.a);
+  const RoadmapGraph::Node& b = graph_->node(edge.b);
   const Motion motion =
-      CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                  edge.b, edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
-                  &edge.verified, &hit, &cells, &broken);
+      CheckMotion(a.deformation, a.X_WO, edge.via, b.X_WO, edge.b, edge.path, checker,
+                  b.state == CheckState::kFree, limit, &verified, &hit, &cells, &broken);
   if (motion == Motion::kPending) {
-    if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
+    graph_->SetVerified(e, verified);
+    if (verified_before == 0 && verified > 0) partly_checked_.push_back(e);
     return motion;
   }
   if (motion == Motion::kFree) {
-    Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
+    graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
   } else if (broken) {
-    Settle(ItemId::Edge(e), Verdict::Broken());
+    graph_->Settle(ItemId::Edge(e), Verdict::Broken());
   } else {
-    Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
+    graph_->Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
   }
   return motion;
 }
@@ -507,9 +456,9 @@ std::int64_t RoadmapPlanner::PathBetween(std::uint32_t da, std::uint32_t db) con
 double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
                                   std::int64_t path) const {
   double length = 0.0;
-  Pose X0 = nodes_[a].X_WO;
+  Pose X0 = graph_->nodes()[a].X_WO;
   for (std::size_t leg = 0; leg <= via.size(); ++leg) {
-    const Pose& X1 = leg < via.size() ? via[leg] : nodes_[b].X_WO;
+    const Pose& X1 = leg < via.size() ? via[leg] : graph_->nodes()[b].X_WO;
     length += PlacementDistance(X0, X1, radius_);
     X0 = X1;
   }
@@ -519,16 +468,9 @@ double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::v
 
 std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO,
                                       std::uint32_t prepaid) {
-  const auto n = static_cast<std::uint32_t>(nodes_.size());
   ++query_nodes_added_;
-  Node node;
-  node.deformation = deformation;
-  node.X_WO = X_WO;
-  node.prepaid = prepaid;
-  nodes_.push_back(std::move(node));
-  search_.AddNode();
+  const std::uint32_t n = graph_->AddNode(deformation, X_WO, prepaid);
   if (components_valid_) component_.push_back(n);
-  cells_->Clear(ItemId::Node(n).Dense());
   AddToPlacementIndex(n, deformation, X_WO);
   return n;
 }
@@ -547,35 +489,25 @@ void RoadmapPlanner::AddToPlacementIndex(std::uint32_t n, std::uint32_t deformat
 
 std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via,
                                       std::int64_t path) {
-  const auto e = static_cast<std::uint32_t>(edges_.size());
   ++query_edges_added_;
-  Edge edge;
-  edge.a = a;
-  edge.b = b;
-  edge.length = EdgeLength(a, b, via, path);
-  edge.via = std::move(via);
-  edge.path = path;
-  edges_.push_back(std::move(edge));
-  nodes_[a].edges.push_back(e);
-  nodes_[b].edges.push_back(e);
-  search_.AddEdge(a, b, e, edges_[e].length,
-                  nodes_[a].deformation != nodes_[b].deformation ? 1 : 0);
+  const double length = EdgeLength(a, b, via, path);
+  const std::uint32_t e = graph_->AddEdge(a, b, std::move(via), path, length);
   if (components_valid_) {
-    if (nodes_[a].state == CheckState::kBlocked || nodes_[b].state == CheckState::kBlocked) {
+    if (graph_->node(a).state == CheckState::kBlocked ||
+        graph_->node(b).state == CheckState::kBlocked) {
       components_valid_ = false;
     } else {
       component_[FindComponent(a)] = FindComponent(b);
     }
   }
-  cells_->Clear(ItemId::Edge(e).Dense());
   return e;
 }
 
 // §4.3 node connection: the K nearest by d = d_d + d_r among the nodes of the same deformation and
 // of the deformations one deformation path away; edges stay unchecked until a search wants them.
 void RoadmapPlanner::Connect(std::uint32_t n) {
-  const std::uint32_t d = nodes_[n].deformation;
-  const Vector6d p = PlacementCoordinates(nodes_[n].X_WO, radius_);
+  const std::uint32_t d = graph_->nodes()[n].deformation;
+  const Vector6d p = PlacementCoordinates(graph_->nodes()[n].X_WO, radius_);
   const auto k = static_cast<std::size_t>(options_.neighbors);
   std::vector<std::tuple<double, std::uint32_t, std::int64_t>> candidates;
   std::vector<std::pair<std::uint32_t, double>> found;
@@ -585,9 +517,10 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
     placement_index_[c]->Nearest(p, k + 1, &found);
     for (const auto& [m, dist2] : found) {
       (void)dist2;
-      if (m == n || nodes_[m].state == CheckState::kBlocked) continue;
-      candidates.emplace_back(dd + PlacementDistance(nodes_[n].X_WO, nodes_[m].X_WO, radius_), m,
-                              path);
+      if (m == n || graph_->nodes()[m].state == CheckState::kBlocked) continue;
+      candidates.emplace_back(
+          dd + PlacementDistance(graph_->nodes()[n].X_WO, graph_->nodes()[m].X_WO, radius_), m,
+          path);
     }
   };
   gather(d, -1, 0.0);
@@ -603,9 +536,9 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
   for (const auto& [dist, m, path] : candidates) {
     (void)dist;
     if (made >= k) break;
-    const bool exists =
-        std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(),
-                    [&, m = m](auto e) { return edges_[e].a == m || edges_[e].b == m; });
+    const bool exists = std::any_of(
+        graph_->nodes()[n].edges.begin(), graph_->nodes()[n].edges.end(),
+        [&, m = m](auto e) { return graph_->edges()[e].a == m || graph_->edges()[e].b == m; });
     if (exists) continue;
     AddEdge(n, m, {}, path);
     ++made;
@@ -695,7 +628,7 @@ BudgetLimit RoadmapPlanner::GrowthLimit(const WorkBudget& budget,
   if (limit != BudgetLimit::kNone) return limit;
   if (query_nodes_added_ >= budget.max_new_nodes) return BudgetLimit::kNodeBudget;
   if (query_edges_added_ >= budget.max_new_edges) return BudgetLimit::kEdgeBudget;
-  if (nodes_.size() >= budget.max_nodes) return BudgetLimit::kRoadmapCap;
+  if (graph_->nodes().size() >= budget.max_nodes) return BudgetLimit::kRoadmapCap;
   return BudgetLimit::kNone;
 }
 
@@ -716,7 +649,7 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
           << "max_new_edges " << budget.max_new_edges << ")";
       break;
     case BudgetLimit::kRoadmapCap:
-      why << "the roadmap is at its cap with nothing left to evict (" << nodes_.size()
+      why << "the roadmap is at its cap with nothing left to evict (" << graph_->nodes().size()
           << " nodes, max_nodes " << budget.max_nodes;
       if (budget.max_memory_bytes > 0) {
         why << "; " << MemoryEstimate().total() / (1 << 20) << " MB, max "
@@ -732,7 +665,8 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
       why << "the roadmap holds none";
       break;
   }
-  why << "; roadmap " << nodes_.size() << " nodes, " << edges_.size() << " edges, kept for the "
+  why << "; roadmap " << graph_->nodes().size() << " nodes, " << graph_->edges().size()
+      << " edges, kept for the "
       << "next query";
   return why.str();
 }
@@ -748,10 +682,10 @@ bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
 // walk_steps steps (each moving no surface point more than a check step), reflected in a new
 // random direction when a step collides, up to walk_reflections times.
 void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& checker) {
-  const std::uint32_t d = nodes_[from].deformation;
+  const std::uint32_t d = graph_->nodes()[from].deformation;
   const RoadmapDeformation& def = deformations_.at(d);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  Pose X = nodes_[from].X_WO;
+  Pose X = graph_->nodes()[from].X_WO;
   std::vector<Pose> legs;
   swept_->Discard();
   for (int r = 0; r <= options_.walk_reflections; ++r) {
@@ -785,9 +719,9 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   legs.pop_back();  // the last leg ends at the new node.
   std::vector<CellKey> swept = swept_->Take();
   const std::uint32_t n = AddNode(d, X);
-  Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
+  graph_->Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
-  Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
+  graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
   Connect(n);
 }
 
@@ -817,19 +751,22 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int j = 0; j < options_.enhancement_nodes; ++j) {
     if (OutOfWork(budget, checks_at_start)) return false;
-    std::vector<double> weight(nodes_.size(), 0.0);
+    std::vector<double> weight(graph_->nodes().size(), 0.0);
     double total = 0.0;
-    for (std::size_t i = 0; i < nodes_.size(); ++i) {
-      if (nodes_[i].state != CheckState::kFree || !allowed_mask[nodes_[i].deformation]) continue;
+    for (std::size_t i = 0; i < graph_->nodes().size(); ++i) {
+      if (graph_->nodes()[i].state != CheckState::kFree ||
+          !allowed_mask[graph_->nodes()[i].deformation])
+        continue;
       std::size_t degree = 0;
-      for (auto e : nodes_[i].edges) degree += edges_[e].state != CheckState::kBlocked;
+      for (auto e : graph_->nodes()[i].edges)
+        degree += graph_->edges()[e].state != CheckState::kBlocked;
       weight[i] = 1.0 / (static_cast<double>(degree) + 1.0);
       total += weight[i];
     }
     if (total <= 0.0) break;
     double r = unit(rng_) * total;
     std::size_t chosen = 0;
-    for (; chosen + 1 < nodes_.size(); ++chosen) {
+    for (; chosen + 1 < graph_->nodes().size(); ++chosen) {
       if (weight[chosen] > 0.0 && r < weight[chosen]) break;
       r -= weight[chosen];
     }
@@ -847,13 +784,10 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // and every edge is at least the d_r between its ends; scaled a hair below 1 against rounding), and
 // the changes of deformation only grow along a path, so the order is that of A* on the pair.
 void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
-  const Pose X_goal = nodes_[goal].X_WO;
-  search_.Reset(
-      start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
-      [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },
-      [this, X_goal](std::uint32_t n) {
-        return 0.999999 * PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
-      });
+  const Pose X_goal = graph_->node(goal).X_WO;
+  graph_->StartSearch(start, goal, [this, X_goal](std::uint32_t n) {
+    return 0.999999 * PlacementDistance(graph_->node(n).X_WO, X_goal, radius_);
+  });
 }
 
 std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
@@ -862,11 +796,11 @@ std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
 }
 
 void RoadmapPlanner::BuildComponents() {
-  component_.resize(nodes_.size());
+  component_.resize(graph_->nodes().size());
   std::iota(component_.begin(), component_.end(), 0u);
-  for (const Edge& e : edges_) {
-    if (e.state == CheckState::kBlocked || nodes_[e.a].state == CheckState::kBlocked ||
-        nodes_[e.b].state == CheckState::kBlocked) {
+  for (const Edge& e : graph_->edges()) {
+    if (e.state == CheckState::kBlocked || graph_->nodes()[e.a].state == CheckState::kBlocked ||
+        graph_->nodes()[e.b].state == CheckState::kBlocked) {
       continue;
     }
     component_[FindComponent(e.a)] = FindComponent(e.b);
@@ -875,18 +809,18 @@ void RoadmapPlanner::BuildComponents() {
 }
 
 std::size_t RoadmapPlanner::NumComponents() const {
-  std::vector<std::uint32_t> parent(nodes_.size());
+  std::vector<std::uint32_t> parent(graph_->nodes().size());
   std::iota(parent.begin(), parent.end(), 0u);
   auto find = [&](std::uint32_t i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
   };
-  for (const Edge& e : edges_) {
+  for (const Edge& e : graph_->edges()) {
     if (e.state == CheckState::kBlocked) continue;
     parent[find(e.a)] = find(e.b);
   }
   std::size_t count = 0;
-  for (std::uint32_t i = 0; i < nodes_.size(); ++i) count += find(i) == i;
+  for (std::uint32_t i = 0; i < graph_->nodes().size(); ++i) count += find(i) == i;
   return count;
 }
 
@@ -928,8 +862,10 @@ void RoadmapPlanner::AppendMotion(std::uint32_t from_def, const Pose& X_from,
 }
 
 std::optional<std::uint32_t> RoadmapPlanner::FindEdge(std::uint32_t a, std::uint32_t b) const {
-  for (std::uint32_t e : nodes_[a].edges) {
-    if ((edges_[e].a == a && edges_[e].b == b) || (edges_[e].a == b && edges_[e].b == a)) return e;
+  for (std::uint32_t e : graph_->nodes()[a].edges) {
+    if ((graph_->edges()[e].a == a && graph_->edges()[e].b == b) ||
+        (graph_->edges()[e].a == b && graph_->edges()[e].b == a))
+      return e;
   }
   return std::nullopt;
 }
@@ -942,10 +878,10 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
                                       const CollisionChecker& checker, const WorkBudget& budget) {
   std::vector<std::uint32_t> seq{start};
   for (std::uint32_t e : edge_path) {
-    seq.push_back(edges_[e].a == seq.back() ? edges_[e].b : edges_[e].a);
+    seq.push_back(graph_->edges()[e].a == seq.back() ? graph_->edges()[e].b : graph_->edges()[e].a);
   }
   std::vector<double> prefix{0.0};
-  for (std::uint32_t e : edge_path) prefix.push_back(prefix.back() + edges_[e].length);
+  for (std::uint32_t e : edge_path) prefix.push_back(prefix.back() + graph_->edges()[e].length);
 
   PlannedPath out;
   std::vector<std::uint32_t> kept{start};
@@ -958,11 +894,12 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
     // Past the deadline the path is returned as found: shortening is optional work.
     for (std::size_t j = k;
          j >= i + 2 && attempts < options_.shortcut_attempts && !PastDeadline(budget); --j) {
-      const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
+      const std::uint32_t da = graph_->nodes()[seq[i]].deformation,
+                          db = graph_->nodes()[seq[j]].deformation;
       const std::int64_t path = da == db ? -1 : PathBetween(da, db);
       if (da != db && (path < 0 || options_.rigid)) continue;
       std::optional<std::uint32_t> e = FindEdge(seq[i], seq[j]);
-      const double length = e ? edges_[*e].length : EdgeLength(seq[i], seq[j], {}, path);
+      const double length = e ? graph_->edges()[*e].length : EdgeLength(seq[i], seq[j], {}, path);
       if (length >= prefix[j] - prefix[i]) continue;
       ++attempts;
       if (!e) e = AddEdge(seq[i], seq[j], {}, path);
@@ -973,18 +910,18 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
       }
     }
     // A free edge's deformation path may have been dropped to bound memory: walk it again.
-    if (edges_[via].path >= 0) {
-      deformations_.Prepare(static_cast<std::uint32_t>(edges_[via].path), solver_);
+    if (graph_->edges()[via].path >= 0) {
+      deformations_.Prepare(static_cast<std::uint32_t>(graph_->edges()[via].path), solver_);
     }
-    const Edge& edge = edges_[via];
-    AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                 edge.path, edge.a != seq[i], &out);
+    const Edge& edge = graph_->edges()[via];
+    AppendMotion(graph_->nodes()[edge.a].deformation, graph_->nodes()[edge.a].X_WO, edge.via,
+                 graph_->nodes()[edge.b].X_WO, edge.path, edge.a != seq[i], &out);
     out.length += edge.length;
     kept.push_back(seq[next]);
     i = next;
   }
   std::vector<std::uint32_t> defs;
-  for (std::uint32_t n : kept) defs.push_back(nodes_[n].deformation);
+  for (std::uint32_t n : kept) defs.push_back(graph_->nodes()[n].deformation);
   std::sort(defs.begin(), defs.end());
   out.distinct_deformations =
       static_cast<int>(std::unique(defs.begin(), defs.end()) - defs.begin());
@@ -996,28 +933,26 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 
 void RoadmapPlanner::ResetAll() {
   half_checks_.clear();
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) Reopen(ItemId::Node(n));
-  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    if (!edges_[e].broken) Reopen(ItemId::Edge(e));  // the workspace does not change.
-  }
+  graph_->ResetAll();
 }
 
 std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pose& X_WO) const {
   if (d >= placement_index_.size()) return std::nullopt;
   std::vector<std::pair<std::uint32_t, double>> found;
   placement_index_[d]->Nearest(PlacementCoordinates(X_WO, radius_), 1, &found);
-  if (found.empty() || !nodes_[found.front().first].X_WO.isApprox(X_WO, 1e-12)) return std::nullopt;
+  if (found.empty() || !graph_->nodes()[found.front().first].X_WO.isApprox(X_WO, 1e-12))
+    return std::nullopt;
   return found.front().first;
 }
 
 std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
   std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
-    Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
+    graph_->Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
     return *n;
   }
   const std::uint32_t n = AddNode(d, X_WO);
-  Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
+  graph_->Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
   Connect(n);
   return n;
 }
@@ -1149,7 +1084,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   query_nodes_added_ = query_edges_added_ = query_evicted_ = 0;
   // Partial progress holds for one query's map only.
   for (std::uint32_t e : partly_checked_) {
-    if (e < edges_.size()) edges_[e].verified = 0;
+    if (e < graph_->edges().size()) graph_->SetVerified(e, 0);
   }
   partly_checked_.clear();
   PlanResult result;
@@ -1171,8 +1106,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     }
     result.status = status;
     result.message = std::move(message);
-    result.stats.nodes = nodes_.size();
-    result.stats.edges = edges_.size();
+    result.stats.nodes = graph_->nodes().size();
+    result.stats.edges = graph_->edges().size();
     result.stats.components = NumComponents();
     result.stats.collision_checks = total_checks_ - checks0;
     result.stats.map_checks = total_map_checks_ - map_checks0;
@@ -1247,7 +1182,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     recent_ends_.erase(recent_ends_.begin(),
                        recent_ends_.end() - static_cast<std::ptrdiff_t>(kRecentEnds));
   }
-  const auto ends_from = static_cast<std::uint32_t>(nodes_.size());
+  const auto ends_from = static_cast<std::uint32_t>(graph_->nodes().size());
   std::uint32_t start = add_end(ds, query.start_X_WO);
   std::uint32_t goal = add_end(dg, query.goal_X_WO);
   if (!FindEdge(start, goal) && (dg == ds || PathBetween(ds, dg) >= 0)) {
@@ -1256,7 +1191,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   // What eviction must keep: start, goal, then the nodes this query's ends added (which a failed
   // query removes again).
   std::vector<std::uint32_t> keep{start, goal};
-  for (auto n = ends_from; n < nodes_.size(); ++n) keep.push_back(n);
+  for (auto n = ends_from; n < graph_->nodes().size(); ++n) keep.push_back(n);
   // The growth counts from here: the ends are not the query's growth.
   query_nodes_added_ = query_edges_added_ = 0;
   add_stage(result.stats.query_ends, stage_t0, stage_checks0);
@@ -1265,9 +1200,9 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     result.exhausted = limit;
     result.stats.nodes_added = query_nodes_added_;
     result.stats.edges_added = query_edges_added_;
-    std::vector<char> remove(nodes_.size(), 0);
+    std::vector<char> remove(graph_->nodes().size(), 0);
     for (std::size_t i = 2; i < keep.size(); ++i) {
-      if (keep[i] < remove.size() && nodes_[keep[i]].served == 0) remove[keep[i]] = 1;
+      if (keep[i] < remove.size() && graph_->nodes()[keep[i]].served == 0) remove[keep[i]] = 1;
     }
     if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
     return finish(PlanStatus::kNoPath, std::move(message));
@@ -1279,7 +1214,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   ResetSearch(start, goal);
   BudgetLimit limit = BudgetLimit::kNone;
   while (true) {
-    const auto edge_path = search_.ShortestPath();
+    const auto edge_path = graph_->ShortestPath();
     add_stage(result.stats.search, stage_t0, stage_checks0);
     if (!edge_path) {
       limit = GrowthLimit(query.budget, checks0);
@@ -1309,7 +1244,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     bool ok = true;
     std::uint32_t at = start;
     for (std::uint32_t e : *edge_path) {
-      at = edges_[e].a == at ? edges_[e].b : edges_[e].a;
+      at = graph_->edges()[e].a == at ? graph_->edges()[e].b : graph_->edges()[e].a;
       if (!CheckNode(at, checker)) ok = false;
     }
     add_stage(result.stats.node_checks, stage_t0, stage_checks0);
@@ -1337,10 +1272,10 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     if (ok) {
       // The nodes a found path used are what eviction keeps longest.
       std::uint32_t on = start;
-      nodes_[on].served = queries_;
+      graph_->MarkServed(on, queries_);
       for (std::uint32_t e : *edge_path) {
-        on = edges_[e].a == on ? edges_[e].b : edges_[e].a;
-        nodes_[on].served = queries_;
+        on = graph_->edges()[e].a == on ? graph_->edges()[e].b : graph_->edges()[e].a;
+        graph_->MarkServed(on, queries_);
       }
       result.path = BuildPath(start, *edge_path, checker, query.budget);
       add_stage(result.stats.shortcut, stage_t0, stage_checks0);

@@ -164,20 +164,12 @@ std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose
   if (last_witness_.isEmpty() || shape.bounds.isEmpty()) return CellsOf(shape, X_WO);
   const Eigen::Vector3d centre = X_WO * shape.bounds.center();
   const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) +
-                               Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
+                               Eigen::Vector3d::Constant(check_step_ + graph_->cells().cell_size());
   const Box3 near = last_witness_.intersection(Box3(centre - half, centre + half));
   if (near.isEmpty()) return CellsOf(shape, X_WO);
   std::vector<CellKey> cells;
-  cells_->CellsOfBox(near, &cells);
+  graph_->cells().CellsOfBox(near, &cells);
   return cells;
-}
-
-void RoadmapPlanner::SetWitness(ItemId item, const Box3& witness) {
-  if (witness.isEmpty()) {
-    witness_.erase(item.Dense());
-    return;
-  }
-  witness_[item.Dense()] = witness;
 }
 
 // The same boxes as AppendCells (each triangle's, and each sample's that is not a mesh vertex,
@@ -198,15 +190,15 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
 bool RoadmapPlanner::ItemMotion(ItemId item) {
   motion_.clear();
   if (item.is_node()) {
-    const Node& node = nodes_[item.index];
+    const Node& node = graph_->nodes()[item.index];
     const RoadmapDeformation& d = deformations_.at(node.deformation);
     motion_.push_back({d.shape_key, &d.shape, node.X_WO});
     return true;
   }
-  const Edge& edge = edges_[item.index];
-  const std::uint32_t from_def = nodes_[edge.a].deformation;
-  const Pose& X_to = nodes_[edge.b].X_WO;
-  AppendRigidMotion(deformations_.at(from_def), nodes_[edge.a].X_WO, edge.via, X_to);
+  const Edge& edge = graph_->edges()[item.index];
+  const std::uint32_t from_def = graph_->nodes()[edge.a].deformation;
+  const Pose& X_to = graph_->nodes()[edge.b].X_WO;
+  AppendRigidMotion(deformations_.at(from_def), graph_->nodes()[edge.a].X_WO, edge.via, X_to);
   if (edge.path >= 0) {
     const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
     if (!dp.prepared || !dp.valid) return false;
@@ -225,8 +217,9 @@ bool RoadmapPlanner::FreeItemMeets(ItemId item, const FilledGrid& filled) {
 
 void RoadmapPlanner::MarkBlocked(ItemId item, std::size_t config) {
   const MotionConfig& c = motion_[config];
-  Settle(item, Verdict::Collided(BlockedCells(*c.shape, c.X_WO), last_witness_,
-                                 item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
+  graph_->Settle(item,
+                 Verdict::Collided(BlockedCells(*c.shape, c.X_WO), last_witness_,
+                                   item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
 }
 
 // Exact because the item was free on the map before the change: each voxel and obstacle it could
@@ -279,20 +272,18 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   if (region.from_version != map_version_) {
     ResetAll();
     report.full_reset = true;
-    report.nodes_marked = nodes_.size();
-    report.edges_marked = edges_.size();
+    report.nodes_marked = graph_->nodes().size();
+    report.edges_marked = graph_->edges().size();
     map_version_ = region.to_version;
     return report;
   }
-  auto state_of = [&](ItemId item) {
-    return item.is_node() ? nodes_[item.index].state : edges_[item.index].state;
-  };
+  auto state_of = [&](ItemId item) { return graph_->state(item); };
   auto reopen = [&](ItemId item) {
-    Reopen(item);
+    graph_->Reopen(item);
     ++(item.is_node() ? report.nodes_marked : report.edges_marked);
   };
   if (!region.sided) {  // each box may have gone either way: everything it touches.
-    for (std::uint32_t dense : cells_->ItemsTouching(region.boxes)) {
+    for (std::uint32_t dense : graph_->cells().ItemsTouching(region.boxes)) {
       const ItemId item = ItemId::FromDense(dense);
       if (state_of(item) != CheckState::kUnchecked) reopen(item);
     }
@@ -309,7 +300,7 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
   const CollisionChecker* part = filled_part ? filled_part.get() : now;
   const FilledGrid filled(region.filled, resolution_);
-  for (std::uint32_t dense : cells_->ItemsTouching(region.filled)) {
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.filled)) {
     const ItemId item = ItemId::FromDense(dense);
     if (state_of(item) != CheckState::kFree) continue;
     if (!part) {
@@ -332,11 +323,10 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // configuration).
   const FilledGrid freed(region.freed, resolution_);
   std::vector<ItemId> unblocked;
-  for (std::uint32_t dense : cells_->ItemsTouching(region.freed)) {
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.freed)) {
     const ItemId item = ItemId::FromDense(dense);
     if (state_of(item) != CheckState::kBlocked) continue;
-    const auto known = witness_.find(dense);
-    const Box3 witness = known != witness_.end() ? known->second : Box3();
+    const Box3 witness = graph_->witness(ItemId::FromDense(dense));
     bool gone = witness.isEmpty();
     if (!gone && freed.usable()) gone = freed.Meets(witness, false);
     for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
@@ -359,7 +349,7 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
       resolved(item);
       continue;
     }
-    Edge& edge = edges_[item.index];
+    const Edge& edge = graph_->edge(item.index);
     if (!ItemMotion(item) || edge.hit >= motion_.size()) continue;
     const MotionConfig& c = motion_[edge.hit];
     ++report.checks;
@@ -383,16 +373,16 @@ RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint
     return b ? CheckState::kBlocked : CheckState::kFree;
   };
   if (!edge) {
-    const Node& node = nodes_.at(i);
+    const Node& node = graph_->nodes().at(i);
     const RoadmapDeformation& d = deformations_.at(node.deformation);
     return blocked_if(CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker) !=
                       Placed::kFree);
   }
-  const Edge& e = edges_.at(i);
-  const std::uint32_t from_def = nodes_[e.a].deformation;
-  const Pose X_to = nodes_[e.b].X_WO;
+  const Edge& e = graph_->edges().at(i);
+  const std::uint32_t from_def = graph_->nodes()[e.a].deformation;
+  const Pose X_to = graph_->nodes()[e.b].X_WO;
   motion_.clear();
-  AppendRigidMotion(deformations_.at(from_def), nodes_[e.a].X_WO, e.via, X_to);
+  AppendRigidMotion(deformations_.at(from_def), graph_->nodes()[e.a].X_WO, e.via, X_to);
   if (e.path >= 0) {
     const auto p = static_cast<std::uint32_t>(e.path);
     if (!deformations_.Prepare(p, solver_)) return blocked_if(true);

@@ -25,6 +25,7 @@
 #include "deformd/planner/roadmap/item_id.h"
 #include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/roadmap/roadmap_graph.h"
 #include "deformd/planner/world.h"
 
 namespace deformd::planner {
@@ -191,37 +192,10 @@ struct ChangeReport {
 
 class RoadmapPlanner {
  public:
-  enum class CheckState : std::uint8_t { kUnchecked, kFree, kBlocked };
-
-  struct Node {
-    std::uint32_t deformation = 0;  // index in deformations().
-    Pose X_WO = Pose::Identity();
-    CheckState state = CheckState::kUnchecked;
-    // The query (1, 2, ...) whose growth added it unchecked and counted it against its work budget
-    // as one check (as a checked placement was): its first check in that query is not counted
-    // again. 0: none.
-    std::uint32_t prepaid = 0;
-    // The last query (1, 2, ...) whose found path went through it; 0: none. Eviction keeps these.
-    std::uint32_t served = 0;
-    std::vector<std::uint32_t> edges;
-  };
-
-  // The local path from node a to node b: the rigid motion at a's deformation from a's placement
-  // through `via` to b's, then deformation path `path` (-1: same deformation) at b's placement.
-  struct Edge {
-    std::uint32_t a = 0, b = 0;
-    std::vector<Pose> via;
-    std::int64_t path = -1;
-    double length = 0.0;  // d_d + d_r, m.
-    CheckState state = CheckState::kUnchecked;
-    bool broken = false;  // its deformation path cannot be walked: blocked whatever the map.
-    // While unchecked: how many of its configurations, in coarse-to-fine order, this query found
-    // free so far (a lazy check proceeds a level at a time over the whole proposed path).
-    std::uint32_t verified = 0;
-    // The configuration (index along the motion, rigid part first) that was last found in
-    // collision, checked first when a map change re-opens the edge; none when >= the motion's size.
-    std::uint32_t hit = std::numeric_limits<std::uint32_t>::max();
-  };
+  // The graph's types, by their names of old.
+  using CheckState = RoadmapGraph::CheckState;
+  using Node = RoadmapGraph::Node;
+  using Edge = RoadmapGraph::Edge;
 
   // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
   // @throws std::invalid_argument on bad options, bounds or resolution, with the reason.
@@ -259,18 +233,20 @@ class RoadmapPlanner {
   // @throws std::out_of_range when there is no such node or edge.
   CheckState CheckFromScratch(bool edge, std::uint32_t i, const CollisionChecker& checker);
 
-  std::size_t num_nodes() const { return nodes_.size(); }
-  std::size_t num_edges() const { return edges_.size(); }
+  std::size_t num_nodes() const { return graph_->num_nodes(); }
+  std::size_t num_edges() const { return graph_->num_edges(); }
   std::size_t NumComponents() const;  // over edges not known to be blocked.
   std::uint64_t map_version() const { return map_version_; }
   std::size_t total_collision_checks() const { return total_checks_; }
-  const std::vector<Node>& nodes() const { return nodes_; }
-  const std::vector<Edge>& edges() const { return edges_; }
+  // Nodes, edges, their states, cells and witnesses.
+  const RoadmapGraph& graph() const { return *graph_; }
+  const std::vector<Node>& nodes() const { return graph_->nodes(); }
+  const std::vector<Edge>& edges() const { return graph_->edges(); }
   const DeformationSet& deformations() const { return deformations_; }
   const PlacementBounds& bounds() const { return bounds_; }
   const RoadmapOptions& options() const { return options_; }
   double check_step() const { return check_step_; }
-  const CellIndex& cells() const { return *cells_; }
+  const CellIndex& cells() const { return graph_->cells(); }
 
   // What the roadmap holds now, in bytes. O(nodes + edges + cells).
   RoadmapMemory MemoryEstimate() const;
@@ -306,6 +282,7 @@ class RoadmapPlanner {
  private:
   class PlacementIndex;
 
+  // Drops every cached check: the half checks, and every item's state (RoadmapGraph::ResetAll).
   void ResetAll();
   // A query end's refusal and its message (kNone and no message: accepted).
   struct EndCheck {
@@ -328,36 +305,8 @@ class RoadmapPlanner {
   // those of its witness box when the checker named one (the item re-opens only when that box is
   // freed), else those of the whole configuration.
   std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
-  static constexpr std::uint32_t kNoHit = std::numeric_limits<std::uint32_t>::max();
-  // What a check decided for an item, as Settle records it.
-  struct Verdict {
-    CheckState state = CheckState::kUnchecked;
-    // kFree: the cells its configurations sweep; kBlocked by a collision: those a map change
-    // must free to re-open it (BlockedCells).
-    std::vector<CellKey> cells;
-    Box3 witness;  // kBlocked by a collision: the checker's witness (empty: none named).
-    // kBlocked whatever the map (a configuration leaves the workspace, or an edge's deformation
-    // path cannot be walked): no cells and no witness, so no map change re-opens it.
-    bool broken = false;
-    // An edge blocked by a collision: the configuration that collided, checked first when a
-    // change re-opens the edge. kNoHit when free or broken.
-    std::uint32_t hit = kNoHit;
-
-    static Verdict Free(std::vector<CellKey> cells);
-    static Verdict Collided(std::vector<CellKey> cells, const Box3& witness,
-                            std::uint32_t hit = kNoHit);
-    static Verdict Broken();
-  };
-  // The one writer of an item's check state and of what goes with it: its cells, its witness
-  // (kept only while blocked by a collision), an edge's hit, broken flag and partial progress, a
-  // node's prepaid check (spent once it has a verdict), and the search's block.
-  void Settle(ItemId item, Verdict verdict);
-  // The one definition of what a reset clears: the item becomes unchecked, without cells or
-  // witness; an edge keeps its hit (checked first next time). ApplyChange re-opens with it, and
-  // ResetAll re-opens every item but the broken edges.
-  void Reopen(ItemId item);
-  // Records for `item` the witness of the collision that blocked it (empty: none). Settle's.
-  void SetWitness(ItemId item, const Box3& witness);
+  static constexpr std::uint32_t kNoHit = RoadmapGraph::kNoHit;
+  using Verdict = RoadmapGraph::Verdict;
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
   class FilledGrid;
@@ -466,7 +415,8 @@ class RoadmapPlanner {
   EquilibriumSolver end_solver_;  // the query ends' warm solves, with fewer iterations.
   double radius_ = 0.0;           // m, the largest ShapeRadius of the library: scales rotations.
   double check_step_ = 0.0;       // m.
-  std::unique_ptr<CellIndex> cells_;
+  // Nodes, edges, cells, states and the search's view of them; made once the options are valid.
+  std::unique_ptr<RoadmapGraph> graph_;
   std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
   struct MotionConfig {
     std::uint64_t key = 0;
@@ -486,11 +436,6 @@ class RoadmapPlanner {
   };
   std::unordered_map<std::uint64_t, HalfCheck> half_checks_;
   std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
-  std::vector<Node> nodes_;
-  std::vector<Edge> edges_;
-  // The search's view of the graph (adjacency with lengths and deformation changes, blocked
-  // items), incremental over the Lazy PRM rounds of one query.
-  LifelongSearch search_;
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
@@ -510,12 +455,8 @@ class RoadmapPlanner {
   std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
-  // By ItemId::Dense: the witness box of the collision that blocked the item (none when none is
-  // known). Sparse: most items are free or unchecked, and a dense vector over every edge would
-  // grow (and fault in) megabytes.
-  std::unordered_map<std::uint32_t, Box3> witness_;
-  Box3 last_witness_;                    // of the last check that collided.
-  std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
+  Box3 last_witness_;                          // of the last check that collided.
+  std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };
 
