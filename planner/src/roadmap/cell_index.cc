@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -40,7 +42,7 @@ bool CellRange(const Box3& box, double cell_size, Eigen::Array3i* lo, Eigen::Arr
 }  // namespace
 
 CellIndex::CellIndex(double cell_size) : cell_size_(cell_size) {
-  if (!(cell_size > 0.0)) throw std::invalid_argument("cell size must be positive");
+  DEFORMD_REQUIRE(cell_size > 0.0, "cell size must be positive");
 }
 
 void CellIndex::CellsOfBox(const Box3& box, std::vector<CellKey>* cells) const {

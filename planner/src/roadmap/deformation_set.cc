@@ -8,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/roadmap/placement.h"
 
 namespace deformd::planner {
@@ -42,7 +43,7 @@ double LargestPointMove(const Shape& a, const Shape& b) {
 
 DeformationSet::DeformationSet(const DeformationLibrary& library, double max_step)
     : library_(library), max_step_(max_step), key_block_(NewShapeKeyBlock()) {
-  if (!(max_step > 0.0)) throw std::invalid_argument("deformation step bound must be positive");
+  DEFORMD_REQUIRE(max_step > 0.0, "deformation step bound must be positive");
   num_library_ = library.num_deformations();
   deformations_.reserve(num_library_ + 4);
   for (const Deformation& d : library.deformations()) {
@@ -264,17 +265,14 @@ void DeformationSet::RestoreQueryPath(std::uint32_t a, std::uint32_t b,
 
 void DeformationSet::RestoreLibraryPath(std::uint32_t p, std::vector<Eigen::VectorXd> m,
                                         std::vector<Eigen::VectorXd> x) {
-  if (p >= paths_.size() || paths_[p].library_edge < 0) {
-    throw std::invalid_argument("restored path " + std::to_string(p) + " is not a library path");
-  }
+  DEFORMD_REQUIRE(p < paths_.size() && paths_[p].library_edge >= 0,
+                  "restored path " + std::to_string(p) + " is not a library path");
   DeformationPath& path = paths_[p];
   const RoadmapDeformation& a = deformations_[path.a];
   const RoadmapDeformation& b = deformations_[path.b];
-  if (x.size() < 2 || m.size() != x.size() || x.front().size() != a.x.size() ||
-      x.back().size() != b.x.size() || m.front() != a.m || m.back() != b.m) {
-    throw std::invalid_argument("restored path " + std::to_string(p) +
-                                " does not run between its deformations");
-  }
+  DEFORMD_REQUIRE(!(x.size() < 2 || m.size() != x.size() || x.front().size() != a.x.size() ||
+                    x.back().size() != b.x.size() || m.front() != a.m || m.back() != b.m),
+                  "restored path " + std::to_string(p) + " does not run between its deformations");
   path.m = std::move(m);
   path.x = std::move(x);
   path.x.front() = a.x;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -197,7 +199,7 @@ bool LifelongSearch::TopBelowGoal() {
 }
 
 std::optional<std::vector<std::uint32_t>> LifelongSearch::ShortestPath() {
-  if (!active_) throw std::logic_error("LifelongSearch::ShortestPath before Reset");
+  DEFORMD_DEMAND(active_, "LifelongSearch::ShortestPath before Reset");
   ApplyPending();
   while (TopBelowGoal()) {
     const std::uint32_t n = std::get<3>(open_.top());
@@ -220,9 +222,8 @@ std::optional<std::vector<std::uint32_t>> LifelongSearch::ShortestPath() {
   if (g_[goal_].infinite() || g_[goal_] != rhs_[goal_]) return std::nullopt;
   std::vector<std::uint32_t> path;
   for (std::uint32_t n = goal_; n != start_;) {
-    if (path.size() > adjacent_.size() || parent_edge_[n] == kNone) {
-      throw std::logic_error("LifelongSearch: the parent chain does not reach the start");
-    }
+    DEFORMD_DEMAND(path.size() <= adjacent_.size() && parent_edge_[n] != kNone,
+                   "LifelongSearch: the parent chain does not reach the start");
     path.push_back(parent_edge_[n]);
     n = parent_node_[n];
   }

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
+
 namespace deformd::planner {
 namespace {
 
@@ -42,17 +44,15 @@ struct Trapezoid {
 };
 
 void CheckLimits(const MotionLimits& limits, int num_m) {
-  if (limits.m_velocity.size() != num_m || limits.m_acceleration.size() != num_m) {
-    throw std::invalid_argument(
-        "motion limits: need one velocity and one acceleration limit per "
-        "constraint parameter (" +
-        std::to_string(num_m) + ")");
-  }
-  if ((limits.m_velocity.array() <= 0.0).any() || (limits.m_acceleration.array() <= 0.0).any() ||
-      (limits.placement_velocity.array() <= 0.0).any() ||
-      (limits.placement_acceleration.array() <= 0.0).any()) {
-    throw std::invalid_argument("motion limits: every velocity and acceleration limit must be > 0");
-  }
+  DEFORMD_REQUIRE(limits.m_velocity.size() == num_m && limits.m_acceleration.size() == num_m,
+                  "motion limits: need one velocity and one acceleration limit per constraint "
+                  "parameter (" +
+                      std::to_string(num_m) + ")");
+  DEFORMD_REQUIRE(
+      !((limits.m_velocity.array() <= 0.0).any() || (limits.m_acceleration.array() <= 0.0).any() ||
+        (limits.placement_velocity.array() <= 0.0).any() ||
+        (limits.placement_acceleration.array() <= 0.0).any()),
+      "motion limits: every velocity and acceleration limit must be > 0");
 }
 
 Trapezoid SegmentProfile(const PathSegment& seg, const MotionLimits& limits) {
@@ -138,7 +138,7 @@ double PathDuration(const PlannedPath& path, const MotionLimits& limits) {
 std::vector<TrajectorySample> TimeParameterize(const PlannedPath& path, const ElasticModel& model,
                                                const MotionLimits& limits, double rate_hz,
                                                bool with_shapes) {
-  if (!(rate_hz > 0.0)) throw std::invalid_argument("trajectory sample rate must be > 0 Hz");
+  DEFORMD_REQUIRE(rate_hz > 0.0, "trajectory sample rate must be > 0 Hz");
   std::vector<TrajectorySample> out;
   if (path.empty()) return out;
   CheckLimits(limits, model.num_constraints());

@@ -11,6 +11,8 @@
 #include <tuple>
 #include <utility>
 
+#include "deformd/planner/check.h"
+
 // nanoflann's dynamic index copies a partly initialised bounding box (harmless; GCC 12 warns).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -155,29 +157,24 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       solver_(library.model(), library.build_options().solver),
       end_solver_(library.model(), WarmEndOptions(library.build_options().solver)),
       resolution_(map_resolution) {
-  if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
-  if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");
-  if (bounds.origin.isEmpty()) throw std::invalid_argument("placement origin bounds are empty");
+  DEFORMD_REQUIRE(map_resolution > 0.0, "map resolution must be positive");
+  DEFORMD_REQUIRE(!bounds.workspace.isEmpty(), "workspace bounds are empty");
+  DEFORMD_REQUIRE(!bounds.origin.isEmpty(), "placement origin bounds are empty");
   for (const Box3& b : bounds.origin_boxes) {
-    if (b.isEmpty() || !bounds.origin.contains(b)) {
-      throw std::invalid_argument(
-          "placement origin bounds: a box is empty or outside the box covering them (set the "
-          "boxes with SetOriginBoxes)");
-    }
+    DEFORMD_REQUIRE(!b.isEmpty() && bounds.origin.contains(b),
+                    "placement origin bounds: a box is empty or outside the box covering them (set "
+                    "the boxes with SetOriginBoxes)");
   }
-  if ((bounds.rpy_max.array() < bounds.rpy_min.array()).any()) {
-    throw std::invalid_argument("orientation bounds: a maximum is below its minimum");
-  }
-  if (options.placements_per_deformation < 1 || options.neighbors < 1 ||
-      options.enhancement_nodes < 0 || options.walk_reflections < 0 || options.walk_steps < 1 ||
-      options.check_step < 0.0 || options.cell_size < 0.0 || options.query_connections < 1 ||
-      options.shortcut_attempts < 0) {
-    throw std::invalid_argument(
-        "roadmap options: N, K, walk steps and query connections must be >= 1; M, reflections, "
-        "shortcut attempts, check step and cell size must be >= 0");
-  }
-  if (library.num_deformations() == 0)
-    throw std::invalid_argument("the library holds no deformation");
+  DEFORMD_REQUIRE(!(bounds.rpy_max.array() < bounds.rpy_min.array()).any(),
+                  "orientation bounds: a maximum is below its minimum");
+  DEFORMD_REQUIRE(options.placements_per_deformation >= 1 && options.neighbors >= 1 &&
+                      options.enhancement_nodes >= 0 && options.walk_reflections >= 0 &&
+                      options.walk_steps >= 1 && !(options.check_step < 0.0) &&
+                      !(options.cell_size < 0.0) && options.query_connections >= 1 &&
+                      options.shortcut_attempts >= 0,
+                  "roadmap options: N, K, walk steps and query connections must be >= 1; M, "
+                  "reflections, shortcut attempts, check step and cell size must be >= 0");
+  DEFORMD_REQUIRE(library.num_deformations() != 0, "the library holds no deformation");
   check_step_ = deformations_.max_step();
   graph_ = std::make_unique<RoadmapGraph>(
       options.cell_size > 0.0 ? options.cell_size : std::max(4.0 * map_resolution, 0.02));
@@ -1071,9 +1068,9 @@ RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m,
 
 PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
-    throw std::invalid_argument("the map's resolution differs from the roadmap's");
-  }
+  DEFORMD_REQUIRE(
+      !(std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)),
+      "the map's resolution differs from the roadmap's");
   if (checker.version() != map_version_) {
     ResetAll();
     map_version_ = checker.version();

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "grown_boxes.h"
@@ -254,14 +255,11 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
 }
 
 ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region, const CollisionChecker& now) {
-  if (now.version() != region.to_version) {
-    throw std::invalid_argument("the checker answers for map version " +
-                                std::to_string(now.version()) + ", the change leads to version " +
-                                std::to_string(region.to_version));
-  }
-  if (std::abs(now.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
-    throw std::invalid_argument("the map's resolution differs from the roadmap's");
-  }
+  DEFORMD_REQUIRE(now.version() == region.to_version,
+                  "the checker answers for map version " + std::to_string(now.version()) +
+                      ", the change leads to version " + std::to_string(region.to_version));
+  DEFORMD_REQUIRE(!(std::abs(now.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)),
+                  "the map's resolution differs from the roadmap's");
   return ApplyChangeWith(region, &now);
 }
 
