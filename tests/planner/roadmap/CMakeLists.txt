@@ -10,3 +10,7 @@ deformd_add_test(NAME planner_roadmap_lifelong_search_test SOURCES lifelong_sear
 # roadmap_budget_test: a failed request neither spoils the roadmap nor grows it past its bounds.
 deformd_add_test(NAME planner_roadmap_budget_test SOURCES roadmap_budget_test.cc
                  LIBS deformd::planner LABELS integration TIMEOUT 600)
+# roadmap_repair_test: what map-change repair leaves settled matches a fresh check in the new map,
+# for random boxes added and removed (a few seconds in Release).
+deformd_add_test(NAME planner_roadmap_repair_test SOURCES roadmap_repair_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 600)
