@@ -11,6 +11,7 @@ add_library(deformd_planner
   src/roadmap/planned_path.cc
   src/roadmap/roadmap_eviction.cc
   src/roadmap/roadmap_file.cc
+  src/roadmap/local_planner.cc
   src/roadmap/roadmap_graph.cc
   src/roadmap/roadmap_planner.cc
   src/roadmap/roadmap_repair.cc

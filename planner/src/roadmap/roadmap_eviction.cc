@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "local_planner.h"
 
 namespace deformd::planner {
 namespace {
@@ -41,12 +42,8 @@ RoadmapMemory RoadmapPlanner::MemoryEstimate() const {
   m.cells = graph_->cells().MemoryBytes();
   m.witnesses = HashMapBytes(graph_->witnesses());
   m.search = graph_->SearchMemoryBytes() + component_.capacity() * sizeof(std::uint32_t);
-  m.caches = deformations_.MemoryBytes() + HashMapBytes(half_checks_) +
+  m.caches = deformations_.MemoryBytes() + local_->MemoryBytes() +
              partly_checked_.capacity() * sizeof(std::uint32_t);
-  for (const auto& [key, half] : half_checks_) {
-    (void)key;
-    m.caches += half.cells.capacity() * sizeof(CellKey);
-  }
   return m;
 }
 
@@ -61,7 +58,7 @@ void RoadmapPlanner::RemoveNodes(const std::vector<char>& remove,
   ClearPlacementIndex();
   component_.clear();
   components_valid_ = false;
-  half_checks_.clear();  // keyed by node; a cache of the current map's checks.
+  local_->ForgetHalfChecks();  // keyed by node; a cache of the current map's checks.
   for (std::uint32_t n = 0; n < graph_->num_nodes(); ++n) {
     AddToPlacementIndex(n, graph_->node(n).deformation, graph_->node(n).X_WO);
   }

@@ -21,6 +21,7 @@
 
 #include "deformd/planner/roadmap/placement.h"
 #include "grown_boxes.h"
+#include "local_planner.h"
 
 namespace deformd::planner {
 const char* ToString(PlanStatus status) {
@@ -180,8 +181,8 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       options.cell_size > 0.0 ? options.cell_size : std::max(4.0 * map_resolution, 0.02));
   const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + graph_->cells().cell_size());
   const Box3 domain(bounds.workspace.min() - grow, bounds.workspace.max() + grow);
-  swept_ = std::make_unique<CellCollector>(graph_->cells(), domain);
-  hit_ = std::make_unique<CellCollector>(graph_->cells(), domain);
+  local_ = std::make_unique<LocalPlanner>(bounds_.workspace, check_step_, deformations_, solver_,
+                                          graph_->cells(), domain);
   for (std::size_t i = 0; i < deformations_.size(); ++i) {
     radius_ = std::max(radius_, deformations_.at(static_cast<std::uint32_t>(i)).radius);
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -193,210 +194,28 @@ RoadmapPlanner::~RoadmapPlanner() = default;
 // ---------------------------------------------------------------------------------------------
 // Collision checks and cells.
 
-RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, const Shape& shape,
-                                                          const Pose& X_WO,
-                                                          const CollisionChecker& checker,
-                                                          bool prepaid) {
-  if (!prepaid) ++total_checks_;
-  if (!InsideWorkspace(shape, X_WO)) return Placed::kOutside;
-  ++total_map_checks_;
-  return checker.FindCollision(key, shape, X_WO, &last_witness_) ? Placed::kCollides
-                                                                 : Placed::kFree;
-}
-
-bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const {
-  for (const auto& p : shape.vertices) {
-    if (!bounds_.workspace.contains(X_WO * p)) return false;
-  }
-  if (!SamplesAreVertices(shape)) {
-    for (const auto& p : shape.samples) {
-      if (!bounds_.workspace.contains(X_WO * p)) return false;
-    }
-  }
-  return true;
-}
-
-// The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
-// check step so that the cells also cover the motion between two checks.
-void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const {
-  internal::VisitGrownBoxes(shape, X_WO, check_step_, [cells](const Box3& box) {
-    cells->Add(box);
-    return false;
-  });
-}
-
-std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_WO) {
-  hit_->Discard();
-  AppendCells(shape, X_WO, hit_.get());
-  return hit_->Take();
-}
+std::size_t RoadmapPlanner::total_collision_checks() const { return local_->counts().checks; }
 
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
-  const Node& node = graph_->nodes()[n];
+  const Node& node = graph_->node(n);
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
-  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
-                                           node.prepaid != 0 && node.prepaid == queries_);
-  switch (placed) {
-    case Placed::kFree:
-      graph_->Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
+  const Contact contact = local_->Check(d.shape_key, d.shape, node.X_WO, checker,
+                                        node.prepaid != 0 && node.prepaid == queries_);
+  switch (contact.placed) {
+    case Placement::kFree:
+      graph_->Settle(ItemId::Node(n), Verdict::Free(local_->CellsOf(d.shape, node.X_WO)));
       break;
-    case Placed::kCollides:
+    case Placement::kCollides:
       graph_->Settle(ItemId::Node(n),
-                     Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
+                     Verdict::Collided(local_->BlockedCells(d.shape, node.X_WO, contact.witness),
+                                       contact.witness));
       break;
-    case Placed::kOutside:
+    case Placement::kOutside:
       graph_->Settle(ItemId::Node(n), Verdict::Broken());
       break;
   }
-  return placed == Placed::kFree;
-}
-
-void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
-                                       const std::vector<Pose>& via, const Pose& X_to) {
-  Pose X0 = X_from;
-  for (std::size_t leg = 0; leg <= via.size(); ++leg) {
-    const Pose& X1 = leg < via.size() ? via[leg] : X_to;
-    const double bound = RigidMotionBound(X0, X1, d.radius);
-    const int steps = std::max(1, static_cast<int>(std::ceil(bound / check_step_)));
-    for (int i = 1; i <= steps; ++i) {
-      motion_.push_back(
-          {d.shape_key, &d.shape, InterpolatePlacement(X0, X1, static_cast<double>(i) / steps)});
-    }
-    X0 = X1;
-  }
-}
-
-void RoadmapPlanner::AppendDeformationMotion(const DeformationPath& path,
-                                             std::uint32_t from_deformation, const Pose& X_to) {
-  const bool forward = path.a == from_deformation;
-  const std::size_t n = path.shapes.size();
-  for (std::size_t k = 1; k < n; ++k) {
-    const std::size_t i = forward ? k : n - 1 - k;
-    motion_.push_back({path.keys[i], &path.shapes[i], X_to});
-  }
-}
-
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
-                                                   const std::vector<Pose>& via, const Pose& X_to,
-                                                   std::uint32_t to_node, std::int64_t path,
-                                                   const CollisionChecker& checker, bool to_checked,
-                                                   std::size_t limit, std::uint32_t* verified,
-                                                   std::uint32_t* hit, std::vector<CellKey>* cells,
-                                                   bool* broken) {
-  *broken = false;
-  cells->clear();
-  const RoadmapDeformation& d = deformations_.at(from_def);
-  motion_.clear();
-  // §4.3 local planner: first the rigid motion at the start deformation, ...
-  AppendRigidMotion(d, X_from, via, X_to);
-  // Coarse to fine: the midpoint of every interval not yet checked, breadth first; the rigid part
-  // first, so a motion blocked there never walks its deformation path.
-  motion_order_.clear();
-  auto order = [&](std::size_t lo, std::size_t count) {
-    if (count == 0) return;
-    std::vector<std::pair<std::size_t, std::size_t>> intervals{{lo, lo + count - 1}};
-    for (std::size_t head = 0; head < intervals.size(); ++head) {
-      const auto [a, b] = intervals[head];
-      const std::size_t mid = a + (b - a) / 2;
-      motion_order_.push_back(mid);
-      if (mid > a) intervals.emplace_back(a, mid - 1);
-      if (mid < b) intervals.emplace_back(mid + 1, b);
-    }
-  };
-  // The configuration that blocked this motion before (a map change re-opened it): when it still
-  // collides the motion is blocked again for one check.
-  const std::uint32_t hint = *hit;
-  auto check_hint = [&]() -> bool {
-    if (hint >= motion_.size() || *verified > 0) return false;
-    const MotionConfig& c = motion_[hint];
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
-    *cells = BlockedCells(*c.shape, c.X_WO);
-    return true;
-  };
-  // Checks the order up to its end; nullopt when all of it is free.
-  auto check = [&]() -> std::optional<Motion> {
-    for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
-      if (k >= limit) {
-        *verified = static_cast<std::uint32_t>(k);
-        return Motion::kPending;
-      }
-      const MotionConfig& c = motion_[motion_order_[k]];
-      const Placed placed = CheckConfiguration(c.key, *c.shape, c.X_WO, checker);
-      if (placed == Placed::kFree) continue;
-      if (placed == Placed::kOutside) {
-        *broken = true;  // the workspace does not change: this motion never becomes free.
-      } else {
-        *cells = BlockedCells(*c.shape, c.X_WO);
-        *hit = static_cast<std::uint32_t>(motion_order_[k]);
-      }
-      return Motion::kBlocked;
-    }
-    // Resumed past this part (its rigid half verified by an earlier level): keep that progress.
-    *verified = std::max(*verified, static_cast<std::uint32_t>(motion_order_.size()));
-    return std::nullopt;
-  };
-  const std::size_t rigid = motion_.size();
-  if (hint < rigid && check_hint()) return Motion::kBlocked;
-  order(0, rigid - (path < 0 && to_checked ? 1 : 0));
-  if (const std::optional<Motion> m = check()) return *m;
-  // ... then the deformation path at the goal placement.
-  if (path >= 0) {
-    const auto p = static_cast<std::uint32_t>(path);
-    if (!deformations_.Prepare(p, solver_)) {
-      *broken = true;
-      return Motion::kBlocked;
-    }
-    const DeformationPath& dp = deformations_.path(p);
-    const std::uint64_t half_key = (static_cast<std::uint64_t>(p) << 32) | to_node;
-    auto rigid_cells = [&] {
-      swept_->Discard();
-      for (std::size_t i = 0; i < rigid; ++i) {
-        AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
-      }
-      return swept_->Take();
-    };
-    if (const auto known = half_checks_.find(half_key); known != half_checks_.end()) {
-      const HalfCheck& half = known->second;
-      if (!half.free) {
-        *broken = half.broken;
-        if (!half.broken) *hit = static_cast<std::uint32_t>(rigid) + half.hit;
-        *cells = half.cells;
-        last_witness_ = half.witness;
-        return Motion::kBlocked;
-      }
-      *cells = rigid_cells();
-      cells->insert(cells->end(), half.cells.begin(), half.cells.end());
-      return Motion::kFree;
-    }
-    AppendDeformationMotion(dp, from_def, X_to);
-    if (hint >= rigid && check_hint()) return Motion::kBlocked;
-    order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
-    if (const std::optional<Motion> m = check()) {
-      if (*m == Motion::kBlocked) {
-        HalfCheck& half = half_checks_[half_key];
-        half.broken = *broken;
-        half.hit = *broken ? 0 : *hit - static_cast<std::uint32_t>(rigid);
-        half.cells = *cells;
-        half.witness = last_witness_;
-      }
-      return *m;
-    }
-    swept_->Discard();
-    for (std::size_t i = rigid; i < motion_.size(); ++i) {
-      AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
-    }
-    HalfCheck& half = half_checks_[half_key];
-    half.free = true;
-    half.cells = swept_->Take();
-    *cells = rigid_cells();
-    cells->insert(cells->end(), half.cells.begin(), half.cells.end());
-    return Motion::kFree;
-  }
-  swept_->Discard();
-  for (const MotionConfig& c : motion_) AppendCells(*c.shape, c.X_WO, swept_.get());
-  *cells = swept_->Take();
-  return Motion::kFree;
+  return contact.placed == Placement::kFree;
 }
 
 RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker,
@@ -415,29 +234,34 @@ RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const Collisio
   }
   const Edge& edge = graph_->edge(e);
   if (edge.verified == 0) ++query_edge_checks_;
-  std::vector<CellKey> cells;
-  bool broken = false;
-  std::uint32_t hit = edge.hit;
-  std::uint32_t verified = edge.verified;
-  const std::uint32_t verified_before = edge.verified;
   const RoadmapGraph::Node& a = graph_->node(edge.a);
   const RoadmapGraph::Node& b = graph_->node(edge.b);
-  const Motion motion =
-      CheckMotion(a.deformation, a.X_WO, edge.via, b.X_WO, edge.b, edge.path, checker,
-                  b.state == CheckState::kFree, limit, &verified, &hit, &cells, &broken);
-  if (motion == Motion::kPending) {
-    graph_->SetVerified(e, verified);
-    if (verified_before == 0 && verified > 0) partly_checked_.push_back(e);
-    return motion;
+  MotionQuery query;
+  query.to_node = edge.b;
+  query.to_checked = b.state == CheckState::kFree;
+  query.limit = limit;
+  query.verified = edge.verified;
+  query.hit = edge.hit;
+  MotionCheck check = local_->CheckMotion(
+      LocalMotion{a.deformation, a.X_WO, edge.via, b.X_WO, edge.path}, query, checker);
+  switch (check.verdict) {
+    case MotionVerdict::kPending:
+      if (query.verified == 0 && check.verified > 0) partly_checked_.push_back(e);
+      graph_->SetVerified(e, check.verified);
+      return Motion::kPending;
+    case MotionVerdict::kFree:
+      graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(check.cells)));
+      return Motion::kFree;
+    case MotionVerdict::kBlocked:
+      break;
   }
-  if (motion == Motion::kFree) {
-    graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
-  } else if (broken) {
+  if (check.broken) {
     graph_->Settle(ItemId::Edge(e), Verdict::Broken());
   } else {
-    graph_->Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
+    graph_->Settle(ItemId::Edge(e),
+                   Verdict::Collided(std::move(check.cells), check.witness, check.hit));
   }
-  return motion;
+  return Motion::kBlocked;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -613,7 +437,7 @@ std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
 
 BudgetLimit RoadmapPlanner::SearchLimit(const WorkBudget& budget,
                                         std::size_t checks_at_start) const {
-  if (total_checks_ - checks_at_start >= budget.max_collision_checks) {
+  if (local_->counts().checks - checks_at_start >= budget.max_collision_checks) {
     return BudgetLimit::kCollisionChecks;
   }
   return PastDeadline(budget) ? BudgetLimit::kDeadline : BudgetLimit::kNone;
@@ -655,7 +479,7 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
       why << ")";
       break;
     case BudgetLimit::kCollisionChecks:
-      why << "the collision-check budget ran out (" << total_checks_ - checks_at_start
+      why << "the collision-check budget ran out (" << local_->counts().checks - checks_at_start
           << " checks, max_collision_checks " << budget.max_collision_checks << ")";
       break;
     case BudgetLimit::kNone:
@@ -684,7 +508,7 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   std::normal_distribution<double> gauss(0.0, 1.0);
   Pose X = graph_->nodes()[from].X_WO;
   std::vector<Pose> legs;
-  swept_->Discard();
+  local_->StartSweep();
   for (int r = 0; r <= options_.walk_reflections; ++r) {
     Vector6d u;
     for (int i = 0; i < 6; ++i) u[i] = gauss(rng_);
@@ -704,9 +528,8 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
           Eigen::AngleAxisd(s * dw.norm(), dw.normalized()).toRotationMatrix() * leg_start.linear();
       if (dw.norm() <= 0.0) next.linear() = leg_start.linear();
       next.translation() = leg_start.translation() + s * dt;
-      const Placed placed = CheckConfiguration(def.shape_key, def.shape, next, checker);
-      if (placed != Placed::kFree) break;
-      AppendCells(def.shape, next, swept_.get());
+      if (local_->Check(def.shape_key, def.shape, next, checker).placed != Placement::kFree) break;
+      local_->Sweep(def.shape, next);
       X = next;
       taken = s;
     }
@@ -714,9 +537,9 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   }
   if (legs.empty()) return;
   legs.pop_back();  // the last leg ends at the new node.
-  std::vector<CellKey> swept = swept_->Take();
+  std::vector<CellKey> swept = local_->TakeSweep();
   const std::uint32_t n = AddNode(d, X);
-  graph_->Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
+  graph_->Settle(ItemId::Node(n), Verdict::Free(local_->CellsOf(def.shape, X)));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
   graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
   Connect(n);
@@ -737,8 +560,8 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
-    ++total_checks_;
-    if (!InsideWorkspace(def.shape, X)) continue;
+    local_->CountCheck();
+    if (!local_->InsideWorkspace(def.shape, X)) continue;
     const std::uint32_t n = AddNode(d, X, queries_);
     Connect(n);
   }
@@ -929,7 +752,7 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 // Queries and map changes.
 
 void RoadmapPlanner::ResetAll() {
-  half_checks_.clear();
+  local_->ForgetHalfChecks();
   graph_->ResetAll();
 }
 
@@ -943,7 +766,7 @@ std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pos
 }
 
 std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
-  std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
+  std::vector<CellKey> cells = local_->CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
     graph_->Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
     return *n;
@@ -1029,12 +852,12 @@ RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m,
   }
   auto place = [&](std::uint32_t d) -> EndCheck {
     const RoadmapDeformation& def = deformations_.at(d);
-    switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
-      case Placed::kOutside:
+    switch (local_->Check(def.shape_key, def.shape, X_WO, checker).placed) {
+      case Placement::kOutside:
         return {EndRefusal::kOutsideWorkspace, "the object leaves the workspace bounds there"};
-      case Placed::kCollides:
+      case Placement::kCollides:
         return DescribeBlockedEnd(def.shape_key, def.shape, X_WO, checker);
-      case Placed::kFree:
+      case Placement::kFree:
         break;
     }
     *deformation = d;
@@ -1076,7 +899,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     map_version_ = checker.version();
   }
   ++queries_;
-  const std::size_t checks0 = total_checks_, map_checks0 = total_map_checks_;
+  const std::size_t checks0 = local_->counts().checks, map_checks0 = local_->counts().map_checks;
   query_edge_checks_ = 0;
   query_nodes_added_ = query_edges_added_ = query_evicted_ = 0;
   // Partial progress holds for one query's map only.
@@ -1086,15 +909,15 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   partly_checked_.clear();
   PlanResult result;
   auto stage_t0 = std::chrono::steady_clock::now();
-  std::size_t stage_checks0 = total_checks_;
+  std::size_t stage_checks0 = local_->counts().checks;
   // Adds the time and checks since the last call to `stage`.
   auto add_stage = [&](PlanStage& stage, auto& since, std::size_t& checks_since) {
     const auto now = std::chrono::steady_clock::now();
     stage.seconds += std::chrono::duration<double>(now - since).count();
-    stage.checks += total_checks_ - checks_since;
+    stage.checks += local_->counts().checks - checks_since;
     ++stage.runs;
     since = now;
-    checks_since = total_checks_;
+    checks_since = local_->counts().checks;
   };
   auto finish = [&](PlanStatus status, std::string message) {
     // Growth ends within the bounds: a round may pass them by its own size.
@@ -1106,8 +929,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     result.stats.nodes = graph_->nodes().size();
     result.stats.edges = graph_->edges().size();
     result.stats.components = NumComponents();
-    result.stats.collision_checks = total_checks_ - checks0;
-    result.stats.map_checks = total_map_checks_ - map_checks0;
+    result.stats.collision_checks = local_->counts().checks - checks0;
+    result.stats.map_checks = local_->counts().map_checks - map_checks0;
     result.stats.edges_checked = query_edge_checks_;
     result.stats.nodes_evicted = query_evicted_;
     result.stats.distinct_deformations = result.path.distinct_deformations;
@@ -1166,7 +989,9 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
           continue;
         }
         const RoadmapDeformation& def = deformations_.at(e);
-        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
+        if (local_->Check(def.shape_key, def.shape, X, checker).placed != Placement::kFree) {
+          continue;
+        }
         QueryNode(e, X);
       }
     }

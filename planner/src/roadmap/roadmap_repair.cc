@@ -15,6 +15,7 @@
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "grown_boxes.h"
+#include "local_planner.h"
 
 namespace deformd::planner {
 namespace {
@@ -158,23 +159,8 @@ class RoadmapPlanner::FilledGrid {
   bool usable_ = false;
 };
 
-// The witness's cells where it can meet the shape: a witness (an obstacle's box, a large pruned
-// voxel) may be far larger than the shape, and only the part that meets the shape's bounds can
-// free it.
-std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose& X_WO) {
-  if (last_witness_.isEmpty() || shape.bounds.isEmpty()) return CellsOf(shape, X_WO);
-  const Eigen::Vector3d centre = X_WO * shape.bounds.center();
-  const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) +
-                               Eigen::Vector3d::Constant(check_step_ + graph_->cells().cell_size());
-  const Box3 near = last_witness_.intersection(Box3(centre - half, centre + half));
-  if (near.isEmpty()) return CellsOf(shape, X_WO);
-  std::vector<CellKey> cells;
-  graph_->cells().CellsOfBox(near, &cells);
-  return cells;
-}
-
-// The same boxes as AppendCells (each triangle's, and each sample's that is not a mesh vertex,
-// grown by one check step), tested against the filled voxels instead of turned into cells.
+// The same boxes as LocalPlanner::CellsOf (each triangle's, and each sample's that is not a mesh
+// vertex, grown by one check step), tested against the filled voxels instead of turned into cells.
 bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
                                         const FilledGrid& filled) const {
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
@@ -184,42 +170,35 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
     const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + margin;
     if (!Box3(centre - half, centre + half).intersects(filled.bounds())) return false;
   }
-  return internal::VisitGrownBoxes(shape, X_WO, check_step_,
+  return internal::VisitGrownBoxes(shape, X_WO, local_->check_step(),
                                    [&filled](const Box3& box) { return filled.Meets(box, true); });
 }
 
-bool RoadmapPlanner::ItemMotion(ItemId item) {
-  motion_.clear();
+const std::vector<MotionConfig>* RoadmapPlanner::ItemMotion(ItemId item) {
   if (item.is_node()) {
-    const Node& node = graph_->nodes()[item.index];
+    const Node& node = graph_->node(item.index);
     const RoadmapDeformation& d = deformations_.at(node.deformation);
-    motion_.push_back({d.shape_key, &d.shape, node.X_WO});
-    return true;
+    return &local_->Configuration(d.shape_key, d.shape, node.X_WO);
   }
-  const Edge& edge = graph_->edges()[item.index];
-  const std::uint32_t from_def = graph_->nodes()[edge.a].deformation;
-  const Pose& X_to = graph_->nodes()[edge.b].X_WO;
-  AppendRigidMotion(deformations_.at(from_def), graph_->nodes()[edge.a].X_WO, edge.via, X_to);
-  if (edge.path >= 0) {
-    const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
-    if (!dp.prepared || !dp.valid) return false;
-    AppendDeformationMotion(dp, from_def, X_to);
-  }
-  return true;
+  const Edge& edge = graph_->edge(item.index);
+  const Node& a = graph_->node(edge.a);
+  return local_->Configurations(
+      LocalMotion{a.deformation, a.X_WO, edge.via, graph_->node(edge.b).X_WO, edge.path});
 }
 
 bool RoadmapPlanner::FreeItemMeets(ItemId item, const FilledGrid& filled) {
-  if (!ItemMotion(item)) return true;  // its shapes are not at hand: re-open.
-  for (const MotionConfig& c : motion_) {
+  const std::vector<MotionConfig>* motion = ItemMotion(item);
+  if (!motion) return true;  // its shapes are not at hand: re-open.
+  for (const MotionConfig& c : *motion) {
     if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
   }
   return false;
 }
 
-void RoadmapPlanner::MarkBlocked(ItemId item, std::size_t config) {
-  const MotionConfig& c = motion_[config];
+void RoadmapPlanner::MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config,
+                                 const Box3& witness) {
   graph_->Settle(item,
-                 Verdict::Collided(BlockedCells(*c.shape, c.X_WO), last_witness_,
+                 Verdict::Collided(local_->BlockedCells(*c.shape, c.X_WO, witness), witness,
                                    item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
 }
 
@@ -231,19 +210,21 @@ RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vec
                                                      const FilledGrid& grid,
                                                      const CollisionChecker& part,
                                                      std::size_t* checks) {
-  if (!ItemMotion(item)) return Resolved::kUnsure;
+  const std::vector<MotionConfig>* motion = ItemMotion(item);
+  if (!motion) return Resolved::kUnsure;
   const auto fine = [&grid](const Box3& box) { return grid.Meets(box, true); };
   // Only the motion's configurations are checked (not the moves between them): their triangles'
   // own bounds decide, grown by a hair far above rounding (the filled voxels are closed boxes).
   const double hair = 1e-3 * resolution_;
-  for (std::size_t i = 0; i < motion_.size(); ++i) {
-    const MotionConfig& c = motion_[i];
+  for (std::size_t i = 0; i < motion->size(); ++i) {
+    const MotionConfig& c = (*motion)[i];
     if (!MayMeet(*c.shape, c.X_WO, hair, filled, grid.bounds(), grid.usable() ? &fine : nullptr)) {
       continue;
     }
     ++*checks;
-    if (part.FindCollision(c.key, *c.shape, c.X_WO, &last_witness_)) {
-      MarkBlocked(item, i);
+    Box3 witness;
+    if (part.FindCollision(c.key, *c.shape, c.X_WO, &witness)) {
+      MarkBlocked(item, c, i, witness);
       return Resolved::kBlocked;
     }
   }
@@ -266,7 +247,7 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region, const Coll
 ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
                                              const CollisionChecker* now) {
   ChangeReport report;
-  half_checks_.clear();  // checks of shared deformation halves hold for one map version.
+  local_->ForgetHalfChecks();  // checks of shared deformation halves hold for one map version.
   if (region.from_version != map_version_) {
     ResetAll();
     report.full_reset = true;
@@ -340,19 +321,21 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
   // such blocked item would otherwise cost the query a check and a search.
   for (const ItemId item : now ? unblocked : std::vector<ItemId>()) {
     if (item.is_node()) {
-      const std::size_t checks = total_checks_;
+      const std::size_t checks = local_->counts().checks;
       CheckNode(item.index, *now);
-      report.checks += total_checks_ - checks;
+      report.checks += local_->counts().checks - checks;
       --report.nodes_marked;
       resolved(item);
       continue;
     }
     const Edge& edge = graph_->edge(item.index);
-    if (!ItemMotion(item) || edge.hit >= motion_.size()) continue;
-    const MotionConfig& c = motion_[edge.hit];
+    const std::vector<MotionConfig>* motion = ItemMotion(item);
+    if (!motion || edge.hit >= motion->size()) continue;
+    const MotionConfig& c = (*motion)[edge.hit];
     ++report.checks;
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, *now) != Placed::kCollides) continue;
-    MarkBlocked(item, edge.hit);
+    const Contact contact = local_->Check(c.key, *c.shape, c.X_WO, *now);
+    if (contact.placed != Placement::kCollides) continue;
+    MarkBlocked(item, c, edge.hit, contact.witness);
     --report.edges_marked;
     resolved(item);
   }
@@ -362,34 +345,29 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
 
 RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint32_t i,
                                                             const CollisionChecker& checker) {
-  const std::size_t checks = total_checks_, map_checks = total_map_checks_;
-  const Box3 witness = last_witness_;
+  const LocalPlanner::Counts counts = local_->counts();
   auto blocked_if = [&](bool b) {
-    total_checks_ = checks;
-    total_map_checks_ = map_checks;
-    last_witness_ = witness;
+    local_->RestoreCounts(counts);
     return b ? CheckState::kBlocked : CheckState::kFree;
+  };
+  auto collides = [&](const MotionConfig& c) {
+    return local_->Check(c.key, *c.shape, c.X_WO, checker).placed != Placement::kFree;
   };
   if (!edge) {
     const Node& node = graph_->nodes().at(i);
     const RoadmapDeformation& d = deformations_.at(node.deformation);
-    return blocked_if(CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker) !=
-                      Placed::kFree);
+    return blocked_if(collides(MotionConfig{d.shape_key, &d.shape, node.X_WO}));
   }
   const Edge& e = graph_->edges().at(i);
-  const std::uint32_t from_def = graph_->nodes()[e.a].deformation;
-  const Pose X_to = graph_->nodes()[e.b].X_WO;
-  motion_.clear();
-  AppendRigidMotion(deformations_.at(from_def), graph_->nodes()[e.a].X_WO, e.via, X_to);
-  if (e.path >= 0) {
-    const auto p = static_cast<std::uint32_t>(e.path);
-    if (!deformations_.Prepare(p, solver_)) return blocked_if(true);
-    AppendDeformationMotion(deformations_.path(p), from_def, X_to);
+  if (e.path >= 0 && !deformations_.Prepare(static_cast<std::uint32_t>(e.path), solver_)) {
+    return blocked_if(true);
   }
-  for (const MotionConfig& c : motion_) {
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kFree) {
-      return blocked_if(true);
-    }
+  const Node& a = graph_->node(e.a);
+  const std::vector<MotionConfig>* motion = local_->Configurations(
+      LocalMotion{a.deformation, a.X_WO, e.via, graph_->node(e.b).X_WO, e.path});
+  DEFORMD_DEMAND(motion != nullptr, "a walked deformation path has no shapes");
+  for (const MotionConfig& c : *motion) {
+    if (collides(c)) return blocked_if(true);
   }
   return blocked_if(false);
 }

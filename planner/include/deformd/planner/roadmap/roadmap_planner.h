@@ -30,6 +30,9 @@
 
 namespace deformd::planner {
 
+class LocalPlanner;
+struct MotionConfig;
+
 // Where placements may be: every surface point stays inside `workspace`; node generation draws
 // O's origin uniformly in `origin` (or, when `origin_boxes` is given, uniformly in their union:
 // a box with probability proportional to its volume) and roll-pitch-yaw uniformly in
@@ -237,7 +240,7 @@ class RoadmapPlanner {
   std::size_t num_edges() const { return graph_->num_edges(); }
   std::size_t NumComponents() const;  // over edges not known to be blocked.
   std::uint64_t map_version() const { return map_version_; }
-  std::size_t total_collision_checks() const { return total_checks_; }
+  std::size_t total_collision_checks() const;
   // Nodes, edges, their states, cells and witnesses.
   const RoadmapGraph& graph() const { return *graph_; }
   const std::vector<Node>& nodes() const { return graph_->nodes(); }
@@ -294,17 +297,6 @@ class RoadmapPlanner {
   // Accepts a query end (its deformation in *deformation) or says why not.
   EndCheck CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                          const CollisionChecker& checker, std::uint32_t* deformation);
-  enum class Placed { kFree, kCollides, kOutside };
-  // One collision check (counted unless `prepaid`); kOutside when a surface point leaves the
-  // workspace. On kCollides, last_witness_ holds the checker's witness (empty when it named none).
-  Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
-                            const CollisionChecker& checker, bool prepaid = false);
-  // Every surface point and mesh vertex of `shape` at X_WO inside the workspace bounds (no map).
-  bool InsideWorkspace(const Shape& shape, const Pose& X_WO) const;
-  // The cells to record for an item blocked by the configuration just checked (shape at X_WO):
-  // those of its witness box when the checker named one (the item re-opens only when that box is
-  // freed), else those of the whole configuration.
-  std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
   static constexpr std::uint32_t kNoHit = RoadmapGraph::kNoHit;
   using Verdict = RoadmapGraph::Verdict;
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
@@ -312,48 +304,25 @@ class RoadmapPlanner {
   class FilledGrid;
   bool FreeItemMeets(ItemId item, const FilledGrid& filled);
   ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
-  // The motion of `item` (a node: its one configuration) in motion_; false when an edge's
-  // deformation path is not at hand (not walked in this process).
-  bool ItemMotion(ItemId item);
+  // The configurations of `item` (a node: its one), nullptr when an edge's deformation path is
+  // not at hand (not walked in this process). Valid until the local planner's next motion.
+  const std::vector<MotionConfig>* ItemMotion(ItemId item);
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
   // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
   // in `part`. *checks counts the configurations checked.
   Resolved ResolveFree(ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
                        const CollisionChecker& part, std::size_t* checks);
-  // Marks `item` blocked by configuration `config` of motion_, whose check just collided
-  // (last_witness_).
-  void MarkBlocked(ItemId item, std::size_t config);
+  // Marks `item` blocked by its configuration number `config`, `c`, whose check just collided
+  // with `witness`.
+  void MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config, const Box3& witness);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
-  // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
-  // placements, X_from excluded, that bound the surface move between two checks by check_step_.
-  void AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
-                         const std::vector<Pose>& via, const Pose& X_to);
-  // The deformation part at the goal placement X_to: the path's shapes after the one at
-  // `from_deformation` (whichever end of `path` that is), in the order the motion meets them.
-  void AppendDeformationMotion(const DeformationPath& path, std::uint32_t from_deformation,
-                               const Pose& X_to);
-  void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
-  std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
   enum class Motion { kFree, kBlocked, kPending };
   // Checks edge e's configurations up to the first `limit` of its coarse-to-fine order (all of
   // them by default); kPending when those are free and more remain.
   Motion CheckEdge(std::uint32_t e, const CollisionChecker& checker,
                    std::size_t limit = std::numeric_limits<std::size_t>::max());
-  // Checks the local motion; on success fills *cells with the swept cells, on failure with the
-  // cells of the colliding configuration (empty when the deformation path itself is broken).
-  // The configurations are checked coarse to fine (midpoints first), so a blocked motion shows
-  // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
-  // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
-  // *hit: the configuration that collided last time (in, checked first), or that collides now.
-  // `to_node`: the node at X_to, whose deformation-path half (path, to_node) is checked once per
-  // map version and reused by every edge that ends in it.
-  Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
-                     const Pose& X_to, std::uint32_t to_node, std::int64_t path,
-                     const CollisionChecker& checker, bool to_checked, std::size_t limit,
-                     std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells,
-                     bool* broken);
   // The node of deformation d placed exactly at X_WO, if the roadmap has one.
   std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
   // The edge joining nodes a and b (either way), if any.
@@ -417,25 +386,8 @@ class RoadmapPlanner {
   double check_step_ = 0.0;       // m.
   // Nodes, edges, cells, states and the search's view of them; made once the options are valid.
   std::unique_ptr<RoadmapGraph> graph_;
-  std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
-  struct MotionConfig {
-    std::uint64_t key = 0;
-    const Shape* shape = nullptr;
-    Pose X_WO = Pose::Identity();
-  };
-  std::vector<MotionConfig> motion_;  // scratch of CheckMotion.
-  // The deformation half of a local motion (§4.3: the library's path at the goal node's
-  // placement) is the same for every edge that ends in that node through that path: its check,
-  // by (path << 32 | node), for the current map version only (dropped by any change).
-  struct HalfCheck {
-    bool free = false;
-    bool broken = false;         // it leaves the workspace.
-    std::uint32_t hit = 0;       // the colliding configuration, counted from the half's start.
-    std::vector<CellKey> cells;  // swept (free) or the colliding configuration's (blocked).
-    Box3 witness;                // of the collision (blocked), as last_witness_ held it.
-  };
-  std::unordered_map<std::uint64_t, HalfCheck> half_checks_;
-  std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
+  // §4.3 local planner: checks, swept cells, the deformation halves' cache and the check counts.
+  std::unique_ptr<LocalPlanner> local_;
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
@@ -445,8 +397,6 @@ class RoadmapPlanner {
   std::vector<std::unique_ptr<PlacementIndex>> placement_index_;  // per deformation.
   std::uint64_t map_version_ = 0;
   double resolution_ = 0.0;
-  std::size_t total_checks_ = 0;
-  std::size_t total_map_checks_ = 0;
   std::uint32_t queries_ = 0;  // Plan calls so far.
   // This query's growth: nodes and edges added (AddNode, AddEdge), nodes evicted.
   std::size_t query_nodes_added_ = 0, query_edges_added_ = 0, query_evicted_ = 0;
@@ -455,7 +405,6 @@ class RoadmapPlanner {
   std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
-  Box3 last_witness_;                          // of the last check that collided.
   std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };
