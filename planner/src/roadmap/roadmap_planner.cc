@@ -889,8 +889,16 @@ RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m,
   return place(deformations_.AddQueryDeformation(m, r.x));
 }
 
-PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
-  const auto t0 = std::chrono::steady_clock::now();
+void RoadmapPlanner::QueryRun::Stage(PlanStage& stage, std::size_t checks_now) {
+  const auto now = std::chrono::steady_clock::now();
+  stage.seconds += std::chrono::duration<double>(now - stage_t0).count();
+  stage.checks += checks_now - stage_checks0;
+  ++stage.runs;
+  stage_t0 = now;
+  stage_checks0 = checks_now;
+}
+
+void RoadmapPlanner::BeginQuery(const CollisionChecker& checker, QueryRun* run) {
   DEFORMD_REQUIRE(
       !(std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)),
       "the map's resolution differs from the roadmap's");
@@ -899,7 +907,8 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     map_version_ = checker.version();
   }
   ++queries_;
-  const std::size_t checks0 = local_->counts().checks, map_checks0 = local_->counts().map_checks;
+  run->checks0 = local_->counts().checks;
+  run->map_checks0 = local_->counts().map_checks;
   query_edge_checks_ = 0;
   query_nodes_added_ = query_edges_added_ = query_evicted_ = 0;
   // Partial progress holds for one query's map only.
@@ -907,96 +916,114 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     if (e < graph_->edges().size()) graph_->SetVerified(e, 0);
   }
   partly_checked_.clear();
-  PlanResult result;
-  auto stage_t0 = std::chrono::steady_clock::now();
-  std::size_t stage_checks0 = local_->counts().checks;
-  // Adds the time and checks since the last call to `stage`.
-  auto add_stage = [&](PlanStage& stage, auto& since, std::size_t& checks_since) {
-    const auto now = std::chrono::steady_clock::now();
-    stage.seconds += std::chrono::duration<double>(now - since).count();
-    stage.checks += local_->counts().checks - checks_since;
-    ++stage.runs;
-    since = now;
-    checks_since = local_->counts().checks;
-  };
-  auto finish = [&](PlanStatus status, std::string message) {
-    // Growth ends within the bounds: a round may pass them by its own size.
-    if (query_nodes_added_ > 0 || query_evicted_ > 0) {
-      query_evicted_ += EnforceLimits(query.budget.max_nodes, query.budget.max_memory_bytes);
-    }
-    result.status = status;
-    result.message = std::move(message);
-    result.stats.nodes = graph_->nodes().size();
-    result.stats.edges = graph_->edges().size();
-    result.stats.components = NumComponents();
-    result.stats.collision_checks = local_->counts().checks - checks0;
-    result.stats.map_checks = local_->counts().map_checks - map_checks0;
-    result.stats.edges_checked = query_edge_checks_;
-    result.stats.nodes_evicted = query_evicted_;
-    result.stats.distinct_deformations = result.path.distinct_deformations;
-    result.stats.path_length = result.path.length;
-    result.stats.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return result;
-  };
+  run->stage_t0 = std::chrono::steady_clock::now();
+  run->stage_checks0 = local_->counts().checks;
+}
 
-  std::uint32_t ds = 0, dg = 0;
-  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
-  if (end.refusal != EndRefusal::kNone) {
-    result.refusal = end.refusal;
-    return finish(PlanStatus::kInvalidStart, "start " + end.message);
+PlanResult RoadmapPlanner::FinishQuery(PlanStatus status, std::string message,
+                                       const PlanQuery& query, QueryRun* run) {
+  // Growth ends within the bounds: a round may pass them by its own size.
+  if (query_nodes_added_ > 0 || query_evicted_ > 0) {
+    query_evicted_ += EnforceLimits(query.budget.max_nodes, query.budget.max_memory_bytes);
   }
-  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
-  if (end.refusal != EndRefusal::kNone) {
-    result.refusal = end.refusal;
-    return finish(PlanStatus::kInvalidGoal, "goal " + end.message);
-  }
+  PlanResult& result = run->result;
+  result.status = status;
+  result.message = std::move(message);
+  result.stats.nodes = graph_->nodes().size();
+  result.stats.edges = graph_->edges().size();
+  result.stats.components = NumComponents();
+  result.stats.collision_checks = local_->counts().checks - run->checks0;
+  result.stats.map_checks = local_->counts().map_checks - run->map_checks0;
+  result.stats.edges_checked = query_edge_checks_;
+  result.stats.nodes_evicted = query_evicted_;
+  result.stats.distinct_deformations = result.path.distinct_deformations;
+  result.stats.path_length = result.path.length;
+  result.stats.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - run->t0).count();
+  return result;
+}
 
+PlanResult RoadmapPlanner::FailQuery(BudgetLimit limit, const PlanQuery& query, QueryRun* run) {
+  std::string message = BudgetMessage(limit, query.budget, run->checks0);
+  run->result.exhausted = limit;
+  run->result.stats.nodes_added = query_nodes_added_;
+  run->result.stats.edges_added = query_edges_added_;
+  // The nodes this query's ends added go again, unless a found path used them before.
+  const std::vector<std::uint32_t>& keep = run->keep;
+  std::vector<char> remove(graph_->nodes().size(), 0);
+  for (std::size_t i = 2; i < keep.size(); ++i) {
+    if (keep[i] < remove.size() && graph_->nodes()[keep[i]].served == 0) remove[keep[i]] = 1;
+  }
+  if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
+  return FinishQuery(PlanStatus::kNoPath, std::move(message), query, run);
+}
+
+RoadmapPlanner::EndDeformations RoadmapPlanner::ChooseEndDeformations(
+    const PlanQuery& query, const CollisionChecker& checker) {
+  EndDeformations ends;
+  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ends.start);
+  if (end.refusal != EndRefusal::kNone) {
+    ends.stop = PlanStatus::kInvalidStart;
+    ends.refusal = end.refusal;
+    ends.message = "start " + end.message;
+    return ends;
+  }
+  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &ends.goal);
+  if (end.refusal != EndRefusal::kNone) {
+    ends.stop = PlanStatus::kInvalidGoal;
+    ends.refusal = end.refusal;
+    ends.message = "goal " + end.message;
+    return ends;
+  }
   if (options_.rigid) {
-    rigid_deformation_ = ds;
-    if (dg != ds) {
-      if (DeformationDistance(deformations_.at(ds).shape, deformations_.at(dg).shape) >
-          check_step_) {
-        return finish(
-            PlanStatus::kNoPath,
-            "the goal's deformation differs from the start's and the object is held rigid");
+    rigid_deformation_ = ends.start;
+    if (ends.goal != ends.start) {
+      if (DeformationDistance(deformations_.at(ends.start).shape,
+                              deformations_.at(ends.goal).shape) > check_step_) {
+        ends.stop = PlanStatus::kNoPath;
+        ends.message =
+            "the goal's deformation differs from the start's and the object is held rigid";
+        return ends;
       }
-      dg = ds;
+      ends.goal = ends.start;
     }
-  } else {
-    for (std::uint32_t q : {ds, dg}) {
-      if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
-      // Joined lazily: a join's continuation is walked when the search first proposes an edge
-      // along it (CheckMotion), so the query's deadline and budget govern that work too.
-      for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
-               deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
-        deformations_.AddQueryJoin(q, e);
-      }
+    return ends;
+  }
+  for (std::uint32_t q : {ends.start, ends.goal}) {
+    if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
+    // Joined lazily: a join's continuation is walked when the search first proposes an edge
+    // along it (LocalPlanner::CheckMotion), so the query's deadline and budget govern that work.
+    for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
+             deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
+      deformations_.AddQueryJoin(q, e);
     }
   }
+  return ends;
+}
 
-  // The query's nodes, and nodes of the library deformations they are joined to at the same
-  // placements (a pure deformation step away); an earlier query's nodes there are reused.
-  auto add_end = [&](std::uint32_t d, const Pose& X) {
-    const std::uint32_t n = QueryNode(d, X);
-    if (!options_.rigid) {
-      const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
-      for (std::uint32_t p : paths) {
-        const std::uint32_t e = deformations_.Other(p, d);
-        // A node already there is checked as any node is; a new one only when free there.
-        if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
-          CheckNode(*known, checker);
-          continue;
-        }
-        const RoadmapDeformation& def = deformations_.at(e);
-        if (local_->Check(def.shape_key, def.shape, X, checker).placed != Placement::kFree) {
-          continue;
-        }
-        QueryNode(e, X);
-      }
+// The query's nodes, and nodes of the library deformations they are joined to at the same
+// placements (a pure deformation step away); an earlier query's nodes there are reused.
+std::uint32_t RoadmapPlanner::AddQueryEnd(std::uint32_t d, const Pose& X,
+                                          const CollisionChecker& checker) {
+  const std::uint32_t n = QueryNode(d, X);
+  if (options_.rigid) return n;
+  const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
+  for (std::uint32_t p : paths) {
+    const std::uint32_t e = deformations_.Other(p, d);
+    // A node already there is checked as any node is; a new one only when free there.
+    if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
+      CheckNode(*known, checker);
+      continue;
     }
-    return n;
-  };
+    const RoadmapDeformation& def = deformations_.at(e);
+    if (local_->Check(def.shape_key, def.shape, X, checker).placed != Placement::kFree) continue;
+    QueryNode(e, X);
+  }
+  return n;
+}
+
+void RoadmapPlanner::AddQueryEnds(const PlanQuery& query, const CollisionChecker& checker,
+                                  std::uint32_t ds, std::uint32_t dg, QueryRun* run) {
   for (const Pose* X : {&query.start_X_WO, &query.goal_X_WO}) {
     recent_ends_.push_back(X->translation());
   }
@@ -1005,116 +1032,120 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
                        recent_ends_.end() - static_cast<std::ptrdiff_t>(kRecentEnds));
   }
   const auto ends_from = static_cast<std::uint32_t>(graph_->nodes().size());
-  std::uint32_t start = add_end(ds, query.start_X_WO);
-  std::uint32_t goal = add_end(dg, query.goal_X_WO);
+  const std::uint32_t start = AddQueryEnd(ds, query.start_X_WO, checker);
+  const std::uint32_t goal = AddQueryEnd(dg, query.goal_X_WO, checker);
   if (!FindEdge(start, goal) && (dg == ds || PathBetween(ds, dg) >= 0)) {
     AddEdge(start, goal, {}, ds == dg ? -1 : PathBetween(ds, dg));
   }
   // What eviction must keep: start, goal, then the nodes this query's ends added (which a failed
   // query removes again).
-  std::vector<std::uint32_t> keep{start, goal};
-  for (auto n = ends_from; n < graph_->nodes().size(); ++n) keep.push_back(n);
+  run->keep = {start, goal};
+  for (auto n = ends_from; n < graph_->nodes().size(); ++n) run->keep.push_back(n);
   // The growth counts from here: the ends are not the query's growth.
   query_nodes_added_ = query_edges_added_ = 0;
-  add_stage(result.stats.query_ends, stage_t0, stage_checks0);
-  auto fail = [&](BudgetLimit limit) {
-    std::string message = BudgetMessage(limit, query.budget, checks0);
-    result.exhausted = limit;
-    result.stats.nodes_added = query_nodes_added_;
-    result.stats.edges_added = query_edges_added_;
-    std::vector<char> remove(graph_->nodes().size(), 0);
-    for (std::size_t i = 2; i < keep.size(); ++i) {
-      if (keep[i] < remove.size() && graph_->nodes()[keep[i]].served == 0) remove[keep[i]] = 1;
+}
+
+BudgetLimit RoadmapPlanner::GrowUntilJoined(const PlanQuery& query, const CollisionChecker& checker,
+                                            QueryRun* run) {
+  BudgetLimit limit = GrowthLimit(query.budget, run->checks0);
+  if (limit == BudgetLimit::kNone || limit == BudgetLimit::kRoadmapCap) {
+    // At the cap (or the memory bound): evict what served least, then grow.
+    const std::size_t evicted = query_evicted_;
+    if (!MakeRoom(query.budget, &run->keep)) return BudgetLimit::kRoadmapCap;
+    if (query_evicted_ != evicted) ResetSearch(run->keep[0], run->keep[1]);
+    limit = GrowthLimit(query.budget, run->checks0);
+  }
+  if (limit != BudgetLimit::kNone) return limit;
+  BuildComponents();
+  do {
+    ++run->result.stats.growth_rounds;
+    Grow(checker, query.budget, run->checks0);
+    run->Stage(run->result.stats.growth, local_->counts().checks);
+  } while (components_valid_ && FindComponent(run->keep[0]) != FindComponent(run->keep[1]) &&
+           !OutOfWork(query.budget, run->checks0));
+  components_valid_ = false;
+  return BudgetLimit::kNone;
+}
+
+RoadmapPlanner::Proposal RoadmapPlanner::CheckProposedPath(
+    const std::vector<std::uint32_t>& edge_path, const CollisionChecker& checker,
+    const WorkBudget& budget, QueryRun* run) {
+  bool ok = true;
+  std::uint32_t at = run->keep[0];
+  for (std::uint32_t e : edge_path) {
+    at = graph_->edges()[e].a == at ? graph_->edges()[e].b : graph_->edges()[e].a;
+    if (!CheckNode(at, checker)) ok = false;
+  }
+  run->Stage(run->result.stats.node_checks, local_->counts().checks);
+  // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
+  // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
+  // them. Within a level, from both ends inwards: collisions near the query's ends show first.
+  // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
+  bool late = false;
+  for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
+    bool pending = false;
+    for (std::size_t i = 0; i < edge_path.size() && !late; ++i) {
+      if (PastDeadline(budget)) {
+        late = true;
+        ok = false;
+        break;
+      }
+      const std::size_t j = i % 2 == 0 ? i / 2 : edge_path.size() - 1 - i / 2;
+      const Motion m = CheckEdge(edge_path[j], checker, level);
+      if (m == Motion::kBlocked) ok = false;
+      if (m == Motion::kPending) pending = true;
     }
-    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
-    return finish(PlanStatus::kNoPath, std::move(message));
-  };
+    if (!pending) break;
+  }
+  run->Stage(run->result.stats.edge_checks, local_->counts().checks);
+  return late ? Proposal::kLate : ok ? Proposal::kFree : Proposal::kBlocked;
+}
+
+PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
+  QueryRun run;
+  run.t0 = std::chrono::steady_clock::now();
+  BeginQuery(checker, &run);
+  EndDeformations ends = ChooseEndDeformations(query, checker);
+  if (ends.stop) {
+    run.result.refusal = ends.refusal;
+    return FinishQuery(*ends.stop, std::move(ends.message), query, &run);
+  }
+  AddQueryEnds(query, checker, ends.start, ends.goal, &run);
+  run.Stage(run.result.stats.query_ends, local_->counts().checks);
 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
-  // the roadmap holds no candidate path.
+  // the roadmap holds no candidate path. Eviction renumbers nodes: start and goal are keep[0, 1].
   components_valid_ = false;
-  ResetSearch(start, goal);
-  BudgetLimit limit = BudgetLimit::kNone;
+  ResetSearch(run.keep[0], run.keep[1]);
   while (true) {
     const auto edge_path = graph_->ShortestPath();
-    add_stage(result.stats.search, stage_t0, stage_checks0);
+    run.Stage(run.result.stats.search, local_->counts().checks);
     if (!edge_path) {
-      limit = GrowthLimit(query.budget, checks0);
-      if (limit == BudgetLimit::kNone || limit == BudgetLimit::kRoadmapCap) {
-        // At the cap (or the memory bound): evict what served least, then grow.
-        const std::size_t evicted = query_evicted_;
-        if (!MakeRoom(query.budget, &keep)) {
-          limit = BudgetLimit::kRoadmapCap;
-          break;
-        }
-        start = keep[0];
-        goal = keep[1];
-        if (query_evicted_ != evicted) ResetSearch(start, goal);
-        limit = GrowthLimit(query.budget, checks0);
-      }
-      if (limit != BudgetLimit::kNone) break;
-      BuildComponents();
-      do {
-        ++result.stats.growth_rounds;
-        Grow(checker, query.budget, checks0);
-        add_stage(result.stats.growth, stage_t0, stage_checks0);
-      } while (components_valid_ && FindComponent(start) != FindComponent(goal) &&
-               !OutOfWork(query.budget, checks0));
-      components_valid_ = false;
+      const BudgetLimit limit = GrowUntilJoined(query, checker, &run);
+      if (limit != BudgetLimit::kNone) return FailQuery(limit, query, &run);
       continue;
     }
-    bool ok = true;
-    std::uint32_t at = start;
-    for (std::uint32_t e : *edge_path) {
-      at = graph_->edges()[e].a == at ? graph_->edges()[e].b : graph_->edges()[e].a;
-      if (!CheckNode(at, checker)) ok = false;
-    }
-    add_stage(result.stats.node_checks, stage_t0, stage_checks0);
-    // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
-    // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
-    // them. Within a level, from both ends inwards: collisions near the query's ends show first.
-    // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
-    bool late = false;
-    for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
-      bool pending = false;
-      for (std::size_t i = 0; i < edge_path->size() && !late; ++i) {
-        if (PastDeadline(query.budget)) {
-          late = true;
-          ok = false;
-          break;
-        }
-        const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
-        const Motion m = CheckEdge((*edge_path)[j], checker, level);
-        if (m == Motion::kBlocked) ok = false;
-        if (m == Motion::kPending) pending = true;
-      }
-      if (!pending) break;
-    }
-    add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
-    if (ok) {
+    const Proposal proposal = CheckProposedPath(*edge_path, checker, query.budget, &run);
+    if (proposal == Proposal::kFree) {
       // The nodes a found path used are what eviction keeps longest.
-      std::uint32_t on = start;
+      std::uint32_t on = run.keep[0];
       graph_->MarkServed(on, queries_);
       for (std::uint32_t e : *edge_path) {
         on = graph_->edges()[e].a == on ? graph_->edges()[e].b : graph_->edges()[e].a;
         graph_->MarkServed(on, queries_);
       }
-      result.path = BuildPath(start, *edge_path, checker, query.budget);
-      add_stage(result.stats.shortcut, stage_t0, stage_checks0);
-      result.stats.nodes_added = query_nodes_added_;
-      result.stats.edges_added = query_edges_added_;
-      return finish(PlanStatus::kSolved, "solved");
+      run.result.path = BuildPath(run.keep[0], *edge_path, checker, query.budget);
+      run.Stage(run.result.stats.shortcut, local_->counts().checks);
+      run.result.stats.nodes_added = query_nodes_added_;
+      run.result.stats.edges_added = query_edges_added_;
+      return FinishQuery(PlanStatus::kSolved, "solved", query, &run);
     }
     // A blocked proposal sends the search back: only the deadline and the checks end it here
     // (a roadmap at its cap may still hold a path).
-    if (late) {
-      limit = BudgetLimit::kDeadline;
-      break;
-    }
-    limit = SearchLimit(query.budget, checks0);
-    if (limit != BudgetLimit::kNone) break;
+    if (proposal == Proposal::kLate) return FailQuery(BudgetLimit::kDeadline, query, &run);
+    const BudgetLimit limit = SearchLimit(query.budget, run.checks0);
+    if (limit != BudgetLimit::kNone) return FailQuery(limit, query, &run);
   }
-  return fail(limit);
 }
 
 }  // namespace deformd::planner

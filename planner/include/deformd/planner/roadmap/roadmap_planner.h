@@ -338,6 +338,46 @@ class RoadmapPlanner {
   void Connect(std::uint32_t n);
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
+  // Plan's steps. One Plan call's bookkeeping: its clocks and check counts, its result so far,
+  // and the nodes eviction must keep (start, goal, then what the query's ends added).
+  struct QueryRun {
+    std::chrono::steady_clock::time_point t0, stage_t0;
+    std::size_t checks0 = 0, map_checks0 = 0, stage_checks0 = 0;
+    PlanResult result;
+    std::vector<std::uint32_t> keep;
+    // Adds to `stage` the time and the checks (count now: `checks_now`) since the last call.
+    void Stage(PlanStage& stage, std::size_t checks_now);
+  };
+  // Checks the map's resolution, drops what another map version settled, and starts the counts.
+  void BeginQuery(const CollisionChecker& checker, QueryRun* run);
+  // The deformations of a query's start and goal, or why the query ends before any search.
+  struct EndDeformations {
+    std::uint32_t start = 0, goal = 0;
+    std::optional<PlanStatus> stop;  // kInvalidStart, kInvalidGoal or kNoPath: the query ends.
+    EndRefusal refusal = EndRefusal::kNone;
+    std::string message;
+  };
+  EndDeformations ChooseEndDeformations(const PlanQuery& query, const CollisionChecker& checker);
+  // The query end's node at deformation d and X, and nodes of the deformations joined to d there.
+  std::uint32_t AddQueryEnd(std::uint32_t d, const Pose& X, const CollisionChecker& checker);
+  // Both ends' nodes, joined by an edge when they can be; sets run->keep.
+  void AddQueryEnds(const PlanQuery& query, const CollisionChecker& checker, std::uint32_t ds,
+                    std::uint32_t dg, QueryRun* run);
+  // When the search has no path: makes room and grows until start and goal may be joined.
+  // @returns the bound that stops the query, or kNone to search again.
+  BudgetLimit GrowUntilJoined(const PlanQuery& query, const CollisionChecker& checker,
+                              QueryRun* run);
+  enum class Proposal { kFree, kBlocked, kLate };
+  // Lazy PRM: checks a proposed path's nodes, then its edges coarse to fine (kLate: the deadline
+  // passed first).
+  Proposal CheckProposedPath(const std::vector<std::uint32_t>& edge_path,
+                             const CollisionChecker& checker, const WorkBudget& budget,
+                             QueryRun* run);
+  // The query's result with `status` and `message`, its statistics filled in.
+  PlanResult FinishQuery(PlanStatus status, std::string message, const PlanQuery& query,
+                         QueryRun* run);
+  // kNoPath, stopped by `limit`: the nodes the query's ends added go again.
+  PlanResult FailQuery(BudgetLimit limit, const PlanQuery& query, QueryRun* run);
   // The bound that stops the query's search (deadline, checks), or kNone.
   BudgetLimit SearchLimit(const WorkBudget& budget, std::size_t checks_at_start) const;
   // The bound that stops the query's growth (those of SearchLimit, its node and edge budgets, the
