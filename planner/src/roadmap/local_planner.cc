@@ -134,6 +134,7 @@ void LocalPlanner::AppendOrder(std::size_t lo, std::size_t count) {
   }
 }
 
+// Over 80 lines: one lazy pass whose check order, progress and hint run through both halves.
 MotionCheck LocalPlanner::CheckMotion(const LocalMotion& motion, const MotionQuery& query,
                                       const CollisionChecker& checker) {
   MotionCheck out;

@@ -54,6 +54,7 @@ Box3 ReadBox(ByteReader& r) {
 
 }  // namespace
 
+// Over 80 lines: the format's fields in file order, each section where its version added it.
 void RoadmapPlanner::Save(const std::string& path, std::string_view map) const {
   ByteWriter body;
   body.U64(LibraryFingerprint(library_));
@@ -174,6 +175,7 @@ std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Load(const std::string& path,
   return Parse(ReadWholeFile(path), path, library, bounds, options, map);
 }
 
+// Over 80 lines: the format's fields in file order, each section where its version added it.
 std::unique_ptr<RoadmapPlanner> RoadmapPlanner::Parse(
     std::string_view bytes, const std::string& path, const DeformationLibrary& library,
     const PlacementBounds& bounds, const RoadmapOptions& options, std::string* map) {

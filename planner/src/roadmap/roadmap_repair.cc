@@ -244,6 +244,89 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region, const Coll
   return ApplyChangeWith(region, &now);
 }
 
+void RoadmapPlanner::ReopenForRepair(ItemId item, ChangeReport* report) {
+  graph_->Reopen(item);
+  ++(item.is_node() ? report->nodes_marked : report->edges_marked);
+}
+
+// A free item stays free where space only emptied: it can change only where a filled voxel meets
+// one of its configurations (grown by a check step, as its cells are). With the new map's checker,
+// those configurations are checked against the filled part of it; without, the item re-opens.
+void RoadmapPlanner::RepairFilled(const ChangedRegion& region, const CollisionChecker* now,
+                                  ChangeReport* report) {
+  const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
+  const CollisionChecker* part = filled_part ? filled_part.get() : now;
+  const FilledGrid filled(region.filled, resolution_);
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.filled)) {
+    const ItemId item = ItemId::FromDense(dense);
+    if (graph_->state(item) != CheckState::kFree) continue;
+    if (!part) {
+      if (!filled.usable() || FreeItemMeets(item, filled)) ReopenForRepair(item, report);
+      continue;
+    }
+    switch (ResolveFree(item, region.filled, filled, *part, &report->checks)) {
+      case Resolved::kFree:
+        break;
+      case Resolved::kBlocked:
+        ++(item.is_node() ? report->nodes_resolved : report->edges_resolved);
+        break;
+      case Resolved::kUnsure:
+        ReopenForRepair(item, report);
+        break;
+    }
+  }
+}
+
+// A blocked item stays blocked while its witness stays: it re-opens when the region frees part of
+// it (without a witness, when a freed box meets its cells: those of the whole colliding
+// configuration).
+std::vector<ItemId> RoadmapPlanner::RepairFreed(const ChangedRegion& region, ChangeReport* report) {
+  const FilledGrid freed(region.freed, resolution_);
+  std::vector<ItemId> unblocked;
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.freed)) {
+    const ItemId item = ItemId::FromDense(dense);
+    if (graph_->state(item) != CheckState::kBlocked) continue;
+    const Box3 witness = graph_->witness(item);
+    bool gone = witness.isEmpty();
+    if (!gone && freed.usable()) gone = freed.Meets(witness, false);
+    for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
+      gone = witness.intersects(region.freed[i]);
+    }
+    if (gone) {
+      ReopenForRepair(item, report);
+      unblocked.push_back(item);
+    }
+  }
+  return unblocked;
+}
+
+// With the new map's checker: a re-opened node is one check from its state, and a re-opened
+// edge's configuration that collided last often still does (then it is blocked again). Each such
+// blocked item would otherwise cost the query a check and a search.
+void RoadmapPlanner::RecheckUnblocked(const std::vector<ItemId>& unblocked,
+                                      const CollisionChecker& now, ChangeReport* report) {
+  for (const ItemId item : unblocked) {
+    if (item.is_node()) {
+      const std::size_t checks = local_->counts().checks;
+      CheckNode(item.index, now);
+      report->checks += local_->counts().checks - checks;
+      --report->nodes_marked;
+      ++report->nodes_resolved;
+      continue;
+    }
+    const Edge& edge = graph_->edge(item.index);
+    const std::vector<MotionConfig>* motion = ItemMotion(item);
+    if (!motion || edge.hit >= motion->size()) continue;
+    const MotionConfig& c = (*motion)[edge.hit];
+    ++report->checks;
+    const Contact contact = local_->Check(c.key, *c.shape, c.X_WO, now);
+    if (contact.placed != Placement::kCollides) continue;
+    MarkBlocked(item, c, edge.hit, contact.witness);
+    --report->edges_marked;
+    ++report->edges_resolved;
+  }
+}
+
 ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
                                              const CollisionChecker* now) {
   ChangeReport report;
@@ -253,91 +336,15 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
     report.full_reset = true;
     report.nodes_marked = graph_->nodes().size();
     report.edges_marked = graph_->edges().size();
-    map_version_ = region.to_version;
-    return report;
-  }
-  auto state_of = [&](ItemId item) { return graph_->state(item); };
-  auto reopen = [&](ItemId item) {
-    graph_->Reopen(item);
-    ++(item.is_node() ? report.nodes_marked : report.edges_marked);
-  };
-  if (!region.sided) {  // each box may have gone either way: everything it touches.
+  } else if (!region.sided) {  // each box may have gone either way: everything it touches.
     for (std::uint32_t dense : graph_->cells().ItemsTouching(region.boxes)) {
       const ItemId item = ItemId::FromDense(dense);
-      if (state_of(item) != CheckState::kUnchecked) reopen(item);
+      if (graph_->state(item) != CheckState::kUnchecked) ReopenForRepair(item, &report);
     }
-    map_version_ = region.to_version;
-    return report;
-  }
-  auto resolved = [&](ItemId item) {
-    ++(item.is_node() ? report.nodes_resolved : report.edges_resolved);
-  };
-  // A free item stays free where space only emptied: it can change only where a filled voxel
-  // meets one of its configurations (grown by a check step, as its cells are). With the new map's
-  // checker, those configurations are checked against the filled part of it; without, the item
-  // re-opens.
-  const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
-  const CollisionChecker* part = filled_part ? filled_part.get() : now;
-  const FilledGrid filled(region.filled, resolution_);
-  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.filled)) {
-    const ItemId item = ItemId::FromDense(dense);
-    if (state_of(item) != CheckState::kFree) continue;
-    if (!part) {
-      if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
-      continue;
-    }
-    switch (ResolveFree(item, region.filled, filled, *part, &report.checks)) {
-      case Resolved::kFree:
-        break;
-      case Resolved::kBlocked:
-        resolved(item);
-        break;
-      case Resolved::kUnsure:
-        reopen(item);
-        break;
-    }
-  }
-  // A blocked item stays blocked while its witness stays: it re-opens when the region frees part
-  // of it (without a witness, when a freed box meets its cells: those of the whole colliding
-  // configuration).
-  const FilledGrid freed(region.freed, resolution_);
-  std::vector<ItemId> unblocked;
-  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.freed)) {
-    const ItemId item = ItemId::FromDense(dense);
-    if (state_of(item) != CheckState::kBlocked) continue;
-    const Box3 witness = graph_->witness(ItemId::FromDense(dense));
-    bool gone = witness.isEmpty();
-    if (!gone && freed.usable()) gone = freed.Meets(witness, false);
-    for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
-      gone = witness.intersects(region.freed[i]);
-    }
-    if (gone) {
-      reopen(item);
-      unblocked.push_back(item);
-    }
-  }
-  // With the new map's checker: a re-opened node is one check from its state, and a re-opened
-  // edge's configuration that collided last often still does (then it is blocked again). Each
-  // such blocked item would otherwise cost the query a check and a search.
-  for (const ItemId item : now ? unblocked : std::vector<ItemId>()) {
-    if (item.is_node()) {
-      const std::size_t checks = local_->counts().checks;
-      CheckNode(item.index, *now);
-      report.checks += local_->counts().checks - checks;
-      --report.nodes_marked;
-      resolved(item);
-      continue;
-    }
-    const Edge& edge = graph_->edge(item.index);
-    const std::vector<MotionConfig>* motion = ItemMotion(item);
-    if (!motion || edge.hit >= motion->size()) continue;
-    const MotionConfig& c = (*motion)[edge.hit];
-    ++report.checks;
-    const Contact contact = local_->Check(c.key, *c.shape, c.X_WO, *now);
-    if (contact.placed != Placement::kCollides) continue;
-    MarkBlocked(item, c, edge.hit, contact.witness);
-    --report.edges_marked;
-    resolved(item);
+  } else {
+    RepairFilled(region, now, &report);
+    const std::vector<ItemId> unblocked = RepairFreed(region, &report);
+    if (now) RecheckUnblocked(unblocked, *now, &report);
   }
   map_version_ = region.to_version;
   return report;

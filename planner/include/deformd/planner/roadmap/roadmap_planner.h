@@ -304,6 +304,15 @@ class RoadmapPlanner {
   class FilledGrid;
   bool FreeItemMeets(ItemId item, const FilledGrid& filled);
   ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
+  // ApplyChangeWith's steps for a sided region: free items a filled voxel may meet (re-opened,
+  // or resolved against `now`'s filled part); blocked items whose witness the region frees
+  // (re-opened, and returned); those re-checked against `now` where one check may decide them.
+  void RepairFilled(const ChangedRegion& region, const CollisionChecker* now, ChangeReport* report);
+  std::vector<ItemId> RepairFreed(const ChangedRegion& region, ChangeReport* report);
+  void RecheckUnblocked(const std::vector<ItemId>& unblocked, const CollisionChecker& now,
+                        ChangeReport* report);
+  // Re-opens `item` and counts it in *report.
+  void ReopenForRepair(ItemId item, ChangeReport* report);
   // The configurations of `item` (a node: its one), nullptr when an edge's deformation path is
   // not at hand (not walked in this process). Valid until the local planner's next motion.
   const std::vector<MotionConfig>* ItemMotion(ItemId item);
