@@ -11,6 +11,8 @@
 #include <tuple>
 #include <utility>
 
+#include "deformd/planner/check.h"
+
 // nanoflann's dynamic index copies a partly initialised bounding box (harmless; GCC 12 warns).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -19,6 +21,7 @@
 
 #include "deformd/planner/roadmap/placement.h"
 #include "grown_boxes.h"
+#include "local_planner.h"
 
 namespace deformd::planner {
 const char* ToString(PlanStatus status) {
@@ -155,36 +158,31 @@ RoadmapPlanner::RoadmapPlanner(const DeformationLibrary& library, const Placemen
       solver_(library.model(), library.build_options().solver),
       end_solver_(library.model(), WarmEndOptions(library.build_options().solver)),
       resolution_(map_resolution) {
-  if (!(map_resolution > 0.0)) throw std::invalid_argument("map resolution must be positive");
-  if (bounds.workspace.isEmpty()) throw std::invalid_argument("workspace bounds are empty");
-  if (bounds.origin.isEmpty()) throw std::invalid_argument("placement origin bounds are empty");
+  DEFORMD_REQUIRE(map_resolution > 0.0, "map resolution must be positive");
+  DEFORMD_REQUIRE(!bounds.workspace.isEmpty(), "workspace bounds are empty");
+  DEFORMD_REQUIRE(!bounds.origin.isEmpty(), "placement origin bounds are empty");
   for (const Box3& b : bounds.origin_boxes) {
-    if (b.isEmpty() || !bounds.origin.contains(b)) {
-      throw std::invalid_argument(
-          "placement origin bounds: a box is empty or outside the box covering them (set the "
-          "boxes with SetOriginBoxes)");
-    }
+    DEFORMD_REQUIRE(!b.isEmpty() && bounds.origin.contains(b),
+                    "placement origin bounds: a box is empty or outside the box covering them (set "
+                    "the boxes with SetOriginBoxes)");
   }
-  if ((bounds.rpy_max.array() < bounds.rpy_min.array()).any()) {
-    throw std::invalid_argument("orientation bounds: a maximum is below its minimum");
-  }
-  if (options.placements_per_deformation < 1 || options.neighbors < 1 ||
-      options.enhancement_nodes < 0 || options.walk_reflections < 0 || options.walk_steps < 1 ||
-      options.check_step < 0.0 || options.cell_size < 0.0 || options.query_connections < 1 ||
-      options.shortcut_attempts < 0) {
-    throw std::invalid_argument(
-        "roadmap options: N, K, walk steps and query connections must be >= 1; M, reflections, "
-        "shortcut attempts, check step and cell size must be >= 0");
-  }
-  if (library.num_deformations() == 0)
-    throw std::invalid_argument("the library holds no deformation");
+  DEFORMD_REQUIRE(!(bounds.rpy_max.array() < bounds.rpy_min.array()).any(),
+                  "orientation bounds: a maximum is below its minimum");
+  DEFORMD_REQUIRE(options.placements_per_deformation >= 1 && options.neighbors >= 1 &&
+                      options.enhancement_nodes >= 0 && options.walk_reflections >= 0 &&
+                      options.walk_steps >= 1 && !(options.check_step < 0.0) &&
+                      !(options.cell_size < 0.0) && options.query_connections >= 1 &&
+                      options.shortcut_attempts >= 0,
+                  "roadmap options: N, K, walk steps and query connections must be >= 1; M, "
+                  "reflections, shortcut attempts, check step and cell size must be >= 0");
+  DEFORMD_REQUIRE(library.num_deformations() != 0, "the library holds no deformation");
   check_step_ = deformations_.max_step();
-  cells_ = std::make_unique<CellIndex>(
+  graph_ = std::make_unique<RoadmapGraph>(
       options.cell_size > 0.0 ? options.cell_size : std::max(4.0 * map_resolution, 0.02));
-  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
+  const Eigen::Vector3d grow = Eigen::Vector3d::Constant(check_step_ + graph_->cells().cell_size());
   const Box3 domain(bounds.workspace.min() - grow, bounds.workspace.max() + grow);
-  swept_ = std::make_unique<CellCollector>(*cells_, domain);
-  hit_ = std::make_unique<CellCollector>(*cells_, domain);
+  local_ = std::make_unique<LocalPlanner>(bounds_.workspace, check_step_, deformations_, solver_,
+                                          graph_->cells(), domain);
   for (std::size_t i = 0; i < deformations_.size(); ++i) {
     radius_ = std::max(radius_, deformations_.at(static_cast<std::uint32_t>(i)).radius);
     placement_index_.push_back(std::make_unique<PlacementIndex>());
@@ -196,302 +194,74 @@ RoadmapPlanner::~RoadmapPlanner() = default;
 // ---------------------------------------------------------------------------------------------
 // Collision checks and cells.
 
-RoadmapPlanner::Placed RoadmapPlanner::CheckConfiguration(std::uint64_t key, const Shape& shape,
-                                                          const Pose& X_WO,
-                                                          const CollisionChecker& checker,
-                                                          bool prepaid) {
-  if (!prepaid) ++total_checks_;
-  if (!InsideWorkspace(shape, X_WO)) return Placed::kOutside;
-  ++total_map_checks_;
-  return checker.FindCollision(key, shape, X_WO, &last_witness_) ? Placed::kCollides
-                                                                 : Placed::kFree;
-}
-
-bool RoadmapPlanner::InsideWorkspace(const Shape& shape, const Pose& X_WO) const {
-  for (const auto& p : shape.vertices) {
-    if (!bounds_.workspace.contains(X_WO * p)) return false;
-  }
-  if (!SamplesAreVertices(shape)) {
-    for (const auto& p : shape.samples) {
-      if (!bounds_.workspace.contains(X_WO * p)) return false;
-    }
-  }
-  return true;
-}
-
-// The cells every triangle (and every sample that is not a mesh vertex) touches, each grown by one
-// check step so that the cells also cover the motion between two checks.
-void RoadmapPlanner::AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const {
-  internal::VisitGrownBoxes(shape, X_WO, check_step_, [cells](const Box3& box) {
-    cells->Add(box);
-    return false;
-  });
-}
-
-std::vector<CellKey> RoadmapPlanner::CellsOf(const Shape& shape, const Pose& X_WO) {
-  hit_->Discard();
-  AppendCells(shape, X_WO, hit_.get());
-  return hit_->Take();
-}
-
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Free(std::vector<CellKey> cells) {
-  Verdict v;
-  v.state = CheckState::kFree;
-  v.cells = std::move(cells);
-  return v;
-}
-
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Collided(std::vector<CellKey> cells,
-                                                          const Box3& witness, std::uint32_t hit) {
-  Verdict v;
-  v.state = CheckState::kBlocked;
-  v.cells = std::move(cells);
-  v.witness = witness;
-  v.hit = hit;
-  return v;
-}
-
-RoadmapPlanner::Verdict RoadmapPlanner::Verdict::Broken() {
-  Verdict v;
-  v.state = CheckState::kBlocked;
-  v.broken = true;
-  return v;
-}
-
-void RoadmapPlanner::Settle(ItemId item, Verdict verdict) {
-  const bool blocked = verdict.state == CheckState::kBlocked;
-  if (verdict.broken) verdict.cells.clear();
-  if (!blocked || verdict.broken) verdict.witness = Box3();
-  if (item.is_node()) {
-    Node& node = nodes_[item.index];
-    node.state = verdict.state;
-    node.prepaid = 0;
-    if (blocked) search_.BlockNode(item.index);
-  } else {
-    Edge& edge = edges_[item.index];
-    edge.state = verdict.state;
-    edge.broken = blocked && verdict.broken;
-    edge.verified = 0;
-    edge.hit = verdict.hit;
-    if (blocked) search_.BlockEdge(item.index);
-  }
-  cells_->Set(item.Dense(), std::move(verdict.cells));
-  SetWitness(item, verdict.witness);
-}
-
-void RoadmapPlanner::Reopen(ItemId item) {
-  if (item.is_node()) {
-    nodes_[item.index].state = CheckState::kUnchecked;
-  } else {
-    edges_[item.index].state = CheckState::kUnchecked;
-  }
-  cells_->Clear(item.Dense());
-  SetWitness(item, Box3());
-}
+std::size_t RoadmapPlanner::total_collision_checks() const { return local_->counts().checks; }
 
 bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker) {
-  const Node& node = nodes_[n];
+  const Node& node = graph_->node(n);
   if (node.state != CheckState::kUnchecked) return node.state == CheckState::kFree;
   const RoadmapDeformation& d = deformations_.at(node.deformation);
-  const Placed placed = CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker,
-                                           node.prepaid != 0 && node.prepaid == queries_);
-  switch (placed) {
-    case Placed::kFree:
-      Settle(ItemId::Node(n), Verdict::Free(CellsOf(d.shape, node.X_WO)));
+  const Contact contact = local_->Check(d.shape_key, d.shape, node.X_WO, checker,
+                                        node.prepaid != 0 && node.prepaid == queries_);
+  switch (contact.placed) {
+    case Placement::kFree:
+      graph_->Settle(ItemId::Node(n), Verdict::Free(local_->CellsOf(d.shape, node.X_WO)));
       break;
-    case Placed::kCollides:
-      Settle(ItemId::Node(n), Verdict::Collided(BlockedCells(d.shape, node.X_WO), last_witness_));
+    case Placement::kCollides:
+      graph_->Settle(ItemId::Node(n),
+                     Verdict::Collided(local_->BlockedCells(d.shape, node.X_WO, contact.witness),
+                                       contact.witness));
       break;
-    case Placed::kOutside:
-      Settle(ItemId::Node(n), Verdict::Broken());
+    case Placement::kOutside:
+      graph_->Settle(ItemId::Node(n), Verdict::Broken());
       break;
   }
-  return placed == Placed::kFree;
-}
-
-void RoadmapPlanner::AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
-                                       const std::vector<Pose>& via, const Pose& X_to) {
-  Pose X0 = X_from;
-  for (std::size_t leg = 0; leg <= via.size(); ++leg) {
-    const Pose& X1 = leg < via.size() ? via[leg] : X_to;
-    const double bound = RigidMotionBound(X0, X1, d.radius);
-    const int steps = std::max(1, static_cast<int>(std::ceil(bound / check_step_)));
-    for (int i = 1; i <= steps; ++i) {
-      motion_.push_back(
-          {d.shape_key, &d.shape, InterpolatePlacement(X0, X1, static_cast<double>(i) / steps)});
-    }
-    X0 = X1;
-  }
-}
-
-void RoadmapPlanner::AppendDeformationMotion(const DeformationPath& path,
-                                             std::uint32_t from_deformation, const Pose& X_to) {
-  const bool forward = path.a == from_deformation;
-  const std::size_t n = path.shapes.size();
-  for (std::size_t k = 1; k < n; ++k) {
-    const std::size_t i = forward ? k : n - 1 - k;
-    motion_.push_back({path.keys[i], &path.shapes[i], X_to});
-  }
-}
-
-RoadmapPlanner::Motion RoadmapPlanner::CheckMotion(std::uint32_t from_def, const Pose& X_from,
-                                                   const std::vector<Pose>& via, const Pose& X_to,
-                                                   std::uint32_t to_node, std::int64_t path,
-                                                   const CollisionChecker& checker, bool to_checked,
-                                                   std::size_t limit, std::uint32_t* verified,
-                                                   std::uint32_t* hit, std::vector<CellKey>* cells,
-                                                   bool* broken) {
-  *broken = false;
-  cells->clear();
-  const RoadmapDeformation& d = deformations_.at(from_def);
-  motion_.clear();
-  // §4.3 local planner: first the rigid motion at the start deformation, ...
-  AppendRigidMotion(d, X_from, via, X_to);
-  // Coarse to fine: the midpoint of every interval not yet checked, breadth first; the rigid part
-  // first, so a motion blocked there never walks its deformation path.
-  motion_order_.clear();
-  auto order = [&](std::size_t lo, std::size_t count) {
-    if (count == 0) return;
-    std::vector<std::pair<std::size_t, std::size_t>> intervals{{lo, lo + count - 1}};
-    for (std::size_t head = 0; head < intervals.size(); ++head) {
-      const auto [a, b] = intervals[head];
-      const std::size_t mid = a + (b - a) / 2;
-      motion_order_.push_back(mid);
-      if (mid > a) intervals.emplace_back(a, mid - 1);
-      if (mid < b) intervals.emplace_back(mid + 1, b);
-    }
-  };
-  // The configuration that blocked this motion before (a map change re-opened it): when it still
-  // collides the motion is blocked again for one check.
-  const std::uint32_t hint = *hit;
-  auto check_hint = [&]() -> bool {
-    if (hint >= motion_.size() || *verified > 0) return false;
-    const MotionConfig& c = motion_[hint];
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kCollides) return false;
-    *cells = BlockedCells(*c.shape, c.X_WO);
-    return true;
-  };
-  // Checks the order up to its end; nullopt when all of it is free.
-  auto check = [&]() -> std::optional<Motion> {
-    for (std::size_t k = *verified; k < motion_order_.size(); ++k) {
-      if (k >= limit) {
-        *verified = static_cast<std::uint32_t>(k);
-        return Motion::kPending;
-      }
-      const MotionConfig& c = motion_[motion_order_[k]];
-      const Placed placed = CheckConfiguration(c.key, *c.shape, c.X_WO, checker);
-      if (placed == Placed::kFree) continue;
-      if (placed == Placed::kOutside) {
-        *broken = true;  // the workspace does not change: this motion never becomes free.
-      } else {
-        *cells = BlockedCells(*c.shape, c.X_WO);
-        *hit = static_cast<std::uint32_t>(motion_order_[k]);
-      }
-      return Motion::kBlocked;
-    }
-    // Resumed past this part (its rigid half verified by an earlier level): keep that progress.
-    *verified = std::max(*verified, static_cast<std::uint32_t>(motion_order_.size()));
-    return std::nullopt;
-  };
-  const std::size_t rigid = motion_.size();
-  if (hint < rigid && check_hint()) return Motion::kBlocked;
-  order(0, rigid - (path < 0 && to_checked ? 1 : 0));
-  if (const std::optional<Motion> m = check()) return *m;
-  // ... then the deformation path at the goal placement.
-  if (path >= 0) {
-    const auto p = static_cast<std::uint32_t>(path);
-    if (!deformations_.Prepare(p, solver_)) {
-      *broken = true;
-      return Motion::kBlocked;
-    }
-    const DeformationPath& dp = deformations_.path(p);
-    const std::uint64_t half_key = (static_cast<std::uint64_t>(p) << 32) | to_node;
-    auto rigid_cells = [&] {
-      swept_->Discard();
-      for (std::size_t i = 0; i < rigid; ++i) {
-        AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
-      }
-      return swept_->Take();
-    };
-    if (const auto known = half_checks_.find(half_key); known != half_checks_.end()) {
-      const HalfCheck& half = known->second;
-      if (!half.free) {
-        *broken = half.broken;
-        if (!half.broken) *hit = static_cast<std::uint32_t>(rigid) + half.hit;
-        *cells = half.cells;
-        last_witness_ = half.witness;
-        return Motion::kBlocked;
-      }
-      *cells = rigid_cells();
-      cells->insert(cells->end(), half.cells.begin(), half.cells.end());
-      return Motion::kFree;
-    }
-    AppendDeformationMotion(dp, from_def, X_to);
-    if (hint >= rigid && check_hint()) return Motion::kBlocked;
-    order(rigid, motion_.size() - rigid - (to_checked && motion_.size() > rigid ? 1 : 0));
-    if (const std::optional<Motion> m = check()) {
-      if (*m == Motion::kBlocked) {
-        HalfCheck& half = half_checks_[half_key];
-        half.broken = *broken;
-        half.hit = *broken ? 0 : *hit - static_cast<std::uint32_t>(rigid);
-        half.cells = *cells;
-        half.witness = last_witness_;
-      }
-      return *m;
-    }
-    swept_->Discard();
-    for (std::size_t i = rigid; i < motion_.size(); ++i) {
-      AppendCells(*motion_[i].shape, motion_[i].X_WO, swept_.get());
-    }
-    HalfCheck& half = half_checks_[half_key];
-    half.free = true;
-    half.cells = swept_->Take();
-    *cells = rigid_cells();
-    cells->insert(cells->end(), half.cells.begin(), half.cells.end());
-    return Motion::kFree;
-  }
-  swept_->Discard();
-  for (const MotionConfig& c : motion_) AppendCells(*c.shape, c.X_WO, swept_.get());
-  *cells = swept_->Take();
-  return Motion::kFree;
+  return contact.placed == Placement::kFree;
 }
 
 RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker,
                                                  std::size_t limit) {
   auto cached = [&] {
-    return edges_[e].state == CheckState::kFree ? Motion::kFree : Motion::kBlocked;
+    return graph_->edges()[e].state == CheckState::kFree ? Motion::kFree : Motion::kBlocked;
   };
-  if (edges_[e].state != CheckState::kUnchecked) {
+  if (graph_->edges()[e].state != CheckState::kUnchecked) {
     // A free edge of a loaded roadmap may name a deformation path not yet walked in this process:
     // walk it now (the path's states are what the returned path is made of).
-    if (edges_[e].state == CheckState::kFree && edges_[e].path >= 0 &&
-        !deformations_.Prepare(static_cast<std::uint32_t>(edges_[e].path), solver_)) {
-      Settle(ItemId::Edge(e), Verdict::Broken());
+    if (graph_->edges()[e].state == CheckState::kFree && graph_->edges()[e].path >= 0 &&
+        !deformations_.Prepare(static_cast<std::uint32_t>(graph_->edges()[e].path), solver_)) {
+      graph_->Settle(ItemId::Edge(e), Verdict::Broken());
     }
     return cached();
   }
-  Edge& edge = edges_[e];
+  const Edge& edge = graph_->edge(e);
   if (edge.verified == 0) ++query_edge_checks_;
-  std::vector<CellKey> cells;
-  bool broken = false;
-  std::uint32_t hit = edge.hit;
-  const std::uint32_t verified_before = edge.verified;
-  const Motion motion =
-      CheckMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                  edge.b, edge.path, checker, nodes_[edge.b].state == CheckState::kFree, limit,
-                  &edge.verified, &hit, &cells, &broken);
-  if (motion == Motion::kPending) {
-    if (verified_before == 0 && edge.verified > 0) partly_checked_.push_back(e);
-    return motion;
+  const RoadmapGraph::Node& a = graph_->node(edge.a);
+  const RoadmapGraph::Node& b = graph_->node(edge.b);
+  MotionQuery query;
+  query.to_node = edge.b;
+  query.to_checked = b.state == CheckState::kFree;
+  query.limit = limit;
+  query.verified = edge.verified;
+  query.hit = edge.hit;
+  MotionCheck check = local_->CheckMotion(
+      LocalMotion{a.deformation, a.X_WO, edge.via, b.X_WO, edge.path}, query, checker);
+  switch (check.verdict) {
+    case MotionVerdict::kPending:
+      if (query.verified == 0 && check.verified > 0) partly_checked_.push_back(e);
+      graph_->SetVerified(e, check.verified);
+      return Motion::kPending;
+    case MotionVerdict::kFree:
+      graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(check.cells)));
+      return Motion::kFree;
+    case MotionVerdict::kBlocked:
+      break;
   }
-  if (motion == Motion::kFree) {
-    Settle(ItemId::Edge(e), Verdict::Free(std::move(cells)));
-  } else if (broken) {
-    Settle(ItemId::Edge(e), Verdict::Broken());
+  if (check.broken) {
+    graph_->Settle(ItemId::Edge(e), Verdict::Broken());
   } else {
-    Settle(ItemId::Edge(e), Verdict::Collided(std::move(cells), last_witness_, hit));
+    graph_->Settle(ItemId::Edge(e),
+                   Verdict::Collided(std::move(check.cells), check.witness, check.hit));
   }
-  return motion;
+  return Motion::kBlocked;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -507,9 +277,9 @@ std::int64_t RoadmapPlanner::PathBetween(std::uint32_t da, std::uint32_t db) con
 double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::vector<Pose>& via,
                                   std::int64_t path) const {
   double length = 0.0;
-  Pose X0 = nodes_[a].X_WO;
+  Pose X0 = graph_->nodes()[a].X_WO;
   for (std::size_t leg = 0; leg <= via.size(); ++leg) {
-    const Pose& X1 = leg < via.size() ? via[leg] : nodes_[b].X_WO;
+    const Pose& X1 = leg < via.size() ? via[leg] : graph_->nodes()[b].X_WO;
     length += PlacementDistance(X0, X1, radius_);
     X0 = X1;
   }
@@ -519,16 +289,9 @@ double RoadmapPlanner::EdgeLength(std::uint32_t a, std::uint32_t b, const std::v
 
 std::uint32_t RoadmapPlanner::AddNode(std::uint32_t deformation, const Pose& X_WO,
                                       std::uint32_t prepaid) {
-  const auto n = static_cast<std::uint32_t>(nodes_.size());
   ++query_nodes_added_;
-  Node node;
-  node.deformation = deformation;
-  node.X_WO = X_WO;
-  node.prepaid = prepaid;
-  nodes_.push_back(std::move(node));
-  search_.AddNode();
+  const std::uint32_t n = graph_->AddNode(deformation, X_WO, prepaid);
   if (components_valid_) component_.push_back(n);
-  cells_->Clear(ItemId::Node(n).Dense());
   AddToPlacementIndex(n, deformation, X_WO);
   return n;
 }
@@ -547,35 +310,25 @@ void RoadmapPlanner::AddToPlacementIndex(std::uint32_t n, std::uint32_t deformat
 
 std::uint32_t RoadmapPlanner::AddEdge(std::uint32_t a, std::uint32_t b, std::vector<Pose> via,
                                       std::int64_t path) {
-  const auto e = static_cast<std::uint32_t>(edges_.size());
   ++query_edges_added_;
-  Edge edge;
-  edge.a = a;
-  edge.b = b;
-  edge.length = EdgeLength(a, b, via, path);
-  edge.via = std::move(via);
-  edge.path = path;
-  edges_.push_back(std::move(edge));
-  nodes_[a].edges.push_back(e);
-  nodes_[b].edges.push_back(e);
-  search_.AddEdge(a, b, e, edges_[e].length,
-                  nodes_[a].deformation != nodes_[b].deformation ? 1 : 0);
+  const double length = EdgeLength(a, b, via, path);
+  const std::uint32_t e = graph_->AddEdge(a, b, std::move(via), path, length);
   if (components_valid_) {
-    if (nodes_[a].state == CheckState::kBlocked || nodes_[b].state == CheckState::kBlocked) {
+    if (graph_->node(a).state == CheckState::kBlocked ||
+        graph_->node(b).state == CheckState::kBlocked) {
       components_valid_ = false;
     } else {
       component_[FindComponent(a)] = FindComponent(b);
     }
   }
-  cells_->Clear(ItemId::Edge(e).Dense());
   return e;
 }
 
 // §4.3 node connection: the K nearest by d = d_d + d_r among the nodes of the same deformation and
 // of the deformations one deformation path away; edges stay unchecked until a search wants them.
 void RoadmapPlanner::Connect(std::uint32_t n) {
-  const std::uint32_t d = nodes_[n].deformation;
-  const Vector6d p = PlacementCoordinates(nodes_[n].X_WO, radius_);
+  const std::uint32_t d = graph_->nodes()[n].deformation;
+  const Vector6d p = PlacementCoordinates(graph_->nodes()[n].X_WO, radius_);
   const auto k = static_cast<std::size_t>(options_.neighbors);
   std::vector<std::tuple<double, std::uint32_t, std::int64_t>> candidates;
   std::vector<std::pair<std::uint32_t, double>> found;
@@ -585,9 +338,10 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
     placement_index_[c]->Nearest(p, k + 1, &found);
     for (const auto& [m, dist2] : found) {
       (void)dist2;
-      if (m == n || nodes_[m].state == CheckState::kBlocked) continue;
-      candidates.emplace_back(dd + PlacementDistance(nodes_[n].X_WO, nodes_[m].X_WO, radius_), m,
-                              path);
+      if (m == n || graph_->nodes()[m].state == CheckState::kBlocked) continue;
+      candidates.emplace_back(
+          dd + PlacementDistance(graph_->nodes()[n].X_WO, graph_->nodes()[m].X_WO, radius_), m,
+          path);
     }
   };
   gather(d, -1, 0.0);
@@ -603,9 +357,9 @@ void RoadmapPlanner::Connect(std::uint32_t n) {
   for (const auto& [dist, m, path] : candidates) {
     (void)dist;
     if (made >= k) break;
-    const bool exists =
-        std::any_of(nodes_[n].edges.begin(), nodes_[n].edges.end(),
-                    [&, m = m](auto e) { return edges_[e].a == m || edges_[e].b == m; });
+    const bool exists = std::any_of(
+        graph_->nodes()[n].edges.begin(), graph_->nodes()[n].edges.end(),
+        [&, m = m](auto e) { return graph_->edges()[e].a == m || graph_->edges()[e].b == m; });
     if (exists) continue;
     AddEdge(n, m, {}, path);
     ++made;
@@ -683,7 +437,7 @@ std::vector<std::uint32_t> RoadmapPlanner::AllowedDeformations() const {
 
 BudgetLimit RoadmapPlanner::SearchLimit(const WorkBudget& budget,
                                         std::size_t checks_at_start) const {
-  if (total_checks_ - checks_at_start >= budget.max_collision_checks) {
+  if (local_->counts().checks - checks_at_start >= budget.max_collision_checks) {
     return BudgetLimit::kCollisionChecks;
   }
   return PastDeadline(budget) ? BudgetLimit::kDeadline : BudgetLimit::kNone;
@@ -695,7 +449,7 @@ BudgetLimit RoadmapPlanner::GrowthLimit(const WorkBudget& budget,
   if (limit != BudgetLimit::kNone) return limit;
   if (query_nodes_added_ >= budget.max_new_nodes) return BudgetLimit::kNodeBudget;
   if (query_edges_added_ >= budget.max_new_edges) return BudgetLimit::kEdgeBudget;
-  if (nodes_.size() >= budget.max_nodes) return BudgetLimit::kRoadmapCap;
+  if (graph_->nodes().size() >= budget.max_nodes) return BudgetLimit::kRoadmapCap;
   return BudgetLimit::kNone;
 }
 
@@ -716,7 +470,7 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
           << "max_new_edges " << budget.max_new_edges << ")";
       break;
     case BudgetLimit::kRoadmapCap:
-      why << "the roadmap is at its cap with nothing left to evict (" << nodes_.size()
+      why << "the roadmap is at its cap with nothing left to evict (" << graph_->nodes().size()
           << " nodes, max_nodes " << budget.max_nodes;
       if (budget.max_memory_bytes > 0) {
         why << "; " << MemoryEstimate().total() / (1 << 20) << " MB, max "
@@ -725,14 +479,15 @@ std::string RoadmapPlanner::BudgetMessage(BudgetLimit limit, const WorkBudget& b
       why << ")";
       break;
     case BudgetLimit::kCollisionChecks:
-      why << "the collision-check budget ran out (" << total_checks_ - checks_at_start
+      why << "the collision-check budget ran out (" << local_->counts().checks - checks_at_start
           << " checks, max_collision_checks " << budget.max_collision_checks << ")";
       break;
     case BudgetLimit::kNone:
       why << "the roadmap holds none";
       break;
   }
-  why << "; roadmap " << nodes_.size() << " nodes, " << edges_.size() << " edges, kept for the "
+  why << "; roadmap " << graph_->nodes().size() << " nodes, " << graph_->edges().size()
+      << " edges, kept for the "
       << "next query";
   return why.str();
 }
@@ -748,12 +503,12 @@ bool RoadmapPlanner::PastDeadline(const WorkBudget& budget) {
 // walk_steps steps (each moving no surface point more than a check step), reflected in a new
 // random direction when a step collides, up to walk_reflections times.
 void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& checker) {
-  const std::uint32_t d = nodes_[from].deformation;
+  const std::uint32_t d = graph_->nodes()[from].deformation;
   const RoadmapDeformation& def = deformations_.at(d);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  Pose X = nodes_[from].X_WO;
+  Pose X = graph_->nodes()[from].X_WO;
   std::vector<Pose> legs;
-  swept_->Discard();
+  local_->StartSweep();
   for (int r = 0; r <= options_.walk_reflections; ++r) {
     Vector6d u;
     for (int i = 0; i < 6; ++i) u[i] = gauss(rng_);
@@ -773,9 +528,8 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
           Eigen::AngleAxisd(s * dw.norm(), dw.normalized()).toRotationMatrix() * leg_start.linear();
       if (dw.norm() <= 0.0) next.linear() = leg_start.linear();
       next.translation() = leg_start.translation() + s * dt;
-      const Placed placed = CheckConfiguration(def.shape_key, def.shape, next, checker);
-      if (placed != Placed::kFree) break;
-      AppendCells(def.shape, next, swept_.get());
+      if (local_->Check(def.shape_key, def.shape, next, checker).placed != Placement::kFree) break;
+      local_->Sweep(def.shape, next);
       X = next;
       taken = s;
     }
@@ -783,11 +537,11 @@ void RoadmapPlanner::RandomWalk(std::uint32_t from, const CollisionChecker& chec
   }
   if (legs.empty()) return;
   legs.pop_back();  // the last leg ends at the new node.
-  std::vector<CellKey> swept = swept_->Take();
+  std::vector<CellKey> swept = local_->TakeSweep();
   const std::uint32_t n = AddNode(d, X);
-  Settle(ItemId::Node(n), Verdict::Free(CellsOf(def.shape, X)));
+  graph_->Settle(ItemId::Node(n), Verdict::Free(local_->CellsOf(def.shape, X)));
   const std::uint32_t e = AddEdge(from, n, std::move(legs), -1);
-  Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
+  graph_->Settle(ItemId::Edge(e), Verdict::Free(std::move(swept)));
   Connect(n);
 }
 
@@ -806,8 +560,8 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
-    ++total_checks_;
-    if (!InsideWorkspace(def.shape, X)) continue;
+    local_->CountCheck();
+    if (!local_->InsideWorkspace(def.shape, X)) continue;
     const std::uint32_t n = AddNode(d, X, queries_);
     Connect(n);
   }
@@ -817,19 +571,22 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int j = 0; j < options_.enhancement_nodes; ++j) {
     if (OutOfWork(budget, checks_at_start)) return false;
-    std::vector<double> weight(nodes_.size(), 0.0);
+    std::vector<double> weight(graph_->nodes().size(), 0.0);
     double total = 0.0;
-    for (std::size_t i = 0; i < nodes_.size(); ++i) {
-      if (nodes_[i].state != CheckState::kFree || !allowed_mask[nodes_[i].deformation]) continue;
+    for (std::size_t i = 0; i < graph_->nodes().size(); ++i) {
+      if (graph_->nodes()[i].state != CheckState::kFree ||
+          !allowed_mask[graph_->nodes()[i].deformation])
+        continue;
       std::size_t degree = 0;
-      for (auto e : nodes_[i].edges) degree += edges_[e].state != CheckState::kBlocked;
+      for (auto e : graph_->nodes()[i].edges)
+        degree += graph_->edges()[e].state != CheckState::kBlocked;
       weight[i] = 1.0 / (static_cast<double>(degree) + 1.0);
       total += weight[i];
     }
     if (total <= 0.0) break;
     double r = unit(rng_) * total;
     std::size_t chosen = 0;
-    for (; chosen + 1 < nodes_.size(); ++chosen) {
+    for (; chosen + 1 < graph_->nodes().size(); ++chosen) {
       if (weight[chosen] > 0.0 && r < weight[chosen]) break;
       r -= weight[chosen];
     }
@@ -847,13 +604,10 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // and every edge is at least the d_r between its ends; scaled a hair below 1 against rounding), and
 // the changes of deformation only grow along a path, so the order is that of A* on the pair.
 void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
-  const Pose X_goal = nodes_[goal].X_WO;
-  search_.Reset(
-      start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
-      [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },
-      [this, X_goal](std::uint32_t n) {
-        return 0.999999 * PlacementDistance(nodes_[n].X_WO, X_goal, radius_);
-      });
+  const Pose X_goal = graph_->node(goal).X_WO;
+  graph_->StartSearch(start, goal, [this, X_goal](std::uint32_t n) {
+    return 0.999999 * PlacementDistance(graph_->node(n).X_WO, X_goal, radius_);
+  });
 }
 
 std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
@@ -862,11 +616,11 @@ std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
 }
 
 void RoadmapPlanner::BuildComponents() {
-  component_.resize(nodes_.size());
+  component_.resize(graph_->nodes().size());
   std::iota(component_.begin(), component_.end(), 0u);
-  for (const Edge& e : edges_) {
-    if (e.state == CheckState::kBlocked || nodes_[e.a].state == CheckState::kBlocked ||
-        nodes_[e.b].state == CheckState::kBlocked) {
+  for (const Edge& e : graph_->edges()) {
+    if (e.state == CheckState::kBlocked || graph_->nodes()[e.a].state == CheckState::kBlocked ||
+        graph_->nodes()[e.b].state == CheckState::kBlocked) {
       continue;
     }
     component_[FindComponent(e.a)] = FindComponent(e.b);
@@ -875,18 +629,18 @@ void RoadmapPlanner::BuildComponents() {
 }
 
 std::size_t RoadmapPlanner::NumComponents() const {
-  std::vector<std::uint32_t> parent(nodes_.size());
+  std::vector<std::uint32_t> parent(graph_->nodes().size());
   std::iota(parent.begin(), parent.end(), 0u);
   auto find = [&](std::uint32_t i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
   };
-  for (const Edge& e : edges_) {
+  for (const Edge& e : graph_->edges()) {
     if (e.state == CheckState::kBlocked) continue;
     parent[find(e.a)] = find(e.b);
   }
   std::size_t count = 0;
-  for (std::uint32_t i = 0; i < nodes_.size(); ++i) count += find(i) == i;
+  for (std::uint32_t i = 0; i < graph_->nodes().size(); ++i) count += find(i) == i;
   return count;
 }
 
@@ -928,8 +682,10 @@ void RoadmapPlanner::AppendMotion(std::uint32_t from_def, const Pose& X_from,
 }
 
 std::optional<std::uint32_t> RoadmapPlanner::FindEdge(std::uint32_t a, std::uint32_t b) const {
-  for (std::uint32_t e : nodes_[a].edges) {
-    if ((edges_[e].a == a && edges_[e].b == b) || (edges_[e].a == b && edges_[e].b == a)) return e;
+  for (std::uint32_t e : graph_->nodes()[a].edges) {
+    if ((graph_->edges()[e].a == a && graph_->edges()[e].b == b) ||
+        (graph_->edges()[e].a == b && graph_->edges()[e].b == a))
+      return e;
   }
   return std::nullopt;
 }
@@ -942,10 +698,10 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
                                       const CollisionChecker& checker, const WorkBudget& budget) {
   std::vector<std::uint32_t> seq{start};
   for (std::uint32_t e : edge_path) {
-    seq.push_back(edges_[e].a == seq.back() ? edges_[e].b : edges_[e].a);
+    seq.push_back(graph_->edges()[e].a == seq.back() ? graph_->edges()[e].b : graph_->edges()[e].a);
   }
   std::vector<double> prefix{0.0};
-  for (std::uint32_t e : edge_path) prefix.push_back(prefix.back() + edges_[e].length);
+  for (std::uint32_t e : edge_path) prefix.push_back(prefix.back() + graph_->edges()[e].length);
 
   PlannedPath out;
   std::vector<std::uint32_t> kept{start};
@@ -958,11 +714,12 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
     // Past the deadline the path is returned as found: shortening is optional work.
     for (std::size_t j = k;
          j >= i + 2 && attempts < options_.shortcut_attempts && !PastDeadline(budget); --j) {
-      const std::uint32_t da = nodes_[seq[i]].deformation, db = nodes_[seq[j]].deformation;
+      const std::uint32_t da = graph_->nodes()[seq[i]].deformation,
+                          db = graph_->nodes()[seq[j]].deformation;
       const std::int64_t path = da == db ? -1 : PathBetween(da, db);
       if (da != db && (path < 0 || options_.rigid)) continue;
       std::optional<std::uint32_t> e = FindEdge(seq[i], seq[j]);
-      const double length = e ? edges_[*e].length : EdgeLength(seq[i], seq[j], {}, path);
+      const double length = e ? graph_->edges()[*e].length : EdgeLength(seq[i], seq[j], {}, path);
       if (length >= prefix[j] - prefix[i]) continue;
       ++attempts;
       if (!e) e = AddEdge(seq[i], seq[j], {}, path);
@@ -973,18 +730,18 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
       }
     }
     // A free edge's deformation path may have been dropped to bound memory: walk it again.
-    if (edges_[via].path >= 0) {
-      deformations_.Prepare(static_cast<std::uint32_t>(edges_[via].path), solver_);
+    if (graph_->edges()[via].path >= 0) {
+      deformations_.Prepare(static_cast<std::uint32_t>(graph_->edges()[via].path), solver_);
     }
-    const Edge& edge = edges_[via];
-    AppendMotion(nodes_[edge.a].deformation, nodes_[edge.a].X_WO, edge.via, nodes_[edge.b].X_WO,
-                 edge.path, edge.a != seq[i], &out);
+    const Edge& edge = graph_->edges()[via];
+    AppendMotion(graph_->nodes()[edge.a].deformation, graph_->nodes()[edge.a].X_WO, edge.via,
+                 graph_->nodes()[edge.b].X_WO, edge.path, edge.a != seq[i], &out);
     out.length += edge.length;
     kept.push_back(seq[next]);
     i = next;
   }
   std::vector<std::uint32_t> defs;
-  for (std::uint32_t n : kept) defs.push_back(nodes_[n].deformation);
+  for (std::uint32_t n : kept) defs.push_back(graph_->nodes()[n].deformation);
   std::sort(defs.begin(), defs.end());
   out.distinct_deformations =
       static_cast<int>(std::unique(defs.begin(), defs.end()) - defs.begin());
@@ -995,29 +752,27 @@ PlannedPath RoadmapPlanner::BuildPath(std::uint32_t start,
 // Queries and map changes.
 
 void RoadmapPlanner::ResetAll() {
-  half_checks_.clear();
-  for (std::uint32_t n = 0; n < nodes_.size(); ++n) Reopen(ItemId::Node(n));
-  for (std::uint32_t e = 0; e < edges_.size(); ++e) {
-    if (!edges_[e].broken) Reopen(ItemId::Edge(e));  // the workspace does not change.
-  }
+  local_->ForgetHalfChecks();
+  graph_->ResetAll();
 }
 
 std::optional<std::uint32_t> RoadmapPlanner::FindNode(std::uint32_t d, const Pose& X_WO) const {
   if (d >= placement_index_.size()) return std::nullopt;
   std::vector<std::pair<std::uint32_t, double>> found;
   placement_index_[d]->Nearest(PlacementCoordinates(X_WO, radius_), 1, &found);
-  if (found.empty() || !nodes_[found.front().first].X_WO.isApprox(X_WO, 1e-12)) return std::nullopt;
+  if (found.empty() || !graph_->nodes()[found.front().first].X_WO.isApprox(X_WO, 1e-12))
+    return std::nullopt;
   return found.front().first;
 }
 
 std::uint32_t RoadmapPlanner::QueryNode(std::uint32_t d, const Pose& X_WO) {
-  std::vector<CellKey> cells = CellsOf(deformations_.at(d).shape, X_WO);
+  std::vector<CellKey> cells = local_->CellsOf(deformations_.at(d).shape, X_WO);
   if (const std::optional<std::uint32_t> n = FindNode(d, X_WO)) {
-    Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
+    graph_->Settle(ItemId::Node(*n), Verdict::Free(std::move(cells)));
     return *n;
   }
   const std::uint32_t n = AddNode(d, X_WO);
-  Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
+  graph_->Settle(ItemId::Node(n), Verdict::Free(std::move(cells)));
   Connect(n);
   return n;
 }
@@ -1097,12 +852,12 @@ RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m,
   }
   auto place = [&](std::uint32_t d) -> EndCheck {
     const RoadmapDeformation& def = deformations_.at(d);
-    switch (CheckConfiguration(def.shape_key, def.shape, X_WO, checker)) {
-      case Placed::kOutside:
+    switch (local_->Check(def.shape_key, def.shape, X_WO, checker).placed) {
+      case Placement::kOutside:
         return {EndRefusal::kOutsideWorkspace, "the object leaves the workspace bounds there"};
-      case Placed::kCollides:
+      case Placement::kCollides:
         return DescribeBlockedEnd(def.shape_key, def.shape, X_WO, checker);
-      case Placed::kFree:
+      case Placement::kFree:
         break;
     }
     *deformation = d;
@@ -1134,112 +889,141 @@ RoadmapPlanner::EndCheck RoadmapPlanner::CheckQueryEnd(const Eigen::VectorXd& m,
   return place(deformations_.AddQueryDeformation(m, r.x));
 }
 
-PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
-    throw std::invalid_argument("the map's resolution differs from the roadmap's");
-  }
+void RoadmapPlanner::QueryRun::Stage(PlanStage& stage, std::size_t checks_now) {
+  const auto now = std::chrono::steady_clock::now();
+  stage.seconds += std::chrono::duration<double>(now - stage_t0).count();
+  stage.checks += checks_now - stage_checks0;
+  ++stage.runs;
+  stage_t0 = now;
+  stage_checks0 = checks_now;
+}
+
+void RoadmapPlanner::BeginQuery(const CollisionChecker& checker, QueryRun* run) {
+  DEFORMD_REQUIRE(
+      !(std::abs(checker.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)),
+      "the map's resolution differs from the roadmap's");
   if (checker.version() != map_version_) {
     ResetAll();
     map_version_ = checker.version();
   }
   ++queries_;
-  const std::size_t checks0 = total_checks_, map_checks0 = total_map_checks_;
+  run->checks0 = local_->counts().checks;
+  run->map_checks0 = local_->counts().map_checks;
   query_edge_checks_ = 0;
   query_nodes_added_ = query_edges_added_ = query_evicted_ = 0;
   // Partial progress holds for one query's map only.
   for (std::uint32_t e : partly_checked_) {
-    if (e < edges_.size()) edges_[e].verified = 0;
+    if (e < graph_->edges().size()) graph_->SetVerified(e, 0);
   }
   partly_checked_.clear();
-  PlanResult result;
-  auto stage_t0 = std::chrono::steady_clock::now();
-  std::size_t stage_checks0 = total_checks_;
-  // Adds the time and checks since the last call to `stage`.
-  auto add_stage = [&](PlanStage& stage, auto& since, std::size_t& checks_since) {
-    const auto now = std::chrono::steady_clock::now();
-    stage.seconds += std::chrono::duration<double>(now - since).count();
-    stage.checks += total_checks_ - checks_since;
-    ++stage.runs;
-    since = now;
-    checks_since = total_checks_;
-  };
-  auto finish = [&](PlanStatus status, std::string message) {
-    // Growth ends within the bounds: a round may pass them by its own size.
-    if (query_nodes_added_ > 0 || query_evicted_ > 0) {
-      query_evicted_ += EnforceLimits(query.budget.max_nodes, query.budget.max_memory_bytes);
-    }
-    result.status = status;
-    result.message = std::move(message);
-    result.stats.nodes = nodes_.size();
-    result.stats.edges = edges_.size();
-    result.stats.components = NumComponents();
-    result.stats.collision_checks = total_checks_ - checks0;
-    result.stats.map_checks = total_map_checks_ - map_checks0;
-    result.stats.edges_checked = query_edge_checks_;
-    result.stats.nodes_evicted = query_evicted_;
-    result.stats.distinct_deformations = result.path.distinct_deformations;
-    result.stats.path_length = result.path.length;
-    result.stats.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return result;
-  };
+  run->stage_t0 = std::chrono::steady_clock::now();
+  run->stage_checks0 = local_->counts().checks;
+}
 
-  std::uint32_t ds = 0, dg = 0;
-  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ds);
-  if (end.refusal != EndRefusal::kNone) {
-    result.refusal = end.refusal;
-    return finish(PlanStatus::kInvalidStart, "start " + end.message);
+PlanResult RoadmapPlanner::FinishQuery(PlanStatus status, std::string message,
+                                       const PlanQuery& query, QueryRun* run) {
+  // Growth ends within the bounds: a round may pass them by its own size.
+  if (query_nodes_added_ > 0 || query_evicted_ > 0) {
+    query_evicted_ += EnforceLimits(query.budget.max_nodes, query.budget.max_memory_bytes);
   }
-  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &dg);
-  if (end.refusal != EndRefusal::kNone) {
-    result.refusal = end.refusal;
-    return finish(PlanStatus::kInvalidGoal, "goal " + end.message);
-  }
+  PlanResult& result = run->result;
+  result.status = status;
+  result.message = std::move(message);
+  result.stats.nodes = graph_->nodes().size();
+  result.stats.edges = graph_->edges().size();
+  result.stats.components = NumComponents();
+  result.stats.collision_checks = local_->counts().checks - run->checks0;
+  result.stats.map_checks = local_->counts().map_checks - run->map_checks0;
+  result.stats.edges_checked = query_edge_checks_;
+  result.stats.nodes_evicted = query_evicted_;
+  result.stats.distinct_deformations = result.path.distinct_deformations;
+  result.stats.path_length = result.path.length;
+  result.stats.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - run->t0).count();
+  return result;
+}
 
+PlanResult RoadmapPlanner::FailQuery(BudgetLimit limit, const PlanQuery& query, QueryRun* run) {
+  std::string message = BudgetMessage(limit, query.budget, run->checks0);
+  run->result.exhausted = limit;
+  run->result.stats.nodes_added = query_nodes_added_;
+  run->result.stats.edges_added = query_edges_added_;
+  // The nodes this query's ends added go again, unless a found path used them before.
+  const std::vector<std::uint32_t>& keep = run->keep;
+  std::vector<char> remove(graph_->nodes().size(), 0);
+  for (std::size_t i = 2; i < keep.size(); ++i) {
+    if (keep[i] < remove.size() && graph_->nodes()[keep[i]].served == 0) remove[keep[i]] = 1;
+  }
+  if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
+  return FinishQuery(PlanStatus::kNoPath, std::move(message), query, run);
+}
+
+RoadmapPlanner::EndDeformations RoadmapPlanner::ChooseEndDeformations(
+    const PlanQuery& query, const CollisionChecker& checker) {
+  EndDeformations ends;
+  EndCheck end = CheckQueryEnd(query.start_m, query.start_X_WO, checker, &ends.start);
+  if (end.refusal != EndRefusal::kNone) {
+    ends.stop = PlanStatus::kInvalidStart;
+    ends.refusal = end.refusal;
+    ends.message = "start " + end.message;
+    return ends;
+  }
+  end = CheckQueryEnd(query.goal_m, query.goal_X_WO, checker, &ends.goal);
+  if (end.refusal != EndRefusal::kNone) {
+    ends.stop = PlanStatus::kInvalidGoal;
+    ends.refusal = end.refusal;
+    ends.message = "goal " + end.message;
+    return ends;
+  }
   if (options_.rigid) {
-    rigid_deformation_ = ds;
-    if (dg != ds) {
-      if (DeformationDistance(deformations_.at(ds).shape, deformations_.at(dg).shape) >
-          check_step_) {
-        return finish(
-            PlanStatus::kNoPath,
-            "the goal's deformation differs from the start's and the object is held rigid");
+    rigid_deformation_ = ends.start;
+    if (ends.goal != ends.start) {
+      if (DeformationDistance(deformations_.at(ends.start).shape,
+                              deformations_.at(ends.goal).shape) > check_step_) {
+        ends.stop = PlanStatus::kNoPath;
+        ends.message =
+            "the goal's deformation differs from the start's and the object is held rigid";
+        return ends;
       }
-      dg = ds;
+      ends.goal = ends.start;
     }
-  } else {
-    for (std::uint32_t q : {ds, dg}) {
-      if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
-      // Joined lazily: a join's continuation is walked when the search first proposes an edge
-      // along it (CheckMotion), so the query's deadline and budget govern that work too.
-      for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
-               deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
-        deformations_.AddQueryJoin(q, e);
-      }
+    return ends;
+  }
+  for (std::uint32_t q : {ends.start, ends.goal}) {
+    if (q < deformations_.num_library()) continue;  // joined to the library by its own paths.
+    // Joined lazily: a join's continuation is walked when the search first proposes an edge
+    // along it (LocalPlanner::CheckMotion), so the query's deadline and budget govern that work.
+    for (std::uint32_t e : deformations_.NearestLibraryByConstraint(
+             deformations_.at(q).m, static_cast<std::size_t>(options_.query_connections))) {
+      deformations_.AddQueryJoin(q, e);
     }
   }
+  return ends;
+}
 
-  // The query's nodes, and nodes of the library deformations they are joined to at the same
-  // placements (a pure deformation step away); an earlier query's nodes there are reused.
-  auto add_end = [&](std::uint32_t d, const Pose& X) {
-    const std::uint32_t n = QueryNode(d, X);
-    if (!options_.rigid) {
-      const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
-      for (std::uint32_t p : paths) {
-        const std::uint32_t e = deformations_.Other(p, d);
-        // A node already there is checked as any node is; a new one only when free there.
-        if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
-          CheckNode(*known, checker);
-          continue;
-        }
-        const RoadmapDeformation& def = deformations_.at(e);
-        if (CheckConfiguration(def.shape_key, def.shape, X, checker) != Placed::kFree) continue;
-        QueryNode(e, X);
-      }
+// The query's nodes, and nodes of the library deformations they are joined to at the same
+// placements (a pure deformation step away); an earlier query's nodes there are reused.
+std::uint32_t RoadmapPlanner::AddQueryEnd(std::uint32_t d, const Pose& X,
+                                          const CollisionChecker& checker) {
+  const std::uint32_t n = QueryNode(d, X);
+  if (options_.rigid) return n;
+  const std::vector<std::uint32_t> paths = deformations_.at(d).paths;
+  for (std::uint32_t p : paths) {
+    const std::uint32_t e = deformations_.Other(p, d);
+    // A node already there is checked as any node is; a new one only when free there.
+    if (const std::optional<std::uint32_t> known = FindNode(e, X)) {
+      CheckNode(*known, checker);
+      continue;
     }
-    return n;
-  };
+    const RoadmapDeformation& def = deformations_.at(e);
+    if (local_->Check(def.shape_key, def.shape, X, checker).placed != Placement::kFree) continue;
+    QueryNode(e, X);
+  }
+  return n;
+}
+
+void RoadmapPlanner::AddQueryEnds(const PlanQuery& query, const CollisionChecker& checker,
+                                  std::uint32_t ds, std::uint32_t dg, QueryRun* run) {
   for (const Pose* X : {&query.start_X_WO, &query.goal_X_WO}) {
     recent_ends_.push_back(X->translation());
   }
@@ -1247,117 +1031,121 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
     recent_ends_.erase(recent_ends_.begin(),
                        recent_ends_.end() - static_cast<std::ptrdiff_t>(kRecentEnds));
   }
-  const auto ends_from = static_cast<std::uint32_t>(nodes_.size());
-  std::uint32_t start = add_end(ds, query.start_X_WO);
-  std::uint32_t goal = add_end(dg, query.goal_X_WO);
+  const auto ends_from = static_cast<std::uint32_t>(graph_->nodes().size());
+  const std::uint32_t start = AddQueryEnd(ds, query.start_X_WO, checker);
+  const std::uint32_t goal = AddQueryEnd(dg, query.goal_X_WO, checker);
   if (!FindEdge(start, goal) && (dg == ds || PathBetween(ds, dg) >= 0)) {
     AddEdge(start, goal, {}, ds == dg ? -1 : PathBetween(ds, dg));
   }
   // What eviction must keep: start, goal, then the nodes this query's ends added (which a failed
   // query removes again).
-  std::vector<std::uint32_t> keep{start, goal};
-  for (auto n = ends_from; n < nodes_.size(); ++n) keep.push_back(n);
+  run->keep = {start, goal};
+  for (auto n = ends_from; n < graph_->nodes().size(); ++n) run->keep.push_back(n);
   // The growth counts from here: the ends are not the query's growth.
   query_nodes_added_ = query_edges_added_ = 0;
-  add_stage(result.stats.query_ends, stage_t0, stage_checks0);
-  auto fail = [&](BudgetLimit limit) {
-    std::string message = BudgetMessage(limit, query.budget, checks0);
-    result.exhausted = limit;
-    result.stats.nodes_added = query_nodes_added_;
-    result.stats.edges_added = query_edges_added_;
-    std::vector<char> remove(nodes_.size(), 0);
-    for (std::size_t i = 2; i < keep.size(); ++i) {
-      if (keep[i] < remove.size() && nodes_[keep[i]].served == 0) remove[keep[i]] = 1;
+}
+
+BudgetLimit RoadmapPlanner::GrowUntilJoined(const PlanQuery& query, const CollisionChecker& checker,
+                                            QueryRun* run) {
+  BudgetLimit limit = GrowthLimit(query.budget, run->checks0);
+  if (limit == BudgetLimit::kNone || limit == BudgetLimit::kRoadmapCap) {
+    // At the cap (or the memory bound): evict what served least, then grow.
+    const std::size_t evicted = query_evicted_;
+    if (!MakeRoom(query.budget, &run->keep)) return BudgetLimit::kRoadmapCap;
+    if (query_evicted_ != evicted) ResetSearch(run->keep[0], run->keep[1]);
+    limit = GrowthLimit(query.budget, run->checks0);
+  }
+  if (limit != BudgetLimit::kNone) return limit;
+  BuildComponents();
+  do {
+    ++run->result.stats.growth_rounds;
+    Grow(checker, query.budget, run->checks0);
+    run->Stage(run->result.stats.growth, local_->counts().checks);
+  } while (components_valid_ && FindComponent(run->keep[0]) != FindComponent(run->keep[1]) &&
+           !OutOfWork(query.budget, run->checks0));
+  components_valid_ = false;
+  return BudgetLimit::kNone;
+}
+
+RoadmapPlanner::Proposal RoadmapPlanner::CheckProposedPath(
+    const std::vector<std::uint32_t>& edge_path, const CollisionChecker& checker,
+    const WorkBudget& budget, QueryRun* run) {
+  bool ok = true;
+  std::uint32_t at = run->keep[0];
+  for (std::uint32_t e : edge_path) {
+    at = graph_->edges()[e].a == at ? graph_->edges()[e].b : graph_->edges()[e].a;
+    if (!CheckNode(at, checker)) ok = false;
+  }
+  run->Stage(run->result.stats.node_checks, local_->counts().checks);
+  // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
+  // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
+  // them. Within a level, from both ends inwards: collisions near the query's ends show first.
+  // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
+  bool late = false;
+  for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
+    bool pending = false;
+    for (std::size_t i = 0; i < edge_path.size() && !late; ++i) {
+      if (PastDeadline(budget)) {
+        late = true;
+        ok = false;
+        break;
+      }
+      const std::size_t j = i % 2 == 0 ? i / 2 : edge_path.size() - 1 - i / 2;
+      const Motion m = CheckEdge(edge_path[j], checker, level);
+      if (m == Motion::kBlocked) ok = false;
+      if (m == Motion::kPending) pending = true;
     }
-    if (std::find(remove.begin(), remove.end(), 1) != remove.end()) RemoveNodes(remove, nullptr);
-    return finish(PlanStatus::kNoPath, std::move(message));
-  };
+    if (!pending) break;
+  }
+  run->Stage(run->result.stats.edge_checks, local_->counts().checks);
+  return late ? Proposal::kLate : ok ? Proposal::kFree : Proposal::kBlocked;
+}
+
+PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& checker) {
+  QueryRun run;
+  run.t0 = std::chrono::steady_clock::now();
+  BeginQuery(checker, &run);
+  EndDeformations ends = ChooseEndDeformations(query, checker);
+  if (ends.stop) {
+    run.result.refusal = ends.refusal;
+    return FinishQuery(*ends.stop, std::move(ends.message), query, &run);
+  }
+  AddQueryEnds(query, checker, ends.start, ends.goal, &run);
+  run.Stage(run.result.stats.query_ends, local_->counts().checks);
 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
-  // the roadmap holds no candidate path.
+  // the roadmap holds no candidate path. Eviction renumbers nodes: start and goal are keep[0, 1].
   components_valid_ = false;
-  ResetSearch(start, goal);
-  BudgetLimit limit = BudgetLimit::kNone;
+  ResetSearch(run.keep[0], run.keep[1]);
   while (true) {
-    const auto edge_path = search_.ShortestPath();
-    add_stage(result.stats.search, stage_t0, stage_checks0);
+    const auto edge_path = graph_->ShortestPath();
+    run.Stage(run.result.stats.search, local_->counts().checks);
     if (!edge_path) {
-      limit = GrowthLimit(query.budget, checks0);
-      if (limit == BudgetLimit::kNone || limit == BudgetLimit::kRoadmapCap) {
-        // At the cap (or the memory bound): evict what served least, then grow.
-        const std::size_t evicted = query_evicted_;
-        if (!MakeRoom(query.budget, &keep)) {
-          limit = BudgetLimit::kRoadmapCap;
-          break;
-        }
-        start = keep[0];
-        goal = keep[1];
-        if (query_evicted_ != evicted) ResetSearch(start, goal);
-        limit = GrowthLimit(query.budget, checks0);
-      }
-      if (limit != BudgetLimit::kNone) break;
-      BuildComponents();
-      do {
-        ++result.stats.growth_rounds;
-        Grow(checker, query.budget, checks0);
-        add_stage(result.stats.growth, stage_t0, stage_checks0);
-      } while (components_valid_ && FindComponent(start) != FindComponent(goal) &&
-               !OutOfWork(query.budget, checks0));
-      components_valid_ = false;
+      const BudgetLimit limit = GrowUntilJoined(query, checker, &run);
+      if (limit != BudgetLimit::kNone) return FailQuery(limit, query, &run);
       continue;
     }
-    bool ok = true;
-    std::uint32_t at = start;
-    for (std::uint32_t e : *edge_path) {
-      at = edges_[e].a == at ? edges_[e].b : edges_[e].a;
-      if (!CheckNode(at, checker)) ok = false;
-    }
-    add_stage(result.stats.node_checks, stage_t0, stage_checks0);
-    // Coarse to fine over the whole path: every edge's first configuration (its midpoint), then
-    // its first 3, 7, ...; a level that finds blocked edges sends the search back with all of
-    // them. Within a level, from both ends inwards: collisions near the query's ends show first.
-    // An edge's check can walk a deformation path (equilibria): the deadline is asked before each.
-    bool late = false;
-    for (std::size_t level = 1; ok && !late; level = 2 * level + 1) {
-      bool pending = false;
-      for (std::size_t i = 0; i < edge_path->size() && !late; ++i) {
-        if (PastDeadline(query.budget)) {
-          late = true;
-          ok = false;
-          break;
-        }
-        const std::size_t j = i % 2 == 0 ? i / 2 : edge_path->size() - 1 - i / 2;
-        const Motion m = CheckEdge((*edge_path)[j], checker, level);
-        if (m == Motion::kBlocked) ok = false;
-        if (m == Motion::kPending) pending = true;
-      }
-      if (!pending) break;
-    }
-    add_stage(result.stats.edge_checks, stage_t0, stage_checks0);
-    if (ok) {
+    const Proposal proposal = CheckProposedPath(*edge_path, checker, query.budget, &run);
+    if (proposal == Proposal::kFree) {
       // The nodes a found path used are what eviction keeps longest.
-      std::uint32_t on = start;
-      nodes_[on].served = queries_;
+      std::uint32_t on = run.keep[0];
+      graph_->MarkServed(on, queries_);
       for (std::uint32_t e : *edge_path) {
-        on = edges_[e].a == on ? edges_[e].b : edges_[e].a;
-        nodes_[on].served = queries_;
+        on = graph_->edges()[e].a == on ? graph_->edges()[e].b : graph_->edges()[e].a;
+        graph_->MarkServed(on, queries_);
       }
-      result.path = BuildPath(start, *edge_path, checker, query.budget);
-      add_stage(result.stats.shortcut, stage_t0, stage_checks0);
-      result.stats.nodes_added = query_nodes_added_;
-      result.stats.edges_added = query_edges_added_;
-      return finish(PlanStatus::kSolved, "solved");
+      run.result.path = BuildPath(run.keep[0], *edge_path, checker, query.budget);
+      run.Stage(run.result.stats.shortcut, local_->counts().checks);
+      run.result.stats.nodes_added = query_nodes_added_;
+      run.result.stats.edges_added = query_edges_added_;
+      return FinishQuery(PlanStatus::kSolved, "solved", query, &run);
     }
     // A blocked proposal sends the search back: only the deadline and the checks end it here
     // (a roadmap at its cap may still hold a path).
-    if (late) {
-      limit = BudgetLimit::kDeadline;
-      break;
-    }
-    limit = SearchLimit(query.budget, checks0);
-    if (limit != BudgetLimit::kNone) break;
+    if (proposal == Proposal::kLate) return FailQuery(BudgetLimit::kDeadline, query, &run);
+    const BudgetLimit limit = SearchLimit(query.budget, run.checks0);
+    if (limit != BudgetLimit::kNone) return FailQuery(limit, query, &run);
   }
-  return fail(limit);
 }
 
 }  // namespace deformd::planner

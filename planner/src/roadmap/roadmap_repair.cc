@@ -11,9 +11,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/roadmap/placement.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "grown_boxes.h"
+#include "local_planner.h"
 
 namespace deformd::planner {
 namespace {
@@ -157,31 +159,8 @@ class RoadmapPlanner::FilledGrid {
   bool usable_ = false;
 };
 
-// The witness's cells where it can meet the shape: a witness (an obstacle's box, a large pruned
-// voxel) may be far larger than the shape, and only the part that meets the shape's bounds can
-// free it.
-std::vector<CellKey> RoadmapPlanner::BlockedCells(const Shape& shape, const Pose& X_WO) {
-  if (last_witness_.isEmpty() || shape.bounds.isEmpty()) return CellsOf(shape, X_WO);
-  const Eigen::Vector3d centre = X_WO * shape.bounds.center();
-  const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) +
-                               Eigen::Vector3d::Constant(check_step_ + cells_->cell_size());
-  const Box3 near = last_witness_.intersection(Box3(centre - half, centre + half));
-  if (near.isEmpty()) return CellsOf(shape, X_WO);
-  std::vector<CellKey> cells;
-  cells_->CellsOfBox(near, &cells);
-  return cells;
-}
-
-void RoadmapPlanner::SetWitness(ItemId item, const Box3& witness) {
-  if (witness.isEmpty()) {
-    witness_.erase(item.Dense());
-    return;
-  }
-  witness_[item.Dense()] = witness;
-}
-
-// The same boxes as AppendCells (each triangle's, and each sample's that is not a mesh vertex,
-// grown by one check step), tested against the filled voxels instead of turned into cells.
+// The same boxes as LocalPlanner::CellsOf (each triangle's, and each sample's that is not a mesh
+// vertex, grown by one check step), tested against the filled voxels instead of turned into cells.
 bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
                                         const FilledGrid& filled) const {
   const Eigen::Vector3d margin = Eigen::Vector3d::Constant(check_step_);
@@ -191,42 +170,36 @@ bool RoadmapPlanner::ConfigurationMeets(const Shape& shape, const Pose& X_WO,
     const Eigen::Vector3d half = X_WO.linear().cwiseAbs() * (shape.bounds.sizes() / 2) + margin;
     if (!Box3(centre - half, centre + half).intersects(filled.bounds())) return false;
   }
-  return internal::VisitGrownBoxes(shape, X_WO, check_step_,
+  return internal::VisitGrownBoxes(shape, X_WO, local_->check_step(),
                                    [&filled](const Box3& box) { return filled.Meets(box, true); });
 }
 
-bool RoadmapPlanner::ItemMotion(ItemId item) {
-  motion_.clear();
+const std::vector<MotionConfig>* RoadmapPlanner::ItemMotion(ItemId item) {
   if (item.is_node()) {
-    const Node& node = nodes_[item.index];
+    const Node& node = graph_->node(item.index);
     const RoadmapDeformation& d = deformations_.at(node.deformation);
-    motion_.push_back({d.shape_key, &d.shape, node.X_WO});
-    return true;
+    return &local_->Configuration(d.shape_key, d.shape, node.X_WO);
   }
-  const Edge& edge = edges_[item.index];
-  const std::uint32_t from_def = nodes_[edge.a].deformation;
-  const Pose& X_to = nodes_[edge.b].X_WO;
-  AppendRigidMotion(deformations_.at(from_def), nodes_[edge.a].X_WO, edge.via, X_to);
-  if (edge.path >= 0) {
-    const DeformationPath& dp = deformations_.path(static_cast<std::uint32_t>(edge.path));
-    if (!dp.prepared || !dp.valid) return false;
-    AppendDeformationMotion(dp, from_def, X_to);
-  }
-  return true;
+  const Edge& edge = graph_->edge(item.index);
+  const Node& a = graph_->node(edge.a);
+  return local_->Configurations(
+      LocalMotion{a.deformation, a.X_WO, edge.via, graph_->node(edge.b).X_WO, edge.path});
 }
 
 bool RoadmapPlanner::FreeItemMeets(ItemId item, const FilledGrid& filled) {
-  if (!ItemMotion(item)) return true;  // its shapes are not at hand: re-open.
-  for (const MotionConfig& c : motion_) {
+  const std::vector<MotionConfig>* motion = ItemMotion(item);
+  if (!motion) return true;  // its shapes are not at hand: re-open.
+  for (const MotionConfig& c : *motion) {
     if (ConfigurationMeets(*c.shape, c.X_WO, filled)) return true;
   }
   return false;
 }
 
-void RoadmapPlanner::MarkBlocked(ItemId item, std::size_t config) {
-  const MotionConfig& c = motion_[config];
-  Settle(item, Verdict::Collided(BlockedCells(*c.shape, c.X_WO), last_witness_,
-                                 item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
+void RoadmapPlanner::MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config,
+                                 const Box3& witness) {
+  graph_->Settle(item,
+                 Verdict::Collided(local_->BlockedCells(*c.shape, c.X_WO, witness), witness,
+                                   item.is_edge() ? static_cast<std::uint32_t>(config) : kNoHit));
 }
 
 // Exact because the item was free on the map before the change: each voxel and obstacle it could
@@ -237,19 +210,21 @@ RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vec
                                                      const FilledGrid& grid,
                                                      const CollisionChecker& part,
                                                      std::size_t* checks) {
-  if (!ItemMotion(item)) return Resolved::kUnsure;
+  const std::vector<MotionConfig>* motion = ItemMotion(item);
+  if (!motion) return Resolved::kUnsure;
   const auto fine = [&grid](const Box3& box) { return grid.Meets(box, true); };
   // Only the motion's configurations are checked (not the moves between them): their triangles'
   // own bounds decide, grown by a hair far above rounding (the filled voxels are closed boxes).
   const double hair = 1e-3 * resolution_;
-  for (std::size_t i = 0; i < motion_.size(); ++i) {
-    const MotionConfig& c = motion_[i];
+  for (std::size_t i = 0; i < motion->size(); ++i) {
+    const MotionConfig& c = (*motion)[i];
     if (!MayMeet(*c.shape, c.X_WO, hair, filled, grid.bounds(), grid.usable() ? &fine : nullptr)) {
       continue;
     }
     ++*checks;
-    if (part.FindCollision(c.key, *c.shape, c.X_WO, &last_witness_)) {
-      MarkBlocked(item, i);
+    Box3 witness;
+    if (part.FindCollision(c.key, *c.shape, c.X_WO, &witness)) {
+      MarkBlocked(item, c, i, witness);
       return Resolved::kBlocked;
     }
   }
@@ -261,112 +236,115 @@ ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region) {
 }
 
 ChangeReport RoadmapPlanner::ApplyChange(const ChangedRegion& region, const CollisionChecker& now) {
-  if (now.version() != region.to_version) {
-    throw std::invalid_argument("the checker answers for map version " +
-                                std::to_string(now.version()) + ", the change leads to version " +
-                                std::to_string(region.to_version));
-  }
-  if (std::abs(now.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)) {
-    throw std::invalid_argument("the map's resolution differs from the roadmap's");
-  }
+  DEFORMD_REQUIRE(now.version() == region.to_version,
+                  "the checker answers for map version " + std::to_string(now.version()) +
+                      ", the change leads to version " + std::to_string(region.to_version));
+  DEFORMD_REQUIRE(!(std::abs(now.resolution() - resolution_) > 1e-9 * std::max(1.0, resolution_)),
+                  "the map's resolution differs from the roadmap's");
   return ApplyChangeWith(region, &now);
 }
 
-ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
-                                             const CollisionChecker* now) {
-  ChangeReport report;
-  half_checks_.clear();  // checks of shared deformation halves hold for one map version.
-  if (region.from_version != map_version_) {
-    ResetAll();
-    report.full_reset = true;
-    report.nodes_marked = nodes_.size();
-    report.edges_marked = edges_.size();
-    map_version_ = region.to_version;
-    return report;
-  }
-  auto state_of = [&](ItemId item) {
-    return item.is_node() ? nodes_[item.index].state : edges_[item.index].state;
-  };
-  auto reopen = [&](ItemId item) {
-    Reopen(item);
-    ++(item.is_node() ? report.nodes_marked : report.edges_marked);
-  };
-  if (!region.sided) {  // each box may have gone either way: everything it touches.
-    for (std::uint32_t dense : cells_->ItemsTouching(region.boxes)) {
-      const ItemId item = ItemId::FromDense(dense);
-      if (state_of(item) != CheckState::kUnchecked) reopen(item);
-    }
-    map_version_ = region.to_version;
-    return report;
-  }
-  auto resolved = [&](ItemId item) {
-    ++(item.is_node() ? report.nodes_resolved : report.edges_resolved);
-  };
-  // A free item stays free where space only emptied: it can change only where a filled voxel
-  // meets one of its configurations (grown by a check step, as its cells are). With the new map's
-  // checker, those configurations are checked against the filled part of it; without, the item
-  // re-opens.
+void RoadmapPlanner::ReopenForRepair(ItemId item, ChangeReport* report) {
+  graph_->Reopen(item);
+  ++(item.is_node() ? report->nodes_marked : report->edges_marked);
+}
+
+// A free item stays free where space only emptied: it can change only where a filled voxel meets
+// one of its configurations (grown by a check step, as its cells are). With the new map's checker,
+// those configurations are checked against the filled part of it; without, the item re-opens.
+void RoadmapPlanner::RepairFilled(const ChangedRegion& region, const CollisionChecker* now,
+                                  ChangeReport* report) {
   const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
   const CollisionChecker* part = filled_part ? filled_part.get() : now;
   const FilledGrid filled(region.filled, resolution_);
-  for (std::uint32_t dense : cells_->ItemsTouching(region.filled)) {
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.filled)) {
     const ItemId item = ItemId::FromDense(dense);
-    if (state_of(item) != CheckState::kFree) continue;
+    if (graph_->state(item) != CheckState::kFree) continue;
     if (!part) {
-      if (!filled.usable() || FreeItemMeets(item, filled)) reopen(item);
+      if (!filled.usable() || FreeItemMeets(item, filled)) ReopenForRepair(item, report);
       continue;
     }
-    switch (ResolveFree(item, region.filled, filled, *part, &report.checks)) {
+    switch (ResolveFree(item, region.filled, filled, *part, &report->checks)) {
       case Resolved::kFree:
         break;
       case Resolved::kBlocked:
-        resolved(item);
+        ++(item.is_node() ? report->nodes_resolved : report->edges_resolved);
         break;
       case Resolved::kUnsure:
-        reopen(item);
+        ReopenForRepair(item, report);
         break;
     }
   }
-  // A blocked item stays blocked while its witness stays: it re-opens when the region frees part
-  // of it (without a witness, when a freed box meets its cells: those of the whole colliding
-  // configuration).
+}
+
+// A blocked item stays blocked while its witness stays: it re-opens when the region frees part of
+// it (without a witness, when a freed box meets its cells: those of the whole colliding
+// configuration).
+std::vector<ItemId> RoadmapPlanner::RepairFreed(const ChangedRegion& region, ChangeReport* report) {
   const FilledGrid freed(region.freed, resolution_);
   std::vector<ItemId> unblocked;
-  for (std::uint32_t dense : cells_->ItemsTouching(region.freed)) {
+  for (std::uint32_t dense : graph_->cells().ItemsTouching(region.freed)) {
     const ItemId item = ItemId::FromDense(dense);
-    if (state_of(item) != CheckState::kBlocked) continue;
-    const auto known = witness_.find(dense);
-    const Box3 witness = known != witness_.end() ? known->second : Box3();
+    if (graph_->state(item) != CheckState::kBlocked) continue;
+    const Box3 witness = graph_->witness(item);
     bool gone = witness.isEmpty();
     if (!gone && freed.usable()) gone = freed.Meets(witness, false);
     for (std::size_t i = 0; !gone && !freed.usable() && i < region.freed.size(); ++i) {
       gone = witness.intersects(region.freed[i]);
     }
     if (gone) {
-      reopen(item);
+      ReopenForRepair(item, report);
       unblocked.push_back(item);
     }
   }
-  // With the new map's checker: a re-opened node is one check from its state, and a re-opened
-  // edge's configuration that collided last often still does (then it is blocked again). Each
-  // such blocked item would otherwise cost the query a check and a search.
-  for (const ItemId item : now ? unblocked : std::vector<ItemId>()) {
+  return unblocked;
+}
+
+// With the new map's checker: a re-opened node is one check from its state, and a re-opened
+// edge's configuration that collided last often still does (then it is blocked again). Each such
+// blocked item would otherwise cost the query a check and a search.
+void RoadmapPlanner::RecheckUnblocked(const std::vector<ItemId>& unblocked,
+                                      const CollisionChecker& now, ChangeReport* report) {
+  for (const ItemId item : unblocked) {
     if (item.is_node()) {
-      const std::size_t checks = total_checks_;
-      CheckNode(item.index, *now);
-      report.checks += total_checks_ - checks;
-      --report.nodes_marked;
-      resolved(item);
+      const std::size_t checks = local_->counts().checks;
+      CheckNode(item.index, now);
+      report->checks += local_->counts().checks - checks;
+      --report->nodes_marked;
+      ++report->nodes_resolved;
       continue;
     }
-    Edge& edge = edges_[item.index];
-    if (!ItemMotion(item) || edge.hit >= motion_.size()) continue;
-    const MotionConfig& c = motion_[edge.hit];
-    ++report.checks;
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, *now) != Placed::kCollides) continue;
-    MarkBlocked(item, edge.hit);
-    --report.edges_marked;
-    resolved(item);
+    const Edge& edge = graph_->edge(item.index);
+    const std::vector<MotionConfig>* motion = ItemMotion(item);
+    if (!motion || edge.hit >= motion->size()) continue;
+    const MotionConfig& c = (*motion)[edge.hit];
+    ++report->checks;
+    const Contact contact = local_->Check(c.key, *c.shape, c.X_WO, now);
+    if (contact.placed != Placement::kCollides) continue;
+    MarkBlocked(item, c, edge.hit, contact.witness);
+    --report->edges_marked;
+    ++report->edges_resolved;
+  }
+}
+
+ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
+                                             const CollisionChecker* now) {
+  ChangeReport report;
+  local_->ForgetHalfChecks();  // checks of shared deformation halves hold for one map version.
+  if (region.from_version != map_version_) {
+    ResetAll();
+    report.full_reset = true;
+    report.nodes_marked = graph_->nodes().size();
+    report.edges_marked = graph_->edges().size();
+  } else if (!region.sided) {  // each box may have gone either way: everything it touches.
+    for (std::uint32_t dense : graph_->cells().ItemsTouching(region.boxes)) {
+      const ItemId item = ItemId::FromDense(dense);
+      if (graph_->state(item) != CheckState::kUnchecked) ReopenForRepair(item, &report);
+    }
+  } else {
+    RepairFilled(region, now, &report);
+    const std::vector<ItemId> unblocked = RepairFreed(region, &report);
+    if (now) RecheckUnblocked(unblocked, *now, &report);
   }
   map_version_ = region.to_version;
   return report;
@@ -374,34 +352,29 @@ ChangeReport RoadmapPlanner::ApplyChangeWith(const ChangedRegion& region,
 
 RoadmapPlanner::CheckState RoadmapPlanner::CheckFromScratch(bool edge, std::uint32_t i,
                                                             const CollisionChecker& checker) {
-  const std::size_t checks = total_checks_, map_checks = total_map_checks_;
-  const Box3 witness = last_witness_;
+  const LocalPlanner::Counts counts = local_->counts();
   auto blocked_if = [&](bool b) {
-    total_checks_ = checks;
-    total_map_checks_ = map_checks;
-    last_witness_ = witness;
+    local_->RestoreCounts(counts);
     return b ? CheckState::kBlocked : CheckState::kFree;
   };
+  auto collides = [&](const MotionConfig& c) {
+    return local_->Check(c.key, *c.shape, c.X_WO, checker).placed != Placement::kFree;
+  };
   if (!edge) {
-    const Node& node = nodes_.at(i);
+    const Node& node = graph_->nodes().at(i);
     const RoadmapDeformation& d = deformations_.at(node.deformation);
-    return blocked_if(CheckConfiguration(d.shape_key, d.shape, node.X_WO, checker) !=
-                      Placed::kFree);
+    return blocked_if(collides(MotionConfig{d.shape_key, &d.shape, node.X_WO}));
   }
-  const Edge& e = edges_.at(i);
-  const std::uint32_t from_def = nodes_[e.a].deformation;
-  const Pose X_to = nodes_[e.b].X_WO;
-  motion_.clear();
-  AppendRigidMotion(deformations_.at(from_def), nodes_[e.a].X_WO, e.via, X_to);
-  if (e.path >= 0) {
-    const auto p = static_cast<std::uint32_t>(e.path);
-    if (!deformations_.Prepare(p, solver_)) return blocked_if(true);
-    AppendDeformationMotion(deformations_.path(p), from_def, X_to);
+  const Edge& e = graph_->edges().at(i);
+  if (e.path >= 0 && !deformations_.Prepare(static_cast<std::uint32_t>(e.path), solver_)) {
+    return blocked_if(true);
   }
-  for (const MotionConfig& c : motion_) {
-    if (CheckConfiguration(c.key, *c.shape, c.X_WO, checker) != Placed::kFree) {
-      return blocked_if(true);
-    }
+  const Node& a = graph_->node(e.a);
+  const std::vector<MotionConfig>* motion = local_->Configurations(
+      LocalMotion{a.deformation, a.X_WO, e.via, graph_->node(e.b).X_WO, e.path});
+  DEFORMD_DEMAND(motion != nullptr, "a walked deformation path has no shapes");
+  for (const MotionConfig& c : *motion) {
+    if (collides(c)) return blocked_if(true);
   }
   return blocked_if(false);
 }

@@ -25,9 +25,13 @@
 #include "deformd/planner/roadmap/item_id.h"
 #include "deformd/planner/roadmap/lifelong_search.h"
 #include "deformd/planner/roadmap/planned_path.h"
+#include "deformd/planner/roadmap/roadmap_graph.h"
 #include "deformd/planner/world.h"
 
 namespace deformd::planner {
+
+class LocalPlanner;
+struct MotionConfig;
 
 // Where placements may be: every surface point stays inside `workspace`; node generation draws
 // O's origin uniformly in `origin` (or, when `origin_boxes` is given, uniformly in their union:
@@ -191,37 +195,10 @@ struct ChangeReport {
 
 class RoadmapPlanner {
  public:
-  enum class CheckState : std::uint8_t { kUnchecked, kFree, kBlocked };
-
-  struct Node {
-    std::uint32_t deformation = 0;  // index in deformations().
-    Pose X_WO = Pose::Identity();
-    CheckState state = CheckState::kUnchecked;
-    // The query (1, 2, ...) whose growth added it unchecked and counted it against its work budget
-    // as one check (as a checked placement was): its first check in that query is not counted
-    // again. 0: none.
-    std::uint32_t prepaid = 0;
-    // The last query (1, 2, ...) whose found path went through it; 0: none. Eviction keeps these.
-    std::uint32_t served = 0;
-    std::vector<std::uint32_t> edges;
-  };
-
-  // The local path from node a to node b: the rigid motion at a's deformation from a's placement
-  // through `via` to b's, then deformation path `path` (-1: same deformation) at b's placement.
-  struct Edge {
-    std::uint32_t a = 0, b = 0;
-    std::vector<Pose> via;
-    std::int64_t path = -1;
-    double length = 0.0;  // d_d + d_r, m.
-    CheckState state = CheckState::kUnchecked;
-    bool broken = false;  // its deformation path cannot be walked: blocked whatever the map.
-    // While unchecked: how many of its configurations, in coarse-to-fine order, this query found
-    // free so far (a lazy check proceeds a level at a time over the whole proposed path).
-    std::uint32_t verified = 0;
-    // The configuration (index along the motion, rigid part first) that was last found in
-    // collision, checked first when a map change re-opens the edge; none when >= the motion's size.
-    std::uint32_t hit = std::numeric_limits<std::uint32_t>::max();
-  };
+  // The graph's types, by their names of old.
+  using CheckState = RoadmapGraph::CheckState;
+  using Node = RoadmapGraph::Node;
+  using Edge = RoadmapGraph::Edge;
 
   // The roadmap of one map (leaf size `map_resolution`, m) for one library, which must outlive it.
   // @throws std::invalid_argument on bad options, bounds or resolution, with the reason.
@@ -259,18 +236,20 @@ class RoadmapPlanner {
   // @throws std::out_of_range when there is no such node or edge.
   CheckState CheckFromScratch(bool edge, std::uint32_t i, const CollisionChecker& checker);
 
-  std::size_t num_nodes() const { return nodes_.size(); }
-  std::size_t num_edges() const { return edges_.size(); }
+  std::size_t num_nodes() const { return graph_->num_nodes(); }
+  std::size_t num_edges() const { return graph_->num_edges(); }
   std::size_t NumComponents() const;  // over edges not known to be blocked.
   std::uint64_t map_version() const { return map_version_; }
-  std::size_t total_collision_checks() const { return total_checks_; }
-  const std::vector<Node>& nodes() const { return nodes_; }
-  const std::vector<Edge>& edges() const { return edges_; }
+  std::size_t total_collision_checks() const;
+  // Nodes, edges, their states, cells and witnesses.
+  const RoadmapGraph& graph() const { return *graph_; }
+  const std::vector<Node>& nodes() const { return graph_->nodes(); }
+  const std::vector<Edge>& edges() const { return graph_->edges(); }
   const DeformationSet& deformations() const { return deformations_; }
   const PlacementBounds& bounds() const { return bounds_; }
   const RoadmapOptions& options() const { return options_; }
   double check_step() const { return check_step_; }
-  const CellIndex& cells() const { return *cells_; }
+  const CellIndex& cells() const { return graph_->cells(); }
 
   // What the roadmap holds now, in bytes. O(nodes + edges + cells).
   RoadmapMemory MemoryEstimate() const;
@@ -306,6 +285,7 @@ class RoadmapPlanner {
  private:
   class PlacementIndex;
 
+  // Drops every cached check: the half checks, and every item's state (RoadmapGraph::ResetAll).
   void ResetAll();
   // A query end's refusal and its message (kNone and no message: accepted).
   struct EndCheck {
@@ -317,94 +297,41 @@ class RoadmapPlanner {
   // Accepts a query end (its deformation in *deformation) or says why not.
   EndCheck CheckQueryEnd(const Eigen::VectorXd& m, const Pose& X_WO,
                          const CollisionChecker& checker, std::uint32_t* deformation);
-  enum class Placed { kFree, kCollides, kOutside };
-  // One collision check (counted unless `prepaid`); kOutside when a surface point leaves the
-  // workspace. On kCollides, last_witness_ holds the checker's witness (empty when it named none).
-  Placed CheckConfiguration(std::uint64_t key, const Shape& shape, const Pose& X_WO,
-                            const CollisionChecker& checker, bool prepaid = false);
-  // Every surface point and mesh vertex of `shape` at X_WO inside the workspace bounds (no map).
-  bool InsideWorkspace(const Shape& shape, const Pose& X_WO) const;
-  // The cells to record for an item blocked by the configuration just checked (shape at X_WO):
-  // those of its witness box when the checker named one (the item re-opens only when that box is
-  // freed), else those of the whole configuration.
-  std::vector<CellKey> BlockedCells(const Shape& shape, const Pose& X_WO);
-  static constexpr std::uint32_t kNoHit = std::numeric_limits<std::uint32_t>::max();
-  // What a check decided for an item, as Settle records it.
-  struct Verdict {
-    CheckState state = CheckState::kUnchecked;
-    // kFree: the cells its configurations sweep; kBlocked by a collision: those a map change
-    // must free to re-open it (BlockedCells).
-    std::vector<CellKey> cells;
-    Box3 witness;  // kBlocked by a collision: the checker's witness (empty: none named).
-    // kBlocked whatever the map (a configuration leaves the workspace, or an edge's deformation
-    // path cannot be walked): no cells and no witness, so no map change re-opens it.
-    bool broken = false;
-    // An edge blocked by a collision: the configuration that collided, checked first when a
-    // change re-opens the edge. kNoHit when free or broken.
-    std::uint32_t hit = kNoHit;
-
-    static Verdict Free(std::vector<CellKey> cells);
-    static Verdict Collided(std::vector<CellKey> cells, const Box3& witness,
-                            std::uint32_t hit = kNoHit);
-    static Verdict Broken();
-  };
-  // The one writer of an item's check state and of what goes with it: its cells, its witness
-  // (kept only while blocked by a collision), an edge's hit, broken flag and partial progress, a
-  // node's prepaid check (spent once it has a verdict), and the search's block.
-  void Settle(ItemId item, Verdict verdict);
-  // The one definition of what a reset clears: the item becomes unchecked, without cells or
-  // witness; an edge keeps its hit (checked first next time). ApplyChange re-opens with it, and
-  // ResetAll re-opens every item but the broken edges.
-  void Reopen(ItemId item);
-  // Records for `item` the witness of the collision that blocked it (empty: none). Settle's.
-  void SetWitness(ItemId item, const Box3& witness);
+  static constexpr std::uint32_t kNoHit = RoadmapGraph::kNoHit;
+  using Verdict = RoadmapGraph::Verdict;
   // Map-change repair (roadmap_repair.cc): whether the free item `item` (a node or an edge) has a
   // configuration whose cells, at the grid's finer resolution, meet a voxel of `filled`.
   class FilledGrid;
   bool FreeItemMeets(ItemId item, const FilledGrid& filled);
   ChangeReport ApplyChangeWith(const ChangedRegion& region, const CollisionChecker* now);
-  // The motion of `item` (a node: its one configuration) in motion_; false when an edge's
-  // deformation path is not at hand (not walked in this process).
-  bool ItemMotion(ItemId item);
+  // ApplyChangeWith's steps for a sided region: free items a filled voxel may meet (re-opened,
+  // or resolved against `now`'s filled part); blocked items whose witness the region frees
+  // (re-opened, and returned); those re-checked against `now` where one check may decide them.
+  void RepairFilled(const ChangedRegion& region, const CollisionChecker* now, ChangeReport* report);
+  std::vector<ItemId> RepairFreed(const ChangedRegion& region, ChangeReport* report);
+  void RecheckUnblocked(const std::vector<ItemId>& unblocked, const CollisionChecker& now,
+                        ChangeReport* report);
+  // Re-opens `item` and counts it in *report.
+  void ReopenForRepair(ItemId item, ChangeReport* report);
+  // The configurations of `item` (a node: its one), nullptr when an edge's deformation path is
+  // not at hand (not walked in this process). Valid until the local planner's next motion.
+  const std::vector<MotionConfig>* ItemMotion(ItemId item);
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
   // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
   // in `part`. *checks counts the configurations checked.
   Resolved ResolveFree(ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
                        const CollisionChecker& part, std::size_t* checks);
-  // Marks `item` blocked by configuration `config` of motion_, whose check just collided
-  // (last_witness_).
-  void MarkBlocked(ItemId item, std::size_t config);
+  // Marks `item` blocked by its configuration number `config`, `c`, whose check just collided
+  // with `witness`.
+  void MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config, const Box3& witness);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
-  // The rigid part of the local motion from X_from through `via` to X_to at deformation d: the
-  // placements, X_from excluded, that bound the surface move between two checks by check_step_.
-  void AppendRigidMotion(const RoadmapDeformation& d, const Pose& X_from,
-                         const std::vector<Pose>& via, const Pose& X_to);
-  // The deformation part at the goal placement X_to: the path's shapes after the one at
-  // `from_deformation` (whichever end of `path` that is), in the order the motion meets them.
-  void AppendDeformationMotion(const DeformationPath& path, std::uint32_t from_deformation,
-                               const Pose& X_to);
-  void AppendCells(const Shape& shape, const Pose& X_WO, CellCollector* cells) const;
-  std::vector<CellKey> CellsOf(const Shape& shape, const Pose& X_WO);
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
   enum class Motion { kFree, kBlocked, kPending };
   // Checks edge e's configurations up to the first `limit` of its coarse-to-fine order (all of
   // them by default); kPending when those are free and more remain.
   Motion CheckEdge(std::uint32_t e, const CollisionChecker& checker,
                    std::size_t limit = std::numeric_limits<std::size_t>::max());
-  // Checks the local motion; on success fills *cells with the swept cells, on failure with the
-  // cells of the colliding configuration (empty when the deformation path itself is broken).
-  // The configurations are checked coarse to fine (midpoints first), so a blocked motion shows
-  // in a few checks; the last one, node b's own, is not checked again when `to_checked`.
-  // *verified: how many configurations of the order are known free (in, out); up to `limit` are.
-  // *hit: the configuration that collided last time (in, checked first), or that collides now.
-  // `to_node`: the node at X_to, whose deformation-path half (path, to_node) is checked once per
-  // map version and reused by every edge that ends in it.
-  Motion CheckMotion(std::uint32_t from_def, const Pose& X_from, const std::vector<Pose>& via,
-                     const Pose& X_to, std::uint32_t to_node, std::int64_t path,
-                     const CollisionChecker& checker, bool to_checked, std::size_t limit,
-                     std::uint32_t* verified, std::uint32_t* hit, std::vector<CellKey>* cells,
-                     bool* broken);
   // The node of deformation d placed exactly at X_WO, if the roadmap has one.
   std::optional<std::uint32_t> FindNode(std::uint32_t d, const Pose& X_WO) const;
   // The edge joining nodes a and b (either way), if any.
@@ -420,6 +347,46 @@ class RoadmapPlanner {
   void Connect(std::uint32_t n);
   bool Grow(const CollisionChecker& checker, const WorkBudget& budget, std::size_t checks_at_start);
   void RandomWalk(std::uint32_t from, const CollisionChecker& checker);
+  // Plan's steps. One Plan call's bookkeeping: its clocks and check counts, its result so far,
+  // and the nodes eviction must keep (start, goal, then what the query's ends added).
+  struct QueryRun {
+    std::chrono::steady_clock::time_point t0, stage_t0;
+    std::size_t checks0 = 0, map_checks0 = 0, stage_checks0 = 0;
+    PlanResult result;
+    std::vector<std::uint32_t> keep;
+    // Adds to `stage` the time and the checks (count now: `checks_now`) since the last call.
+    void Stage(PlanStage& stage, std::size_t checks_now);
+  };
+  // Checks the map's resolution, drops what another map version settled, and starts the counts.
+  void BeginQuery(const CollisionChecker& checker, QueryRun* run);
+  // The deformations of a query's start and goal, or why the query ends before any search.
+  struct EndDeformations {
+    std::uint32_t start = 0, goal = 0;
+    std::optional<PlanStatus> stop;  // kInvalidStart, kInvalidGoal or kNoPath: the query ends.
+    EndRefusal refusal = EndRefusal::kNone;
+    std::string message;
+  };
+  EndDeformations ChooseEndDeformations(const PlanQuery& query, const CollisionChecker& checker);
+  // The query end's node at deformation d and X, and nodes of the deformations joined to d there.
+  std::uint32_t AddQueryEnd(std::uint32_t d, const Pose& X, const CollisionChecker& checker);
+  // Both ends' nodes, joined by an edge when they can be; sets run->keep.
+  void AddQueryEnds(const PlanQuery& query, const CollisionChecker& checker, std::uint32_t ds,
+                    std::uint32_t dg, QueryRun* run);
+  // When the search has no path: makes room and grows until start and goal may be joined.
+  // @returns the bound that stops the query, or kNone to search again.
+  BudgetLimit GrowUntilJoined(const PlanQuery& query, const CollisionChecker& checker,
+                              QueryRun* run);
+  enum class Proposal { kFree, kBlocked, kLate };
+  // Lazy PRM: checks a proposed path's nodes, then its edges coarse to fine (kLate: the deadline
+  // passed first).
+  Proposal CheckProposedPath(const std::vector<std::uint32_t>& edge_path,
+                             const CollisionChecker& checker, const WorkBudget& budget,
+                             QueryRun* run);
+  // The query's result with `status` and `message`, its statistics filled in.
+  PlanResult FinishQuery(PlanStatus status, std::string message, const PlanQuery& query,
+                         QueryRun* run);
+  // kNoPath, stopped by `limit`: the nodes the query's ends added go again.
+  PlanResult FailQuery(BudgetLimit limit, const PlanQuery& query, QueryRun* run);
   // The bound that stops the query's search (deadline, checks), or kNone.
   BudgetLimit SearchLimit(const WorkBudget& budget, std::size_t checks_at_start) const;
   // The bound that stops the query's growth (those of SearchLimit, its node and edge budgets, the
@@ -466,31 +433,10 @@ class RoadmapPlanner {
   EquilibriumSolver end_solver_;  // the query ends' warm solves, with fewer iterations.
   double radius_ = 0.0;           // m, the largest ShapeRadius of the library: scales rotations.
   double check_step_ = 0.0;       // m.
-  std::unique_ptr<CellIndex> cells_;
-  std::unique_ptr<CellCollector> swept_, hit_;  // scratch: a motion's cells, a collision's cells.
-  struct MotionConfig {
-    std::uint64_t key = 0;
-    const Shape* shape = nullptr;
-    Pose X_WO = Pose::Identity();
-  };
-  std::vector<MotionConfig> motion_;  // scratch of CheckMotion.
-  // The deformation half of a local motion (§4.3: the library's path at the goal node's
-  // placement) is the same for every edge that ends in that node through that path: its check,
-  // by (path << 32 | node), for the current map version only (dropped by any change).
-  struct HalfCheck {
-    bool free = false;
-    bool broken = false;         // it leaves the workspace.
-    std::uint32_t hit = 0;       // the colliding configuration, counted from the half's start.
-    std::vector<CellKey> cells;  // swept (free) or the colliding configuration's (blocked).
-    Box3 witness;                // of the collision (blocked), as last_witness_ held it.
-  };
-  std::unordered_map<std::uint64_t, HalfCheck> half_checks_;
-  std::vector<std::size_t> motion_order_;  // scratch of CheckMotion.
-  std::vector<Node> nodes_;
-  std::vector<Edge> edges_;
-  // The search's view of the graph (adjacency with lengths and deformation changes, blocked
-  // items), incremental over the Lazy PRM rounds of one query.
-  LifelongSearch search_;
+  // Nodes, edges, cells, states and the search's view of them; made once the options are valid.
+  std::unique_ptr<RoadmapGraph> graph_;
+  // §4.3 local planner: checks, swept cells, the deformation halves' cache and the check counts.
+  std::unique_ptr<LocalPlanner> local_;
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
@@ -500,8 +446,6 @@ class RoadmapPlanner {
   std::vector<std::unique_ptr<PlacementIndex>> placement_index_;  // per deformation.
   std::uint64_t map_version_ = 0;
   double resolution_ = 0.0;
-  std::size_t total_checks_ = 0;
-  std::size_t total_map_checks_ = 0;
   std::uint32_t queries_ = 0;  // Plan calls so far.
   // This query's growth: nodes and edges added (AddNode, AddEdge), nodes evicted.
   std::size_t query_nodes_added_ = 0, query_edges_added_ = 0, query_evicted_ = 0;
@@ -510,12 +454,7 @@ class RoadmapPlanner {
   std::vector<Eigen::Vector3d> recent_ends_;
   std::size_t query_edge_checks_ = 0;
   std::vector<std::uint32_t> partly_checked_;  // edges with verified > 0 in this query.
-  // By ItemId::Dense: the witness box of the collision that blocked the item (none when none is
-  // known). Sparse: most items are free or unchecked, and a dense vector over every edge would
-  // grow (and fault in) megabytes.
-  std::unordered_map<std::uint32_t, Box3> witness_;
-  Box3 last_witness_;                    // of the last check that collided.
-  std::uint32_t rigid_deformation_ = 0;  // the start deformation while options_.rigid.
+  std::uint32_t rigid_deformation_ = 0;        // the start deformation while options_.rigid.
   bool have_rigid_deformation_ = false;
 };
 
