@@ -13,6 +13,7 @@ add_library(deformd_planner
   src/roadmap/roadmap_file.cc
   src/roadmap/roadmap_planner.cc
   src/roadmap/roadmap_repair.cc
+  src/roadmap/workspace_roadmap.cc
   src/validation/path_validator.cc
   src/library/branch_guess.cc
   src/library/checksum.cc

@@ -10,3 +10,6 @@ deformd_add_test(NAME planner_roadmap_lifelong_search_test SOURCES lifelong_sear
 # roadmap_budget_test: a failed request neither spoils the roadmap nor grows it past its bounds.
 deformd_add_test(NAME planner_roadmap_budget_test SOURCES roadmap_budget_test.cc
                  LIBS deformd::planner LABELS integration TIMEOUT 600)
+# workspace_roadmap_test: grown with no map, a never-seen map applied as a change, files refused.
+deformd_add_test(NAME planner_roadmap_workspace_test SOURCES workspace_roadmap_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 600)

@@ -272,6 +272,14 @@ class RoadmapPlanner {
   double check_step() const { return check_step_; }
   const CellIndex& cells() const { return *cells_; }
 
+  // Workspace roadmaps (workspace_roadmap.h): one growth round of §4.3 (node generation and
+  // enhancement) outside any query, in `checker`'s world, within `budget`'s bounds (the roadmap's
+  // cap, checks, deadline); false when a bound stopped it. Nodes are added unchecked.
+  bool GrowRound(const CollisionChecker& checker, const WorkBudget& budget);
+  // Checks every unchecked node and edge in `checker`'s world, so that each holds its state and
+  // its cells (a workspace roadmap's items all do). @returns how many it checked.
+  std::size_t SettleUnchecked(const CollisionChecker& checker);
+
   // What the roadmap holds now, in bytes. O(nodes + edges + cells).
   RoadmapMemory MemoryEstimate() const;
   // Evicts what served least until the roadmap holds at most `max_nodes` nodes and, when
