@@ -5,6 +5,7 @@ add_library(deformd_perception
   src/map_intake.cc
   src/scene.cc
   src/world_snapshot.cc
+  src/obstacle_region.cc
   src/collision_checker.cc
   src/triangle_distance.cc
 )
