@@ -2,9 +2,11 @@
 // validation) without the service, and write the path as samples.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -13,6 +15,7 @@
 
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/planner/roadmap/workspace_roadmap.h"
 #include "deformd/planner/validation/path_validator.h"
 #include "deformd/service/cli.h"
 #include "deformd/service/scenario_file.h"
@@ -24,6 +27,7 @@ namespace {
 struct PlanOfflineArgs {
   std::string scenario;
   std::string library;
+  std::string workspace_roadmap;
   std::optional<std::uint64_t> seed;
   std::optional<double> deadline_ms;
   std::optional<double> clearance;
@@ -98,8 +102,30 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
   const perception::WorldCollisionChecker checker(world,
                                                   std::make_shared<perception::ShapeBvhCache>());
   if (args.rigid) scenario.roadmap.rigid = true;
-  planner::RoadmapPlanner planner(*lib.library, scenario.bounds, scenario.roadmap,
-                                  scenario.resolution, scenario.seed);
+  std::unique_ptr<planner::RoadmapPlanner> loaded;
+  double load_seconds = 0.0, apply_seconds = 0.0;
+  planner::ChangeReport applied;
+  if (!args.workspace_roadmap.empty()) {
+    auto t0 = std::chrono::steady_clock::now();
+    loaded = planner::LoadWorkspaceRoadmap(args.workspace_roadmap, *lib.library, scenario.bounds,
+                                           scenario.roadmap);
+    if (std::abs(loaded->map_resolution() - world->resolution()) > 1e-9) {
+      throw std::runtime_error("workspace roadmap " + args.workspace_roadmap +
+                               " refused: grown for maps of " +
+                               std::to_string(loaded->map_resolution()) + " m, the map's is " +
+                               std::to_string(world->resolution()) + " m");
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    applied = ApplyToWorkspaceRoadmap(*loaded, *world);
+    load_seconds = std::chrono::duration<double>(t1 - t0).count();
+    apply_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  }
+  std::optional<planner::RoadmapPlanner> fresh;
+  if (!loaded) {
+    fresh.emplace(*lib.library, scenario.bounds, scenario.roadmap, scenario.resolution,
+                  scenario.seed);
+  }
+  planner::RoadmapPlanner& planner = loaded ? *loaded : *fresh;
   planner::PlanQuery query = ScenarioQuery(scenario);
   if (args.deadline_ms) {
     if (!(*args.deadline_ms > 0.0)) throw std::runtime_error("--deadline-ms must be positive");
@@ -150,6 +176,13 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
                          {"equilibria_solved", validation->equilibria_solved},
                          {"collision_checks", validation->collision_checks}};
     }
+    if (loaded) {
+      j["workspace_roadmap"] = {{"path", args.workspace_roadmap},
+                                {"load_seconds", load_seconds},
+                                {"apply_seconds", apply_seconds},
+                                {"nodes_reopened", applied.nodes_marked},
+                                {"edges_reopened", applied.edges_marked}};
+    }
     if (!args.out.empty() && result.solved()) j["out"] = args.out;
     std::cout << j.dump(2) << "\n";
   } else {
@@ -159,8 +192,14 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
               << "\n"
               << "library: " << lib.source << " " << lib.path << " ("
               << lib.library->num_deformations() << " deformations, " << lib.library->num_edges()
-              << " edges) in " << lib.seconds << " s\n"
-              << "planning: " << st.seconds << " s, " << st.collision_checks
+              << " edges) in " << lib.seconds << " s\n";
+    if (loaded) {
+      std::cout << "workspace roadmap: " << args.workspace_roadmap << " loaded in " << load_seconds
+                << " s; the map applied as a change from the empty map in " << apply_seconds
+                << " s (" << applied.nodes_marked << " nodes, " << applied.edges_marked
+                << " edges re-opened)\n";
+    }
+    std::cout << "planning: " << st.seconds << " s, " << st.collision_checks
               << " collision checks, " << st.growth_rounds << " growth rounds\n"
               << "roadmap: " << st.nodes << " nodes, " << st.edges << " edges, " << st.components
               << " components\n";
@@ -199,6 +238,10 @@ void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--library", args->library,
                   "Deformation library file (.dlib); without it a cached library for the "
                   "scenario's object is reused or built (see LibraryCacheFolder)");
+  cmd->add_option("--workspace-roadmap", args->workspace_roadmap,
+                  "Plan in this workspace roadmap (deformctl precompute --scenario), the map "
+                  "applied to it as a change from the empty map, instead of a fresh roadmap")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--seed", args->seed, "Random seed of the roadmap (default: the scenario's)");
   cmd->add_option("--deadline-ms", args->deadline_ms,
                   "Wall-clock bound on planning, in ms, besides the scenario's work budget");

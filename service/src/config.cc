@@ -146,9 +146,10 @@ ObjectRos2Outputs ParseRos2Outputs(const Section& object, const std::string& id,
 
 ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
                          const std::string& base_dir, const WorkspaceBounds& workspace) {
-  const Section s(node, name,
-                  {"id", "object_file", "scenario", "library", "roadmap", "build_missing_library",
-                   "budget", "max_memory_mb", "ros2", "clearance", "unknown_space"});
+  const Section s(
+      node, name,
+      {"id", "object_file", "scenario", "library", "roadmap", "workspace_roadmap",
+       "build_missing_library", "budget", "max_memory_mb", "ros2", "clearance", "unknown_space"});
   ObjectConfig o;
   o.id = s.String("id");
   if (!s.Has("object_file") && !s.Has("scenario")) {
@@ -198,6 +199,9 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
   }
   o.library = Resolve(base_dir, s.String("library"));
   o.roadmap = s.Has("roadmap") ? Resolve(base_dir, s.String("roadmap")) : o.library + ".roadmap";
+  if (s.Has("workspace_roadmap")) {
+    o.workspace_roadmap = Resolve(base_dir, s.String("workspace_roadmap"));
+  }
   o.build_missing_library = s.Bool("build_missing_library", false);
   if (s.Has("budget")) {
     const Section b(s.Get("budget"), s.Field("budget"),

@@ -23,6 +23,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "deformd/planner/roadmap/workspace_roadmap.h"
 #include "deformd/service/plan_validation.h"
 #include "deformd/service/scenario_run.h"
 #include "deformd/service/topics.h"
@@ -170,6 +171,9 @@ struct Planners::Object {
   // first map arrives and the difference between the two re-opens what changed.
   std::unique_ptr<planner::RoadmapPlanner> saved_roadmap;
   std::optional<perception::OccupancyMap> saved_map;
+  // saved_roadmap is a workspace roadmap grown with no map: the first map is a change from the
+  // empty map, whose occupied and unknown space re-open every item they may meet.
+  bool saved_is_workspace = false;
   bool used = false;  // planned or repaired since loaded or made: worth saving.
   // Verdicts of the trajectories streamed lately, by snapshot: a reply that streams one of them
   // again in the same snapshot reuses its verdict (its own lock: validation runs unlocked).
@@ -542,7 +546,10 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       planner::ChangedRegion region;
       region.from_version = next->map_version();
       region.to_version = world->version();
-      if (object->saved_map) {
+      if (object->saved_is_workspace) {
+        // A workspace roadmap: every item that may meet what the new map counts as an obstacle
+        // re-opens, for the search to check when it asks.
+      } else if (object->saved_map) {
         // The change from the saved map to this one, as a snapshot of this map built after one of
         // the saved map reports it (sided, under this object's clearance and unknown space): a
         // free item re-opens only where voxels filled, a blocked one only where its witness was
@@ -559,7 +566,11 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
       }
-      next->ApplyChange(region);
+      if (object->saved_is_workspace) {
+        ApplyToWorkspaceRoadmap(*next, *world);
+      } else {
+        next->ApplyChange(region);
+      }
     } else {
       const bool fresh = [&] {
         std::lock_guard<std::timed_mutex> lock(object->mutex);
@@ -574,6 +585,7 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
     }
     object->saved_roadmap.reset();
     object->saved_map.reset();
+    object->saved_is_workspace = false;
     std::lock_guard<std::timed_mutex> lock(object->mutex);
     if (next) {
       object->roadmap = std::move(next);
@@ -604,7 +616,10 @@ void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
     }
   }
   std::error_code ec;
-  if (!fs::exists(o.roadmap, ec)) return;
+  if (!fs::exists(o.roadmap, ec)) {
+    LoadWorkspaceRoadmap(object, log);
+    return;
+  }
   try {
     std::string map;
     object.saved_roadmap =
@@ -633,6 +648,38 @@ void Planners::LoadSavedRoadmap(Object& object, std::ostream& log) {
     object.saved_map.reset();
     log << "deformd: warning: object '" << o.id << "': roadmap " << o.roadmap
         << " not loaded, starting a new one: " << e.what() << std::endl;
+  }
+  if (!object.saved_roadmap) {
+    LoadWorkspaceRoadmap(object, log);
+  } else if (!o.workspace_roadmap.empty()) {
+    log << "deformd: object '" << o.id << "': workspace roadmap " << o.workspace_roadmap
+        << " not loaded: the roadmap saved at the last stop is used instead" << std::endl;
+  }
+}
+
+void Planners::LoadWorkspaceRoadmap(Object& object, std::ostream& log) {
+  const ObjectConfig& o = object.config;
+  if (o.workspace_roadmap.empty()) return;
+  try {
+    const auto t0 = Clock::now();
+    planner::WorkspaceRoadmapInfo info;
+    object.saved_roadmap = planner::LoadWorkspaceRoadmap(o.workspace_roadmap, object.library,
+                                                         o.bounds, o.roadmap_options, &info);
+    const std::size_t evicted =
+        object.saved_roadmap->EnforceLimits(o.budget.max_nodes, object.roadmap_memory_bytes);
+    object.saved_is_workspace = true;
+    log << "deformd: object '" << o.id << "': workspace roadmap " << o.workspace_roadmap
+        << " loaded (" << object.saved_roadmap->num_nodes() << " nodes, "
+        << object.saved_roadmap->num_edges() << " edges, grown with no map at " << info.resolution
+        << " m";
+    if (evicted > 0) log << "; " << evicted << " nodes evicted to stay within max_memory_mb";
+    log << ") in " << SecondsSince(t0) << " s; the first map is applied to it as a change"
+        << std::endl;
+  } catch (const std::exception& e) {
+    object.saved_roadmap.reset();
+    object.saved_is_workspace = false;
+    log << "deformd: warning: object '" << o.id << "': " << e.what()
+        << "; not used: the roadmap is grown in each new map" << std::endl;
   }
 }
 

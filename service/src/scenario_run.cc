@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "deformd/perception/obstacle_region.h"
 #include "deformd/planner/library/checksum.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 #include "deformd/planner/mechanics/object_spec.h"
@@ -163,6 +164,22 @@ planner::PlanQuery ScenarioQuery(const Scenario& scenario) {
   q.goal_X_WO = scenario.goal.X_WO;
   q.budget = scenario.budget;
   return q;
+}
+
+planner::ChangeReport ApplyToWorkspaceRoadmap(planner::RoadmapPlanner& roadmap,
+                                              const perception::WorldSnapshot& world) {
+  // Items lie inside the workspace; their cells reach a check step beyond it.
+  const planner::Box3& w = roadmap.bounds().workspace;
+  const Eigen::Vector3d grow =
+      Eigen::Vector3d::Constant(roadmap.check_step() + 2 * world.resolution());
+  planner::ChangedRegion region = perception::ChangeFromEmptyWorld(
+      world, planner::Box3(w.min() - grow, w.max() + grow), roadmap.map_version());
+  // Every item whose cells meet an obstacle box re-opens (a region without sides): the cells
+  // decide alone, as the items' configurations tested voxel by voxel would cost more than the
+  // checks they save when the map reaches most of the workspace.
+  region.sided = false;
+  region.filled.clear();
+  return roadmap.ApplyChange(region);
 }
 
 }  // namespace deformd::service

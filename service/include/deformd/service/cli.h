@@ -21,6 +21,8 @@ void AddPublishMapCommand(CLI::App& app, int& exit_code);
 void AddSolveCommand(CLI::App& app, int& exit_code);
 void AddMapInfoCommand(CLI::App& app, int& exit_code);
 // deformctl precompute --object FILE --out FILE.dlib [--samples N] [--neighbors K] [--jobs J] ...
+// deformctl precompute --scenario FILE [--out FILE] [--library FILE] [--nodes N]: a workspace
+// roadmap grown with no map.
 void AddPrecomputeCommand(CLI::App& app, int& exit_code);
 // deformctl library-info FILE.dlib [--object FILE] [--json]
 void AddLibraryInfoCommand(CLI::App& app, int& exit_code);

@@ -60,6 +60,11 @@ struct ObjectConfig {
   /// Where the roadmap grown in the current map is saved at stop and loaded at start, absolute
   /// (default: the library's path with ".roadmap" appended).
   std::string roadmap;
+  /// A workspace roadmap (`deformctl precompute --scenario`), absolute; empty when none is named.
+  /// Loaded at start when no saved roadmap loads, refused with the reason when it was grown for
+  /// another library or other bounds; the first map is then applied to it as a change from the
+  /// empty map.
+  std::string workspace_roadmap;
   planner::PlacementBounds bounds;
   planner::RoadmapOptions roadmap_options;
   /// Seed of the roadmap's random placements (Plan_Request.seed may replace it on a fresh roadmap).

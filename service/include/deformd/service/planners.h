@@ -101,6 +101,9 @@ class Planners {
   // Removes what killed writes left of the object's files, and loads its saved roadmap with the
   // map it was saved with (taken in as any map); reports on `log`.
   void LoadSavedRoadmap(Object& object, std::ostream& log);
+  // Loads the object's workspace roadmap (config workspace_roadmap) as its saved roadmap, or
+  // reports on `log` why it is refused.
+  void LoadWorkspaceRoadmap(Object& object, std::ostream& log);
 
   const ServiceConfig& config_;
   perception::MapAdmission admission_;  // before objects_: the saved maps are taken in by it.

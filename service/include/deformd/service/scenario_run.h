@@ -55,4 +55,11 @@ std::shared_ptr<const perception::WorldSnapshot> BuildScenarioWorld(
 
 planner::PlanQuery ScenarioQuery(const Scenario& scenario);
 
+// Applies `world` to a workspace roadmap (grown with no map) as a change from the empty map: every
+// item that may meet what the world counts as an obstacle (occupied, unknown when counted so,
+// static obstacles) within the roadmap's workspace re-opens, to be checked when a search asks.
+// @pre the roadmap's resolution is the world's.
+planner::ChangeReport ApplyToWorkspaceRoadmap(planner::RoadmapPlanner& roadmap,
+                                              const perception::WorldSnapshot& world);
+
 }  // namespace deformd::service
