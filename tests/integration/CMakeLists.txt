@@ -29,6 +29,12 @@ deformd_add_test(NAME integration_deformd_service SOURCES deformd_service_test.c
   EACH_TEST FIXTURES plate_u_hole_library
   PROGRAMS deformd deformctl plan_client)
 
+# deformd serve with a workspace roadmap grown by deformctl precompute --scenario.
+deformd_add_test(NAME integration_workspace_roadmap SOURCES workspace_roadmap_test.cc
+  LIBS nlohmann_json::nlohmann_json deformd::service LABELS integration PROFILES udp_loopback shm
+  FIXTURES plate_u_hole_library
+  PROGRAMS deformd deformctl)
+
 # The steel plate on the real scan geb079 over DDS, with the library its fixture
 # (tests/CMakeLists.txt) put into the build tree's cache.
 deformd_add_test(NAME integration_geb079_plate SOURCES geb079_plate_test.cc

@@ -63,6 +63,11 @@ inline constexpr std::uint32_t kWatchShm = kDomainOffset + 65;
 inline constexpr std::uint32_t kStalledControllerUdp = kDomainOffset + 66;
 inline constexpr std::uint32_t kStalledControllerShm = kDomainOffset + 67;
 inline constexpr std::uint32_t kStreamCap = kDomainOffset + 68;
+// 70-73: deformd serve with a workspace roadmap (loaded, refused).
+inline constexpr std::uint32_t kWorkspaceRoadmapUdp = kDomainOffset + 70;
+inline constexpr std::uint32_t kWorkspaceRoadmapShm = kDomainOffset + 71;
+inline constexpr std::uint32_t kWorkspaceRoadmapRefusedUdp = kDomainOffset + 72;
+inline constexpr std::uint32_t kWorkspaceRoadmapRefusedShm = kDomainOffset + 73;
 // 80-84: bench/service_bench (reply latency, ping-pongs, the two 500 Hz streams, reply latency
 // under DDS Security).
 inline constexpr std::uint32_t kBenchReplyLatency = kDomainOffset + 80;
