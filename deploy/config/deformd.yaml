@@ -22,6 +22,13 @@ objects:                               # what clients may name in Plan_Request.o
     # The roadmap grown in the current map is saved here at SIGINT/SIGTERM (with that map, in the
     # same file) and loaded at the next start; only what differs from that map is checked again.
     roadmap: ../../var/paper-steel-plate.roadmap
+    # A workspace roadmap grown once with no map over the scenario's placement bounds
+    # (`deformctl precompute --scenario ../scenarios/plate-u-hole.yaml --out
+    # ../../var/plate-u-hole.workspace.roadmap`): loaded at start when no saved roadmap loads, the
+    # first map then applied to it as a change from the empty map (whatever may meet an occupied or
+    # unknown voxel re-opens, to be checked when a search asks). Refused, with the reason, when it
+    # was grown for another library or other bounds, or is damaged; serve then grows as without it.
+    # workspace_roadmap: ../../var/plate-u-hole.workspace.roadmap
   - id: paper-spline-plate             # the §5.2 plate (constraint xi1, xi3, theta); ~1 s to build
     scenario: ../scenarios/ship-box.yaml  # its object: ../objects/paper-spline-plate.yaml
     library: ../../var/paper-spline-plate.dlib
