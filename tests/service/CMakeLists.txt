@@ -24,6 +24,9 @@ deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
 # One ctest entry per test, so the four scenarios run side by side (pipe-base alone is ~15 CPU-s).
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
                  LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST PROGRAMS deformctl)
+# workspace_roadmap_test: ship-box's workspace roadmap on a map that does not know part of it.
+deformd_add_test(NAME service_workspace_roadmap_test SOURCES workspace_roadmap_test.cc
+                 LIBS deformd::service LABELS integration TIMEOUT 600)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
                  LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
