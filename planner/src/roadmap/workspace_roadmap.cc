@@ -2,10 +2,12 @@
 // map, loaded only for the library and bounds it was grown for.
 #include "deformd/planner/roadmap/workspace_roadmap.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
