@@ -126,6 +126,43 @@ TEST(CliLibraryTest, PrecomputeRefusesAFolderThatDoesNotExistBeforeBuilding) {
   EXPECT_EQ(run.err.find("deformations "), std::string::npos) << "nothing was built";
 }
 
+const std::string kShipBox = std::string(DEFORMD_SOURCE_DIR) + "/deploy/scenarios/ship-box.yaml";
+
+TEST(CliLibraryTest, PrecomputeScenarioWritesAWorkspaceRoadmapAndPrintsItsSize) {
+  setenv("DEFORMD_CACHE_DIR", DEFORMD_TEST_CACHE_DIR, 1);
+  const std::string path = TempPath("ship-box.workspace.roadmap");
+  const CommandRun run =
+      Deformctl({"precompute", "--scenario", kShipBox, "--out", path, "--nodes", "60"});
+  ASSERT_EQ(run.exit_code, 0) << run.error;
+  EXPECT_NE(run.out.find("workspace roadmap " + path + " (grown with no map)"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("nodes        "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("file         "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("build        "), std::string::npos) << run.out;
+  EXPECT_NE(run.err.find("precompute: round "), std::string::npos) << "progress: " << run.err;
+  EXPECT_NE(run.err.find("within 112 MiB"), std::string::npos)
+      << "serve's default bound less the validation cache's share: " << run.err;
+}
+
+TEST(CliLibraryTest, PrecomputeTakesAnObjectOrAScenario) {
+  const CommandRun both = Deformctl(
+      {"precompute", "--scenario", kShipBox, "--object", kPlate, "--out", TempPath("both")});
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.error.find("--scenario grows a workspace roadmap; --object and --grow are for a "
+                            "library"),
+            std::string::npos)
+      << both.error;
+  const CommandRun neither = Deformctl({"precompute", "--out", TempPath("neither")});
+  EXPECT_EQ(neither.exit_code, 1);
+  EXPECT_NE(neither.error.find("give --object (a library) or --scenario (a workspace roadmap)"),
+            std::string::npos)
+      << neither.error;
+  const CommandRun no_out = Deformctl({"precompute", "--object", kPlate});
+  EXPECT_EQ(no_out.exit_code, 1);
+  EXPECT_NE(no_out.error.find("--out is required with --object"), std::string::npos)
+      << no_out.error;
+}
+
 TEST(CliLibraryTest, PrecomputeRefusesZeroSamples) {
   const CommandRun run = Deformctl(
       {"precompute", "--object", kPlate, "--out", TempPath("zero.dlib"), "--samples", "0"});

@@ -96,7 +96,7 @@ TEST(ServiceConfig, WrongFieldsAreRefusedByName) {
   EXPECT_EQ(Refusal(ConfigText("  - id: plate", "  - id: plate\n    colour: red")),
             "objects[0].colour: unknown field (expected one of budget, build_missing_library, "
             "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
-            "unknown_space)");
+            "unknown_space, workspace_roadmap)");
   const std::string missing =
       Refusal(ConfigText("    object_file", "    object_file: ../objects/none.yaml"));
   EXPECT_EQ(missing.rfind("objects[0].object_file: ", 0), 0u) << missing;
@@ -166,6 +166,12 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   ASSERT_EQ(c.objects.size(), 1u);
   EXPECT_EQ(c.objects[0].object_file, DEFORMD_SOURCE_DIR "/deploy/objects/paper-steel-plate.yaml");
   EXPECT_EQ(c.objects[0].roadmap, "/tmp/plate.dlib.roadmap");
+  EXPECT_EQ(c.objects[0].workspace_roadmap, "");  // none unless named.
+  const ServiceConfig with_workspace = ParseServiceConfig(
+      ConfigText("    library",
+                 "    library: /tmp/plate.dlib\n    workspace_roadmap: ../../var/u.roadmap"),
+      kConfigDir);
+  EXPECT_EQ(with_workspace.objects[0].workspace_roadmap, DEFORMD_SOURCE_DIR "/var/u.roadmap");
   EXPECT_EQ(c.objects[0].budget.max_collision_checks, 100000u);
   EXPECT_EQ(Refusal(ConfigText("    object_file",
                                "    object_file: ../objects/cable.yaml\n"
@@ -194,7 +200,7 @@ TEST(ServiceConfig, ScenarioGivesTheObjectAndItsPlanningSettings) {
   EXPECT_EQ(Refusal(ConfigText("    object_file", "    library_x: 1")),
             "objects[0].library_x: unknown field (expected one of budget, build_missing_library, "
             "clearance, id, library, max_memory_mb, object_file, roadmap, ros2, scenario, "
-            "unknown_space)");
+            "unknown_space, workspace_roadmap)");
 }
 
 TEST(ServiceConfig, ObjectBudgetAndMemoryBoundOverTheScenarios) {
