@@ -14,3 +14,6 @@ deformd_add_test(NAME planner_roadmap_budget_test SOURCES roadmap_budget_test.cc
 # for random boxes added and removed (a few seconds in Release).
 deformd_add_test(NAME planner_roadmap_repair_test SOURCES roadmap_repair_test.cc
                  LIBS deformd::planner LABELS integration TIMEOUT 600)
+# workspace_roadmap_test: grown with no map, a never-seen map applied as a change, files refused.
+deformd_add_test(NAME planner_roadmap_workspace_test SOURCES workspace_roadmap_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 600)
