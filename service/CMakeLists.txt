@@ -5,11 +5,12 @@
 #                   messages in words (Fast DDS and the IDL types)
 #   deformd_files   object and scenario files and what a scenario makes: its library, map, world
 #                   and query (yaml-cpp; planner, perception)
+#   deformd_scenario  scenario files with their mesh obstacles read (files, mesh_file: assimp)
 #   deformd_daemon  config, plan requests, planners, the plan service, map intake, the streamer
 #                   and the Daemon that serves them (spdlog; dds, files)
 #   deformd_client  the client library (dds)
 #   deformd_cli     deformctl's verbs, trajectory capture, render (CLI11, nlohmann_json, cairo)
-# deformd links the daemon alone: no drawing, no CLI verbs.
+# deformd links the daemon alone: no drawing, no CLI verbs, no mesh files.
 
 add_library(deformd_dds
   src/dds_entities.cc
@@ -40,6 +41,11 @@ target_include_directories(deformd_files PUBLIC
 target_link_libraries(deformd_files PUBLIC deformd::perception deformd::planner
   PRIVATE yaml-cpp)
 deformd_library(deformd_files)
+
+add_library(deformd_scenario src/scenario_meshes.cc)
+add_library(deformd::scenario ALIAS deformd_scenario)
+target_link_libraries(deformd_scenario PUBLIC deformd::files PRIVATE deformd::mesh_file)
+deformd_library(deformd_scenario)
 
 add_library(deformd_daemon
   src/actuator_trajectory.cc
@@ -85,7 +91,8 @@ add_library(deformd_cli
 )
 add_library(deformd::cli ALIAS deformd_cli)
 target_link_libraries(deformd_cli
-  PUBLIC deformd::client deformd::files deformd::dds deformd::perception deformd::planner
+  PUBLIC deformd::client deformd::files deformd::scenario deformd::dds deformd::perception
+    deformd::planner
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json PkgConfig::Cairo)
 deformd_library(deformd_cli)
 # CLI11 is header-only: each file that builds a CLI::App compiles the same inline code again
@@ -100,8 +107,8 @@ set_source_files_properties(src/cli_publish_map.cc src/cli_plan_offline.cc src/c
 # What the tests and benchmarks link: every library above.
 add_library(deformd_service INTERFACE)
 add_library(deformd::service ALIAS deformd_service)
-target_link_libraries(deformd_service INTERFACE deformd::dds deformd::files deformd::daemon
-  deformd::client deformd::cli)
+target_link_libraries(deformd_service INTERFACE deformd::dds deformd::files deformd::scenario
+  deformd::daemon deformd::client deformd::cli)
 
 add_executable(deformctl tools/deformctl_main.cc)
 target_link_libraries(deformctl PRIVATE deformd::cli CLI11::CLI11)

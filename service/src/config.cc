@@ -158,7 +158,7 @@ ObjectConfig ParseObject(const YAML::Node& node, const std::string& name,
     o.scenario = Resolve(base_dir, s.String("scenario"));
     Scenario sc;
     try {
-      sc = LoadScenario(o.scenario);
+      sc = ReadScenario(o.scenario);
     } catch (const std::exception& e) {
       Refuse(s.Field("scenario"), e.what());
     }

@@ -57,7 +57,7 @@ ScenarioEnd ReadEnd(const Section& f, int num_constraints) {
 }
 
 // The scenario's fields; every refusal a FieldError.
-Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
+Scenario ReadFields(const YAML::Node& root, const std::string& path) {
   const Section top(root, "");
   Scenario s;
 
@@ -131,17 +131,12 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
       for (std::size_t i = 0; i < meshes.size(); ++i) {
         const Section m(meshes[i], "obstacles.meshes[" + std::to_string(i) + "]");
         const std::string mesh_file = (folder / m.String("file")).lexically_normal().string();
-        const double scale = m.Positive("scale", 1.0);
-        perception::MeshObstacle mesh;
-        try {
-          mesh.mesh =
-              std::make_shared<const planner::Shape>(perception::LoadMesh(mesh_file, scale));
-        } catch (const std::exception& e) {
-          Refuse(m.Field("file"), e.what());
-        }
+        ScenarioMesh mesh;
+        mesh.file = mesh_file;
+        mesh.scale = m.Positive("scale", 1.0);
         mesh.X_WM = ReadPose(m);
         m.Done();
-        s.obstacles.meshes.push_back(std::move(mesh));
+        s.mesh_files.push_back(std::move(mesh));
       }
     }
     obstacles.Done();
@@ -249,7 +244,7 @@ Scenario ReadScenario(const YAML::Node& root, const std::string& path) {
 
 }  // namespace
 
-Scenario LoadScenario(const std::string& path) {
+Scenario ReadScenario(const std::string& path) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -260,7 +255,7 @@ Scenario LoadScenario(const std::string& path) {
     throw std::runtime_error("scenario " + path + ": not valid YAML: " + e.what());
   }
   try {
-    return ReadScenario(root, path);
+    return ReadFields(root, path);
   } catch (const yaml_fields::FieldError& e) {
     throw std::runtime_error("scenario " + path + ": field '" + e.field() + "': " + e.problem());
   }

@@ -11,7 +11,7 @@ deformd_add_test(NAME world_snapshot_test SOURCES world_snapshot_test.cc
 deformd_add_test(NAME collision_checker_test SOURCES collision_checker_test.cc
   LIBS deformd::perception octomap deformd_allocation_counter LABELS unit)
 deformd_add_test(NAME scene_test SOURCES scene_test.cc
-  LIBS deformd::perception octomap LABELS unit)
+  LIBS deformd::mesh_file deformd::perception octomap LABELS unit)
 
 # deformctl map-info on the real map and on a file that is not an OctoMap (exit 1, message).
 if(TARGET deformctl)

@@ -5,6 +5,7 @@
 
 #include <fstream>
 
+#include "deformd/perception/mesh_file.h"
 #include "deformd/perception/octomap_decoder.h"
 
 namespace deformd::perception {

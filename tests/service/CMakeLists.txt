@@ -65,11 +65,15 @@ deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
 # SIGTERM during a library build ends deformd at once with nothing kept.
 if(TARGET deformd)
   deformd_test_program(deformd)
-  # The daemon links no drawing code: deformctl render's cairo is the CLI's alone.
-  add_test(NAME service_deformd_links_no_cairo
-    COMMAND sh -c "ldd \"$0\" | grep cairo && exit 1; ldd \"$1\" | grep -q cairo"
-      $<TARGET_FILE:deformd> $<TARGET_FILE:deformctl>)
-  set_tests_properties(service_deformd_links_no_cairo PROPERTIES LABELS unit TIMEOUT 30)
+  # The daemon links no drawing code and no mesh reader: deformctl render's cairo is the CLI's
+  # alone, assimp is deformctl's for scenarios with mesh obstacles. deformctl must show both, so
+  # that an ldd that prints nothing cannot pass.
+  add_test(NAME service_deformd_links_no_cairo_no_assimp
+    COMMAND sh -c "ldd \"$0\" | grep -E 'cairo|assimp' && exit 1; ldd \"$1\" > \"$2\" && grep -q cairo \"$2\" && grep -q assimp \"$2\""
+      $<TARGET_FILE:deformd> $<TARGET_FILE:deformctl>
+      ${CMAKE_CURRENT_BINARY_DIR}/deformctl_ldd.txt)
+  set_tests_properties(service_deformd_links_no_cairo_no_assimp PROPERTIES LABELS unit
+    TIMEOUT 30)
   add_test(NAME service_stop_while_loading
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stop_while_loading.sh $<TARGET_FILE:deformd>
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stop_while_loading)

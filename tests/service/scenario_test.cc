@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -285,6 +286,44 @@ TEST(ScenarioTest, RefusesAWrongFieldNamingIt) {
   EXPECT_EQ(Refusal(WriteVariant("bad-res", "resolution: 0.01", "resolution: -0.01")),
             "scenario " + ::testing::TempDir() +
                 "/bad-res.yaml: field 'map.resolution': must be positive, got -0.01");
+}
+
+// deformd reads a scenario for its object and settings (ReadScenario: mesh files named, not read,
+// so the daemon links no mesh reader); LoadScenario reads the meshes too and names the field of
+// one it cannot read.
+TEST(ScenarioTest, ReadScenarioNamesMeshFilesAndLoadScenarioReadsThem) {
+  const std::string cube = ::testing::TempDir() + "/cube.obj";
+  std::ofstream(cube) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\n"
+                         "v 0 1 1\nf 1 2 3 4\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\n"
+                         "f 4 1 5 8\n";
+  const std::string meshes = "obstacles:\n  meshes:\n    - {file: " + cube +
+                             ", scale: 0.01, xyz: [0.2, 0.0, 0.05]}\n  boxes:";
+  const std::string with_mesh = WriteVariant("with-mesh", "obstacles:\n  boxes:", meshes);
+  const Scenario read = ReadScenario(with_mesh);
+  ASSERT_EQ(read.mesh_files.size(), 1u);
+  EXPECT_EQ(read.mesh_files[0].file, std::filesystem::path(cube).lexically_normal().string());
+  EXPECT_EQ(read.mesh_files[0].scale, 0.01);
+  EXPECT_TRUE(read.mesh_files[0].X_WM.translation().isApprox(Eigen::Vector3d(0.2, 0.0, 0.05)));
+  EXPECT_TRUE(read.obstacles.meshes.empty());
+  const Scenario loaded = LoadScenario(with_mesh);
+  ASSERT_EQ(loaded.obstacles.meshes.size(), 1u);
+  EXPECT_EQ(loaded.obstacles.meshes[0].mesh->vertices.size(), 8u);
+  EXPECT_EQ(loaded.obstacles.meshes[0].mesh->triangles.size(), 12u);
+  EXPECT_TRUE(
+      loaded.obstacles.meshes[0].X_WM.translation().isApprox(Eigen::Vector3d(0.2, 0.0, 0.05)));
+  EXPECT_EQ(loaded.obstacles.boxes.size(), read.obstacles.boxes.size());
+
+  const std::string missing = WriteVariant(
+      "missing-mesh", "obstacles:\n  boxes:",
+      "obstacles:\n  meshes:\n    - {file: /nonexistent/mesh.stl, xyz: [0, 0, 0]}\n  boxes:");
+  EXPECT_EQ(ReadScenario(missing).mesh_files.size(), 1u);
+  const std::string refusal = Refusal(missing);
+  EXPECT_EQ(refusal.rfind("scenario " + missing +
+                              ": field 'obstacles.meshes[0].file': cannot read the mesh "
+                              "'/nonexistent/mesh.stl'",
+                          0),
+            0u)
+      << refusal;
 }
 
 // The pipe's fixed end holds it at one placement (§5.3): the origin box may be a single point,

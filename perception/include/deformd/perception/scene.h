@@ -1,5 +1,6 @@
-// Static obstacles (primitive boxes and triangle meshes from STL, OBJ or PLY files, placed by a
-// pose) and a rasteriser that turns a scene of them into an OctoMap, for scenarios and tests.
+// Static obstacles (primitive boxes and triangle meshes, placed by a pose) and a rasteriser that
+// turns a scene of them into an OctoMap, for scenarios and tests. Meshes are read from files by
+// mesh_file.h.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,12 +30,6 @@ struct Scene {
   std::vector<BoxObstacle> boxes;
   std::vector<MeshObstacle> meshes;
 };
-
-// Loads the triangles of an STL, OBJ or PLY file through assimp (all meshes of the file, node
-// transforms applied, faces triangulated), scaled by `scale` (e.g. 0.001 for a file in mm).
-// Returns a shape with vertices, triangles and bounds in M (samples are the vertices).
-// @throws std::runtime_error naming the file when it cannot be read or holds no triangles.
-planner::Shape LoadMesh(const std::string& path, double scale = 1.0);
 
 // Rasterises `scene` into an OctoMap OcTree (id "OcTree") of leaf size `resolution` (m): every
 // leaf voxel that intersects a box or a mesh triangle is occupied, every other voxel that meets

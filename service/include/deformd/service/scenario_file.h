@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "deformd/perception/octomap_decoder.h"
 #include "deformd/perception/scene.h"
@@ -24,6 +25,14 @@ struct ScenarioEnd {
   planner::Pose X_WO = planner::Pose::Identity();
 };
 
+// A mesh obstacle as the file names it: the mesh file (resolved against the scenario's folder), its
+// scale and its pose.
+struct ScenarioMesh {
+  std::string file;
+  double scale = 1.0;
+  planner::Pose X_WM = planner::Pose::Identity();
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -35,7 +44,8 @@ struct Scenario {
   // resolution is `resolution`. Boxes and meshes, when given too, are added as static obstacles.
   std::optional<perception::OccupancyMap> map;
   std::string map_file;
-  perception::Scene obstacles;
+  perception::Scene obstacles;  // meshes: filled by LoadScenario, empty after ReadScenario.
+  std::vector<ScenarioMesh> mesh_files;
   // m: the least distance to anything occupied a plan keeps; unset: one voxel of the map.
   std::optional<double> clearance;
   // Space the map does not know is an obstacle (`unknown_space: occupied`, the default).
@@ -54,9 +64,17 @@ struct Scenario {
   std::uint64_t seed = 1;
 };
 
-// Reads and checks a scenario file. Unknown fields are refused, every field is checked.
+// Reads and checks a scenario file. Unknown fields are refused, every field is checked. Mesh
+// obstacles are named in `mesh_files`, not read (deformd serves with the scenario's object and
+// settings, not its obstacles).
 // @throws std::runtime_error naming the file and the field, e.g.
 //   "scenario plate.yaml: field 'start.m': expected 1 value(s) for the bezier_plate, got 2".
+Scenario ReadScenario(const std::string& path);
+
+// ReadScenario, then every mesh file read into `obstacles.meshes` (deformd::scenario, which links
+// assimp through deformd::mesh_file).
+// @throws std::runtime_error as ReadScenario, and naming the mesh's field when a mesh file cannot
+//   be read, e.g. "scenario s.yaml: field 'obstacles.meshes[0].file': cannot read the mesh ...".
 Scenario LoadScenario(const std::string& path);
 
 }  // namespace deformd::service
