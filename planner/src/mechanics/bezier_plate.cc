@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/bent_curve.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
@@ -27,10 +28,9 @@ double Bernstein(int n, int p, double u) {
 }  // namespace
 
 BezierPlate::BezierPlate(const ObjectSpec& spec) : spec_(spec) {
-  if (spec.type != ModelType::kBezierPlate) {
-    throw std::invalid_argument("type must be bezier_plate for a BezierPlate, got " +
-                                std::string(ModelTypeName(spec.type)));
-  }
+  DEFORMD_REQUIRE(
+      spec.type == ModelType::kBezierPlate,
+      "type must be bezier_plate for a BezierPlate, got " + std::string(ModelTypeName(spec.type)));
   ValidateObjectSpec(spec_);
   plate_ = {spec_.length, spec_.width, spec_.thickness, spec_.youngs_modulus, spec_.poisson_ratio};
   limits_ = DeriveElasticLimits(spec_);

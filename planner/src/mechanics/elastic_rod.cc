@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/bent_curve.h"
 
 namespace deformd::planner {
@@ -75,10 +76,9 @@ Vector4 AxisAngleQuaternion(const Vector3& r) {
 }  // namespace
 
 ElasticRod::ElasticRod(const ObjectSpec& spec) : spec_(spec) {
-  if (spec.type != ModelType::kElasticRod) {
-    throw std::invalid_argument("type must be elastic_rod for an ElasticRod, got " +
-                                std::string(ModelTypeName(spec.type)));
-  }
+  DEFORMD_REQUIRE(
+      spec.type == ModelType::kElasticRod,
+      "type must be elastic_rod for an ElasticRod, got " + std::string(ModelTypeName(spec.type)));
   ValidateObjectSpec(spec_);
   limits_ = DeriveElasticLimits(spec_);
   edges_ = spec_.segments;

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "banded_cholesky.h"
+#include "deformd/planner/check.h"
 
 namespace deformd::planner {
 namespace {
@@ -259,14 +260,11 @@ struct EquilibriumSolver::Workspace {
 
 EquilibriumSolver::EquilibriumSolver(const ElasticModel& model, SolverOptions options)
     : model_(&model), options_(options), workspace_(std::make_unique<Workspace>()) {
-  if (!(options_.gradient_tolerance > 0.0)) {
-    throw std::invalid_argument("gradient_tolerance must be positive, got " +
-                                std::to_string(options_.gradient_tolerance));
-  }
-  if (options_.max_iterations < 1) {
-    throw std::invalid_argument("max_iterations must be at least 1, got " +
-                                std::to_string(options_.max_iterations));
-  }
+  DEFORMD_REQUIRE(
+      options_.gradient_tolerance > 0.0,
+      "gradient_tolerance must be positive, got " + std::to_string(options_.gradient_tolerance));
+  DEFORMD_REQUIRE(options_.max_iterations >= 1, "max_iterations must be at least 1, got " +
+                                                    std::to_string(options_.max_iterations));
   Workspace& w = *workspace_;
   w.n = model.num_coordinates();
   w.to_free = Eigen::VectorXi::Zero(w.n);
@@ -296,19 +294,14 @@ EquilibriumResult EquilibriumSolver::SolveCold(const Eigen::VectorXd& m) {
 }
 
 EquilibriumResult EquilibriumSolver::Solve(const Eigen::VectorXd& m, const Eigen::VectorXd& x0) {
-  if (m.size() != model_->num_constraints()) {
-    throw std::invalid_argument("constraint must have " +
-                                std::to_string(model_->num_constraints()) + " values, got " +
-                                std::to_string(m.size()));
-  }
-  if (x0.size() != model_->num_coordinates()) {
-    throw std::invalid_argument("start state must have " +
-                                std::to_string(model_->num_coordinates()) + " coordinates, got " +
-                                std::to_string(x0.size()));
-  }
-  if (!m.allFinite() || !x0.allFinite()) {
-    throw std::invalid_argument("constraint and start state must be finite numbers");
-  }
+  DEFORMD_REQUIRE(m.size() == model_->num_constraints(),
+                  "constraint must have " + std::to_string(model_->num_constraints()) +
+                      " values, got " + std::to_string(m.size()));
+  DEFORMD_REQUIRE(x0.size() == model_->num_coordinates(),
+                  "start state must have " + std::to_string(model_->num_coordinates()) +
+                      " coordinates, got " + std::to_string(x0.size()));
+  DEFORMD_REQUIRE(m.allFinite() && x0.allFinite(),
+                  "constraint and start state must be finite numbers");
   Eigen::VectorXd x = x0;
   model_->ApplyConstraint(m, &x);
   return options_.method == SolverOptions::Method::kNewton
@@ -594,17 +587,13 @@ ContinuationResult FollowConstraintPath(EquilibriumSolver& solver, const Eigen::
                                         const Eigen::VectorXd& x0, const Eigen::VectorXd& m1,
                                         const ContinuationOptions& options) {
   const ElasticModel& model = solver.model();
-  if (options.steps < 1) {
-    throw std::invalid_argument("steps must be at least 1, got " + std::to_string(options.steps));
-  }
-  if (m0.size() != model.num_constraints() || m1.size() != model.num_constraints()) {
-    throw std::invalid_argument("constraints must have " + std::to_string(model.num_constraints()) +
-                                " values");
-  }
-  if (x0.size() != model.num_coordinates()) {
-    throw std::invalid_argument("start state must have " + std::to_string(model.num_coordinates()) +
-                                " coordinates, got " + std::to_string(x0.size()));
-  }
+  DEFORMD_REQUIRE(options.steps >= 1,
+                  "steps must be at least 1, got " + std::to_string(options.steps));
+  DEFORMD_REQUIRE(m0.size() == model.num_constraints() && m1.size() == model.num_constraints(),
+                  "constraints must have " + std::to_string(model.num_constraints()) + " values");
+  DEFORMD_REQUIRE(x0.size() == model.num_coordinates(),
+                  "start state must have " + std::to_string(model.num_coordinates()) +
+                      " coordinates, got " + std::to_string(x0.size()));
   const double max_jump = options.max_jump > 0.0 ? options.max_jump : 0.1 * model.length_scale();
   // Below this the prediction counts as exact, whatever the predicted move: a hundredth of a
   // millimetre per metre of object.

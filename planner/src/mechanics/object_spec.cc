@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/bezier_plate.h"
 #include "deformd/planner/mechanics/elastic_rod.h"
 #include "deformd/planner/mechanics/spline_plate.h"
@@ -27,19 +28,14 @@ std::string Short(double value) {
   return text;
 }
 
-[[noreturn]] void Refuse(const std::string& message) { throw std::invalid_argument(message); }
-
 void RequirePositive(const char* field, double value) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    Refuse(std::string(field) + " must be positive, got " + Short(value));
-  }
+  DEFORMD_REQUIRE(std::isfinite(value) && value > 0.0,
+                  std::string(field) + " must be positive, got " + Short(value));
 }
 
 void RequireAtLeast(const char* field, int value, int least) {
-  if (value < least) {
-    Refuse(std::string(field) + " must be at least " + std::to_string(least) + ", got " +
-           std::to_string(value));
-  }
+  DEFORMD_REQUIRE(value >= least, std::string(field) + " must be at least " +
+                                      std::to_string(least) + ", got " + std::to_string(value));
 }
 
 bool IsPlate(ModelType type) {
@@ -67,8 +63,9 @@ ModelType ParseModelType(std::string_view name) {
                          ModelType::kElasticRod}) {
     if (name == ModelTypeName(type)) return type;
   }
-  Refuse("model must be one of bezier_plate, spline_plate, spring_pipe, elastic_rod, got \"" +
-         std::string(name) + "\"");
+  throw std::invalid_argument(
+      "model must be one of bezier_plate, spline_plate, spring_pipe, elastic_rod, got \"" +
+      std::string(name) + "\"");
 }
 
 std::vector<ConstraintParameter> DefaultConstraintParameters(ModelType type) {
@@ -113,65 +110,67 @@ ElasticLimits DeriveElasticLimits(const ObjectSpec& spec) {
   return limits;
 }
 
-void ValidateObjectSpec(const ObjectSpec& spec) {
-  if (spec.name.empty()) Refuse("name must not be empty");
+namespace {
+
+// Name, size, stiffness and Poisson ratio.
+void ValidateBody(const ObjectSpec& spec) {
+  DEFORMD_REQUIRE(!spec.name.empty(), "name must not be empty");
   RequirePositive("length", spec.length);
   if (spec.type != ModelType::kElasticRod) {
     RequirePositive("width", spec.width);
     RequirePositive("thickness", spec.thickness);
-    if (spec.thickness > spec.width || spec.thickness > spec.length) {
-      Refuse("thickness must not exceed width and length, got thickness " + Short(spec.thickness) +
-             " for width " + Short(spec.width) + " and length " + Short(spec.length));
-    }
+    DEFORMD_REQUIRE(spec.thickness <= spec.width && spec.thickness <= spec.length,
+                    "thickness must not exceed width and length, got thickness " +
+                        Short(spec.thickness) + " for width " + Short(spec.width) + " and length " +
+                        Short(spec.length));
   } else {
     RequirePositive("radius", spec.radius);
-    if (2.0 * spec.radius >= spec.length) {
-      Refuse("radius must be less than half the length, got radius " + Short(spec.radius) +
-             " for length " + Short(spec.length));
-    }
+    DEFORMD_REQUIRE(2.0 * spec.radius < spec.length,
+                    "radius must be less than half the length, got radius " + Short(spec.radius) +
+                        " for length " + Short(spec.length));
   }
   RequirePositive("youngs_modulus", spec.youngs_modulus);
-  if (!(spec.poisson_ratio > -1.0 && spec.poisson_ratio < 0.5)) {
-    Refuse("poisson_ratio must lie in (-1, 0.5), got " + Short(spec.poisson_ratio));
-  }
-  // Elastic limits: a yield strain, or both limits, never both ways.
+  DEFORMD_REQUIRE(spec.poisson_ratio > -1.0 && spec.poisson_ratio < 0.5,
+                  "poisson_ratio must lie in (-1, 0.5), got " + Short(spec.poisson_ratio));
+}
+
+// Elastic limits: a yield strain, or both limits, never both ways.
+void ValidateElasticLimits(const ObjectSpec& spec) {
   const bool has_yield = spec.yield_strain != 0.0;
   const bool has_limits = spec.max_stretch != 0.0 || spec.max_curvature != 0.0;
-  if (has_yield && has_limits) {
-    Refuse(
-        "yield_strain is inconsistent with max_stretch/max_curvature: give the yield strain or "
-        "both limits, not both");
-  }
+  DEFORMD_REQUIRE(!(has_yield && has_limits),
+                  "yield_strain is inconsistent with max_stretch/max_curvature: give the yield "
+                  "strain or both limits, not both");
   if (has_yield) {
     RequirePositive("yield_strain", spec.yield_strain);
-    if (spec.yield_strain >= 0.5) {
-      Refuse("yield_strain must be below 0.5 (a strain, not a stress), got " +
-             Short(spec.yield_strain));
-    }
+    DEFORMD_REQUIRE(
+        spec.yield_strain < 0.5,
+        "yield_strain must be below 0.5 (a strain, not a stress), got " + Short(spec.yield_strain));
   } else {
-    if (!has_limits)
-      Refuse("yield_strain is missing: give it or both max_stretch and max_curvature");
+    DEFORMD_REQUIRE(has_limits,
+                    "yield_strain is missing: give it or both max_stretch and max_curvature");
     RequirePositive("max_stretch", spec.max_stretch);
     RequirePositive("max_curvature", spec.max_curvature);
   }
+}
+
+// The model's discretisation and the surface samples.
+void ValidateDiscretisation(const ObjectSpec& spec) {
   switch (spec.type) {
     case ModelType::kBezierPlate:
       RequireAtLeast("control_points", spec.control_points, 3);
-      if (spec.control_points > 30) {
-        Refuse("control_points must be at most 30, got " + std::to_string(spec.control_points));
-      }
+      DEFORMD_REQUIRE(spec.control_points <= 30, "control_points must be at most 30, got " +
+                                                     std::to_string(spec.control_points));
       RequireAtLeast("simpson_points", spec.simpson_points, 3);
-      if (spec.simpson_points % 2 == 0) {
-        Refuse("simpson_points must be odd (Simpson's rule), got " +
-               std::to_string(spec.simpson_points));
-      }
+      DEFORMD_REQUIRE(spec.simpson_points % 2 != 0,
+                      "simpson_points must be odd (Simpson's rule), got " +
+                          std::to_string(spec.simpson_points));
       break;
     case ModelType::kSplinePlate:
       RequireAtLeast("segments", spec.segments, 1);
       RequireAtLeast("gauss_points", spec.gauss_points, 1);
-      if (spec.gauss_points > 8) {
-        Refuse("gauss_points must be at most 8, got " + std::to_string(spec.gauss_points));
-      }
+      DEFORMD_REQUIRE(spec.gauss_points <= 8,
+                      "gauss_points must be at most 8, got " + std::to_string(spec.gauss_points));
       break;
     case ModelType::kSpringPipe:
       RequireAtLeast("lattice_n1", spec.lattice_n1, 3);
@@ -184,33 +183,43 @@ void ValidateObjectSpec(const ObjectSpec& spec) {
   }
   RequireAtLeast("samples_along", spec.samples_along, 2);
   RequireAtLeast("samples_across", spec.samples_across, 2);
+}
 
+// The constraint ranges: the model's parameters in its order, each range finite and ordered.
+void ValidateConstraints(const ObjectSpec& spec) {
   const std::vector<ConstraintParameter> expected = DefaultConstraintParameters(spec.type);
   if (spec.constraints.size() != expected.size()) {
     std::string names;
     for (const auto& p : expected) names += (names.empty() ? "" : ", ") + p.name;
-    Refuse("constraints must give the ranges of " + names + " for a " +
-           std::string(ModelTypeName(spec.type)) + ", got " +
-           std::to_string(spec.constraints.size()) + " ranges");
+    throw std::invalid_argument("constraints must give the ranges of " + names + " for a " +
+                                std::string(ModelTypeName(spec.type)) + ", got " +
+                                std::to_string(spec.constraints.size()) + " ranges");
   }
   for (std::size_t i = 0; i < expected.size(); ++i) {
     const ConstraintParameter& p = spec.constraints[i];
-    if (p.name != expected[i].name) {
-      Refuse("constraint " + std::to_string(i + 1) + " must be " + expected[i].name + ", got \"" +
-             p.name + "\"");
-    }
-    if (!std::isfinite(p.min) || !std::isfinite(p.max) || p.min > p.max) {
-      Refuse("constraint " + p.name + ": min " + Short(p.min) + " must not exceed max " +
-             Short(p.max));
-    }
+    DEFORMD_REQUIRE(p.name == expected[i].name, "constraint " + std::to_string(i + 1) +
+                                                    " must be " + expected[i].name + ", got \"" +
+                                                    p.name + "\"");
+    DEFORMD_REQUIRE(
+        std::isfinite(p.min) && std::isfinite(p.max) && p.min <= p.max,
+        "constraint " + p.name + ": min " + Short(p.min) + " must not exceed max " + Short(p.max));
   }
   if (IsPlate(spec.type) || spec.type == ModelType::kSpringPipe) {
     const ConstraintParameter& xi1 = spec.constraints[0];
-    if (xi1.min <= 0.0 || xi1.max > spec.length) {
-      Refuse("constraint " + xi1.name + ": range must lie in (0, length = " + Short(spec.length) +
-             "], got [" + Short(xi1.min) + ", " + Short(xi1.max) + "]");
-    }
+    DEFORMD_REQUIRE(xi1.min > 0.0 && xi1.max <= spec.length,
+                    "constraint " + xi1.name +
+                        ": range must lie in (0, length = " + Short(spec.length) + "], got [" +
+                        Short(xi1.min) + ", " + Short(xi1.max) + "]");
   }
+}
+
+}  // namespace
+
+void ValidateObjectSpec(const ObjectSpec& spec) {
+  ValidateBody(spec);
+  ValidateElasticLimits(spec);
+  ValidateDiscretisation(spec);
+  ValidateConstraints(spec);
 }
 
 std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
@@ -225,7 +234,7 @@ std::shared_ptr<const ElasticModel> MakeModel(const ObjectSpec& spec) {
     case ModelType::kElasticRod:
       return std::make_shared<const ElasticRod>(spec);
   }
-  Refuse("model type is not one of the four models");
+  throw std::invalid_argument("model type is not one of the four models");
 }
 
 ObjectSpec PaperSteelPlate() {

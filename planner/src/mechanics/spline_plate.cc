@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/bent_curve.h"
 
 namespace deformd::planner {
@@ -55,10 +56,9 @@ void Hermite(double t, double* h, double* d1, double* d2) {
 }  // namespace
 
 SplinePlate::SplinePlate(const ObjectSpec& spec) : spec_(spec) {
-  if (spec.type != ModelType::kSplinePlate) {
-    throw std::invalid_argument("type must be spline_plate for a SplinePlate, got " +
-                                std::string(ModelTypeName(spec.type)));
-  }
+  DEFORMD_REQUIRE(
+      spec.type == ModelType::kSplinePlate,
+      "type must be spline_plate for a SplinePlate, got " + std::string(ModelTypeName(spec.type)));
   ValidateObjectSpec(spec_);
   plate_ = {spec_.length, spec_.width, spec_.thickness, spec_.youngs_modulus, spec_.poisson_ratio};
   limits_ = DeriveElasticLimits(spec_);

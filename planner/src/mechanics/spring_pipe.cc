@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/bent_curve.h"
 
 namespace deformd::planner {
@@ -45,10 +46,9 @@ double Cosine(const Vector3& u, const Vector3& v) {
 }  // namespace
 
 SpringPipe::SpringPipe(const ObjectSpec& spec) : spec_(spec) {
-  if (spec.type != ModelType::kSpringPipe) {
-    throw std::invalid_argument("type must be spring_pipe for a SpringPipe, got " +
-                                std::string(ModelTypeName(spec.type)));
-  }
+  DEFORMD_REQUIRE(
+      spec.type == ModelType::kSpringPipe,
+      "type must be spring_pipe for a SpringPipe, got " + std::string(ModelTypeName(spec.type)));
   ValidateObjectSpec(spec_);
   limits_ = DeriveElasticLimits(spec_);
   const int n1 = spec_.lattice_n1, n2 = spec_.lattice_n2, n3 = spec_.lattice_n3;
