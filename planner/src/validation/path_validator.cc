@@ -7,6 +7,7 @@
 #include <sstream>
 #include <vector>
 
+#include "deformd/planner/check.h"
 #include "deformd/planner/mechanics/equilibrium_solver.h"
 
 namespace deformd::planner {
@@ -18,7 +19,9 @@ std::uint64_t FreshKey() {
   return (std::uint64_t{0xFFFF} << 48) | next.fetch_add(1);
 }
 
+// a and b: shapes of one model, so their points pair up.
 double LargestMove(const Shape& a, const Shape& b) {
+  DEFORMD_ASSERT(a.samples.size() == b.samples.size() && a.vertices.size() == b.vertices.size());
   double d2 = 0.0;
   for (std::size_t i = 0; i < a.samples.size() && i < b.samples.size(); ++i) {
     d2 = std::max(d2, (a.samples[i] - b.samples[i]).squaredNorm());
@@ -35,6 +38,49 @@ double Reach(const Shape& s) {
   for (const auto& p : s.vertices) r2 = std::max(r2, p.squaredNorm());
   return std::sqrt(r2);
 }
+
+// A deformation segment's straight line in m, from its first state's m0 (s = 0) to its last's m1
+// (s = 1), with the planner's states placed on it by their fraction s.
+class SegmentLine {
+ public:
+  explicit SegmentLine(const PathSegment& seg)
+      : seg_(seg), m0_(seg.states.front().m), m1_(seg.states.back().m) {
+    const Eigen::VectorXd dm = m1_ - m0_;
+    const double dm2 = std::max(dm.squaredNorm(), 1e-300);
+    for (const PathState& st : seg.states) at_.push_back((st.m - m0_).dot(dm) / dm2);
+  }
+
+  Eigen::VectorXd M(double s) const { return (1.0 - s) * m0_ + s * m1_; }
+
+  // The warm start at s: the blend of the planner's two states that bracket s (the re-solved
+  // shapes must still be converged, stable, admissible and continuous on their own: the blend only
+  // picks the branch).
+  Eigen::VectorXd GuessAt(double s) const {
+    std::size_t k = 0;
+    while (k + 2 < at_.size() && at_[k + 1] < s) ++k;
+    const double w =
+        at_[k + 1] > at_[k] ? std::clamp((s - at_[k]) / (at_[k + 1] - at_[k]), 0.0, 1.0) : 1.0;
+    return Eigen::VectorXd((1.0 - w) * seg_.states[k].x + w * seg_.states[k + 1].x);
+  }
+
+  // The next planner state's s after `from`, or 1. Steps land on the planner's states where the
+  // surface moves at most max_move between them: there the warm start is the planner's state
+  // itself, which the solver verifies (its gradient within tolerance, its Hessian factorised for
+  // stability) in place of a search. Where they lie farther apart the step is halved and the
+  // states between are solved anew.
+  double NextState(double from) const {
+    double next = 1.0;
+    for (double a : at_) {
+      if (a > from + 1e-12 && a < next) next = a;
+    }
+    return next;
+  }
+
+ private:
+  const PathSegment& seg_;
+  Eigen::VectorXd m0_, m1_;
+  std::vector<double> at_;
+};
 
 class Walker {
  public:
@@ -226,32 +272,7 @@ class Walker {
       return Fail(index, ValidationCheck::kContinuity, "a deformation segment moves the object",
                   0.0, a.X_WO);
     }
-    const Eigen::VectorXd m0 = a.m, m1 = b.m;
-    // Warm starts blend the planner's two states that bracket s (the re-solved shapes must still
-    // be converged, stable, admissible and continuous on their own: the blend only picks the
-    // branch).
-    const Eigen::VectorXd dm = m1 - m0;
-    const double dm2 = std::max(dm.squaredNorm(), 1e-300);
-    std::vector<double> at;
-    for (const PathState& st : seg.states) at.push_back((st.m - m0).dot(dm) / dm2);
-    auto guess_at = [&](double s) {
-      std::size_t k = 0;
-      while (k + 2 < at.size() && at[k + 1] < s) ++k;
-      const double w =
-          at[k + 1] > at[k] ? std::clamp((s - at[k]) / (at[k + 1] - at[k]), 0.0, 1.0) : 1.0;
-      return Eigen::VectorXd((1.0 - w) * seg.states[k].x + w * seg.states[k + 1].x);
-    };
-    // Steps land on the planner's states where the surface moves at most max_move between
-    // them: there the warm start is the planner's state itself, which the solver verifies (its
-    // gradient within tolerance, its Hessian factorised for stability) in place of a search.
-    // Where they lie farther apart the step is halved and the states between are solved anew.
-    auto next_state = [&](double from) {
-      double next = 1.0;
-      for (double a : at) {
-        if (a > from + 1e-12 && a < next) next = a;
-      }
-      return next;
-    };
+    const SegmentLine line(seg);
     double s = 0.0;
     double ds = 1.0;  // the step the walk may take; clipped to the next planner state.
     Eigen::VectorXd x_prev = x_;
@@ -260,11 +281,10 @@ class Walker {
     while (s < 1.0) {
       ds = std::min(ds, 1.0 - s);
       int halvings = 0;
-      double step = std::min(ds, next_state(s) - s);
+      double step = std::min(ds, line.NextState(s) - s);
       while (true) {
         const double s_next = std::min(1.0, s + step);
-        const Eigen::VectorXd m = (1.0 - s_next) * m0 + s_next * m1;
-        const EquilibriumResult r = solver_.Solve(m, guess_at(s_next));
+        const EquilibriumResult r = solver_.Solve(line.M(s_next), line.GuessAt(s_next));
         bool ok = Acceptable(r, &why, &check);
         Shape next;
         double move = 0.0;
@@ -296,7 +316,7 @@ class Walker {
       }
     }
     x_ = x_prev;
-    m_ = m1;
+    m_ = b.m;
     const double gap = LargestMove(shape_, model_.ComputeShape(b.x));
     report_->largest_shape_error = std::max(report_->largest_shape_error, gap);
     if (gap > tolerance_) {
@@ -368,6 +388,18 @@ const char* ToString(ValidationCheck check) {
 ValidationReport ValidatePath(const PlannedPath& path, const ElasticModel& model,
                               const CollisionChecker& checker, const Box3& workspace,
                               const ValidationOptions& options) {
+  DEFORMD_REQUIRE(std::isfinite(options.max_move) && options.max_move >= 0.0,
+                  "validation max_move must be a distance of at least 0 m (0: half the map's "
+                  "resolution), got " +
+                      std::to_string(options.max_move));
+  DEFORMD_REQUIRE(std::isfinite(options.shape_tolerance) && options.shape_tolerance >= 0.0,
+                  "validation shape_tolerance must be a distance of at least 0 m (0: max_move), "
+                  "got " +
+                      std::to_string(options.shape_tolerance));
+  DEFORMD_REQUIRE(options.max_halvings >= 0, "validation max_halvings must be at least 0, got " +
+                                                 std::to_string(options.max_halvings));
+  DEFORMD_REQUIRE(!std::isnan(options.clearance),
+                  "validation clearance must be a number (below 0: the checker's clearance)");
   ValidationReport report;
   if (path.empty()) {
     report.failed = ValidationCheck::kMalformed;

@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "../roadmap/snap_through_model.h"
@@ -118,6 +120,31 @@ TEST_F(PathValidator, AcceptsAGoodPathAndMeasuresItsClearance) {
   // 0.01 m away, and between two of them 5 mm apart the bound is 0.01 - 0.005 / 2.
   EXPECT_NEAR(r.min_clearance_m, 0.0075, 1e-12);
   EXPECT_DOUBLE_EQ(r.clearance_m, 0.0);
+}
+
+TEST_F(PathValidator, RefusesOptionsOutOfRangeNamingThem) {
+  const World w;
+  auto refusal = [&](ValidationOptions o) {
+    try {
+      Validate(GoodPath(), w, o);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  ValidationOptions o;
+  o.max_move = -0.001;
+  EXPECT_EQ(refusal(o).rfind("validation max_move must be a distance of at least 0 m", 0), 0u);
+  o = {};
+  o.shape_tolerance = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(refusal(o).rfind("validation shape_tolerance must be", 0), 0u);
+  o = {};
+  o.max_halvings = -1;
+  EXPECT_EQ(refusal(o), "validation max_halvings must be at least 0, got -1");
+  o = {};
+  o.clearance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(refusal(o).rfind("validation clearance must be a number", 0), 0u);
+  EXPECT_EQ(refusal(ValidationOptions{}), "accepted");
 }
 
 TEST_F(PathValidator, MeasuresTheLeastClearanceNearAWall) {

@@ -69,6 +69,8 @@ struct ValidationReport {
 // Validates `path` for `model` in the world of `checker`, every surface point inside `workspace`
 // (W), every point of the object at least the clearance from every obstacle throughout the
 // motion. The path's first state must be an equilibrium at its m (re-solved from its state).
+// @throws std::invalid_argument when an option is out of range (a negative or non-finite max_move
+//         or shape_tolerance, a negative max_halvings, a NaN clearance).
 ValidationReport ValidatePath(const PlannedPath& path, const ElasticModel& model,
                               const CollisionChecker& checker, const Box3& workspace,
                               const ValidationOptions& options = {});
