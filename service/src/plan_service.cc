@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "deformd/planner/check.h"
 #include "deformd/service/log.h"
 #include "deformd/service/served_qos.h"
 #include "deformd/service/topics.h"
@@ -101,11 +102,9 @@ PlanService::PlanService(Participant& participant, const ServiceConfig& config, 
       jobs_(config.request_queue),
       reply_reader_wait_(reply_reader_wait),
       late_replies_(kLateReplyCapacity) {
-  if (reply_reader_wait.count() < 0) {
-    throw std::invalid_argument(
-        "the wait for a requester's reply reader must not be negative, got " +
-        std::to_string(reply_reader_wait.count()) + " ms");
-  }
+  DEFORMD_REQUIRE(reply_reader_wait.count() >= 0,
+                  "the wait for a requester's reply reader must not be negative, got " +
+                      std::to_string(reply_reader_wait.count()) + " ms");
   latencies_ms_.reserve(kLatencyWindow);
   if (config.ha.role == HaRole::kStandby) {
     EndpointQos qos = ServedQos(kServiceReplyQos, config, true);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "deformd/planner/check.h"
 #include "deformd/service/trajectory_streamer.h"
 #include "ros_geometry.h"
 
@@ -52,28 +53,21 @@ deformd::msg::TrajectorySample ToWire(const planner::TrajectorySample& s) {
 }
 
 void Validate(const StreamRequest& r) {
-  if (r.samples.empty()) {
-    throw std::invalid_argument("trajectory stream: the trajectory has no samples");
-  }
-  if (!std::isfinite(r.rate_hz) || r.rate_hz <= 0.0) {
-    throw std::invalid_argument("trajectory stream: rate_hz must be a positive number of Hz, got " +
-                                std::to_string(r.rate_hz));
-  }
+  DEFORMD_REQUIRE(!r.samples.empty(), "trajectory stream: the trajectory has no samples");
+  DEFORMD_REQUIRE(std::isfinite(r.rate_hz) && r.rate_hz > 0.0,
+                  "trajectory stream: rate_hz must be a positive number of Hz, got " +
+                      std::to_string(r.rate_hz));
   double previous = 0.0;
   for (std::size_t i = 0; i < r.samples.size(); ++i) {
     const planner::TrajectorySample& s = r.samples[i];
-    if (!std::isfinite(s.t) || s.t < previous) {
-      throw std::invalid_argument("trajectory stream: sample " + std::to_string(i) + " has time " +
-                                  std::to_string(s.t) +
-                                  " s; times must be finite and non-decreasing from 0");
-    }
+    DEFORMD_REQUIRE(std::isfinite(s.t) && s.t >= previous,
+                    "trajectory stream: sample " + std::to_string(i) + " has time " +
+                        std::to_string(s.t) + " s; times must be finite and non-decreasing from 0");
     previous = s.t;
-    if (static_cast<std::size_t>(s.m.size()) != r.parameter_names.size()) {
-      throw std::invalid_argument("trajectory stream: sample " + std::to_string(i) + " has " +
-                                  std::to_string(s.m.size()) + " constraint values, but " +
-                                  std::to_string(r.parameter_names.size()) +
-                                  " parameter names were given");
-    }
+    DEFORMD_REQUIRE(static_cast<std::size_t>(s.m.size()) == r.parameter_names.size(),
+                    "trajectory stream: sample " + std::to_string(i) + " has " +
+                        std::to_string(s.m.size()) + " constraint values, but " +
+                        std::to_string(r.parameter_names.size()) + " parameter names were given");
   }
 }
 

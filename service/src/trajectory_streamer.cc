@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "deformd/msg/TrajectoryChunkPubSubTypes.h"
+#include "deformd/planner/check.h"
 #include "deformd/service/actuator_trajectory.h"
 #include "deformd/service/served_qos.h"
 #include "deformd/service/topics.h"
@@ -236,12 +237,11 @@ void TrajectoryStreamer::Start(StreamRequest request) {
     m.writers = it->second.get();
     m.joint = pending.stream->joint_trajectory;
     if (!outputs.joint_names.empty()) {
-      if (outputs.joint_names.size() != m.joint.joint_names().size()) {
-        throw std::invalid_argument("object '" + request.object_id + "': ros2.joint_names has " +
-                                    std::to_string(outputs.joint_names.size()) +
-                                    " names, its trajectory has " +
-                                    std::to_string(m.joint.joint_names().size()) + " joints");
-      }
+      DEFORMD_REQUIRE(outputs.joint_names.size() == m.joint.joint_names().size(),
+                      "object '" + request.object_id + "': ros2.joint_names has " +
+                          std::to_string(outputs.joint_names.size()) +
+                          " names, its trajectory has " +
+                          std::to_string(m.joint.joint_names().size()) + " joints");
       m.joint.joint_names(outputs.joint_names);
     }
     if (outputs.stamp_zero) {
