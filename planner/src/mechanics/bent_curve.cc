@@ -10,6 +10,56 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kFine = 128;  // polyline segments for lengths and resampling.
 
+// Regula falsi (Illinois) for the bump amplitude at which `curve_length(amplitude)` is `length`;
+// 0 when the curve without a bump is no shorter.
+template <typename Length>
+double AmplitudeForLength(const Length& curve_length, double length) {
+  double amplitude = 0.0;
+  double lo = 0.0, f_lo = curve_length(0.0) - length;
+  if (f_lo < 0.0) {
+    double hi = length, f_hi = curve_length(hi) - length;
+    int side = 0;
+    for (int i = 0; i < 30 && hi - lo > 1e-7 * length; ++i) {
+      amplitude = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+      const double f = curve_length(amplitude) - length;
+      if (std::abs(f) < 1e-7 * length) break;
+      if (f < 0.0) {
+        lo = amplitude;
+        f_lo = f;
+        if (side == -1) f_hi *= 0.5;
+        side = -1;
+      } else {
+        hi = amplitude;
+        f_hi = f;
+        if (side == 1) f_lo *= 0.5;
+        side = 1;
+      }
+    }
+  }
+  return amplitude;
+}
+
+// `count` points at equal arc length along the polyline `fine` (`arc`: its length to each point),
+// each with the direction of the polyline there (`axis` where it does not move).
+BentCurve ResampleAtEqualArcLength(const std::vector<Eigen::Vector3d>& fine,
+                                   const std::vector<double>& arc, int count,
+                                   const Eigen::Vector3d& axis) {
+  BentCurve curve;
+  curve.points.reserve(static_cast<std::size_t>(count));
+  curve.tangents.reserve(static_cast<std::size_t>(count));
+  int segment = 0;
+  for (int j = 0; j < count; ++j) {
+    const double s = arc[kFine] * j / (count - 1);
+    while (segment + 1 < kFine && arc[segment + 1] < s) ++segment;
+    const double span = arc[segment + 1] - arc[segment];
+    const double f = span > 0.0 ? std::clamp((s - arc[segment]) / span, 0.0, 1.0) : 0.0;
+    curve.points.push_back(fine[segment] + f * (fine[segment + 1] - fine[segment]));
+    Eigen::Vector3d tangent = fine[segment + 1] - fine[segment];
+    curve.tangents.push_back(tangent.norm() > 0.0 ? Eigen::Vector3d(tangent.normalized()) : axis);
+  }
+  return curve;
+}
+
 }  // namespace
 
 BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start_tangent,
@@ -60,29 +110,7 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
     }
     return total;
   };
-  // Regula falsi (Illinois) for the bump amplitude that gives the length.
-  double amplitude = 0.0;
-  double lo = 0.0, f_lo = curve_length(0.0) - length;
-  if (f_lo < 0.0) {
-    double hi = length, f_hi = curve_length(hi) - length;
-    int side = 0;
-    for (int i = 0; i < 30 && hi - lo > 1e-7 * length; ++i) {
-      amplitude = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-      const double f = curve_length(amplitude) - length;
-      if (std::abs(f) < 1e-7 * length) break;
-      if (f < 0.0) {
-        lo = amplitude;
-        f_lo = f;
-        if (side == -1) f_hi *= 0.5;
-        side = -1;
-      } else {
-        hi = amplitude;
-        f_hi = f;
-        if (side == 1) f_lo *= 0.5;
-        side = 1;
-      }
-    }
-  }
+  const double amplitude = AmplitudeForLength(curve_length, length);
   // Resample the fine polyline at equal arc length.
   std::vector<Eigen::Vector3d> fine(kFine + 1);
   std::vector<double> arc(kFine + 1, 0.0);
@@ -90,19 +118,7 @@ BentCurve MakeBentCurve(const Eigen::Vector3d& end, const Eigen::Vector3d& start
     fine[i] = point(static_cast<double>(i) / kFine, amplitude);
     if (i > 0) arc[i] = arc[i - 1] + (fine[i] - fine[i - 1]).norm();
   }
-  BentCurve curve;
-  curve.points.reserve(static_cast<std::size_t>(count));
-  curve.tangents.reserve(static_cast<std::size_t>(count));
-  int segment = 0;
-  for (int j = 0; j < count; ++j) {
-    const double s = arc[kFine] * j / (count - 1);
-    while (segment + 1 < kFine && arc[segment + 1] < s) ++segment;
-    const double span = arc[segment + 1] - arc[segment];
-    const double f = span > 0.0 ? std::clamp((s - arc[segment]) / span, 0.0, 1.0) : 0.0;
-    curve.points.push_back(fine[segment] + f * (fine[segment + 1] - fine[segment]));
-    Eigen::Vector3d tangent = fine[segment + 1] - fine[segment];
-    curve.tangents.push_back(tangent.norm() > 0.0 ? Eigen::Vector3d(tangent.normalized()) : axis);
-  }
+  BentCurve curve = ResampleAtEqualArcLength(fine, arc, count, axis);
   if (clamped) {
     curve.tangents.front() = start_tangent;
     curve.tangents.back() = end_tangent;

@@ -152,6 +152,7 @@ Eigen::VectorXd ElasticRod::InitialGuess(const Eigen::VectorXd& m) const {
   return x;
 }
 
+// Over 80 lines: three energy terms in one order, so Energy() equals EnergyAndGradient() bitwise.
 double ElasticRod::Evaluate(const Eigen::VectorXd& x, Eigen::VectorXd* gradient,
                             HessianSink* hessian) const {
   const Tensors& t = T();

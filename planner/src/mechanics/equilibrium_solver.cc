@@ -334,6 +334,7 @@ void EquilibriumSolver::Finish(EquilibriumResult* result, int known_stability) {
   result->strains = model_->Strains(result->x);
 }
 
+// Over 80 lines: one Newton loop whose steps share the iterate, its factorisation and the step.
 EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, Eigen::VectorXd x) {
   Workspace& w = *workspace_;
   EquilibriumResult result;
@@ -441,6 +442,7 @@ EquilibriumResult EquilibriumSolver::SolveNewton(const Eigen::VectorXd& /*m*/, E
   return result;
 }
 
+// Over 80 lines: PR+ and its strong-Wolfe line search inline, sharing the bracket and slopes.
 EquilibriumResult EquilibriumSolver::SolveConjugateGradient(const Eigen::VectorXd& /*m*/,
                                                             Eigen::VectorXd x) {
   Workspace& w = *workspace_;

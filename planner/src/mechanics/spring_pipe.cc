@@ -45,6 +45,7 @@ double Cosine(const Vector3& u, const Vector3& v) {
 
 }  // namespace
 
+// Over 80 lines: the lattice's commented phases (points, springs, Hessian slots) on one index.
 SpringPipe::SpringPipe(const ObjectSpec& spec) : spec_(spec) {
   DEFORMD_REQUIRE(
       spec.type == ModelType::kSpringPipe,
