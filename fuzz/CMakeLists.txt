@@ -31,9 +31,8 @@ endfunction()
 
 deformd_fuzz_target(octomap_decoder SOURCES octomap_decoder_fuzz.cc
   LIBS deformd::perception)
-deformd_fuzz_target(plan_request SOURCES plan_request_fuzz.cc
-  ${PROJECT_SOURCE_DIR}/service/src/plan_request.cc LIBS deformd::idl deformd::planner fastcdr)
-target_include_directories(plan_request_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/service/include)
+# plan_request.cc is the daemon's: its library is linked, the file is not compiled again here.
+deformd_fuzz_target(plan_request SOURCES plan_request_fuzz.cc LIBS deformd::daemon)
 deformd_fuzz_target(library_file SOURCES library_file_fuzz.cc LIBS deformd::planner)
 deformd_fuzz_target(roadmap_file SOURCES roadmap_file_fuzz.cc LIBS deformd::planner)
 

@@ -2,65 +2,65 @@
 # PROFILES run once per Fast DDS profile of deploy/fastdds/.
 
 deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::dds LABELS unit)
 
 deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
   LIBS deformd::idl LABELS unit)
 deformd_add_test(NAME service_ros2_interfaces_test SOURCES ros2_interfaces_test.cc LABELS unit)
 
 deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::dds LABELS unit)
 set_tests_properties(service_dds_profiles_test PROPERTIES
   ENVIRONMENT_MODIFICATION "FASTRTPS_DEFAULT_PROFILES_FILE=unset:")
 
 deformd_add_test(NAME service_dds_entities_test SOURCES dds_entities_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS deformd::dds LABELS integration PROFILES udp_loopback shm)
 
 deformd_add_test(NAME service_loopback_sockets_test SOURCES loopback_sockets_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS deformd::dds LABELS integration PROFILES udp_loopback shm)
 
 deformd_add_test(NAME service_object_file_test SOURCES object_file_test.cc
-                 LIBS deformd::service LABELS unit)
+                 LIBS deformd::files LABELS unit)
 # One ctest entry per test, so the four scenarios run side by side (pipe-base alone is ~15 CPU-s).
 deformd_add_test(NAME service_scenario_test SOURCES scenario_test.cc
-                 LIBS deformd::service LABELS integration TIMEOUT 900 EACH_TEST PROGRAMS deformctl)
+                 LIBS deformd::scenario deformd::files deformd::perception deformd::planner LABELS integration TIMEOUT 900 EACH_TEST PROGRAMS deformctl)
 deformd_add_test(NAME service_cli_library_test SOURCES cli_library_test.cc
-                 LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
+                 LIBS deformd::cli deformd::planner CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 deformd_add_test(NAME service_cli_solve_test SOURCES cli_solve_test.cc
-                 LIBS deformd::service CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
+                 LIBS deformd::cli CLI11::CLI11 nlohmann_json::nlohmann_json LABELS unit)
 
 deformd_add_test(NAME service_config_test SOURCES config_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::daemon LABELS unit)
 deformd_add_test(NAME service_ros2_config_test SOURCES ros2_config_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::daemon LABELS unit)
 deformd_add_test(NAME service_plan_request_test SOURCES plan_request_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::daemon LABELS unit)
 deformd_add_test(NAME service_plan_service_test SOURCES plan_service_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS deformd::daemon deformd::client deformd::dds LABELS integration PROFILES udp_loopback shm)
 
 deformd_add_test(NAME service_trajectory_stream_test SOURCES trajectory_stream_test.cc
-  LIBS deformd::service deformd_allocation_counter LABELS unit)
+  LIBS deformd::daemon deformd_allocation_counter LABELS unit)
 deformd_add_test(NAME service_trajectory_streamer_test SOURCES trajectory_streamer_test.cc
-  LIBS deformd::service LABELS integration PROFILES udp_loopback shm)
+  LIBS deformd::daemon deformd::client deformd::dds LABELS integration PROFILES udp_loopback shm)
 deformd_add_test(NAME service_trajectory_capture_test SOURCES trajectory_capture_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::cli LABELS unit)
 deformd_add_test(NAME service_path_render_test SOURCES path_render_test.cc
-  LIBS deformd::service PkgConfig::Cairo LABELS unit)
+  LIBS deformd::cli deformd::files deformd::planner PkgConfig::Cairo LABELS unit)
 
 # Planners: the plate-u-hole library of the build tree's cache (tests/CMakeLists.txt).
 deformd_add_test(NAME service_plan_validation_test SOURCES plan_validation_test.cc
-  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
+  LIBS deformd::daemon deformd::scenario deformd::files deformd::perception deformd::planner LABELS unit FIXTURES plate_u_hole_library)
 deformd_add_test(NAME service_planners_test SOURCES planners_test.cc
-  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
+  LIBS deformd::daemon deformd::scenario deformd::files deformd::perception LABELS unit FIXTURES plate_u_hole_library)
 
 # Hostile maps through Planners::UpdateMap after a roadmap is grown in the plate-u-hole map.
 deformd_add_test(NAME service_hostile_map_test SOURCES hostile_map_test.cc
-  LIBS deformd::service LABELS unit FIXTURES plate_u_hole_library)
+  LIBS deformd::daemon deformd::scenario deformd::files deformd::perception LABELS unit FIXTURES plate_u_hole_library)
 
 # SIGKILL at 50 points of a roadmap save, 25 of a map update and 25 of a library build, each
 # followed by a restart (`ctest -L crash`).
 deformd_add_test(NAME service_crash_safety_test SOURCES crash_safety_test.cc
-  LIBS deformd::service LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
+  LIBS deformd::daemon deformd::scenario deformd::files deformd::perception deformd::planner LABELS crash FIXTURES plate_u_hole_library TIMEOUT 600)
 
 # SIGTERM during a library build ends deformd at once with nothing kept.
 if(TARGET deformd)
@@ -82,4 +82,4 @@ endif()
 
 # DDS Security settings from a keystore deploy/keystore.sh makes at test time.
 deformd_add_test(NAME service_security_test SOURCES security_test.cc
-  LIBS deformd::service LABELS unit)
+  LIBS deformd::daemon deformd::dds LABELS unit)
