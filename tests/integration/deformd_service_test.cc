@@ -44,27 +44,9 @@ double PathLengthIn(const std::string& message) {
 // `deformctl plan --json` for the scenario's start and goal, as its own process.
 nlohmann::json PlanWithDeformctl(std::uint32_t domain, const std::string& name) {
   const std::string out = Temp(name + ".json");
-  ChildProcess p({DEFORMCTL_BIN,
-                  "plan",
-                  "--domain",
-                  std::to_string(domain),
-                  "--object",
-                  "plate",
-                  "--start",
-                  "0.5",
-                  "--start-pose=-0.25,-0.2,0.1",
-                  "--goal",
-                  "0.5",
-                  "--goal-pose=-0.25,0.2,0.1",
-                  "--deadline",
-                  "30",
-                  "--rate",
-                  "50",
-                  "--seed",
-                  "1",
-                  "--timeout",
-                  "60",
-                  "--json"},
+  ChildProcess p(ScenarioPlanCommand(DEFORMCTL_BIN, domain,
+                                     {"--deadline", "30", "--rate", "50", "--seed", "1",
+                                      "--timeout", "60", "--json"}),
                  out);
   const std::optional<int> rc = p.Wait(kSafety);
   EXPECT_TRUE(rc.has_value());
@@ -286,11 +268,8 @@ TEST_F(DeformdService, MapUpdatesWhilePlansRunCrashNothingAndEachReplyNamesItsMa
   for (int i = 0; i < 2; ++i) {
     const std::string out = Temp("map_while_planning_" + std::to_string(i) + ".json");
     plans.push_back(std::make_unique<ChildProcess>(
-        std::vector<std::string>{DEFORMCTL_BIN, "plan", "--domain", std::to_string(domain),
-                                 "--object", "plate", "--start", "0.5",
-                                 "--start-pose=-0.25,-0.2,0.1", "--goal", "0.5",
-                                 "--goal-pose=-0.25,0.2,0.1", "--deadline", "30", "--rate", "50",
-                                 "--timeout", "60", "--json"},
+        ScenarioPlanCommand(DEFORMCTL_BIN, domain,
+                            {"--deadline", "30", "--rate", "50", "--timeout", "60", "--json"}),
         out));
   }
   perception::Scene corner;

@@ -148,27 +148,9 @@ TEST_F(DeformdSecurity, AuthenticatedClientPlans) {
   ASSERT_TRUE(reply.has_value());
   EXPECT_EQ(reply->status(), deformd::srv::SOLVED) << reply->message();
   EXPECT_EQ(reply->map_version(), 1u);
-  ChildProcess plan({DEFORMCTL_BIN,
-                     "plan",
-                     "--domain",
-                     d,
-                     "--keystore",
-                     Keystore(),
-                     "--enclave",
-                     "/client",
-                     "--object",
-                     "plate",
-                     "--start",
-                     "0.5",
-                     "--start-pose=-0.25,-0.2,0.1",
-                     "--goal",
-                     "0.5",
-                     "--goal-pose=-0.25,0.2,0.1",
-                     "--deadline",
-                     "30",
-                     "--timeout",
-                     "60",
-                     "--json"},
+  ChildProcess plan(ScenarioPlanCommand(DEFORMCTL_BIN, domain,
+                                        {"--keystore", Keystore(), "--enclave", "/client",
+                                         "--deadline", "30", "--timeout", "60", "--json"}),
                     out + ".plan", out + ".plan.err");
   EXPECT_EQ(plan.Wait(kSafety), std::optional<int>(0)) << ReadFile(out + ".plan.err");
   EXPECT_NE(ReadFile(out + ".plan").find("\"status\": \"SOLVED\""), std::string::npos)

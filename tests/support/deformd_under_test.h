@@ -9,8 +9,11 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -180,6 +183,60 @@ inline deformd::srv::Plan_Request ScenarioRequest(double deadline_s = 30.0,
   r.acceleration_scaling(1.0);
   r.seed(s.seed);
   return r;
+}
+
+/// `v` as the shortest text that reads back as the same double ("0.5", "-0.25").
+inline std::string ShortestNumber(double v) {
+  char text[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(text, sizeof(text), "%.*g", digits, v);
+    if (std::strtod(text, nullptr) == v) break;
+  }
+  return text;
+}
+
+/// `m` comma separated, as deformctl's list options take it.
+inline std::string CommaList(const Eigen::VectorXd& m) {
+  std::string text;
+  for (Eigen::Index i = 0; i < m.size(); ++i) text += (i ? "," : "") + ShortestNumber(m[i]);
+  return text;
+}
+
+/// A pose as `deformctl plan --start-pose` takes it: x,y,z, and qx,qy,qz,qw unless unrotated.
+inline std::string PoseList(const planner::Pose& X_WO) {
+  const Eigen::Vector3d p = X_WO.translation();
+  std::string text =
+      ShortestNumber(p.x()) + "," + ShortestNumber(p.y()) + "," + ShortestNumber(p.z());
+  if (!X_WO.linear().isIdentity(0.0)) {
+    const Eigen::Quaterniond q(X_WO.linear());
+    text += "," + ShortestNumber(q.x()) + "," + ShortestNumber(q.y()) + "," +
+            ShortestNumber(q.z()) + "," + ShortestNumber(q.w());
+  }
+  return text;
+}
+
+/// The command line of `deformctl plan` (the program `deformctl`) on `domain` for object "plate"
+/// from the start to the goal of `scenario` (plate-u-hole's unless given), the file's values as
+/// ScenarioRequest reads them, then `options` (e.g. --deadline 30 --json).
+inline std::vector<std::string> ScenarioPlanCommand(const std::string& deformctl,
+                                                    std::uint32_t domain,
+                                                    const std::vector<std::string>& options,
+                                                    const std::string& scenario = kScenario) {
+  const service::Scenario s = service::LoadScenario(scenario);
+  std::vector<std::string> command = {deformctl,
+                                      "plan",
+                                      "--domain",
+                                      std::to_string(domain),
+                                      "--object",
+                                      "plate",
+                                      "--start",
+                                      CommaList(s.start.m),
+                                      "--start-pose=" + PoseList(s.start.X_WO),
+                                      "--goal",
+                                      CommaList(s.goal.m),
+                                      "--goal-pose=" + PoseList(s.goal.X_WO)};
+  command.insert(command.end(), options.begin(), options.end());
+  return command;
 }
 
 /// The scenario's obstacles (and `extra`) rasterised at its resolution with the space around its
