@@ -181,7 +181,7 @@ std::string ExpectConsistentRestart(const Fixture& f, const std::string& what) {
 }
 
 // Saves of a roadmap checked in the open U-hole over the file of one checked in the sealed one.
-TEST(CrashSafety, ASaveKilledAnywhereLeavesOneConsistentRoadmapAndMap) {
+TEST(CrashSafety, ASaveKilledAtFiftyPointsLeavesOneConsistentRoadmapAndMap) {
   Fixture f;
   std::ostringstream log;
   ASSERT_TRUE(f.SaveGrownRoadmap(true, log));  // grows, finds no path
@@ -206,9 +206,9 @@ TEST(CrashSafety, ASaveKilledAnywhereLeavesOneConsistentRoadmapAndMap) {
             << " left the previous file, " << new_file << " the new one\n";
 }
 
-// A map update (and the save that follows it) killed anywhere: the file on disk is untouched or
-// whole.
-TEST(CrashSafety, AMapUpdateKilledAnywhereLeavesTheSavedStateConsistent) {
+// A map update (and the save that follows it) killed at 25 points spread over its run: the file on
+// disk is untouched or whole.
+TEST(CrashSafety, AMapUpdateKilledAtTwentyFivePointsLeavesTheSavedStateConsistent) {
   Fixture f;
   std::ostringstream log;
   ASSERT_TRUE(f.SaveGrownRoadmap(true, log));
@@ -230,9 +230,9 @@ TEST(CrashSafety, AMapUpdateKilledAnywhereLeavesTheSavedStateConsistent) {
       });
 }
 
-// A library build and its save killed anywhere: at the next start no temporary file stays and
-// the library file is absent or whole.
-TEST(CrashSafety, ALibraryBuildKilledAnywhereKeepsNothingPartial) {
+// A library build and its save killed at 25 points spread over its run: at the next start no
+// temporary file stays and the library file is absent or whole.
+TEST(CrashSafety, ALibraryBuildKilledAtTwentyFivePointsKeepsNothingPartial) {
   Fixture f;
   const std::string path = (f.dir / "built.dlib").string();
   const auto model = planner::MakeModel(f.scenario.object);

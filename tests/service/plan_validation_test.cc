@@ -101,10 +101,10 @@ TEST(PlanValidation, ASolvedPlanIsValidatedAndSaysItsClearance) {
       << out.message;
 }
 
-TEST(PlanValidation, ACoarseCheckStepWidensTheMarginSoNoMotionSkipsAWall) {
-  // Collision checks 0.2 m apart along a motion: every check keeps clearance plus that step, so
-  // the planner cannot return a path that crosses a wall between two checks. The start, 0.07 m
-  // from a wall, is refused naming the step.
+TEST(PlanValidation, ACoarseCheckStepWidensTheMarginAndRefusesAStartWithinIt) {
+  // Collision checks 0.2 m apart along a motion: every check keeps clearance plus that step (so
+  // that no path can cross a wall between two checks). The start, 0.07 m from a wall, is refused
+  // naming the step.
   Fixture f("coarse_step", 0.2);
   std::ostringstream log;
   Planners planners(f.config, log);

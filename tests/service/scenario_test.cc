@@ -56,7 +56,10 @@ TEST_P(ShippedScenario, IsSolvedForTenSeedsAndEveryPathValidates) {
   }
 }
 
-TEST_P(ShippedScenario, NeedsDeformation) {
+// What "needs deformation" can be shown as: a rigid roadmap (one deformation, the start's) spends
+// the scenario's whole collision-check budget, the budget the deformable planner solves it in, and
+// finds no path. A rigid path beyond that budget is not ruled out.
+TEST_P(ShippedScenario, HasNoRigidPathWithinTheCheckBudgetThatSolvesIt) {
   const Scenario s = LoadScenario(Scenarios() + GetParam() + ".yaml");
   const ScenarioLibrary& lib = Library(s);
   const auto world = BuildScenarioWorld(s);
