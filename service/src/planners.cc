@@ -268,8 +268,7 @@ std::string WithConfigKey(const std::string& error) {
 }  // namespace
 
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
-    : config_(config),
-      admission_(MapAdmissionOf(config)),
+    : admission_(MapAdmissionOf(config)),
       world_(WorldVariants(config), perception::DecodeLimits{}),
       bvh_cache_(std::make_shared<perception::ShapeBvhCache>(kBvhCacheBytes)) {
   const std::vector<perception::SnapshotOptions> variants = WorldVariants(config);

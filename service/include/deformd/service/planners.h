@@ -102,7 +102,6 @@ class Planners {
   // map it was saved with (taken in as any map); reports on `log`.
   void LoadSavedRoadmap(Object& object, std::ostream& log);
 
-  const ServiceConfig& config_;
   perception::MapAdmission admission_;  // before objects_: the saved maps are taken in by it.
   std::vector<std::unique_ptr<Object>> objects_;
   perception::WorldState world_;
