@@ -105,7 +105,6 @@ class Planners {
   // reports on `log` why it is refused.
   void LoadWorkspaceRoadmap(Object& object, std::ostream& log);
 
-  const ServiceConfig& config_;
   perception::MapAdmission admission_;  // before objects_: the saved maps are taken in by it.
   std::vector<std::unique_ptr<Object>> objects_;
   perception::WorldState world_;
