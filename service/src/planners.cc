@@ -24,6 +24,7 @@
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/planner/roadmap/workspace_roadmap.h"
+#include "deformd/service/log.h"
 #include "deformd/service/plan_validation.h"
 #include "deformd/service/scenario_run.h"
 #include "deformd/service/topics.h"
@@ -538,7 +539,16 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
     // lock is taken; the lock then guards the swap, or the repair of the roadmap in use alone.
     std::unique_ptr<planner::RoadmapPlanner> next;
     if (object->saved_roadmap &&
-        std::abs(object->saved_roadmap->map_resolution() - world->resolution()) < 1e-9) {
+        std::abs(object->saved_roadmap->map_resolution() - world->resolution()) >= 1e-9) {
+      std::ostringstream line;
+      line << "deformd: warning: object '" << object->config.id << "': the "
+           << (object->saved_is_workspace ? "workspace roadmap" : "saved roadmap") << " was grown "
+           << "for voxels of " << object->saved_roadmap->map_resolution() << " m and the map has "
+           << world->resolution() << " m voxels; not used, a roadmap is grown for this map";
+      Log(LogLevel::kWarning, line.str());
+      object->saved_roadmap.reset();
+    }
+    if (object->saved_roadmap) {
       // The roadmap saved at the last stop: re-open what differs from the map it was saved with
       // (everything, when that map is missing).
       next = std::move(object->saved_roadmap);
@@ -548,6 +558,7 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       if (object->saved_is_workspace) {
         // A workspace roadmap: every item that may meet what the new map counts as an obstacle
         // re-opens, for the search to check when it asks.
+        ApplyToWorkspaceRoadmap(*next, *world);
       } else if (object->saved_map) {
         // The change from the saved map to this one, as a snapshot of this map built after one of
         // the saved map reports it (sided, under this object's clearance and unknown space): a
@@ -562,12 +573,9 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
         region.freed = diff.freed;
         region.boxes = diff.boxes;
         region.sided = true;
+        next->ApplyChange(region);
       } else {
         region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
-      }
-      if (object->saved_is_workspace) {
-        ApplyToWorkspaceRoadmap(*next, *world);
-      } else {
         next->ApplyChange(region);
       }
     } else {
