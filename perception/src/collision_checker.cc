@@ -155,8 +155,6 @@ bool WorldCollisionChecker::InCollision(std::uint64_t shape_key, const planner::
 
 namespace {
 
-constexpr int kKeyOrigin = 32768;  // OctoMap's key of the cell at coordinate 0.
-
 // The first voxel of `grid` (in leaf keys) that the triangle (a, b, c) in W meets, in *key; false
 // when it meets none. Visits the voxels of the triangle's bounds (grown by a hair, so a triangle on
 // a voxel face visits both sides) and tests each occupied one exactly.
@@ -217,8 +215,8 @@ bool TriangleNearGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double res
   const Eigen::Vector3d tri_lo = a.cwiseMin(b).cwiseMin(c), tri_hi = a.cwiseMax(b).cwiseMax(c);
   if (outside_is_obstacle) {
     // Beyond the box on an axis: the vertex nearest that face decides.
-    const Eigen::Vector3d box_lo = (grid.key_lo - kKeyOrigin).cast<double>().matrix() * resolution;
-    const Eigen::Vector3d box_hi = box_lo + grid.dims.cast<double>().matrix() * resolution;
+    const planner::Box3 box = grid.BoundsW(resolution);
+    const Eigen::Vector3d &box_lo = box.min(), &box_hi = box.max();
     for (int i = 0; i < 3; ++i) {
       const bool below = tri_lo[i] - box_lo[i] <= margin, above = box_hi[i] - tri_hi[i] <= margin;
       if (!below && !above) continue;
@@ -513,12 +511,11 @@ std::unique_ptr<planner::CollisionChecker> WorldCollisionChecker::FilledPart(
     // The part holds grid voxels only: a filled box beyond the grid's box is not in it.
     if (geometry.grid.empty()) return nullptr;
     const double res = world_->resolution();
-    const Eigen::Vector3d lo = (geometry.grid.key_lo - kKeyOrigin).cast<double>().matrix() * res;
+    const planner::Box3 grid_W = geometry.grid.BoundsW(res);
     // Filled boxes are grown by an exact margin: so is the box they are held to.
     const double grow = geometry.exact_margin + 1e-9 * res;
-    const planner::Box3 box(
-        lo - Eigen::Vector3d::Constant(grow),
-        lo + geometry.grid.dims.cast<double>().matrix() * res + Eigen::Vector3d::Constant(grow));
+    const planner::Box3 box(grid_W.min() - Eigen::Vector3d::Constant(grow),
+                            grid_W.max() + Eigen::Vector3d::Constant(grow));
     for (const planner::Box3& b : region.filled) {
       if (!b.isEmpty() && !box.contains(b)) return nullptr;
     }

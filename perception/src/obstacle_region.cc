@@ -7,8 +7,6 @@
 namespace deformd::perception {
 namespace {
 
-constexpr int kKeyOrigin = 32768;  // OctoMap's key of the voxel at coordinate 0.
-
 // `outer` less `inner`, as at most six boxes.
 std::vector<planner::Box3> BoxMinus(const planner::Box3& outer, const planner::Box3& inner) {
   if (outer.isEmpty()) return {};
@@ -55,10 +53,7 @@ planner::ChangedRegion ChangeFromEmptyWorld(const WorldSnapshot& world, const pl
     if (grid.empty() || world.resolution() <= 0) {
       add(within);  // the world knows nothing: all of it is an obstacle.
     } else {
-      const double res = world.resolution();
-      const Eigen::Vector3d lo = (grid.key_lo - kKeyOrigin).cast<double>().matrix() * res;
-      const Eigen::Vector3d hi = lo + grid.dims.cast<double>().matrix() * res;
-      for (const planner::Box3& b : BoxMinus(within, planner::Box3(lo, hi))) add(b);
+      for (const planner::Box3& b : BoxMinus(within, grid.BoundsW(world.resolution()))) add(b);
     }
   }
   for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) add(o.bounds_W);

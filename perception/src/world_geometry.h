@@ -15,6 +15,8 @@
 
 namespace deformd::perception {
 
+constexpr int kKeyOrigin = 32768;  // OctoMap's key of the voxel at coordinate 0 (tree_max_val).
+
 struct WorldSnapshot::Geometry {
   // The occupancy the checker uses: the decoded map, or its dilation by the clearance margin.
   std::shared_ptr<const octomap::OcTree> octree;
@@ -37,6 +39,11 @@ struct WorldSnapshot::Geometry {
     Eigen::Array3i dims = Eigen::Array3i::Zero();
     std::vector<std::uint64_t> bits;
     bool empty() const { return bits.empty(); }
+    // The key box in W, for voxels of `resolution` m.
+    planner::Box3 BoundsW(double resolution) const {
+      const Eigen::Vector3d lo = (key_lo - kKeyOrigin).cast<double>().matrix() * resolution;
+      return planner::Box3(lo, lo + dims.cast<double>().matrix() * resolution);
+    }
     // @pre the key lies in the box.
     bool Occupied(int x, int y, int z) const {
       const std::size_t i = Index(x, y, z);

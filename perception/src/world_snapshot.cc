@@ -16,7 +16,6 @@ namespace deformd::perception {
 namespace {
 
 constexpr int kDepth = 16;
-constexpr int kKeyOrigin = 32768;
 constexpr double kMaxDilationVoxels = 2e8;
 
 std::uint64_t BlockLength(int level) { return std::uint64_t{1} << (3 * level); }
