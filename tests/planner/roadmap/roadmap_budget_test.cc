@@ -12,64 +12,28 @@
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
+#include "roadmap_fixtures.h"
 
 namespace deformd::planner {
 namespace {
 
 using testing::BoxWorld;
+using testing::DoorwayBounds;
+using testing::DoorwayOptions;
+using testing::ThroughTheDoorway;
 
 constexpr double kResolution = 0.01;
 
-const DeformationLibrary& SmallPlateLibrary() {
-  static const DeformationLibrary* library = [] {
-    LibraryBuildOptions options;
-    options.samples = 12;
-    options.neighbors = 4;
-    options.max_step_displacement = 0.005;
-    return new DeformationLibrary(BuildLibrary(MakeModel(PaperSteelPlate()), options));
-  }();
-  return *library;
-}
+const DeformationLibrary& SmallPlateLibrary() { return testing::PaperPlateLibrary(12, 4); }
 
 // Two halves of a low room joined by a doorway (x = 0, |y| < 0.2), and in the right half a sealed
 // cell (0.41 < x, 0.21 < y) that holds the flat plate but has no way out: floor, ceiling and the
 // outer walls are the workspace's bounds.
 BoxWorld DoorwayWorld(std::uint64_t version = 1) {
-  std::vector<Box3> boxes;
-  boxes.emplace_back(Eigen::Vector3d(-0.01, -0.5, 0.0), Eigen::Vector3d(0.01, -0.2, 0.4));
-  boxes.emplace_back(Eigen::Vector3d(-0.01, 0.2, 0.0), Eigen::Vector3d(0.01, 0.5, 0.4));
+  std::vector<Box3> boxes = testing::DoorwayWalls();
   boxes.emplace_back(Eigen::Vector3d(0.39, 0.19, 0.0), Eigen::Vector3d(0.41, 0.5, 0.4));
   boxes.emplace_back(Eigen::Vector3d(0.41, 0.19, 0.0), Eigen::Vector3d(1.0, 0.21, 0.4));
   return BoxWorld(std::move(boxes), kResolution, version);
-}
-
-PlacementBounds DoorwayBounds() {
-  PlacementBounds b;
-  b.workspace = Box3(Eigen::Vector3d(-1.0, -0.5, 0.0), Eigen::Vector3d(1.0, 0.5, 0.4));
-  b.origin = Box3(Eigen::Vector3d(-1.0, -0.4, 0.05), Eigen::Vector3d(0.5, 0.4, 0.15));
-  return b;
-}
-
-RoadmapOptions DoorwayOptions() {
-  RoadmapOptions o;
-  o.placements_per_deformation = 40;
-  o.neighbors = 10;
-  o.enhancement_nodes = 2;
-  o.walk_reflections = 3;
-  o.walk_steps = 20;
-  return o;
-}
-
-// The flat plate from the left half through the doorway into the right half.
-PlanQuery ThroughTheDoorway() {
-  PlanQuery q;
-  q.start_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.start_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.8, 0.0, 0.1), Eigen::Vector3d::Zero());
-  q.goal_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.goal_X_WO = PoseFromXyzRpy(Eigen::Vector3d(0.1, -0.3, 0.1), Eigen::Vector3d::Zero());
-  q.budget.max_collision_checks = 20000;
-  q.budget.max_nodes = 1500;
-  return q;
 }
 
 // From inside the sealed cell: a free start that no motion leaves.

@@ -13,6 +13,7 @@
 #include "deformd/planner/library/library_file.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/validation/path_validator.h"
+#include "roadmap_fixtures.h"
 #include "snap_through_model.h"
 #include "u_hole_world.h"
 
@@ -20,43 +21,13 @@ namespace deformd::planner {
 namespace {
 
 using testing::BoxWorld;
+using testing::UHoleBounds;
 
 constexpr double kResolution = 0.01;
 
-// One library for the whole test binary: building it is the slow part.
-const DeformationLibrary& PlateLibrary() {
-  static const DeformationLibrary* library = [] {
-    LibraryBuildOptions options;
-    options.samples = 40;
-    options.neighbors = 8;
-    options.max_step_displacement = 0.005;
-    return new DeformationLibrary(BuildLibrary(MakeModel(PaperSteelPlate()), options));
-  }();
-  return *library;
-}
-
-std::vector<Eigen::Vector2d> BentProfile(const testing::UHoleGeometry& g) {
-  const ElasticModel& model = PlateLibrary().model();
-  EquilibriumSolver solver(model);
-  const EquilibriumResult r = solver.SolveCold(Eigen::VectorXd::Constant(1, 0.38));
-  std::vector<Eigen::Vector2d> profile;
-  for (const auto& p : model.ComputeShape(r.x).samples) {
-    if (std::abs(p.y()) < 1e-9) profile.emplace_back(g.foot.x() + p.x(), g.foot.y() + p.z());
-  }
-  return profile;
-}
-
-BoxWorld UHoleWorld() {
-  const testing::UHoleGeometry g;
-  return BoxWorld(testing::UHoleBoxes(BentProfile(g), g), kResolution);
-}
-
-PlacementBounds UHoleBounds() {
-  PlacementBounds b;
-  b.workspace = testing::UHoleGeometry{}.workspace;
-  b.origin = Box3(Eigen::Vector3d(-0.3, -0.25, 0.0), Eigen::Vector3d(-0.1, 0.25, 0.12));
-  return b;
-}
+const DeformationLibrary& PlateLibrary() { return testing::PaperPlateLibrary(40, 8); }
+BoxWorld UHoleWorld() { return testing::UHoleWorld(PlateLibrary().model(), kResolution); }
+PlanQuery UHoleQuery() { return testing::UHoleQuery(300000); }
 
 RoadmapOptions UHoleOptions() {
   RoadmapOptions o;
@@ -66,16 +37,6 @@ RoadmapOptions UHoleOptions() {
   o.walk_reflections = 3;
   o.walk_steps = 20;
   return o;
-}
-
-PlanQuery UHoleQuery() {
-  PlanQuery q;
-  q.start_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.start_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.25, -0.2, 0.1), Eigen::Vector3d::Zero());
-  q.goal_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.goal_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.25, 0.2, 0.1), Eigen::Vector3d::Zero());
-  q.budget.max_collision_checks = 300000;
-  return q;
 }
 
 ValidationReport Validate(const PlanResult& r, const CollisionChecker& world) {

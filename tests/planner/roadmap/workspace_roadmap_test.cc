@@ -16,63 +16,26 @@
 #include "deformd/planner/library/deformation_library.h"
 #include "deformd/planner/mechanics/object_spec.h"
 #include "deformd/planner/validation/path_validator.h"
+#include "roadmap_fixtures.h"
 
 namespace deformd::planner {
 namespace {
 
 using testing::BoxWorld;
+using testing::DoorwayBounds;
+using testing::DoorwayOptions;
+using testing::ThroughTheDoorway;
 using State = RoadmapPlanner::CheckState;
 
 constexpr double kResolution = 0.01;
 
 const DeformationLibrary& SmallPlateLibrary(int samples = 12) {
-  static const DeformationLibrary* twelve = nullptr;
-  static const DeformationLibrary* other = nullptr;
-  const DeformationLibrary*& library = samples == 12 ? twelve : other;
-  if (library == nullptr) {
-    LibraryBuildOptions options;
-    options.samples = samples;
-    options.neighbors = 4;
-    options.max_step_displacement = 0.005;
-    library = new DeformationLibrary(BuildLibrary(MakeModel(PaperSteelPlate()), options));
-  }
-  return *library;
+  return testing::PaperPlateLibrary(samples, 4);
 }
 
 // Two halves of a low room joined by a doorway (x = 0, |y| < 0.2).
 BoxWorld DoorwayWorld(std::uint64_t version) {
-  std::vector<Box3> boxes;
-  boxes.emplace_back(Eigen::Vector3d(-0.01, -0.5, 0.0), Eigen::Vector3d(0.01, -0.2, 0.4));
-  boxes.emplace_back(Eigen::Vector3d(-0.01, 0.2, 0.0), Eigen::Vector3d(0.01, 0.5, 0.4));
-  return BoxWorld(std::move(boxes), kResolution, version);
-}
-
-PlacementBounds DoorwayBounds() {
-  PlacementBounds b;
-  b.workspace = Box3(Eigen::Vector3d(-1.0, -0.5, 0.0), Eigen::Vector3d(1.0, 0.5, 0.4));
-  b.origin = Box3(Eigen::Vector3d(-1.0, -0.4, 0.05), Eigen::Vector3d(0.5, 0.4, 0.15));
-  return b;
-}
-
-RoadmapOptions DoorwayOptions() {
-  RoadmapOptions o;
-  o.placements_per_deformation = 40;
-  o.neighbors = 10;
-  o.enhancement_nodes = 2;
-  o.walk_reflections = 3;
-  o.walk_steps = 20;
-  return o;
-}
-
-PlanQuery ThroughTheDoorway() {
-  PlanQuery q;
-  q.start_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.start_X_WO = PoseFromXyzRpy(Eigen::Vector3d(-0.8, 0.0, 0.1), Eigen::Vector3d::Zero());
-  q.goal_m = Eigen::VectorXd::Constant(1, 0.5);
-  q.goal_X_WO = PoseFromXyzRpy(Eigen::Vector3d(0.1, -0.3, 0.1), Eigen::Vector3d::Zero());
-  q.budget.max_collision_checks = 20000;
-  q.budget.max_nodes = 1500;
-  return q;
+  return BoxWorld(testing::DoorwayWalls(), kResolution, version);
 }
 
 std::unique_ptr<RoadmapPlanner> Grown(std::size_t nodes, WorkspaceGrowthSummary* summary) {
