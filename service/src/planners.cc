@@ -552,30 +552,31 @@ MapUpdateResult Planners::UpdateMap(const octomap_msgs::msg::Octomap& m) {
       // The roadmap saved at the last stop: re-open what differs from the map it was saved with
       // (everything, when that map is missing).
       next = std::move(object->saved_roadmap);
-      planner::ChangedRegion region;
-      region.from_version = next->map_version();
-      region.to_version = world->version();
       if (object->saved_is_workspace) {
         // A workspace roadmap: every item that may meet what the new map counts as an obstacle
         // re-opens, for the search to check when it asks.
         ApplyToWorkspaceRoadmap(*next, *world);
-      } else if (object->saved_map) {
-        // The change from the saved map to this one, as a snapshot of this map built after one of
-        // the saved map reports it (sided, under this object's clearance and unknown space): a
-        // free item re-opens only where voxels filled, a blocked one only where its witness was
-        // freed.
-        const auto saved =
-            perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
-        const auto again =
-            perception::WorldSnapshot::Build(world->map(), {}, world->options(), saved.get());
-        const planner::ChangedRegion& diff = again->changed_region();
-        region.filled = diff.filled;
-        region.freed = diff.freed;
-        region.boxes = diff.boxes;
-        region.sided = true;
-        next->ApplyChange(region);
       } else {
-        region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
+        planner::ChangedRegion region;
+        region.from_version = next->map_version();
+        region.to_version = world->version();
+        if (object->saved_map) {
+          // The change from the saved map to this one, as a snapshot of this map built after one
+          // of the saved map reports it (sided, under this object's clearance and unknown space):
+          // a free item re-opens only where voxels filled, a blocked one only where its witness
+          // was freed.
+          const auto saved =
+              perception::WorldSnapshot::Build(*object->saved_map, {}, world->options(), nullptr);
+          const auto again =
+              perception::WorldSnapshot::Build(world->map(), {}, world->options(), saved.get());
+          const planner::ChangedRegion& diff = again->changed_region();
+          region.filled = diff.filled;
+          region.freed = diff.freed;
+          region.boxes = diff.boxes;
+          region.sided = true;
+        } else {
+          region.from_version = region.to_version + 1;  // not the roadmap's: a full reset.
+        }
         next->ApplyChange(region);
       }
     } else {
