@@ -30,7 +30,8 @@ std::uint32_t LifelongSearch::AddNode() {
   rhs_.push_back(SearchCost::Infinite());
   parent_edge_.push_back(kNone);
   parent_node_.push_back(kNone);
-  h_.push_back(-1.0);
+  h_.emplace_back();
+  h_known_.push_back(0);
   queued_key_.emplace_back();
   queued_.push_back(0);
   return n;
@@ -65,7 +66,7 @@ void LifelongSearch::BlockEdge(std::uint32_t edge) {
 void LifelongSearch::Reset(std::uint32_t start, std::uint32_t goal,
                            const std::function<bool(std::uint32_t)>& node_blocked,
                            const std::function<bool(std::uint32_t)>& edge_blocked,
-                           std::function<double(std::uint32_t)> heuristic) {
+                           std::function<SearchCost(std::uint32_t)> heuristic) {
   for (std::uint32_t n = 0; n < adjacent_.size(); ++n) node_blocked_[n] = node_blocked(n) ? 1 : 0;
   for (std::uint32_t e = 0; e < edge_ends_.size(); ++e) {
     edge_blocked_[e] = edge_ends_[e].first != kNone && edge_blocked(e) ? 1 : 0;
@@ -74,7 +75,7 @@ void LifelongSearch::Reset(std::uint32_t start, std::uint32_t goal,
   std::fill(rhs_.begin(), rhs_.end(), SearchCost::Infinite());
   std::fill(parent_edge_.begin(), parent_edge_.end(), kNone);
   std::fill(parent_node_.begin(), parent_node_.end(), kNone);
-  std::fill(h_.begin(), h_.end(), -1.0);
+  std::fill(h_known_.begin(), h_known_.end(), 0);
   std::fill(queued_.begin(), queued_.end(), 0);
   open_ = {};
   heuristic_ = std::move(heuristic);
@@ -89,19 +90,24 @@ void LifelongSearch::Reset(std::uint32_t start, std::uint32_t goal,
   Push(start);
 }
 
-double LifelongSearch::H(std::uint32_t n) {
-  if (h_[n] < 0.0) h_[n] = std::max(0.0, heuristic_(n));
+const SearchCost& LifelongSearch::H(std::uint32_t n) {
+  if (!h_known_[n]) {
+    const SearchCost h = heuristic_(n);
+    h_[n] = {std::max(0, h.changes), std::max(0.0, h.length)};
+    h_known_[n] = 1;
+  }
   return h_[n];
 }
 
 LifelongSearch::Key LifelongSearch::KeyOf(std::uint32_t n) const {
   const SearchCost& m = std::min(g_[n], rhs_[n]);
-  if (m.infinite()) {
+  // h_ is filled by Push before any key of n is compared (H is called there).
+  const SearchCost& h = h_[n];
+  if (m.infinite() || h.infinite()) {
     return {std::numeric_limits<int>::max(), std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity()};
   }
-  // h_ is filled by Push before any key of n is compared (H is called there).
-  return {m.changes, m.length + h_[n], m.length};
+  return {m.changes + h.changes, m.length + h.length, m.length};
 }
 
 void LifelongSearch::Push(std::uint32_t n) {
@@ -241,7 +247,8 @@ std::size_t LifelongSearch::MemoryBytes() const {
   bytes += node_blocked_.capacity() + edge_blocked_.capacity() + queued_.capacity();
   bytes += (g_.capacity() + rhs_.capacity()) * sizeof(SearchCost);
   bytes += (parent_edge_.capacity() + parent_node_.capacity()) * sizeof(std::uint32_t);
-  bytes += h_.capacity() * sizeof(double) + queued_key_.capacity() * sizeof(Key);
+  bytes += h_.capacity() * sizeof(SearchCost) + h_known_.capacity();
+  bytes += queued_key_.capacity() * sizeof(Key);
   bytes += open_.size() * sizeof(Entry);
   bytes += (pending_nodes_.capacity() + pending_edges_.capacity() + pending_new_edges_.capacity()) *
            sizeof(std::uint32_t);

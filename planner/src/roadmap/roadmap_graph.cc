@@ -176,7 +176,7 @@ RoadmapGraph::Renumbering RoadmapGraph::RemoveNodes(const std::vector<char>& rem
 }
 
 void RoadmapGraph::StartSearch(std::uint32_t start, std::uint32_t goal,
-                               std::function<double(std::uint32_t)> heuristic) {
+                               std::function<SearchCost(std::uint32_t)> heuristic) {
   search_.Reset(
       start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
       [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },

@@ -600,13 +600,35 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 // Search: fewest deformation changes first, then the shortest length (§4.3), over nodes and edges
 // not known to be blocked.
 
-// Lifelong Planning A* on (changes, length): d_r to the goal is a consistent bound (d_r is a metric
-// and every edge is at least the d_r between its ends; scaled a hair below 1 against rounding), and
-// the changes of deformation only grow along a path, so the order is that of A* on the pair.
+// Lifelong Planning A* on (changes, length), with a consistent bound on both parts to the goal:
+// - changes: every edge that changes deformation follows one deformation path of the set, so the
+//   fewest deformation paths from a node's deformation to the goal's (breadth first over the set)
+//   is a lower bound that drops by at most 1 along an edge, and only along one that changes;
+// - length: d_r to the goal (d_r is a metric and every edge is at least the d_r between its ends;
+//   scaled a hair below 1 against rounding).
+// A pair bound consistent in each part is consistent in the lexicographic order, so the search
+// still returns a cheapest path; the first part keeps it from spreading over deformations that
+// lead away from the goal's.
 void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
+  constexpr int kUnreachable = std::numeric_limits<int>::max();
+  changes_to_goal_.assign(deformations_.size(), kUnreachable);
+  std::vector<std::uint32_t> frontier{graph_->node(goal).deformation};
+  changes_to_goal_[frontier[0]] = 0;
+  for (std::size_t i = 0; i < frontier.size(); ++i) {
+    const std::uint32_t d = frontier[i];
+    for (std::uint32_t p : deformations_.at(d).paths) {
+      const std::uint32_t o = deformations_.Other(p, d);
+      if (changes_to_goal_[o] != kUnreachable) continue;
+      changes_to_goal_[o] = changes_to_goal_[d] + 1;
+      frontier.push_back(o);
+    }
+  }
   const Pose X_goal = graph_->node(goal).X_WO;
   graph_->StartSearch(start, goal, [this, X_goal](std::uint32_t n) {
-    return 0.999999 * PlacementDistance(graph_->node(n).X_WO, X_goal, radius_);
+    const Node& node = graph_->node(n);
+    const int changes = changes_to_goal_[node.deformation];
+    if (changes == kUnreachable) return SearchCost::Infinite();
+    return SearchCost{changes, 0.999999 * PlacementDistance(node.X_WO, X_goal, radius_)};
   });
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <cstdlib>
 #include <queue>
 #include <random>
 #include <vector>
@@ -14,6 +15,7 @@ namespace {
 // straight-line distance to the goal (consistent), and some edges change "deformation".
 struct Graph {
   std::vector<Eigen::Vector2d> points;
+  std::vector<int> deformation;  // with deformations on a line: by node, its place on it.
   struct E {
     std::uint32_t a, b;
     double length;
@@ -71,8 +73,10 @@ SearchCost CostOf(const Graph& g, const std::vector<std::uint32_t>& path, std::u
 // Lazy PRM rounds on random graphs, each answer checked against Dijkstra. With `twins`, that
 // fraction of the nodes sits exactly on an earlier node, joined to it by a zero-length edge that
 // changes nothing (a query end on a roadmap node): the search must stay correct there too, within
-// `tolerance` (m) of the reference length.
-void RunLazyRounds(double twins, double tolerance) {
+// `tolerance` (m) of the reference length. With `deformations` > 0, each node holds one of that
+// many deformations on a line, edges join nodes at most one apart on it and change when they
+// differ, and the heuristic's changes part is the distance along the line to the goal's.
+void RunLazyRounds(double twins, double tolerance, int deformations = 0) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
@@ -85,20 +89,24 @@ void RunLazyRounds(double twins, double tolerance) {
       } else {
         g.points.emplace_back(unit(rng), unit(rng));
       }
+      g.deformation.push_back(deformations > 0 ? static_cast<int>(rng() % deformations) : 0);
       g.node_blocked.push_back(0);
       return search.AddNode();
     };
     auto add_edge = [&](std::uint32_t a, std::uint32_t b) {
       const auto e = static_cast<std::uint32_t>(g.edges.size());
       const double length = (g.points[a] - g.points[b]).norm() * (1.0 + 0.5 * unit(rng));
-      const int change = unit(rng) < 0.2 ? 1 : 0;
+      const int change = deformations > 0 ? (g.deformation[a] != g.deformation[b] ? 1 : 0)
+                                          : (unit(rng) < 0.2 ? 1 : 0);
       g.edges.push_back({a, b, length, change});
       g.edge_blocked.push_back(0);
       search.AddEdge(a, b, e, length, change);
     };
     auto connect = [&](std::uint32_t n) {
       for (std::uint32_t m = 0; m < n; ++m) {
-        if ((g.points[n] - g.points[m]).norm() < 0.25) add_edge(n, m);
+        if ((g.points[n] - g.points[m]).norm() < 0.25 &&
+            std::abs(g.deformation[n] - g.deformation[m]) <= 1)
+          add_edge(n, m);
       }
     };
     for (int i = 0; i < 120; ++i) connect(add_node());
@@ -106,7 +114,10 @@ void RunLazyRounds(double twins, double tolerance) {
     search.Reset(
         start, goal, [&](std::uint32_t n) { return g.node_blocked[n] != 0; },
         [&](std::uint32_t e) { return g.edge_blocked[e] != 0; },
-        [&](std::uint32_t n) { return (g.points[n] - g.points[goal]).norm(); });
+        [&](std::uint32_t n) {
+          return SearchCost{std::abs(g.deformation[n] - g.deformation[goal]),
+                            (g.points[n] - g.points[goal]).norm()};
+        });
     for (int round = 0; round < 40; ++round) {
       const SearchCost want = Reference(g, start, goal);
       const auto path = search.ShortestPath();
@@ -136,6 +147,10 @@ void RunLazyRounds(double twins, double tolerance) {
 
 TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) { RunLazyRounds(0.0, 1e-9); }
 
+TEST(LifelongSearchTest, MatchesDijkstraWithABoundOnTheChangesStillNeeded) {
+  RunLazyRounds(0.0, 1e-9, 6);
+}
+
 TEST(LifelongSearchTest, ZeroLengthEdgesBetweenTwinNodesMakeNoParentCycle) {
   // Arcs count at least 1 nm, so a path of k twin edges may be k nm longer than the reference.
   RunLazyRounds(0.3, 1e-7);
@@ -146,7 +161,7 @@ TEST(LifelongSearchTest, ReportsNoPathAndAStartThatIsTheGoal) {
   for (int i = 0; i < 3; ++i) search.AddNode();
   search.AddEdge(0, 1, 0, 1.0, 0);
   auto none = [](std::uint32_t) { return false; };
-  auto zero = [](std::uint32_t) { return 0.0; };
+  auto zero = [](std::uint32_t) { return SearchCost{0, 0.0}; };
   search.Reset(0, 2, none, none, zero);
   EXPECT_FALSE(search.ShortestPath().has_value());
   search.AddEdge(1, 2, 1, 1.0, 1);

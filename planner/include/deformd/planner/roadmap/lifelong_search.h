@@ -50,12 +50,14 @@ class LifelongSearch {
 
   // Starts a new search between start and goal (everything the previous one learned is dropped).
   // `node_blocked` and `edge_blocked` (by edge id) give the current blocked items; `heuristic`
-  // must be a consistent lower bound on the length from a node to the goal.
+  // must be a consistent lower bound on the cost from a node to the goal, in each part: the
+  // changes of deformation still needed, and the length (infinite changes: the goal cannot be
+  // reached from there).
   // @pre start, goal < num_nodes().
   void Reset(std::uint32_t start, std::uint32_t goal,
              const std::function<bool(std::uint32_t)>& node_blocked,
              const std::function<bool(std::uint32_t)>& edge_blocked,
-             std::function<double(std::uint32_t)> heuristic);
+             std::function<SearchCost(std::uint32_t)> heuristic);
 
   // The edges of a cheapest path from start to goal over unblocked items, in order from the
   // start, or nullopt when there is none. @pre Reset was called.
@@ -68,9 +70,10 @@ class LifelongSearch {
   std::size_t expansions() const { return expansions_; }
 
  private:
-  using Key = std::tuple<int, double, double>;  // changes, length + heuristic, length.
+  // changes + heuristic, length + heuristic, length.
+  using Key = std::tuple<int, double, double>;
   Key KeyOf(std::uint32_t n) const;
-  double H(std::uint32_t n);
+  const SearchCost& H(std::uint32_t n);
   void UpdateVertex(std::uint32_t n);
   void Relax(std::uint32_t from, const Arc& arc);
   void Push(std::uint32_t n);
@@ -83,12 +86,13 @@ class LifelongSearch {
   // Search state, per node.
   std::vector<SearchCost> g_, rhs_;
   std::vector<std::uint32_t> parent_edge_, parent_node_;
-  std::vector<double> h_;
+  std::vector<SearchCost> h_;
+  std::vector<char> h_known_;
   std::vector<Key> queued_key_;
   std::vector<char> queued_;
   using Entry = std::tuple<int, double, double, std::uint32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open_;
-  std::function<double(std::uint32_t)> heuristic_;
+  std::function<SearchCost(std::uint32_t)> heuristic_;
   std::uint32_t start_ = 0, goal_ = 0;
   bool active_ = false;
   std::size_t expansions_ = 0;

@@ -127,10 +127,10 @@ class RoadmapGraph {
   Renumbering RemoveNodes(const std::vector<char>& remove);
 
   // Starts a search between nodes start and goal over the current states: Lifelong Planning A*
-  // on (deformation changes, length) with `heuristic`, a consistent lower bound on the length
-  // from a node to the goal. @pre start, goal < num_nodes().
+  // on (deformation changes, length) with `heuristic`, a consistent lower bound on both from a
+  // node to the goal. @pre start, goal < num_nodes().
   void StartSearch(std::uint32_t start, std::uint32_t goal,
-                   std::function<double(std::uint32_t)> heuristic);
+                   std::function<SearchCost(std::uint32_t)> heuristic);
   // The edges of a cheapest path from start to goal over items not blocked, or nullopt.
   // @pre StartSearch was called.
   std::optional<std::vector<std::uint32_t>> ShortestPath() { return search_.ShortestPath(); }

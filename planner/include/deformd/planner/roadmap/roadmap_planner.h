@@ -448,6 +448,9 @@ class RoadmapPlanner {
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
+  // By deformation: the fewest deformation paths that join it to the current query's goal
+  // deformation (a lower bound on the changes a roadmap path still needs; max(): none).
+  std::vector<int> changes_to_goal_;
   bool components_valid_ = false;
   std::uint32_t FindComponent(std::uint32_t n);
   void BuildComponents();
