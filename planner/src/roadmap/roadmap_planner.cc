@@ -215,7 +215,19 @@ bool RoadmapPlanner::CheckNode(std::uint32_t n, const CollisionChecker& checker)
       graph_->Settle(ItemId::Node(n), Verdict::Broken());
       break;
   }
+  ++node_checks_;
+  node_checks_blocked_ += contact.placed != Placement::kFree;
   return contact.placed == Placement::kFree;
+}
+
+// A lazy node check saves a check when no search proposes the node, but a node that a search
+// proposes and that is blocked costs a whole search repair, far more than a check. Where most
+// placements are blocked (a plate in a narrow passage), checking each as growth adds it keeps
+// the search off them; where most are free, checking them lazily saves most checks. The choice
+// follows the node checks made so far, so it is the same for the same seed and map.
+bool RoadmapPlanner::CheckPlacementsEagerly() const {
+  constexpr std::size_t kLeastChecks = 32;
+  return node_checks_ >= kLeastChecks && 2 * node_checks_blocked_ > node_checks_;
 }
 
 RoadmapPlanner::Motion RoadmapPlanner::CheckEdge(std::uint32_t e, const CollisionChecker& checker,
@@ -553,10 +565,11 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
   const std::uint32_t d = allowed[pick(rng_)];
   const RoadmapDeformation& def = deformations_.at(d);
   // Lazy PRM (Bohlin & Kavraki): a placement inside the workspace becomes an unchecked node,
-  // checked against the map only when a search first proposes a path through it. Each placement
+  // checked against the map only when a search first proposes a path through it, unless most
+  // node checks so far found their placement blocked (CheckPlacementsEagerly). Each placement
   // counts as one check of the work budget now, as when every placement was checked here, so a
   // budget buys no larger roadmap than before (a held-rigid planner still spends it all and finds
-  // no path).
+  // no path); its own check, eager or lazy, is then not counted again.
   for (int i = 0; i < options_.placements_per_deformation; ++i) {
     if (OutOfWork(budget, checks_at_start)) return false;
     const Pose X = SamplePlacement();
@@ -564,6 +577,7 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
     if (!local_->InsideWorkspace(def.shape, X)) continue;
     const std::uint32_t n = AddNode(d, X, queries_);
     Connect(n);
+    if (CheckPlacementsEagerly()) CheckNode(n, checker);
   }
   // §4.3 enhancement: M walks from nodes drawn with weight 1 / (deg + 1).
   std::vector<char> allowed_mask(deformations_.size(), 0);

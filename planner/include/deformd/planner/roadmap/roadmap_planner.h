@@ -335,6 +335,8 @@ class RoadmapPlanner {
   void MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config, const Box3& witness);
   bool ConfigurationMeets(const Shape& shape, const Pose& X_WO, const FilledGrid& filled) const;
   bool CheckNode(std::uint32_t n, const CollisionChecker& checker);
+  // Whether growth checks its placements as it adds them (see Grow).
+  bool CheckPlacementsEagerly() const;
   enum class Motion { kFree, kBlocked, kPending };
   // Checks edge e's configurations up to the first `limit` of its coarse-to-fine order (all of
   // them by default); kPending when those are free and more remain.
@@ -460,6 +462,8 @@ class RoadmapPlanner {
   std::uint32_t queries_ = 0;  // Plan calls so far.
   // This query's growth: nodes and edges added (AddNode, AddEdge), nodes evicted.
   std::size_t query_nodes_added_ = 0, query_edges_added_ = 0, query_evicted_ = 0;
+  // Node checks since construction, and how many of them found the placement not free.
+  std::size_t node_checks_ = 0, node_checks_blocked_ = 0;
   // Where the recent queries' ends were (origins of X_WO, W), newest last: eviction keeps what
   // lies near them.
   std::vector<Eigen::Vector3d> recent_ends_;
