@@ -22,13 +22,15 @@ void KeyRange(const octomap::OcTree& tree, const planner::Box3& box_W, std::size
   const double res = tree.getResolution();
   double count = 1.0;
   for (int a = 0; a < 3; ++a) {
-    lo[a] = static_cast<int>(std::floor(box_W.min()[a] / res)) + kKeyOrigin;
-    hi[a] = static_cast<int>(std::floor(box_W.max()[a] / res)) + kKeyOrigin;
-    if (!std::isfinite(box_W.min()[a]) || !std::isfinite(box_W.max()[a]) || lo[a] < 0 ||
-        hi[a] > 65535) {
+    // In double first: a key beyond int's range must be refused, not converted.
+    const double lo_key = std::floor(box_W.min()[a] / res) + kKeyOrigin;
+    const double hi_key = std::floor(box_W.max()[a] / res) + kKeyOrigin;
+    if (!std::isfinite(lo_key) || !std::isfinite(hi_key) || lo_key < 0.0 || hi_key > 65535.0) {
       throw std::runtime_error("an obstacle extends beyond the map's range of 65536 voxels of " +
                                std::to_string(res) + " m per axis");
     }
+    lo[a] = static_cast<int>(lo_key);
+    hi[a] = static_cast<int>(hi_key);
     count *= hi[a] - lo[a] + 1;
   }
   if (count > static_cast<double>(max_voxels)) {
