@@ -5,9 +5,11 @@ include(GoogleTest)
 function(deformd_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
   if(DEFORMD_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-                                             -fno-sanitize-recover=undefined)
-    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    # float-cast-overflow: a double beyond an integer's range converted to it, which clang's
+    # "undefined" checks and GCC's does not.
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined,float-cast-overflow
+                                             -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined,float-cast-overflow)
   endif()
   if(DEFORMD_FUZZ)  # coverage for libFuzzer in every target; the fuzz targets add its main
     # GCC-only pragmas in our sources are no error under clang.
@@ -20,7 +22,7 @@ endfunction()
 function(deformd_library target)
   deformd_target_defaults(${target})
   if(DEFORMD_SANITIZE)
-    target_link_options(${target} INTERFACE -fsanitize=address,undefined)
+    target_link_options(${target} INTERFACE -fsanitize=address,undefined,float-cast-overflow)
   endif()
 endfunction()
 
