@@ -66,7 +66,9 @@ void LifelongSearch::BlockEdge(std::uint32_t edge) {
 void LifelongSearch::Reset(std::uint32_t start, std::uint32_t goal,
                            const std::function<bool(std::uint32_t)>& node_blocked,
                            const std::function<bool(std::uint32_t)>& edge_blocked,
-                           std::function<SearchCost(std::uint32_t)> heuristic) {
+                           std::function<SearchCost(std::uint32_t)> heuristic,
+                           double length_weight) {
+  DEFORMD_DEMAND(length_weight >= 1.0, "LifelongSearch: the length weight must be >= 1");
   for (std::uint32_t n = 0; n < adjacent_.size(); ++n) node_blocked_[n] = node_blocked(n) ? 1 : 0;
   for (std::uint32_t e = 0; e < edge_ends_.size(); ++e) {
     edge_blocked_[e] = edge_ends_[e].first != kNone && edge_blocked(e) ? 1 : 0;
@@ -79,6 +81,7 @@ void LifelongSearch::Reset(std::uint32_t start, std::uint32_t goal,
   std::fill(queued_.begin(), queued_.end(), 0);
   open_ = {};
   heuristic_ = std::move(heuristic);
+  length_weight_ = length_weight;
   start_ = start;
   goal_ = goal;
   active_ = true;
@@ -107,7 +110,11 @@ LifelongSearch::Key LifelongSearch::KeyOf(std::uint32_t n) const {
     return {std::numeric_limits<int>::max(), std::numeric_limits<double>::infinity(),
             std::numeric_limits<double>::infinity()};
   }
-  return {m.changes + h.changes, m.length + h.length, m.length};
+  // Weighted keys only for nodes whose cost dropped (or is new): an under-consistent node, whose
+  // cost rose, keeps the consistent key, so it is re-derived before the goal can settle on it
+  // (the keys of Anytime D*, Likhachev et al. 2005, which keep the bound with inflation).
+  const double w = rhs_[n] < g_[n] ? length_weight_ : 1.0;
+  return {m.changes + h.changes, m.length + w * h.length, m.length};
 }
 
 void LifelongSearch::Push(std::uint32_t n) {

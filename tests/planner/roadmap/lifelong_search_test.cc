@@ -75,10 +75,13 @@ SearchCost CostOf(const Graph& g, const std::vector<std::uint32_t>& path, std::u
 // changes nothing (a query end on a roadmap node): the search must stay correct there too, within
 // `tolerance` (m) of the reference length. With `deformations` > 0, each node holds one of that
 // many deformations on a line, edges join nodes at most one apart on it and change when they
-// differ, and the heuristic's changes part is the distance along the line to the goal's.
-void RunLazyRounds(double twins, double tolerance, int deformations = 0) {
+// differ, and the heuristic's changes part is the distance along the line to the goal's. With
+// `weight` w > 1 (the length part of the heuristic inflated), every round's path must have the
+// reference's changes and at most w times its length: the bound ShortestPath states.
+void RunLazyRounds(double twins, double tolerance, int deformations = 0, double weight = 1.0) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int longer = 0;  // rounds whose path was longer than the reference's (weight > 1).
   for (int trial = 0; trial < 20; ++trial) {
     Graph g;
     LifelongSearch search;
@@ -117,15 +120,22 @@ void RunLazyRounds(double twins, double tolerance, int deformations = 0) {
         [&](std::uint32_t n) {
           return SearchCost{std::abs(g.deformation[n] - g.deformation[goal]),
                             (g.points[n] - g.points[goal]).norm()};
-        });
+        },
+        weight);
     for (int round = 0; round < 40; ++round) {
       const SearchCost want = Reference(g, start, goal);
       const auto path = search.ShortestPath();
       ASSERT_EQ(path.has_value(), !want.infinite()) << "trial " << trial << " round " << round;
       if (path) {
         const SearchCost got = CostOf(g, *path, start, goal);
-        EXPECT_EQ(got.changes, want.changes);
-        EXPECT_NEAR(got.length, want.length, tolerance);
+        EXPECT_EQ(got.changes, want.changes) << "trial " << trial << " round " << round;
+        if (weight == 1.0) {
+          EXPECT_NEAR(got.length, want.length, tolerance);
+        } else {
+          EXPECT_LE(got.length, weight * want.length + tolerance)
+              << "trial " << trial << " round " << round;
+          longer += got.length > want.length + tolerance;
+        }
       }
       // Lazy PRM's changes: block an edge and maybe a node of the found path, sometimes grow.
       if (path && !path->empty()) {
@@ -143,6 +153,10 @@ void RunLazyRounds(double twins, double tolerance, int deformations = 0) {
       }
     }
   }
+  // The inflated search did take the freedom its bound gives (else the test would prove little).
+  if (weight > 1.0) {
+    EXPECT_GT(longer, 0);
+  }
 }
 
 TEST(LifelongSearchTest, MatchesDijkstraWhileItemsAreBlockedAndAdded) { RunLazyRounds(0.0, 1e-9); }
@@ -154,6 +168,15 @@ TEST(LifelongSearchTest, MatchesDijkstraWithABoundOnTheChangesStillNeeded) {
 TEST(LifelongSearchTest, ZeroLengthEdgesBetweenTwinNodesMakeNoParentCycle) {
   // Arcs count at least 1 nm, so a path of k twin edges may be k nm longer than the reference.
   RunLazyRounds(0.3, 1e-7);
+}
+
+TEST(LifelongSearchTest, AnInflatedLengthBoundKeepsTheFewestChangesAndBoundsTheLength) {
+  for (double weight : {1.2, 2.0, 5.0}) {
+    SCOPED_TRACE(weight);
+    RunLazyRounds(0.0, 1e-9, 0, weight);
+    RunLazyRounds(0.0, 1e-9, 6, weight);
+    RunLazyRounds(0.3, 1e-7, 6, weight);
+  }
 }
 
 TEST(LifelongSearchTest, ReportsNoPathAndAStartThatIsTheGoal) {

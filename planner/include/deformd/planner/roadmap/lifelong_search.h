@@ -52,16 +52,20 @@ class LifelongSearch {
   // `node_blocked` and `edge_blocked` (by edge id) give the current blocked items; `heuristic`
   // must be a consistent lower bound on the cost from a node to the goal, in each part: the
   // changes of deformation still needed, and the length (infinite changes: the goal cannot be
-  // reached from there).
-  // @pre start, goal < num_nodes().
+  // reached from there). `length_weight` w >= 1 inflates the length part of the heuristic
+  // (weighted A*): the search expands fewer nodes and ShortestPath's bound loosens to w.
+  // @pre start, goal < num_nodes(), length_weight >= 1.
   void Reset(std::uint32_t start, std::uint32_t goal,
              const std::function<bool(std::uint32_t)>& node_blocked,
              const std::function<bool(std::uint32_t)>& edge_blocked,
-             std::function<SearchCost(std::uint32_t)> heuristic);
+             std::function<SearchCost(std::uint32_t)> heuristic, double length_weight = 1.0);
 
-  // The edges of a cheapest path from start to goal over unblocked items, in order from the
-  // start, or nullopt when there is none. @pre Reset was called.
+  // The edges of a path from start to goal over unblocked items, in order from the start, or
+  // nullopt when there is none. It has the fewest changes of any such path, and a length at most
+  // length_weight times the shortest with that many changes (w = 1: a cheapest path).
+  // @pre Reset was called.
   std::optional<std::vector<std::uint32_t>> ShortestPath();
+  double length_weight() const { return length_weight_; }
 
   // Bytes the graph and the search state hold (allocator overhead estimated).
   std::size_t MemoryBytes() const;
@@ -93,6 +97,7 @@ class LifelongSearch {
   using Entry = std::tuple<int, double, double, std::uint32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open_;
   std::function<SearchCost(std::uint32_t)> heuristic_;
+  double length_weight_ = 1.0;
   std::uint32_t start_ = 0, goal_ = 0;
   bool active_ = false;
   std::size_t expansions_ = 0;
