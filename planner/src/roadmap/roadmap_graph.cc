@@ -176,11 +176,12 @@ RoadmapGraph::Renumbering RoadmapGraph::RemoveNodes(const std::vector<char>& rem
 }
 
 void RoadmapGraph::StartSearch(std::uint32_t start, std::uint32_t goal,
-                               std::function<SearchCost(std::uint32_t)> heuristic) {
+                               std::function<SearchCost(std::uint32_t)> heuristic,
+                               double length_weight) {
   search_.Reset(
       start, goal, [&](std::uint32_t n) { return nodes_[n].state == CheckState::kBlocked; },
       [&](std::uint32_t e) { return edges_[e].state == CheckState::kBlocked; },
-      std::move(heuristic));
+      std::move(heuristic), length_weight);
 }
 
 }  // namespace deformd::planner

@@ -84,6 +84,28 @@ const char* ToString(BudgetLimit limit) {
   return "unknown";
 }
 
+const char* ToString(PathQuality quality) {
+  switch (quality) {
+    case PathQuality::kBest:
+      return "best";
+    case PathQuality::kFirst:
+      return "first";
+  }
+  return "unknown";
+}
+
+const char* ToString(ReturnedPath returned) {
+  switch (returned) {
+    case ReturnedPath::kBest:
+      return "best";
+    case ReturnedPath::kFirst:
+      return "first";
+    case ReturnedPath::kBestByDeadline:
+      return "best_by_deadline";
+  }
+  return "unknown";
+}
+
 // A KD tree (nanoflann) over the R^6 placement coordinates of the nodes of one deformation.
 class RoadmapPlanner::PlacementIndex {
  public:
@@ -622,7 +644,8 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 //   scaled a hair below 1 against rounding).
 // A pair bound consistent in each part is consistent in the lexicographic order, so the search
 // still returns a cheapest path; the first part keeps it from spreading over deformations that
-// lead away from the goal's.
+// lead away from the goal's. A kFirst search inflates the length part by length_weight_ (the
+// changes part stays as it is): the fewest changes still, a length within the weight.
 void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
   constexpr int kUnreachable = std::numeric_limits<int>::max();
   changes_to_goal_.assign(deformations_.size(), kUnreachable);
@@ -638,12 +661,22 @@ void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
     }
   }
   const Pose X_goal = graph_->node(goal).X_WO;
-  graph_->StartSearch(start, goal, [this, X_goal](std::uint32_t n) {
+  auto heuristic = [this, X_goal](std::uint32_t n) {
     const Node& node = graph_->node(n);
     const int changes = changes_to_goal_[node.deformation];
     if (changes == kUnreachable) return SearchCost::Infinite();
     return SearchCost{changes, 0.999999 * PlacementDistance(node.X_WO, X_goal, radius_)};
-  });
+  };
+  graph_->StartSearch(start, goal, std::move(heuristic), length_weight_);
+}
+
+// Half the checks or half the time to the deadline: early enough that the kFirst search, which
+// needs far fewer of both, still finds a path within what is left.
+bool RoadmapPlanner::PastFallbackPoint(const WorkBudget& budget, const QueryRun& run,
+                                       std::size_t checks_now) {
+  if (checks_now - run.checks0 >= budget.max_collision_checks / 2) return true;
+  return budget.deadline &&
+         std::chrono::steady_clock::now() >= run.t0 + (*budget.deadline - run.t0) / 2;
 }
 
 std::uint32_t RoadmapPlanner::FindComponent(std::uint32_t n) {
@@ -1152,8 +1185,18 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path. Eviction renumbers nodes: start and goal are keep[0, 1].
   components_valid_ = false;
+  length_weight_ = query.quality == PathQuality::kFirst ? kFirstLengthWeight : 1.0;
+  run.result.returned =
+      query.quality == PathQuality::kFirst ? ReturnedPath::kFirst : ReturnedPath::kBest;
   ResetSearch(run.keep[0], run.keep[1]);
   while (true) {
+    if (run.result.returned == ReturnedPath::kBest &&
+        PastFallbackPoint(query.budget, run, local_->counts().checks)) {
+      // The best is not proven by the fallback point: search on for a first path instead.
+      run.result.returned = ReturnedPath::kBestByDeadline;
+      length_weight_ = kFirstLengthWeight;
+      ResetSearch(run.keep[0], run.keep[1]);
+    }
     const auto edge_path = graph_->ShortestPath();
     run.Stage(run.result.stats.search, local_->counts().checks);
     if (!edge_path) {
@@ -1170,6 +1213,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         on = graph_->edges()[e].a == on ? graph_->edges()[e].b : graph_->edges()[e].a;
         graph_->MarkServed(on, queries_);
       }
+      run.result.length_bound = length_weight_;
       run.result.path = BuildPath(run.keep[0], *edge_path, checker, query.budget);
       run.Stage(run.result.stats.shortcut, local_->counts().checks);
       run.result.stats.nodes_added = query_nodes_added_;

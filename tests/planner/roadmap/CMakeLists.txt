@@ -17,3 +17,6 @@ deformd_add_test(NAME planner_roadmap_repair_test SOURCES roadmap_repair_test.cc
 # workspace_roadmap_test: grown with no map, a never-seen map applied as a change, files refused.
 deformd_add_test(NAME planner_roadmap_workspace_test SOURCES workspace_roadmap_test.cc
                  LIBS deformd::planner LABELS integration TIMEOUT 600)
+# path_quality_test: first-path and best-by-the-deadline queries on the U-hole, their stated bounds.
+deformd_add_test(NAME planner_roadmap_path_quality_test SOURCES path_quality_test.cc
+                 LIBS deformd::planner LABELS integration TIMEOUT 600)

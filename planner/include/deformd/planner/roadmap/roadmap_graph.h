@@ -128,10 +128,12 @@ class RoadmapGraph {
 
   // Starts a search between nodes start and goal over the current states: Lifelong Planning A*
   // on (deformation changes, length) with `heuristic`, a consistent lower bound on both from a
-  // node to the goal. @pre start, goal < num_nodes().
+  // node to the goal, its length part inflated by `length_weight` (LifelongSearch::Reset).
+  // @pre start, goal < num_nodes(), length_weight >= 1.
   void StartSearch(std::uint32_t start, std::uint32_t goal,
-                   std::function<SearchCost(std::uint32_t)> heuristic);
-  // The edges of a cheapest path from start to goal over items not blocked, or nullopt.
+                   std::function<SearchCost(std::uint32_t)> heuristic, double length_weight = 1.0);
+  // The edges of a path from start to goal over items not blocked with the fewest changes and
+  // at most length_weight times the shortest length with those, or nullopt.
   // @pre StartSearch was called.
   std::optional<std::vector<std::uint32_t>> ShortestPath() { return search_.ShortestPath(); }
   std::size_t SearchMemoryBytes() const { return search_.MemoryBytes(); }

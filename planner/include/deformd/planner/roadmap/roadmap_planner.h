@@ -109,13 +109,43 @@ struct RoadmapMemory {
   std::size_t total() const { return nodes + edges + cells + witnesses + search + caches; }
 };
 
+// What a query asks of its path. "Best" means the cheapest path of the roadmap as grown so far,
+// over its nodes and edges not known to be blocked, in (changes, length) order: the fewest edges
+// that change deformation (§4.3), then the shortest length (the sum of the edges' d = d_d + d_r);
+// not the cheapest path the object has, which a denser roadmap may hold. The found path is then
+// shortened, which lowers neither its changes nor its length.
+enum class PathQuality {
+  // The best. When it is not proven by the fallback point (half the collision checks of the
+  // budget or half the time to its deadline, whichever comes first), the query searches on as
+  // kFirst does, so that a path is still found by the deadline (ReturnedPath::kBestByDeadline).
+  kBest,
+  // The first valid path, for the least latency: the search's length bound is inflated by
+  // kFirstLengthWeight (weighted A*), so the path has the fewest changes of the roadmap and a
+  // length at most that factor times the shortest with as few.
+  kFirst,
+};
+const char* ToString(PathQuality quality);
+
+// The factor by which a kFirst search may exceed the shortest length (PlanResult::length_bound);
+// docs/benchmarks.md shows what it buys against the best.
+inline constexpr double kFirstLengthWeight = 3.0;
+
 struct PlanQuery {
   Eigen::VectorXd start_m;  // constraint values.
   Pose start_X_WO = Pose::Identity();
   Eigen::VectorXd goal_m;
   Pose goal_X_WO = Pose::Identity();
   WorkBudget budget;
+  PathQuality quality = PathQuality::kBest;
 };
+
+// What a solved query's path is, against the best of the roadmap when it was found (PathQuality).
+enum class ReturnedPath {
+  kBest,            // proven the best.
+  kFirst,           // the first valid path a kFirst query found; within PlanResult::length_bound.
+  kBestByDeadline,  // a kBest query past its fallback point: the best found, within the bound.
+};
+const char* ToString(ReturnedPath returned);
 
 enum class PlanStatus {
   kSolved,
@@ -176,6 +206,11 @@ struct PlanResult {
   EndRefusal refusal = EndRefusal::kNone;
   std::string message;
   PlannedPath path;
+  // kSolved: what the path is, and a proven bound: its changes are the fewest of the roadmap and
+  // its length at most length_bound times the shortest path of the roadmap with as few (1: the
+  // best). Both are against the roadmap as grown when the path was found, before its shortcuts.
+  ReturnedPath returned = ReturnedPath::kBest;
+  double length_bound = 1.0;
   PlanStats stats;
   bool solved() const { return status == PlanStatus::kSolved; }
 };
@@ -423,8 +458,12 @@ class RoadmapPlanner {
   void AddToPlacementIndex(std::uint32_t n, std::uint32_t deformation, const Pose& X_WO);
   void ClearPlacementIndex();
   static bool PastDeadline(const WorkBudget& budget);
-  // Starts the query's search between its start and goal nodes over the current states.
+  // Starts the query's search between its start and goal nodes over the current states, its
+  // length bound inflated by length_weight_.
   void ResetSearch(std::uint32_t start, std::uint32_t goal);
+  // Whether a kBest query has passed the point where it falls back to the kFirst search.
+  static bool PastFallbackPoint(const WorkBudget& budget, const QueryRun& run,
+                                std::size_t checks_now);
   PlannedPath BuildPath(std::uint32_t start, const std::vector<std::uint32_t>& edge_path,
                         const CollisionChecker& checker, const WorkBudget& budget);
   Pose SamplePlacement();
@@ -453,6 +492,7 @@ class RoadmapPlanner {
   // By deformation: the fewest deformation paths that join it to the current query's goal
   // deformation (a lower bound on the changes a roadmap path still needs; max(): none).
   std::vector<int> changes_to_goal_;
+  double length_weight_ = 1.0;  // the current query's search (1, or kFirstLengthWeight).
   bool components_valid_ = false;
   std::uint32_t FindComponent(std::uint32_t n);
   void BuildComponents();
