@@ -97,11 +97,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   r.velocity_scaling(AnyDouble(in));
   r.acceleration_scaling(AnyDouble(in));
   r.seed(in.ConsumeIntegral<std::uint64_t>());
+  // The enum's values and beyond: on the wire it is any uint32.
+  r.quality(static_cast<deformd::srv::PathQuality>(
+      in.ConsumeBool() ? in.ConsumeIntegralInRange<std::uint32_t>(0, 3)
+                       : in.ConsumeIntegral<std::uint32_t>()));
   const auto v = deformd::service::ValidatePlanRequest(r, config);
   if (const auto* ok = std::get_if<deformd::service::ValidatedPlanRequest>(&v)) {
     if (!std::isfinite(ok->deadline_s) || !(ok->deadline_s > 0) ||
         !ok->X_WO_goal.matrix().allFinite() || !ok->goal_constraint.allFinite() ||
-        !(ok->velocity_scaling > 0 && ok->velocity_scaling <= 1)) {
+        !(ok->velocity_scaling > 0 && ok->velocity_scaling <= 1) ||
+        (ok->quality != deformd::planner::PathQuality::kBest &&
+         ok->quality != deformd::planner::PathQuality::kFirst)) {
       __builtin_trap();
     }
   } else {

@@ -32,6 +32,7 @@ struct PlanOptions {
   std::uint64_t seed = 0;
   double timeout_s = 10.0;
   bool json = false;
+  std::string quality = "best";
 };
 
 // x,y,z or x,y,z,qx,qy,qz,qw (ROS order) into a Pose message.
@@ -74,6 +75,7 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
   r.velocity_scaling(o.velocity_scaling);
   r.acceleration_scaling(o.acceleration_scaling);
   r.seed(o.seed);
+  r.quality(o.quality == "first" ? deformd::srv::FIRST : deformd::srv::BEST);
 
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
   Client client(o.dds.profile, o.dds.domain_id,
@@ -106,6 +108,8 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
                               {"trajectory_id", reply->trajectory_id()},
                               {"validated", reply->validated()},
                               {"min_clearance_m", reply->min_clearance_m()},
+                              {"quality", PathQualityName(reply->quality())},
+                              {"length_bound", reply->length_bound()},
                               {"reply_latency_ms", latency_ms}};
     std::cout << j.dump(2) << "\n";
   } else {
@@ -116,7 +120,10 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
                 << reply->roadmap_edges() << " edges, trajectory " << reply->trajectory_duration_s()
                 << " s with " << reply->distinct_deformations() << " distinct deformations\n"
                 << "  validated " << (reply->validated() ? "yes" : "no") << ", least clearance "
-                << reply->min_clearance_m() << " m\n";
+                << reply->min_clearance_m() << " m\n"
+                << "  quality " << PathQualityName(reply->quality())
+                << ": the fewest deformation changes of the roadmap, length at most "
+                << reply->length_bound() << " x the shortest with as few\n";
     } else if (reply->map_version() != 0) {
       std::cout << "  map version " << reply->map_version() << "\n";
     }
@@ -160,6 +167,13 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", o->seed, "Planner random seed (default 0: deformd chooses)");
   cmd->add_option("--timeout", o->timeout_s,
                   "Seconds to wait for the service and for the reply (default 10)");
+  cmd->add_option("--quality", o->quality,
+                  "best: the cheapest path of the roadmap grown so far (fewest deformation "
+                  "changes, then shortest), or by the deadline the best found; first: the first "
+                  "valid path, for the least latency, with the fewest changes and a length within "
+                  "the reply's length_bound of the shortest")
+      ->check(CLI::IsMember({"best", "first"}))
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print the reply as JSON");
   cmd->callback([o, &exit_code] { RunPlan(*o, exit_code); });
 }

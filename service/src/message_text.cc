@@ -29,6 +29,18 @@ const char* PlanStatusName(deformd::srv::PlanStatus status) {
   return "UNKNOWN_STATUS";
 }
 
+const char* PathQualityName(deformd::srv::PathQuality quality) {
+  switch (quality) {
+    case deformd::srv::BEST:
+      return "BEST";
+    case deformd::srv::FIRST:
+      return "FIRST";
+    case deformd::srv::BEST_BY_DEADLINE:
+      return "BEST_BY_DEADLINE";
+  }
+  return "UNKNOWN_QUALITY";
+}
+
 std::string FormatStatus(const deformd::msg::ServiceStatus& s) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3);

@@ -102,6 +102,27 @@ std::optional<RequestRefusal> CheckRange(double v, const std::string& field, dou
   return std::nullopt;
 }
 
+// The request's PathQuality, a uint32 on the wire that may hold any value.
+std::optional<RequestRefusal> CheckQuality(deformd::srv::PathQuality quality,
+                                           planner::PathQuality* out) {
+  switch (static_cast<std::uint32_t>(quality)) {
+    case deformd::srv::BEST:
+      *out = planner::PathQuality::kBest;
+      return std::nullopt;
+    case deformd::srv::FIRST:
+      *out = planner::PathQuality::kFirst;
+      return std::nullopt;
+    case deformd::srv::BEST_BY_DEADLINE:
+      return Invalid("quality",
+                     "BEST_BY_DEADLINE (2) is what a reply says of its path, not a request; ask "
+                     "for BEST (0), which returns the best found by the deadline, or FIRST (1)");
+    default:
+      return Invalid("quality", std::to_string(static_cast<std::uint32_t>(quality)) +
+                                    " is not a path quality: BEST (0) for the best path, FIRST "
+                                    "(1) for the first valid one");
+  }
+}
+
 }  // namespace
 
 std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(
@@ -149,6 +170,9 @@ std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(
     return *bad;
   }
   if (auto bad = CheckRange(r.acceleration_scaling(), "acceleration_scaling", 0.0, 1.0, true, "")) {
+    return *bad;
+  }
+  if (auto bad = CheckQuality(r.quality(), &v.quality)) {
     return *bad;
   }
   v.deadline_s = r.deadline_s();

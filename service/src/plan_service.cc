@@ -61,6 +61,8 @@ Plan_Response FromOutcome(const PlanOutcome& o) {
   r.trajectory_id(o.trajectory_id);
   r.validated(o.status == deformd::srv::SOLVED && o.validated);
   r.min_clearance_m(r.validated() ? o.min_clearance_m : 0.0);
+  r.quality(o.status == deformd::srv::SOLVED ? o.quality : deformd::srv::BEST);
+  r.length_bound(o.status == deformd::srv::SOLVED ? o.length_bound : 0.0);
   return r;
 }
 

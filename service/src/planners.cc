@@ -270,6 +270,36 @@ std::string WithConfigKey(const std::string& error) {
   return error;
 }
 
+deformd::srv::PathQuality ToSrv(planner::ReturnedPath returned) {
+  switch (returned) {
+    case planner::ReturnedPath::kBest:
+      return deformd::srv::BEST;
+    case planner::ReturnedPath::kFirst:
+      return deformd::srv::FIRST;
+    case planner::ReturnedPath::kBestByDeadline:
+      return deformd::srv::BEST_BY_DEADLINE;
+  }
+  return deformd::srv::BEST;
+}
+
+// What a solved path is, for the reply's summary.
+std::string QualityText(const planner::PlanResult& r) {
+  std::ostringstream out;
+  switch (r.returned) {
+    case planner::ReturnedPath::kBest:
+      return "the best of the roadmap";
+    case planner::ReturnedPath::kFirst:
+      out << "the first valid path";
+      break;
+    case planner::ReturnedPath::kBestByDeadline:
+      out << "the best found by the deadline, not proven the best";
+      break;
+  }
+  out << ": the fewest deformation changes of the roadmap, length at most " << r.length_bound
+      << " x the shortest with as few";
+  return out.str();
+}
+
 }  // namespace
 
 Planners::Planners(const ServiceConfig& config, std::ostream& log)
@@ -354,6 +384,7 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
   query.budget.max_memory_bytes = object.roadmap_memory_bytes;
   query.budget.deadline = deadline;
   query.budget.cancelled = context.stopping;
+  query.quality = request.quality;
 
   // A place for the stream before any planning: a request over limits.max_streams costs nothing.
   const std::optional<StreamSlot> slot =
@@ -464,12 +495,14 @@ PlanOutcome Planners::Plan(const ValidatedPlanRequest& request, const PlanContex
       std::vector<planner::TrajectorySample>& samples = streamed.samples;
       out.status = deformd::srv::SOLVED;
       out.trajectory_duration_s = samples.empty() ? 0.0 : samples.back().t;
+      out.quality = ToSrv(result.returned);
+      out.length_bound = result.length_bound;
       summary << "solved: " << result.stats.distinct_deformations
-              << " distinct deformations, path length " << result.path.length << " m, "
-              << samples.size() << " samples over " << out.trajectory_duration_s
-              << " s; validated (" << validation.equilibria_solved << " equilibria, "
-              << validation.collision_checks << " collision checks) in " << validation.seconds
-              << " s, CPU " << validation.cpu_seconds << " s of the reply's "
+              << " distinct deformations, path length " << result.path.length << " m ("
+              << QualityText(result) << "), " << samples.size() << " samples over "
+              << out.trajectory_duration_s << " s; validated (" << validation.equilibria_solved
+              << " equilibria, " << validation.collision_checks << " collision checks) in "
+              << validation.seconds << " s, CPU " << validation.cpu_seconds << " s of the reply's "
               << ThreadCpuSeconds() - cpu0 << " s";
       if (validation.reused) {
         summary << " (the verdict of this same trajectory, validated before in map version "

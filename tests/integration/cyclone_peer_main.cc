@@ -67,6 +67,7 @@ struct CPlanRequest {  // cdds_request_header_t + deformd/srv/Plan_Request
   double velocity_scaling;
   double acceleration_scaling;
   std::uint64_t seed;
+  std::uint32_t quality;  // deformd/srv/PathQuality: BEST (0) here
 };
 struct CPlanResponse {  // cdds_request_header_t + deformd/srv/Plan_Response
   CRequestHeader header;
@@ -167,6 +168,8 @@ const std::uint32_t kPlanRequestOps[] = {kU64,
                                          OFF(CPlanRequest, acceleration_scaling),
                                          kU64,
                                          OFF(CPlanRequest, seed),
+                                         kU32,
+                                         OFF(CPlanRequest, quality),
                                          DDS_OP_RTS};
 
 const std::uint32_t kPlanResponseOps[] = {kU64,      OFF(CPlanResponse, header.guid),

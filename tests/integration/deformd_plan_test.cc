@@ -1,9 +1,9 @@
 // deformd serve --config as its own process on its own domain (ctest runs this once per profile):
 // malformed requests (NaN, wrong number of constraint values, out of range, unknown object, zero
-// or huge rate, deadline 0) each get INVALID_REQUEST naming the field (UNKNOWN_OBJECT for the
-// object), the service keeps answering (NO_MAP before any map), `deformctl plan` prints what is
-// wrong, `deformctl publish-map` refuses a file that is not an OctoMap, and SIGTERM ends deformd
-// with exit 0.
+// or huge rate, deadline 0, a path quality past the enum) each get INVALID_REQUEST naming the
+// field (UNKNOWN_OBJECT for the object), the service keeps answering (NO_MAP before any map),
+// `deformctl plan` prints what is wrong, `deformctl publish-map` refuses a file that is not an
+// OctoMap, and SIGTERM ends deformd with exit 0.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -59,6 +59,9 @@ TEST(DeformdPlan, MalformedRequestsNameTheFieldAndTheServiceKeepsAnswering) {
        "stream_rate_hz", "stream_rate_hz: must be >= 1 and <= 1000 Hz, got 1e+09"},
       {"deadline 0", [](auto& r) { r.deadline_s(0.0); }, deformd::srv::INVALID_REQUEST,
        "deadline_s", "deadline_s: must be > 0 and <= 60 s, got 0"},
+      {"quality 7", [](auto& r) { r.quality(static_cast<deformd::srv::PathQuality>(7)); },
+       deformd::srv::INVALID_REQUEST, "quality",
+       "quality: 7 is not a path quality: BEST (0) for the best path, FIRST (1)"},
   };
   for (const Malformed& c : cases) {
     deformd::srv::Plan_Request r = ScenarioRequest(5.0);

@@ -4,7 +4,8 @@
 // the next plan uses the previous map; 5 client processes sending 50 requests get exactly 50
 // replies, each to its own request; maps arriving while plans run crash nothing, and each reply
 // names the map version it used; a solved reply is validated and says its least clearance, and
-// every log line opens with its UTC time and level.
+// every log line opens with its UTC time and level; a request for the first valid path is solved,
+// validated, and its reply says it is one and with what length bound.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "child_process.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/service/client.h"
 #include "deformd_under_test.h"
 #include "domain_ids.h"
@@ -160,6 +162,37 @@ TEST_F(DeformdService, SolvedRepliesAreValidatedAndEveryLogLineHasTimeAndLevel) 
                  "[0-9.]+ s")))
       << log;
   EXPECT_NE(log.find("roadmap saved to "), std::string::npos) << log;
+}
+
+TEST_F(DeformdService, AFirstPathRequestIsSolvedValidatedAndSaysWhatItReturnedAndItsBound) {
+  const std::uint32_t domain = kServiceFirstPath;
+  DeformdUnderTest deformd(domain, "first_path");
+  service::Client client("", domain);
+  ASSERT_TRUE(client.WaitForService(kSafety));
+  ASSERT_TRUE(client.PublishMap(ScenarioMap(), 1, kSafety));
+  const auto status = WaitForStatusWhere(client, [](const auto& s) { return s.has_map(); });
+  ASSERT_TRUE(status.has_value() && status->has_map());
+
+  // Through the U-hole, the first valid path: solved, validated, and the reply says it is a
+  // first path with the length bound the planner proved for it.
+  deformd::srv::Plan_Request first = ScenarioRequest();
+  first.quality(deformd::srv::FIRST);
+  const auto reply = client.Plan(first, kSafety);
+  ASSERT_TRUE(reply.has_value());
+  ASSERT_EQ(reply->status(), deformd::srv::SOLVED) << reply->message();
+  EXPECT_TRUE(reply->validated());
+  EXPECT_GT(reply->distinct_deformations(), 1u) << reply->message();
+  EXPECT_EQ(reply->quality(), deformd::srv::FIRST);
+  EXPECT_EQ(reply->length_bound(), planner::kFirstLengthWeight);
+  EXPECT_NE(reply->message().find("the first valid path"), std::string::npos) << reply->message();
+
+  // The same roadmap asked for the best (the zero request's quality): the best, bound 1.
+  const auto best = client.Plan(ScenarioRequest(), kSafety);
+  ASSERT_TRUE(best.has_value());
+  ASSERT_EQ(best->status(), deformd::srv::SOLVED) << best->message();
+  EXPECT_EQ(best->quality(), deformd::srv::BEST);
+  EXPECT_EQ(best->length_bound(), 1.0);
+  EXPECT_EQ(deformd.Stop(), std::optional<int>(0)) << deformd.Log();
 }
 
 TEST_F(DeformdService, CorruptOctomapIsRejectedAndTheNextPlanUsesThePreviousMap) {

@@ -61,6 +61,30 @@ TEST(PlanRequest, GoodRequestPassesInPlannerTerms) {
   EXPECT_DOUBLE_EQ(v.goal_constraint[0], 0.4);
   EXPECT_NEAR(v.X_WO_goal.rotation()(1, 0), 1.0, 1e-12);  // 90° about z.
   EXPECT_DOUBLE_EQ(v.X_WO_goal.translation().x(), 0.5);
+  EXPECT_EQ(v.quality, planner::PathQuality::kBest);  // a request that names none.
+}
+
+TEST(PlanRequest, AFirstPathRequestPassesAndAnyOtherQualityIsRefusedNamingTheField) {
+  auto r = Good();
+  r.quality(deformd::srv::FIRST);
+  const ServiceConfig config = Config();
+  auto result = ValidatePlanRequest(r, config);
+  ASSERT_TRUE(std::holds_alternative<ValidatedPlanRequest>(result))
+      << std::get<RequestRefusal>(result).message;
+  EXPECT_EQ(std::get<ValidatedPlanRequest>(result).quality, planner::PathQuality::kFirst);
+
+  r.quality(static_cast<deformd::srv::PathQuality>(7));
+  RequestRefusal f = Refused(r);
+  EXPECT_EQ(f.status, deformd::srv::INVALID_REQUEST);
+  EXPECT_EQ(f.field, "quality");
+  EXPECT_EQ(f.message,
+            "quality: 7 is not a path quality: BEST (0) for the best path, FIRST (1) for the "
+            "first valid one");
+  r.quality(deformd::srv::BEST_BY_DEADLINE);
+  f = Refused(r);
+  EXPECT_EQ(f.field, "quality");
+  EXPECT_EQ(f.message.rfind("quality: BEST_BY_DEADLINE (2) is what a reply says", 0), 0u)
+      << f.message;
 }
 
 TEST(PlanRequest, NaNIsRefusedNamingTheField) {

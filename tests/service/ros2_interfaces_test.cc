@@ -160,19 +160,25 @@ TEST(Ros2Interfaces, EveryMessageMirrorsItsIdlStructFieldForField) {
   }
 }
 
-TEST(Ros2Interfaces, PlanServiceMirrorsRequestResponseAndTheStatusEnumInOrder) {
+// `constants` are the values of `enums`' IDL enums one after the other, each from 0 in order.
+void ExpectEnumConstants(const std::vector<std::pair<std::string, std::string>>& constants,
+                         const IdlFile& file, const std::vector<std::string>& enums) {
+  std::vector<std::pair<std::string, std::string>> want;
+  for (const std::string& e : enums) {
+    const auto& values = file.enums.at(e);
+    for (std::size_t i = 0; i < values.size(); ++i) want.emplace_back(values[i], std::to_string(i));
+  }
+  EXPECT_EQ(constants, want);
+}
+
+TEST(Ros2Interfaces, PlanServiceMirrorsRequestResponseAndItsEnumsInOrder) {
   const IdlFile file = ParseIdl(kIdl + "srv/Plan.idl");
   const auto parts = ParseMsg(kRos2 + "srv/Plan.srv");
   ASSERT_EQ(parts.size(), 2u) << "Plan.srv needs one --- between request and response";
   EXPECT_EQ(parts[0].fields, file.structs.at("Plan_Request"));
   EXPECT_EQ(parts[1].fields, file.structs.at("Plan_Response"));
-  EXPECT_TRUE(parts[0].constants.empty());
-  const auto& status = file.enums.at("PlanStatus");
-  ASSERT_EQ(parts[1].constants.size(), status.size());
-  for (std::size_t i = 0; i < status.size(); ++i) {
-    EXPECT_EQ(parts[1].constants[i].first, status[i]);
-    EXPECT_EQ(parts[1].constants[i].second, std::to_string(i)) << status[i];
-  }
+  ExpectEnumConstants(parts[0].constants, file, {"PathQuality"});
+  ExpectEnumConstants(parts[1].constants, file, {"PlanStatus", "PathQuality"});
 }
 
 TEST(Ros2Interfaces, PackageBuildsEveryInterfaceFileAndDependsOnWhatTheyUse) {

@@ -44,6 +44,7 @@ inline constexpr std::uint32_t kServiceMalformedShm = kDomainOffset + 35;
 inline constexpr std::uint32_t kServiceValidation = kDomainOffset + 36;
 inline constexpr std::uint32_t kGeb079PlateUdp = kDomainOffset + 37;
 inline constexpr std::uint32_t kGeb079PlateShm = kDomainOffset + 38;
+inline constexpr std::uint32_t kServiceFirstPath = kDomainOffset + 39;
 // 40-44: deformd under DDS Security.
 inline constexpr std::uint32_t kSecurityAuthenticatedPlan = kDomainOffset + 40;
 inline constexpr std::uint32_t kSecurityUnauthenticatedPeer = kDomainOffset + 41;

@@ -12,6 +12,9 @@ namespace deformd::service {
 /// "SOLVED", "NO_PATH", ... as in the IDL.
 const char* PlanStatusName(deformd::srv::PlanStatus status);
 
+/// "BEST", "FIRST", "BEST_BY_DEADLINE" as in the IDL.
+const char* PathQualityName(deformd::srv::PathQuality quality);
+
 /// One line per field, for people.
 std::string FormatStatus(const deformd::msg::ServiceStatus& status);
 

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "deformd/planner/geometry.h"
+#include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/service/config.h"
 #include "deformd/service/message_text.h"
 #include "deformd/srv/Plan.h"
@@ -34,6 +35,8 @@ struct ValidatedPlanRequest {
   double velocity_scaling = 1.0;
   double acceleration_scaling = 1.0;
   std::uint64_t seed = 0;
+  /// The best (BEST) or the first valid path (FIRST).
+  planner::PathQuality quality = planner::PathQuality::kBest;
 };
 
 /// Why a request is not planned: the status to answer with, the field at fault, and a message
@@ -47,8 +50,9 @@ struct RequestRefusal {
 /// Checks every field of `request` against `config`: a known object (else UNKNOWN_OBJECT), finite
 /// numbers, the object's number of constraint values and their ranges, poses inside the workspace
 /// with unit quaternions (within 1e-3), a deadline in (0, limits.max_deadline_s], a stream rate in
-/// [limits.min_stream_rate_hz, limits.max_stream_rate_hz] and scalings in (0, 1]; anything else is
-/// INVALID_REQUEST naming the field. Never throws for any request content.
+/// [limits.min_stream_rate_hz, limits.max_stream_rate_hz], scalings in (0, 1] and a quality of
+/// BEST or FIRST (BEST_BY_DEADLINE is a reply's; a value past the enum is no quality); anything
+/// else is INVALID_REQUEST naming the field. Never throws for any request content.
 std::variant<ValidatedPlanRequest, RequestRefusal> ValidatePlanRequest(
     const deformd::srv::Plan_Request& request, const ServiceConfig& config);
 

@@ -50,6 +50,9 @@ struct PlanOutcome {
   double min_clearance_m = 0.0;
   /// Wall time of that validation, s (part of plan_time_s).
   double validation_time_s = 0.0;
+  /// For SOLVED: what the path is and its proven length bound (planner::PlanResult's).
+  deformd::srv::PathQuality quality = deformd::srv::BEST;
+  double length_bound = 0.0;
 };
 
 /// Who asked and when, besides what: the request writer's GUID as text (a client's identity for
