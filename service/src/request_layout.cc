@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstring>
 #include <exception>
+#include <utility>
 
 #include "deformd/srv/PlanPubSubTypes.h"
 
@@ -22,6 +23,34 @@ constexpr std::size_t kEncapsulationSize = 4;
 
 std::uint32_t MaxSize(const eprosima::fastdds::dds::TopicDataType& generated, std::size_t extra) {
   return static_cast<std::uint32_t>(generated.m_typeSize + extra);
+}
+
+// The request in `bytes` (encapsulation included) as a client of the layout before
+// Plan_Request.quality sends it: every field up to seed, ending where quality would begin (seed
+// ends 8-aligned, so no padding comes between). Read with that field as BEST, the value of a
+// request that names none: decoded with four zero bytes appended, which must be exactly the
+// bytes the decode consumes. @returns false when the bytes are not such a request.
+bool DecodeWithoutQuality(const std::vector<std::uint8_t>& bytes, bool has_header,
+                          deformd::srv::Plan_Request* out) {
+  constexpr std::size_t kQualityBytes = 4;
+  std::vector<char> copy(bytes.begin(), bytes.end());
+  copy.resize(copy.size() + kQualityBytes, 0);
+  FastBuffer buffer(copy.data(), copy.size());
+  Cdr cdr(buffer, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+  deformd::srv::Plan_Request request;
+  try {
+    cdr.read_encapsulation();
+    if (has_header) {
+      CycloneRequestHeader header;
+      cdr >> header.guid >> header.seq;
+    }
+    request.deserialize(cdr);
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (cdr.getSerializedDataLength() != copy.size()) return false;
+  *out = std::move(request);
+  return true;
 }
 
 }  // namespace
@@ -69,6 +98,7 @@ std::variant<DecodedPlanRequest, UndecodableRequest> DecodePlanRequest(
   try {
     decoded.request.deserialize(cdr);
   } catch (const std::exception&) {
+    if (DecodeWithoutQuality(bytes, has_header, &decoded.request)) return decoded;
     return UndecodableRequest{
         std::string("the request does not decode as deformd/srv/Plan_Request (") +
             (has_header ? "after an rmw_cyclonedds_cpp request header"

@@ -7,6 +7,9 @@ deformd_add_test(NAME service_bounded_queue_test SOURCES bounded_queue_test.cc
 deformd_add_test(NAME service_ros2_wire_test SOURCES ros2_wire_test.cc
   LIBS deformd::idl LABELS unit)
 deformd_add_test(NAME service_ros2_interfaces_test SOURCES ros2_interfaces_test.cc LABELS unit)
+# request_layout_test: plan requests decoded in both layouts, the previous one's read as BEST.
+deformd_add_test(NAME service_request_layout_test SOURCES request_layout_test.cc
+  LIBS deformd::dds LABELS unit)
 
 deformd_add_test(NAME service_dds_profiles_test SOURCES dds_profiles_test.cc
   LIBS deformd::dds LABELS unit)

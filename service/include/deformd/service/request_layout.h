@@ -52,7 +52,9 @@ struct UndecodableRequest {
   bool header_malformed = false;
 };
 
-/// Decodes `bytes` as a Plan_Request in `layout` (CDR, either byte order). Never throws.
+/// Decodes `bytes` as a Plan_Request in `layout` (CDR, either byte order). A request of the
+/// layout before Plan_Request.quality (an older client's: every field up to seed, nothing after)
+/// is read with quality BEST, as a request that names none. Never throws.
 std::variant<DecodedPlanRequest, UndecodableRequest> DecodePlanRequest(
     const std::vector<std::uint8_t>& bytes, RequestLayout layout);
 
