@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "deformd/planner/roadmap/planned_path.h"
 #include "deformd/planner/roadmap/roadmap_planner.h"
@@ -35,6 +36,7 @@ struct PlanOfflineArgs {
   bool rigid = false;
   bool json = false;
   std::string out;
+  std::string quality = "best";
 };
 
 nlohmann::json PoseJson(const planner::Pose& X) {
@@ -127,6 +129,8 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
   }
   planner::RoadmapPlanner& planner = loaded ? *loaded : *fresh;
   planner::PlanQuery query = ScenarioQuery(scenario);
+  query.quality =
+      args.quality == "first" ? planner::PathQuality::kFirst : planner::PathQuality::kBest;
   if (args.deadline_ms) {
     if (!(*args.deadline_ms > 0.0)) throw std::runtime_error("--deadline-ms must be positive");
     query.budget.deadline =
@@ -159,6 +163,7 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
           {"deformations", lib.library->num_deformations()},
           {"edges", lib.library->num_edges()}}},
         {"planning_seconds", st.seconds},
+        {"quality", planner::ToString(query.quality)},
         {"roadmap", {{"nodes", st.nodes}, {"edges", st.edges}, {"components", st.components}}},
         {"collision_checks", st.collision_checks},
         {"edges_checked", st.edges_checked},
@@ -167,6 +172,22 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
         {"path_length", st.path_length},
         {"samples", samples.size()},
         {"duration", samples.empty() ? 0.0 : samples.back().t}};
+    nlohmann::json stages;
+    for (const auto& [name, stage] :
+         {std::pair<const char*, const planner::PlanStage*>{"query_ends", &st.query_ends},
+          {"growth", &st.growth},
+          {"search", &st.search},
+          {"node_checks", &st.node_checks},
+          {"edge_checks", &st.edge_checks},
+          {"shortcut", &st.shortcut}}) {
+      stages[name] = {
+          {"runs", stage->runs}, {"checks", stage->checks}, {"seconds", stage->seconds}};
+    }
+    j["stages"] = stages;
+    if (result.solved()) {
+      j["returned"] = planner::ToString(result.returned);
+      j["length_bound"] = result.length_bound;
+    }
     if (validation) {
       j["validation"] = {{"valid", validation->valid},
                          {"failed_check", planner::ToString(validation->failed)},
@@ -206,7 +227,10 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
     if (result.solved()) {
       std::cout << "path: " << st.distinct_deformations << " distinct deformations, length "
                 << st.path_length << " m, " << samples.size() << " samples over "
-                << (samples.empty() ? 0.0 : samples.back().t) << " s\n";
+                << (samples.empty() ? 0.0 : samples.back().t) << " s\n"
+                << "quality: asked " << planner::ToString(query.quality) << ", returned "
+                << planner::ToString(result.returned) << " (fewest changes of the roadmap, length "
+                << "at most " << result.length_bound << " x the shortest with as few)\n";
     }
     if (validation) {
       std::cout << "validation: "
@@ -252,6 +276,13 @@ void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--rigid", args->rigid,
                 "Hold the object to its start deformation (a rigid object): shows a scenario needs "
                 "deformation");
+  cmd->add_option("--quality", args->quality,
+                  "best: the cheapest path of the roadmap grown so far (fewest deformation "
+                  "changes, then shortest; past half the budget, the best found by the deadline); "
+                  "first: the first valid path, for the least latency, with the fewest changes and "
+                  "a length within a stated factor of the shortest")
+      ->check(CLI::IsMember({"best", "first"}))
+      ->capture_default_str();
   cmd->add_flag("--json", args->json, "Print the report as JSON");
   cmd->add_option("--out", args->out, "Write the path's samples here (.csv for CSV, else JSON)");
   cmd->callback([args, &exit_code] { exit_code = RunPlanOffline(*args); });
