@@ -1,0 +1,187 @@
+#!/usr/bin/env bash
+# How the workspace roadmap grows with the workspace's volume: plate-u-hole's cell scaled to 1, 2, 4
+# and 8 times its volume (bench/workspace_volume_scenario.py says exactly what is scaled: workspace
+# and placement boxes by the cube root, the same obstacles, the new space known free). For each
+# factor and seed:
+#   bounded  `deformctl precompute --scenario` as shipped: up to max_new_nodes (20000) nodes within
+#            the object's memory bound (serve's default max_memory_mb 128, of which the roadmap
+#            keeps 112 MiB): says at which factor, and how far short, the bound stops the growth;
+#   density  the same node density at every factor, NODES_PER_CELL nodes per 1x cell (default 1200,
+#            what the bound holds at 1x), the bound raised to RAISED_MB_PER_CELL MiB per 1x cell
+#            (default 256) so that it does not stop the growth: the curve's four points;
+# then the first plan on the never-seen map (`deformctl plan-offline --validate`): in a fresh
+# roadmap, in the density roadmap and in the bounded roadmap, each map applied as a change from the
+# empty map. Build time and file size from precompute's report; peak memory (largest resident set)
+# from /usr/bin/time. Writes OUT_DIR/runs.tsv (one line per factor and seed), OUT_DIR/summary.tsv
+# and OUT_DIR/summary.md (medians over seeds) and, when build/bench/workspace_volume_plot is
+# built, OUT_DIR/workspace_volume.png.
+#   bash bench/workspace_volume.sh [OUT_DIR]      # FACTORS="1 2 4 8" SEEDS="1 2 3"
+# Uses build/service/deformctl (bash deploy/build.sh deformctl workspace_volume_plot).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+deformctl=build/service/deformctl
+plot=build/bench/workspace_volume_plot
+[[ -x $deformctl ]] || { echo "$deformctl not built (bash deploy/build.sh deformctl)" >&2; exit 2; }
+[[ -x /usr/bin/time ]] || { echo "/usr/bin/time is missing (apt-get install time)" >&2; exit 2; }
+out=${1:-$(mktemp -d)}
+mkdir -p "$out"
+scenario=${SCENARIO:-deploy/scenarios/plate-u-hole.yaml}
+factors=${FACTORS:-"1 2 4 8"}
+seeds=${SEEDS:-"1 2 3"}
+per_cell=${NODES_PER_CELL:-1200}
+raised=${RAISED_MB_PER_CELL:-256}
+{
+  echo "started $(date -u '+%F %T') UTC on $(nproc) cores; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "factors $factors; seeds $seeds; $per_cell nodes per cell; raised bound $raised MiB per cell"
+} > "$out/machine.txt"
+
+# Runs "$@" under /usr/bin/time, its stdout to $1.json, its stderr to $1.err, the peak resident set
+# (KiB) to $1.rss; a failure is recorded, not fatal (its JSON is then missing).
+timed() {
+  local stem=$1
+  shift
+  /usr/bin/time -f '%M' -o "$stem.rss" "$@" > "$stem.json" 2> "$stem.err" || {
+    echo "failed ($?): $* (see $stem.err)" >&2
+    rm -f "$stem.json"
+  }
+}
+
+for seed in $seeds; do
+  for f in $factors; do
+    stem=$out/x$f-s$seed
+    python3 bench/workspace_volume_scenario.py "$scenario" "$f" "$seed" "$stem.yaml"
+    echo "factor $f, seed $seed: precompute (bounded, density), plan (fresh, density, bounded)" >&2
+    timed "$stem.bounded" "$deformctl" precompute --scenario "$stem.yaml" --out "$stem.bounded.roadmap" --json
+    nodes=$(python3 -c "print(round($per_cell * $f))")
+    mb=$(python3 -c "print(round($raised * $f))")
+    timed "$stem.density" "$deformctl" precompute --scenario "$stem.yaml" \
+      --out "$stem.density.roadmap" --json --nodes "$nodes" --max-memory-mb "$mb"
+    timed "$stem.fresh" "$deformctl" plan-offline --scenario "$stem.yaml" --validate --json
+    for kind in density bounded; do
+      if [[ -f $stem.$kind.roadmap ]]; then
+        timed "$stem.plan-$kind" "$deformctl" plan-offline --scenario "$stem.yaml" --validate --json \
+          --workspace-roadmap "$stem.$kind.roadmap"
+      fi
+    done
+    [[ -n ${KEEP_ROADMAPS:-} ]] || rm -f "$stem.bounded.roadmap" "$stem.density.roadmap"
+  done
+done
+echo "finished $(date -u '+%F %T') UTC; load average $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/machine.txt"
+
+python3 - "$out" "$per_cell" "$raised" "$factors" "$seeds" <<'PY'
+import json, os, statistics, sys
+out, per_cell, raised = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+factors, seeds = sys.argv[4].split(), sys.argv[5].split()
+
+def load(stem):
+    try:
+        with open(stem + ".json") as f:
+            j = json.load(f)
+    except (OSError, ValueError):
+        return None
+    try:
+        with open(stem + ".rss") as f:
+            j["peak_rss_mib"] = int(f.read().split()[-1]) / 1024
+    except (OSError, ValueError, IndexError):
+        j["peak_rss_mib"] = float("nan")
+    return j
+
+def pre(j, target, limit_mib):
+    if j is None:
+        return {"nodes": "-", "edges": "-", "file_mib": "-", "build_s": "-", "rss_mib": "-",
+                "mem_mib": "-", "evicted": "-", "bound_hit": "failed", "target": target}
+    roadmap_limit = limit_mib - min(16, limit_mib / 8)  # what serve leaves the roadmap
+    hit = j["nodes_evicted"] > 0 or (j["nodes"] < target and
+                                     j["memory_bytes"] >= 0.95 * roadmap_limit * 2**20)
+    return {"nodes": j["nodes"], "edges": j["edges"], "file_mib": j["file_bytes"] / 2**20,
+            "build_s": j["build_seconds"], "rss_mib": j["peak_rss_mib"],
+            "mem_mib": j["memory_bytes"] / 2**20, "evicted": j["nodes_evicted"],
+            "bound_hit": "yes" if hit else "no", "target": target}
+
+def plan(j, p):
+    if j is None:
+        return {"plan_s": "-", "checks": "-", "rounds": "-", "status": "failed", "valid": "-",
+                "reopened_pct": "-", "apply_s": "-", "load_s": "-", "dd": "-"}
+    v = j.get("validation", {}).get("valid")
+    r = {"plan_s": j["planning_seconds"], "checks": j["collision_checks"],
+         "rounds": j["growth_rounds"], "status": j["status"],
+         "valid": "yes" if v else "NO", "dd": j["distinct_deformations"],
+         "reopened_pct": "-", "apply_s": "-", "load_s": "-"}
+    w = j.get("workspace_roadmap")
+    if w and p and p["nodes"] != "-":
+        r["reopened_pct"] = 100.0 * (w["nodes_reopened"] + w["edges_reopened"]) / max(
+            1, p["nodes"] + p["edges"])
+        r["apply_s"], r["load_s"] = w["apply_seconds"], w["load_seconds"]
+    return r
+
+rows = []
+for seed in seeds:
+    for f in factors:
+        stem = os.path.join(out, f"x{f}-s{seed}")
+        fx = float(f)
+        b = pre(load(stem + ".bounded"), 20000, 128)
+        d = pre(load(stem + ".density"), round(per_cell * fx), round(raised * fx))
+        row = {"factor": fx, "seed": int(seed)}
+        row.update({"bounded_" + k: v for k, v in b.items()})
+        row.update({"density_" + k: v for k, v in d.items()})
+        for kind, p in (("fresh", None), ("plan-density", d), ("plan-bounded", b)):
+            row.update({kind.replace("-", "_") + "_" + k: v
+                        for k, v in plan(load(stem + "." + kind), p).items()})
+        rows.append(row)
+
+def fmt(v):
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+cols = list(rows[0].keys())
+with open(os.path.join(out, "runs.tsv"), "w") as f:
+    f.write("\t".join(cols) + "\n")
+    for r in rows:
+        f.write("\t".join(fmt(r[c]) for c in cols) + "\n")
+
+def med(fx, col):
+    v = [r[col] for r in rows if r["factor"] == fx and isinstance(r[col], (int, float))]
+    return statistics.median(v) if v else float("nan")
+
+def all_of(fx, col):
+    return ",".join(sorted({str(r[col]) for r in rows if r["factor"] == fx}))
+
+numeric = [c for c in cols if c not in ("factor", "seed") and
+           all(isinstance(r[c], (int, float)) for r in rows)]
+text = [c for c in cols if c not in ("factor", "seed") and c not in numeric]
+with open(os.path.join(out, "summary.tsv"), "w") as f:
+    f.write("\t".join(["factor", "seeds"] + numeric + text) + "\n")
+    for fx in sorted({r["factor"] for r in rows}):
+        n = sum(1 for r in rows if r["factor"] == fx)
+        f.write("\t".join([fmt(fx), str(n)] + [fmt(med(fx, c)) for c in numeric] +
+                          [all_of(fx, c) for c in text]) + "\n")
+
+def m(fx, col, spec):
+    v = med(fx, col)
+    return "-" if v != v else format(v, spec)
+
+lines = [
+    "| volume | bounded at 128 MiB: nodes (of 20000), bound hit | density: nodes / edges | file | "
+    "build | peak memory | re-opened | first plan, fresh (checks) | first plan, density roadmap "
+    "(checks) | first plan, bounded roadmap (checks) | valid |",
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+for fx in sorted({r["factor"] for r in rows}):
+    valid = all_of(fx, "fresh_valid") + " / " + all_of(fx, "plan_density_valid") + " / " + \
+        all_of(fx, "plan_bounded_valid")
+    lines.append(
+        f"| {fx:g}x | {m(fx, 'bounded_nodes', '.0f')}, {all_of(fx, 'bounded_bound_hit')} | "
+        f"{m(fx, 'density_nodes', '.0f')} / {m(fx, 'density_edges', '.0f')} | "
+        f"{m(fx, 'density_file_mib', '.1f')} MiB | {m(fx, 'density_build_s', '.1f')} s | "
+        f"{m(fx, 'density_rss_mib', '.0f')} MiB | {m(fx, 'plan_density_reopened_pct', '.0f')} % | "
+        f"{m(fx, 'fresh_plan_s', '.2f')} s ({m(fx, 'fresh_checks', '.0f')}) | "
+        f"{m(fx, 'plan_density_plan_s', '.2f')} s ({m(fx, 'plan_density_checks', '.0f')}) | "
+        f"{m(fx, 'plan_bounded_plan_s', '.2f')} s ({m(fx, 'plan_bounded_checks', '.0f')}) | "
+        f"{valid} |")
+with open(os.path.join(out, "summary.md"), "w") as f:
+    f.write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY
+if [[ -x $plot ]]; then
+  "$plot" --summary "$out/summary.tsv" --out "$out/workspace_volume.png"
+  echo "plot: $out/workspace_volume.png" >&2
+fi
+echo "results in $out" >&2
