@@ -31,6 +31,12 @@ deformd_target_defaults(scenario_bench)
 deformd_test_program(scenario_bench)  # Its --help and a smoke run are tests.
 add_test(NAME scenario_bench_help COMMAND scenario_bench --help)
 set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT 30)
+# workspace_volume_plot: the figure of bench/workspace_volume.sh from its summary.tsv.
+add_executable(workspace_volume_plot workspace_volume_plot.cc bench_plot.cc)
+target_link_libraries(workspace_volume_plot PRIVATE PkgConfig::CAIRO CLI11::CLI11)
+deformd_target_defaults(workspace_volume_plot)
+add_test(NAME workspace_volume_plot_help COMMAND workspace_volume_plot --help)
+set_tests_properties(workspace_volume_plot_help PROPERTIES LABELS "integration" TIMEOUT 30)
 # One scenario end to end with tiny settings (a few seconds): every table is printed. Not a timing.
 add_test(NAME scenario_bench_smoke
   COMMAND scenario_bench --only plate-hinges --seeds 1 --ompl-seeds 1 --ompl-seconds 0.5
