@@ -11,11 +11,13 @@
 #            (default 256) so that it does not stop the growth: the curve's four points;
 # then the first plan on the never-seen map (`deformctl plan-offline --validate`): in a fresh
 # roadmap, in the density roadmap and in the bounded roadmap, each map applied as a change from the
-# empty map. Build time and file size from precompute's report; peak memory (largest resident set)
+# empty map; each with the scenario's budget scaled with the volume (the curve) and as shipped
+# (whether it still suffices). Build time and file size from precompute's report; peak memory (largest resident set)
 # from /usr/bin/time. Writes OUT_DIR/runs.tsv (one line per factor and seed), OUT_DIR/summary.tsv
 # and OUT_DIR/summary.md (medians over seeds) and, when build/bench/workspace_volume_plot is
 # built, OUT_DIR/workspace_volume.png.
 #   bash bench/workspace_volume.sh [OUT_DIR]      # FACTORS="1 2 4 8" SEEDS="1 2 3"
+#   SUMMARY_ONLY=1 bash bench/workspace_volume.sh OUT_DIR   # the tables and plot again, no runs
 # Uses build/service/deformctl (bash deploy/build.sh deformctl workspace_volume_plot).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,43 +32,52 @@ factors=${FACTORS:-"1 2 4 8"}
 seeds=${SEEDS:-"1 2 3"}
 per_cell=${NODES_PER_CELL:-1200}
 raised=${RAISED_MB_PER_CELL:-256}
-{
+[[ -n ${SUMMARY_ONLY:-} ]] || {
   echo "started $(date -u '+%F %T') UTC on $(nproc) cores; load average $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "factors $factors; seeds $seeds; $per_cell nodes per cell; raised bound $raised MiB per cell"
 } > "$out/machine.txt"
 
-# Runs "$@" under /usr/bin/time, its stdout to $1.json, its stderr to $1.err, the peak resident set
-# (KiB) to $1.rss; a failure is recorded, not fatal (its JSON is then missing).
+# Runs "$@" under /usr/bin/time, its stdout to $1.json, its stderr to $1.err, its exit code to
+# $1.rc and the peak resident set (KiB) to $1.rss. A failure is recorded, not fatal: plan-offline
+# exits 2 when the query's budget ran out with no path (its JSON says which bound), 3 when the path
+# failed validation.
 timed() {
-  local stem=$1
+  local stem=$1 rc=0
   shift
-  /usr/bin/time -f '%M' -o "$stem.rss" "$@" > "$stem.json" 2> "$stem.err" || {
-    echo "failed ($?): $* (see $stem.err)" >&2
-    rm -f "$stem.json"
-  }
+  /usr/bin/time -f '%M' -o "$stem.rss" "$@" > "$stem.json" 2> "$stem.err" || rc=$?
+  echo "$rc" > "$stem.rc"
+  if [[ $rc != 0 ]]; then echo "exit $rc: $* (see $stem.json, $stem.err)" >&2; fi
 }
 
 for seed in $seeds; do
+  [[ -z ${SUMMARY_ONLY:-} ]] || break
   for f in $factors; do
     stem=$out/x$f-s$seed
-    python3 bench/workspace_volume_scenario.py "$scenario" "$f" "$seed" "$stem.yaml"
+    for budget in shipped scaled; do
+      python3 bench/workspace_volume_scenario.py "$scenario" "$f" "$seed" $budget "$stem.$budget.yaml"
+    done
     echo "factor $f, seed $seed: precompute (bounded, density), plan (fresh, density, bounded)" >&2
-    timed "$stem.bounded" "$deformctl" precompute --scenario "$stem.yaml" --out "$stem.bounded.roadmap" --json
+    timed "$stem.bounded" "$deformctl" precompute --scenario "$stem.shipped.yaml" \
+      --out "$stem.bounded.roadmap" --json
     nodes=$(python3 -c "print(round($per_cell * $f))")
     mb=$(python3 -c "print(round($raised * $f))")
-    timed "$stem.density" "$deformctl" precompute --scenario "$stem.yaml" \
+    timed "$stem.density" "$deformctl" precompute --scenario "$stem.scaled.yaml" \
       --out "$stem.density.roadmap" --json --nodes "$nodes" --max-memory-mb "$mb"
-    timed "$stem.fresh" "$deformctl" plan-offline --scenario "$stem.yaml" --validate --json
-    for kind in density bounded; do
-      if [[ -f $stem.$kind.roadmap ]]; then
-        timed "$stem.plan-$kind" "$deformctl" plan-offline --scenario "$stem.yaml" --validate --json \
-          --workspace-roadmap "$stem.$kind.roadmap"
-      fi
+    for budget in scaled shipped; do
+      timed "$stem.fresh-$budget" "$deformctl" plan-offline --scenario "$stem.$budget.yaml" \
+        --validate --json
+      for kind in density bounded; do
+        if [[ -f $stem.$kind.roadmap ]]; then
+          timed "$stem.$kind-$budget" "$deformctl" plan-offline --scenario "$stem.$budget.yaml" \
+            --validate --json --workspace-roadmap "$stem.$kind.roadmap"
+        fi
+      done
     done
     [[ -n ${KEEP_ROADMAPS:-} ]] || rm -f "$stem.bounded.roadmap" "$stem.density.roadmap"
   done
 done
-echo "finished $(date -u '+%F %T') UTC; load average $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/machine.txt"
+[[ -n ${SUMMARY_ONLY:-} ]] ||
+  echo "finished $(date -u '+%F %T') UTC; load average $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/machine.txt"
 
 python3 - "$out" "$per_cell" "$raised" "$factors" "$seeds" <<'PY'
 import json, os, statistics, sys
@@ -100,13 +111,21 @@ def pre(j, target, limit_mib):
 
 def plan(j, p):
     if j is None:
-        return {"plan_s": "-", "checks": "-", "rounds": "-", "status": "failed", "valid": "-",
-                "reopened_pct": "-", "apply_s": "-", "load_s": "-", "dd": "-"}
+        return {"plan_s": "-", "stopped_s": "-", "checks": "-", "rounds": "-", "nodes": "-",
+                "status": "failed",
+                "valid": "-", "solved": 0, "reopened_pct": "-", "apply_s": "-", "load_s": "-",
+                "dd": "-", "message": "no report (see its .err)"}
+    solved = j["status"] == "solved"
     v = j.get("validation", {}).get("valid")
-    r = {"plan_s": j["planning_seconds"], "checks": j["collision_checks"],
-         "rounds": j["growth_rounds"], "status": j["status"],
-         "valid": "yes" if v else "NO", "dd": j["distinct_deformations"],
-         "reopened_pct": "-", "apply_s": "-", "load_s": "-"}
+    # The time of a query whose budget ran out is where it stopped, not a plan's: kept apart.
+    r = {"plan_s": j["planning_seconds"] if solved else "-",
+         "stopped_s": "-" if solved else j["planning_seconds"],
+         "checks": j["collision_checks"], "rounds": j["growth_rounds"],
+         "nodes": j["roadmap"]["nodes"], "status": j["status"],
+         "valid": ("yes" if v else "NO") if solved else "no path", "solved": int(solved),
+         "dd": j["distinct_deformations"] if solved else "-",
+         "reopened_pct": "-", "apply_s": "-", "load_s": "-",
+         "message": j["message"].replace("\t", " ").replace("\n", " ")}
     w = j.get("workspace_roadmap")
     if w and p and p["nodes"] != "-":
         r["reopened_pct"] = 100.0 * (w["nodes_reopened"] + w["edges_reopened"]) / max(
@@ -124,15 +143,16 @@ for seed in seeds:
         row = {"factor": fx, "seed": int(seed)}
         row.update({"bounded_" + k: v for k, v in b.items()})
         row.update({"density_" + k: v for k, v in d.items()})
-        for kind, p in (("fresh", None), ("plan-density", d), ("plan-bounded", b)):
-            row.update({kind.replace("-", "_") + "_" + k: v
-                        for k, v in plan(load(stem + "." + kind), p).items()})
+        for budget in ("scaled", "shipped"):
+            for kind, p in (("fresh", None), ("density", d), ("bounded", b)):
+                row.update({f"{kind}_{budget}_{k}": v
+                            for k, v in plan(load(f"{stem}.{kind}-{budget}"), p).items()})
         rows.append(row)
 
 def fmt(v):
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
-cols = list(rows[0].keys())
+cols = list(dict.fromkeys(c for r in rows for c in r))
 with open(os.path.join(out, "runs.tsv"), "w") as f:
     f.write("\t".join(cols) + "\n")
     for r in rows:
@@ -145,37 +165,49 @@ def med(fx, col):
 def all_of(fx, col):
     return ",".join(sorted({str(r[col]) for r in rows if r["factor"] == fx}))
 
-numeric = [c for c in cols if c not in ("factor", "seed") and
-           all(isinstance(r[c], (int, float)) for r in rows)]
+numeric = [c for c in cols if c not in ("factor", "seed") and not c.endswith("message") and
+           any(isinstance(r[c], (int, float)) for r in rows)]
 text = [c for c in cols if c not in ("factor", "seed") and c not in numeric]
 with open(os.path.join(out, "summary.tsv"), "w") as f:
     f.write("\t".join(["factor", "seeds"] + numeric + text) + "\n")
     for fx in sorted({r["factor"] for r in rows}):
         n = sum(1 for r in rows if r["factor"] == fx)
-        f.write("\t".join([fmt(fx), str(n)] + [fmt(med(fx, c)) for c in numeric] +
+        f.write("\t".join([fmt(fx), str(n)] + [
+            fmt(sum(r[c] for r in rows if r["factor"] == fx) if c.endswith("_solved")
+                else med(fx, c)) for c in numeric] +
                           [all_of(fx, c) for c in text]) + "\n")
 
 def m(fx, col, spec):
     v = med(fx, col)
     return "-" if v != v else format(v, spec)
 
+def solved(fx, kind):
+    n = sum(r[kind + "_solved"] for r in rows if r["factor"] == fx)
+    return f"{n}/{sum(1 for r in rows if r['factor'] == fx)}"
+
+def first_plan(fx, kind):
+    n = sum(r[kind + "_solved"] for r in rows if r["factor"] == fx)
+    runs = sum(1 for r in rows if r["factor"] == fx)
+    text = f"{m(fx, kind + '_plan_s', '.2f')} s ({m(fx, kind + '_checks', '.0f')})"
+    return text if n == runs else f"{text}, solved {n}/{runs}"
+
 lines = [
     "| volume | bounded at 128 MiB: nodes (of 20000), bound hit | density: nodes / edges | file | "
     "build | peak memory | re-opened | first plan, fresh (checks) | first plan, density roadmap "
-    "(checks) | first plan, bounded roadmap (checks) | valid |",
-    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    "(checks) | first plan, bounded roadmap (checks) | valid | shipped budget: solved fresh / "
+    "density / bounded |",
+    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
 for fx in sorted({r["factor"] for r in rows}):
-    valid = all_of(fx, "fresh_valid") + " / " + all_of(fx, "plan_density_valid") + " / " + \
-        all_of(fx, "plan_bounded_valid")
+    valid = " / ".join(all_of(fx, k + "_scaled_valid") for k in ("fresh", "density", "bounded"))
+    shipped = " / ".join(solved(fx, k + "_shipped") for k in ("fresh", "density", "bounded"))
     lines.append(
         f"| {fx:g}x | {m(fx, 'bounded_nodes', '.0f')}, {all_of(fx, 'bounded_bound_hit')} | "
         f"{m(fx, 'density_nodes', '.0f')} / {m(fx, 'density_edges', '.0f')} | "
         f"{m(fx, 'density_file_mib', '.1f')} MiB | {m(fx, 'density_build_s', '.1f')} s | "
-        f"{m(fx, 'density_rss_mib', '.0f')} MiB | {m(fx, 'plan_density_reopened_pct', '.0f')} % | "
-        f"{m(fx, 'fresh_plan_s', '.2f')} s ({m(fx, 'fresh_checks', '.0f')}) | "
-        f"{m(fx, 'plan_density_plan_s', '.2f')} s ({m(fx, 'plan_density_checks', '.0f')}) | "
-        f"{m(fx, 'plan_bounded_plan_s', '.2f')} s ({m(fx, 'plan_bounded_checks', '.0f')}) | "
-        f"{valid} |")
+        f"{m(fx, 'density_rss_mib', '.0f')} MiB | "
+        f"{m(fx, 'density_scaled_reopened_pct', '.0f')} % | "
+        f"{first_plan(fx, 'fresh_scaled')} | {first_plan(fx, 'density_scaled')} | "
+        f"{first_plan(fx, 'bounded_scaled')} | {valid} | {shipped} |")
 with open(os.path.join(out, "summary.md"), "w") as f:
     f.write("\n".join(lines) + "\n")
 print("\n".join(lines))

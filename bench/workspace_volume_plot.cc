@@ -75,10 +75,11 @@ int Run(const std::string& summary, const std::string& out) {
 
   PlotPanel plan{
       "First plan on the never-seen map", "cell volume (x plate-u-hole)", "s", true, true, {}};
-  plan.series.push_back(Series(t, "fresh_plan_s", "fresh roadmap", 1));
-  plan.series.push_back(Series(t, "plan_density_plan_s", "workspace roadmap, constant density", 0));
+  plan.series.push_back(Series(t, "fresh_scaled_plan_s", "fresh roadmap", 1));
   plan.series.push_back(
-      Series(t, "plan_bounded_plan_s", "workspace roadmap, serve's 128 MiB bound", 2, 1));
+      Series(t, "density_scaled_plan_s", "workspace roadmap, constant density", 0));
+  plan.series.push_back(
+      Series(t, "bounded_scaled_plan_s", "workspace roadmap, serve's 128 MiB bound", 2, 1));
   WritePlot(out, {size, build, plan});
   return 0;
 }
