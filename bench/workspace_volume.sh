@@ -12,7 +12,8 @@
 # then the first plan on the never-seen map (`deformctl plan-offline --validate`): in a fresh
 # roadmap, in the density roadmap and in the bounded roadmap, each map applied as a change from the
 # empty map; each with the scenario's budget scaled with the volume (the curve) and as shipped
-# (whether it still suffices). Build time and file size from precompute's report; peak memory (largest resident set)
+# (whether it still suffices), and each within PLAN_DEADLINE_S seconds (default 60): a plan still
+# searching then is reported as stopped at the deadline, a lower bound on its time. Build time and file size from precompute's report; peak memory (largest resident set)
 # from /usr/bin/time. Writes OUT_DIR/runs.tsv (one line per factor and seed), OUT_DIR/summary.tsv
 # and OUT_DIR/summary.md (medians over seeds) and, when build/bench/workspace_volume_plot is
 # built, OUT_DIR/workspace_volume.png.
@@ -32,9 +33,11 @@ factors=${FACTORS:-"1 2 4 8"}
 seeds=${SEEDS:-"1 2 3"}
 per_cell=${NODES_PER_CELL:-1200}
 raised=${RAISED_MB_PER_CELL:-256}
+deadline_ms=$(python3 -c "print(round(1000 * ${PLAN_DEADLINE_S:-60}))")
 [[ -n ${SUMMARY_ONLY:-} ]] || {
   echo "started $(date -u '+%F %T') UTC on $(nproc) cores; load average $(cut -d' ' -f1-3 /proc/loadavg)"
-  echo "factors $factors; seeds $seeds; $per_cell nodes per cell; raised bound $raised MiB per cell"
+  echo "factors $factors; seeds $seeds; $per_cell nodes per cell; raised bound $raised MiB per cell;" \
+    "plan deadline $deadline_ms ms"
 } > "$out/machine.txt"
 
 # Runs "$@" under /usr/bin/time, its stdout to $1.json, its stderr to $1.err, its exit code to
@@ -63,15 +66,22 @@ for seed in $seeds; do
     mb=$(python3 -c "print(round($raised * $f))")
     timed "$stem.density" "$deformctl" precompute --scenario "$stem.scaled.yaml" \
       --out "$stem.density.roadmap" --json --nodes "$nodes" --max-memory-mb "$mb"
-    for budget in scaled shipped; do
-      timed "$stem.fresh-$budget" "$deformctl" plan-offline --scenario "$stem.$budget.yaml" \
-        --validate --json
-      for kind in density bounded; do
-        if [[ -f $stem.$kind.roadmap ]]; then
-          timed "$stem.$kind-$budget" "$deformctl" plan-offline --scenario "$stem.$budget.yaml" \
-            --validate --json --workspace-roadmap "$stem.$kind.roadmap"
-        fi
-      done
+    for kind in fresh density bounded; do
+      roadmap=()
+      if [[ $kind != fresh ]]; then
+        [[ -f $stem.$kind.roadmap ]] || continue
+        roadmap=(--workspace-roadmap "$stem.$kind.roadmap")
+      fi
+      timed "$stem.$kind-shipped" "$deformctl" plan-offline --scenario "$stem.shipped.yaml" \
+        --validate --json --deadline-ms "$deadline_ms" "${roadmap[@]}"
+      # A query's work does not depend on its budget until the budget stops it: a plan solved
+      # within the shipped budget is the scaled budget's plan too, so it runs again only when not.
+      if [[ $(cat "$stem.$kind-shipped.rc") == 2 ]]; then
+        timed "$stem.$kind-scaled" "$deformctl" plan-offline --scenario "$stem.scaled.yaml" \
+          --validate --json --deadline-ms "$deadline_ms" "${roadmap[@]}"
+      else
+        for x in json err rc rss; do cp "$stem.$kind-shipped.$x" "$stem.$kind-scaled.$x"; done
+      fi
     done
     [[ -n ${KEEP_ROADMAPS:-} ]] || rm -f "$stem.bounded.roadmap" "$stem.density.roadmap"
   done
@@ -114,7 +124,7 @@ def plan(j, p):
         return {"plan_s": "-", "stopped_s": "-", "checks": "-", "rounds": "-", "nodes": "-",
                 "status": "failed",
                 "valid": "-", "solved": 0, "reopened_pct": "-", "apply_s": "-", "load_s": "-",
-                "dd": "-", "message": "no report (see its .err)"}
+                "dd": "-", "message": "no report (see its .err)", "stop": "failed"}
     solved = j["status"] == "solved"
     v = j.get("validation", {}).get("valid")
     # The time of a query whose budget ran out is where it stopped, not a plan's: kept apart.
@@ -125,7 +135,8 @@ def plan(j, p):
          "valid": ("yes" if v else "NO") if solved else "no path", "solved": int(solved),
          "dd": j["distinct_deformations"] if solved else "-",
          "reopened_pct": "-", "apply_s": "-", "load_s": "-",
-         "message": j["message"].replace("\t", " ").replace("\n", " ")}
+         "message": j["message"].replace("\t", " ").replace("\n", " "),
+         "stop": "-" if solved else ("deadline" if "deadline" in j["message"] else "budget")}
     w = j.get("workspace_roadmap")
     if w and p and p["nodes"] != "-":
         r["reopened_pct"] = 100.0 * (w["nodes_reopened"] + w["edges_reopened"]) / max(
@@ -188,6 +199,8 @@ def solved(fx, kind):
 def first_plan(fx, kind):
     n = sum(r[kind + "_solved"] for r in rows if r["factor"] == fx)
     runs = sum(1 for r in rows if r["factor"] == fx)
+    if n == 0:
+        return f"none solved, stopped after {m(fx, kind + '_stopped_s', '.0f')} s ({all_of(fx, kind + '_stop')})"
     text = f"{m(fx, kind + '_plan_s', '.2f')} s ({m(fx, kind + '_checks', '.0f')})"
     return text if n == runs else f"{text}, solved {n}/{runs}"
 
