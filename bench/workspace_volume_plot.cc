@@ -80,6 +80,24 @@ int Run(const std::string& summary, const std::string& out) {
       Series(t, "density_scaled_plan_s", "workspace roadmap, constant density", 0));
   plan.series.push_back(
       Series(t, "bounded_scaled_plan_s", "workspace roadmap, serve's 128 MiB bound", 2, 1));
+  // A factor where no seed found a plan: the median time at which they stopped, a lower bound.
+  const char* kinds[] = {"fresh", "density", "bounded"};
+  const int colors[] = {1, 0, 2};
+  for (int i = 0; i < 3; ++i) {
+    const std::string kind = kinds[i];
+    PlotSeries stopped =
+        Series(t, kind + "_scaled_stopped_s", kind + ": no plan yet when stopped", colors[i], 0);
+    stopped.lines = false;
+    const std::vector<double>& plan_s = t.at(kind + "_scaled_plan_s");
+    std::vector<std::pair<double, double>> kept;
+    for (std::size_t k = 0; k < stopped.points.size(); ++k) {
+      if (!std::isfinite(plan_s[k]) && std::isfinite(stopped.points[k].second)) {
+        kept.push_back(stopped.points[k]);
+      }
+    }
+    stopped.points = kept;
+    if (!stopped.points.empty()) plan.series.push_back(stopped);
+  }
   WritePlot(out, {size, build, plan});
   return 0;
 }
