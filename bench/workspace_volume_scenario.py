@@ -83,9 +83,13 @@ def main(argv):
     fill = []
     if s > 1.0:
         fill = [
-            {"name": "wall-extension", "min": [ws["min"][0], y0, 0.0], "max": r([x0, y1, ws["max"][2]])},
-            {"name": "wall-extension", "min": r([x1, y0, 0.0]), "max": [ws["max"][0], y1, ws["max"][2]]},
-            {"name": "wall-extension", "min": [x0, y0, z1], "max": [x1, y1, ws["max"][2]]},
+            {"name": "wall-extension", "min": r([ws["min"][0], y0, 0.0]),
+             "max": r([x0, y1, ws["max"][2]])},
+            {"name": "wall-extension", "min": r([x1, y0, 0.0]),
+             "max": r([ws["max"][0], y1, ws["max"][2]])},
+            # 1 mm above the old cell's top, as its ceiling was: no voxel of the hole is marked.
+            {"name": "wall-extension", "min": r([x0, y0, z1 + GAP]),
+             "max": r([x1, y1, ws["max"][2]])},
         ]
     sc["obstacles"]["boxes"] = (
         [{"name": n, "min": lo, "max": hi} for n, lo, hi in enclosure(ws["min"], ws["max"])]
