@@ -35,6 +35,7 @@ set_tests_properties(scenario_bench_help PROPERTIES LABELS "integration" TIMEOUT
 add_executable(workspace_volume_plot workspace_volume_plot.cc bench_plot.cc)
 target_link_libraries(workspace_volume_plot PRIVATE PkgConfig::CAIRO CLI11::CLI11)
 deformd_target_defaults(workspace_volume_plot)
+deformd_test_program(workspace_volume_plot)  # Its --help is a test.
 add_test(NAME workspace_volume_plot_help COMMAND workspace_volume_plot --help)
 set_tests_properties(workspace_volume_plot_help PROPERTIES LABELS "integration" TIMEOUT 30)
 # One scenario end to end with tiny settings (a few seconds): every table is printed. Not a timing.
