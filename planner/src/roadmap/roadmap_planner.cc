@@ -644,30 +644,35 @@ bool RoadmapPlanner::Grow(const CollisionChecker& checker, const WorkBudget& bud
 //   scaled a hair below 1 against rounding).
 // A pair bound consistent in each part is consistent in the lexicographic order, so the search
 // still returns a cheapest path; the first part keeps it from spreading over deformations that
-// lead away from the goal's. A kFirst search inflates the length part by length_weight_ (the
-// changes part stays as it is): the fewest changes still, a length within the weight.
-void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal) {
+// lead away from the goal's. A search for a path other than the proven best inflates the length
+// part by kFirstLengthWeight (the changes part stays as it is): the fewest changes still, a
+// length within the weight.
+double RoadmapPlanner::LengthWeight(ReturnedPath returned) {
+  return returned == ReturnedPath::kBest ? 1.0 : kFirstLengthWeight;
+}
+
+void RoadmapPlanner::ResetSearch(std::uint32_t start, std::uint32_t goal, ReturnedPath returned) {
   constexpr int kUnreachable = std::numeric_limits<int>::max();
-  changes_to_goal_.assign(deformations_.size(), kUnreachable);
+  std::vector<int> changes_to_goal(deformations_.size(), kUnreachable);
   std::vector<std::uint32_t> frontier{graph_->node(goal).deformation};
-  changes_to_goal_[frontier[0]] = 0;
+  changes_to_goal[frontier[0]] = 0;
   for (std::size_t i = 0; i < frontier.size(); ++i) {
     const std::uint32_t d = frontier[i];
     for (std::uint32_t p : deformations_.at(d).paths) {
       const std::uint32_t o = deformations_.Other(p, d);
-      if (changes_to_goal_[o] != kUnreachable) continue;
-      changes_to_goal_[o] = changes_to_goal_[d] + 1;
+      if (changes_to_goal[o] != kUnreachable) continue;
+      changes_to_goal[o] = changes_to_goal[d] + 1;
       frontier.push_back(o);
     }
   }
   const Pose X_goal = graph_->node(goal).X_WO;
-  auto heuristic = [this, X_goal](std::uint32_t n) {
+  auto heuristic = [this, X_goal, changes_to_goal = std::move(changes_to_goal)](std::uint32_t n) {
     const Node& node = graph_->node(n);
-    const int changes = changes_to_goal_[node.deformation];
+    const int changes = changes_to_goal[node.deformation];
     if (changes == kUnreachable) return SearchCost::Infinite();
     return SearchCost{changes, 0.999999 * PlacementDistance(node.X_WO, X_goal, radius_)};
   };
-  graph_->StartSearch(start, goal, std::move(heuristic), length_weight_);
+  graph_->StartSearch(start, goal, std::move(heuristic), LengthWeight(returned));
 }
 
 // Half the checks or half the time to the deadline: early enough that the kFirst search, which
@@ -1121,7 +1126,7 @@ BudgetLimit RoadmapPlanner::GrowUntilJoined(const PlanQuery& query, const Collis
     // At the cap (or the memory bound): evict what served least, then grow.
     const std::size_t evicted = query_evicted_;
     if (!MakeRoom(query.budget, &run->keep)) return BudgetLimit::kRoadmapCap;
-    if (query_evicted_ != evicted) ResetSearch(run->keep[0], run->keep[1]);
+    if (query_evicted_ != evicted) ResetSearch(run->keep[0], run->keep[1], run->result.returned);
     limit = GrowthLimit(query.budget, run->checks0);
   }
   if (limit != BudgetLimit::kNone) return limit;
@@ -1185,17 +1190,15 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
   // Lazy PRM: search, check only the proposed path's unchecked nodes and edges, repeat; grow when
   // the roadmap holds no candidate path. Eviction renumbers nodes: start and goal are keep[0, 1].
   components_valid_ = false;
-  length_weight_ = query.quality == PathQuality::kFirst ? kFirstLengthWeight : 1.0;
   run.result.returned =
       query.quality == PathQuality::kFirst ? ReturnedPath::kFirst : ReturnedPath::kBest;
-  ResetSearch(run.keep[0], run.keep[1]);
+  ResetSearch(run.keep[0], run.keep[1], run.result.returned);
   while (true) {
     if (run.result.returned == ReturnedPath::kBest &&
         PastFallbackPoint(query.budget, run, local_->counts().checks)) {
       // The best is not proven by the fallback point: search on for a first path instead.
       run.result.returned = ReturnedPath::kBestByDeadline;
-      length_weight_ = kFirstLengthWeight;
-      ResetSearch(run.keep[0], run.keep[1]);
+      ResetSearch(run.keep[0], run.keep[1], run.result.returned);
     }
     const auto edge_path = graph_->ShortestPath();
     run.Stage(run.result.stats.search, local_->counts().checks);
@@ -1213,7 +1216,7 @@ PlanResult RoadmapPlanner::Plan(const PlanQuery& query, const CollisionChecker& 
         on = graph_->edges()[e].a == on ? graph_->edges()[e].b : graph_->edges()[e].a;
         graph_->MarkServed(on, queries_);
       }
-      run.result.length_bound = length_weight_;
+      run.result.length_bound = LengthWeight(run.result.returned);
       run.result.path = BuildPath(run.keep[0], *edge_path, checker, query.budget);
       run.Stage(run.result.stats.shortcut, local_->counts().checks);
       run.result.stats.nodes_added = query_nodes_added_;

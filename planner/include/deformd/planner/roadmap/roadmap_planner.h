@@ -458,9 +458,11 @@ class RoadmapPlanner {
   void AddToPlacementIndex(std::uint32_t n, std::uint32_t deformation, const Pose& X_WO);
   void ClearPlacementIndex();
   static bool PastDeadline(const WorkBudget& budget);
+  // The search's length weight for a query that is to return `returned`: 1 for the proven best.
+  static double LengthWeight(ReturnedPath returned);
   // Starts the query's search between its start and goal nodes over the current states, its
-  // length bound inflated by length_weight_.
-  void ResetSearch(std::uint32_t start, std::uint32_t goal);
+  // length bound inflated by LengthWeight(returned).
+  void ResetSearch(std::uint32_t start, std::uint32_t goal, ReturnedPath returned);
   // Whether a kBest query has passed the point where it falls back to the kFirst search.
   static bool PastFallbackPoint(const WorkBudget& budget, const QueryRun& run,
                                 std::size_t checks_now);
@@ -489,10 +491,6 @@ class RoadmapPlanner {
   // Components of the graph without known-blocked items, kept while the roadmap only grows (after
   // a search found no path): a growth round that leaves start and goal apart needs no search.
   std::vector<std::uint32_t> component_;
-  // By deformation: the fewest deformation paths that join it to the current query's goal
-  // deformation (a lower bound on the changes a roadmap path still needs; max(): none).
-  std::vector<int> changes_to_goal_;
-  double length_weight_ = 1.0;  // the current query's search (1, or kFirstLengthWeight).
   bool components_valid_ = false;
   std::uint32_t FindComponent(std::uint32_t n);
   void BuildComponents();
