@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "deformd/planner/roadmap/roadmap_planner.h"
 #include "deformd/service/cli.h"
 #include "deformd/service/client.h"
 #include "deformd/service/dds_options.h"
@@ -32,7 +33,7 @@ struct PlanOptions {
   std::uint64_t seed = 0;
   double timeout_s = 10.0;
   bool json = false;
-  std::string quality = "best";
+  planner::PathQuality quality = planner::PathQuality::kBest;
 };
 
 // x,y,z or x,y,z,qx,qy,qz,qw (ROS order) into a Pose message.
@@ -75,7 +76,7 @@ void RunPlan(const PlanOptions& o, int& exit_code) {
   r.velocity_scaling(o.velocity_scaling);
   r.acceleration_scaling(o.acceleration_scaling);
   r.seed(o.seed);
-  r.quality(o.quality == "first" ? deformd::srv::FIRST : deformd::srv::BEST);
+  r.quality(o.quality == planner::PathQuality::kFirst ? deformd::srv::FIRST : deformd::srv::BEST);
 
   const auto timeout = std::chrono::milliseconds(static_cast<long long>(o.timeout_s * 1000.0));
   Client client(o.dds.profile, o.dds.domain_id,
@@ -167,13 +168,7 @@ void AddPlanCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", o->seed, "Planner random seed (default 0: deformd chooses)");
   cmd->add_option("--timeout", o->timeout_s,
                   "Seconds to wait for the service and for the reply (default 10)");
-  cmd->add_option("--quality", o->quality,
-                  "best: the cheapest path of the roadmap grown so far (fewest deformation "
-                  "changes, then shortest), or by the deadline the best found; first: the first "
-                  "valid path, for the least latency, with the fewest changes and a length within "
-                  "the reply's length_bound of the shortest")
-      ->check(CLI::IsMember({"best", "first"}))
-      ->capture_default_str();
+  AddQualityOption(*cmd, &o->quality);
   cmd->add_flag("--json", o->json, "Print the reply as JSON");
   cmd->callback([o, &exit_code] { RunPlan(*o, exit_code); });
 }

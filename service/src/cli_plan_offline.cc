@@ -36,7 +36,7 @@ struct PlanOfflineArgs {
   bool rigid = false;
   bool json = false;
   std::string out;
-  std::string quality = "best";
+  planner::PathQuality quality = planner::PathQuality::kBest;
 };
 
 nlohmann::json PoseJson(const planner::Pose& X) {
@@ -129,8 +129,7 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
   }
   planner::RoadmapPlanner& planner = loaded ? *loaded : *fresh;
   planner::PlanQuery query = ScenarioQuery(scenario);
-  query.quality =
-      args.quality == "first" ? planner::PathQuality::kFirst : planner::PathQuality::kBest;
+  query.quality = args.quality;
   if (args.deadline_ms) {
     if (!(*args.deadline_ms > 0.0)) throw std::runtime_error("--deadline-ms must be positive");
     query.budget.deadline =
@@ -253,6 +252,19 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
 
 }  // namespace
 
+void AddQualityOption(CLI::App& cmd, planner::PathQuality* quality) {
+  cmd.add_option_function<std::string>(
+         "--quality",
+         [quality](const std::string& name) {
+           *quality = name == "first" ? planner::PathQuality::kFirst : planner::PathQuality::kBest;
+         },
+         "best (default): the cheapest path of the roadmap grown so far (fewest deformation "
+         "changes, then shortest), or, past half the budget or the deadline, the best found by "
+         "then; first: the first valid path, for the least latency, with the fewest changes and a "
+         "length within the stated bound (length_bound) of the shortest")
+      ->check(CLI::IsMember({"best", "first"}));
+}
+
 void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlanOfflineArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -276,13 +288,7 @@ void AddPlanOfflineCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--rigid", args->rigid,
                 "Hold the object to its start deformation (a rigid object): shows a scenario needs "
                 "deformation");
-  cmd->add_option("--quality", args->quality,
-                  "best: the cheapest path of the roadmap grown so far (fewest deformation "
-                  "changes, then shortest; past half the budget, the best found by the deadline); "
-                  "first: the first valid path, for the least latency, with the fewest changes and "
-                  "a length within a stated factor of the shortest")
-      ->check(CLI::IsMember({"best", "first"}))
-      ->capture_default_str();
+  AddQualityOption(*cmd, &args->quality);
   cmd->add_flag("--json", args->json, "Print the report as JSON");
   cmd->add_option("--out", args->out, "Write the path's samples here (.csv for CSV, else JSON)");
   cmd->callback([args, &exit_code] { exit_code = RunPlanOffline(*args); });

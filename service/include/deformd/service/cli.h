@@ -6,7 +6,14 @@ namespace CLI {
 class App;
 }
 
+namespace deformd::planner {
+enum class PathQuality;
+}
+
 namespace deformd::service {
+
+// --quality best|first on a verb that plans, into `quality` (which keeps its default when absent).
+void AddQualityOption(CLI::App& cmd, planner::PathQuality* quality);
 
 // A user-facing failure: main prints "deformctl: <what>" and exits with `code`.
 
