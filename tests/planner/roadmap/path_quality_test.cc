@@ -23,15 +23,7 @@ constexpr std::uint64_t kSeed = 7;
 const DeformationLibrary& PlateLibrary() { return testing::PaperPlateLibrary(40, 8); }
 BoxWorld UHoleWorld() { return testing::UHoleWorld(PlateLibrary().model(), kResolution); }
 
-RoadmapOptions UHoleOptions() {
-  RoadmapOptions o;
-  o.placements_per_deformation = 60;
-  o.neighbors = 20;
-  o.enhancement_nodes = 2;
-  o.walk_reflections = 3;
-  o.walk_steps = 20;
-  return o;
-}
+RoadmapOptions UHoleOptions() { return testing::UHoleOptions(); }
 
 PlanResult PlanUHole(PathQuality quality, std::size_t max_collision_checks) {
   const BoxWorld world = UHoleWorld();

@@ -58,6 +58,18 @@ inline PlacementBounds UHoleBounds() {
   return b;
 }
 
+// The roadmap options of the U-hole tests: the scenario's N = `placements` and K = `neighbors`,
+// two enhancement walks.
+inline RoadmapOptions UHoleOptions(int placements = 60, int neighbors = 20) {
+  RoadmapOptions o;
+  o.placements_per_deformation = placements;
+  o.neighbors = neighbors;
+  o.enhancement_nodes = 2;
+  o.walk_reflections = 3;
+  o.walk_steps = 20;
+  return o;
+}
+
 // The flat plate from one room of the U-hole world to the other.
 inline PlanQuery UHoleQuery(std::size_t max_collision_checks) {
   PlanQuery q;

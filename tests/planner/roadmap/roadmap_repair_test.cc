@@ -34,15 +34,7 @@ const DeformationLibrary& PlateLibrary() { return testing::PaperPlateLibrary(40,
 BoxWorld UHoleWorld() { return testing::UHoleWorld(PlateLibrary().model(), kResolution); }
 PlanQuery UHoleQuery() { return testing::UHoleQuery(20000); }
 
-RoadmapOptions UHoleOptions() {
-  RoadmapOptions o;
-  o.placements_per_deformation = 20;
-  o.neighbors = 10;
-  o.enhancement_nodes = 2;
-  o.walk_reflections = 3;
-  o.walk_steps = 20;
-  return o;
-}
+RoadmapOptions UHoleOptions() { return testing::UHoleOptions(20, 10); }
 
 // A box of 1 to 6 cm a side somewhere in the room the plate moves in.
 Box3 RandomBox(std::mt19937_64& rng) {
