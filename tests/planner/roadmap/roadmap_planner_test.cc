@@ -29,15 +29,7 @@ const DeformationLibrary& PlateLibrary() { return testing::PaperPlateLibrary(40,
 BoxWorld UHoleWorld() { return testing::UHoleWorld(PlateLibrary().model(), kResolution); }
 PlanQuery UHoleQuery() { return testing::UHoleQuery(300000); }
 
-RoadmapOptions UHoleOptions() {
-  RoadmapOptions o;
-  o.placements_per_deformation = 60;
-  o.neighbors = 20;
-  o.enhancement_nodes = 2;
-  o.walk_reflections = 3;
-  o.walk_steps = 20;
-  return o;
-}
+RoadmapOptions UHoleOptions() { return testing::UHoleOptions(); }
 
 ValidationReport Validate(const PlanResult& r, const CollisionChecker& world) {
   return ValidatePath(r.path, PlateLibrary().model(), world, UHoleBounds().workspace);
@@ -70,6 +62,42 @@ TEST(RoadmapPlannerTest, BendsThePlateThroughTheUHoleAndThePathValidates) {
   EXPECT_LT(smallest_d, 0.42);
   EXPECT_TRUE(s.result.path.front().X_WO.isApprox(UHoleQuery().start_X_WO));
   EXPECT_TRUE(s.result.path.back().X_WO.isApprox(UHoleQuery().goal_X_WO));
+}
+
+// Counts of a roadmap's nodes by state: unchecked, blocked (the rest are free).
+std::pair<std::size_t, std::size_t> UncheckedAndBlocked(const RoadmapPlanner& planner) {
+  std::size_t unchecked = 0, blocked = 0;
+  for (const auto& n : planner.nodes()) {
+    unchecked += n.state == RoadmapPlanner::CheckState::kUnchecked;
+    blocked += n.state == RoadmapPlanner::CheckState::kBlocked;
+  }
+  return {unchecked, blocked};
+}
+
+TEST(RoadmapPlannerTest, ChecksPlacementsAsGrowthAddsThemWhereMostAreBlocked) {
+  // The U-hole's rooms are small beside the plate: most node checks find their placement
+  // blocked, so growth checks the placements it adds while that holds. Left lazy, about half the
+  // nodes of this plan stay unchecked; checked as added, under a third.
+  const Solved& s = SolvedUHole();
+  ASSERT_TRUE(s.result.solved()) << s.result.message;
+  const auto [unchecked, blocked] = UncheckedAndBlocked(s.planner);
+  const std::size_t total = s.planner.nodes().size();
+  EXPECT_LT(3 * unchecked, total) << unchecked << " of " << total << " nodes unchecked, " << blocked
+                                  << " blocked";
+}
+
+TEST(RoadmapPlannerTest, LeavesPlacementsUncheckedWhereMostAreFree) {
+  // Two wide halves of a room and a doorway: most placements are free, so growth leaves its
+  // placements to the search and most nodes are never checked.
+  const BoxWorld world(testing::DoorwayWalls(), kResolution);
+  RoadmapPlanner planner(PlateLibrary(), testing::DoorwayBounds(), testing::DoorwayOptions(),
+                         kResolution, 7);
+  const PlanResult r = planner.Plan(testing::ThroughTheDoorway(), world);
+  ASSERT_TRUE(r.solved()) << r.message;
+  const auto [unchecked, blocked] = UncheckedAndBlocked(planner);
+  const std::size_t total = planner.nodes().size();
+  EXPECT_GT(2 * unchecked, total) << unchecked << " of " << total << " nodes unchecked, " << blocked
+                                  << " blocked";
 }
 
 TEST(RoadmapPlannerTest, HeldRigidAtTheStartDeformationFindsNoPathWithTheSameBudget) {
