@@ -11,11 +11,29 @@ void Shape::UpdateBounds() {
   bounds.setEmpty();
   for (const auto& p : vertices) bounds.extend(p);
   for (const auto& p : samples) bounds.extend(p);
+  UpdateBlocks();
+}
+
+void Shape::UpdateBlocks() {
+  samples_are_vertices = false;  // compared afresh, not taken from before.
+  samples_are_vertices = SamplesAreVertices(*this);
+  block_bounds.assign((triangles.size() + kBlockTriangles - 1) / kBlockTriangles, Box3());
+  const int n = static_cast<int>(vertices.size());
+  for (std::size_t k = 0; k < triangles.size(); ++k) {
+    const Eigen::Vector3i& t = triangles[k];
+    if ((t.array() < 0).any() || (t.array() >= n).any()) {  // a broken mesh: no blocks at all.
+      block_bounds.clear();
+      return;
+    }
+    Box3& box = block_bounds[k / kBlockTriangles];
+    for (int i = 0; i < 3; ++i) box.extend(vertices[t[i]]);
+  }
 }
 
 bool SamplesAreVertices(const Shape& shape) {
-  return shape.samples.size() == shape.vertices.size() &&
-         std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin());
+  return shape.samples_are_vertices ||
+         (shape.samples.size() == shape.vertices.size() &&
+          std::equal(shape.samples.begin(), shape.samples.end(), shape.vertices.begin()));
 }
 
 double DeformationDistance(const Shape& a, const Shape& b) {

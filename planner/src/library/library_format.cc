@@ -249,6 +249,7 @@ Deformation ReadDeformation(ByteReader& r, std::uint64_t i, const Header& h,
   }
   const Eigen::Vector3d lo = r.Point(), hi = r.Point();
   d.shape.bounds = Box3(lo, hi);
+  d.shape.UpdateBlocks();
   return d;
 }
 

@@ -323,7 +323,8 @@ std::size_t VectorBytes(const Eigen::VectorXd& v) {
 
 std::size_t ShapeBytes(const Shape& s) {
   return (s.samples.capacity() + s.vertices.capacity()) * sizeof(Eigen::Vector3d) +
-         s.triangles.capacity() * sizeof(Eigen::Vector3i) + 3 * kBlock;
+         s.triangles.capacity() * sizeof(Eigen::Vector3i) +
+         s.block_bounds.capacity() * sizeof(Box3) + 4 * kBlock;
 }
 
 }  // namespace

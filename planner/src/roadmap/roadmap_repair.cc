@@ -23,11 +23,11 @@ namespace {
 // Whether `shape` at X_WO may meet one of `boxes` (in W, with bounds `all`), each grown by
 // `margin`: every test is of bounds that hold what it tests, so a false answer is sure. In turn:
 // the shape's bounds in W; then in O, against `all` in O (the thin, tilted plates fill little of
-// their bounds in W) and, without `fine`, against each box (when few); then triangle by triangle:
-// a triangle whose three vertices lie beyond one face of `all`'s bounds in O meets none, and one
-// whose bounds in W, grown by `margin`, are not `fine` (when given: a closer test of the boxes)
-// neither; then the samples that are not mesh vertices, each as a point (a checker may test them
-// too).
+// their bounds in W) and, without `fine`, against each box (when few); then triangle by triangle,
+// a run of them at once by the shape's block bounds: a triangle whose bounds in O miss `all`'s
+// meets none, and one whose bounds in W, grown by `margin`, are not `fine` (when given: a closer
+// test of the boxes) neither; then the samples that are not mesh vertices, each as a point (a
+// checker may test them too).
 template <typename Fine>
 bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vector<Box3>& boxes,
              const Box3& all, const Fine* fine) {
@@ -52,23 +52,38 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
     }
     if (!any) return false;
   }
-  // Which faces of all_O each vertex lies beyond (Cohen-Sutherland outcodes).
-  thread_local std::vector<std::uint8_t> beyond;
-  beyond.resize(shape.vertices.size());
-  const Eigen::Vector3d lo = all_O.min(), hi = all_O.max();
-  for (std::size_t i = 0; i < beyond.size(); ++i) {
-    const Eigen::Vector3d& v = shape.vertices[i];
-    beyond[i] = static_cast<std::uint8_t>((v.x() < lo.x()) | (v.x() > hi.x()) << 1 |
-                                          (v.y() < lo.y()) << 2 | (v.y() > hi.y()) << 3 |
-                                          (v.z() < lo.z()) << 4 | (v.z() > hi.z()) << 5);
-  }
-  for (const auto& t : shape.triangles) {
-    if ((beyond[t[0]] & beyond[t[1]] & beyond[t[2]]) != 0) continue;
+  // A triangle whose bounds in O miss all_O's meets none; a run of them whose block bounds miss
+  // it is skipped whole.
+  auto triangle_may_meet = [&](const Eigen::Vector3i& t) {
+    Box3 box_O(shape.vertices[t[0]]);
+    box_O.extend(shape.vertices[t[1]]);
+    box_O.extend(shape.vertices[t[2]]);
+    if (!box_O.intersects(all_O)) return false;
     if (!fine) return true;
     Box3 box(X_WO * shape.vertices[t[0]]);
     box.extend(X_WO * shape.vertices[t[1]]);
     box.extend(X_WO * shape.vertices[t[2]]);
-    if ((*fine)(Box3(box.min() - grow, box.max() + grow))) return true;
+    return (*fine)(Box3(box.min() - grow, box.max() + grow));
+  };
+  if (shape.HasBlocks()) {
+    const std::size_t n = shape.triangles.size();
+    for (std::size_t b = 0; b < shape.block_bounds.size(); ++b) {
+      const Box3& block_O = shape.block_bounds[b];
+      if (!block_O.intersects(all_O)) continue;
+      if (fine) {  // the block's bounds in W hold its triangles' bounds there.
+        const Eigen::Vector3d c = X_WO * block_O.center();
+        const Eigen::Vector3d h = X_WO.linear().cwiseAbs() * (block_O.sizes() / 2) + grow;
+        if (!(*fine)(Box3(c - h, c + h))) continue;
+      }
+      const std::size_t end = std::min(n, (b + 1) * Shape::kBlockTriangles);
+      for (std::size_t k = b * Shape::kBlockTriangles; k < end; ++k) {
+        if (triangle_may_meet(shape.triangles[k])) return true;
+      }
+    }
+  } else {
+    for (const auto& t : shape.triangles) {
+      if (triangle_may_meet(t)) return true;
+    }
   }
   // Samples that are the mesh's vertices (plates) lie in the triangles' bounds already.
   if (!shape.triangles.empty() && SamplesAreVertices(shape)) return false;
@@ -84,8 +99,9 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
 }  // namespace
 
 // The voxels (cubes of the map's leaf size, aligned on multiples of it) that a set of boxes
-// meets, as bits over the boxes' bounds: a box's voxels are those its interior meets. Not usable
-// when the bounds span more than kMaxVoxels (then the caller falls back to the boxes' cells).
+// meets, as bits over the boxes' bounds, and over bricks of kBrick^3 voxels which of them hold
+// one: a box's voxels are those its interior meets. Not usable when the bounds span more than
+// kMaxVoxels (then the caller falls back to the boxes' cells).
 class RoadmapPlanner::FilledGrid {
  public:
   static constexpr double kMaxVoxels = double{1 << 26};  // 8 MB of bits.
@@ -101,6 +117,8 @@ class RoadmapPlanner::FilledGrid {
     dims_ = hi - lo_ + 1;
     if (dims_.cast<double>().prod() > kMaxVoxels) return;
     bits_.assign((static_cast<std::size_t>(dims_.cast<double>().prod()) + 63) / 64, 0u);
+    brick_dims_ = (dims_ + kBrick - 1) / kBrick;
+    bricks_.assign((static_cast<std::size_t>(brick_dims_.cast<double>().prod()) + 63) / 64, 0u);
     for (const Box3& b : boxes) {
       if (b.isEmpty()) continue;
       // A voxel-aligned box marks its own voxels, not its neighbours across its faces.
@@ -111,6 +129,8 @@ class RoadmapPlanner::FilledGrid {
           for (int i = a[0]; i <= z[0]; ++i) {
             const std::size_t n = Index(i, j, k);
             bits_[n >> 6] |= std::uint64_t{1} << (n & 63);
+            const std::size_t m = BrickIndex((Eigen::Array3i(i, j, k) - lo_) / kBrick);
+            bricks_[m >> 6] |= std::uint64_t{1} << (m & 63);
           }
         }
       }
@@ -129,11 +149,25 @@ class RoadmapPlanner::FilledGrid {
     const double h = touching ? hair_ : -hair_;
     const Eigen::Array3i a = Key(box.min().array() - h).max(lo_);
     const Eigen::Array3i z = Key(box.max().array() + h).min(lo_ + dims_ - 1);
-    for (int k = a[2]; k <= z[2]; ++k) {
-      for (int j = a[1]; j <= z[1]; ++j) {
-        for (int i = a[0]; i <= z[0]; ++i) {
-          const std::size_t n = Index(i, j, k);
-          if ((bits_[n >> 6] >> (n & 63)) & 1u) return true;
+    if ((a > z).any()) return false;
+    // Brick by brick: only a brick holding a marked voxel has its voxels read.
+    const Eigen::Array3i ba = (a - lo_) / kBrick, bz = (z - lo_) / kBrick;
+    for (int bk = ba[2]; bk <= bz[2]; ++bk) {
+      for (int bj = ba[1]; bj <= bz[1]; ++bj) {
+        for (int bi = ba[0]; bi <= bz[0]; ++bi) {
+          const Eigen::Array3i brick(bi, bj, bk);
+          const std::size_t m = BrickIndex(brick);
+          if (!((bricks_[m >> 6] >> (m & 63)) & 1u)) continue;
+          const Eigen::Array3i va = (lo_ + brick * kBrick).max(a);
+          const Eigen::Array3i vz = (lo_ + brick * kBrick + (kBrick - 1)).min(z);
+          for (int k = va[2]; k <= vz[2]; ++k) {
+            for (int j = va[1]; j <= vz[1]; ++j) {
+              for (int i = va[0]; i <= vz[0]; ++i) {
+                const std::size_t n = Index(i, j, k);
+                if ((bits_[n >> 6] >> (n & 63)) & 1u) return true;
+              }
+            }
+          }
         }
       }
     }
@@ -151,11 +185,21 @@ class RoadmapPlanner::FilledGrid {
                static_cast<std::size_t>(dims_[0]) +
            static_cast<std::size_t>(i - lo_[0]);
   }
+  // `brick` counted from lo_ in bricks.
+  std::size_t BrickIndex(const Eigen::Array3i& brick) const {
+    return (static_cast<std::size_t>(brick[2]) * static_cast<std::size_t>(brick_dims_[1]) +
+            static_cast<std::size_t>(brick[1])) *
+               static_cast<std::size_t>(brick_dims_[0]) +
+           static_cast<std::size_t>(brick[0]);
+  }
+
+  static constexpr int kBrick = 4;  // voxels a side of a brick, marked when one of its voxels is.
 
   double res_, hair_;
   Box3 bounds_;
   Eigen::Array3i lo_ = Eigen::Array3i::Zero(), dims_ = Eigen::Array3i::Zero();
-  std::vector<std::uint64_t> bits_;
+  Eigen::Array3i brick_dims_ = Eigen::Array3i::Zero();
+  std::vector<std::uint64_t> bits_, bricks_;
   bool usable_ = false;
 };
 
