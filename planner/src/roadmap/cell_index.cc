@@ -142,7 +142,8 @@ std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& box
   std::vector<CellKey> cells;
   if ((lo_ > hi_).any()) return {};
   // Boxes spanning more cells than the index holds: each recorded cell is tested against them.
-  std::vector<std::pair<Eigen::Array3i, Eigen::Array3i>> large;
+  std::vector<std::pair<Eigen::Array3i, Eigen::Array3i>> large, small;
+  Eigen::Array3i small_lo = hi_, small_hi = lo_;  // bounds of the small ranges.
   for (const Box3& b : boxes) {
     Eigen::Array3i lo, hi;
     if (!CellRange(b, cell_size_, &lo, &hi)) continue;
@@ -154,9 +155,29 @@ std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& box
       large.emplace_back(lo, hi);
       continue;
     }
+    small.emplace_back(lo, hi);
+    small_lo = small_lo.min(lo);
+    small_hi = small_hi.max(hi);
+  }
+  // Many small boxes overlap (a change dilated voxel by voxel): their cells are listed once, by
+  // a bit per cell over their bounds while that stays small, else sorted below.
+  const Eigen::Array3i small_dims = (small_hi - small_lo + 1).max(0);
+  const bool dense = !small.empty() && small_dims.cast<double>().prod() <= double{1 << 22};
+  std::vector<std::uint64_t> seen;
+  if (dense) seen.assign((static_cast<std::size_t>(small_dims.prod()) + 63) / 64, 0u);
+  for (const auto& [lo, hi] : small) {
     for (std::int64_t ix = lo.x(); ix <= hi.x(); ++ix) {
       for (std::int64_t iy = lo.y(); iy <= hi.y(); ++iy) {
-        for (std::int64_t iz = lo.z(); iz <= hi.z(); ++iz) cells.push_back(Pack(ix, iy, iz));
+        for (std::int64_t iz = lo.z(); iz <= hi.z(); ++iz) {
+          if (dense) {
+            const std::size_t n = static_cast<std::size_t>(
+                ((ix - small_lo.x()) * small_dims.y() + (iy - small_lo.y())) * small_dims.z() +
+                (iz - small_lo.z()));
+            if ((seen[n >> 6] >> (n & 63)) & 1u) continue;
+            seen[n >> 6] |= std::uint64_t{1} << (n & 63);
+          }
+          cells.push_back(Pack(ix, iy, iz));
+        }
       }
     }
   }
@@ -171,8 +192,10 @@ std::vector<std::uint32_t> CellIndex::ItemsTouching(const std::vector<Box3>& box
       }
     }
   }
-  std::sort(cells.begin(), cells.end());
-  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  if (!dense || !large.empty()) {
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  }
   std::vector<std::uint32_t> out;
   for (CellKey c : cells) {
     auto it = items_.find(c);

@@ -176,6 +176,40 @@ TEST(CellIndexTest, ItemsTouchingAHugeBoxCostsWhatTheIndexHolds) {
           .empty());
 }
 
+// Many small boxes that overlap (a change dilated voxel by voxel), with and without one large box:
+// the items are those each box alone finds, each once, in order.
+TEST(CellIndexTest, ItemsTouchingManyOverlappingBoxesIsTheUnionOfEachBoxAlone) {
+  CellIndex index(0.04);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> at(0.0, 1.0), size(0.01, 0.12);
+  for (std::uint32_t item = 0; item < 200; ++item) {
+    std::vector<CellKey> cells;
+    const Eigen::Vector3d lo(at(rng), at(rng), at(rng));
+    index.CellsOfBox(Box3(lo, lo + Eigen::Vector3d::Constant(size(rng))), &cells);
+    index.Set(item, cells);
+  }
+  std::vector<Box3> boxes;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d c =
+        Eigen::Vector3d(0.4, 0.4, 0.4) + 0.2 * Eigen::Vector3d(at(rng), at(rng), at(rng));
+    boxes.emplace_back(c - Eigen::Vector3d::Constant(0.03), c + Eigen::Vector3d::Constant(0.03));
+  }
+  auto union_of_each = [&index](const std::vector<Box3>& bs) {
+    std::vector<std::uint32_t> all;
+    for (const Box3& b : bs) {
+      for (std::uint32_t item : index.ItemsTouching({b})) all.push_back(item);
+    }
+    std::sort(all.begin(), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
+    return all;
+  };
+  const std::vector<std::uint32_t> expected = union_of_each(boxes);
+  ASSERT_FALSE(expected.empty());
+  EXPECT_EQ(index.ItemsTouching(boxes), expected);
+  boxes.emplace_back(Eigen::Vector3d::Constant(-50.0), Eigen::Vector3d(0.2, 0.2, 50.0));
+  EXPECT_EQ(index.ItemsTouching(boxes), union_of_each(boxes));
+}
+
 TEST(CellCollectorTest, GathersEachCellOnceInsideAndOutsideItsGrid) {
   CellIndex index(0.1);
   CellCollector collector(index,
