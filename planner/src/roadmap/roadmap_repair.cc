@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -119,18 +120,24 @@ class RoadmapPlanner::FilledGrid {
     bits_.assign((static_cast<std::size_t>(dims_.cast<double>().prod()) + 63) / 64, 0u);
     brick_dims_ = (dims_ + kBrick - 1) / kBrick;
     bricks_.assign((static_cast<std::size_t>(brick_dims_.cast<double>().prod()) + 63) / 64, 0u);
+    // A voxel-aligned box marks its own voxels, not its neighbours across its faces.
+    std::vector<std::pair<Eigen::Array3i, Eigen::Array3i>> ranges;
+    double marks = 0.0;  // voxels marked box by box, repeats counted.
     for (const Box3& b : boxes) {
       if (b.isEmpty()) continue;
-      // A voxel-aligned box marks its own voxels, not its neighbours across its faces.
       const Eigen::Array3i a = Key(b.min().array() + hair_).max(lo_);
       const Eigen::Array3i z = Key(b.max().array() - hair_).min(hi);
-      for (int k = a[2]; k <= z[2]; ++k) {
-        for (int j = a[1]; j <= z[1]; ++j) {
-          for (int i = a[0]; i <= z[0]; ++i) {
-            const std::size_t n = Index(i, j, k);
-            bits_[n >> 6] |= std::uint64_t{1} << (n & 63);
-            const std::size_t m = BrickIndex((Eigen::Array3i(i, j, k) - lo_) / kBrick);
-            bricks_[m >> 6] |= std::uint64_t{1} << (m & 63);
+      if ((a > z).any()) continue;
+      ranges.emplace_back(a, z);
+      marks += (z - a + 1).cast<double>().prod();
+    }
+    if (marks > dims_.cast<double>().prod()) {
+      MarkCovered(ranges);
+    } else {
+      for (const auto& [a, z] : ranges) {
+        for (int k = a[2]; k <= z[2]; ++k) {
+          for (int j = a[1]; j <= z[1]; ++j) {
+            for (int i = a[0]; i <= z[0]; ++i) Mark(i, j, k);
           }
         }
       }
@@ -184,6 +191,55 @@ class RoadmapPlanner::FilledGrid {
             static_cast<std::size_t>(j - lo_[1])) *
                static_cast<std::size_t>(dims_[0]) +
            static_cast<std::size_t>(i - lo_[0]);
+  }
+  void Mark(int i, int j, int k) {
+    const std::size_t n = Index(i, j, k);
+    bits_[n >> 6] |= std::uint64_t{1} << (n & 63);
+    const std::size_t m = BrickIndex((Eigen::Array3i(i, j, k) - lo_) / kBrick);
+    bricks_[m >> 6] |= std::uint64_t{1} << (m & 63);
+  }
+  // Marks the voxels of the key ranges (inclusive, within the grid) where they overlap much (a
+  // change dilated voxel by voxel): each range adds ±1 at its 8 corners of a difference array,
+  // whose prefix sums along the three axes count the ranges over each voxel. O(ranges + voxels).
+  void MarkCovered(const std::vector<std::pair<Eigen::Array3i, Eigen::Array3i>>& ranges) {
+    const Eigen::Array3i d = dims_ + 1;
+    const auto at = [&d](int i, int j, int k) {
+      return (static_cast<std::size_t>(k) * static_cast<std::size_t>(d[1]) +
+              static_cast<std::size_t>(j)) *
+                 static_cast<std::size_t>(d[0]) +
+             static_cast<std::size_t>(i);
+    };
+    std::vector<std::int32_t> cover(static_cast<std::size_t>(d.cast<double>().prod()), 0);
+    for (const auto& [a, z] : ranges) {
+      const Eigen::Array3i lo = a - lo_, hi = z - lo_ + 1;
+      for (int c = 0; c < 8; ++c) {
+        const int i = c & 1 ? hi[0] : lo[0], j = c & 2 ? hi[1] : lo[1], k = c & 4 ? hi[2] : lo[2];
+        const int odd = (c & 1) + ((c >> 1) & 1) + ((c >> 2) & 1);
+        cover[at(i, j, k)] += odd % 2 == 0 ? 1 : -1;
+      }
+    }
+    for (int k = 0; k < d[2]; ++k) {
+      for (int j = 0; j < d[1]; ++j) {
+        for (int i = 1; i < d[0]; ++i) cover[at(i, j, k)] += cover[at(i - 1, j, k)];
+      }
+    }
+    for (int k = 0; k < d[2]; ++k) {
+      for (int j = 1; j < d[1]; ++j) {
+        for (int i = 0; i < d[0]; ++i) cover[at(i, j, k)] += cover[at(i, j - 1, k)];
+      }
+    }
+    for (int k = 1; k < d[2]; ++k) {
+      for (int j = 0; j < d[1]; ++j) {
+        for (int i = 0; i < d[0]; ++i) cover[at(i, j, k)] += cover[at(i, j, k - 1)];
+      }
+    }
+    for (int k = 0; k < dims_[2]; ++k) {
+      for (int j = 0; j < dims_[1]; ++j) {
+        for (int i = 0; i < dims_[0]; ++i) {
+          if (cover[at(i, j, k)] > 0) Mark(lo_[0] + i, lo_[1] + j, lo_[2] + k);
+        }
+      }
+    }
   }
   // `brick` counted from lo_ in bricks.
   std::size_t BrickIndex(const Eigen::Array3i& brick) const {
@@ -250,10 +306,9 @@ void RoadmapPlanner::MarkBlocked(ItemId item, const MotionConfig& c, std::size_t
 // meet now that it did not meet then is one the change filled, so `part` (holding all of those)
 // answers for the whole new map. Only configurations whose bounds meet a filled box can meet one:
 // the others are not checked.
-RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vector<Box3>& filled,
-                                                     const FilledGrid& grid,
-                                                     const CollisionChecker& part,
-                                                     std::size_t* checks) {
+RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(
+    ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
+    const std::function<const CollisionChecker&()>& part, std::size_t* checks) {
   const std::vector<MotionConfig>* motion = ItemMotion(item);
   if (!motion) return Resolved::kUnsure;
   const auto fine = [&grid](const Box3& box) { return grid.Meets(box, true); };
@@ -267,7 +322,7 @@ RoadmapPlanner::Resolved RoadmapPlanner::ResolveFree(ItemId item, const std::vec
     }
     ++*checks;
     Box3 witness;
-    if (part.FindCollision(c.key, *c.shape, c.X_WO, &witness)) {
+    if (part().FindCollision(c.key, *c.shape, c.X_WO, &witness)) {
       MarkBlocked(item, c, i, witness);
       return Resolved::kBlocked;
     }
@@ -298,17 +353,30 @@ void RoadmapPlanner::ReopenForRepair(ItemId item, ChangeReport* report) {
 // those configurations are checked against the filled part of it; without, the item re-opens.
 void RoadmapPlanner::RepairFilled(const ChangedRegion& region, const CollisionChecker* now,
                                   ChangeReport* report) {
-  const std::unique_ptr<CollisionChecker> filled_part = now ? now->FilledPart(region) : nullptr;
-  const CollisionChecker* part = filled_part ? filled_part.get() : now;
-  const FilledGrid filled(region.filled, resolution_);
+  std::vector<ItemId> free;
   for (std::uint32_t dense : graph_->cells().ItemsTouching(region.filled)) {
     const ItemId item = ItemId::FromDense(dense);
-    if (graph_->state(item) != CheckState::kFree) continue;
-    if (!part) {
+    if (graph_->state(item) == CheckState::kFree) free.push_back(item);
+  }
+  if (free.empty()) return;
+  const FilledGrid filled(region.filled, resolution_);
+  // The filled part is made at the first configuration that may meet a filled voxel: most changes
+  // that touch an item's cells meet none of its configurations.
+  std::unique_ptr<CollisionChecker> filled_part;
+  bool part_made = false;
+  const std::function<const CollisionChecker&()> part = [&]() -> const CollisionChecker& {
+    if (!part_made) {
+      filled_part = now->FilledPart(region);
+      part_made = true;
+    }
+    return filled_part ? *filled_part : *now;
+  };
+  for (const ItemId item : free) {
+    if (!now) {
       if (!filled.usable() || FreeItemMeets(item, filled)) ReopenForRepair(item, report);
       continue;
     }
-    switch (ResolveFree(item, region.filled, filled, *part, &report->checks)) {
+    switch (ResolveFree(item, region.filled, filled, part, &report->checks)) {
       case Resolved::kFree:
         break;
       case Resolved::kBlocked:
@@ -325,11 +393,15 @@ void RoadmapPlanner::RepairFilled(const ChangedRegion& region, const CollisionCh
 // it (without a witness, when a freed box meets its cells: those of the whole colliding
 // configuration).
 std::vector<ItemId> RoadmapPlanner::RepairFreed(const ChangedRegion& region, ChangeReport* report) {
-  const FilledGrid freed(region.freed, resolution_);
-  std::vector<ItemId> unblocked;
+  std::vector<ItemId> blocked;
   for (std::uint32_t dense : graph_->cells().ItemsTouching(region.freed)) {
     const ItemId item = ItemId::FromDense(dense);
-    if (graph_->state(item) != CheckState::kBlocked) continue;
+    if (graph_->state(item) == CheckState::kBlocked) blocked.push_back(item);
+  }
+  std::vector<ItemId> unblocked;
+  if (blocked.empty()) return unblocked;
+  const FilledGrid freed(region.freed, resolution_);
+  for (const ItemId item : blocked) {
     const Box3 witness = graph_->witness(item);
     bool gone = witness.isEmpty();
     if (!gone && freed.usable()) gone = freed.Meets(witness, false);

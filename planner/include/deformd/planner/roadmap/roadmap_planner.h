@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -362,9 +363,9 @@ class RoadmapPlanner {
   enum class Resolved { kFree, kBlocked, kUnsure };
   // A free item against the filled part of the new map: kBlocked (state, cells, witness and hit
   // set) when a configuration that may meet a `filled` box (in W; `grid`: their voxels) collides
-  // in `part`. *checks counts the configurations checked.
+  // in `part()` (made when first called). *checks counts the configurations checked.
   Resolved ResolveFree(ItemId item, const std::vector<Box3>& filled, const FilledGrid& grid,
-                       const CollisionChecker& part, std::size_t* checks);
+                       const std::function<const CollisionChecker&()>& part, std::size_t* checks);
   // Marks `item` blocked by its configuration number `config`, `c`, whose check just collided
   // with `witness`.
   void MarkBlocked(ItemId item, const MotionConfig& c, std::size_t config, const Box3& witness);
