@@ -260,6 +260,54 @@ bool TriangleNearGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double res
   return false;
 }
 
+// Whether a triangle within `box_W` (in W) may come within `margin` (m, >= 0) of a set voxel of
+// `grid`, or of the space beyond its box when that is an obstacle: false only when no brick the
+// box, grown by the margin and a hair, meets holds a set voxel (so a run of triangles whose bounds
+// it holds is skipped whole, by the tests the triangles would get).
+bool BlockMayMeetGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double resolution,
+                      bool outside_is_obstacle, double margin, const planner::Box3& box_W) {
+  const double inv = 1.0 / resolution;
+  const double grow = margin + 1e-6 * resolution;
+  Eigen::Array3i lo, hi;
+  for (int i = 0; i < 3; ++i) {
+    const double l = std::floor((box_W.min()[i] - grow) * inv) + kKeyOrigin;
+    const double h = std::floor((box_W.max()[i] + grow) * inv) + kKeyOrigin;
+    if (!std::isfinite(l) || !std::isfinite(h)) return true;
+    const double g0 = grid.key_lo[i], g1 = grid.key_lo[i] + grid.dims[i] - 1;
+    if (outside_is_obstacle && (l < g0 || h > g1)) return true;
+    if (h < g0 || l > g1) return false;
+    lo[i] = static_cast<int>(std::max(l, g0));
+    hi[i] = static_cast<int>(std::min(h, g1));
+  }
+  return grid.MayHoldSet(lo, hi);
+}
+
+// Calls visit(t) for the triangles of `shape` at X_WO, in order, but those of a block (the shape's
+// runs of Shape::kBlockTriangles) whose bounds in W `may_meet` rules out; stops at the first visit
+// that returns true and returns true then.
+template <typename MayMeet, typename Visit>
+bool VisitTriangles(const planner::Shape& shape, const planner::Pose& X_WO, MayMeet&& may_meet,
+                    Visit&& visit) {
+  if (!shape.HasBlocks()) {
+    for (const Eigen::Vector3i& t : shape.triangles) {
+      if (visit(t)) return true;
+    }
+    return false;
+  }
+  const std::size_t n = shape.triangles.size();
+  for (std::size_t b = 0; b < shape.block_bounds.size(); ++b) {
+    const planner::Box3& block_O = shape.block_bounds[b];
+    const Eigen::Vector3d c = X_WO * block_O.center();
+    const Eigen::Vector3d h = X_WO.linear().cwiseAbs() * (block_O.sizes() / 2);
+    if (!may_meet(planner::Box3(c - h, c + h))) continue;
+    const std::size_t end = std::min(n, (b + 1) * planner::Shape::kBlockTriangles);
+    for (std::size_t k = b * planner::Shape::kBlockTriangles; k < end; ++k) {
+      if (visit(shape.triangles[k])) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 namespace {
@@ -286,9 +334,25 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
   const bool by_grid = parts.grid != nullptr;
   std::shared_ptr<const ShapeBvhCache::Entry> entry;
   // The shape in W: its vertices (checked here, as ShapeBvhCache::Get would) and their bounds.
+  // A shape with block bounds has indices in range and finite vertices (Shape::UpdateBlocks):
+  // its bounds in W are its blocks', and a vertex is placed when a triangle first asks for it.
   thread_local std::vector<Eigen::Vector3d> p_W;
+  thread_local std::vector<std::uint32_t> placed;  // == epoch: p_W holds the vertex in W.
+  thread_local std::uint32_t epoch = 0;
+  const bool lazy = by_grid && !shape.triangles.empty() && shape.HasBlocks();
   planner::Box3 bounds_W;
-  if (by_grid) {
+  if (lazy) {
+    if (!X_WO.matrix().allFinite()) return false;
+    p_W.resize(shape.vertices.size());
+    placed.resize(shape.vertices.size(), 0u);
+    if (++epoch == 0) {
+      std::fill(placed.begin(), placed.end(), 0u);
+      epoch = 1;
+    }
+    for (const planner::Box3& block_O : shape.block_bounds) {
+      bounds_W.extend(internal::TransformedBounds(block_O, X_WO));
+    }
+  } else if (by_grid) {
     if (shape.triangles.empty()) {
       internal::CheckTriangles(shape, "shape " + std::to_string(shape_key));  // throws
     }
@@ -314,6 +378,13 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
   }
   if (by_grid && parts.outside_is_obstacle && parts.grid->empty()) return true;  // nothing known
   if (!bounds_W.intersects(parts.bounds)) return false;                          // quick reject
+  const auto vertex = [&](int i) -> const Eigen::Vector3d& {
+    if (lazy && placed[i] != epoch) {
+      p_W[i] = X_WO * shape.vertices[i];
+      placed[i] = epoch;
+    }
+    return p_W[i];
+  };
 
   // One result per thread, cleared per call: its contact vector keeps its capacity.
   thread_local fcl::CollisionResultd result;
@@ -324,28 +395,40 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     Eigen::Array3i key;
     const bool dilated =
         parts.grid != parts.raw && (!parts.grid->empty() || parts.outside_is_obstacle);
-    for (const Eigen::Vector3i& t : shape.triangles) {
+    // A block is ruled out by the grid its triangles meet first: the dilated one, else the raw
+    // one at the margin.
+    const auto& coarse = dilated ? *parts.grid : *parts.raw;
+    const double coarse_margin = dilated ? 0.0 : parts.exact_margin;
+    const auto may_meet = [&](const planner::Box3& box) {
+      return BlockMayMeetGrid(coarse, resolution, parts.outside_is_obstacle, coarse_margin, box);
+    };
+    const bool hit = VisitTriangles(shape, X_WO, may_meet, [&](const Eigen::Vector3i& t) {
       if (dilated && !TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle,
-                                        p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
-        continue;
+                                        vertex(t[0]), vertex(t[1]), vertex(t[2]), &key)) {
+        return false;
       }
-      if (TriangleNearGrid(*parts.raw, resolution, parts.outside_is_obstacle, parts.exact_margin,
-                           p_W[t[0]], p_W[t[1]], p_W[t[2]], &key)) {
-        const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
-        *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
-        return true;
-      }
+      return TriangleNearGrid(*parts.raw, resolution, parts.outside_is_obstacle, parts.exact_margin,
+                              vertex(t[0]), vertex(t[1]), vertex(t[2]), &key);
+    });
+    if (hit) {
+      const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
+      *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
+      return true;
     }
   } else if (by_grid) {
     if (!parts.grid->empty() && bounds_W.intersects(parts.voxel_bounds)) {
       Eigen::Array3i key;
-      for (const Eigen::Vector3i& t : shape.triangles) {
-        if (TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle, p_W[t[0]],
-                              p_W[t[1]], p_W[t[2]], &key)) {
-          const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
-          *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
-          return true;
-        }
+      const auto may_meet = [&](const planner::Box3& box) {
+        return BlockMayMeetGrid(*parts.grid, resolution, parts.outside_is_obstacle, 0.0, box);
+      };
+      const bool hit = VisitTriangles(shape, X_WO, may_meet, [&](const Eigen::Vector3i& t) {
+        return TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle, vertex(t[0]),
+                                 vertex(t[1]), vertex(t[2]), &key);
+      });
+      if (hit) {
+        const Eigen::Vector3d min = (key - kKeyOrigin).cast<double>().matrix() * resolution;
+        *witness = planner::Box3(min, min + Eigen::Vector3d::Constant(resolution));
+        return true;
       }
     }
   } else if (parts.octree && bounds_W.intersects(parts.voxel_bounds)) {
@@ -430,6 +513,7 @@ class FilledPartChecker final : public planner::CollisionChecker {
         }
       }
     }
+    grid.BuildBricks();
     for (const WorldSnapshot::Geometry::Obstacle& o : geometry.obstacles) {
       for (const planner::Box3& b : filled) {
         if (!b.intersects(o.bounds_W)) continue;

@@ -35,9 +35,15 @@ struct WorldSnapshot::Geometry {
   // hold more than kMaxVoxels (then the checker traverses the octree through FCL).
   struct VoxelGrid {
     static constexpr double kMaxVoxels = double{1 << 27};  // 16 MB of bits.
+    static constexpr int kBrick = 4;                       // voxels a side of a brick.
     Eigen::Array3i key_lo = Eigen::Array3i::Zero();
     Eigen::Array3i dims = Eigen::Array3i::Zero();
     std::vector<std::uint64_t> bits;
+    // One bit per brick of kBrick^3 voxels (counted from key_lo): set when a voxel in it may be
+    // set. Built by BuildBricks once the bits are; Set keeps it, Clear leaves it set (so it
+    // stays a superset). Empty: not built, every brick may hold one.
+    Eigen::Array3i brick_dims = Eigen::Array3i::Zero();
+    std::vector<std::uint64_t> bricks;
     bool empty() const { return bits.empty(); }
     // The key box in W, for voxels of `resolution` m.
     planner::Box3 BoundsW(double resolution) const {
@@ -53,6 +59,38 @@ struct WorldSnapshot::Geometry {
     void Set(int x, int y, int z) {
       const std::size_t i = Index(x, y, z);
       bits[i >> 6] |= std::uint64_t{1} << (i & 63);
+      if (!bricks.empty()) SetBrick(x, y, z);
+    }
+    // Marks the bricks that hold a set voxel (O(rows + set voxels)).
+    void BuildBricks() {
+      bricks.clear();
+      if (empty()) return;
+      brick_dims = (dims + kBrick - 1) / kBrick;
+      bricks.assign((static_cast<std::size_t>(brick_dims.cast<double>().prod()) + 63) / 64, 0u);
+      const int x_last = key_lo[0] + dims[0] - 1;
+      for (int z = key_lo[2]; z < key_lo[2] + dims[2]; ++z) {
+        for (int y = key_lo[1]; y < key_lo[1] + dims[1]; ++y) {
+          for (int x = NextOccupied(key_lo[0], y, z, x_last); x <= x_last;
+               x = x < x_last ? NextOccupied(x + 1, y, z, x_last) : x_last + 1) {
+            SetBrick(x, y, z);
+          }
+        }
+      }
+    }
+    // Whether a voxel of keys [lo, hi] (inclusive, within the box) may be set: false only when
+    // no brick they meet holds one.
+    bool MayHoldSet(const Eigen::Array3i& lo, const Eigen::Array3i& hi) const {
+      if (bricks.empty()) return true;
+      const Eigen::Array3i a = (lo - key_lo) / kBrick, b = (hi - key_lo) / kBrick;
+      for (int k = a[2]; k <= b[2]; ++k) {
+        for (int j = a[1]; j <= b[1]; ++j) {
+          for (int i = a[0]; i <= b[0]; ++i) {
+            const std::size_t n = BrickIndex(i, j, k);
+            if ((bricks[n >> 6] >> (n & 63)) & 1u) return true;
+          }
+        }
+      }
+      return false;
     }
     // @pre the key lies in the box.
     void Clear(int x, int y, int z) {
@@ -76,6 +114,18 @@ struct WorldSnapshot::Geometry {
     bool Contains(int x, int y, int z) const {
       return x >= key_lo[0] && y >= key_lo[1] && z >= key_lo[2] && x < key_lo[0] + dims[0] &&
              y < key_lo[1] + dims[1] && z < key_lo[2] + dims[2];
+    }
+    void SetBrick(int x, int y, int z) {
+      const std::size_t n =
+          BrickIndex((x - key_lo[0]) / kBrick, (y - key_lo[1]) / kBrick, (z - key_lo[2]) / kBrick);
+      bricks[n >> 6] |= std::uint64_t{1} << (n & 63);
+    }
+    // Brick (i, j, k), counted from key_lo in bricks.
+    std::size_t BrickIndex(int i, int j, int k) const {
+      return (static_cast<std::size_t>(k) * static_cast<std::size_t>(brick_dims[1]) +
+              static_cast<std::size_t>(j)) *
+                 static_cast<std::size_t>(brick_dims[0]) +
+             static_cast<std::size_t>(i);
     }
     std::size_t Index(int x, int y, int z) const {
       return (static_cast<std::size_t>(z - key_lo[2]) * static_cast<std::size_t>(dims[1]) +

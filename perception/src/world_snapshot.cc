@@ -767,6 +767,8 @@ std::shared_ptr<const WorldSnapshot> WorldSnapshot::Build(std::optional<Occupanc
   } else if (map || meshes_as_voxels) {
     snapshot->BuildKnownVoxels(map, obstacles, meshes_as_voxels, *geometry);
   }
+  geometry->grid.BuildBricks();
+  geometry->raw_grid.BuildBricks();
   AddStaticObstacles(obstacles, margin, meshes_as_voxels, *geometry);
   snapshot->occupied_bounds_ = snapshot->map_bounds_;
   for (const Geometry::Obstacle& o : geometry->obstacles)

@@ -19,6 +19,12 @@ void Shape::UpdateBlocks() {
   samples_are_vertices = SamplesAreVertices(*this);
   block_bounds.assign((triangles.size() + kBlockTriangles - 1) / kBlockTriangles, Box3());
   const int n = static_cast<int>(vertices.size());
+  for (const Eigen::Vector3d& v : vertices) {
+    if (!v.allFinite()) {  // a broken shape: no blocks at all.
+      block_bounds.clear();
+      return;
+    }
+  }
   for (std::size_t k = 0; k < triangles.size(); ++k) {
     const Eigen::Vector3i& t = triangles[k];
     if ((t.array() < 0).any() || (t.array() >= n).any()) {  // a broken mesh: no blocks at all.

@@ -251,6 +251,48 @@ TEST(CollisionChecker, VoxelGridAgreesWithFclOctreeAndNamesAHitVoxel) {
   }
 }
 
+// A shape's block bounds only let the checker skip runs of triangles that meet nothing: with and
+// without them (the same plate, its blocks dropped), every answer and witness is the same, on the
+// dilated map, under an exact margin and with unknown space an obstacle.
+TEST(CollisionChecker, BlocksOfTrianglesSkipOnlyWhatMeetsNothing) {
+  const planner::Shape plate = CurvedPlate(0.3, 0.2, 0.6, 12, 9);
+  ASSERT_TRUE(plate.HasBlocks());
+  planner::Shape unblocked = plate;
+  unblocked.block_bounds.clear();
+  ASSERT_FALSE(unblocked.HasBlocks());
+  SnapshotOptions margin, unknown;
+  margin.clearance_margin = 0.1;
+  margin.clearance = 0.06;
+  unknown.unknown_is_occupied = true;
+  const octomap::OcTree& tree = Geb079World()->map()->octree();
+  std::vector<octomap::point3d> centres;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) centres.push_back(it.getCoordinate());
+  }
+  for (const SnapshotOptions& options : {SnapshotOptions(), margin, unknown}) {
+    const auto world = WorldSnapshot::Build(Geb079World()->map(), {}, options, nullptr);
+    const WorldCollisionChecker checker(world, std::make_shared<ShapeBvhCache>());
+    std::mt19937_64 rng(17);
+    const planner::Box3& bounds = world->map_occupied_bounds();
+    int hits = 0, frees = 0;
+    for (int i = 0; i < 2000; ++i) {
+      planner::Pose X = RandomPose(rng, bounds.min(), bounds.max());
+      if (i % 2 == 0) {  // near an obstacle, where blocks meet and miss bricks in turn
+        const octomap::point3d c = centres[rng() % centres.size()];
+        X.translation() = Eigen::Vector3d(c.x(), c.y(), c.z()) + 0.4 * Eigen::Vector3d::Random();
+      }
+      planner::Box3 with, without;
+      const bool hit = checker.FindCollision(1, plate, X, &with);
+      ASSERT_EQ(hit, checker.FindCollision(2, unblocked, X, &without)) << "pose " << i;
+      ASSERT_TRUE(with.isApprox(without) || (with.isEmpty() && without.isEmpty())) << "pose " << i;
+      (hit ? hits : frees) += 1;
+    }
+    std::cout << hits << " in collision, " << frees << " free\n";
+    EXPECT_GT(hits, 200);
+    EXPECT_GT(frees, 100);
+  }
+}
+
 // Under a margin the grid checks the undilated voxels at the margin's distance: a shape collides
 // exactly when its measured distance is at most the margin, the witness an occupied voxel of the
 // map; and the snapshot's dilated voxels hold every point within the margin of an occupied voxel

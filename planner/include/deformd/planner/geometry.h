@@ -31,10 +31,10 @@ struct Shape {
   // Recomputes `bounds` from `vertices` and `samples`, then UpdateBlocks().
   void UpdateBounds();
   // Recomputes `block_bounds` and `samples_are_vertices` (not `bounds`); a triangle index beyond
-  // `vertices` leaves no blocks.
+  // `vertices` or a vertex that is not finite leaves no blocks.
   void UpdateBlocks();
-  // Whether `block_bounds` has one box per run of `triangles` (false for a shape never updated or
-  // with a triangle index out of range, unless it has no triangles).
+  // Whether `block_bounds` has one box per run of `triangles` (false for a shape never updated,
+  // with a triangle index out of range or a vertex not finite, unless it has no triangles).
   bool HasBlocks() const {
     return block_bounds.size() == (triangles.size() + kBlockTriangles - 1) / kBlockTriangles;
   }
