@@ -72,6 +72,9 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
   const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    unheard_.erase(std::remove_if(unheard_.begin(), unheard_.end(),
+                                  [&](const auto& u) { return u.first == guid; }),
+                   unheard_.end());
     const auto known = std::find(alive_.begin(), alive_.end(), guid);
     if (status.alive_count_change > 0 && known == alive_.end()) {
       alive_.push_back(guid);
@@ -85,6 +88,29 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
     }
   }
   changed_.notify_all();
+}
+
+void WriterLiveliness::RecordMatch(const dds::SubscriptionMatchedStatus& status) {
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
+  std::lock_guard<std::mutex> lock(mutex_);
+  unheard_.erase(std::remove_if(unheard_.begin(), unheard_.end(),
+                                [&](const auto& u) { return u.first == guid; }),
+                 unheard_.end());
+  const bool heard = std::find(alive_.begin(), alive_.end(), guid) != alive_.end();
+  if (status.current_count_change > 0 && !heard) {
+    unheard_.emplace_back(guid, std::chrono::steady_clock::now());
+  }
+}
+
+std::vector<eprosima::fastrtps::rtps::GUID_t> WriterLiveliness::unheard(
+    std::chrono::steady_clock::duration within) const {
+  const auto now = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<eprosima::fastrtps::rtps::GUID_t> out;
+  for (const auto& [guid, matched] : unheard_) {
+    if (now - matched < within) out.push_back(guid);
+  }
+  return out;
 }
 
 std::vector<eprosima::fastrtps::rtps::GUID_t> WriterLiveliness::alive() const {
@@ -252,10 +278,12 @@ std::pair<SubscriberPtr, DataReaderPtr> MakeReader(dds::DomainParticipant& parti
   if (qos.exclusive_ownership) {
     reader_qos.ownership().kind = dds::EXCLUSIVE_OWNERSHIP_QOS;
   }
-  DataReaderPtr reader(subscriber->create_datareader(&topic, reader_qos, listener,
-                                                     dds::StatusMask::data_available()
-                                                         << dds::StatusMask::liveliness_changed()),
-                       DataReaderDeleter{subscriber.get()});
+  DataReaderPtr reader(
+      subscriber->create_datareader(&topic, reader_qos, listener,
+                                    dds::StatusMask::data_available()
+                                        << dds::StatusMask::liveliness_changed()
+                                        << dds::StatusMask::subscription_matched()),
+      DataReaderDeleter{subscriber.get()});
   if (!reader) {
     throw std::runtime_error("Fast DDS could not create a reader on " + topic.get_name());
   }

@@ -170,6 +170,16 @@ bool PlanService::PrimaryHolds(Clock::time_point now) {
       return true;
     }
   }
+  // A writer matched but not yet asserted (its first assertion is up to a third of its lease
+  // away) holds for one lease: a standby that has just come up must not answer beside a primary
+  // it has not heard yet.
+  const auto lease = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config_.liveliness_lease_s));
+  for (const auto& guid : primary_replies_->writers_unheard(lease)) {
+    if (guid.guidPrefix != own) {
+      return true;
+    }
+  }
   const auto margin = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(config_.liveliness_lease_s / 2.0));
   const auto gone = primary_replies_->last_writer_gone();

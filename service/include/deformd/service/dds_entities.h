@@ -264,8 +264,14 @@ class WriterLiveliness {
   std::uint64_t lost() const;
   eprosima::fastrtps::rtps::GUID_t last_lost() const;
   bool WaitForLost(std::uint64_t seen, std::chrono::milliseconds timeout) const;
+  /// A writer matched or unmatched (the reader's subscription-matched status).
+  void RecordMatch(const eprosima::fastdds::dds::SubscriptionMatchedStatus& status);
   /// The writers alive now, by their liveliness events.
   std::vector<eprosima::fastrtps::rtps::GUID_t> alive() const;
+  /// The writers matched less than `within` ago that no liveliness event has named yet: a writer
+  /// is matched before its first assertion arrives.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> unheard(
+      std::chrono::steady_clock::duration within) const;
   /// When a writer last stopped being alive (lost or gone), if one did.
   std::optional<std::chrono::steady_clock::time_point> last_gone() const;
 
@@ -276,6 +282,8 @@ class WriterLiveliness {
   eprosima::fastrtps::rtps::GUID_t last_lost_;
   std::vector<eprosima::fastrtps::rtps::GUID_t> alive_;
   std::optional<std::chrono::steady_clock::time_point> last_gone_;
+  std::vector<std::pair<eprosima::fastrtps::rtps::GUID_t, std::chrono::steady_clock::time_point>>
+      unheard_;  // matched, with when, and not yet named by a liveliness event.
 };
 }  // namespace internal
 
@@ -420,6 +428,11 @@ class Reader {
   std::optional<std::chrono::steady_clock::time_point> last_writer_gone() const {
     return liveliness_->last_gone();
   }
+  /// The writers matched less than `within` ago whose liveliness no event has reported yet.
+  std::vector<eprosima::fastrtps::rtps::GUID_t> writers_unheard(
+      std::chrono::steady_clock::duration within) const {
+    return liveliness_->unheard(within);
+  }
 
   int matched_writers() const {
     eprosima::fastdds::dds::SubscriptionMatchedStatus status;
@@ -440,6 +453,12 @@ class Reader {
         eprosima::fastdds::dds::DataReader* /*reader*/,
         const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
       liveliness_.Record(status);
+    }
+
+    void on_subscription_matched(
+        eprosima::fastdds::dds::DataReader* /*reader*/,
+        const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+      liveliness_.RecordMatch(status);
     }
 
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
