@@ -106,6 +106,8 @@ bool MayMeet(const Shape& shape, const Pose& X_WO, double margin, const std::vec
 class RoadmapPlanner::FilledGrid {
  public:
   static constexpr double kMaxVoxels = double{1 << 26};  // 8 MB of bits.
+  // Beyond, overlapping boxes are marked box by box: the difference array holds 4 bytes a voxel.
+  static constexpr double kMaxCoverVoxels = double{1 << 22};  // 16 MB of counts.
 
   FilledGrid(const std::vector<Box3>& boxes, double resolution)
       : res_(resolution), hair_(1e-6 * resolution) {
@@ -131,7 +133,8 @@ class RoadmapPlanner::FilledGrid {
       ranges.emplace_back(a, z);
       marks += (z - a + 1).cast<double>().prod();
     }
-    if (marks > dims_.cast<double>().prod()) {
+    const double voxels = dims_.cast<double>().prod();
+    if (marks > voxels && voxels <= kMaxCoverVoxels) {
       MarkCovered(ranges);
     } else {
       for (const auto& [a, z] : ranges) {
