@@ -6,6 +6,7 @@
 #include <fcl/geometry/shape/box.h>
 #include <fcl/math/bv/OBBRSS.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -61,7 +62,9 @@ struct WorldSnapshot::Geometry {
       bits[i >> 6] |= std::uint64_t{1} << (i & 63);
       if (!bricks.empty()) SetBrick(x, y, z);
     }
-    // Marks the bricks that hold a set voxel (O(rows + set voxels)).
+    // Marks the bricks that hold a set voxel: row by row, a brick already marked is passed over
+    // and an unmarked one costs a search for the row's next set voxel (64 voxels a word), so a
+    // grid costs its rows plus its bricks, not its set voxels.
     void BuildBricks() {
       bricks.clear();
       if (empty()) return;
@@ -69,10 +72,25 @@ struct WorldSnapshot::Geometry {
       bricks.assign((static_cast<std::size_t>(brick_dims.cast<double>().prod()) + 63) / 64, 0u);
       const int x_last = key_lo[0] + dims[0] - 1;
       for (int z = key_lo[2]; z < key_lo[2] + dims[2]; ++z) {
+        const int bz = (z - key_lo[2]) / kBrick;
         for (int y = key_lo[1]; y < key_lo[1] + dims[1]; ++y) {
-          for (int x = NextOccupied(key_lo[0], y, z, x_last); x <= x_last;
-               x = x < x_last ? NextOccupied(x + 1, y, z, x_last) : x_last + 1) {
-            SetBrick(x, y, z);
+          const int by = (y - key_lo[1]) / kBrick;
+          for (int x = key_lo[0]; x <= x_last;) {
+            const int bx = (x - key_lo[0]) / kBrick;
+            const int brick_end = std::min(key_lo[0] + (bx + 1) * kBrick - 1, x_last);
+            const std::size_t n = BrickIndex(bx, by, bz);
+            if ((bricks[n >> 6] >> (n & 63)) & 1u) {
+              x = brick_end + 1;
+              continue;
+            }
+            const int next = NextOccupied(x, y, z, x_last);
+            if (next > x_last) break;
+            if (next <= brick_end) {
+              bricks[n >> 6] |= std::uint64_t{1} << (n & 63);
+              x = brick_end + 1;
+            } else {
+              x = key_lo[0] + (next - key_lo[0]) / kBrick * kBrick;  // the brick holding it.
+            }
           }
         }
       }
