@@ -427,7 +427,7 @@ void RunScenario(const std::string& file, const Args& args, const std::string& t
     run.plan_seconds = res.stats.seconds;
     run.nodes = res.stats.nodes;
     run.edges = res.stats.edges;
-    run.components = res.stats.components;
+    run.components = roadmap.NumComponents();
     run.collision_checks = res.stats.collision_checks;
     run.distinct_deformations = res.stats.distinct_deformations;
     if (run.solved && !args.no_validate) {

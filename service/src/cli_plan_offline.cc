@@ -163,7 +163,8 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
           {"edges", lib.library->num_edges()}}},
         {"planning_seconds", st.seconds},
         {"quality", planner::ToString(query.quality)},
-        {"roadmap", {{"nodes", st.nodes}, {"edges", st.edges}, {"components", st.components}}},
+        {"roadmap",
+         {{"nodes", st.nodes}, {"edges", st.edges}, {"components", planner.NumComponents()}}},
         {"collision_checks", st.collision_checks},
         {"edges_checked", st.edges_checked},
         {"growth_rounds", st.growth_rounds},
@@ -221,8 +222,8 @@ int RunPlanOffline(const PlanOfflineArgs& args) {
     }
     std::cout << "planning: " << st.seconds << " s, " << st.collision_checks
               << " collision checks, " << st.growth_rounds << " growth rounds\n"
-              << "roadmap: " << st.nodes << " nodes, " << st.edges << " edges, " << st.components
-              << " components\n";
+              << "roadmap: " << st.nodes << " nodes, " << st.edges << " edges, "
+              << planner.NumComponents() << " components\n";
     if (result.solved()) {
       std::cout << "path: " << st.distinct_deformations << " distinct deformations, length "
                 << st.path_length << " m, " << samples.size() << " samples over "

@@ -1005,7 +1005,6 @@ PlanResult RoadmapPlanner::FinishQuery(PlanStatus status, std::string message,
   result.message = std::move(message);
   result.stats.nodes = graph_->nodes().size();
   result.stats.edges = graph_->edges().size();
-  result.stats.components = NumComponents();
   result.stats.collision_checks = local_->counts().checks - run->checks0;
   result.stats.map_checks = local_->counts().map_checks - run->map_checks0;
   result.stats.edges_checked = query_edge_checks_;

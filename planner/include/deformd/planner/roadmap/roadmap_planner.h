@@ -181,7 +181,7 @@ struct PlanStage {
 };
 
 struct PlanStats {
-  std::size_t nodes = 0, edges = 0, components = 0;
+  std::size_t nodes = 0, edges = 0;  // the roadmap's after the query (NumComponents: its parts).
   std::size_t collision_checks = 0;  // this query's, as the work budget counts them.
   std::size_t map_checks = 0;        // this query's CollisionChecker::InCollision calls.
   std::size_t edges_checked = 0;     // this query's local-planner runs on roadmap edges.
@@ -274,7 +274,9 @@ class RoadmapPlanner {
 
   std::size_t num_nodes() const { return graph_->num_nodes(); }
   std::size_t num_edges() const { return graph_->num_edges(); }
-  std::size_t NumComponents() const;  // over edges not known to be blocked.
+  // Connected parts over edges not known to be blocked: O(nodes + edges), so a query does not
+  // count them (PlanStats); ask after it.
+  std::size_t NumComponents() const;
   std::uint64_t map_version() const { return map_version_; }
   std::size_t total_collision_checks() const;
   // Nodes, edges, their states, cells and witnesses.
