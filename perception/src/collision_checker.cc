@@ -38,6 +38,14 @@ const fcl::CollisionRequestd& Request() {
   return request;
 }
 
+// floor(x) as an int, held within ±2^30 (a NaN gives 0): keys of coordinates far beyond
+// OctoMap's 16-bit keys, as a shape placed anywhere may have, without overflowing int.
+int FloorToInt(double x) {
+  constexpr double kFar = double{1 << 30};
+  const double f = std::floor(x);
+  return static_cast<int>(f > kFar ? kFar : f < -kFar ? -kFar : f == f ? f : 0.0);
+}
+
 const internal::VoxelTriangleSolver& Solver() {
   static const internal::VoxelTriangleSolver solver;
   return solver;
@@ -178,7 +186,7 @@ bool TriangleMeetsGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double re
         if ((l < g0 && (*v)[i] < (*vertex)[i]) || (l >= g0 && (*v)[i] > (*vertex)[i])) vertex = v;
       }
       for (int j = 0; j < 3; ++j) {
-        (*key)[j] = static_cast<int>(std::floor((*vertex)[j] * inv)) + kKeyOrigin;
+        (*key)[j] = FloorToInt((*vertex)[j] * inv) + kKeyOrigin;
       }
       return true;
     }
@@ -226,7 +234,7 @@ bool TriangleNearGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double res
                                        : (a[i] == tri_hi[i]   ? a
                                           : b[i] == tri_hi[i] ? b
                                                               : c);
-      for (int j = 0; j < 3; ++j) (*key)[j] = static_cast<int>(std::floor(v[j] * inv)) + kKeyOrigin;
+      for (int j = 0; j < 3; ++j) (*key)[j] = FloorToInt(v[j] * inv) + kKeyOrigin;
       (*key)[i] = below ? std::min((*key)[i], grid.key_lo[i] - 1)
                         : std::max((*key)[i], grid.key_lo[i] + grid.dims[i]);
       return true;
@@ -654,8 +662,8 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
     const double inv = 1.0 / res;
     Eigen::Array3i lo, hi;
     for (int i = 0; i < 3; ++i) {
-      lo[i] = static_cast<int>(std::floor((bounds_W.min()[i] - max_distance) * inv)) + kKeyOrigin;
-      hi[i] = static_cast<int>(std::floor((bounds_W.max()[i] + max_distance) * inv)) + kKeyOrigin;
+      lo[i] = FloorToInt((bounds_W.min()[i] - max_distance) * inv) + kKeyOrigin;
+      hi[i] = FloorToInt((bounds_W.max()[i] + max_distance) * inv) + kKeyOrigin;
     }
     const bool inside =
         !grid.empty() && grid.Contains(lo[0], lo[1], lo[2]) && grid.Contains(hi[0], hi[1], hi[2]);
@@ -685,10 +693,8 @@ bool WorldCollisionChecker::MeasureProximity(std::uint64_t shape_key, const plan
       thread_local std::vector<std::uint32_t> cell_start, cell_fill, cell_triangles;
       auto cell_range = [&](std::size_t k, Eigen::Array3i* c_lo, Eigen::Array3i* c_hi) {
         for (int i = 0; i < 3; ++i) {
-          const int k_lo =
-              static_cast<int>(std::floor((tri_bounds[k].min()[i] - max_distance) * inv)) - 1;
-          const int k_hi =
-              static_cast<int>(std::floor((tri_bounds[k].max()[i] + max_distance) * inv)) + 1;
+          const int k_lo = FloorToInt((tri_bounds[k].min()[i] - max_distance) * inv) - 1;
+          const int k_hi = FloorToInt((tri_bounds[k].max()[i] + max_distance) * inv) + 1;
           (*c_lo)[i] = (std::max(k_lo + kKeyOrigin, lo[i]) - lo[i]) / kCell;
           (*c_hi)[i] = (std::min(k_hi + kKeyOrigin, hi[i]) - lo[i]);
           if ((*c_hi)[i] < 0) return false;
