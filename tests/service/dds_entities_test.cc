@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "deformd/service/dds_profiles.h"
 #include "deformd/service/topics.h"
@@ -176,6 +177,45 @@ TEST_F(DdsEntitiesTest, FailedEndpointLeavesNoPublisherOrSubscriberBehind) {
                std::runtime_error);
   EXPECT_THROW(internal::MakeReader(participant.get(), foreign_topic.get(), EndpointQos{}, nullptr),
                std::runtime_error);
+}
+
+// A writer matched before its first liveliness assertion is "unheard" for as long as asked, until
+// a liveliness event names it or it unmatches: what keeps a standby from answering beside a
+// primary it has not heard yet.
+TEST(WriterLivelinessTest, AMatchedWriterIsUnheardUntilALivelinessEventNamesIt) {
+  using eprosima::fastrtps::rtps::GUID_t;
+  auto guid_of = [](std::uint8_t n) {
+    GUID_t guid;
+    guid.guidPrefix.value[0] = n;
+    guid.entityId.value[3] = 0x03;
+    return guid;
+  };
+  const GUID_t primary = guid_of(1), other = guid_of(2);
+  internal::WriterLiveliness liveliness;
+  auto match = [&](const GUID_t& guid, int change) {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    status.current_count_change = change;
+    status.last_publication_handle = eprosima::fastrtps::rtps::InstanceHandle_t(guid);
+    liveliness.RecordMatch(status);
+  };
+  const auto lease = std::chrono::seconds(1);
+  match(primary, +1);
+  match(other, +1);
+  EXPECT_EQ(liveliness.unheard(lease), (std::vector<GUID_t>{primary, other}));
+  EXPECT_TRUE(liveliness.unheard(std::chrono::seconds(0)).empty()) << "matched longer ago";
+  EXPECT_TRUE(liveliness.alive().empty());
+
+  eprosima::fastdds::dds::LivelinessChangedStatus alive;
+  alive.alive_count_change = 1;
+  alive.last_publication_handle = eprosima::fastrtps::rtps::InstanceHandle_t(primary);
+  liveliness.Record(alive);
+  EXPECT_EQ(liveliness.unheard(lease), std::vector<GUID_t>{other});
+  EXPECT_EQ(liveliness.alive(), std::vector<GUID_t>{primary});
+
+  match(other, -1);  // gone before it was heard
+  EXPECT_TRUE(liveliness.unheard(lease).empty());
+  match(primary, +1);  // matched again while known alive: heard already
+  EXPECT_TRUE(liveliness.unheard(lease).empty());
 }
 
 }  // namespace
