@@ -290,24 +290,22 @@ bool BlockMayMeetGrid(const WorldSnapshot::Geometry::VoxelGrid& grid, double res
   return grid.MayHoldSet(lo, hi);
 }
 
-// Calls visit(t) for the triangles of `shape` at X_WO, in order, but those of a block (the shape's
-// runs of Shape::kBlockTriangles) whose bounds in W `may_meet` rules out; stops at the first visit
-// that returns true and returns true then.
+// Calls visit(t) for the triangles of `shape`, in order, but those of a block (the shape's runs of
+// Shape::kBlockTriangles) whose bounds in W (`blocks_W`, one per block; empty: no blocks, every
+// triangle is visited) `may_meet` rules out; stops at the first visit that returns true and
+// returns true then.
 template <typename MayMeet, typename Visit>
-bool VisitTriangles(const planner::Shape& shape, const planner::Pose& X_WO, MayMeet&& may_meet,
-                    Visit&& visit) {
-  if (!shape.HasBlocks()) {
+bool VisitTriangles(const planner::Shape& shape, const std::vector<planner::Box3>& blocks_W,
+                    MayMeet&& may_meet, Visit&& visit) {
+  if (blocks_W.empty()) {
     for (const Eigen::Vector3i& t : shape.triangles) {
       if (visit(t)) return true;
     }
     return false;
   }
   const std::size_t n = shape.triangles.size();
-  for (std::size_t b = 0; b < shape.block_bounds.size(); ++b) {
-    const planner::Box3& block_O = shape.block_bounds[b];
-    const Eigen::Vector3d c = X_WO * block_O.center();
-    const Eigen::Vector3d h = X_WO.linear().cwiseAbs() * (block_O.sizes() / 2);
-    if (!may_meet(planner::Box3(c - h, c + h))) continue;
+  for (std::size_t b = 0; b < blocks_W.size(); ++b) {
+    if (!may_meet(blocks_W[b])) continue;
     const std::size_t end = std::min(n, (b + 1) * planner::Shape::kBlockTriangles);
     for (std::size_t k = b * planner::Shape::kBlockTriangles; k < end; ++k) {
       if (visit(shape.triangles[k])) return true;
@@ -347,7 +345,9 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
   thread_local std::vector<Eigen::Vector3d> p_W;
   thread_local std::vector<std::uint32_t> placed;  // == epoch: p_W holds the vertex in W.
   thread_local std::uint32_t epoch = 0;
+  thread_local std::vector<planner::Box3> blocks_W;  // each block's bounds in W, when lazy.
   const bool lazy = by_grid && !shape.triangles.empty() && shape.HasBlocks();
+  blocks_W.clear();
   planner::Box3 bounds_W;
   if (lazy) {
     if (!X_WO.matrix().allFinite()) return false;
@@ -358,7 +358,8 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
       epoch = 1;
     }
     for (const planner::Box3& block_O : shape.block_bounds) {
-      bounds_W.extend(internal::TransformedBounds(block_O, X_WO));
+      blocks_W.push_back(internal::TransformedBounds(block_O, X_WO));
+      bounds_W.extend(blocks_W.back());
     }
   } else if (by_grid) {
     if (shape.triangles.empty()) {
@@ -410,7 +411,7 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
     const auto may_meet = [&](const planner::Box3& box) {
       return BlockMayMeetGrid(coarse, resolution, parts.outside_is_obstacle, coarse_margin, box);
     };
-    const bool hit = VisitTriangles(shape, X_WO, may_meet, [&](const Eigen::Vector3i& t) {
+    const bool hit = VisitTriangles(shape, blocks_W, may_meet, [&](const Eigen::Vector3i& t) {
       if (dilated && !TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle,
                                         vertex(t[0]), vertex(t[1]), vertex(t[2]), &key)) {
         return false;
@@ -429,7 +430,7 @@ bool Collide(const CheckedParts& parts, double resolution, ShapeBvhCache& cache,
       const auto may_meet = [&](const planner::Box3& box) {
         return BlockMayMeetGrid(*parts.grid, resolution, parts.outside_is_obstacle, 0.0, box);
       };
-      const bool hit = VisitTriangles(shape, X_WO, may_meet, [&](const Eigen::Vector3i& t) {
+      const bool hit = VisitTriangles(shape, blocks_W, may_meet, [&](const Eigen::Vector3i& t) {
         return TriangleMeetsGrid(*parts.grid, resolution, parts.outside_is_obstacle, vertex(t[0]),
                                  vertex(t[1]), vertex(t[2]), &key);
       });

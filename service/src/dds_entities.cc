@@ -72,9 +72,7 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
   const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    unheard_.erase(std::remove_if(unheard_.begin(), unheard_.end(),
-                                  [&](const auto& u) { return u.first == guid; }),
-                   unheard_.end());
+    ForgetUnheard(guid);
     const auto known = std::find(alive_.begin(), alive_.end(), guid);
     if (status.alive_count_change > 0 && known == alive_.end()) {
       alive_.push_back(guid);
@@ -90,12 +88,16 @@ void WriterLiveliness::Record(const dds::LivelinessChangedStatus& status) {
   changed_.notify_all();
 }
 
-void WriterLiveliness::RecordMatch(const dds::SubscriptionMatchedStatus& status) {
-  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
-  std::lock_guard<std::mutex> lock(mutex_);
+void WriterLiveliness::ForgetUnheard(const eprosima::fastrtps::rtps::GUID_t& guid) {
   unheard_.erase(std::remove_if(unheard_.begin(), unheard_.end(),
                                 [&](const auto& u) { return u.first == guid; }),
                  unheard_.end());
+}
+
+void WriterLiveliness::RecordMatch(const dds::SubscriptionMatchedStatus& status) {
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
+  std::lock_guard<std::mutex> lock(mutex_);
+  ForgetUnheard(guid);
   const bool heard = std::find(alive_.begin(), alive_.end(), guid) != alive_.end();
   if (status.current_count_change > 0 && !heard) {
     unheard_.emplace_back(guid, std::chrono::steady_clock::now());

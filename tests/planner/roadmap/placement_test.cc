@@ -177,7 +177,8 @@ TEST(CellIndexTest, ItemsTouchingAHugeBoxCostsWhatTheIndexHolds) {
 }
 
 // Many small boxes that overlap (a change dilated voxel by voxel), with and without one large box:
-// the items are those each box alone finds, each once, in order.
+// the items are those whose recorded cells meet the boxes' cells, and those each box alone finds,
+// each once, in order.
 TEST(CellIndexTest, ItemsTouchingManyOverlappingBoxesIsTheUnionOfEachBoxAlone) {
   CellIndex index(0.04);
   std::mt19937_64 rng(7);
@@ -203,9 +204,22 @@ TEST(CellIndexTest, ItemsTouchingManyOverlappingBoxesIsTheUnionOfEachBoxAlone) {
     all.erase(std::unique(all.begin(), all.end()), all.end());
     return all;
   };
-  const std::vector<std::uint32_t> expected = union_of_each(boxes);
+  // The reference by the cells themselves: an item whose recorded cells meet a box's cells.
+  std::vector<CellKey> box_cells;
+  for (const Box3& b : boxes) index.CellsOfBox(b, &box_cells);
+  std::sort(box_cells.begin(), box_cells.end());
+  std::vector<std::uint32_t> expected;
+  for (std::uint32_t item = 0; item < 200; ++item) {
+    for (CellKey c : index.cells_of(item)) {
+      if (std::binary_search(box_cells.begin(), box_cells.end(), c)) {
+        expected.push_back(item);
+        break;
+      }
+    }
+  }
   ASSERT_FALSE(expected.empty());
   EXPECT_EQ(index.ItemsTouching(boxes), expected);
+  EXPECT_EQ(union_of_each(boxes), expected);
   boxes.emplace_back(Eigen::Vector3d::Constant(-50.0), Eigen::Vector3d(0.2, 0.2, 50.0));
   EXPECT_EQ(index.ItemsTouching(boxes), union_of_each(boxes));
 }

@@ -284,6 +284,7 @@ class WriterLiveliness {
   std::optional<std::chrono::steady_clock::time_point> last_gone_;
   std::vector<std::pair<eprosima::fastrtps::rtps::GUID_t, std::chrono::steady_clock::time_point>>
       unheard_;  // matched, with when, and not yet named by a liveliness event.
+  void ForgetUnheard(const eprosima::fastrtps::rtps::GUID_t& guid);  // @pre mutex_ held.
 };
 }  // namespace internal
 
